@@ -1,0 +1,73 @@
+cmake_minimum_required(VERSION 3.25)
+project(rsv VERSION 0.1.0 LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS ON) # POSIX + GNU extensions (strcasecmp, M_PI, mkstemp)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(RSV_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+# Messages are bounded on purpose: snprintf truncation of long paths is intended.
+add_compile_options(-Wall -Wextra -Werror -Wno-format-truncation)
+if(RSV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(OpenMP REQUIRED COMPONENTS C)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+
+# ---- the library: one object build, static and shared from it ----------------------------
+set(RSV_SOURCES
+  src/core/status.c
+  src/io/dataset.c
+  src/io/load_hdf5.c
+  src/io/load_text.c
+  src/io/hdf5_util.c
+  src/io/atomic_file.c
+  src/index/knn_grid.c
+  src/analysis/stats.c
+  src/analysis/spacing.c
+  src/sim/presets.c
+  src/sim/models.c
+  src/sim/simulator.c
+  src/sim/write_nexus.c
+)
+add_library(rsv_objects OBJECT ${RSV_SOURCES})
+set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
+target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C)
+
+set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C m)
+
+add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
+set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)
+target_include_directories(rsv_static PUBLIC include)
+target_link_libraries(rsv_static PUBLIC ${RSV_LINK_LIBS})
+
+add_library(rsv_shared SHARED $<TARGET_OBJECTS:rsv_objects>)
+set_target_properties(rsv_shared PROPERTIES OUTPUT_NAME rsv VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_include_directories(rsv_shared PUBLIC include)
+target_link_libraries(rsv_shared PRIVATE ${RSV_LINK_LIBS})
+
+# ---- the command-line tool: public API only (links the shared library) ---------------------
+add_executable(rsv
+  cli/main.c
+  cli/options.c
+  cli/cmd_info.c
+  cli/cmd_simulate.c
+)
+target_include_directories(rsv PRIVATE cli)
+target_link_libraries(rsv PRIVATE rsv_shared PkgConfig::CJSON m)
+set_target_properties(rsv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# ---- tests ----------------------------------------------------------------------------------
+enable_testing()
+add_subdirectory(tests)

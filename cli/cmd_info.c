@@ -1,0 +1,201 @@
+/* cmd_info.c — rsv info INPUT [--json]: what a file holds and how densely it is sampled. */
+#include <cjson/cJSON.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "commands.h"
+#include "options.h"
+#include "rsv.h"
+
+static const char *const info_help =
+    "usage: rsv info INPUT [options]\n"
+    "\n"
+    "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.xyz/.dat text file), filters it and\n"
+    "reports samples read, kept and dropped, bounds, intensity statistics, the sample spacing\n"
+    "within and between detector layers, and a suggested radius and step.\n"
+    "\n"
+    "  --json             print one JSON object instead of text\n"
+    "  --threshold T      FILTERING_THRESHOLD: drop samples with I < T (default 0)\n"
+    "  --batch-size N     BATCH_SIZE: samples read at a time (default 10000000)\n"
+    "  --threads N        threads for the spacing estimate (default: all cores)\n"
+    "  --probes N         samples the spacing medians are taken over (default 4000)\n"
+    "  --no-spacing       skip the spacing estimate\n"
+    "  -h, --help         this help\n";
+
+typedef struct info_result {
+    rsv_load_report load;
+    double lo[3], hi[3];
+    rsv_intensity_stats stats;
+    rsv_spacing spacing;
+    int have_spacing;
+    size_t memory;
+} info_result;
+
+static void print_text(const rsv_dataset *ds, const info_result *r)
+{
+    const rsv_load_report *L = &r->load;
+    const char *units = rsv_dataset_units(ds);
+    double mb = (double)L->bytes_read / 1e6;
+    printf("input        %s\n", rsv_dataset_source(ds));
+    printf("samples      read %llu, kept %llu, dropped %llu (below threshold %llu, NaN/Inf %llu)\n",
+           (unsigned long long)L->read, (unsigned long long)L->kept,
+           (unsigned long long)(L->read - L->kept), (unsigned long long)L->dropped_threshold,
+           (unsigned long long)L->dropped_nonfinite);
+    printf("load         %.3f s, %.1f MB read in %llu batches, %.0f MB/s\n", L->seconds, mb,
+           (unsigned long long)L->batches, L->seconds > 0 ? mb / L->seconds : 0.0);
+    printf("memory       %.1f MB for the kept samples (%.1f bytes a sample)\n",
+           (double)r->memory / 1e6, L->kept ? (double)r->memory / (double)L->kept : 0.0);
+    printf("frames       %s\n", rsv_dataset_has_frames(ds) ? "known" : "unknown");
+    static const char axis[3] = {'x', 'y', 'z'};
+    for (int a = 0; a < 3; a++)
+        printf("Q%c           [%.6f, %.6f] %s (extent %.6f)\n", axis[a], r->lo[a], r->hi[a], units,
+               r->hi[a] - r->lo[a]);
+    printf("intensity    min %g, max %g, mean %g\n", r->stats.min, r->stats.max, r->stats.mean);
+    printf("percentiles ");
+    for (int p = 0; p < RSV_PERCENTILE_COUNT; p++)
+        printf(" %g%%: %g%s", rsv_percentile_levels()[p], r->stats.percentile[p],
+               p + 1 < RSV_PERCENTILE_COUNT ? "," : "\n");
+    if (r->have_spacing) {
+        const rsv_spacing *s = &r->spacing;
+        printf("spacing      in-layer %.3g, between layers %.3g %s (%s, %zu probes)\n",
+               s->in_layer, s->between_layer, units,
+               s->method == RSV_SPACING_FRAMES ? "from frames" : "from the k-NN lattice",
+               s->probes);
+        printf("suggested    --radius %.3g --step %.3g\n", s->suggested_radius, s->suggested_step);
+    }
+}
+
+static cJSON *vec3(const double v[3])
+{
+    return cJSON_CreateDoubleArray(v, 3);
+}
+
+static int print_json(const rsv_dataset *ds, const info_result *r)
+{
+    const rsv_load_report *L = &r->load;
+    cJSON *root = cJSON_CreateObject();
+    cJSON_AddStringToObject(root, "source", rsv_dataset_source(ds));
+    cJSON_AddStringToObject(root, "units", rsv_dataset_units(ds));
+    cJSON *samples = cJSON_AddObjectToObject(root, "samples");
+    cJSON_AddNumberToObject(samples, "read", (double)L->read);
+    cJSON_AddNumberToObject(samples, "kept", (double)L->kept);
+    cJSON *dropped = cJSON_AddObjectToObject(samples, "dropped");
+    cJSON_AddNumberToObject(dropped, "threshold", (double)L->dropped_threshold);
+    cJSON_AddNumberToObject(dropped, "nonfinite", (double)L->dropped_nonfinite);
+    cJSON *load = cJSON_AddObjectToObject(root, "load");
+    cJSON_AddNumberToObject(load, "seconds", L->seconds);
+    cJSON_AddNumberToObject(load, "bytes_read", (double)L->bytes_read);
+    cJSON_AddNumberToObject(load, "batches", (double)L->batches);
+    cJSON_AddNumberToObject(load, "mb_per_s",
+                            L->seconds > 0 ? (double)L->bytes_read / 1e6 / L->seconds : 0.0);
+    cJSON_AddNumberToObject(root, "memory_bytes", (double)r->memory);
+    cJSON_AddBoolToObject(root, "frames_known", rsv_dataset_has_frames(ds));
+    cJSON *bounds = cJSON_AddObjectToObject(root, "bounds");
+    cJSON_AddItemToObject(bounds, "lo", vec3(r->lo));
+    cJSON_AddItemToObject(bounds, "hi", vec3(r->hi));
+    cJSON *in = cJSON_AddObjectToObject(root, "intensity");
+    cJSON_AddNumberToObject(in, "min", r->stats.min);
+    cJSON_AddNumberToObject(in, "max", r->stats.max);
+    cJSON_AddNumberToObject(in, "mean", r->stats.mean);
+    cJSON *pct = cJSON_AddObjectToObject(in, "percentiles");
+    for (int p = 0; p < RSV_PERCENTILE_COUNT; p++) {
+        char key[16];
+        snprintf(key, sizeof key, "p%g", rsv_percentile_levels()[p]);
+        cJSON_AddNumberToObject(pct, key, r->stats.percentile[p]);
+    }
+    if (r->have_spacing) {
+        cJSON *sp = cJSON_AddObjectToObject(root, "spacing");
+        cJSON_AddNumberToObject(sp, "in_layer", r->spacing.in_layer);
+        cJSON_AddNumberToObject(sp, "between_layer", r->spacing.between_layer);
+        cJSON_AddStringToObject(sp, "method",
+                                r->spacing.method == RSV_SPACING_FRAMES ? "frames" : "knn");
+        cJSON_AddNumberToObject(sp, "probes", (double)r->spacing.probes);
+        cJSON_AddNumberToObject(sp, "suggested_radius", r->spacing.suggested_radius);
+        cJSON_AddNumberToObject(sp, "suggested_step", r->spacing.suggested_step);
+    }
+    char *text = cJSON_Print(root);
+    cJSON_Delete(root);
+    if (!text) {
+        fprintf(stderr, "rsv info: out of memory writing JSON\n");
+        return 1;
+    }
+    puts(text);
+    free(text);
+    return 0;
+}
+
+int cmd_info(int argc, char **argv)
+{
+    static const struct option longopts[] = {
+        {"json", no_argument, 0, 'j'},       {"threshold", required_argument, 0, 't'},
+        {"batch-size", required_argument, 0, 'b'}, {"threads", required_argument, 0, 'n'},
+        {"probes", required_argument, 0, 'p'}, {"no-spacing", no_argument, 0, 's'},
+        {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
+    rsv_load_options lo;
+    rsv_load_options_init(&lo);
+    int json = 0, threads = 0, spacing = 1;
+    size_t probes = 0;
+    int c;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'j': json = 1; break;
+        case 't':
+            if (opt_double("info", "--threshold", optarg, -INFINITY, INFINITY, &lo.threshold))
+                return EXIT_USAGE;
+            break;
+        case 'b':
+            if (opt_size("info", "--batch-size", optarg, 1, (size_t)1 << 34, &lo.batch_size))
+                return EXIT_USAGE;
+            break;
+        case 'n':
+            if (opt_int("info", "--threads", optarg, 1, 4096, &threads))
+                return EXIT_USAGE;
+            break;
+        case 'p':
+            if (opt_size("info", "--probes", optarg, 1, 10000000, &probes))
+                return EXIT_USAGE;
+            break;
+        case 's': spacing = 0; break;
+        case 'h': fputs(info_help, stdout); return 0;
+        default:
+            return usage_error("info", "unknown or incomplete option '%s'", opt_rejected(argc, argv));
+        }
+    }
+    if (optind >= argc)
+        return usage_error("info", "no INPUT named");
+    if (optind + 1 < argc)
+        return usage_error("info", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input = argv[optind];
+
+    rsv_dataset *ds = rsv_dataset_create(&lo);
+    if (!ds) {
+        fprintf(stderr, "rsv info: out of memory\n");
+        return 1;
+    }
+    info_result r = {0};
+    rsv_status st = rsv_dataset_load(ds, input);
+    if (st == RSV_OK)
+        st = rsv_dataset_intensity_stats(ds, &r.stats);
+    if (st == RSV_OK && spacing && rsv_dataset_count(ds) >= 2) {
+        st = rsv_dataset_spacing(ds, probes, threads, &r.spacing);
+        r.have_spacing = st == RSV_OK;
+    }
+    int rc = 0;
+    if (st != RSV_OK) {
+        fprintf(stderr, "rsv info: %s\n", rsv_dataset_error(ds));
+        rc = 1;
+    } else {
+        rsv_dataset_report(ds, &r.load);
+        rsv_dataset_bounds(ds, r.lo, r.hi);
+        r.memory = rsv_dataset_memory(ds);
+        if (json)
+            rc = print_json(ds, &r);
+        else
+            print_text(ds, &r);
+    }
+    rsv_dataset_free(ds);
+    return rc;
+}

@@ -1,0 +1,9 @@
+/* commands.h — the subcommands of the rsv tool. Each returns the process exit status:
+ * 0 success, 1 failure, 2 usage error (SPEC §8). */
+#ifndef RSV_CLI_COMMANDS_H
+#define RSV_CLI_COMMANDS_H
+
+int cmd_info(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
+
+#endif

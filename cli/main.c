@@ -1,0 +1,57 @@
+/* main.c — the rsv command: a table of subcommands over the public API. */
+#include <stdio.h>
+#include <string.h>
+
+#include "commands.h"
+#include "options.h"
+#include "rsv.h"
+
+typedef struct command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} command;
+
+static const command commands[] = {
+    {"info", cmd_info, "samples, bounds, intensity statistics and spacing of an input"},
+    {"simulate", cmd_simulate, "write a realistic synthetic experiment (NeXus HDF5)"},
+};
+
+static void print_help(FILE *out)
+{
+    fprintf(out,
+            "rsv %s — direct volume rendering of reciprocal space maps\n\n"
+            "usage: rsv SUBCOMMAND [options]   (rsv SUBCOMMAND --help for its options)\n\n",
+            rsv_version_string());
+    for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
+        fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "\n  --version  print the version\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (rsv_version_number() != RSV_VERSION_NUMBER) {
+        fprintf(stderr, "rsv: library version %s does not match the tool (%s)\n",
+                rsv_version_string(), RSV_VERSION_STRING);
+        return 1;
+    }
+    if (argc < 2) {
+        print_help(stderr);
+        return EXIT_USAGE;
+    }
+    const char *name = argv[1];
+    if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0 || strcmp(name, "help") == 0) {
+        print_help(stdout);
+        return 0;
+    }
+    if (strcmp(name, "--version") == 0 || strcmp(name, "version") == 0) {
+        printf("rsv %s\n", rsv_version_string());
+        return 0;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)
+        if (strcmp(name, commands[i].name) == 0)
+            return commands[i].run(argc - 1, argv + 1);
+    fprintf(stderr, "rsv: unknown subcommand '%s'\n\n", name);
+    print_help(stderr);
+    return EXIT_USAGE;
+}

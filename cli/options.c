@@ -1,0 +1,128 @@
+/* options.c — option value parsing for the CLI. */
+#include <errno.h>
+#include <getopt.h>
+#include <inttypes.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "options.h"
+
+int usage_error(const char *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fprintf(stderr, "rsv %s: ", cmd);
+    vfprintf(stderr, fmt, ap);
+    fprintf(stderr, "\n(see 'rsv %s --help')\n", cmd);
+    va_end(ap);
+    return EXIT_USAGE;
+}
+
+int opt_double(const char *cmd, const char *flag, const char *text, double lo, double hi,
+               double *out)
+{
+    char *end;
+    errno = 0;
+    double v = strtod(text, &end);
+    if (end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+        fprintf(stderr, "rsv %s: %s: '%s' is not a number\n", cmd, flag, text);
+        return -1;
+    }
+    if (v < lo || v > hi) {
+        fprintf(stderr, "rsv %s: %s: %s is out of range [%g, %g]\n", cmd, flag, text, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static int parse_integer(const char *cmd, const char *flag, const char *text, long long lo,
+                         long long hi, long long *out)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(text, &end, 10);
+    if (end == text || *end != '\0' || errno == ERANGE) {
+        /* Accept 1e7-style counts when they are whole numbers. */
+        double d = strtod(text, &end);
+        if (end == text || *end != '\0' || !isfinite(d) || d != floor(d) || fabs(d) > 9e18) {
+            fprintf(stderr, "rsv %s: %s: '%s' is not a whole number\n", cmd, flag, text);
+            return -1;
+        }
+        v = (long long)d;
+    }
+    if (v < lo || v > hi) {
+        fprintf(stderr, "rsv %s: %s: %s is out of range [%lld, %lld]\n", cmd, flag, text, lo, hi);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int opt_int(const char *cmd, const char *flag, const char *text, long lo, long hi, int *out)
+{
+    long long v;
+    if (parse_integer(cmd, flag, text, lo, hi, &v) != 0)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+int opt_size(const char *cmd, const char *flag, const char *text, size_t lo, size_t hi,
+             size_t *out)
+{
+    long long v;
+    if (parse_integer(cmd, flag, text, (long long)lo, (long long)hi, &v) != 0)
+        return -1;
+    *out = (size_t)v;
+    return 0;
+}
+
+int opt_u64(const char *cmd, const char *flag, const char *text, uint64_t *out)
+{
+    char *end;
+    errno = 0;
+    if (text[0] == '-') {
+        fprintf(stderr, "rsv %s: %s: '%s' must not be negative\n", cmd, flag, text);
+        return -1;
+    }
+    unsigned long long v = strtoull(text, &end, 10);
+    if (end == text || *end != '\0' || errno == ERANGE) {
+        fprintf(stderr, "rsv %s: %s: '%s' is not a whole number\n", cmd, flag, text);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+int opt_wxh(const char *cmd, const char *flag, const char *text, int lo, int hi, int *w, int *h)
+{
+    char *end;
+    errno = 0;
+    long a = strtol(text, &end, 10);
+    if (end == text || (*end != 'x' && *end != 'X')) {
+        fprintf(stderr, "rsv %s: %s: '%s' is not WIDTHxHEIGHT (e.g. 1024x768)\n", cmd, flag, text);
+        return -1;
+    }
+    const char *rest = end + 1;
+    long b = strtol(rest, &end, 10);
+    if (end == rest || *end != '\0' || errno == ERANGE) {
+        fprintf(stderr, "rsv %s: %s: '%s' is not WIDTHxHEIGHT (e.g. 1024x768)\n", cmd, flag, text);
+        return -1;
+    }
+    if (a < lo || a > hi || b < lo || b > hi) {
+        fprintf(stderr, "rsv %s: %s: %s: each side must be %d to %d\n", cmd, flag, text, lo, hi);
+        return -1;
+    }
+    *w = (int)a;
+    *h = (int)b;
+    return 0;
+}
+
+const char *opt_rejected(int argc, char **argv)
+{
+    int i = optind - 1;
+    return (i >= 1 && i < argc) ? argv[i] : "?";
+}

@@ -1,0 +1,26 @@
+/* options.h — parsing of option values with messages that name the flag and the value. */
+#ifndef RSV_CLI_OPTIONS_H
+#define RSV_CLI_OPTIONS_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define EXIT_USAGE 2
+
+/* Each returns 0 on success; on failure prints "rsv CMD: --flag: ..." and returns -1. */
+int opt_double(const char *cmd, const char *flag, const char *text, double lo, double hi,
+               double *out);
+int opt_int(const char *cmd, const char *flag, const char *text, long lo, long hi, int *out);
+int opt_size(const char *cmd, const char *flag, const char *text, size_t lo, size_t hi,
+             size_t *out);
+int opt_u64(const char *cmd, const char *flag, const char *text, uint64_t *out);
+/* "WxH" with both sides in [lo, hi]. */
+int opt_wxh(const char *cmd, const char *flag, const char *text, int lo, int hi, int *w, int *h);
+
+/* Prints "rsv CMD: message" and a pointer to --help; returns EXIT_USAGE. */
+int usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* The name of the option getopt_long rejected (for its messages). */
+const char *opt_rejected(int argc, char **argv);
+
+#endif

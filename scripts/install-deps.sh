@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs the Debian packages RSV needs to build, test and run its demo.
+# Idempotent: packages already present are not touched; runs apt-get only when
+# something is missing. Needs root (or sudo) on Debian/Ubuntu; never prompts.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config      # compiler, CMake >= 3.25, CTest
+  libhdf5-dev hdf5-tools                # HDF5 input/output (+ h5dump for debugging)
+  libcjson-dev                          # JSON output (rsv info --json) and the server API
+  libpng-dev                            # PNG output
+  liblapacke-dev libopenblas-dev        # kriging solves
+  python3 python3-numpy python3-h5py    # independent reference files and checks in tests
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed$'; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "install-deps: installing ${missing[*]}" >&2
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: need root (or sudo) to install: ${missing[*]}" >&2; exit 1; }
+  SUDO="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q || { echo "install-deps: apt-get update failed" >&2; exit 1; }
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}" \
+  || { echo "install-deps: apt-get install failed for: ${missing[*]}" >&2; exit 1; }

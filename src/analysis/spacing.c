@@ -1,0 +1,232 @@
+/* spacing.c — the sample spacing within and between detector layers, and a suggested
+ * interpolation radius and ray step (rsv info). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "../index/knn_grid.h"
+#include "../io/dataset_internal.h"
+
+#define LATTICE_NEIGHBOURS 16
+#define OFF_LINE_COS 0.8     /* |cos| to the first lattice vector below this: off its line */
+#define OUT_OF_LAYER_COS 0.6 /* |cos| to the layer normal at least this: off the layer */
+
+static int compare_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Median of the finite entries (sorted in place); NAN if none. */
+static double median_finite(double *v, size_t n)
+{
+    size_t m = 0;
+    for (size_t i = 0; i < n; i++)
+        if (isfinite(v[i]))
+            v[m++] = v[i];
+    if (m == 0)
+        return NAN;
+    qsort(v, m, sizeof *v, compare_double);
+    return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+}
+
+/* The i-th probe: a deterministic, well spread sample index. */
+static size_t probe_index(size_t i, size_t probes, size_t n)
+{
+    if (probes >= n)
+        return i;
+    uint64_t h = (uint64_t)i * 0x9E3779B97F4A7C15ull;
+    h ^= h >> 31;
+    return (size_t)(((double)i + (double)(h % 1000) / 1000.0) * (double)n / (double)probes) % n;
+}
+
+typedef struct probe_filter {
+    const int32_t *frame_of; /* frame of each sample (frames method) */
+    int32_t frame;           /* the probe's frame */
+    int same_frame;          /* 1: accept the probe's frame; 0: accept frame +-1 */
+    double normal[3];        /* k-NN method: accept offsets along the layer normal */
+} probe_filter;
+
+static int accept_frame(const void *ctx, size_t index, const double off[3])
+{
+    (void)off;
+    const probe_filter *f = ctx;
+    int32_t fr = f->frame_of[index];
+    return f->same_frame ? fr == f->frame : (fr == f->frame - 1 || fr == f->frame + 1);
+}
+
+static int accept_out_of_layer(const void *ctx, size_t index, const double off[3])
+{
+    (void)index;
+    const probe_filter *f = ctx;
+    double d = sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]);
+    double c = off[0] * f->normal[0] + off[1] * f->normal[1] + off[2] * f->normal[2];
+    return d > 0 && fabs(c) >= OUT_OF_LAYER_COS * d;
+}
+
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Without frame indices the local sampling is read as a distorted lattice: the nearest
+ * neighbour gives the first lattice vector, the nearest one off its line the second, the
+ * nearest one off their plane the third. Detector pixels are square, so two of the three
+ * spacings (the in-layer ones) are alike; the odd one out is the spacing between layers. */
+static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t self,
+                            double *in_layer, double *between)
+{
+    rsv__knn_result nb[LATTICE_NEIGHBOURS];
+    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, NULL, NULL, nb);
+    *in_layer = *between = NAN;
+    if (found < 1)
+        return;
+    const double s1 = sqrt(nb[0].dist2);
+    *in_layer = *between = s1;
+    if (s1 <= 0)
+        return;
+    double v1[3] = {nb[0].off[0] / s1, nb[0].off[1] / s1, nb[0].off[2] / s1};
+    int second = -1;
+    for (int i = 1; i < found && second < 0; i++)
+        if (nb[i].dist2 > 0 && fabs(dot3(nb[i].off, v1)) < OFF_LINE_COS * sqrt(nb[i].dist2))
+            second = i;
+    if (second < 0)
+        return; /* a line of samples: no layer structure to read */
+    const double s2 = sqrt(nb[second].dist2);
+    const double *v2 = nb[second].off;
+    probe_filter f = {0};
+    f.normal[0] = v1[1] * v2[2] - v1[2] * v2[1];
+    f.normal[1] = v1[2] * v2[0] - v1[0] * v2[2];
+    f.normal[2] = v1[0] * v2[1] - v1[1] * v2[0];
+    double nn = sqrt(dot3(f.normal, f.normal));
+    for (int a = 0; a < 3; a++)
+        f.normal[a] /= nn;
+    rsv__knn_result third;
+    if (rsv__knn_query(g, q, self, 1, accept_out_of_layer, &f, &third) != 1) {
+        *in_layer = *between = s1; /* a single layer */
+        return;
+    }
+    const double s3 = sqrt(third.dist2);
+    if (s2 / s1 <= s3 / s2) { /* s1 ~ s2: they are the layer */
+        *in_layer = s1;
+        *between = s3;
+    } else { /* s2 ~ s3: the nearest neighbour is in the next layer */
+        *in_layer = s2;
+        *between = s1;
+    }
+}
+
+/* Nearest-neighbour distances of one probe: within its layer and to the next layer. */
+static void probe_spacing(const rsv__knn_grid *g, const rsv_dataset *ds, const int32_t *frame_of,
+                          size_t s, double *in_layer, double *between)
+{
+    const double q[3] = {ds->x[s], ds->y[s], ds->z[s]};
+    if (!frame_of) {
+        lattice_spacing(g, q, s, in_layer, between);
+        return;
+    }
+    probe_filter f = {.frame_of = frame_of, .frame = frame_of[s]};
+    rsv__knn_result nb;
+    *in_layer = *between = NAN;
+    f.same_frame = 1;
+    if (rsv__knn_query(g, q, s, 1, accept_frame, &f, &nb) == 1)
+        *in_layer = sqrt(nb.dist2);
+    f.same_frame = 0;
+    if (rsv__knn_query(g, q, s, 1, accept_frame, &f, &nb) == 1)
+        *between = sqrt(nb.dist2);
+}
+
+/* A first guess of the cell side: the mean spacing if the samples filled the box. */
+static double initial_cell(const rsv_dataset *ds)
+{
+    double volume = 1, extent = 0;
+    int flat = 0;
+    for (int a = 0; a < 3; a++) {
+        double e = ds->hi[a] - ds->lo[a];
+        extent = e > extent ? e : extent;
+        if (e > 0)
+            volume *= e;
+        else
+            flat++;
+    }
+    if (extent <= 0)
+        return 1.0;
+    double dim = 3 - flat;
+    return pow(volume / (double)ds->count, 1.0 / dim);
+}
+
+rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_spacing *out)
+{
+    rsv__error_clear(&ds->err);
+    RSV__FAIL_IF(ds->count < 2, &ds->err, RSV_ERR_EMPTY,
+                 "spacing needs at least 2 samples (the dataset has %zu)", ds->count);
+    if (probes == 0)
+        probes = 4000;
+    if (probes > ds->count)
+        probes = ds->count;
+#ifdef _OPENMP
+    if (threads > 0)
+        omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
+    int32_t *frame_of = NULL;
+    if (rsv_dataset_has_frames(ds)) {
+        frame_of = malloc(ds->count * sizeof *frame_of);
+        RSV__FAIL_IF(!frame_of, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
+        for (size_t r = 0; r < ds->run_count; r++) {
+            size_t end = r + 1 < ds->run_count ? ds->run_start[r + 1] : ds->count;
+            for (size_t i = ds->run_start[r]; i < end; i++)
+                frame_of[i] = ds->run_frame[r];
+        }
+    }
+    double *in_layer = malloc(probes * sizeof *in_layer);
+    double *between = malloc(probes * sizeof *between);
+    rsv__knn_grid g;
+    rsv_status st = RSV_OK;
+    if (!in_layer || !between)
+        st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
+    /* Two passes: a pilot on a coarse grid measures the spacing, then the grid is rebuilt
+     * with cells of about twice that, so a query visits few samples. */
+    double cell = initial_cell(ds);
+    for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
+        st = rsv__knn_build(&g, &ds->err, ds->count, ds->x, ds->y, ds->z, cell);
+        if (st != RSV_OK)
+            break;
+        const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
+#pragma omp parallel for schedule(dynamic, 16)
+        for (long i = 0; i < n_probe; i++) {
+            size_t s = probe_index((size_t)i, (size_t)n_probe, ds->count);
+            probe_spacing(&g, ds, frame_of, s, &in_layer[i], &between[i]);
+        }
+        rsv__knn_free(&g);
+        if (pass == 0) {
+            double pilot = median_finite(in_layer, (size_t)n_probe);
+            if (isfinite(pilot) && pilot > 0)
+                cell = 2 * pilot;
+        } else {
+            out->in_layer = median_finite(in_layer, probes);
+            out->between_layer = median_finite(between, probes);
+        }
+    }
+    const int by_frames = frame_of != NULL;
+    free(in_layer);
+    free(between);
+    free(frame_of);
+    RSV__TRY(st);
+    out->method = by_frames ? RSV_SPACING_FRAMES : RSV_SPACING_KNN;
+    out->probes = probes;
+    const double a = out->in_layer;
+    const double b = isfinite(out->between_layer) ? out->between_layer : a;
+    if (!isfinite(out->between_layer))
+        out->between_layer = a;
+    /* Every point between two layers should see a sample: the farthest point is half a layer
+     * away and half an in-layer diagonal aside; take 20 % margin and at least 2 spacings. */
+    double cover = 1.2 * sqrt(0.25 * b * b + 0.5 * a * a);
+    out->suggested_radius = 2 * a > cover ? 2 * a : cover;
+    out->suggested_step = out->suggested_radius / 2;
+    return RSV_OK;
+}

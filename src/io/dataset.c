@@ -1,0 +1,429 @@
+/* dataset.c — the kept samples: structure-of-arrays storage, filtering of batches, frames. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "dataset_internal.h"
+
+void rsv_load_options_init(rsv_load_options *options)
+{
+    options->threshold = 0.0;
+    options->batch_size = 10000000;
+    options->keep_frames = 1;
+}
+
+rsv_dataset *rsv_dataset_create(const rsv_load_options *options)
+{
+    rsv_dataset *ds = calloc(1, sizeof *ds);
+    if (!ds)
+        return NULL;
+    if (options)
+        ds->options = *options;
+    else
+        rsv_load_options_init(&ds->options);
+    strcpy(ds->units, "1/angstrom");
+    return ds;
+}
+
+void rsv_dataset_free(rsv_dataset *ds)
+{
+    if (!ds)
+        return;
+    if (!ds->borrowed) {
+        free(ds->x);
+        free(ds->y);
+        free(ds->z);
+        free(ds->intensity);
+    }
+    free(ds->run_frame);
+    free(ds->run_start);
+    free(ds);
+}
+
+const char *rsv_dataset_error(const rsv_dataset *ds) { return ds ? ds->err.message : "no dataset"; }
+
+void rsv__dataset_mark_take(const rsv_dataset *ds, rsv__dataset_mark *m)
+{
+    m->count = ds->count;
+    m->run_count = ds->run_count;
+    m->origin_set = ds->origin_set;
+    m->frames_known = ds->frames_known;
+    memcpy(m->lo, ds->lo, sizeof m->lo);
+    memcpy(m->hi, ds->hi, sizeof m->hi);
+    m->i_min = ds->i_min;
+    m->i_max = ds->i_max;
+    m->report = ds->report;
+    memcpy(m->units, ds->units, sizeof m->units);
+    memcpy(m->source, ds->source, sizeof m->source);
+}
+
+void rsv__dataset_rollback(rsv_dataset *ds, const rsv__dataset_mark *m)
+{
+    ds->count = m->count;
+    ds->run_count = m->run_count;
+    ds->origin_set = m->origin_set;
+    ds->frames_known = m->frames_known;
+    memcpy(ds->lo, m->lo, sizeof m->lo);
+    memcpy(ds->hi, m->hi, sizeof m->hi);
+    ds->i_min = m->i_min;
+    ds->i_max = m->i_max;
+    ds->report = m->report;
+    memcpy(ds->units, m->units, sizeof m->units);
+    memcpy(ds->source, m->source, sizeof m->source);
+}
+
+static rsv_status check_options(rsv_dataset *ds)
+{
+    RSV__FAIL_IF(ds->options.batch_size == 0, &ds->err, RSV_ERR_ARGUMENT,
+                 "BATCH_SIZE must be at least 1");
+    RSV__FAIL_IF(ds->options.batch_size > ((size_t)1 << 34), &ds->err, RSV_ERR_ARGUMENT,
+                 "BATCH_SIZE %zu is too large (at most 17179869184 samples)",
+                 ds->options.batch_size);
+    RSV__FAIL_IF(isnan(ds->options.threshold), &ds->err, RSV_ERR_ARGUMENT,
+                 "FILTERING_THRESHOLD is not a number");
+    return RSV_OK;
+}
+
+/* Grows every sample array to hold at least `needed` samples (geometric growth). */
+static rsv_status reserve_samples(rsv_dataset *ds, size_t needed)
+{
+    if (needed <= ds->capacity)
+        return RSV_OK;
+    size_t cap = ds->capacity + ds->capacity / 2;
+    if (cap < needed)
+        cap = needed;
+    if (cap < 1024)
+        cap = 1024;
+    float **arrays[4] = {&ds->x, &ds->y, &ds->z, &ds->intensity};
+    for (int a = 0; a < 4; a++) {
+        float *p = realloc(*arrays[a], cap * sizeof(float));
+        RSV__FAIL_IF(!p, &ds->err, RSV_ERR_NOMEM, "out of memory keeping %zu samples (%.1f MB)",
+                     needed, 16.0 * (double)needed / 1e6);
+        *arrays[a] = p;
+    }
+    ds->capacity = cap;
+    return RSV_OK;
+}
+
+static rsv_status push_run(rsv_dataset *ds, int32_t frame, size_t start)
+{
+    if (ds->run_count == ds->run_capacity) {
+        size_t cap = ds->run_capacity ? 2 * ds->run_capacity : 64;
+        int32_t *f = realloc(ds->run_frame, cap * sizeof *f);
+        if (f)
+            ds->run_frame = f;
+        size_t *s = realloc(ds->run_start, cap * sizeof *s);
+        if (s)
+            ds->run_start = s;
+        RSV__FAIL_IF(!f || !s, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
+        ds->run_capacity = cap;
+    }
+    ds->run_frame[ds->run_count] = frame;
+    ds->run_start[ds->run_count] = start;
+    ds->run_count++;
+    return RSV_OK;
+}
+
+static int sample_is_finite(double x, double y, double z, double v)
+{
+    return isfinite(x) && isfinite(y) && isfinite(z) && isfinite(v);
+}
+
+rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,
+                                     const double *qx, const double *qy, const double *qz,
+                                     const double *in, const int32_t *frame)
+{
+    RSV__FAIL_IF(ds->borrowed, &ds->err, RSV_ERR_ARGUMENT,
+                 "cannot append to a dataset that borrows the caller's arrays");
+    const double threshold = ds->options.threshold;
+
+    /* Pass 1: count what is kept and its bounds, so the arrays grow once. */
+    size_t kept = 0, nonfinite = 0;
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < n; i++) {
+        const size_t j = i * stride;
+        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j])) {
+            nonfinite++;
+            continue;
+        }
+        if (in[j] < threshold)
+            continue;
+        kept++;
+        const double p[3] = {qx[j], qy[j], qz[j]};
+        for (int a = 0; a < 3; a++) {
+            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
+            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+        }
+    }
+    ds->report.read += n;
+    ds->report.dropped_nonfinite += nonfinite;
+    ds->report.dropped_threshold += n - nonfinite - kept;
+    if (kept == 0) {
+        if (frame == NULL && ds->count == 0)
+            ds->frames_known = 0;
+        return RSV_OK;
+    }
+    RSV__TRY(reserve_samples(ds, ds->count + kept));
+
+    if (!ds->origin_set) {
+        for (int a = 0; a < 3; a++)
+            ds->origin[a] = 0.5 * (lo[a] + hi[a]);
+        ds->origin_set = 1;
+    }
+    if (ds->count == 0) {
+        memcpy(ds->lo, lo, sizeof lo);
+        memcpy(ds->hi, hi, sizeof hi);
+        ds->i_min = INFINITY;
+        ds->i_max = -INFINITY;
+        ds->frames_known = frame != NULL && ds->options.keep_frames;
+        ds->run_count = 0;
+    } else {
+        for (int a = 0; a < 3; a++) {
+            ds->lo[a] = lo[a] < ds->lo[a] ? lo[a] : ds->lo[a];
+            ds->hi[a] = hi[a] > ds->hi[a] ? hi[a] : ds->hi[a];
+        }
+        if (frame == NULL || !ds->options.keep_frames)
+            ds->frames_known = 0;
+    }
+
+    /* Pass 2: store relative float32 coordinates. */
+    const double ox = ds->origin[0], oy = ds->origin[1], oz = ds->origin[2];
+    size_t k = ds->count;
+    double i_min = ds->i_min, i_max = ds->i_max;
+    for (size_t i = 0; i < n; i++) {
+        const size_t j = i * stride;
+        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j]) || in[j] < threshold)
+            continue;
+        ds->x[k] = (float)(qx[j] - ox);
+        ds->y[k] = (float)(qy[j] - oy);
+        ds->z[k] = (float)(qz[j] - oz);
+        ds->intensity[k] = (float)in[j];
+        i_min = in[j] < i_min ? in[j] : i_min;
+        i_max = in[j] > i_max ? in[j] : i_max;
+        if (ds->frames_known && (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frame[i]))
+            RSV__TRY(push_run(ds, frame[i], k));
+        k++;
+    }
+    ds->count = k;
+    ds->i_min = i_min;
+    ds->i_max = i_max;
+    ds->report.kept += kept;
+    return RSV_OK;
+}
+
+/* Gives back the slack of the geometric growth once a load is complete. */
+static void shrink_to_fit(rsv_dataset *ds)
+{
+    if (ds->borrowed || ds->capacity == ds->count || ds->count == 0)
+        return;
+    float **arrays[4] = {&ds->x, &ds->y, &ds->z, &ds->intensity};
+    for (int a = 0; a < 4; a++) {
+        float *p = realloc(*arrays[a], ds->count * sizeof(float));
+        if (!p)
+            return; /* keeping the larger block is harmless */
+        *arrays[a] = p;
+    }
+    ds->capacity = ds->count;
+}
+
+rsv_status rsv_dataset_append(rsv_dataset *ds, size_t count, const double *qx, const double *qy,
+                              const double *qz, const double *intensity, const int32_t *frame)
+{
+    rsv__error_clear(&ds->err);
+    RSV__TRY(check_options(ds));
+    RSV__FAIL_IF(count > 0 && (!qx || !qy || !qz || !intensity), &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_append: a coordinate or intensity array is NULL");
+    rsv__dataset_mark mark;
+    rsv__dataset_mark_take(ds, &mark);
+    double t0 = rsv__now();
+    rsv_status st = rsv__dataset_append_batch(ds, count, 1, qx, qy, qz, intensity, frame);
+    if (st != RSV_OK) {
+        rsv__dataset_rollback(ds, &mark);
+        return st;
+    }
+    ds->report.batches++;
+    ds->report.seconds += rsv__now() - t0;
+    if (ds->source[0] == '\0')
+        strcpy(ds->source, "caller's arrays");
+    return RSV_OK;
+}
+
+rsv_status rsv_dataset_share_f32(rsv_dataset *ds, size_t count, const double origin[3],
+                                 const float *x, const float *y, const float *z,
+                                 const float *intensity)
+{
+    rsv__error_clear(&ds->err);
+    RSV__FAIL_IF(ds->count > 0 || ds->capacity > 0, &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_share_f32: the dataset already holds samples");
+    RSV__FAIL_IF(count > 0 && (!x || !y || !z || !intensity), &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_share_f32: an array is NULL");
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double i_min = INFINITY, i_max = -INFINITY;
+    for (size_t i = 0; i < count; i++) {
+        RSV__FAIL_IF(!sample_is_finite(x[i], y[i], z[i], intensity[i]), &ds->err,
+                     RSV_ERR_ARGUMENT, "rsv_dataset_share_f32: sample %zu is not finite", i);
+        const double p[3] = {x[i], y[i], z[i]};
+        for (int a = 0; a < 3; a++) {
+            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
+            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+        }
+        i_min = intensity[i] < i_min ? intensity[i] : i_min;
+        i_max = intensity[i] > i_max ? intensity[i] : i_max;
+    }
+    for (int a = 0; a < 3; a++) {
+        ds->origin[a] = origin ? origin[a] : 0.0;
+        ds->lo[a] = lo[a] + ds->origin[a];
+        ds->hi[a] = hi[a] + ds->origin[a];
+    }
+    ds->origin_set = 1;
+    ds->x = (float *)x;
+    ds->y = (float *)y;
+    ds->z = (float *)z;
+    ds->intensity = (float *)intensity;
+    ds->count = count;
+    ds->borrowed = 1;
+    ds->i_min = i_min;
+    ds->i_max = i_max;
+    ds->report.read = ds->report.kept = count;
+    strcpy(ds->source, "caller's float32 arrays (borrowed)");
+    return RSV_OK;
+}
+
+/* Text files by extension; everything else is tried as HDF5. */
+static int has_text_extension(const char *path)
+{
+    const char *dot = strrchr(path, '.');
+    const char *slash = strrchr(path, '/');
+    if (!dot || (slash && dot < slash))
+        return 0;
+    static const char *const text_ext[] = {".csv", ".txt", ".xyz", ".dat", ".tsv"};
+    for (size_t i = 0; i < sizeof text_ext / sizeof *text_ext; i++)
+        if (strcasecmp(dot, text_ext[i]) == 0)
+            return 1;
+    return 0;
+}
+
+rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
+{
+    rsv__error_clear(&ds->err);
+    RSV__FAIL_IF(!path || !*path, &ds->err, RSV_ERR_ARGUMENT, "no input file named");
+    RSV__TRY(check_options(ds));
+    RSV__FAIL_IF(ds->borrowed, &ds->err, RSV_ERR_ARGUMENT,
+                 "cannot load into a dataset that borrows the caller's arrays");
+
+    /* "FILE.h5:/object" names an object, unless the whole string is an existing file. */
+    char file[4096];
+    const char *object = NULL;
+    RSV__FAIL_IF(strlen(path) >= sizeof file, &ds->err, RSV_ERR_ARGUMENT,
+                 "input path is too long (%zu characters)", strlen(path));
+    strcpy(file, path);
+    FILE *probe = fopen(path, "rb");
+    if (probe) {
+        fclose(probe);
+    } else {
+        char *sep = strstr(file, ":/");
+        for (char *next = sep; next; next = strstr(next + 1, ":/"))
+            sep = next;
+        if (sep) {
+            *sep = '\0';
+            object = path + (sep - file) + 1;
+        }
+    }
+
+    rsv__dataset_mark mark;
+    rsv__dataset_mark_take(ds, &mark);
+    double t0 = rsv__now();
+    rsv_status st;
+    if (!object && has_text_extension(file))
+        st = rsv__load_text(ds, file);
+    else
+        st = rsv__load_hdf5(ds, file, object);
+    if (st == RSV_OK && ds->count == mark.count && ds->report.read > mark.report.read) {
+        rsv_load_report r = ds->report;
+        st = rsv__fail(&ds->err, RSV_ERR_EMPTY,
+                       "%s: no sample left after filtering (read %llu: %llu below threshold %g, "
+                       "%llu NaN/Inf)",
+                       path, (unsigned long long)(r.read - mark.report.read),
+                       (unsigned long long)(r.dropped_threshold - mark.report.dropped_threshold),
+                       ds->options.threshold,
+                       (unsigned long long)(r.dropped_nonfinite - mark.report.dropped_nonfinite));
+    } else if (st == RSV_OK && ds->report.read == mark.report.read) {
+        st = rsv__fail(&ds->err, RSV_ERR_EMPTY, "%s: the input holds no samples", path);
+    }
+    if (st != RSV_OK) {
+        rsv__dataset_rollback(ds, &mark);
+        return st;
+    }
+    ds->report.seconds += rsv__now() - t0;
+    shrink_to_fit(ds);
+    return RSV_OK;
+}
+
+size_t rsv_dataset_count(const rsv_dataset *ds) { return ds->count; }
+
+void rsv_dataset_origin(const rsv_dataset *ds, double origin[3])
+{
+    memcpy(origin, ds->origin, 3 * sizeof(double));
+}
+
+void rsv_dataset_columns(const rsv_dataset *ds, const float **x, const float **y, const float **z,
+                         const float **intensity)
+{
+    if (x)
+        *x = ds->x;
+    if (y)
+        *y = ds->y;
+    if (z)
+        *z = ds->z;
+    if (intensity)
+        *intensity = ds->intensity;
+}
+
+void rsv_dataset_bounds(const rsv_dataset *ds, double lo[3], double hi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        lo[a] = ds->count ? ds->lo[a] : 0.0;
+        hi[a] = ds->count ? ds->hi[a] : 0.0;
+    }
+}
+
+void rsv_dataset_intensity_range(const rsv_dataset *ds, double *min, double *max)
+{
+    if (min)
+        *min = ds->count ? ds->i_min : 0.0;
+    if (max)
+        *max = ds->count ? ds->i_max : 0.0;
+}
+
+int rsv_dataset_has_frames(const rsv_dataset *ds) { return ds->count > 0 && ds->frames_known; }
+
+int32_t rsv_dataset_frame(const rsv_dataset *ds, size_t i)
+{
+    if (!rsv_dataset_has_frames(ds) || i >= ds->count)
+        return -1;
+    size_t lo = 0, hi = ds->run_count; /* the last run with run_start <= i */
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (ds->run_start[mid] <= i)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return ds->run_frame[lo];
+}
+
+const char *rsv_dataset_units(const rsv_dataset *ds) { return ds->units; }
+
+const char *rsv_dataset_source(const rsv_dataset *ds) { return ds->source; }
+
+void rsv_dataset_report(const rsv_dataset *ds, rsv_load_report *report) { *report = ds->report; }
+
+size_t rsv_dataset_memory(const rsv_dataset *ds)
+{
+    size_t bytes = ds->run_capacity * (sizeof(int32_t) + sizeof(size_t));
+    if (!ds->borrowed)
+        bytes += ds->capacity * 4 * sizeof(float);
+    return bytes;
+}

@@ -1,0 +1,60 @@
+/* dataset_internal.h — the layout of rsv_dataset, shared by the loaders and analyses. */
+#ifndef RSV_DATASET_INTERNAL_H
+#define RSV_DATASET_INTERNAL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/error_internal.h"
+
+struct rsv_dataset {
+    rsv__error err;
+    rsv_load_options options;
+
+    /* Kept samples: origin + (x, y, z), intensity. `capacity` entries allocated per array
+     * unless `borrowed` (then the arrays are the caller's and are never freed). */
+    double origin[3];
+    int origin_set;
+    float *x, *y, *z, *intensity;
+    size_t count, capacity;
+    int borrowed;
+
+    double lo[3], hi[3]; /* bounds of the kept samples (valid when count > 0) */
+    double i_min, i_max;
+
+    /* Frame runs: samples [run_start[k], run_start[k+1]) belong to frame run_frame[k]. */
+    int frames_known;
+    int32_t *run_frame;
+    size_t *run_start;
+    size_t run_count, run_capacity;
+
+    char units[64];
+    char source[512];
+    rsv_load_report report;
+};
+
+/* The state a failed load rolls back to. */
+typedef struct rsv__dataset_mark {
+    size_t count, run_count;
+    int origin_set, frames_known;
+    double lo[3], hi[3], i_min, i_max;
+    rsv_load_report report;
+    char units[64];
+    char source[512];
+} rsv__dataset_mark;
+
+void rsv__dataset_mark_take(const rsv_dataset *ds, rsv__dataset_mark *mark);
+void rsv__dataset_rollback(rsv_dataset *ds, const rsv__dataset_mark *mark);
+
+/* Filters one batch (NaN/Inf, threshold) and appends what is kept. Sample i is
+ * (qx[i*stride], qy[i*stride], qz[i*stride], intensity[i*stride]) and frame[i]; `frame` may
+ * be NULL. Counts go to the dataset's report. */
+rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride, const double *qx,
+                                     const double *qy, const double *qz, const double *intensity,
+                                     const int32_t *frame);
+
+/* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
+rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);
+rsv_status rsv__load_text(rsv_dataset *ds, const char *file);
+
+#endif

@@ -1,0 +1,93 @@
+/* hdf5_util.c — quiet HDF5 errors, error detail, string attributes. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "hdf5_util.h"
+
+void rsv__hdf5_quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+
+typedef struct detail_walk {
+    char *buf;
+    size_t size;
+} detail_walk;
+
+/* The stack is walked from the innermost frame outwards; keep the first message. */
+static herr_t keep_innermost(unsigned n, const H5E_error2_t *e, void *data)
+{
+    detail_walk *w = data;
+    if (n == 0 && e->desc)
+        snprintf(w->buf, w->size, "%s", e->desc);
+    return 0;
+}
+
+void rsv__hdf5_detail(char *buf, size_t size)
+{
+    if (size == 0)
+        return;
+    buf[0] = '\0';
+    detail_walk w = {buf, size};
+    H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost, &w);
+    H5Eclear2(H5E_DEFAULT);
+}
+
+int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t size)
+{
+    int found = 0;
+    if (size == 0 || H5Aexists(obj, name) <= 0)
+        return 0;
+    hid_t attr = H5Aopen(obj, name, H5P_DEFAULT);
+    if (attr < 0)
+        return 0;
+    hid_t type = H5Aget_type(attr);
+    hid_t space = H5Aget_space(attr);
+    if (type >= 0 && space >= 0 && H5Tget_class(type) == H5T_STRING &&
+        H5Sget_simple_extent_npoints(space) == 1) {
+        if (H5Tis_variable_str(type) > 0) {
+            hid_t mem = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mem, H5T_VARIABLE);
+            char *value = NULL;
+            if (H5Aread(attr, mem, &value) >= 0 && value) {
+                snprintf(buf, size, "%s", value);
+                found = 1;
+            }
+            if (value)
+                H5free_memory(value);
+            H5Tclose(mem);
+        } else {
+            size_t len = H5Tget_size(type);
+            char *tmp = calloc(1, len + 1);
+            hid_t mem = H5Tcopy(H5T_C_S1);
+            H5Tset_size(mem, len + 1);
+            H5Tset_strpad(mem, H5T_STR_NULLTERM);
+            if (tmp && H5Aread(attr, mem, tmp) >= 0) {
+                snprintf(buf, size, "%s", tmp);
+                found = 1;
+            }
+            free(tmp);
+            H5Tclose(mem);
+        }
+    }
+    if (space >= 0)
+        H5Sclose(space);
+    if (type >= 0)
+        H5Tclose(type);
+    H5Aclose(attr);
+    return found;
+}
+
+herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *value)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, strlen(value) > 0 ? strlen(value) : 1);
+    H5Tset_strpad(type, H5T_STR_NULLTERM);
+    H5Tset_cset(type, H5T_CSET_UTF8);
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t attr = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t st = attr < 0 ? -1 : H5Awrite(attr, type, value);
+    if (attr >= 0)
+        H5Aclose(attr);
+    H5Sclose(space);
+    H5Tclose(type);
+    return st;
+}

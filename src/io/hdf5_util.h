@@ -1,0 +1,20 @@
+/* hdf5_util.h — HDF5 helpers shared by the loader and the simulator's writer (internal). */
+#ifndef RSV_HDF5_UTIL_H
+#define RSV_HDF5_UTIL_H
+
+#include <hdf5.h>
+#include <stddef.h>
+
+/* Turns off HDF5's printing of its error stack (RSV reports errors itself). */
+void rsv__hdf5_quiet(void);
+
+/* Writes the innermost message of HDF5's current error stack into buf ("" if none). */
+void rsv__hdf5_detail(char *buf, size_t size);
+
+/* Reads a string attribute `name` of `obj` into buf. Returns 1 if found and a string. */
+int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t size);
+
+/* Writes a string attribute (fixed length, UTF-8). Returns a negative value on failure. */
+herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *value);
+
+#endif
