@@ -1,1 +1,40 @@
-# Tests are added as the suite grows; see tests/README.md.
+# The test suite (CTest). C tests check the library against brute-force or independent
+# references; Python tests (Debian's /usr/bin/python3 with numpy + h5py) drive the rsv tool
+# and check its files with independent code. See tests/README.md.
+
+set(PY /usr/bin/python3)
+set(FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+set(SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+
+add_test(NAME fixtures COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/make_fixtures.py ${FIXTURES})
+set_tests_properties(fixtures PROPERTIES FIXTURES_SETUP loader_files)
+
+function(rsv_c_test name)
+  add_executable(${name} ${name}.c)
+  target_link_libraries(${name} PRIVATE rsv_static)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
+  add_test(NAME ${name} COMMAND ${name} ${ARGN})
+endfunction()
+
+rsv_c_test(test_dataset)
+rsv_c_test(test_stats)
+rsv_c_test(test_internal)
+rsv_c_test(test_loaders ${FIXTURES})
+set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
+
+# The public header must compile as plain C99 with pedantic warnings (as Embree checks).
+add_executable(test_api_c99 test_api_c99.c)
+set_target_properties(test_api_c99 PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_compile_options(test_api_c99 PRIVATE -pedantic)
+target_link_libraries(test_api_c99 PRIVATE rsv_shared)
+add_test(NAME test_api_c99 COMMAND test_api_c99)
+
+function(rsv_py_test name)
+  add_test(NAME ${name} COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py $<TARGET_FILE:rsv>
+           ${FIXTURES} ${SHARED_DATA})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 ${ARGN})
+endfunction()
+
+rsv_py_test(test_cli_errors FIXTURES_REQUIRED loader_files)
+rsv_py_test(test_simulate)
+rsv_py_test(test_info FIXTURES_REQUIRED loader_files)

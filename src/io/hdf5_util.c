@@ -46,6 +46,7 @@ int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t si
         if (H5Tis_variable_str(type) > 0) {
             hid_t mem = H5Tcopy(H5T_C_S1);
             H5Tset_size(mem, H5T_VARIABLE);
+            H5Tset_cset(mem, H5Tget_cset(type)); /* HDF5 converts no character sets */
             char *value = NULL;
             if (H5Aread(attr, mem, &value) >= 0 && value) {
                 snprintf(buf, size, "%s", value);
@@ -60,6 +61,7 @@ int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t si
             hid_t mem = H5Tcopy(H5T_C_S1);
             H5Tset_size(mem, len + 1);
             H5Tset_strpad(mem, H5T_STR_NULLTERM);
+            H5Tset_cset(mem, H5Tget_cset(type));
             if (tmp && H5Aread(attr, mem, tmp) >= 0) {
                 snprintf(buf, size, "%s", tmp);
                 found = 1;

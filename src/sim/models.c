@@ -9,7 +9,7 @@
 #define TWO_PI 6.283185307179586
 #define SUBSTRATE_ABSORPTION 0.02 /* amplitude damping per substrate layer */
 #define SATELLITE_STRENGTH 0.05   /* first-order domain satellites, relative to the film */
-#define TDS_STRENGTH 2e-3         /* thermal diffuse scattering, relative to the Bragg peak */
+#define TDS_STRENGTH 1e-4         /* thermal diffuse scattering, relative to the Bragg peak */
 #define TDS_WIDTH 0.03            /* 1/angstrom */
 
 /* In-plane amplitude profile whose square is a Gaussian of rms width sigma. */

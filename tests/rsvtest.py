@@ -1,0 +1,50 @@
+"""Helpers for the Python tests: run the rsv tool, collect failures, report."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+RSV = sys.argv[1]
+FIXTURES = sys.argv[2]
+SHARED = sys.argv[3]
+failures = []
+
+
+def run(*args, check_rc=None):
+    """Runs rsv with args; returns (rc, stdout, stderr)."""
+    p = subprocess.run([RSV, *map(str, args)], capture_output=True, text=True, timeout=600)
+    if check_rc is not None and p.returncode != check_rc:
+        fail(f"rsv {' '.join(map(str, args))}: exit {p.returncode}, expected {check_rc}\n"
+             f"stderr: {p.stderr.strip()}")
+    return p.returncode, p.stdout, p.stderr
+
+
+def info_json(*args):
+    rc, out, err = run("info", "--json", *args)
+    if rc != 0:
+        fail(f"rsv info --json {' '.join(map(str, args))}: exit {rc}: {err.strip()}")
+        return None
+    return json.loads(out)
+
+
+def fail(msg):
+    failures.append(msg)
+    print("FAIL:", msg, file=sys.stderr)
+
+
+def check(cond, msg):
+    if not cond:
+        fail(msg)
+
+
+def tmpdir():
+    return tempfile.mkdtemp(prefix="rsv-test-")
+
+
+def finish(name):
+    if failures:
+        print(f"{name}: {len(failures)} failures", file=sys.stderr)
+        sys.exit(1)
+    print(f"{name}: ok")
+    sys.exit(0)

@@ -1,0 +1,176 @@
+/* test_internal.c — internal pieces: the k-NN grid against brute force, Poisson deviates,
+ * the simulator's geometry helpers, atomic output files. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "../src/index/knn_grid.h"
+#include "../src/io/atomic_file.h"
+#include "../src/sim/random.h"
+#include "../src/sim/sim_internal.h"
+#include "check.h"
+
+static int accept_even(const void *ctx, size_t index, const double off[3])
+{
+    (void)ctx;
+    (void)off;
+    return index % 2 == 0;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static void check_knn(size_t n, double cell, int clustered)
+{
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+    rsv__rng r = rsv__rng_for(7, n, 0);
+    for (size_t i = 0; i < n; i++) {
+        double s = clustered && i % 3 ? 0.01 : 1.0;
+        x[i] = (float)(s * rsv__uniform(&r));
+        y[i] = (float)(s * rsv__uniform(&r));
+        z[i] = clustered ? 0.5f : (float)rsv__uniform(&r); /* flat or 3-D */
+    }
+    double *all = malloc(n * sizeof *all);
+    rsv__knn_grid g;
+    rsv__error err;
+    CHECK(rsv__knn_build(&g, &err, n, x, y, z, cell) == RSV_OK);
+    int bad = 0;
+    for (int t = 0; t < 200; t++) {
+        double q[3] = {1.2 * rsv__uniform(&r) - 0.1, 1.2 * rsv__uniform(&r) - 0.1,
+                       clustered ? 0.5 : rsv__uniform(&r)};
+        size_t self = SIZE_MAX;
+        if (t % 2) { /* query on a sample, excluding it */
+            self = (size_t)(rsv__uniform(&r) * (double)n);
+            q[0] = x[self];
+            q[1] = y[self];
+            q[2] = z[self];
+        }
+        const int k = 5;
+        rsv__knn_result got[5];
+        int found = rsv__knn_query(&g, q, self, k, t % 4 == 3 ? accept_even : NULL, NULL, got);
+        /* brute force: all accepted distances, sorted */
+        size_t nb = 0;
+        for (size_t i = 0; i < n; i++)
+            if (i != self && !(t % 4 == 3 && i % 2))
+                all[nb++] = (x[i] - q[0]) * (x[i] - q[0]) + (y[i] - q[1]) * (y[i] - q[1]) +
+                            (z[i] - q[2]) * (z[i] - q[2]);
+        qsort(all, nb, sizeof *all, cmp_double);
+        if (nb > (size_t)k)
+            nb = (size_t)k;
+        bad += (size_t)found != nb;
+        for (size_t i = 0; i < (size_t)found && i < nb; i++)
+            bad += fabs(got[i].dist2 - all[i]) > 1e-12;
+    }
+    CHECK_MSG(bad == 0, "n=%zu cell=%g: %d mismatches", n, cell, bad);
+    rsv__knn_free(&g);
+    free(all);
+    free(x);
+    free(y);
+    free(z);
+}
+
+static void check_poisson(double mu)
+{
+    const int n = 200000;
+    double sum = 0, sum2 = 0;
+    int negative = 0, fractional = 0;
+    for (int i = 0; i < n; i++) {
+        rsv__rng r = rsv__rng_for(99, 3, (uint64_t)i);
+        double k = rsv__poisson(&r, mu);
+        negative += k < 0;
+        fractional += k != floor(k);
+        sum += k;
+        sum2 += k * k;
+    }
+    double mean = sum / n, var = sum2 / n - mean * mean;
+    /* 6 standard errors: the mean's is sqrt(mu/n), the variance's about mu*sqrt(2/n). */
+    CHECK_MSG(fabs(mean - mu) < 6 * sqrt(mu / n), "mu=%g: mean %g", mu, mean);
+    CHECK_MSG(fabs(var - mu) < 6 * mu * sqrt(2.0 / n) + 6 * sqrt(mu / n), "mu=%g: var %g", mu, var);
+    CHECK(negative == 0 && fractional == 0);
+}
+
+static void check_geometry(void)
+{
+    rsv_sim_params p;
+    CHECK(rsv_sim_params_init(&p, "film") == RSV_OK);
+    double d[3];
+    rsv__sim_pixel_direction(&p, (int)p.centre_col, (int)p.centre_row, d);
+    double tth = p.two_theta_deg * M_PI / 180; /* the centre pixel lies on the arm */
+    CHECK_NEAR(d[0], cos(tth), 1e-12);
+    CHECK_NEAR(d[2], sin(tth), 1e-12);
+    /* Rotation keeps lengths and maps the specular Q onto +z at omega = theta. */
+    double theta = tth / 2, lab[3] = {-sin(theta), 0, cos(theta)}, s[3];
+    rsv__sim_to_sample(theta, lab, s);
+    CHECK_NEAR(s[0], 0, 1e-15);
+    CHECK_NEAR(s[2], 1, 1e-15);
+    /* Pilatus gaps: 487 columns, then 7 gap columns; 195 rows, then 17. */
+    CHECK(!rsv__sim_in_gap(486, 194) && rsv__sim_in_gap(487, 0) && rsv__sim_in_gap(493, 0));
+    CHECK(!rsv__sim_in_gap(494, 0) && rsv__sim_in_gap(0, 195) && !rsv__sim_in_gap(0, 212));
+    CHECK(rsv_sim_params_init(&p, "no-such-preset") == RSV_ERR_ARGUMENT);
+    char why[256];
+    CHECK(rsv_sim_params_init(&p, "film") == RSV_OK);
+    p.wavelength_A = -1;
+    CHECK(rsv_simulator_create(&p, why, sizeof why) == NULL && strstr(why, "wavelength"));
+    CHECK(rsv_sim_params_init(&p, "sparse") == RSV_OK);
+    rsv_simulator *sim = rsv_simulator_create(&p, why, sizeof why);
+    CHECK(sim && rsv_simulator_frame_samples(sim) == 3 * 8 * 487 * 195);
+    rsv_simulator_free(sim);
+}
+
+static void check_atomic_file(void)
+{
+    char dir[] = "/tmp/rsv-atomic-XXXXXX";
+    CHECK(mkdtemp(dir) != NULL);
+    char target[256], tmp[512];
+    snprintf(target, sizeof target, "%s/out.h5", dir);
+    FILE *f = fopen(target, "w");
+    fputs("previous", f);
+    fclose(f);
+    rsv__error err;
+    CHECK(rsv__temp_create(&err, target, tmp, sizeof tmp) == RSV_OK);
+    CHECK(strncmp(tmp, dir, strlen(dir)) == 0 && strstr(tmp, ".out.h5.rsv-tmp-"));
+    rsv__temp_discard(tmp); /* a failed write: the old file is untouched */
+    struct stat st;
+    CHECK(stat(tmp, &st) != 0);
+    f = fopen(target, "r");
+    char buf[16] = "";
+    CHECK(fgets(buf, sizeof buf, f) && strcmp(buf, "previous") == 0);
+    fclose(f);
+    CHECK(rsv__temp_create(&err, target, tmp, sizeof tmp) == RSV_OK);
+    f = fopen(tmp, "w");
+    fputs("new", f);
+    fclose(f);
+    CHECK(rsv__temp_commit(&err, tmp, target) == RSV_OK);
+    f = fopen(target, "r");
+    CHECK(fgets(buf, sizeof buf, f) && strcmp(buf, "new") == 0);
+    fclose(f);
+    CHECK(rsv__temp_create(&err, dir, tmp, sizeof tmp) == RSV_ERR_IO); /* a directory */
+    char missing[300];
+    snprintf(missing, sizeof missing, "%s/no/such/dir/x.h5", dir);
+    CHECK(rsv__temp_create(&err, missing, tmp, sizeof tmp) == RSV_ERR_IO);
+    CHECK(strstr(err.message, "no/such/dir") != NULL);
+    unlink(target);
+    rmdir(dir);
+}
+
+int main(void)
+{
+    check_knn(1, 0.1, 0);
+    check_knn(50, 0.05, 0);
+    check_knn(3000, 0.05, 0);
+    check_knn(3000, 0.5, 1);  /* coarse cells, flat clustered data */
+    check_knn(3000, 0.002, 1); /* fine cells: long ring searches */
+    check_poisson(0.3);
+    check_poisson(4.5);
+    check_poisson(12);
+    check_poisson(250);
+    check_poisson(1e5);
+    check_geometry();
+    check_atomic_file();
+    return check_report("test_internal");
+}
