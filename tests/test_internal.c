@@ -52,7 +52,9 @@ static void check_knn(size_t n, double cell, int clustered)
         }
         const int k = 5;
         rsv__knn_result got[5];
-        int found = rsv__knn_query(&g, q, self, k, t % 4 == 3 ? accept_even : NULL, NULL, got);
+        const double max_dist = t % 5 == 4 ? 0.05 : INFINITY;
+        int found = rsv__knn_query(&g, q, self, k, max_dist, t % 4 == 3 ? accept_even : NULL, NULL,
+                                   got);
         /* brute force: all accepted distances, sorted */
         size_t nb = 0;
         for (size_t i = 0; i < n; i++)
@@ -60,6 +62,8 @@ static void check_knn(size_t n, double cell, int clustered)
                 all[nb++] = (x[i] - q[0]) * (x[i] - q[0]) + (y[i] - q[1]) * (y[i] - q[1]) +
                             (z[i] - q[2]) * (z[i] - q[2]);
         qsort(all, nb, sizeof *all, cmp_double);
+        while (nb > 0 && all[nb - 1] > max_dist * max_dist)
+            nb--;
         if (nb > (size_t)k)
             nb = (size_t)k;
         bad += (size_t)found != nb;

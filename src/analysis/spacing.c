@@ -11,6 +11,7 @@
 #include "../io/dataset_internal.h"
 
 #define LATTICE_NEIGHBOURS 16
+#define SEARCH_CELLS 24        /* neighbours farther than this many cells do not count */
 #define OFF_LINE_COS 0.8     /* |cos| to the first lattice vector below this: off its line */
 #define OUT_OF_LAYER_COS 0.6 /* |cos| to the layer normal at least this: off the layer */
 
@@ -80,7 +81,7 @@ static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t se
                             double *in_layer, double *between)
 {
     rsv__knn_result nb[LATTICE_NEIGHBOURS];
-    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, NULL, NULL, nb);
+    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, g->cell * SEARCH_CELLS, NULL, NULL, nb);
     *in_layer = *between = NAN;
     if (found < 1)
         return;
@@ -105,7 +106,7 @@ static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t se
     for (int a = 0; a < 3; a++)
         f.normal[a] /= nn;
     rsv__knn_result third;
-    if (rsv__knn_query(g, q, self, 1, accept_out_of_layer, &f, &third) != 1) {
+    if (rsv__knn_query(g, q, self, 1, g->cell * SEARCH_CELLS, accept_out_of_layer, &f, &third) != 1) {
         *in_layer = *between = s1; /* a single layer */
         return;
     }
@@ -132,10 +133,10 @@ static void probe_spacing(const rsv__knn_grid *g, const rsv_dataset *ds, const i
     rsv__knn_result nb;
     *in_layer = *between = NAN;
     f.same_frame = 1;
-    if (rsv__knn_query(g, q, s, 1, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, g->cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
         *in_layer = sqrt(nb.dist2);
     f.same_frame = 0;
-    if (rsv__knn_query(g, q, s, 1, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, g->cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
         *between = sqrt(nb.dist2);
 }
 

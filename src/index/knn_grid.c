@@ -186,7 +186,8 @@ static void scan_cell(const rsv__knn_grid *g, size_t c, const double q[3], size_
 }
 
 int rsv__knn_query(const rsv__knn_grid *g, const double q[3], size_t self, int k,
-                   rsv__knn_accept accept, const void *ctx, rsv__knn_result *out)
+                   double max_dist, rsv__knn_accept accept, const void *ctx,
+                   rsv__knn_result *out)
 {
     int64_t home[3];
     for (int a = 0; a < 3; a++)
@@ -199,6 +200,9 @@ int rsv__knn_query(const rsv__knn_grid *g, const double q[3], size_t self, int k
         int64_t reach = to_low > to_high ? to_low : to_high;
         max_ring = reach > max_ring ? reach : max_ring;
     }
+    /* Cells of ring R are at least (R - 1) * cell away. */
+    if (max_dist / g->cell + 1 < (double)max_ring)
+        max_ring = (int64_t)(max_dist / g->cell) + 1;
     int found = 0;
     for (int64_t ring = 0; ring <= max_ring; ring++) {
         for (int64_t dz = -ring; dz <= ring; dz++)
@@ -220,5 +224,7 @@ int rsv__knn_query(const rsv__knn_grid *g, const double q[3], size_t self, int k
         if (found == k && out[k - 1].dist2 <= (double)ring * g->cell * (double)ring * g->cell)
             break;
     }
+    while (found > 0 && out[found - 1].dist2 > max_dist * max_dist)
+        found--;
     return found;
 }

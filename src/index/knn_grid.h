@@ -37,8 +37,9 @@ typedef struct rsv__knn_result {
 } rsv__knn_result;
 
 /* Finds up to k nearest accepted points to q (excluding index `self`, may be SIZE_MAX)
- * into out[0..k). Returns how many were found. */
+ * within `max_dist` (INFINITY: anywhere) into out[0..k). Returns how many were found. */
 int rsv__knn_query(const rsv__knn_grid *g, const double q[3], size_t self, int k,
-                   rsv__knn_accept accept, const void *ctx, rsv__knn_result *out);
+                   double max_dist, rsv__knn_accept accept, const void *ctx,
+                   rsv__knn_result *out);
 
 #endif

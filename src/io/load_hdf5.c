@@ -291,7 +291,8 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
                  group, labels[0], labels[1], labels[2], labels[3], ncols == 5 ? "; frames " : "",
                  ncols == 5 ? labels[4] : "");
         const hsize_t total = rows[0];
-        const hsize_t batch = total < ds->options.batch_size ? total : ds->options.batch_size;
+        const hsize_t block = rsv__read_block(ds->options.batch_size);
+        const hsize_t batch = total < block ? total : block;
         double bytes_per_row = 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
@@ -329,7 +330,8 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
     read_units(ds, d);
     snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I)", src->file, path);
-    const hsize_t batch = total < ds->options.batch_size ? total : ds->options.batch_size;
+    const hsize_t block = rsv__read_block(ds->options.batch_size);
+        const hsize_t batch = total < block ? total : block;
     const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
     double *buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
     rsv_status st = RSV_OK;

@@ -100,7 +100,7 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
 {
     FILE *f = fopen(file, "rb");
     RSV__FAIL_IF(!f, &ds->err, RSV_ERR_IO, "%s: cannot open: %s", file, strerror(errno));
-    const size_t batch = ds->options.batch_size < 1000000 ? ds->options.batch_size : 1000000;
+    const size_t batch = rsv__read_block(ds->options.batch_size);
     double *buf = malloc(batch * 4 * sizeof(double));
     char *line = malloc(LINE_MAX_CHARS + 1);
     line_reader *reader = malloc(sizeof *reader);
