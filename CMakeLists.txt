@@ -22,6 +22,7 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 
 # ---- the library: one object build, static and shared from it ----------------------------
 set(RSV_SOURCES
@@ -31,7 +32,13 @@ set(RSV_SOURCES
   src/io/load_text.c
   src/io/hdf5_util.c
   src/io/atomic_file.c
-  src/index/knn_grid.c
+  src/index/cell_grid.c
+  src/index/index.c
+  src/index/knn.c
+  src/interp/interp.c
+  src/interp/kriging.c
+  src/interp/field.c
+  src/filter/median.c
   src/analysis/stats.c
   src/analysis/spacing.c
   src/sim/presets.c
@@ -43,9 +50,9 @@ add_library(rsv_objects OBJECT ${RSV_SOURCES})
 set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
 target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
 target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C)
+target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE)
 
-set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} OpenMP::OpenMP_C m)
+set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE OpenMP::OpenMP_C m)
 
 add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
 set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)

@@ -84,6 +84,7 @@ typedef struct rsv_load_report {
     uint64_t kept;              /* samples kept */
     uint64_t dropped_threshold; /* I < threshold */
     uint64_t dropped_nonfinite; /* a coordinate or the intensity was NaN or infinite */
+    uint64_t dropped_median;    /* removed by rsv_dataset_median_filter() */
     uint64_t bytes_read;        /* bytes of sample data read from the file */
     uint64_t batches;           /* batches read */
     double seconds;             /* wall time of reading and filtering */
@@ -143,6 +144,12 @@ RSV_API void rsv_dataset_report(const rsv_dataset *dataset, rsv_load_report *rep
 /* Bytes of memory the dataset holds for its samples (owned arrays only). */
 RSV_API size_t rsv_dataset_memory(const rsv_dataset *dataset);
 
+/* The spatial index behind neighbour searches (DATA_STRUCTURE: 0 octree, 1 grid). */
+typedef enum rsv_index_kind {
+    RSV_INDEX_GRID = 0,  /* sparse uniform grid, cells of side r (the default) */
+    RSV_INDEX_OCTREE = 1 /* the legacy octree: leaves of <= 8 samples, depth log2(R/r)+2 */
+} rsv_index_kind;
+
 /* ---------------------------------------------------------------------------------------
  * Dataset statistics (rsv info)
  * ------------------------------------------------------------------------------------- */
@@ -177,6 +184,77 @@ typedef struct rsv_spacing {
  * (0: 4000), with `threads` OpenMP threads (0: all). Needs at least 2 samples. */
 RSV_API rsv_status rsv_dataset_spacing(rsv_dataset *dataset, size_t probes, int threads,
                                        rsv_spacing *spacing);
+
+/* ---------------------------------------------------------------------------------------
+ * Field estimates (SPEC §3): neighbours within r, IDW or kriging, anisotropic metric
+ * ------------------------------------------------------------------------------------- */
+
+typedef enum rsv_interp_method {
+    RSV_INTERP_IDW = 0,    /* inverse distance weighting with power `power` */
+    RSV_INTERP_KRIGING = 1 /* ordinary kriging, exponential variogram */
+} rsv_interp_method;
+
+typedef struct rsv_field_params {
+    rsv_index_kind index;    /* DATA_STRUCTURE (grid) */
+    double radius;           /* INTERPOLATION_RADIUS r; must be set (> 0) */
+    rsv_interp_method method;
+    double power;            /* IDW power u (1); 1 and 2 take fast paths */
+    double aniso[9];         /* ANISO_MATRIX A, row-major, symmetric positive definite (I) */
+    double variogram_radius; /* VARIOGRAM_RADIUS R of gamma(h) = 1 - exp(-h/R) (0: = r) */
+    int kriging_max;         /* kriging keeps the K nearest neighbours within r (64) */
+    int leaf_mode;           /* NEIGHBOUR_MODE = 0: the neighbours are the octree leaf (0) */
+    int threads;             /* OpenMP threads for probes (0: all) */
+} rsv_field_params;
+
+/* Fills *params with the defaults above (radius 0: the caller must choose one, e.g. from
+ * rsv_dataset_spacing()). */
+RSV_API void rsv_field_params_init(rsv_field_params *params);
+
+typedef struct rsv_field rsv_field;
+
+/* What a field holds and has done. */
+typedef struct rsv_field_stats {
+    rsv_index_kind index;
+    size_t samples;
+    size_t memory;          /* bytes of the index and its copy of the samples */
+    double build_seconds;
+    size_t cells;           /* grid: occupied cells; octree: leaves */
+    int depth;              /* octree: deepest leaf (and h in max_depth) */
+    int max_depth;
+    uint64_t estimates;     /* points estimated */
+    uint64_t fallbacks;     /* kriging systems that were singular: IDW used instead */
+} rsv_field_stats;
+
+RSV_API rsv_field *rsv_field_create(void);
+RSV_API void rsv_field_free(rsv_field *field);
+RSV_API const char *rsv_field_error(const rsv_field *field);
+
+/* Builds the index for `params` over the dataset's kept samples (copied: the dataset may
+ * change or be freed afterwards). Validates the parameters: radius > 0 and finite, power
+ * finite and > 0, A symmetric positive definite, K >= 1, leaf mode only with the octree. */
+RSV_API rsv_status rsv_field_build(rsv_field *field, const rsv_dataset *dataset,
+                                   const rsv_field_params *params);
+
+/* Estimates the field (raw intensity, SPEC §3) at n points (absolute coordinates, xyz
+ * interleaved) into values[n]; neighbours[n] (may be NULL) gets the neighbour counts used.
+ * Runs on params.threads threads; the result does not depend on the thread count. */
+RSV_API rsv_status rsv_field_probe(rsv_field *field, size_t n, const double *xyz, double *values,
+                                   uint32_t *neighbours);
+
+/* The exact neighbour set at point xyz (absolute): the dataset indices of the samples within
+ * r (or of the leaf in leaf mode), ascending, into out[0..capacity). Returns how many there
+ * are (which may exceed capacity). */
+RSV_API size_t rsv_field_neighbours(const rsv_field *field, const double xyz[3], size_t *out,
+                                    size_t capacity);
+
+RSV_API void rsv_field_stats_get(const rsv_field *field, rsv_field_stats *stats);
+
+/* The median filter of SPEC §2: drops each sample whose intensity differs from the median m
+ * of it and its neighbours within `radius` by more than sigma * sqrt(max(m, 1)); decisions
+ * use the unfiltered neighbourhood, so the result is deterministic and order-independent.
+ * Counts go to the load report (dropped_median). `threads`: 0 for all. */
+RSV_API rsv_status rsv_dataset_median_filter(rsv_dataset *dataset, double radius, double sigma,
+                                             int threads);
 
 /* ---------------------------------------------------------------------------------------
  * Simulator: synthetic experiments with real detector geometry (docs/simulation.md)

@@ -19,6 +19,7 @@ endfunction()
 rsv_c_test(test_dataset)
 rsv_c_test(test_stats)
 rsv_c_test(test_internal)
+rsv_c_test(test_field)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 

@@ -6,7 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "../src/index/knn_grid.h"
+#include "../src/index/knn.h"
 #include "../src/io/atomic_file.h"
 #include "../src/sim/random.h"
 #include "../src/sim/sim_internal.h"
@@ -36,9 +36,9 @@ static void check_knn(size_t n, double cell, int clustered)
         z[i] = clustered ? 0.5f : (float)rsv__uniform(&r); /* flat or 3-D */
     }
     double *all = malloc(n * sizeof *all);
-    rsv__knn_grid g;
+    rsv__index g;
     rsv__error err;
-    CHECK(rsv__knn_build(&g, &err, n, x, y, z, cell) == RSV_OK);
+    CHECK(rsv__index_build(&g, &err, RSV_INDEX_GRID, n, x, y, z, NULL, cell, cell) == RSV_OK);
     int bad = 0;
     for (int t = 0; t < 200; t++) {
         double q[3] = {1.2 * rsv__uniform(&r) - 0.1, 1.2 * rsv__uniform(&r) - 0.1,
@@ -71,7 +71,7 @@ static void check_knn(size_t n, double cell, int clustered)
             bad += fabs(got[i].dist2 - all[i]) > 1e-12;
     }
     CHECK_MSG(bad == 0, "n=%zu cell=%g: %d mismatches", n, cell, bad);
-    rsv__knn_free(&g);
+    rsv__index_free(&g);
     free(all);
     free(x);
     free(y);

@@ -7,7 +7,7 @@
 #include <omp.h>
 #endif
 
-#include "../index/knn_grid.h"
+#include "../index/knn.h"
 #include "../io/dataset_internal.h"
 
 #define LATTICE_NEIGHBOURS 16
@@ -77,11 +77,11 @@ static double dot3(const double a[3], const double b[3])
  * neighbour gives the first lattice vector, the nearest one off its line the second, the
  * nearest one off their plane the third. Detector pixels are square, so two of the three
  * spacings (the in-layer ones) are alike; the odd one out is the spacing between layers. */
-static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t self,
+static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
                             double *in_layer, double *between)
 {
     rsv__knn_result nb[LATTICE_NEIGHBOURS];
-    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, g->cell * SEARCH_CELLS, NULL, NULL, nb);
+    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, g->grid.cell * SEARCH_CELLS, NULL, NULL, nb);
     *in_layer = *between = NAN;
     if (found < 1)
         return;
@@ -106,7 +106,7 @@ static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t se
     for (int a = 0; a < 3; a++)
         f.normal[a] /= nn;
     rsv__knn_result third;
-    if (rsv__knn_query(g, q, self, 1, g->cell * SEARCH_CELLS, accept_out_of_layer, &f, &third) != 1) {
+    if (rsv__knn_query(g, q, self, 1, g->grid.cell * SEARCH_CELLS, accept_out_of_layer, &f, &third) != 1) {
         *in_layer = *between = s1; /* a single layer */
         return;
     }
@@ -121,7 +121,7 @@ static void lattice_spacing(const rsv__knn_grid *g, const double q[3], size_t se
 }
 
 /* Nearest-neighbour distances of one probe: within its layer and to the next layer. */
-static void probe_spacing(const rsv__knn_grid *g, const rsv_dataset *ds, const int32_t *frame_of,
+static void probe_spacing(const rsv__index *g, const rsv_dataset *ds, const int32_t *frame_of,
                           size_t s, double *in_layer, double *between)
 {
     const double q[3] = {ds->x[s], ds->y[s], ds->z[s]};
@@ -133,10 +133,10 @@ static void probe_spacing(const rsv__knn_grid *g, const rsv_dataset *ds, const i
     rsv__knn_result nb;
     *in_layer = *between = NAN;
     f.same_frame = 1;
-    if (rsv__knn_query(g, q, s, 1, g->cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, g->grid.cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
         *in_layer = sqrt(nb.dist2);
     f.same_frame = 0;
-    if (rsv__knn_query(g, q, s, 1, g->cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, g->grid.cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
         *between = sqrt(nb.dist2);
 }
 
@@ -186,7 +186,7 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
     }
     double *in_layer = malloc(probes * sizeof *in_layer);
     double *between = malloc(probes * sizeof *between);
-    rsv__knn_grid g;
+    rsv__index g;
     rsv_status st = RSV_OK;
     if (!in_layer || !between)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
@@ -194,7 +194,8 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
      * with cells of about twice that, so a query visits few samples. */
     double cell = initial_cell(ds);
     for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
-        st = rsv__knn_build(&g, &ds->err, ds->count, ds->x, ds->y, ds->z, cell);
+        st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, ds->count, ds->x, ds->y, ds->z, NULL,
+                               cell, cell);
         if (st != RSV_OK)
             break;
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
@@ -203,7 +204,7 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
             size_t s = probe_index((size_t)i, (size_t)n_probe, ds->count);
             probe_spacing(&g, ds, frame_of, s, &in_layer[i], &between[i]);
         }
-        rsv__knn_free(&g);
+        rsv__index_free(&g);
         if (pass == 0) {
             double pilot = median_finite(in_layer, (size_t)n_probe);
             if (isfinite(pilot) && pilot > 0)

@@ -1,0 +1,302 @@
+/* index.c — building and querying the grid and octree indexes. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "index.h"
+
+/* Candidate boxes are padded so float rounding in the exact test can never lose a sample. */
+static double padded(double r) { return r * (1 + 1e-5) + 1e-30; }
+
+/* ---- octree ------------------------------------------------------------------------------ */
+
+#define OCTREE_LEAF_SIZE 8
+#define OCTREE_MAX_DEPTH 21
+
+static float split_of(float lo, float hi) { return 0.5f * (lo + hi); }
+
+static int octant_of(const rsv__octree_node *nd, float x, float y, float z)
+{
+    return (x >= split_of(nd->lo[0], nd->hi[0])) | (y >= split_of(nd->lo[1], nd->hi[1])) << 1 |
+           (z >= split_of(nd->lo[2], nd->hi[2])) << 2;
+}
+
+static int new_children(rsv__octree *t)
+{
+    if (t->node_count + 8 > t->node_capacity) {
+        size_t cap = t->node_capacity ? 2 * t->node_capacity : 1024;
+        rsv__octree_node *p = realloc(t->nodes, cap * sizeof *p);
+        if (!p)
+            return -1;
+        t->nodes = p;
+        t->node_capacity = cap;
+    }
+    int first = (int)t->node_count;
+    t->node_count += 8;
+    return first;
+}
+
+typedef struct octree_build {
+    rsv__octree *t;
+    const float *x, *y, *z;
+    uint32_t *perm, *tmp;
+} octree_build;
+
+/* Splits node `id` (holding perm[start .. start+count)) until leaves hold at most 8 samples
+ * or the depth limit is reached. Children are stored in octant order, samples stably. */
+static int build_node(octree_build *b, int id, size_t start, size_t count, int depth)
+{
+    rsv__octree *t = b->t;
+    t->nodes[id].start = (uint32_t)start;
+    t->nodes[id].count = (uint32_t)count;
+    t->nodes[id].child = -1;
+    if (count <= OCTREE_LEAF_SIZE || depth >= t->max_depth) {
+        t->leaves++;
+        t->depth = depth > t->depth ? depth : t->depth;
+        return 0;
+    }
+    int first = new_children(t);
+    if (first < 0)
+        return -1;
+    rsv__octree_node parent = t->nodes[id];
+    t->nodes[id].child = first;
+    size_t counts[8] = {0}, offs[8];
+    for (size_t i = start; i < start + count; i++) {
+        uint32_t s = b->perm[i];
+        counts[octant_of(&parent, b->x[s], b->y[s], b->z[s])]++;
+    }
+    offs[0] = start;
+    for (int o = 1; o < 8; o++)
+        offs[o] = offs[o - 1] + counts[o - 1];
+    size_t fill[8];
+    memcpy(fill, offs, sizeof fill);
+    for (size_t i = start; i < start + count; i++) {
+        uint32_t s = b->perm[i];
+        b->tmp[fill[octant_of(&parent, b->x[s], b->y[s], b->z[s])]++] = s;
+    }
+    memcpy(b->perm + start, b->tmp + start, count * sizeof *b->perm);
+    for (int o = 0; o < 8; o++) {
+        rsv__octree_node *c = &t->nodes[first + o];
+        for (int a = 0; a < 3; a++) {
+            float mid = split_of(parent.lo[a], parent.hi[a]);
+            int upper = (o >> a) & 1;
+            c->lo[a] = upper ? mid : parent.lo[a];
+            c->hi[a] = upper ? parent.hi[a] : mid;
+        }
+    }
+    for (int o = 0; o < 8; o++)
+        if (build_node(b, first + o, offs[o], counts[o], depth + 1) != 0)
+            return -1;
+    return 0;
+}
+
+/* h = floor(log2(R / r)) + 2 with R the smallest side of the box; flat sides (0) are
+ * ignored, a single point gives depth 0; clamped to [0, 21]. */
+static int octree_depth(const float lo[3], const float hi[3], double r)
+{
+    double side = INFINITY;
+    for (int a = 0; a < 3; a++) {
+        double s = (double)hi[a] - (double)lo[a];
+        if (s > 0 && s < side)
+            side = s;
+    }
+    if (!isfinite(side))
+        return 0;
+    double h = floor(log2(side / r)) + 2;
+    return h < 0 ? 0 : h > OCTREE_MAX_DEPTH ? OCTREE_MAX_DEPTH : (int)h;
+}
+
+static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, const float *y,
+                               const float *z)
+{
+    rsv__octree *t = &ix->octree;
+    uint32_t *tmp = malloc(ix->n * sizeof *tmp);
+    t->nodes = malloc(1024 * sizeof *t->nodes);
+    RSV__FAIL_IF(!tmp || !t->nodes, err, RSV_ERR_NOMEM, "out of memory for an octree");
+    t->node_capacity = 1024;
+    t->node_count = 1;
+    rsv__octree_node *root = &t->nodes[0];
+    const float *c3[3] = {x, y, z};
+    for (int a = 0; a < 3; a++) {
+        root->lo[a] = INFINITY;
+        root->hi[a] = -INFINITY;
+        for (size_t i = 0; i < ix->n; i++) {
+            root->lo[a] = c3[a][i] < root->lo[a] ? c3[a][i] : root->lo[a];
+            root->hi[a] = c3[a][i] > root->hi[a] ? c3[a][i] : root->hi[a];
+        }
+    }
+    t->max_depth = octree_depth(root->lo, root->hi, ix->radius);
+    for (size_t i = 0; i < ix->n; i++)
+        ix->perm[i] = (uint32_t)i;
+    octree_build b = {t, x, y, z, ix->perm, tmp};
+    int rc = build_node(&b, 0, 0, ix->n, 0);
+    free(tmp);
+    RSV__FAIL_IF(rc != 0, err, RSV_ERR_NOMEM, "out of memory for an octree of %zu samples", ix->n);
+    return RSV_OK;
+}
+
+static void octree_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
+                              void *ctx)
+{
+    const rsv__octree *t = &ix->octree;
+    const double rp = padded(r);
+    const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
+    int32_t stack[8 * (OCTREE_MAX_DEPTH + 2)];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+        const rsv__octree_node *nd = &t->nodes[stack[--top]];
+        if (nd->count == 0 || nd->lo[0] > hi[0] || nd->hi[0] < lo[0] || nd->lo[1] > hi[1] ||
+            nd->hi[1] < lo[1] || nd->lo[2] > hi[2] || nd->hi[2] < lo[2])
+            continue;
+        if (nd->child < 0) {
+            visit(ctx, nd->start, nd->count);
+            continue;
+        }
+        for (int o = 7; o >= 0; o--) /* pushed in reverse: visited in octant (memory) order */
+            stack[top++] = nd->child + o;
+    }
+}
+
+int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size_t *count)
+{
+    if (ix->kind != RSV_INDEX_OCTREE || ix->n == 0)
+        return 0;
+    const float qf[3] = {(float)q[0], (float)q[1], (float)q[2]};
+    const rsv__octree_node *nd = &ix->octree.nodes[0];
+    for (int a = 0; a < 3; a++)
+        if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
+            return 0;
+    while (nd->child >= 0)
+        nd = &ix->octree.nodes[nd->child + octant_of(nd, qf[0], qf[1], qf[2])];
+    *start = nd->start;
+    *count = nd->count;
+    return 1;
+}
+
+/* ---- grid -------------------------------------------------------------------------------- */
+
+typedef struct block_merge {
+    rsv__visit visit;
+    void *ctx;
+    size_t start, end;
+} block_merge;
+
+/* Joins blocks that follow each other in memory into one visit. */
+static void merge_block(block_merge *m, size_t start, size_t end)
+{
+    if (start == m->end) {
+        m->end = end;
+        return;
+    }
+    if (m->end > m->start)
+        m->visit(m->ctx, m->start, m->end - m->start);
+    m->start = start;
+    m->end = end;
+}
+
+static void grid_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
+                            void *ctx)
+{
+    const rsv__cell_grid *g = &ix->grid;
+    const double rp = padded(r);
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        double l = floor((q[a] - rp - g->lo[a]) / g->cell), h = floor((q[a] + rp - g->lo[a]) / g->cell);
+        if (h < 0 || l >= (double)g->dims[a])
+            return; /* the sphere misses the grid */
+        lo[a] = l < 0 ? 0 : (int64_t)l;
+        hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
+    }
+    block_merge m = {visit, ctx, 0, 0};
+    for (int64_t k = lo[2]; k <= hi[2]; k++)
+        for (int64_t j = lo[1]; j <= hi[1]; j++)
+            for (int64_t i = lo[0]; i <= hi[0]; i++) {
+                uint32_t c = rsv__grid_find(g, i, j, k);
+                if (c != RSV__NO_CELL)
+                    merge_block(&m, g->start[c], g->start[c + 1]);
+            }
+    if (m.end > m.start)
+        visit(ctx, m.start, m.end - m.start);
+}
+
+/* ---- common ------------------------------------------------------------------------------ */
+
+rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
+                            const float *x, const float *y, const float *z, const float *v,
+                            double r, double cell)
+{
+    memset(ix, 0, sizeof *ix);
+    RSV__FAIL_IF(!(r > 0) || !isfinite(r), err, RSV_ERR_ARGUMENT,
+                 "the index radius must be a positive number (got %g)", r);
+    RSV__FAIL_IF(n == 0 || n >= UINT32_MAX, err, RSV_ERR_EMPTY,
+                 "cannot index %zu samples (1 to 4294967294)", n);
+    RSV__FAIL_IF(kind != RSV_INDEX_GRID && kind != RSV_INDEX_OCTREE, err, RSV_ERR_ARGUMENT,
+                 "unknown index kind %d", (int)kind);
+    ix->kind = kind;
+    ix->radius = r;
+    ix->n = n;
+    rsv_status st;
+    if (kind == RSV_INDEX_GRID) {
+        st = rsv__grid_build(&ix->grid, err, n, x, y, z, cell > 0 ? cell : r);
+        if (st == RSV_OK)
+            ix->perm = ix->grid.order; /* shared: freed with the grid */
+    } else {
+        ix->perm = malloc(n * sizeof *ix->perm);
+        st = ix->perm ? build_octree(ix, err, x, y, z)
+                      : rsv__fail(err, RSV_ERR_NOMEM, "out of memory for an octree");
+    }
+    if (st == RSV_OK) {
+        ix->x = malloc(n * sizeof *ix->x);
+        ix->y = malloc(n * sizeof *ix->y);
+        ix->z = malloc(n * sizeof *ix->z);
+        ix->v = malloc(n * sizeof *ix->v);
+        if (!ix->x || !ix->y || !ix->z || !ix->v)
+            st = rsv__fail(err, RSV_ERR_NOMEM, "out of memory copying %zu samples into the index",
+                           n);
+    }
+    if (st != RSV_OK) {
+        rsv__index_free(ix);
+        return st;
+    }
+    for (size_t i = 0; i < n; i++) {
+        uint32_t s = ix->perm[i];
+        ix->x[i] = x[s];
+        ix->y[i] = y[s];
+        ix->z[i] = z[s];
+        ix->v[i] = v ? v[s] : 0.0f;
+    }
+    return RSV_OK;
+}
+
+void rsv__index_free(rsv__index *ix)
+{
+    if (ix->kind == RSV_INDEX_OCTREE)
+        free(ix->perm);
+    rsv__grid_free(&ix->grid);
+    free(ix->octree.nodes);
+    free(ix->x);
+    free(ix->y);
+    free(ix->z);
+    free(ix->v);
+    memset(ix, 0, sizeof *ix);
+}
+
+size_t rsv__index_memory(const rsv__index *ix)
+{
+    size_t bytes = ix->n * 4 * sizeof(float);
+    if (ix->kind == RSV_INDEX_GRID)
+        bytes += rsv__grid_memory(&ix->grid);
+    else
+        bytes += ix->n * sizeof *ix->perm + ix->octree.node_count * sizeof(rsv__octree_node);
+    return bytes;
+}
+
+void rsv__index_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
+                           void *ctx)
+{
+    if (ix->kind == RSV_INDEX_GRID)
+        grid_candidates(ix, q, r, visit, ctx);
+    else
+        octree_candidates(ix, q, r, visit, ctx);
+}

@@ -1,0 +1,70 @@
+/* index.h — the spatial index behind every field estimate (internal).
+ *
+ * An index is built for a radius r over a dataset's samples, which it copies in its own
+ * order (cell by cell, or leaf by leaf) so that every candidate block is contiguous: a query
+ * hands the caller blocks [start, start+count) of ix->x/y/z/v that may hold samples within
+ * r of the point (a superset), and the caller applies the exact test rsv__dist2(). Two
+ * implementations: a sparse uniform grid (the default) and the legacy octree.
+ * Coordinates are float32 relative to the dataset's origin. Queries are read-only and may
+ * run from any number of threads at once. */
+#ifndef RSV_INDEX_H
+#define RSV_INDEX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/error_internal.h"
+#include "cell_grid.h"
+
+typedef struct rsv__octree_node {
+    float lo[3], hi[3];
+    int32_t child; /* first of 8 consecutive children, or -1 for a leaf */
+    uint32_t start, count;
+} rsv__octree_node;
+
+typedef struct rsv__octree {
+    rsv__octree_node *nodes;
+    size_t node_count, node_capacity;
+    int max_depth; /* h = floor(log2(R / r)) + 2 */
+    int depth;     /* deepest leaf */
+    size_t leaves;
+} rsv__octree;
+
+typedef struct rsv__index {
+    rsv_index_kind kind;
+    double radius;
+    size_t n;
+    float *x, *y, *z, *v; /* samples in index order */
+    uint32_t *perm;       /* index order -> dataset order */
+    rsv__cell_grid grid;  /* RSV_INDEX_GRID: cell side = radius */
+    rsv__octree octree;   /* RSV_INDEX_OCTREE */
+} rsv__index;
+
+/* Builds an index of `kind` for radius r (> 0) over n samples. For the grid, `cell` > 0
+ * overrides the cell side (k-NN queries use their own). */
+rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
+                            const float *x, const float *y, const float *z, const float *v,
+                            double r, double cell);
+void rsv__index_free(rsv__index *ix);
+size_t rsv__index_memory(const rsv__index *ix);
+
+/* Called for each block of candidates. */
+typedef void (*rsv__visit)(void *ctx, size_t start, size_t count);
+
+/* Visits every block that may hold a sample within r of q (relative coordinates). */
+void rsv__index_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
+                           void *ctx);
+
+/* Octree leaf mode (NEIGHBOUR_MODE = 0): the block of the leaf containing q. Returns 0 when
+ * q is outside the root or the index is not an octree. */
+int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size_t *count);
+
+/* The squared distance of SPEC §3's neighbour test |p - q| < r, in double from the stored
+ * float32 sample: every index and every reference in the tests use this one definition. */
+static inline double rsv__dist2(float px, float py, float pz, const double q[3])
+{
+    const double dx = (double)px - q[0], dy = (double)py - q[1], dz = (double)pz - q[2];
+    return dx * dx + dy * dy + dz * dz;
+}
+
+#endif

@@ -1,0 +1,152 @@
+/* field.c — rsv_field: an index plus an interpolator over a dataset's samples. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "../io/dataset_internal.h"
+#include "interp.h"
+
+struct rsv_field {
+    rsv__error err;
+    rsv_field_params params;
+    rsv__index ix;
+    rsv__interp in;
+    double origin[3];
+    int built;
+    double build_seconds;
+    uint64_t estimates, fallbacks;
+};
+
+void rsv_field_params_init(rsv_field_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->index = RSV_INDEX_GRID;
+    p->method = RSV_INTERP_IDW;
+    p->power = 1;
+    p->aniso[0] = p->aniso[4] = p->aniso[8] = 1;
+    p->kriging_max = 64;
+}
+
+rsv_field *rsv_field_create(void) { return calloc(1, sizeof(rsv_field)); }
+
+void rsv_field_free(rsv_field *f)
+{
+    if (!f)
+        return;
+    rsv__index_free(&f->ix);
+    free(f);
+}
+
+const char *rsv_field_error(const rsv_field *f) { return f ? f->err.message : "no field"; }
+
+rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_params *p)
+{
+    rsv__error_clear(&f->err);
+    double t0 = rsv__now();
+    rsv__interp probe_in;
+    RSV__TRY(rsv__interp_init(&probe_in, &f->err, NULL, p)); /* validate before building */
+    RSV__FAIL_IF(ds->count == 0, &f->err, RSV_ERR_EMPTY, "the dataset holds no samples");
+    rsv__index_free(&f->ix);
+    f->built = 0;
+    RSV__TRY(rsv__index_build(&f->ix, &f->err, p->index, ds->count, ds->x, ds->y, ds->z,
+                              ds->intensity, p->radius, 0));
+    RSV__TRY(rsv__interp_init(&f->in, &f->err, &f->ix, p));
+    f->params = *p;
+    memcpy(f->origin, ds->origin, sizeof f->origin);
+    f->built = 1;
+    f->estimates = f->fallbacks = 0;
+    f->build_seconds = rsv__now() - t0;
+    return RSV_OK;
+}
+
+rsv_status rsv_field_probe(rsv_field *f, size_t n, const double *xyz, double *values,
+                           uint32_t *neighbours)
+{
+    RSV__FAIL_IF(!f->built, &f->err, RSV_ERR_ARGUMENT, "rsv_field_probe: the field is not built");
+    RSV__FAIL_IF(n > 0 && (!xyz || !values), &f->err, RSV_ERR_ARGUMENT,
+                 "rsv_field_probe: NULL points or values");
+    const int threads = f->params.threads;
+    uint64_t fallbacks = 0;
+    int oom = 0;
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads()) \
+    reduction(+ : fallbacks) reduction(| : oom)
+    {
+        rsv__scratch s = {0};
+#pragma omp for schedule(dynamic, 64)
+        for (long i = 0; i < (long)n; i++) {
+            const double q[3] = {xyz[3 * i] - f->origin[0], xyz[3 * i + 1] - f->origin[1],
+                                 xyz[3 * i + 2] - f->origin[2]};
+            uint32_t count = 0;
+            int fb = 0;
+            values[i] = rsv__estimate(&f->in, &s, q, &count, &fb);
+            fallbacks += (uint64_t)fb;
+            if (neighbours)
+                neighbours[i] = count;
+        }
+        rsv__scratch_free(&s);
+    }
+    (void)oom;
+    f->estimates += n;
+    f->fallbacks += fallbacks;
+    return RSV_OK;
+}
+
+typedef struct list_acc {
+    const rsv_field *f;
+    const double *q;
+    size_t *out;
+    size_t capacity, count;
+} list_acc;
+
+static void list_visit(void *ctx, size_t start, size_t count)
+{
+    list_acc *l = ctx;
+    const rsv__index *ix = &l->f->ix;
+    for (size_t i = start; i < start + count; i++) {
+        if (!l->f->params.leaf_mode && !(rsv__dist2(ix->x[i], ix->y[i], ix->z[i], l->q) < l->f->in.r2))
+            continue;
+        if (l->count < l->capacity)
+            l->out[l->count] = ix->perm[i];
+        l->count++;
+    }
+}
+
+static int compare_size(const void *a, const void *b)
+{
+    size_t x = *(const size_t *)a, y = *(const size_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+size_t rsv_field_neighbours(const rsv_field *f, const double xyz[3], size_t *out, size_t capacity)
+{
+    if (!f->built)
+        return 0;
+    const double q[3] = {xyz[0] - f->origin[0], xyz[1] - f->origin[1], xyz[2] - f->origin[2]};
+    list_acc l = {f, q, out, capacity, 0};
+    if (f->params.leaf_mode) {
+        size_t start, count;
+        if (rsv__index_leaf(&f->ix, q, &start, &count))
+            list_visit(&l, start, count);
+    } else {
+        rsv__index_candidates(&f->ix, q, f->params.radius, list_visit, &l);
+    }
+    qsort(out, l.count < capacity ? l.count : capacity, sizeof *out, compare_size);
+    return l.count;
+}
+
+void rsv_field_stats_get(const rsv_field *f, rsv_field_stats *info)
+{
+    memset(info, 0, sizeof *info);
+    info->index = f->params.index;
+    info->samples = f->ix.n;
+    info->memory = f->built ? rsv__index_memory(&f->ix) : 0;
+    info->build_seconds = f->build_seconds;
+    info->cells = f->ix.kind == RSV_INDEX_GRID ? f->ix.grid.cells : f->ix.octree.leaves;
+    info->depth = f->ix.octree.depth;
+    info->max_depth = f->ix.octree.max_depth;
+    info->estimates = f->estimates;
+    info->fallbacks = f->fallbacks;
+}

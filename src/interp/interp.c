@@ -1,0 +1,268 @@
+/* interp.c — neighbours and inverse distance weighting (SPEC §3). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "interp.h"
+
+void rsv__scratch_free(rsv__scratch *s)
+{
+    free(s->d2);
+    free(s->px);
+    free(s->py);
+    free(s->pz);
+    free(s->v);
+    free(s->order);
+    free(s->matrix);
+    free(s->rhs);
+    free(s->pivots);
+    memset(s, 0, sizeof *s);
+}
+
+/* Cholesky of the symmetric 3x3 A; returns the index (1-3) of the first non-positive pivot,
+ * 0 if A is positive definite. */
+static int cholesky_fails(const double a[9], double *pivot)
+{
+    double l[3][3] = {{0}};
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j <= i; j++) {
+            double s = a[3 * i + j];
+            for (int k = 0; k < j; k++)
+                s -= l[i][k] * l[j][k];
+            if (i == j) {
+                if (!(s > 0)) {
+                    *pivot = s;
+                    return i + 1;
+                }
+                l[i][i] = sqrt(s);
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    return 0;
+}
+
+rsv_status rsv__interp_init(rsv__interp *in, rsv__error *err, const rsv__index *ix,
+                            const rsv_field_params *p)
+{
+    memset(in, 0, sizeof *in);
+    RSV__FAIL_IF(!(p->radius > 0) || !isfinite(p->radius), err, RSV_ERR_ARGUMENT,
+                 "INTERPOLATION_RADIUS must be a positive number (got %g)", p->radius);
+    RSV__FAIL_IF(p->method != RSV_INTERP_IDW && p->method != RSV_INTERP_KRIGING, err,
+                 RSV_ERR_ARGUMENT, "unknown interpolation method %d", (int)p->method);
+    RSV__FAIL_IF(!(p->power > 0) || !isfinite(p->power) || p->power > 64, err, RSV_ERR_ARGUMENT,
+                 "the IDW power must be in (0, 64] (got %g)", p->power);
+    RSV__FAIL_IF(p->kriging_max < 1 || p->kriging_max > 4096, err, RSV_ERR_ARGUMENT,
+                 "the kriging neighbour cap must be 1 to 4096 (got %d)", p->kriging_max);
+    RSV__FAIL_IF(!(p->variogram_radius >= 0) || !isfinite(p->variogram_radius), err,
+                 RSV_ERR_ARGUMENT, "VARIOGRAM_RADIUS must be >= 0 (got %g)", p->variogram_radius);
+    RSV__FAIL_IF(p->leaf_mode && p->index != RSV_INDEX_OCTREE, err, RSV_ERR_ARGUMENT,
+                 "NEIGHBOUR_MODE=0 (leaf neighbours) needs the octree (DATA_STRUCTURE=0, "
+                 "--index octree)");
+    const double *a = p->aniso;
+    double scale = 0;
+    for (int i = 0; i < 9; i++) {
+        RSV__FAIL_IF(!isfinite(a[i]), err, RSV_ERR_ARGUMENT,
+                     "ANISO_MATRIX entry a%d%d is not a finite number", i / 3 + 1, i % 3 + 1);
+        scale = fmax(scale, fabs(a[i]));
+    }
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            RSV__FAIL_IF(fabs(a[3 * i + j] - a[3 * j + i]) > 1e-12 * scale, err, RSV_ERR_ARGUMENT,
+                         "ANISO_MATRIX is not symmetric: a%d%d = %g but a%d%d = %g", i + 1, j + 1,
+                         a[3 * i + j], j + 1, i + 1, a[3 * j + i]);
+    double pivot = 0;
+    int bad = cholesky_fails(a, &pivot);
+    RSV__FAIL_IF(bad, err, RSV_ERR_ARGUMENT,
+                 "ANISO_MATRIX is not positive definite (Cholesky pivot %d is %g)", bad, pivot);
+    in->ix = ix;
+    in->method = p->method;
+    in->r = p->radius;
+    in->r2 = p->radius * p->radius;
+    in->power = p->power;
+    in->power_kind = p->power == 1 ? 1 : p->power == 2 ? 2 : 0;
+    const double upper[6] = {a[0], a[1], a[2], a[4], a[5], a[8]};
+    memcpy(in->a, upper, sizeof upper);
+    in->anisotropic = !(a[0] == 1 && a[4] == 1 && a[8] == 1 && a[1] == 0 && a[2] == 0 && a[5] == 0);
+    in->variogram_r = p->variogram_radius > 0 ? p->variogram_radius : p->radius;
+    in->kriging_max = p->kriging_max;
+    in->leaf_mode = p->leaf_mode;
+    return RSV_OK;
+}
+
+/* ---- IDW, streaming over the candidates --------------------------------------------- */
+
+typedef struct idw_acc {
+    const rsv__interp *in;
+    const double *q;
+    double sum_w, sum_wv;   /* over neighbours at distance > 0 */
+    double sum_zero;        /* intensities at distance 0 */
+    uint32_t count, zeros;
+    int test_radius;        /* 0 in leaf mode: every sample of the block counts */
+} idw_acc;
+
+/* The IDW weight of a neighbour at squared Euclidean distance d2 > 0 and offset d. */
+static inline double idw_weight(const rsv__interp *in, double d2, double dx, double dy, double dz)
+{
+    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : d2;
+    switch (in->power_kind) {
+    case 1: return 1 / sqrt(h2);
+    case 2: return 1 / h2;
+    default: return pow(h2, -0.5 * in->power);
+    }
+}
+
+static void idw_visit(void *ctx, size_t start, size_t count)
+{
+    idw_acc *acc = ctx;
+    const rsv__index *ix = acc->in->ix;
+    const double *q = acc->q, r2 = acc->in->r2;
+    for (size_t i = start; i < start + count; i++) {
+        const double dx = (double)ix->x[i] - q[0], dy = (double)ix->y[i] - q[1],
+                     dz = (double)ix->z[i] - q[2];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (acc->test_radius && !(d2 < r2))
+            continue;
+        acc->count++;
+        if (d2 == 0) {
+            acc->zeros++;
+            acc->sum_zero += ix->v[i];
+            continue;
+        }
+        const double w = idw_weight(acc->in, d2, dx, dy, dz);
+        acc->sum_w += w;
+        acc->sum_wv += w * ix->v[i];
+    }
+}
+
+static double idw_result(const idw_acc *acc)
+{
+    if (acc->zeros)
+        return acc->sum_zero / acc->zeros; /* a neighbour at distance 0: their mean */
+    return acc->count ? acc->sum_wv / acc->sum_w : 0.0;
+}
+
+static double idw_stream(const rsv__interp *in, const double q[3], uint32_t *neighbours)
+{
+    idw_acc acc = {.in = in, .q = q, .test_radius = !in->leaf_mode};
+    if (in->leaf_mode) {
+        size_t start, count;
+        if (rsv__index_leaf(in->ix, q, &start, &count))
+            idw_visit(&acc, start, count);
+    } else {
+        rsv__index_candidates(in->ix, q, in->r, idw_visit, &acc);
+    }
+    *neighbours = acc.count;
+    return idw_result(&acc);
+}
+
+/* ---- gathering (kriging, median) ---------------------------------------------------- */
+
+typedef struct gather_acc {
+    const rsv__interp *in;
+    rsv__scratch *s;
+    const double *q;
+    size_t count;
+    int failed, test_radius;
+} gather_acc;
+
+static int grow(rsv__scratch *s, size_t need)
+{
+    if (need <= s->capacity)
+        return 0;
+    size_t cap = s->capacity ? s->capacity : 256;
+    while (cap < need)
+        cap *= 2;
+    double **arrays[5] = {&s->d2, &s->px, &s->py, &s->pz, &s->v};
+    for (int a = 0; a < 5; a++) {
+        double *p = realloc(*arrays[a], cap * sizeof(double));
+        if (!p)
+            return -1;
+        *arrays[a] = p;
+    }
+    uint32_t *o = realloc(s->order, cap * sizeof *o);
+    if (!o)
+        return -1;
+    s->order = o;
+    s->capacity = cap;
+    return 0;
+}
+
+static void gather_visit(void *ctx, size_t start, size_t count)
+{
+    gather_acc *g = ctx;
+    const rsv__index *ix = g->in->ix;
+    if (g->failed || grow(g->s, g->count + count) != 0) {
+        g->failed = 1;
+        return;
+    }
+    rsv__scratch *s = g->s;
+    for (size_t i = start; i < start + count; i++) {
+        const double d2 = rsv__dist2(ix->x[i], ix->y[i], ix->z[i], g->q);
+        if (g->test_radius && !(d2 < g->in->r2))
+            continue;
+        s->d2[g->count] = d2;
+        s->px[g->count] = ix->x[i];
+        s->py[g->count] = ix->y[i];
+        s->pz[g->count] = ix->z[i];
+        s->v[g->count] = ix->v[i];
+        s->order[g->count] = (uint32_t)i;
+        g->count++;
+    }
+}
+
+size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3])
+{
+    gather_acc g = {.in = in, .s = s, .q = q, .test_radius = !in->leaf_mode};
+    if (in->leaf_mode) {
+        size_t start, count;
+        if (rsv__index_leaf(in->ix, q, &start, &count))
+            gather_visit(&g, start, count);
+    } else {
+        rsv__index_candidates(in->ix, q, in->r, gather_visit, &g);
+    }
+    return g.failed ? SIZE_MAX : g.count;
+}
+
+/* IDW over gathered neighbours (the kriging fallback). */
+static double idw_gathered(const rsv__interp *in, const rsv__scratch *s, size_t count,
+                           const double q[3])
+{
+    idw_acc acc = {.in = in, .q = q};
+    for (size_t i = 0; i < count; i++) {
+        acc.count++;
+        if (s->d2[i] == 0) {
+            acc.zeros++;
+            acc.sum_zero += s->v[i];
+            continue;
+        }
+        const double w = idw_weight(in, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2]);
+        acc.sum_w += w;
+        acc.sum_wv += w * s->v[i];
+    }
+    return idw_result(&acc);
+}
+
+double rsv__estimate(const rsv__interp *in, rsv__scratch *s, const double q[3],
+                     uint32_t *neighbours, int *fallback)
+{
+    *fallback = 0;
+    if (in->method == RSV_INTERP_IDW)
+        return idw_stream(in, q, neighbours);
+    size_t count = rsv__gather(in, s, q);
+    if (count == SIZE_MAX) { /* out of memory for this point's neighbours: use IDW */
+        *fallback = 1;
+        return idw_stream(in, q, neighbours);
+    }
+    const size_t used = count < (size_t)in->kriging_max ? count : (size_t)in->kriging_max;
+    *neighbours = (uint32_t)used;
+    if (count == 0)
+        return 0.0;
+    if (count == 1)
+        return s->v[0];
+    double value;
+    if (rsv__kriging(in, s, count, q, &value))
+        return value;
+    *fallback = 1;
+    return idw_gathered(in, s, used, q);
+}

@@ -1,0 +1,60 @@
+/* interp.h — the field estimate at one point (SPEC §3) over an index (internal). */
+#ifndef RSV_INTERP_H
+#define RSV_INTERP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../index/index.h"
+
+typedef struct rsv__interp {
+    const rsv__index *ix;
+    rsv_interp_method method;
+    double r, r2;
+    double power;
+    int power_kind;   /* 1, 2, or 0 for any other power */
+    int anisotropic;  /* A != I */
+    double a[6];      /* A's upper triangle: a00 a01 a02 a11 a12 a22 */
+    double variogram_r;
+    int kriging_max;
+    int leaf_mode;
+} rsv__interp;
+
+/* Per-thread working memory; grows as needed, never shrinks, freed by rsv__scratch_free. */
+typedef struct rsv__scratch {
+    size_t capacity;
+    double *d2, *px, *py, *pz, *v;
+    uint32_t *order;
+    size_t matrix_capacity;
+    double *matrix, *rhs;
+    int *pivots;
+} rsv__scratch;
+
+void rsv__scratch_free(rsv__scratch *s);
+
+/* Checks A and fills the interpolator; the message names the bad value. */
+rsv_status rsv__interp_init(rsv__interp *in, rsv__error *err, const rsv__index *ix,
+                            const rsv_field_params *p);
+
+/* The estimate at q (relative coordinates). *neighbours gets the count used; *fallback is
+ * set to 1 when a kriging system was singular and IDW was used. */
+double rsv__estimate(const rsv__interp *in, rsv__scratch *s, const double q[3],
+                     uint32_t *neighbours, int *fallback);
+
+/* Squared anisotropic distance (p - q)^T A (p - q) for an offset d. */
+static inline double rsv__aniso2(const double a[6], double dx, double dy, double dz)
+{
+    return a[0] * dx * dx + a[3] * dy * dy + a[5] * dz * dz +
+           2 * (a[1] * dx * dy + a[2] * dx * dz + a[4] * dy * dz);
+}
+
+/* Collects the neighbours of q (within r, or the leaf) into s; returns the count, or
+ * SIZE_MAX if out of memory. */
+size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3]);
+
+/* Ordinary kriging over the gathered neighbours (kriging.c). Returns 0 if the system was
+ * singular (the caller falls back to IDW). */
+int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const double q[3],
+                 double *value);
+
+#endif

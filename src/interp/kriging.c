@@ -1,0 +1,114 @@
+/* kriging.c — ordinary kriging (SPEC §3): gamma(h) = 1 - exp(-h / R) with h the
+ * anisotropic distance; [Gamma 1; 1^T 0][lambda; mu] = [gamma_0; 1], solved in double with
+ * LAPACK's symmetric indefinite solver (the Lagrange row makes the system indefinite). */
+#include <lapacke.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "interp.h"
+
+static double variogram(const rsv__interp *in, double dx, double dy, double dz)
+{
+    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
+    return 1 - exp(-sqrt(h2) / in->variogram_r);
+}
+
+/* Moves the K nearest of the gathered neighbours to the front (ties: index order). */
+static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
+{
+    typedef struct { double d2; uint32_t order; uint32_t slot; } entry;
+    entry *e = malloc(count * sizeof *e);
+    double *tmp = malloc(k * 5 * sizeof *tmp);
+    uint32_t *otmp = malloc(k * sizeof *otmp);
+    if (!e || !tmp || !otmp) {
+        free(e);
+        free(tmp);
+        free(otmp);
+        return -1;
+    }
+    for (size_t i = 0; i < count; i++)
+        e[i] = (entry){s->d2[i], s->order[i], (uint32_t)i};
+    /* Shell sort by (d2, order): deterministic, no allocation beyond e, no global state. */
+    static const size_t gaps[] = {701, 301, 132, 57, 23, 10, 4, 1};
+    for (size_t g = 0; g < sizeof gaps / sizeof *gaps; g++)
+        for (size_t i = gaps[g]; i < count; i++) {
+            entry t = e[i];
+            size_t j = i;
+            while (j >= gaps[g] && (e[j - gaps[g]].d2 > t.d2 ||
+                                    (e[j - gaps[g]].d2 == t.d2 && e[j - gaps[g]].order > t.order))) {
+                e[j] = e[j - gaps[g]];
+                j -= gaps[g];
+            }
+            e[j] = t;
+        }
+    for (size_t i = 0; i < k; i++) {
+        size_t from = e[i].slot;
+        tmp[5 * i] = s->d2[from];
+        tmp[5 * i + 1] = s->px[from];
+        tmp[5 * i + 2] = s->py[from];
+        tmp[5 * i + 3] = s->pz[from];
+        tmp[5 * i + 4] = s->v[from];
+        otmp[i] = s->order[from];
+    }
+    for (size_t i = 0; i < k; i++) {
+        s->d2[i] = tmp[5 * i];
+        s->px[i] = tmp[5 * i + 1];
+        s->py[i] = tmp[5 * i + 2];
+        s->pz[i] = tmp[5 * i + 3];
+        s->v[i] = tmp[5 * i + 4];
+        s->order[i] = otmp[i];
+    }
+    free(e);
+    free(tmp);
+    free(otmp);
+    return 0;
+}
+
+int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const double q[3],
+                 double *value)
+{
+    size_t m = count;
+    if (m > (size_t)in->kriging_max) {
+        m = (size_t)in->kriging_max;
+        if (keep_nearest(s, count, m) != 0)
+            return 0;
+    }
+    const size_t n = m + 1;
+    if (n * n > s->matrix_capacity) {
+        double *a = realloc(s->matrix, n * n * sizeof *a);
+        if (a)
+            s->matrix = a;
+        double *b = realloc(s->rhs, n * sizeof *b);
+        if (b)
+            s->rhs = b;
+        int *p = realloc(s->pivots, n * sizeof *p);
+        if (p)
+            s->pivots = p;
+        if (!a || !b || !p)
+            return 0;
+        s->matrix_capacity = n * n;
+    }
+    double *A = s->matrix, *b = s->rhs;
+    for (size_t j = 0; j < m; j++) { /* column-major; the lower triangle is what LAPACK reads */
+        for (size_t i = j; i < m; i++)
+            A[j * n + i] = i == j ? 0.0
+                                  : variogram(in, s->px[i] - s->px[j], s->py[i] - s->py[j],
+                                              s->pz[i] - s->pz[j]);
+        A[j * n + m] = 1.0;
+        b[j] = variogram(in, s->px[j] - q[0], s->py[j] - q[1], s->pz[j] - q[2]);
+    }
+    A[m * n + m] = 0.0;
+    b[m] = 1.0;
+    lapack_int info = LAPACKE_dsysv(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, A, (lapack_int)n,
+                                    (lapack_int *)s->pivots, b, (lapack_int)n);
+    if (info != 0)
+        return 0;
+    double v = 0;
+    for (size_t i = 0; i < m; i++)
+        v += b[i] * s->v[i];
+    if (!isfinite(v))
+        return 0;
+    *value = v;
+    return 1;
+}
