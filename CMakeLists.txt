@@ -23,6 +23,8 @@ find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+find_package(PNG REQUIRED)
 
 # ---- the library: one object build, static and shared from it ----------------------------
 set(RSV_SOURCES
@@ -39,6 +41,11 @@ set(RSV_SOURCES
   src/interp/kriging.c
   src/interp/field.c
   src/filter/median.c
+  src/render/colormap.c
+  src/render/colormap_tables.c
+  src/render/png.c
+  src/render/annotate.c
+  src/render/slice.c
   src/analysis/stats.c
   src/analysis/spacing.c
   src/sim/presets.c
@@ -50,9 +57,9 @@ add_library(rsv_objects OBJECT ${RSV_SOURCES})
 set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
 target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
 target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE)
+target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PNG::PNG)
 
-set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE OpenMP::OpenMP_C m)
+set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PNG::PNG OpenMP::OpenMP_C m)
 
 add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
 set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)
@@ -70,6 +77,9 @@ add_executable(rsv
   cli/options.c
   cli/cmd_info.c
   cli/cmd_simulate.c
+  cli/cmd_probe.c
+  cli/cmd_slice.c
+  cli/field_options.c
 )
 target_include_directories(rsv PRIVATE cli)
 target_link_libraries(rsv PRIVATE rsv_shared PkgConfig::CJSON m)

@@ -15,6 +15,8 @@ typedef struct command {
 static const command commands[] = {
     {"info", cmd_info, "samples, bounds, intensity statistics and spacing of an input"},
     {"simulate", cmd_simulate, "write a realistic synthetic experiment (NeXus HDF5)"},
+    {"probe", cmd_probe, "the field estimate at given points"},
+    {"slice", cmd_slice, "the field on a plane patch as a PNG figure (and CSV)"},
 };
 
 static void print_help(FILE *out)

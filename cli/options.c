@@ -126,3 +126,34 @@ const char *opt_rejected(int argc, char **argv)
     int i = optind - 1;
     return (i >= 1 && i < argc) ? argv[i] : "?";
 }
+
+int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out)
+{
+    const char *p = text;
+    for (int i = 0; i < count; i++) {
+        while (*p == ' ' || (i > 0 && *p == ','))
+            p++;
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno == ERANGE || !isfinite(v)) {
+            fprintf(stderr, "rsv %s: %s: '%s' is not %d numbers separated by commas\n", cmd, flag,
+                    text, count);
+            return -1;
+        }
+        out[i] = v;
+        p = end;
+        while (*p == ' ')
+            p++;
+        if (i + 1 < count && *p != ',' && *p != ' ' && *p != '\0') {
+            fprintf(stderr, "rsv %s: %s: '%s' is not %d numbers separated by commas\n", cmd, flag,
+                    text, count);
+            return -1;
+        }
+    }
+    if (*p != '\0') {
+        fprintf(stderr, "rsv %s: %s: '%s' has more than %d numbers\n", cmd, flag, text, count);
+        return -1;
+    }
+    return 0;
+}

@@ -24,3 +24,6 @@ int usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(pri
 const char *opt_rejected(int argc, char **argv);
 
 #endif
+
+/* "X,Y,Z" (commas or spaces). */
+int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out);

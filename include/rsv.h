@@ -249,6 +249,41 @@ RSV_API size_t rsv_field_neighbours(const rsv_field *field, const double xyz[3],
 
 RSV_API void rsv_field_stats_get(const rsv_field *field, rsv_field_stats *stats);
 
+/* A one-line description of the settings, e.g. "idw1, r 0.0036 1/angstrom, grid index". */
+RSV_API void rsv_field_describe(const rsv_field *field, char *buf, size_t size);
+
+/* ---------------------------------------------------------------------------------------
+ * Slices: the field on a plane patch (rsv slice)
+ * ------------------------------------------------------------------------------------- */
+
+/* "viridis, magma, inferno, plasma, cividis, gray". */
+RSV_API const char *rsv_colormap_names(void);
+
+typedef struct rsv_slice_params {
+    double origin[3], u[3], v[3]; /* point (i, j) = origin + i u / W + j v / H */
+    int width, height;            /* W, H: 1 to 16384 */
+    const char *colormap;         /* a named colormap ("viridis") */
+} rsv_slice_params;
+
+RSV_API void rsv_slice_params_init(rsv_slice_params *params);
+
+/* Estimates the field at the W x H points of the patch: values[j * W + i] and, if not
+ * NULL, neighbours[j * W + i]. */
+RSV_API rsv_status rsv_field_slice(rsv_field *field, const rsv_slice_params *params,
+                                   double *values, uint32_t *neighbours);
+
+/* Writes a slice as a PNG figure: the field with the log scale of SPEC §4 through the
+ * colormap (v pointing up; points with no sample within r in grey), axes in the data's
+ * units, a colour bar in counts and a line with the settings. Atomic (temporary + rename). */
+RSV_API rsv_status rsv_field_slice_png(rsv_field *field, const rsv_slice_params *params,
+                                       const double *values, const uint32_t *neighbours,
+                                       const char *path);
+
+/* Writes a slice as CSV: i,j,x,y,z,value,neighbours a line, with a header. Atomic. */
+RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params *params,
+                                       const double *values, const uint32_t *neighbours,
+                                       const char *path);
+
 /* The median filter of SPEC §2: drops each sample whose intensity differs from the median m
  * of it and its neighbours within `radius` by more than sigma * sqrt(max(m, 1)); decisions
  * use the unfiltered neighbourhood, so the result is deterministic and order-independent.

@@ -9,8 +9,9 @@ packages=(
   libhdf5-dev hdf5-tools                # HDF5 input/output (+ h5dump for debugging)
   libcjson-dev                          # JSON output (rsv info --json) and the server API
   libpng-dev                            # PNG output
+  libcairo2-dev fonts-dejavu-core       # figure annotation (axes, colour bars, labels)
   liblapacke-dev libopenblas-dev        # kriging solves
-  python3 python3-numpy python3-h5py    # independent reference files and checks in tests
+  python3 python3-numpy python3-h5py python3-scipy  # independent references in tests
 )
 
 missing=()

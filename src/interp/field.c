@@ -1,5 +1,6 @@
 /* field.c — rsv_field: an index plus an interpolator over a dataset's samples. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #ifdef _OPENMP
@@ -7,18 +8,7 @@
 #endif
 
 #include "../io/dataset_internal.h"
-#include "interp.h"
-
-struct rsv_field {
-    rsv__error err;
-    rsv_field_params params;
-    rsv__index ix;
-    rsv__interp in;
-    double origin[3];
-    int built;
-    double build_seconds;
-    uint64_t estimates, fallbacks;
-};
+#include "field_internal.h"
 
 void rsv_field_params_init(rsv_field_params *p)
 {
@@ -56,6 +46,10 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     RSV__TRY(rsv__interp_init(&f->in, &f->err, &f->ix, p));
     f->params = *p;
     memcpy(f->origin, ds->origin, sizeof f->origin);
+    memcpy(f->lo, ds->lo, sizeof f->lo);
+    memcpy(f->hi, ds->hi, sizeof f->hi);
+    f->i_max = ds->i_max;
+    snprintf(f->units, sizeof f->units, "%s", ds->units);
     f->built = 1;
     f->estimates = f->fallbacks = 0;
     f->build_seconds = rsv__now() - t0;
@@ -149,4 +143,21 @@ void rsv_field_stats_get(const rsv_field *f, rsv_field_stats *info)
     info->max_depth = f->ix.octree.max_depth;
     info->estimates = f->estimates;
     info->fallbacks = f->fallbacks;
+}
+
+void rsv_field_describe(const rsv_field *f, char *buf, size_t size)
+{
+    const rsv_field_params *p = &f->params;
+    char method[48];
+    if (p->method == RSV_INTERP_KRIGING)
+        snprintf(method, sizeof method, "kriging (R %.3g, K %d)",
+                 p->variogram_radius > 0 ? p->variogram_radius : p->radius, p->kriging_max);
+    else if (p->power == 1 || p->power == 2)
+        snprintf(method, sizeof method, "idw%g", p->power);
+    else
+        snprintf(method, sizeof method, "idw:%g", p->power);
+    int aniso = memcmp(p->aniso, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, sizeof p->aniso) != 0;
+    snprintf(buf, size, "%s, r %.3g %s, %s index%s%s", method, p->radius, f->units,
+             p->index == RSV_INDEX_GRID ? "grid" : "octree", p->leaf_mode ? ", leaf neighbours" : "",
+             aniso ? ", anisotropic" : "");
 }

@@ -1,0 +1,137 @@
+/* cmd_slice.c — rsv slice INPUT --origin --u --v --size WxH -o slice.png [--csv slice.csv]. */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "commands.h"
+#include "field_options.h"
+#include "options.h"
+
+static const char *const slice_help_head =
+    "usage: rsv slice INPUT --origin X,Y,Z --u X,Y,Z --v X,Y,Z [--size WxH] -o slice.png\n"
+    "                 [--csv slice.csv] [options]\n"
+    "\n"
+    "The field on the plane patch origin + i u/W + j v/H (i < W, j < H), drawn with a\n"
+    "log-scaled colormap (s = log I / log I_max), a colour bar in counts and axes in the\n"
+    "data's units; v points up. Points with no sample within r are grey.\n"
+    "\n"
+    "  --origin X,Y,Z         a corner of the patch (default: the lower corner of the\n"
+    "                         bounds' mid-plane in z)\n"
+    "  --u X,Y,Z, --v X,Y,Z   its edges (default: the bounds' x and y extents)\n"
+    "  --size WxH             points along u and v (default 512x512, at most 16384)\n"
+    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
+    "  -o, --output FILE      the PNG to write (written atomically)\n"
+    "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
+    "  -h, --help             this help\n\n";
+
+int cmd_slice(int argc, char **argv)
+{
+    static const struct option own[] = {
+        {"origin", required_argument, 0, 'O'}, {"u", required_argument, 0, 'U'},
+        {"v", required_argument, 0, 'V'},      {"size", required_argument, 0, 's'},
+        {"colormap", required_argument, 0, 'c'}, {"output", required_argument, 0, 'o'},
+        {"csv", required_argument, 0, 'C'},    {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    struct option longopts[64];
+    merge_longopts(own, longopts, 64);
+    field_options fo;
+    field_options_init(&fo);
+    rsv_slice_params sp;
+    rsv_slice_params_init(&sp);
+    sp.width = sp.height = 512;
+    const char *out = NULL, *csv = NULL;
+    int have_origin = 0, have_u = 0, have_v = 0, c;
+    opterr = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'O':
+            if (opt_vec("slice", "--origin", optarg, 3, sp.origin))
+                return EXIT_USAGE;
+            have_origin = 1;
+            break;
+        case 'U':
+            if (opt_vec("slice", "--u", optarg, 3, sp.u))
+                return EXIT_USAGE;
+            have_u = 1;
+            break;
+        case 'V':
+            if (opt_vec("slice", "--v", optarg, 3, sp.v))
+                return EXIT_USAGE;
+            have_v = 1;
+            break;
+        case 's':
+            if (opt_wxh("slice", "--size", optarg, 1, 16384, &sp.width, &sp.height))
+                return EXIT_USAGE;
+            break;
+        case 'c': sp.colormap = optarg; break;
+        case 'o': out = optarg; break;
+        case 'C': csv = optarg; break;
+        case 'h':
+            fputs(slice_help_head, stdout);
+            fputs(field_options_help, stdout);
+            return 0;
+        default: {
+            int r = field_option("slice", c, optarg, &fo);
+            if (r < 0)
+                return EXIT_USAGE;
+            if (r == 0)
+                return usage_error("slice", "unknown or incomplete option '%s'",
+                                   opt_rejected(argc, argv));
+        }
+        }
+    }
+    if (optind >= argc)
+        return usage_error("slice", "no INPUT named");
+    if (optind + 1 < argc)
+        return usage_error("slice", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    if (!out)
+        return usage_error("slice", "-o slice.png is required");
+    rsv_dataset *ds;
+    rsv_field *f;
+    int rc = field_open("slice", argv[optind], &fo, &ds, &f);
+    if (rc != 0)
+        return rc;
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    if (!have_origin)
+        for (int a = 0; a < 3; a++)
+            sp.origin[a] = a < 2 ? lo[a] : 0.5 * (lo[a] + hi[a]);
+    if (!have_u) {
+        sp.u[0] = hi[0] - lo[0];
+        sp.u[1] = sp.u[2] = 0;
+    }
+    if (!have_v) {
+        sp.v[1] = hi[1] - lo[1];
+        sp.v[0] = sp.v[2] = 0;
+    }
+    const size_t n = (size_t)sp.width * (size_t)sp.height;
+    double *values = malloc(n * sizeof *values);
+    uint32_t *counts = malloc(n * sizeof *counts);
+    rsv_status st = RSV_ERR_NOMEM;
+    if (values && counts) {
+        st = rsv_field_slice(f, &sp, values, counts);
+        if (st == RSV_OK)
+            st = rsv_field_slice_png(f, &sp, values, counts, out);
+        if (st == RSV_OK && csv)
+            st = rsv_field_slice_csv(f, &sp, values, counts, csv);
+    }
+    if (st != RSV_OK) {
+        fprintf(stderr, "rsv slice: %s\n", st == RSV_ERR_NOMEM && (!values || !counts)
+                                                ? "out of memory for the slice"
+                                                : rsv_field_error(f));
+        rc = st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
+    } else {
+        size_t empty = 0;
+        for (size_t i = 0; i < n; i++)
+            empty += counts[i] == 0;
+        printf("wrote %s (%dx%d points, %.1f%% without a sample within r)%s%s\n", out, sp.width,
+               sp.height, 100.0 * (double)empty / (double)n, csv ? " and " : "", csv ? csv : "");
+    }
+    free(values);
+    free(counts);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+    return rc;
+}

@@ -1,0 +1,29 @@
+/* annotate.h — drawing labels, axes and colour bars with Cairo (internal). */
+#ifndef RSV_ANNOTATE_H
+#define RSV_ANNOTATE_H
+
+#include <cairo.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/error_internal.h"
+
+/* Up to `max` "nice" tick values (1, 2, 5 x 10^k steps) in [lo, hi]; returns the count. */
+int rsv__nice_ticks(double lo, double hi, int target, double *ticks, int max);
+
+/* Formats a tick value compactly ("0.004", "-0.12", "3.25"). */
+void rsv__format_tick(double v, double step, char *buf, size_t size);
+
+/* Text at (x, y) anchored by ax, ay in [0, 1] (0 left/top, 1 right/bottom). */
+void rsv__text(cairo_t *cr, double x, double y, double ax, double ay, const char *text);
+
+/* A vertical colour bar of the log-intensity scale s = log(I) / log(i_max) at (x, y), w x h,
+ * with ticks at the decades of I between 1 and i_max labelled in counts. */
+void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h,
+                   const unsigned char (*table)[3], double i_max, const char *label);
+
+/* Writes a Cairo ARGB32 surface as an RGB(A) PNG. */
+rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
+                                  int alpha);
+
+#endif

@@ -1,0 +1,82 @@
+/* png.c — PNG files through libpng. */
+#include <errno.h>
+#include <png.h>
+#include <setjmp.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../io/atomic_file.h"
+#include "png.h"
+
+typedef struct png_failure {
+    char message[256];
+} png_failure;
+
+static void on_png_error(png_structp png, png_const_charp msg)
+{
+    png_failure *f = png_get_error_ptr(png);
+    snprintf(f->message, sizeof f->message, "%s", msg);
+    png_longjmp(png, 1);
+}
+
+static void on_png_warning(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    (void)msg;
+}
+
+/* Writes the image to an open file; returns 0 or -1 with failure->message set. */
+static int write_stream(FILE *out, int width, int height, int channels, const uint8_t *pixels,
+                        size_t stride, png_failure *failure)
+{
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, failure, on_png_error,
+                                              on_png_warning);
+    if (!png) {
+        snprintf(failure->message, sizeof failure->message, "libpng: out of memory");
+        return -1;
+    }
+    png_infop info = png_create_info_struct(png);
+    if (!info || setjmp(png_jmpbuf(png))) {
+        png_destroy_write_struct(&png, info ? &info : NULL);
+        if (!failure->message[0])
+            snprintf(failure->message, sizeof failure->message, "libpng: out of memory");
+        return -1;
+    }
+    png_init_io(png, out);
+    png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
+                 channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_set_compression_level(png, 6);
+    png_write_info(png, info);
+    for (int y = 0; y < height; y++)
+        png_write_row(png, (png_const_bytep)(pixels + (size_t)y * stride));
+    png_write_end(png, info);
+    png_destroy_write_struct(&png, &info);
+    return 0;
+}
+
+rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
+                          const uint8_t *pixels, size_t stride)
+{
+    RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err,
+                 RSV_ERR_ARGUMENT, "%s: image size %dx%d is not 1 to 65535 a side", path, width,
+                 height);
+    RSV__FAIL_IF(channels != 3 && channels != 4, err, RSV_ERR_ARGUMENT, "PNG: %d channels",
+                 channels);
+    char tmp[4200];
+    RSV__TRY(rsv__temp_create(err, path, tmp, sizeof tmp));
+    FILE *out = fopen(tmp, "wb");
+    if (!out) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
+    }
+    png_failure failure = {""};
+    int rc = write_stream(out, width, height, channels, pixels, stride, &failure);
+    int close_rc = fclose(out);
+    if (rc != 0 || close_rc != 0) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(err, RSV_ERR_IO, "%s: writing the PNG failed: %s", path,
+                         rc != 0 ? failure.message : strerror(errno));
+    }
+    return rsv__temp_commit(err, tmp, path);
+}

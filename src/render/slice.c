@@ -1,0 +1,229 @@
+/* slice.c — the field on a plane patch: values, a PNG figure with axes and a colour bar,
+ * and CSV. */
+#include <cairo.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../interp/field_internal.h"
+#include "../io/atomic_file.h"
+#include "annotate.h"
+#include "colormap.h"
+
+#define SLICE_MAX_SIDE 16384
+
+void rsv_slice_params_init(rsv_slice_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->width = p->height = 256;
+    p->colormap = "viridis";
+}
+
+static rsv_status check_params(rsv_field *f, const rsv_slice_params *p)
+{
+    RSV__FAIL_IF(!f->built, &f->err, RSV_ERR_ARGUMENT, "slice: the field is not built");
+    RSV__FAIL_IF(p->width < 1 || p->height < 1 || p->width > SLICE_MAX_SIDE ||
+                     p->height > SLICE_MAX_SIDE,
+                 &f->err, RSV_ERR_ARGUMENT, "slice size %dx%d: each side must be 1 to %d",
+                 p->width, p->height, SLICE_MAX_SIDE);
+    double nu = 0, nv = 0;
+    for (int a = 0; a < 3; a++) {
+        RSV__FAIL_IF(!isfinite(p->origin[a]) || !isfinite(p->u[a]) || !isfinite(p->v[a]), &f->err,
+                     RSV_ERR_ARGUMENT, "slice: origin, u and v must be finite");
+        nu += p->u[a] * p->u[a];
+        nv += p->v[a] * p->v[a];
+    }
+    RSV__FAIL_IF(nu == 0 || nv == 0, &f->err, RSV_ERR_ARGUMENT,
+                 "slice: u and v must be non-zero vectors");
+    const double cross[3] = {p->u[1] * p->v[2] - p->u[2] * p->v[1],
+                             p->u[2] * p->v[0] - p->u[0] * p->v[2],
+                             p->u[0] * p->v[1] - p->u[1] * p->v[0]};
+    double nc = sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
+    RSV__FAIL_IF(nc < 1e-9 * sqrt(nu * nv), &f->err, RSV_ERR_ARGUMENT,
+                 "slice: u and v are parallel; they must span a plane");
+    RSV__FAIL_IF(!p->colormap || !rsv__colormap_find(p->colormap), &f->err, RSV_ERR_ARGUMENT,
+                 "unknown colormap '%s' (choose %s)", p->colormap ? p->colormap : "",
+                 rsv_colormap_names());
+    return RSV_OK;
+}
+
+rsv_status rsv_field_slice(rsv_field *f, const rsv_slice_params *p, double *values,
+                           uint32_t *neighbours)
+{
+    rsv__error_clear(&f->err);
+    RSV__TRY(check_params(f, p));
+    const size_t n = (size_t)p->width * (size_t)p->height;
+    double *xyz = malloc(3 * n * sizeof *xyz);
+    RSV__FAIL_IF(!xyz, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d slice", p->width,
+                 p->height);
+    for (int j = 0; j < p->height; j++)
+        for (int i = 0; i < p->width; i++) {
+            double *q = xyz + 3 * ((size_t)j * (size_t)p->width + (size_t)i);
+            for (int a = 0; a < 3; a++)
+                q[a] = p->origin[a] + i * p->u[a] / p->width + j * p->v[a] / p->height;
+        }
+    rsv_status st = rsv_field_probe(f, n, xyz, values, neighbours);
+    free(xyz);
+    return st;
+}
+
+/* The axis a vector runs along, or -1 if it is not axis-aligned. */
+static int aligned_axis(const double v[3])
+{
+    int axis = -1;
+    for (int a = 0; a < 3; a++)
+        if (v[a] != 0) {
+            if (axis >= 0)
+                return -1;
+            axis = a;
+        }
+    return axis;
+}
+
+/* Ticks and label of the axis along `dir` (pixels 0..pixels from the origin). */
+static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3], int along_x,
+                      double x0, double y0, double pixels, const char *units)
+{
+    const int axis = aligned_axis(dir);
+    const double length = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    const double start = axis >= 0 ? p->origin[axis] : 0;
+    const double extent = axis >= 0 ? dir[axis] : length;
+    const double lo = fmin(start, start + extent), hi = fmax(start, start + extent);
+    double ticks[16];
+    int n = rsv__nice_ticks(lo, hi, 5, ticks, 16);
+    const double step = n > 1 ? ticks[1] - ticks[0] : hi - lo;
+    cairo_set_line_width(cr, 1);
+    for (int k = 0; k < n; k++) {
+        double frac = (ticks[k] - start) / extent, pos = frac * pixels;
+        char buf[32];
+        rsv__format_tick(ticks[k], step, buf, sizeof buf);
+        if (along_x) {
+            cairo_move_to(cr, x0 + pos, y0);
+            cairo_line_to(cr, x0 + pos, y0 + 5);
+            cairo_stroke(cr);
+            rsv__text(cr, x0 + pos, y0 + 8, 0.5, 0, buf);
+        } else {
+            cairo_move_to(cr, x0, y0 - pos);
+            cairo_line_to(cr, x0 - 5, y0 - pos);
+            cairo_stroke(cr);
+            rsv__text(cr, x0 - 8, y0 - pos, 1, 0.5, buf);
+        }
+    }
+    char label[160];
+    if (axis >= 0)
+        snprintf(label, sizeof label, "Q%c (%s)", "xyz"[axis], units);
+    else
+        snprintf(label, sizeof label, "along (%.3g, %.3g, %.3g) (%s)", dir[0] / length,
+                 dir[1] / length, dir[2] / length, units);
+    if (along_x) {
+        rsv__text(cr, x0 + pixels / 2, y0 + 28, 0.5, 0, label);
+    } else {
+        cairo_save(cr);
+        cairo_translate(cr, x0 - 62, y0 - pixels / 2);
+        cairo_rotate(cr, -M_PI / 2);
+        rsv__text(cr, 0, 0, 0.5, 1, label);
+        cairo_restore(cr);
+    }
+}
+
+rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const double *values,
+                               const uint32_t *neighbours, const char *path)
+{
+    rsv__error_clear(&f->err);
+    RSV__TRY(check_params(f, p));
+    const unsigned char(*table)[3] = rsv__colormap_find(p->colormap);
+    const int big = p->width > p->height ? p->width : p->height;
+    const int zoom = big >= 400 ? 1 : (400 + big - 1) / big; /* small slices drawn larger */
+    const int w = p->width * zoom, h = p->height * zoom;
+    const int left = 100, right = 130, top = 56, bottom = 64;
+    cairo_surface_t *field_img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, p->width, p->height);
+    cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w + left + right,
+                                                      h + top + bottom);
+    if (cairo_surface_status(field_img) != CAIRO_STATUS_SUCCESS ||
+        cairo_surface_status(fig) != CAIRO_STATUS_SUCCESS) {
+        cairo_surface_destroy(field_img);
+        cairo_surface_destroy(fig);
+        return rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", w, h);
+    }
+    /* The field: row j of the slice is drawn H-1-j rows from the top, so v points up. */
+    cairo_surface_flush(field_img);
+    unsigned char *data = cairo_image_surface_get_data(field_img);
+    const int stride = cairo_image_surface_get_stride(field_img);
+    const double log_max = f->i_max > 1 ? log(f->i_max) : 1;
+    for (int j = 0; j < p->height; j++) {
+        uint32_t *row = (uint32_t *)(data + (size_t)(p->height - 1 - j) * (size_t)stride);
+        for (int i = 0; i < p->width; i++) {
+            size_t k = (size_t)j * (size_t)p->width + (size_t)i;
+            double v = values[k], rgb[3] = {0.5, 0.5, 0.5};
+            if (!neighbours || neighbours[k] > 0) {
+                double s = v > 1 && f->i_max > 1 ? log(v) / log_max : 0;
+                rsv__colormap_at(table, s, rgb);
+            }
+            row[i] = (uint32_t)lround(rgb[0] * 255) << 16 | (uint32_t)lround(rgb[1] * 255) << 8 |
+                     (uint32_t)lround(rgb[2] * 255);
+        }
+    }
+    cairo_surface_mark_dirty(field_img);
+
+    cairo_t *cr = cairo_create(fig);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    cairo_paint(cr);
+    cairo_save(cr);
+    cairo_translate(cr, left, top);
+    cairo_scale(cr, zoom, zoom);
+    cairo_set_source_surface(cr, field_img, 0, 0);
+    cairo_pattern_set_filter(cairo_get_source(cr), CAIRO_FILTER_NEAREST);
+    cairo_paint(cr);
+    cairo_restore(cr);
+    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, 12);
+    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_line_width(cr, 1);
+    cairo_rectangle(cr, left - 0.5, top - 0.5, w + 1, h + 1);
+    cairo_stroke(cr);
+    draw_axis(cr, p, p->u, 1, left, top + h, w, f->units);
+    draw_axis(cr, p, p->v, 0, left, top + h, h, f->units);
+    rsv__colorbar(cr, left + w + 40, top, 18, h, table, f->i_max, "intensity (counts, log)");
+    char settings[256], line[512];
+    rsv_field_describe(f, settings, sizeof settings);
+    snprintf(line, sizeof line, "slice from (%.5g, %.5g, %.5g) %s; grey: no sample within r",
+             p->origin[0], p->origin[1], p->origin[2], f->units);
+    rsv__text(cr, 12, 10, 0, 0, line);
+    rsv__text(cr, 12, 28, 0, 0, settings);
+    cairo_destroy(cr);
+    rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0);
+    cairo_surface_destroy(field_img);
+    cairo_surface_destroy(fig);
+    return st;
+}
+
+rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const double *values,
+                               const uint32_t *neighbours, const char *path)
+{
+    rsv__error_clear(&f->err);
+    RSV__TRY(check_params(f, p));
+    char tmp[4200];
+    RSV__TRY(rsv__temp_create(&f->err, path, tmp, sizeof tmp));
+    FILE *out = fopen(tmp, "w");
+    if (!out) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
+    }
+    fprintf(out, "i,j,x,y,z,value,neighbours\n");
+    for (int j = 0; j < p->height; j++)
+        for (int i = 0; i < p->width; i++) {
+            size_t k = (size_t)j * (size_t)p->width + (size_t)i;
+            double q[3];
+            for (int a = 0; a < 3; a++)
+                q[a] = p->origin[a] + i * p->u[a] / p->width + j * p->v[a] / p->height;
+            fprintf(out, "%d,%d,%.9g,%.9g,%.9g,%.9g,%u\n", i, j, q[0], q[1], q[2], values[k],
+                    neighbours ? neighbours[k] : 0u);
+        }
+    if (ferror(out) | (fclose(out) != 0)) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&f->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
+    }
+    return rsv__temp_commit(&f->err, tmp, path);
+}
