@@ -88,3 +88,7 @@ set_target_properties(rsv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR
 # ---- tests ----------------------------------------------------------------------------------
 enable_testing()
 add_subdirectory(tests)
+
+# ---- benchmarks (not tests: they print numbers, see bench/RESULTS.md) -------------------------
+add_executable(bench_neighbours bench/bench_neighbours.c)
+target_link_libraries(bench_neighbours PRIVATE rsv_shared m)

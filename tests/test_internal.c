@@ -78,6 +78,50 @@ static void check_knn(size_t n, double cell, int clustered)
     free(z);
 }
 
+/* Box occupancy against brute force, for both index kinds. */
+static void check_box(void)
+{
+    const size_t n = 2000;
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+    rsv__rng r = rsv__rng_for(11, 0, 0);
+    for (size_t i = 0; i < n; i++) { /* clustered: a box often misses everything */
+        double c = (double)(i % 5) * 0.2;
+        x[i] = (float)(c + 0.15 * rsv__uniform(&r));
+        y[i] = (float)(c + 0.15 * rsv__uniform(&r));
+        z[i] = (float)(0.5 * rsv__uniform(&r));
+    }
+    for (int kind = 0; kind < 2; kind++) {
+        rsv__index ix;
+        rsv__error err;
+        CHECK(rsv__index_build(&ix, &err, (rsv_index_kind)kind, n, x, y, z, NULL, 0.01, 0) == RSV_OK);
+        int bad = 0, hits = 0;
+        for (int t = 0; t < 3000; t++) {
+            double lo[3], hi[3], rad = 0.002 + 0.03 * rsv__uniform(&r);
+            for (int a = 0; a < 3; a++) {
+                lo[a] = 1.1 * rsv__uniform(&r) - 0.05;
+                hi[a] = lo[a] + 0.1 * rsv__uniform(&r);
+            }
+            int want = 0;
+            for (size_t i = 0; i < n && !want; i++) {
+                double d2 = 0, p[3] = {x[i], y[i], z[i]};
+                for (int a = 0; a < 3; a++) {
+                    double d = p[a] < lo[a] ? lo[a] - p[a] : p[a] > hi[a] ? p[a] - hi[a] : 0;
+                    d2 += d * d;
+                }
+                want = d2 < rad * rad;
+            }
+            hits += want;
+            bad += rsv__index_box_occupied(&ix, lo, hi, rad) != want;
+        }
+        CHECK_MSG(bad == 0 && hits > 100 && hits < 2900, "kind %d: %d wrong of 3000 (%d hits)",
+                  kind, bad, hits);
+        rsv__index_free(&ix);
+    }
+    free(x);
+    free(y);
+    free(z);
+}
+
 static void check_poisson(double mu)
 {
     const int n = 200000;
@@ -169,6 +213,7 @@ int main(void)
     check_knn(3000, 0.05, 0);
     check_knn(3000, 0.5, 1);  /* coarse cells, flat clustered data */
     check_knn(3000, 0.002, 1); /* fine cells: long ring searches */
+    check_box();
     check_poisson(0.3);
     check_poisson(4.5);
     check_poisson(12);

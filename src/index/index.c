@@ -300,3 +300,72 @@ void rsv__index_candidates(const rsv__index *ix, const double q[3], double r, rs
     else
         octree_candidates(ix, q, r, visit, ctx);
 }
+
+/* ---- box queries ------------------------------------------------------------------------- */
+
+typedef struct box_acc {
+    const rsv__index *ix;
+    const double *lo, *hi;
+    double r2;
+    int found;
+} box_acc;
+
+/* Squared distance from sample i to the box. */
+static double box_dist2(const rsv__index *ix, size_t i, const double lo[3], const double hi[3])
+{
+    const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+    double d2 = 0;
+    for (int a = 0; a < 3; a++) {
+        double d = p[a] < lo[a] ? lo[a] - p[a] : p[a] > hi[a] ? p[a] - hi[a] : 0;
+        d2 += d * d;
+    }
+    return d2;
+}
+
+static void box_visit(void *ctx, size_t start, size_t count)
+{
+    box_acc *b = ctx;
+    for (size_t i = start; i < start + count && !b->found; i++)
+        b->found = box_dist2(b->ix, i, b->lo, b->hi) < b->r2;
+}
+
+int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const double hi[3], double r)
+{
+    box_acc b = {ix, lo, hi, r * r, 0};
+    const double rp = padded(r);
+    if (ix->kind == RSV_INDEX_GRID) {
+        const rsv__cell_grid *g = &ix->grid;
+        int64_t c0[3], c1[3];
+        for (int a = 0; a < 3; a++) {
+            double l = floor((lo[a] - rp - g->lo[a]) / g->cell), h = floor((hi[a] + rp - g->lo[a]) / g->cell);
+            if (h < 0 || l >= (double)g->dims[a])
+                return 0;
+            c0[a] = l < 0 ? 0 : (int64_t)l;
+            c1[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
+        }
+        for (int64_t k = c0[2]; k <= c1[2] && !b.found; k++)
+            for (int64_t j = c0[1]; j <= c1[1] && !b.found; j++)
+                for (int64_t i = c0[0]; i <= c1[0] && !b.found; i++) {
+                    uint32_t c = rsv__grid_find(g, i, j, k);
+                    if (c != RSV__NO_CELL)
+                        box_visit(&b, g->start[c], g->start[c + 1] - g->start[c]);
+                }
+        return b.found;
+    }
+    const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
+    int32_t stack[8 * (OCTREE_MAX_DEPTH + 2)];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0 && !b.found) {
+        const rsv__octree_node *nd = &ix->octree.nodes[stack[--top]];
+        if (nd->count == 0 || nd->lo[0] > qhi[0] || nd->hi[0] < qlo[0] || nd->lo[1] > qhi[1] ||
+            nd->hi[1] < qlo[1] || nd->lo[2] > qhi[2] || nd->hi[2] < qlo[2])
+            continue;
+        if (nd->child < 0)
+            box_visit(&b, nd->start, nd->count);
+        else
+            for (int o = 7; o >= 0; o--)
+                stack[top++] = nd->child + o;
+    }
+    return b.found;
+}

@@ -55,6 +55,11 @@ typedef void (*rsv__visit)(void *ctx, size_t start, size_t count);
 void rsv__index_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
                            void *ctx);
 
+/* 1 if any sample lies within r of the axis-aligned box [lo, hi] (relative coordinates):
+ * distance from the sample to the nearest point of the box < r. Exact; stops at the first
+ * sample found. Empty-space skipping asks this of its macrocells. */
+int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const double hi[3], double r);
+
 /* Octree leaf mode (NEIGHBOUR_MODE = 0): the block of the leaf containing q. Returns 0 when
  * q is outside the root or the index is not an octree. */
 int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size_t *count);

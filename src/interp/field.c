@@ -49,7 +49,14 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     memcpy(f->lo, ds->lo, sizeof f->lo);
     memcpy(f->hi, ds->hi, sizeof f->hi);
     f->i_max = ds->i_max;
+    /* Figures label Q in the file's units; the usual spellings of inverse angstrom are
+     * written as the symbol. */
+    static const char *const inverse_angstrom[] = {"1/angstrom", "1/Angstrom", "1/A", "1/Å",
+                                                   "angstrom^-1", "A^-1", "Å^-1", "Å⁻¹"};
     snprintf(f->units, sizeof f->units, "%s", ds->units);
+    for (size_t i = 0; i < sizeof inverse_angstrom / sizeof *inverse_angstrom; i++)
+        if (strcmp(ds->units, inverse_angstrom[i]) == 0)
+            snprintf(f->units, sizeof f->units, "Å⁻¹");
     f->built = 1;
     f->estimates = f->fallbacks = 0;
     f->build_seconds = rsv__now() - t0;
