@@ -34,6 +34,7 @@ set(RSV_SOURCES
   src/io/load_text.c
   src/io/hdf5_util.c
   src/io/atomic_file.c
+  src/io/config.c
   src/index/cell_grid.c
   src/index/index.c
   src/index/knn.c
@@ -46,6 +47,11 @@ set(RSV_SOURCES
   src/render/png.c
   src/render/annotate.c
   src/render/slice.c
+  src/render/tf.c
+  src/render/renderer.c
+  src/render/annotate_render.c
+  src/render/camera_path.c
+  src/render/movie.c
   src/analysis/stats.c
   src/analysis/spacing.c
   src/sim/presets.c
@@ -80,6 +86,9 @@ add_executable(rsv
   cli/cmd_probe.c
   cli/cmd_slice.c
   cli/field_options.c
+  cli/render_options.c
+  cli/cmd_render.c
+  cli/cmd_movie.c
 )
 target_include_directories(rsv PRIVATE cli)
 target_link_libraries(rsv PRIVATE rsv_shared PkgConfig::CJSON m)

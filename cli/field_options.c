@@ -2,7 +2,11 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <dirent.h>
+#include <errno.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
 
 #include "field_options.h"
 #include "options.h"
@@ -10,7 +14,7 @@
 enum {
     OPT_RADIUS = 1000, OPT_INTERP, OPT_VARIOGRAM, OPT_KMAX, OPT_ANISO, OPT_INDEX,
     OPT_NEIGHBOURS, OPT_THRESHOLD, OPT_MEDIAN, OPT_MEDIAN_RADIUS, OPT_MEDIAN_SIGMA,
-    OPT_THREADS, OPT_BATCH
+    OPT_THREADS, OPT_BATCH, OPT_CONFIG
 };
 
 const struct option field_longopts[] = {
@@ -27,6 +31,7 @@ const struct option field_longopts[] = {
     {"median-sigma", required_argument, 0, OPT_MEDIAN_SIGMA},
     {"threads", required_argument, 0, OPT_THREADS},
     {"batch-size", required_argument, 0, OPT_BATCH},
+    {"config", required_argument, 0, OPT_CONFIG},
     {0, 0, 0, 0}};
 
 const char *const field_options_help =
@@ -43,15 +48,10 @@ const char *const field_options_help =
     "  --median-radius R      MEDIAN_RADIUS (default: the interpolation radius)\n"
     "  --median-sigma S       THRESHOLD_MEDIAN_FILTER (default 15)\n"
     "  --threads N            NUM_THREADS (default: all cores)\n"
-    "  --batch-size N         BATCH_SIZE (default 10000000)\n";
+    "  --batch-size N         BATCH_SIZE (default 10000000)\n"
+    "  --config FILE          a legacy config.txt, read first: flags override it\n";
 
-void field_options_init(field_options *o)
-{
-    memset(o, 0, sizeof *o);
-    rsv_load_options_init(&o->load);
-    rsv_field_params_init(&o->field);
-    o->median_sigma = 15;
-}
+void field_options_init(field_options *o) { rsv_settings_init(&o->s); }
 
 static int parse_interp(const char *cmd, const char *arg, rsv_field_params *p)
 {
@@ -79,20 +79,20 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
     int rc = 0;
     switch (c) {
     case OPT_RADIUS:
-        rc = opt_double(cmd, "--radius", arg, 1e-300, big, &o->field.radius);
-        o->radius_set = 1;
+        rc = opt_double(cmd, "--radius", arg, 1e-300, big, &o->s.field.radius);
+        o->s.radius_set = 1;
         break;
-    case OPT_INTERP: rc = parse_interp(cmd, arg, &o->field); break;
+    case OPT_INTERP: rc = parse_interp(cmd, arg, &o->s.field); break;
     case OPT_VARIOGRAM:
-        rc = opt_double(cmd, "--variogram-radius", arg, 1e-300, big, &o->field.variogram_radius);
+        rc = opt_double(cmd, "--variogram-radius", arg, 1e-300, big, &o->s.field.variogram_radius);
         break;
-    case OPT_KMAX: rc = opt_int(cmd, "--kriging-max", arg, 1, 4096, &o->field.kriging_max); break;
-    case OPT_ANISO: rc = opt_vec(cmd, "--aniso", arg, 9, o->field.aniso); break;
+    case OPT_KMAX: rc = opt_int(cmd, "--kriging-max", arg, 1, 4096, &o->s.field.kriging_max); break;
+    case OPT_ANISO: rc = opt_vec(cmd, "--aniso", arg, 9, o->s.field.aniso); break;
     case OPT_INDEX:
         if (strcmp(arg, "grid") == 0)
-            o->field.index = RSV_INDEX_GRID;
+            o->s.field.index = RSV_INDEX_GRID;
         else if (strcmp(arg, "octree") == 0)
-            o->field.index = RSV_INDEX_OCTREE;
+            o->s.field.index = RSV_INDEX_OCTREE;
         else {
             fprintf(stderr, "rsv %s: --index: '%s' is not grid or octree\n", cmd, arg);
             rc = -1;
@@ -100,30 +100,34 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
         break;
     case OPT_NEIGHBOURS:
         if (strcmp(arg, "radius") == 0)
-            o->field.leaf_mode = 0;
+            o->s.field.leaf_mode = 0;
         else if (strcmp(arg, "leaf") == 0)
-            o->field.leaf_mode = 1;
+            o->s.field.leaf_mode = 1;
         else {
             fprintf(stderr, "rsv %s: --neighbours: '%s' is not radius or leaf\n", cmd, arg);
             rc = -1;
         }
         break;
     case OPT_THRESHOLD:
-        rc = opt_double(cmd, "--threshold", arg, -INFINITY, INFINITY, &o->load.threshold);
+        rc = opt_double(cmd, "--threshold", arg, -INFINITY, INFINITY, &o->s.load.threshold);
         break;
-    case OPT_MEDIAN: o->median = 1; break;
+    case OPT_MEDIAN: o->s.median = 1; break;
     case OPT_MEDIAN_RADIUS:
-        rc = opt_double(cmd, "--median-radius", arg, 1e-300, big, &o->median_radius);
-        o->median = 1;
+        rc = opt_double(cmd, "--median-radius", arg, 1e-300, big, &o->s.median_radius);
+        o->s.median = 1;
         break;
     case OPT_MEDIAN_SIGMA:
-        rc = opt_double(cmd, "--median-sigma", arg, 0, big, &o->median_sigma);
-        o->median = 1;
+        rc = opt_double(cmd, "--median-sigma", arg, 0, big, &o->s.median_sigma);
+        o->s.median = 1;
         break;
-    case OPT_THREADS: rc = opt_int(cmd, "--threads", arg, 1, 4096, &o->field.threads); break;
+    case OPT_THREADS:
+        rc = opt_int(cmd, "--threads", arg, 1, 4096, &o->s.field.threads);
+        o->s.render.threads = o->s.field.threads;
+        break;
     case OPT_BATCH:
-        rc = opt_size(cmd, "--batch-size", arg, 1, (size_t)1 << 34, &o->load.batch_size);
+        rc = opt_size(cmd, "--batch-size", arg, 1, (size_t)1 << 34, &o->s.load.batch_size);
         break;
+    case OPT_CONFIG: break; /* read before the flags by field_config_from_argv() */
     default: return 0;
     }
     return rc == 0 ? 1 : -1;
@@ -132,9 +136,16 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
 int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset **ds_out,
                rsv_field **field_out)
 {
+    return field_open_many(cmd, &input, 1, o, ds_out, field_out);
+}
+
+int field_open_many(const char *cmd, const char *const *inputs, size_t count, field_options *o,
+                    rsv_dataset **ds_out, rsv_field **field_out)
+{
+    const char *input = inputs[0];
     *ds_out = NULL;
     *field_out = NULL;
-    rsv_dataset *ds = rsv_dataset_create(&o->load);
+    rsv_dataset *ds = rsv_dataset_create(&o->s.load);
     rsv_field *f = rsv_field_create();
     if (!ds || !f) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);
@@ -142,15 +153,17 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
         rsv_field_free(f);
         return 1;
     }
-    rsv_status st = rsv_dataset_load(ds, input);
-    if (st == RSV_OK && !o->radius_set) {
+    rsv_status st = RSV_OK;
+    for (size_t i = 0; i < count && st == RSV_OK; i++)
+        st = rsv_dataset_load(ds, inputs[i]);
+    if (st == RSV_OK && !o->s.radius_set) {
         rsv_spacing sp;
         if (rsv_dataset_count(ds) >= 2 &&
-            rsv_dataset_spacing(ds, 0, o->field.threads, &sp) == RSV_OK && sp.suggested_radius > 0) {
-            o->field.radius = sp.suggested_radius;
+            rsv_dataset_spacing(ds, 0, o->s.field.threads, &sp) == RSV_OK && sp.suggested_radius > 0) {
+            o->s.field.radius = sp.suggested_radius;
             fprintf(stderr, "rsv %s: no --radius given: using %.4g (in-layer spacing %.3g, "
                             "between layers %.3g)\n",
-                    cmd, o->field.radius, sp.in_layer, sp.between_layer);
+                    cmd, o->s.field.radius, sp.in_layer, sp.between_layer);
         } else {
             fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give "
                             "--radius\n",
@@ -160,9 +173,9 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
             return 1;
         }
     }
-    if (st == RSV_OK && o->median) {
-        double r = o->median_radius > 0 ? o->median_radius : o->field.radius;
-        st = rsv_dataset_median_filter(ds, r, o->median_sigma, o->field.threads);
+    if (st == RSV_OK && o->s.median) {
+        double r = o->s.median_radius > 0 ? o->s.median_radius : o->s.field.radius;
+        st = rsv_dataset_median_filter(ds, r, o->s.median_sigma, o->s.field.threads);
         if (st == RSV_OK && rsv_dataset_count(ds) == 0) {
             fprintf(stderr, "rsv %s: %s: the median filter removed every sample\n", cmd, input);
             rsv_dataset_free(ds);
@@ -176,7 +189,7 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
         rsv_field_free(f);
         return 1;
     }
-    st = rsv_field_build(f, ds, &o->field);
+    st = rsv_field_build(f, ds, &o->s.field);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_field_error(f));
         rsv_dataset_free(ds);
@@ -196,4 +209,97 @@ void merge_longopts(const struct option *own, struct option *out, int max)
     for (const struct option *p = field_longopts; p->name && n < max - 1; p++)
         out[n++] = *p;
     memset(&out[n], 0, sizeof out[n]);
+}
+
+int field_config_from_argv(const char *cmd, int argc, char **argv, field_options *o)
+{
+    for (int i = 1; i < argc; i++) {
+        const char *path = NULL;
+        if (strcmp(argv[i], "--config") == 0) {
+            if (i + 1 >= argc)
+                return usage_error(cmd, "--config needs a FILE");
+            path = argv[i + 1];
+        } else if (strncmp(argv[i], "--config=", 9) == 0) {
+            path = argv[i] + 9;
+        }
+        if (!path)
+            continue;
+        char why[1024];
+        rsv_status st = rsv_settings_read_config(&o->s, path, why, sizeof why);
+        if (st != RSV_OK) {
+            fprintf(stderr, "rsv %s: %s\n", cmd, why);
+            return st == RSV_ERR_FORMAT ? EXIT_USAGE : 1;
+        }
+    }
+    return 0;
+}
+
+static int is_data_file(const char *name)
+{
+    static const char *const ext[] = {".h5", ".hdf5", ".nxs", ".csv", ".txt", ".xyz", ".dat", ".tsv"};
+    const char *dot = strrchr(name, '.');
+    for (size_t i = 0; dot && i < sizeof ext / sizeof *ext; i++)
+        if (strcasecmp(dot, ext[i]) == 0)
+            return 1;
+    return 0;
+}
+
+static int compare_names(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+int field_open_input(const char *cmd, const char *input, field_options *o, rsv_dataset **ds,
+                     rsv_field **field)
+{
+    if (input)
+        return field_open(cmd, input, o, ds, field);
+    const char *folder = o->s.default_folder;
+    if (!folder[0])
+        return usage_error(cmd, "no INPUT named (and no DEFAULT_FOLDER in a --config file)");
+    struct stat st;
+    if (stat(folder, &st) != 0) {
+        fprintf(stderr, "rsv %s: DEFAULT_FOLDER %s: %s\n", cmd, folder, strerror(errno));
+        return 1;
+    }
+    if (!S_ISDIR(st.st_mode))
+        return field_open(cmd, folder, o, ds, field);
+    DIR *dir = opendir(folder);
+    if (!dir) {
+        fprintf(stderr, "rsv %s: DEFAULT_FOLDER %s: %s\n", cmd, folder, strerror(errno));
+        return 1;
+    }
+    char **names = NULL;
+    size_t n = 0, cap = 0;
+    for (struct dirent *e; (e = readdir(dir));) {
+        if (e->d_name[0] == '.' || !is_data_file(e->d_name))
+            continue;
+        if (n == cap) {
+            cap = cap ? 2 * cap : 16;
+            char **p = realloc(names, cap * sizeof *p);
+            if (!p)
+                break;
+            names = p;
+        }
+        size_t len = strlen(folder) + strlen(e->d_name) + 2;
+        names[n] = malloc(len);
+        if (!names[n])
+            break;
+        snprintf(names[n], len, "%s/%s", folder, e->d_name);
+        n++;
+    }
+    closedir(dir);
+    int rc;
+    if (n == 0) {
+        fprintf(stderr, "rsv %s: DEFAULT_FOLDER %s holds no data files (.h5, .csv, .txt, ...)\n",
+                cmd, folder);
+        rc = 1;
+    } else {
+        qsort(names, n, sizeof *names, compare_names);
+        rc = field_open_many(cmd, (const char *const *)names, n, o, ds, field);
+    }
+    for (size_t i = 0; i < n; i++)
+        free(names[i]);
+    free(names);
+    return rc;
 }

@@ -8,12 +8,7 @@
 #include "rsv.h"
 
 typedef struct field_options {
-    rsv_load_options load;
-    rsv_field_params field;
-    int radius_set;
-    int median;
-    double median_radius; /* 0: the interpolation radius */
-    double median_sigma;
+    rsv_settings s; /* config.txt first, then the flags */
 } field_options;
 
 /* The getopt_long entries, terminated by a zero entry; codes from 1000. */
@@ -32,6 +27,19 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o);
  * and returns 1 (the exit status); *ds and *field are NULL then. */
 int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset **ds,
                rsv_field **field);
+
+/* field_open over several inputs, appended in order. */
+int field_open_many(const char *cmd, const char *const *inputs, size_t count, field_options *o,
+                    rsv_dataset **ds, rsv_field **field);
+
+/* Reads `--config FILE` (if argv has it) into o before the flags are parsed, so flags win.
+ * Returns 0, or the exit status after printing the error. */
+int field_config_from_argv(const char *cmd, int argc, char **argv, field_options *o);
+
+/* Loads the input: INPUT, or DEFAULT_FOLDER (a file, or a directory whose data files are
+ * loaded in name order) when input is NULL. */
+int field_open_input(const char *cmd, const char *input, field_options *o, rsv_dataset **ds,
+                     rsv_field **field);
 
 /* Concatenates option tables (a command's own + field_longopts) into out (max entries). */
 void merge_longopts(const struct option *own, struct option *out, int max);

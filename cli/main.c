@@ -17,6 +17,8 @@ static const command commands[] = {
     {"simulate", cmd_simulate, "write a realistic synthetic experiment (NeXus HDF5)"},
     {"probe", cmd_probe, "the field estimate at given points"},
     {"slice", cmd_slice, "the field on a plane patch as a PNG figure (and CSV)"},
+    {"render", cmd_render, "one image of the samples (ray casting, DVR / MIP / sum)"},
+    {"movie", cmd_movie, "frames along a camera path or an orbit, as an MP4 (ffmpeg)"},
 };
 
 static void print_help(FILE *out)

@@ -292,6 +292,224 @@ RSV_API rsv_status rsv_dataset_median_filter(rsv_dataset *dataset, double radius
                                              int threads);
 
 /* ---------------------------------------------------------------------------------------
+ * Transfer functions (SPEC §4): piecewise-linear RGBA over s in [0, 1]
+ * ------------------------------------------------------------------------------------- */
+
+#define RSV_TF_MAX_POINTS 1024
+
+typedef struct rsv_tf rsv_tf;
+
+/* A new transfer function: the viridis colormap with the default opacity ramp. */
+RSV_API rsv_tf *rsv_tf_create(void);
+RSV_API void rsv_tf_free(rsv_tf *tf);
+RSV_API const char *rsv_tf_error(const rsv_tf *tf);
+
+/* Reads color.txt: `x r g b a` a line (channels 0-255, x strictly increasing in [0, 1]) or
+ * the legacy form `r g b a` a line at evenly spaced x = k/(n-1); '#' comments. If
+ * `color_bands` > 0 a legacy file must have exactly that many lines (COLOR_BANDS). On
+ * failure the function is unchanged and the message names the file and line. */
+RSV_API rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands);
+
+/* A named colormap (rsv_colormap_names()) with the opacity ramp
+ * alpha(s) = ((s - 0.15) / 0.85)^2 for s > 0.15, else 0 (low intensities transparent). */
+RSV_API rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name);
+
+/* Sets n control points: x[k] strictly increasing in [0, 1], rgba[k] channels in [0, 1]. */
+RSV_API rsv_status rsv_tf_set_points(rsv_tf *tf, int n, const double *x, const double (*rgba)[4]);
+
+/* The RGBA (each in [0, 1]) at s. */
+RSV_API void rsv_tf_eval(const rsv_tf *tf, double s, double rgba[4]);
+
+/* Number of control points, and point k. */
+RSV_API int rsv_tf_count(const rsv_tf *tf);
+RSV_API void rsv_tf_point(const rsv_tf *tf, int k, double *x, double rgba[4]);
+
+/* Writes the points as `x r g b a` lines (channels 0-255) to path, atomically; an existing
+ * file is kept as path~ first. */
+RSV_API rsv_status rsv_tf_save(rsv_tf *tf, const char *path);
+
+/* ---------------------------------------------------------------------------------------
+ * Rendering (SPEC §5-§6): camera rays through the bounds, DVR / MIP / sum
+ * ------------------------------------------------------------------------------------- */
+
+#define RSV_MAX_IMAGE_SIDE 16384
+
+typedef enum rsv_render_mode {
+    RSV_MODE_DVR = 0, /* front-to-back compositing with early ray termination */
+    RSV_MODE_MIP = 1, /* the largest s along the ray */
+    RSV_MODE_SUM = 2  /* the mean s along the ray ("X-ray") */
+} rsv_render_mode;
+
+typedef enum rsv_skip_method {
+    RSV_SKIP_EXACT = 0,  /* skip macrocells that are provably transparent: same image */
+    RSV_SKIP_LEGACY = 1, /* the legacy heuristic: longer steps where nothing is found
+                            (STEP_FACTOR, STEP_LIMIT); approximate */
+    RSV_SKIP_NONE = 2
+} rsv_skip_method;
+
+typedef struct rsv_render_params {
+    int width, height;          /* RESOLUTION: 1 to 16384 a side (512 x 512) */
+    int camera_set;             /* 0: the default camera of SPEC §5 */
+    double eye[3], forward[3];  /* EYE_INITIAL, FORWARD_INITIAL (when camera_set) */
+    double fov_deg;             /* full vertical field of view, (0, 180) (30) */
+    double step;                /* STEP_SIZE d (0: radius / 2) */
+    rsv_render_mode mode;
+    rsv_skip_method skip;
+    double step_factor;         /* STEP_FACTOR of legacy skipping (2) */
+    double step_limit;          /* STEP_LIMIT: the longest legacy step, in steps (8) */
+    double opacity_threshold;   /* OPACITY_THRESHOLD of early termination (0.99; 1: off) */
+    double background[3];       /* in [0, 1] (black) */
+    int transparent;            /* 1: RGBA with alpha = accumulated opacity */
+    int threads;                /* NUM_THREADS (0: all) */
+} rsv_render_params;
+
+RSV_API void rsv_render_params_init(rsv_render_params *params);
+
+typedef struct rsv_render_stats {
+    double seconds;
+    uint64_t rays;        /* rays cast (pixels computed) */
+    uint64_t estimates;   /* field estimates made */
+    uint64_t skipped;     /* lattice points skipped as provably transparent */
+    uint64_t terminated;  /* rays ended by early termination */
+    uint64_t fallbacks;   /* singular kriging systems (IDW used there) */
+    int levels;           /* progressive levels completed */
+} rsv_render_stats;
+
+/* Progress: called from one thread with the fraction of the image done; a nonzero return
+ * cancels the render. */
+typedef int (*rsv_progress_fn)(void *user, double fraction);
+
+/* Progressive rendering: called after each level with the image so far (W x H RGBA, each
+ * computed pixel standing for its stride x stride block); nonzero cancels. */
+typedef int (*rsv_level_fn)(void *user, int level, int stride, const uint8_t *rgba);
+
+typedef struct rsv_renderer rsv_renderer;
+
+RSV_API rsv_renderer *rsv_renderer_create(void);
+RSV_API void rsv_renderer_free(rsv_renderer *renderer);
+RSV_API const char *rsv_renderer_error(const rsv_renderer *renderer);
+
+/* Binds a built field and a transfer function (both must outlive the renderer's use; they
+ * are borrowed) and validates *params (copied): sizes, fov in (0, 180), step > 0, a
+ * non-zero forward vector, thresholds in range. Builds the macrocells of exact skipping. */
+RSV_API rsv_status rsv_renderer_setup(rsv_renderer *renderer, rsv_field *field, const rsv_tf *tf,
+                                      const rsv_render_params *params);
+
+/* Changes the camera (eye, forward, fov) without rebuilding anything. */
+RSV_API rsv_status rsv_renderer_set_camera(rsv_renderer *renderer, const double eye[3],
+                                           const double forward[3], double fov_deg);
+/* The camera in use (the default one resolved). */
+RSV_API void rsv_renderer_camera(const rsv_renderer *renderer, double eye[3], double forward[3],
+                                 double *fov_deg);
+
+/* Renders the whole image into rgba (W x H x 4 bytes, rows top to bottom). */
+RSV_API rsv_status rsv_renderer_render(rsv_renderer *renderer, uint8_t *rgba,
+                                       rsv_render_stats *stats, rsv_progress_fn progress,
+                                       void *user);
+
+/* Renders coarse levels first: every `coarsest`-th pixel (a power of two, e.g. 16), then
+ * every half of that, ..., then all, each level casting only the rays not cast before;
+ * `on_level` after each. The final image equals rsv_renderer_render()'s. */
+RSV_API rsv_status rsv_renderer_render_progressive(rsv_renderer *renderer, uint8_t *rgba,
+                                                   int coarsest, rsv_level_fn on_level,
+                                                   void *user, rsv_render_stats *stats);
+
+/* Asks a render running in another thread to stop (it returns RSV_ERR_CANCELLED soon). */
+RSV_API void rsv_renderer_cancel(rsv_renderer *renderer);
+
+/* Writes the ray dump of pixel (i, j): `t,x,y,z,value,s,r,g,b,a` a line (SPEC §7), the
+ * colour accumulated up to each point, through a temporary file. */
+RSV_API rsv_status rsv_renderer_trace(rsv_renderer *renderer, int i, int j, const char *path);
+
+/* Writes W x H RGBA as PNG (RGB unless params.transparent), atomically. */
+RSV_API rsv_status rsv_renderer_write_png(rsv_renderer *renderer, const uint8_t *rgba,
+                                          const char *path);
+
+/* Writes the image with annotations drawn over it: the bounding box with ticks and labels
+ * in the data's units (ticks at grid_base + k * grid_spacing; grid_base NULL: from 0;
+ * spacing 0: automatic), a colour bar of the transfer function on the log-intensity scale
+ * labelled in counts, and a line with the settings. Atomic. */
+RSV_API rsv_status rsv_renderer_write_annotated_png(rsv_renderer *renderer, const uint8_t *rgba,
+                                                    const char *path, const double *grid_base,
+                                                    double grid_spacing);
+
+/* ---------------------------------------------------------------------------------------
+ * Camera paths and movies (SPEC §7 batch.txt)
+ * ------------------------------------------------------------------------------------- */
+
+typedef struct rsv_camera_key {
+    double eye[3], forward[3];
+    int frames_to_next; /* frames from this key to the next (0 for the last key) */
+} rsv_camera_key;
+
+/* Reads batch.txt: lines alternating `xe ye ze xf yf zf` (a key) and `n` (frames to the
+ * next key); '#' comments. *keys is allocated (free with free()). Errors name the line. */
+RSV_API rsv_status rsv_camera_path_load(const char *path, rsv_camera_key **keys, size_t *count,
+                                        char *error, size_t size);
+
+/* Frames of the path: the sum of frames_to_next, plus one for the last key. */
+RSV_API size_t rsv_camera_path_frames(const rsv_camera_key *keys, size_t count);
+
+/* The camera of frame f: the eye moves linearly between keys, the forward vector turns at
+ * constant angular speed in the plane of the two keys' forward vectors (no turn when they
+ * are parallel; about the first key's up vector when they are opposite). */
+RSV_API void rsv_camera_path_at(const rsv_camera_key *keys, size_t count, size_t frame,
+                                double eye[3], double forward[3]);
+
+/* Frame f of an even 360-degree orbit in `frames` steps around `centre` about the z axis,
+ * starting at eye0, looking at the centre. */
+RSV_API void rsv_camera_orbit(const double centre[3], const double eye0[3], int frames, int frame,
+                              double eye[3], double forward[3]);
+
+typedef struct rsv_movie rsv_movie;
+
+/* 1 if an `ffmpeg` executable is on the PATH. */
+RSV_API int rsv_movie_ffmpeg_available(void);
+
+/* Starts an H.264 MP4 of width x height at fps through ffmpeg, written to a temporary file
+ * beside `path` and renamed by rsv_movie_finish(). NULL with the reason in error. */
+RSV_API rsv_movie *rsv_movie_open(const char *path, int width, int height, double fps,
+                                  char *error, size_t size);
+/* Adds one W x H RGBA frame. */
+RSV_API rsv_status rsv_movie_add(rsv_movie *movie, const uint8_t *rgba);
+/* Finishes the file (commit = 1) or discards it (commit = 0); frees the movie. */
+RSV_API rsv_status rsv_movie_finish(rsv_movie *movie, int commit, char *error, size_t size);
+
+/* ---------------------------------------------------------------------------------------
+ * Settings and the legacy config.txt (SPEC §7)
+ * ------------------------------------------------------------------------------------- */
+
+/* Everything a render needs to know, as config.txt and the command-line flags set it. */
+typedef struct rsv_settings {
+    rsv_load_options load;     /* FILTERING_THRESHOLD, BATCH_SIZE */
+    int median;                /* MEDIAN_FILTERING (0) */
+    double median_radius;      /* MEDIAN_RADIUS (0: the interpolation radius) */
+    double median_sigma;       /* THRESHOLD_MEDIAN_FILTER (15) */
+    rsv_field_params field;    /* INTERPOLATION_RADIUS, INTERPOLATION_MODE, ANISO_MATRIX, ... */
+    int radius_set;            /* INTERPOLATION_RADIUS was given */
+    rsv_render_params render;  /* RESOLUTION, STEP_SIZE, EYE_INITIAL, FORWARD_INITIAL, ... */
+    int eye_set, forward_set;  /* EYE_INITIAL / FORWARD_INITIAL given (both: camera_set) */
+    char default_folder[1024]; /* DEFAULT_FOLDER: the input when none is named */
+    int color_bands;           /* COLOR_BANDS of a legacy color.txt (0: any) */
+    double grid_base[3];       /* GRID_BASE: where annotation ticks start */
+    int grid_base_set;
+    double grid_spacing;       /* GRID_SPACING of annotation ticks (0: automatic) */
+    int verbose;               /* VERBOSE */
+} rsv_settings;
+
+RSV_API void rsv_settings_init(rsv_settings *settings);
+
+/* Reads a legacy config.txt over *settings: `NAME=value` lines, '#' comments, blank lines
+ * ignored. An unknown key or a bad value fails with the file, the line and (for unknown
+ * keys) the nearest valid key in error[0..size); *settings keeps what came before the bad
+ * line. */
+RSV_API rsv_status rsv_settings_read_config(rsv_settings *settings, const char *path,
+                                            char *error, size_t size);
+
+/* The names of the config keys RSV reads, separated by spaces. */
+RSV_API const char *rsv_config_keys(void);
+
+/* ---------------------------------------------------------------------------------------
  * Simulator: synthetic experiments with real detector geometry (docs/simulation.md)
  * ------------------------------------------------------------------------------------- */
 

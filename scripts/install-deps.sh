@@ -11,6 +11,7 @@ packages=(
   libpng-dev                            # PNG output
   libcairo2-dev fonts-dejavu-core       # figure annotation (axes, colour bars, labels)
   liblapacke-dev libopenblas-dev        # kriging solves
+  ffmpeg                                # rsv movie (H.264 MP4)
   python3 python3-numpy python3-h5py python3-scipy  # independent references in tests
 )
 

@@ -42,17 +42,24 @@ void rsv__text(cairo_t *cr, double x, double y, double ax, double ay, const char
     cairo_show_text(cr, text);
 }
 
-void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h,
-                   const unsigned char (*table)[3], double i_max, const char *label)
+void rsv__table_colour(const void *table, double s, double rgb[3])
 {
+    rsv__colormap_at((const unsigned char(*)[3])table, s, rgb);
+}
+
+void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__colour_fn colour,
+                   const void *ctx, double i_max, const char *label)
+{
+    cairo_pattern_t *ink = cairo_pattern_reference(cairo_get_source(cr)); /* text colour */
     for (int py = 0; py < (int)h; py++) { /* top = s 1 */
         double s = 1 - (py + 0.5) / h, rgb[3];
-        rsv__colormap_at(table, s, rgb);
+        colour(ctx, s, rgb);
         cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
         cairo_rectangle(cr, x, y + py, w, 1);
         cairo_fill(cr);
     }
-    cairo_set_source_rgb(cr, 0, 0, 0);
+    cairo_set_source(cr, ink);
+    cairo_pattern_destroy(ink);
     cairo_set_line_width(cr, 1);
     cairo_rectangle(cr, x + 0.5, y + 0.5, w - 1, h - 1);
     cairo_stroke(cr);

@@ -17,10 +17,16 @@ void rsv__format_tick(double v, double step, char *buf, size_t size);
 /* Text at (x, y) anchored by ax, ay in [0, 1] (0 left/top, 1 right/bottom). */
 void rsv__text(cairo_t *cr, double x, double y, double ax, double ay, const char *text);
 
+/* The colour of s in [0, 1] for a colour bar. */
+typedef void (*rsv__colour_fn)(const void *ctx, double s, double rgb[3]);
+
+/* The colour of a colormap table (ctx is the table). */
+void rsv__table_colour(const void *table, double s, double rgb[3]);
+
 /* A vertical colour bar of the log-intensity scale s = log(I) / log(i_max) at (x, y), w x h,
  * with ticks at the decades of I between 1 and i_max labelled in counts. */
-void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h,
-                   const unsigned char (*table)[3], double i_max, const char *label);
+void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__colour_fn colour,
+                   const void *ctx, double i_max, const char *label);
 
 /* Writes a Cairo ARGB32 surface as an RGB(A) PNG. */
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,

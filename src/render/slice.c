@@ -185,7 +185,8 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
     cairo_stroke(cr);
     draw_axis(cr, p, p->u, 1, left, top + h, w, f->units);
     draw_axis(cr, p, p->v, 0, left, top + h, h, f->units);
-    rsv__colorbar(cr, left + w + 40, top, 18, h, table, f->i_max, "intensity (counts, log)");
+    rsv__colorbar(cr, left + w + 40, top, 18, h, rsv__table_colour, table, f->i_max,
+                  "intensity (counts, log)");
     char settings[256], line[512];
     rsv_field_describe(f, settings, sizeof settings);
     snprintf(line, sizeof line, "slice from (%.5g, %.5g, %.5g) %s; grey: no sample within r",

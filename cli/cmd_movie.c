@@ -1,0 +1,189 @@
+/* cmd_movie.c — rsv movie INPUT (--path batch.txt | --orbit N) -o OUT.mp4: frames along a
+ * camera path, rendered in order and piped to ffmpeg (H.264); PNG frames kept with
+ * --frames-dir, or when ffmpeg is missing. */
+#include <errno.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "field_options.h"
+#include "options.h"
+#include "render_options.h"
+
+static const char *const movie_help_head =
+    "usage: rsv movie [INPUT] (--path batch.txt | --orbit N) -o OUT.mp4 [options]\n"
+    "\n"
+    "Renders the frames of a camera path in order and pipes them to ffmpeg (H.264 MP4,\n"
+    "written atomically). batch.txt alternates camera keys 'xe ye ze xf yf zf' and frame\n"
+    "counts 'n' (SPEC §7). --orbit N turns the camera evenly once around the data in N frames.\n"
+    "\n"
+    "  --path FILE            camera keys (batch.txt)\n"
+    "  --orbit N              N frames of a 360-degree orbit about z, from the camera options\n"
+    "  -o, --output FILE      the MP4 to write\n"
+    "  --frames-dir DIR       also keep every frame as DIR/frame-00000.png (without ffmpeg the\n"
+    "                         frames go to OUT.mp4.frames/ and the command fails)\n"
+    "  --fps F                frames per second (default 25)\n"
+    "  --quiet                no progress line\n"
+    "  -h, --help             this help\n\n";
+
+int cmd_movie(int argc, char **argv)
+{
+    static const struct option own[] = {
+        {"path", required_argument, 0, 'P'},  {"orbit", required_argument, 0, 'O'},
+        {"output", required_argument, 0, 'o'}, {"frames-dir", required_argument, 0, 'D'},
+        {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
+        {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
+    struct option longopts[96];
+    merge_render_longopts(own, longopts, 96);
+    field_options fo;
+    field_options_init(&fo);
+    render_options ro;
+    render_options_init(&ro);
+    int rc = field_config_from_argv("movie", argc, argv, &fo);
+    if (rc != 0)
+        return rc;
+    const char *out = NULL, *path = NULL, *frames_dir = NULL;
+    int orbit = 0, quiet = 0, c;
+    double fps = 25;
+    opterr = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'P': path = optarg; break;
+        case 'O':
+            if (opt_int("movie", "--orbit", optarg, 1, 100000, &orbit))
+                return EXIT_USAGE;
+            break;
+        case 'o': out = optarg; break;
+        case 'D': frames_dir = optarg; break;
+        case 'f':
+            if (opt_double("movie", "--fps", optarg, 0.1, 240, &fps))
+                return EXIT_USAGE;
+            break;
+        case 'q': quiet = 1; break;
+        case 'h':
+            fputs(movie_help_head, stdout);
+            fputs(render_options_help, stdout);
+            fputs(field_options_help, stdout);
+            return 0;
+        default: {
+            int r = render_option("movie", c, optarg, &fo, &ro);
+            if (r < 0)
+                return EXIT_USAGE;
+            if (r == 0)
+                return usage_error("movie", "unknown or incomplete option '%s'",
+                                   opt_rejected(argc, argv));
+        }
+        }
+    }
+    if (optind + 1 < argc)
+        return usage_error("movie", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    if (!out)
+        return usage_error("movie", "-o OUT.mp4 is required");
+    if (!path == !orbit)
+        return usage_error("movie", "give one of --path batch.txt or --orbit N");
+    rsv_camera_key *keys = NULL;
+    size_t nkeys = 0;
+    char why[1024];
+    if (path) {
+        rsv_status st = rsv_camera_path_load(path, &keys, &nkeys, why, sizeof why);
+        if (st != RSV_OK) {
+            fprintf(stderr, "rsv movie: %s\n", why);
+            return st == RSV_ERR_IO ? 1 : EXIT_USAGE;
+        }
+    }
+    char default_dir[4200];
+    const int have_ffmpeg = rsv_movie_ffmpeg_available();
+    if (!have_ffmpeg && !frames_dir) {
+        snprintf(default_dir, sizeof default_dir, "%s.frames", out);
+        frames_dir = default_dir;
+    }
+    if (!have_ffmpeg)
+        fprintf(stderr, "rsv movie: ffmpeg not found (Debian: apt-get install ffmpeg): no MP4; "
+                        "the frames go to %s/\n",
+                frames_dir);
+    if (frames_dir && mkdir(frames_dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "rsv movie: --frames-dir %s: %s\n", frames_dir, strerror(errno));
+        free(keys);
+        return 1;
+    }
+    rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
+    rsv_dataset *ds = NULL;
+    rsv_field *f = NULL;
+    if (tf)
+        rc = field_open_input("movie", optind < argc ? argv[optind] : NULL, &fo, &ds, &f);
+    rsv_renderer *r = NULL;
+    if (tf && rc == 0) {
+        r = rsv_renderer_create();
+        rc = render_setup("movie", r, ds, f, tf, &fo, &ro);
+    }
+    const rsv_render_params *p = &fo.s.render;
+    uint8_t *rgba = rc == 0 ? malloc((size_t)p->width * (size_t)p->height * 4) : NULL;
+    if (rc == 0 && !rgba) {
+        fprintf(stderr, "rsv movie: out of memory for a %dx%d frame\n", p->width, p->height);
+        rc = 1;
+    }
+    rsv_movie *movie = NULL;
+    if (rc == 0 && have_ffmpeg) {
+        movie = rsv_movie_open(out, p->width, p->height, fps, why, sizeof why);
+        if (!movie) {
+            fprintf(stderr, "rsv movie: %s\n", why);
+            rc = 1;
+        }
+    }
+    double centre[3], eye0[3], fwd0[3];
+    if (rc == 0) {
+        double lo[3], hi[3];
+        rsv_dataset_bounds(ds, lo, hi);
+        for (int a = 0; a < 3; a++)
+            centre[a] = 0.5 * (lo[a] + hi[a]);
+        rsv_renderer_camera(r, eye0, fwd0, NULL);
+    }
+    const size_t frames = path ? rsv_camera_path_frames(keys, nkeys) : (size_t)orbit;
+    for (size_t fr = 0; rc == 0 && fr < frames; fr++) {
+        double eye[3], fwd[3];
+        if (path)
+            rsv_camera_path_at(keys, nkeys, fr, eye, fwd);
+        else
+            rsv_camera_orbit(centre, eye0, orbit, (int)fr, eye, fwd);
+        rsv_status st = rsv_renderer_set_camera(r, eye, fwd, p->fov_deg);
+        if (st == RSV_OK)
+            st = rsv_renderer_render(r, rgba, NULL, NULL, NULL);
+        if (st == RSV_OK && frames_dir) {
+            char name[4300];
+            snprintf(name, sizeof name, "%s/frame-%05zu.png", frames_dir, fr);
+            st = rsv_renderer_write_png(r, rgba, name);
+        }
+        if (st != RSV_OK) {
+            fprintf(stderr, "\nrsv movie: frame %zu: %s\n", fr, rsv_renderer_error(r));
+            rc = 1;
+        } else if (movie && rsv_movie_add(movie, rgba) != RSV_OK) {
+            fprintf(stderr, "\nrsv movie: frame %zu: ffmpeg stopped reading frames\n", fr);
+            rc = 1;
+        }
+        if (!quiet && isatty(STDERR_FILENO))
+            fprintf(stderr, "\rframe %zu/%zu", fr + 1, frames);
+    }
+    if (!quiet && isatty(STDERR_FILENO) && frames)
+        fputc('\n', stderr);
+    if (movie && rsv_movie_finish(movie, rc == 0, why, sizeof why) != RSV_OK && rc == 0) {
+        fprintf(stderr, "rsv movie: %s\n", why);
+        rc = 1;
+    }
+    if (rc == 0 && !have_ffmpeg)
+        rc = 1; /* frames kept, but the MP4 asked for was not made */
+    else if (rc == 0 && !quiet)
+        printf("wrote %s: %zu frames of %dx%d at %g fps%s%s\n", out, frames, p->width, p->height,
+               fps, frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
+    free(rgba);
+    free(keys);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+    rsv_tf_free(tf);
+    return rc;
+}

@@ -1,0 +1,175 @@
+/* cmd_render.c — rsv render [INPUT] -o OUT.png: one image of the samples (SPEC §5-§8). */
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "field_options.h"
+#include "options.h"
+#include "render_options.h"
+
+static const char *const render_help_head =
+    "usage: rsv render [INPUT] -o OUT.png [options]\n"
+    "\n"
+    "Ray casts the samples (SPEC §5-§6) and writes a PNG (atomically). Without INPUT, the\n"
+    "DEFAULT_FOLDER of --config is read.\n"
+    "\n"
+    "  -o, --output FILE      the PNG to write\n"
+    "  --annotate             draw the bounding box with ticks in 1/angstrom, a colour bar in\n"
+    "                         counts and the settings (GRID_SPACING, GRID_BASE from --config)\n"
+    "  --trace-ray I,J        write the ray dump of pixel I,J (t,x,y,z,value,s,r,g,b,a)\n"
+    "  --trace-file FILE      where the ray dump goes (default OUT.png.ray-I-J.csv)\n"
+    "  --quiet                no progress bar\n"
+    "  -h, --help             this help\n\n";
+
+typedef struct progress_state {
+    double start;
+    int shown;
+} progress_state;
+
+static double wall(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int show_progress(void *user, double fraction)
+{
+    progress_state *p = user;
+    double el = wall() - p->start;
+    if (el < 0.3 && fraction < 1)
+        return 0;
+    int bar = (int)(fraction * 30);
+    double eta = fraction > 0 ? el * (1 - fraction) / fraction : 0;
+    fprintf(stderr, "\rrendering %3.0f%% [%-30.*s] %5.1f s, ETA %5.1f s", 100 * fraction, bar,
+            "==============================", el, eta);
+    p->shown = 1;
+    return 0;
+}
+
+int cmd_render(int argc, char **argv)
+{
+    static const struct option own[] = {
+        {"output", required_argument, 0, 'o'}, {"annotate", no_argument, 0, 'A'},
+        {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
+        {"quiet", no_argument, 0, 'q'},        {"help", no_argument, 0, 'h'},
+        {0, 0, 0, 0}};
+    struct option longopts[96];
+    merge_render_longopts(own, longopts, 96);
+    field_options fo;
+    field_options_init(&fo);
+    render_options ro;
+    render_options_init(&ro);
+    int rc = field_config_from_argv("render", argc, argv, &fo);
+    if (rc != 0)
+        return rc;
+    const char *out = NULL, *trace_file = NULL;
+    int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, c;
+    opterr = 0;
+    optind = 1;
+    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'o': out = optarg; break;
+        case 'A': annotate = 1; break;
+        case 'q': quiet = 1; break;
+        case 'F': trace_file = optarg; break;
+        case 'T': {
+            double v[2];
+            if (opt_vec("render", "--trace-ray", optarg, 2, v))
+                return EXIT_USAGE;
+            if (v[0] != floor(v[0]) || v[1] != floor(v[1]) || v[0] < 0 || v[1] < 0 || v[0] > 1e6 ||
+                v[1] > 1e6)
+                return usage_error("render", "--trace-ray: '%s' is not a pixel I,J", optarg);
+            ti = (int)v[0];
+            tj = (int)v[1];
+            trace = 1;
+            break;
+        }
+        case 'h':
+            fputs(render_help_head, stdout);
+            fputs(render_options_help, stdout);
+            fputs(field_options_help, stdout);
+            return 0;
+        default: {
+            int r = render_option("render", c, optarg, &fo, &ro);
+            if (r < 0)
+                return EXIT_USAGE;
+            if (r == 0)
+                return usage_error("render", "unknown or incomplete option '%s'",
+                                   opt_rejected(argc, argv));
+        }
+        }
+    }
+    if (optind + 1 < argc)
+        return usage_error("render", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    if (!out)
+        return usage_error("render", "-o OUT.png is required");
+    const char *input = optind < argc ? argv[optind] : NULL;
+    rsv_tf *tf = render_tf("render", &fo, &ro, &rc);
+    if (!tf)
+        return rc;
+    rsv_dataset *ds;
+    rsv_field *f;
+    rc = field_open_input("render", input, &fo, &ds, &f);
+    if (rc != 0) {
+        rsv_tf_free(tf);
+        return rc;
+    }
+    rsv_renderer *r = rsv_renderer_create();
+    rc = render_setup("render", r, ds, f, tf, &fo, &ro);
+    uint8_t *rgba = NULL;
+    if (rc == 0) {
+        const rsv_render_params *p = &fo.s.render;
+        rgba = malloc((size_t)p->width * (size_t)p->height * 4);
+        if (!rgba) {
+            fprintf(stderr, "rsv render: out of memory for a %dx%d image\n", p->width, p->height);
+            rc = 1;
+        }
+    }
+    if (rc == 0) {
+        progress_state ps = {wall(), 0};
+        const int bar = !quiet && isatty(STDERR_FILENO);
+        rsv_render_stats st;
+        rsv_status s = rsv_renderer_render(r, rgba, &st, bar ? show_progress : NULL, &ps);
+        if (ps.shown)
+            fputc('\n', stderr);
+        if (s == RSV_OK)
+            s = annotate ? rsv_renderer_write_annotated_png(r, rgba, out,
+                                                            fo.s.grid_base_set ? fo.s.grid_base : NULL,
+                                                            fo.s.grid_spacing)
+                         : rsv_renderer_write_png(r, rgba, out);
+        if (s == RSV_OK && trace) {
+            char name[4200];
+            if (!trace_file) {
+                snprintf(name, sizeof name, "%s.ray-%d-%d.csv", out, ti, tj);
+                trace_file = name;
+            }
+            s = rsv_renderer_trace(r, ti, tj, trace_file);
+            if (s == RSV_OK && !quiet)
+                fprintf(stderr, "rsv render: ray dump of pixel %d,%d in %s\n", ti, tj, trace_file);
+        }
+        if (s != RSV_OK) {
+            fprintf(stderr, "rsv render: %s\n", rsv_renderer_error(r));
+            rc = s == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
+        } else if (!quiet) {
+            double pts = (double)(st.estimates + st.skipped);
+            printf("wrote %s: %dx%d in %.2f s (%llu rays, %llu estimates, %.0f%% of points "
+                   "skipped, %llu rays ended early)\n",
+                   out, fo.s.render.width, fo.s.render.height, st.seconds,
+                   (unsigned long long)st.rays, (unsigned long long)st.estimates,
+                   pts > 0 ? 100.0 * (double)st.skipped / pts : 0.0,
+                   (unsigned long long)st.terminated);
+        }
+    }
+    free(rgba);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+    rsv_tf_free(tf);
+    return rc;
+}

@@ -1,0 +1,211 @@
+/* render_options.c — camera, step, mode, skipping and transfer-function flags. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "options.h"
+#include "render_options.h"
+
+enum {
+    OPT_SIZE = 2000, OPT_EYE, OPT_FORWARD, OPT_LOOK_AT, OPT_FOV, OPT_STEP, OPT_MODE,
+    OPT_OPACITY, OPT_SKIP, OPT_STEP_FACTOR, OPT_STEP_LIMIT, OPT_BACKGROUND, OPT_TRANSPARENT,
+    OPT_TF, OPT_COLORMAP
+};
+
+static const struct option render_longopts[] = {
+    {"size", required_argument, 0, OPT_SIZE},
+    {"eye", required_argument, 0, OPT_EYE},
+    {"forward", required_argument, 0, OPT_FORWARD},
+    {"look-at", required_argument, 0, OPT_LOOK_AT},
+    {"fov", required_argument, 0, OPT_FOV},
+    {"step", required_argument, 0, OPT_STEP},
+    {"mode", required_argument, 0, OPT_MODE},
+    {"opacity-threshold", required_argument, 0, OPT_OPACITY},
+    {"skip", required_argument, 0, OPT_SKIP},
+    {"step-factor", required_argument, 0, OPT_STEP_FACTOR},
+    {"step-limit", required_argument, 0, OPT_STEP_LIMIT},
+    {"background", required_argument, 0, OPT_BACKGROUND},
+    {"transparent", no_argument, 0, OPT_TRANSPARENT},
+    {"tf", required_argument, 0, OPT_TF},
+    {"colormap", required_argument, 0, OPT_COLORMAP},
+    {0, 0, 0, 0}};
+
+const char *const render_options_help =
+    "Image and camera (SPEC §4-§6):\n"
+    "  --size WxH             RESOLUTION, 1 to 16384 a side (default 512x512)\n"
+    "  --eye X,Y,Z            EYE_INITIAL (default: outside the bounds along (1,-0.8,0.5))\n"
+    "  --forward X,Y,Z        FORWARD_INITIAL (default: towards the centre of the bounds)\n"
+    "  --look-at X,Y,Z        forward = look-at - eye\n"
+    "  --fov DEG              full vertical field of view, (0, 180) (default 30)\n"
+    "  --step D               STEP_SIZE (default: radius / 2)\n"
+    "  --mode dvr|mip|sum     compositing (default dvr)\n"
+    "  --opacity-threshold A  early ray termination (default 0.99; 1 disables)\n"
+    "  --skip exact|legacy|none  empty-space skipping: exact (default, same image), legacy\n"
+    "                         (STEP_FACTOR / STEP_LIMIT; approximate), none\n"
+    "  --step-factor F        legacy: step growth while nothing is found (default 2)\n"
+    "  --step-limit L         legacy: the longest step, in steps (default 8)\n"
+    "  --background R,G,B     in [0, 1] (or 0-255) (default black)\n"
+    "  --transparent          RGBA with alpha = accumulated opacity\n"
+    "  --tf FILE              color.txt: 'x r g b a' lines, or legacy 'r g b a' lines\n"
+    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray, with an\n"
+    "                         opacity ramp alpha = ((s - 0.15) / 0.85)^2\n";
+
+void render_options_init(render_options *o)
+{
+    memset(o, 0, sizeof *o);
+}
+
+void merge_render_longopts(const struct option *own, struct option *out, int max)
+{
+    struct option tmp[96];
+    int n = 0;
+    for (const struct option *p = own; p->name && n < 95; p++)
+        tmp[n++] = *p;
+    for (const struct option *p = render_longopts; p->name && n < 95; p++)
+        tmp[n++] = *p;
+    memset(&tmp[n], 0, sizeof tmp[n]);
+    merge_longopts(tmp, out, max);
+}
+
+int render_option(const char *cmd, int c, const char *arg, field_options *fo, render_options *ro)
+{
+    rsv_settings *s = &fo->s;
+    rsv_render_params *p = &s->render;
+    int rc = 0;
+    switch (c) {
+    case OPT_SIZE: rc = opt_wxh(cmd, "--size", arg, 1, RSV_MAX_IMAGE_SIDE, &p->width, &p->height); break;
+    case OPT_EYE:
+        rc = opt_vec(cmd, "--eye", arg, 3, p->eye);
+        s->eye_set = 1;
+        break;
+    case OPT_FORWARD:
+        rc = opt_vec(cmd, "--forward", arg, 3, p->forward);
+        s->forward_set = 1;
+        break;
+    case OPT_LOOK_AT:
+        rc = opt_vec(cmd, "--look-at", arg, 3, ro->look_at);
+        ro->look_at_set = 1;
+        break;
+    case OPT_FOV:
+        rc = opt_double(cmd, "--fov", arg, -INFINITY, INFINITY, &p->fov_deg);
+        if (rc == 0 && !(p->fov_deg > 0 && p->fov_deg < 180)) {
+            fprintf(stderr, "rsv %s: --fov: %s is outside (0, 180) degrees\n", cmd, arg);
+            rc = -1;
+        }
+        break;
+    case OPT_STEP: rc = opt_double(cmd, "--step", arg, 1e-300, 1e300, &p->step); break;
+    case OPT_MODE:
+        if (strcmp(arg, "dvr") == 0)
+            p->mode = RSV_MODE_DVR;
+        else if (strcmp(arg, "mip") == 0)
+            p->mode = RSV_MODE_MIP;
+        else if (strcmp(arg, "sum") == 0)
+            p->mode = RSV_MODE_SUM;
+        else {
+            fprintf(stderr, "rsv %s: --mode: '%s' is not dvr, mip or sum\n", cmd, arg);
+            rc = -1;
+        }
+        break;
+    case OPT_OPACITY:
+        rc = opt_double(cmd, "--opacity-threshold", arg, 1e-9, 1, &p->opacity_threshold);
+        break;
+    case OPT_SKIP:
+        if (strcmp(arg, "exact") == 0)
+            p->skip = RSV_SKIP_EXACT;
+        else if (strcmp(arg, "legacy") == 0)
+            p->skip = RSV_SKIP_LEGACY;
+        else if (strcmp(arg, "none") == 0)
+            p->skip = RSV_SKIP_NONE;
+        else {
+            fprintf(stderr, "rsv %s: --skip: '%s' is not exact, legacy or none\n", cmd, arg);
+            rc = -1;
+        }
+        break;
+    case OPT_STEP_FACTOR: rc = opt_double(cmd, "--step-factor", arg, 1, 1e6, &p->step_factor); break;
+    case OPT_STEP_LIMIT: rc = opt_double(cmd, "--step-limit", arg, 1, 1e6, &p->step_limit); break;
+    case OPT_BACKGROUND:
+        rc = opt_vec(cmd, "--background", arg, 3, p->background);
+        if (rc == 0) {
+            int bytes = 0;
+            for (int k = 0; k < 3; k++) {
+                if (p->background[k] < 0 || p->background[k] > 255) {
+                    fprintf(stderr, "rsv %s: --background: %s: channels must be in [0, 1] or 0-255\n",
+                            cmd, arg);
+                    return -1;
+                }
+                bytes |= p->background[k] > 1;
+            }
+            for (int k = 0; bytes && k < 3; k++)
+                p->background[k] /= 255;
+        }
+        break;
+    case OPT_TRANSPARENT: p->transparent = 1; break;
+    case OPT_TF: ro->tf_path = arg; break;
+    case OPT_COLORMAP: ro->colormap = arg; break;
+    default: return field_option(cmd, c, arg, fo);
+    }
+    return rc == 0 ? 1 : -1;
+}
+
+rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc)
+{
+    rsv_tf *tf = rsv_tf_create();
+    if (!tf) {
+        fprintf(stderr, "rsv %s: out of memory\n", cmd);
+        *rc = 1;
+        return NULL;
+    }
+    rsv_status st = RSV_OK;
+    if (ro->tf_path)
+        st = rsv_tf_load(tf, ro->tf_path, fo->s.color_bands);
+    else if (ro->colormap)
+        st = rsv_tf_set_colormap(tf, ro->colormap);
+    if (st != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
+        *rc = st == RSV_ERR_IO ? 1 : EXIT_USAGE;
+        rsv_tf_free(tf);
+        return NULL;
+    }
+    return tf;
+}
+
+int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
+                 const rsv_tf *tf, field_options *fo, const render_options *ro)
+{
+    rsv_settings *s = &fo->s;
+    rsv_render_params *p = &s->render;
+    if (!r) {
+        fprintf(stderr, "rsv %s: out of memory\n", cmd);
+        return 1;
+    }
+    if (s->eye_set || s->forward_set || ro->look_at_set) {
+        /* Fill in what was not given from the default camera. */
+        rsv_render_params d = *p;
+        d.camera_set = 0;
+        if (rsv_renderer_setup(r, f, tf, &d) != RSV_OK) {
+            fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
+            return EXIT_USAGE;
+        }
+        double eye[3], fwd[3], lo[3], hi[3];
+        rsv_renderer_camera(r, eye, fwd, NULL);
+        rsv_dataset_bounds(ds, lo, hi);
+        if (s->eye_set)
+            memcpy(eye, p->eye, sizeof eye);
+        if (ro->look_at_set)
+            for (int a = 0; a < 3; a++)
+                fwd[a] = ro->look_at[a] - eye[a];
+        else if (s->forward_set)
+            memcpy(fwd, p->forward, sizeof fwd);
+        else
+            for (int a = 0; a < 3; a++)
+                fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
+        memcpy(p->eye, eye, sizeof eye);
+        memcpy(p->forward, fwd, sizeof fwd);
+        p->camera_set = 1;
+    }
+    if (rsv_renderer_setup(r, f, tf, p) != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
+        return EXIT_USAGE;
+    }
+    return 0;
+}

@@ -1,0 +1,33 @@
+/* render_options.h — the options of rsv render and rsv movie (camera, step, mode, skipping,
+ * transfer function, output), on top of the field options. */
+#ifndef RSV_CLI_RENDER_OPTIONS_H
+#define RSV_CLI_RENDER_OPTIONS_H
+
+#include "field_options.h"
+
+typedef struct render_options {
+    const char *tf_path;
+    const char *colormap;
+    double look_at[3];
+    int look_at_set;
+} render_options;
+
+extern const char *const render_options_help;
+
+void render_options_init(render_options *o);
+
+/* own + the render options + the field options into out (max entries). */
+void merge_render_longopts(const struct option *own, struct option *out, int max);
+
+/* Handles a render or field option. 1 handled, 0 not ours, -1 bad value (printed). */
+int render_option(const char *cmd, int c, const char *arg, field_options *fo, render_options *ro);
+
+/* The transfer function of --tf / --colormap; NULL with *rc set (message printed). */
+rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
+
+/* Resolves the camera (eye, forward or look-at; the default of SPEC §5 for what is not
+ * given) and sets the renderer up. Returns 0 or the exit status (message printed). */
+int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
+                 const rsv_tf *tf, field_options *fo, const render_options *ro);
+
+#endif

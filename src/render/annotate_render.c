@@ -1,0 +1,196 @@
+/* annotate_render.c — the figure of a rendered image: the bounding box with ticks and
+ * labels, a colour bar of the transfer function, a line with the settings. */
+#include <cairo.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "annotate.h"
+#include "renderer_internal.h"
+
+#define BAR_MARGIN 130
+#define LINE_MARGIN 26
+
+/* Pixel position of relative point p; 0 if it is behind the eye. */
+static int project(const rsv__camera *c, const double p[3], double *x, double *y)
+{
+    const double v[3] = {p[0] - c->eye[0], p[1] - c->eye[1], p[2] - c->eye[2]};
+    const double zc = rsv__dot(v, c->f);
+    if (zc <= 1e-12)
+        return 0;
+    const double X = rsv__dot(v, c->r) / (zc * c->tan_half * c->aspect);
+    const double Y = rsv__dot(v, c->u) / (zc * c->tan_half);
+    *x = (X + 1) * c->width / 2; /* pixel i's centre is at i + 1/2 */
+    *y = (1 - Y) * c->height / 2;
+    return 1;
+}
+
+static void tf_colour(const void *ctx, double s, double rgb[3])
+{
+    double v[4];
+    rsv_tf_eval((const rsv_tf *)ctx, s, v);
+    memcpy(rgb, v, 3 * sizeof *rgb);
+}
+
+static void corner(const rsv_renderer *r, int bits, double p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (bits >> a) & 1 ? r->hi[a] : r->lo[a];
+}
+
+/* The box, and ticks on the edge of each axis that lies farthest out on screen. */
+static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, double spacing)
+{
+    const rsv__camera *cam = &r->cam;
+    double cx = 0, cy = 0;
+    int n_proj = 0;
+    for (int b = 0; b < 8; b++) {
+        double p[3], x, y;
+        corner(r, b, p);
+        if (project(cam, p, &x, &y)) {
+            cx += x;
+            cy += y;
+            n_proj++;
+        }
+    }
+    if (n_proj)
+        cx /= n_proj, cy /= n_proj;
+    cairo_set_source_rgba(cr, 1, 1, 1, 0.75);
+    cairo_set_line_width(cr, 1);
+    for (int b = 0; b < 8; b++)
+        for (int a = 0; a < 3; a++) {
+            if ((b >> a) & 1)
+                continue;
+            double p0[3], p1[3], x0, y0, x1, y1;
+            corner(r, b, p0);
+            corner(r, b | 1 << a, p1);
+            if (project(cam, p0, &x0, &y0) && project(cam, p1, &x1, &y1)) {
+                cairo_move_to(cr, x0, y0);
+                cairo_line_to(cr, x1, y1);
+            }
+        }
+    cairo_stroke(cr);
+    const double *origin = r->field->origin;
+    for (int a = 0; a < 3; a++) {
+        int best = -1;
+        double best_d = -1;
+        for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
+            if ((b >> a) & 1)
+                continue;
+            double p0[3], p1[3], x0, y0, x1, y1;
+            corner(r, b, p0);
+            corner(r, b | 1 << a, p1);
+            if (!project(cam, p0, &x0, &y0) || !project(cam, p1, &x1, &y1))
+                continue;
+            double mx = 0.5 * (x0 + x1) - cx, my = 0.5 * (y0 + y1) - cy, d = mx * mx + my * my;
+            if (d > best_d) {
+                best_d = d;
+                best = b;
+            }
+        }
+        if (best < 0)
+            continue;
+        const double lo = r->lo[a] + origin[a], hi = r->hi[a] + origin[a];
+        double ticks[64];
+        int n;
+        double step;
+        if (spacing > 0) {
+            const double b0 = base ? base[a] : 0;
+            n = 0;
+            for (double t = b0 + ceil((lo - b0) / spacing) * spacing; t <= hi && n < 64; t += spacing)
+                ticks[n++] = t;
+            step = spacing;
+        } else {
+            n = rsv__nice_ticks(lo, hi, 4, ticks, 64);
+            step = n > 1 ? ticks[1] - ticks[0] : hi - lo;
+        }
+        double p0[3], p1[3];
+        corner(r, best, p0);
+        corner(r, best | 1 << a, p1);
+        for (int k = 0; k < n; k++) {
+            double p[3], x, y;
+            memcpy(p, p0, sizeof p);
+            p[a] = ticks[k] - origin[a];
+            if (!project(cam, p, &x, &y))
+                continue;
+            double ox = x - cx, oy = y - cy, on = sqrt(ox * ox + oy * oy);
+            if (on < 1e-9)
+                on = 1, ox = 0, oy = 1;
+            ox /= on, oy /= on;
+            cairo_set_source_rgb(cr, 1, 1, 1);
+            cairo_move_to(cr, x, y);
+            cairo_line_to(cr, x + 6 * ox, y + 6 * oy);
+            cairo_stroke(cr);
+            char buf[32];
+            rsv__format_tick(ticks[k], step, buf, sizeof buf);
+            rsv__text(cr, x + 10 * ox, y + 10 * oy, ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5,
+                      oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, buf);
+        }
+        double mid[3], x, y;
+        for (int c = 0; c < 3; c++)
+            mid[c] = 0.5 * (p0[c] + p1[c]);
+        if (project(cam, mid, &x, &y)) {
+            double ox = x - cx, oy = y - cy, on = sqrt(ox * ox + oy * oy);
+            if (on < 1e-9)
+                on = 1, ox = 0, oy = 1;
+            ox /= on, oy /= on;
+            char label[96];
+            snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
+            cairo_set_source_rgb(cr, 1, 0.9, 0.4);
+            rsv__text(cr, x + 34 * ox, y + 34 * oy, ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5,
+                      oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
+        }
+    }
+}
+
+rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba, const char *path,
+                                            const double *grid_base, double grid_spacing)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    const int W = r->p.width, H = r->p.height;
+    cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W, H);
+    cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W + BAR_MARGIN,
+                                                      H + LINE_MARGIN);
+    if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS ||
+        cairo_surface_status(fig) != CAIRO_STATUS_SUCCESS) {
+        cairo_surface_destroy(img);
+        cairo_surface_destroy(fig);
+        return rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", W, H);
+    }
+    cairo_surface_flush(img);
+    unsigned char *data = cairo_image_surface_get_data(img);
+    const int stride = cairo_image_surface_get_stride(img);
+    for (int y = 0; y < H; y++) {
+        uint32_t *row = (uint32_t *)(data + (size_t)y * (size_t)stride);
+        for (int x = 0; x < W; x++) {
+            const uint8_t *p = rgba + 4 * ((size_t)y * (size_t)W + (size_t)x);
+            row[x] = 0xFF000000u | (uint32_t)p[0] << 16 | (uint32_t)p[1] << 8 | p[2];
+        }
+    }
+    cairo_surface_mark_dirty(img);
+    cairo_t *cr = cairo_create(fig);
+    const double *bg = r->p.background;
+    cairo_set_source_rgb(cr, bg[0] * 0.5 + 0.1, bg[1] * 0.5 + 0.1, bg[2] * 0.5 + 0.1);
+    cairo_paint(cr);
+    cairo_set_source_surface(cr, img, 0, 0);
+    cairo_paint(cr);
+    cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+    cairo_set_font_size(cr, W >= 800 ? 14 : 11);
+    draw_box(cr, r, grid_base, grid_spacing);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    rsv__colorbar(cr, W + 44, 20, 18, H - 40, tf_colour, r->tf, r->field->i_max,
+                  "intensity (counts, log)");
+    char settings[256], line[600];
+    rsv_field_describe(r->field, settings, sizeof settings);
+    static const char *const modes[] = {"DVR", "MIP", "sum"};
+    snprintf(line, sizeof line, "%s; step %.3g; %s; fov %.3g°; %dx%d", settings, r->step,
+             modes[r->p.mode], r->p.fov_deg, W, H);
+    cairo_set_source_rgb(cr, 1, 1, 1);
+    rsv__text(cr, 8, H + 6, 0, 0, line);
+    cairo_destroy(cr);
+    rsv_status st = rsv__surface_write_png(&r->err, fig, path, 0);
+    cairo_surface_destroy(img);
+    cairo_surface_destroy(fig);
+    return st;
+}

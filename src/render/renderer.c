@@ -1,0 +1,578 @@
+/* renderer.c — ray casting through the samples (SPEC §5-§6): camera, macrocells of exact
+ * empty-space skipping, DVR / MIP / sum, legacy skipping, parallel tiles, progressive
+ * levels, cancellation. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "../io/atomic_file.h"
+#include "png.h"
+#include "renderer_internal.h"
+
+#define TILE 16
+#define MACROCELLS_MAX (1 << 22)
+
+void rsv_render_params_init(rsv_render_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->width = p->height = 512;
+    p->fov_deg = 30;
+    p->mode = RSV_MODE_DVR;
+    p->skip = RSV_SKIP_EXACT;
+    p->step_factor = 2;
+    p->step_limit = 8;
+    p->opacity_threshold = 0.99;
+}
+
+rsv_renderer *rsv_renderer_create(void)
+{
+    rsv_renderer *r = calloc(1, sizeof *r);
+    if (r)
+        atomic_init(&r->cancel, 0);
+    return r;
+}
+
+static void free_macrocells(rsv__macrocells *mc)
+{
+    free(mc->vmax);
+    free(mc->skip);
+    memset(mc, 0, sizeof *mc);
+}
+
+void rsv_renderer_free(rsv_renderer *r)
+{
+    if (!r)
+        return;
+    free_macrocells(&r->mc);
+    free(r);
+}
+
+const char *rsv_renderer_error(const rsv_renderer *r) { return r ? r->err.message : "no renderer"; }
+
+void rsv_renderer_cancel(rsv_renderer *r) { atomic_store(&r->cancel, 1); }
+
+/* ---- setup ------------------------------------------------------------------------------- */
+
+/* SPEC §5's default camera: from outside along (1, -0.8, 0.5), at the distance where the
+ * bounding sphere fits the narrower field of view. */
+static void default_camera(const rsv_renderer *r, const rsv_field *f, double eye[3],
+                           double forward[3])
+{
+    double dir[3] = {1, -0.8, 0.5}, centre[3], radius = 0;
+    rsv__normalize(dir);
+    for (int a = 0; a < 3; a++) {
+        centre[a] = 0.5 * (f->lo[a] + f->hi[a]);
+        radius += 0.25 * (f->hi[a] - f->lo[a]) * (f->hi[a] - f->lo[a]);
+    }
+    radius = sqrt(radius);
+    if (radius <= 0)
+        radius = f->params.radius;
+    const double half_v = 0.5 * r->p.fov_deg * M_PI / 180;
+    const double half_h = atan(tan(half_v) * r->p.width / r->p.height);
+    const double half = half_v < half_h ? half_v : half_h;
+    const double dist = radius / sin(half);
+    for (int a = 0; a < 3; a++) {
+        eye[a] = centre[a] + dist * dir[a];
+        forward[a] = -dir[a];
+    }
+}
+
+static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
+{
+    RSV__FAIL_IF(p->width < 1 || p->height < 1 || p->width > RSV_MAX_IMAGE_SIDE ||
+                     p->height > RSV_MAX_IMAGE_SIDE,
+                 err, RSV_ERR_ARGUMENT, "image size %dx%d: each side must be 1 to %d", p->width,
+                 p->height, RSV_MAX_IMAGE_SIDE);
+    RSV__FAIL_IF(!(p->fov_deg > 0 && p->fov_deg < 180), err, RSV_ERR_ARGUMENT,
+                 "field of view %g: must be in (0, 180) degrees", p->fov_deg);
+    RSV__FAIL_IF(!(p->step >= 0) || !isfinite(p->step), err, RSV_ERR_ARGUMENT,
+                 "STEP_SIZE must be a positive number (got %g)", p->step);
+    RSV__FAIL_IF(p->mode < RSV_MODE_DVR || p->mode > RSV_MODE_SUM, err, RSV_ERR_ARGUMENT,
+                 "unknown render mode %d", (int)p->mode);
+    RSV__FAIL_IF(p->skip < RSV_SKIP_EXACT || p->skip > RSV_SKIP_NONE, err, RSV_ERR_ARGUMENT,
+                 "unknown skip method %d", (int)p->skip);
+    RSV__FAIL_IF(!(p->step_factor >= 1) || !isfinite(p->step_factor), err, RSV_ERR_ARGUMENT,
+                 "STEP_FACTOR must be >= 1 (got %g)", p->step_factor);
+    RSV__FAIL_IF(!(p->step_limit >= 1) || !isfinite(p->step_limit), err, RSV_ERR_ARGUMENT,
+                 "STEP_LIMIT must be >= 1 (got %g)", p->step_limit);
+    RSV__FAIL_IF(!(p->opacity_threshold > 0 && p->opacity_threshold <= 1), err, RSV_ERR_ARGUMENT,
+                 "OPACITY_THRESHOLD must be in (0, 1] (got %g)", p->opacity_threshold);
+    for (int c = 0; c < 3; c++)
+        RSV__FAIL_IF(!(p->background[c] >= 0 && p->background[c] <= 1), err, RSV_ERR_ARGUMENT,
+                     "background channel %d = %g is outside [0, 1]", c + 1, p->background[c]);
+    if (p->camera_set)
+        for (int a = 0; a < 3; a++)
+            RSV__FAIL_IF(!isfinite(p->eye[a]) || !isfinite(p->forward[a]), err, RSV_ERR_ARGUMENT,
+                         "the eye and forward vectors must be finite");
+    return RSV_OK;
+}
+
+/* The largest intensity of the samples within r of each macrocell (a superset: samples
+ * whose r-box overlaps the cell), -1 where there are none. */
+static rsv_status build_macrocells(rsv_renderer *r)
+{
+    rsv_field *f = r->field;
+    rsv__macrocells *mc = &r->mc;
+    free_macrocells(mc);
+    const double rad = f->params.radius;
+    double extent[3], size = 4 * r->step > 2 * rad ? 4 * r->step : 2 * rad;
+    for (int a = 0; a < 3; a++) {
+        mc->lo[a] = r->lo[a] - rad;
+        extent[a] = r->hi[a] - r->lo[a] + 2 * rad;
+    }
+    for (;;) {
+        double cells = 1;
+        for (int a = 0; a < 3; a++)
+            cells *= floor(extent[a] / size) + 1;
+        if (cells <= MACROCELLS_MAX)
+            break;
+        size *= 1.25;
+    }
+    mc->size = size;
+    size_t total = 1;
+    for (int a = 0; a < 3; a++) {
+        mc->dims[a] = (int)floor(extent[a] / size) + 1;
+        total *= (size_t)mc->dims[a];
+    }
+    mc->vmax = malloc(total * sizeof *mc->vmax);
+    mc->skip = malloc(total);
+    RSV__FAIL_IF(!mc->vmax || !mc->skip, &r->err, RSV_ERR_NOMEM,
+                 "out of memory for %zu macrocells", total);
+    for (size_t c = 0; c < total; c++)
+        mc->vmax[c] = -1;
+    const rsv__index *ix = &f->ix;
+    const double pad = rad * (1 + 1e-6);
+    for (size_t i = 0; i < ix->n; i++) {
+        const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+        int c0[3], c1[3];
+        for (int a = 0; a < 3; a++) {
+            c0[a] = (int)floor((p[a] - pad - mc->lo[a]) / size);
+            c1[a] = (int)floor((p[a] + pad - mc->lo[a]) / size);
+            c0[a] = c0[a] < 0 ? 0 : c0[a];
+            c1[a] = c1[a] >= mc->dims[a] ? mc->dims[a] - 1 : c1[a];
+        }
+        for (int z = c0[2]; z <= c1[2]; z++)
+            for (int y = c0[1]; y <= c1[1]; y++)
+                for (int x = c0[0]; x <= c1[0]; x++) {
+                    size_t c = ((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x;
+                    if (ix->v[i] > mc->vmax[c])
+                        mc->vmax[c] = ix->v[i];
+                }
+    }
+    return RSV_OK;
+}
+
+/* Which macrocells are provably transparent for this transfer function: no estimate in the
+ * cell can have TF alpha > 0. IDW estimates are weighted means of the samples within r
+ * (so in [0, vmax]); kriging can overshoot, so only empty cells (value 0) qualify; in leaf
+ * mode the neighbours are not bounded by r, so nothing is skipped. */
+static void mark_skippable(rsv_renderer *r)
+{
+    rsv__macrocells *mc = &r->mc;
+    const size_t total = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
+    const int bounded = r->field->params.method == RSV_INTERP_IDW && !r->field->params.leaf_mode;
+    const double alpha0 = rsv__tf_max_alpha(r->tf, 0, 0);
+    for (size_t c = 0; c < total; c++) {
+        int skip = 0;
+        if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
+            if (mc->vmax[c] < 0)
+                skip = r->p.mode == RSV_MODE_DVR ? alpha0 == 0 : 1;
+            else if (bounded) {
+                double s_hi = rsv__normalised(mc->vmax[c], r->inv_log_max);
+                skip = r->p.mode == RSV_MODE_DVR ? rsv__tf_max_alpha(r->tf, 0, s_hi) == 0
+                                                 : s_hi == 0;
+            }
+        }
+        mc->skip[c] = (unsigned char)skip;
+    }
+}
+
+rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *tf,
+                              const rsv_render_params *params)
+{
+    rsv__error_clear(&r->err);
+    r->ready = 0;
+    RSV__FAIL_IF(!field || !field->built, &r->err, RSV_ERR_ARGUMENT,
+                 "the renderer needs a built field");
+    RSV__FAIL_IF(!tf, &r->err, RSV_ERR_ARGUMENT, "the renderer needs a transfer function");
+    RSV__TRY(check_params(&r->err, params));
+    r->field = field;
+    r->tf = tf;
+    r->p = *params;
+    r->step = params->step > 0 ? params->step : 0.5 * field->params.radius;
+    r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
+    for (int a = 0; a < 3; a++) {
+        r->lo[a] = field->lo[a] - field->origin[a];
+        r->hi[a] = field->hi[a] - field->origin[a];
+    }
+    double eye[3], fwd[3];
+    if (params->camera_set) {
+        memcpy(eye, params->eye, sizeof eye);
+        memcpy(fwd, params->forward, sizeof fwd);
+    } else {
+        default_camera(r, field, eye, fwd);
+    }
+    RSV__TRY(rsv_renderer_set_camera(r, eye, fwd, params->fov_deg));
+    RSV__TRY(build_macrocells(r));
+    mark_skippable(r);
+    r->ready = 1;
+    return RSV_OK;
+}
+
+rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const double forward[3],
+                                   double fov_deg)
+{
+    RSV__FAIL_IF(!(fov_deg > 0 && fov_deg < 180), &r->err, RSV_ERR_ARGUMENT,
+                 "field of view %g: must be in (0, 180) degrees", fov_deg);
+    double rel[3];
+    for (int a = 0; a < 3; a++) {
+        RSV__FAIL_IF(!isfinite(eye[a]) || !isfinite(forward[a]), &r->err, RSV_ERR_ARGUMENT,
+                     "the eye and forward vectors must be finite");
+        rel[a] = eye[a] - r->field->origin[a];
+    }
+    rsv__camera cam;
+    RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
+                 &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
+    r->cam = cam;
+    memcpy(r->eye, eye, sizeof r->eye);
+    memcpy(r->forward, cam.f, sizeof r->forward);
+    r->p.fov_deg = fov_deg;
+    return RSV_OK;
+}
+
+void rsv_renderer_camera(const rsv_renderer *r, double eye[3], double forward[3], double *fov_deg)
+{
+    memcpy(eye, r->eye, sizeof r->eye);
+    memcpy(forward, r->forward, sizeof r->forward);
+    if (fov_deg)
+        *fov_deg = r->p.fov_deg;
+}
+
+/* ---- one ray ----------------------------------------------------------------------------- */
+
+static long macrocell_of(const rsv__macrocells *mc, const double q[3])
+{
+    int c[3];
+    for (int a = 0; a < 3; a++) {
+        double v = floor((q[a] - mc->lo[a]) / mc->size);
+        if (v < 0 || v >= mc->dims[a])
+            return -1;
+        c[a] = (int)v;
+    }
+    return ((long)c[2] * mc->dims[1] + c[1]) * mc->dims[0] + c[0];
+}
+
+/* The ray parameter where it leaves macrocell c. */
+static double macrocell_exit(const rsv__macrocells *mc, long c, const double o[3], const double d[3])
+{
+    int cc[3] = {(int)(c % mc->dims[0]), (int)((c / mc->dims[0]) % mc->dims[1]),
+                 (int)(c / ((long)mc->dims[0] * mc->dims[1]))};
+    double lo[3], hi[3], t0, t1;
+    for (int a = 0; a < 3; a++) {
+        lo[a] = mc->lo[a] + cc[a] * mc->size;
+        hi[a] = lo[a] + mc->size;
+    }
+    return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
+}
+
+void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
+                rsv_render_stats *stats, rsv__trace_fn trace, void *trace_ctx)
+{
+    const rsv__camera *cam = &r->cam;
+    double d[3], t0, t1;
+    rsv__ray_dir(cam, i, j, d);
+    out[0] = out[1] = out[2] = out[3] = 0;
+    stats->rays++;
+    if (!rsv__slab(cam->eye, d, r->lo, r->hi, &t0, &t1))
+        return; /* missed: the caller uses the background */
+    const double step = r->step;
+    const rsv_render_mode mode = r->p.mode;
+    const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
+    const int legacy = r->p.skip == RSV_SKIP_LEGACY;
+    double C[3] = {0, 0, 0}, A = 0, s_max = 0, s_sum = 0, rgba[4];
+    uint64_t points = 0;
+    double stride = 1; /* legacy: the current step in units of d */
+    double k = 0;      /* the lattice index of the current point (fractional for legacy) */
+    for (;;) {
+        const double t = t0 + k * step;
+        if (!(t <= t1))
+            break;
+        const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
+        if (exact) {
+            long c = macrocell_of(&r->mc, q);
+            if (c >= 0 && r->mc.skip[c]) {
+                /* Jump to the first lattice point at or beyond the cell's exit: the points
+                 * skipped lie in the cell (up to rounding, which the cells' dilation by r
+                 * covers), so each has alpha 0 (DVR) or s = 0 (MIP, sum). */
+                const double texit = macrocell_exit(&r->mc, c, cam->eye, d);
+                double k_next = ceil((texit - t0) / step);
+                if (k_next <= k)
+                    k_next = k + 1;
+                double k_end = k_next; /* points skipped: k .. k_end - 1, all with t <= t1 */
+                while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
+                    k_end -= 1;
+                const uint64_t n = (uint64_t)(k_end - k);
+                stats->skipped += n;
+                points += n;
+                k = k_next;
+                continue;
+            }
+        }
+        uint32_t nb = 0;
+        int fb = 0;
+        const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
+        stats->estimates++;
+        stats->fallbacks += (uint64_t)fb;
+        const double s = rsv__normalised(v, r->inv_log_max);
+        points++;
+        if (mode == RSV_MODE_DVR) {
+            rsv__tf_eval(r->tf->x, (const double(*)[4])r->tf->rgba, r->tf->n, s, rgba);
+            double alpha = legacy && stride != 1 ? rsv__alpha_for_step(rgba[3], stride) : rgba[3];
+            rsv__composite(C, &A, rgba, alpha);
+        } else if (mode == RSV_MODE_MIP) {
+            s_max = s > s_max ? s : s_max;
+        } else {
+            s_sum += s;
+        }
+        if (trace)
+            trace(trace_ctx, t, q, v, s, C, A);
+        if (mode == RSV_MODE_DVR && A >= r->p.opacity_threshold) {
+            stats->terminated++;
+            break;
+        }
+        if (legacy) { /* longer steps while nothing is found (approximate) */
+            stride = nb == 0 ? fmin(stride * r->p.step_factor, r->p.step_limit) : 1;
+            k += stride;
+        } else {
+            k += 1;
+        }
+    }
+    if (mode == RSV_MODE_DVR) {
+        out[0] = C[0];
+        out[1] = C[1];
+        out[2] = C[2];
+        out[3] = A;
+        return;
+    }
+    const double s = mode == RSV_MODE_MIP ? s_max : (points ? s_sum / (double)points : 0);
+    rsv__tf_eval(r->tf->x, (const double(*)[4])r->tf->rgba, r->tf->n, s, rgba);
+    out[0] = rgba[0];
+    out[1] = rgba[1];
+    out[2] = rgba[2];
+    out[3] = points ? 1 : 0;
+}
+
+/* SPEC §6: the 8-bit pixel of a ray's result. */
+static void store_pixel(const rsv_renderer *r, const double res[4], uint8_t *px)
+{
+    const double *bg = r->p.background;
+    double rgb[3], alpha;
+    if (r->p.mode != RSV_MODE_DVR) { /* MIP / sum: the TF colour where the ray met the bounds */
+        alpha = res[3];
+        for (int c = 0; c < 3; c++)
+            rgb[c] = alpha > 0 ? res[c] : (r->p.transparent ? 0 : bg[c]);
+    } else if (r->p.transparent) { /* straight colour C / A with alpha A */
+        alpha = res[3];
+        for (int c = 0; c < 3; c++)
+            rgb[c] = alpha > 0 ? res[c] / alpha : 0;
+    } else {
+        alpha = 1;
+        for (int c = 0; c < 3; c++)
+            rgb[c] = res[c] + (1 - res[3]) * bg[c];
+    }
+    px[0] = rsv__to8(rgb[0]);
+    px[1] = rsv__to8(rgb[1]);
+    px[2] = rsv__to8(rgb[2]);
+    px[3] = r->p.transparent ? rsv__to8(alpha) : 255;
+}
+
+/* ---- images ------------------------------------------------------------------------------ */
+
+static void add_stats(rsv_render_stats *to, const rsv_render_stats *from)
+{
+    to->rays += from->rays;
+    to->estimates += from->estimates;
+    to->skipped += from->skipped;
+    to->terminated += from->terminated;
+    to->fallbacks += from->fallbacks;
+}
+
+/* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
+ * those of the coarser level (stride * 2) when `skip_coarser`; tiles claimed dynamically. */
+static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
+                               rsv_render_stats *stats, rsv_progress_fn progress, void *user)
+{
+    const int W = r->p.width, H = r->p.height, tile = TILE * stride;
+    const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
+    const long tiles = (long)tiles_x * tiles_y;
+    const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
+    long done = 0;
+    rsv_render_stats total = {0};
+#pragma omp parallel num_threads(threads)
+    {
+        rsv__scratch scratch = {0};
+        rsv_render_stats mine = {0};
+#pragma omp for schedule(dynamic, 1)
+        for (long t = 0; t < tiles; t++) {
+            if (atomic_load_explicit(&r->cancel, memory_order_relaxed))
+                continue;
+            const int x0 = (int)(t % tiles_x) * tile, y0 = (int)(t / tiles_x) * tile;
+            for (int j = y0; j < y0 + tile && j < H; j += stride)
+                for (int i = x0; i < x0 + tile && i < W; i += stride) {
+                    if (skip_coarser && i % (2 * stride) == 0 && j % (2 * stride) == 0)
+                        continue;
+                    double res[4];
+                    rsv__march(r, &scratch, i, j, res, &mine, NULL, NULL);
+                    store_pixel(r, res, rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
+                }
+#pragma omp atomic
+            done++;
+            if (progress && omp_get_thread_num() == 0) {
+                long seen;
+#pragma omp atomic read
+                seen = done;
+                if (progress(user, (double)seen / (double)tiles))
+                    atomic_store(&r->cancel, 1);
+            }
+        }
+        rsv__scratch_free(&scratch);
+#pragma omp critical
+        add_stats(&total, &mine);
+    }
+    add_stats(stats, &total);
+    return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
+}
+
+rsv_status rsv_renderer_render(rsv_renderer *r, uint8_t *rgba, rsv_render_stats *stats,
+                               rsv_progress_fn progress, void *user)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    atomic_store(&r->cancel, 0);
+    double t0 = rsv__now();
+    rsv_render_stats st = {0};
+    rsv_status s = render_level(r, rgba, 1, 0, &st, progress, user);
+    st.seconds = rsv__now() - t0;
+    st.levels = s == RSV_OK;
+    if (stats)
+        *stats = st;
+    if (progress && s == RSV_OK)
+        progress(user, 1.0);
+    RSV__FAIL_IF(s == RSV_ERR_CANCELLED, &r->err, s, "the render was cancelled");
+    return s;
+}
+
+/* Fills every pixel with the value of the computed pixel of its stride x stride block. */
+static void fill_blocks(const uint8_t *exact, uint8_t *display, int W, int H, int stride)
+{
+    for (int j = 0; j < H; j++) {
+        const uint32_t *src = (const uint32_t *)exact + (size_t)(j - j % stride) * (size_t)W;
+        uint32_t *dst = (uint32_t *)display + (size_t)j * (size_t)W;
+        for (int i = 0; i < W; i++)
+            dst[i] = src[i - i % stride];
+    }
+}
+
+rsv_status rsv_renderer_render_progressive(rsv_renderer *r, uint8_t *rgba, int coarsest,
+                                           rsv_level_fn on_level, void *user,
+                                           rsv_render_stats *stats)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__FAIL_IF(coarsest < 1 || coarsest > 1024 || (coarsest & (coarsest - 1)), &r->err,
+                 RSV_ERR_ARGUMENT, "the coarsest level stride %d is not a power of two up to 1024",
+                 coarsest);
+    atomic_store(&r->cancel, 0);
+    const int W = r->p.width, H = r->p.height;
+    uint8_t *display = malloc((size_t)W * (size_t)H * 4);
+    RSV__FAIL_IF(!display, &r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", W, H);
+    double t0 = rsv__now();
+    rsv_render_stats st = {0};
+    rsv_status s = RSV_OK;
+    int level = 0;
+    for (int stride = coarsest; stride >= 1 && s == RSV_OK; stride /= 2, level++) {
+        s = render_level(r, rgba, stride, stride != coarsest, &st, NULL, NULL);
+        if (s != RSV_OK)
+            break;
+        st.levels = level + 1;
+        if (on_level) {
+            const uint8_t *shown = rgba;
+            if (stride > 1) {
+                fill_blocks(rgba, display, W, H, stride);
+                shown = display;
+            }
+            if (on_level(user, level, stride, shown)) {
+                s = RSV_ERR_CANCELLED;
+                break;
+            }
+        }
+    }
+    free(display);
+    st.seconds = rsv__now() - t0;
+    if (stats)
+        *stats = st;
+    RSV__FAIL_IF(s == RSV_ERR_CANCELLED, &r->err, s, "the render was cancelled");
+    return s;
+}
+
+/* ---- trace and output -------------------------------------------------------------------- */
+
+typedef struct trace_out {
+    FILE *f;
+    const double *origin;
+} trace_out;
+
+static void trace_line(void *ctx, double t, const double q[3], double value, double s,
+                       const double C[3], double A)
+{
+    trace_out *o = ctx;
+    fprintf(o->f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%.6f,%.6f,%.6f,%.6f\n", t, q[0] + o->origin[0],
+            q[1] + o->origin[1], q[2] + o->origin[2], value, s, C[0], C[1], C[2], A);
+}
+
+rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
+                 "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
+    char tmp[4200];
+    RSV__TRY(rsv__temp_create(&r->err, path, tmp, sizeof tmp));
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&r->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
+    }
+    fprintf(f, "t,x,y,z,value,s,r,g,b,a\n");
+    trace_out o = {f, r->field->origin};
+    rsv__scratch scratch = {0};
+    rsv_render_stats st = {0};
+    double res[4];
+    rsv__march(r, &scratch, i, j, res, &st, trace_line, &o);
+    rsv__scratch_free(&scratch);
+    if (ferror(f) | (fclose(f) != 0)) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&r->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
+    }
+    return rsv__temp_commit(&r->err, tmp, path);
+}
+
+rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const char *path)
+{
+    rsv__error_clear(&r->err);
+    const int W = r->p.width, H = r->p.height;
+    if (r->p.transparent)
+        return rsv__png_write(&r->err, path, W, H, 4, rgba, (size_t)W * 4);
+    uint8_t *rgb = malloc((size_t)W * (size_t)H * 3);
+    RSV__FAIL_IF(!rgb, &r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", W, H);
+    for (size_t p = 0; p < (size_t)W * (size_t)H; p++)
+        memcpy(rgb + 3 * p, rgba + 4 * p, 3);
+    rsv_status st = rsv__png_write(&r->err, path, W, H, 3, rgb, (size_t)W * 3);
+    free(rgb);
+    return st;
+}

@@ -1,0 +1,45 @@
+/* renderer_internal.h — the layout of rsv_renderer (internal). */
+#ifndef RSV_RENDERER_INTERNAL_H
+#define RSV_RENDERER_INTERNAL_H
+
+#include <stdatomic.h>
+
+#include "../interp/field_internal.h"
+#include "render_math.h"
+#include "tf_internal.h"
+
+/* Macrocells of exact empty-space skipping: a coarse grid over the bounds; each cell keeps
+ * the largest intensity of the samples within r of it (-1: none), from which a render
+ * derives which cells are provably transparent for its transfer function and mode. */
+typedef struct rsv__macrocells {
+    double lo[3];   /* relative coordinates */
+    double size;    /* cell side */
+    int dims[3];
+    float *vmax;    /* dims[0] * dims[1] * dims[2] */
+    unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
+} rsv__macrocells;
+
+struct rsv_renderer {
+    rsv__error err;
+    rsv_field *field;
+    const rsv_tf *tf;
+    rsv_render_params p;
+    rsv__camera cam;
+    double eye[3], forward[3]; /* absolute, as resolved */
+    double lo[3], hi[3];       /* bounds, relative to the field's origin */
+    double step;
+    double inv_log_max;
+    rsv__macrocells mc;
+    atomic_int cancel;
+    int ready;
+};
+
+/* Marches the ray of pixel (i, j). out: DVR: the associated colour C and opacity A; MIP and
+ * sum: the TF colour of the ray's s and 1 (0 if the ray missed the bounds). `trace` (may be
+ * NULL) gets every point, and disables skipping. Per-ray counters go to *stats. */
+typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double value, double s,
+                              const double C[3], double A);
+void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
+                rsv_render_stats *stats, rsv__trace_fn trace, void *trace_ctx);
+
+#endif
