@@ -1,0 +1,395 @@
+/* test_render.c — the renderer's invariants: exact skipping changes no pixel; any thread
+ * count gives the same pixels; progressive rendering ends in the same image and can be
+ * cancelled; the ray dump matches the pixel; the default camera frames the bounds; and the
+ * parsers of color.txt, config.txt and batch.txt accept the legacy forms and reject bad
+ * input with the place named. Usage: test_render WORKDIR */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/render/render_math.h"
+#include "check.h"
+#include "rsv.h"
+
+static const char *dir;
+
+static void write_file(const char *name, const char *text, char *path, size_t size)
+{
+    snprintf(path, size, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    fputs(text, f);
+    fclose(f);
+}
+
+/* film-small, 6 frames, threshold 5 */
+static rsv_dataset *film(void)
+{
+    rsv_sim_params p;
+    rsv_sim_params_init(&p, "film-small");
+    p.frames = 6;
+    rsv_simulator *sim = rsv_simulator_create(&p, NULL, 0);
+    size_t per = rsv_simulator_frame_samples(sim);
+    double *q = malloc(3 * per * sizeof *q), *in = malloc(per * sizeof *in);
+    float *fi = malloc(per * sizeof *fi);
+    rsv_load_options lo;
+    rsv_load_options_init(&lo);
+    lo.threshold = 5;
+    rsv_dataset *ds = rsv_dataset_create(&lo);
+    for (int f = 0; f < p.frames; f++) {
+        rsv_simulator_frame(sim, f, q, q + per, q + 2 * per, fi);
+        for (size_t i = 0; i < per; i++)
+            in[i] = fi[i];
+        rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
+    }
+    free(q);
+    free(in);
+    free(fi);
+    rsv_simulator_free(sim);
+    return ds;
+}
+
+static rsv_field *field_of(rsv_dataset *ds, rsv_interp_method m)
+{
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.0072;
+    fp.method = m;
+    fp.kriging_max = 16;
+    rsv_field *f = rsv_field_create();
+    CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+    return f;
+}
+
+static int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    int worst = 0;
+    for (size_t i = 0; i < n; i++) {
+        int d = abs((int)a[i] - (int)b[i]);
+        worst = d > worst ? d : worst;
+    }
+    return worst;
+}
+
+static int stop_after_first(void *user, int level, int stride, const uint8_t *rgba)
+{
+    (void)rgba;
+    (void)stride;
+    int *levels = user;
+    *levels = level + 1;
+    return level == 0; /* cancel after the first level */
+}
+
+static int count_levels(void *user, int level, int stride, const uint8_t *rgba)
+{
+    (void)rgba;
+    int *strides = user;
+    strides[level] = stride;
+    return 0;
+}
+
+static void images(void)
+{
+    rsv_dataset *ds = film();
+    rsv_tf *tf = rsv_tf_create();
+    const int W = 67, H = 45; /* not powers of two */
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    for (int method = 0; method < 2; method++)
+        for (int mode = 0; mode < 3; mode++) {
+            rsv_field *f = field_of(ds, (rsv_interp_method)method);
+            rsv_render_params p;
+            rsv_render_params_init(&p);
+            p.width = W;
+            p.height = H;
+            p.mode = (rsv_render_mode)mode;
+            rsv_renderer *r = rsv_renderer_create();
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            rsv_render_stats st_exact, st_none;
+            p.threads = 2;
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            CHECK(rsv_renderer_render(r, a, &st_exact, NULL, NULL) == RSV_OK);
+            p.skip = RSV_SKIP_NONE;
+            p.threads = 1;
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            CHECK(rsv_renderer_render(r, b, &st_none, NULL, NULL) == RSV_OK);
+            CHECK_MSG(max_diff(a, b, bytes) == 0, "method %d mode %d: exact skipping differs by %d",
+                      method, mode, max_diff(a, b, bytes));
+            CHECK(st_none.skipped == 0);
+            if (method == 0 && mode == 0)
+                CHECK_MSG(st_exact.skipped > st_exact.estimates, "exact skipping skipped only %llu",
+                          (unsigned long long)st_exact.skipped);
+            /* threads: 1 vs 2 with skipping */
+            p.skip = RSV_SKIP_EXACT;
+            p.threads = 1;
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
+            CHECK(memcmp(a, b, bytes) == 0);
+            /* progressive: the final image equals the render; each ray cast once */
+            int strides[8] = {0};
+            rsv_render_stats st_prog;
+            p.threads = 2;
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            memset(b, 0, bytes);
+            CHECK(rsv_renderer_render_progressive(r, b, 16, count_levels, strides, &st_prog) == RSV_OK);
+            CHECK(memcmp(a, b, bytes) == 0);
+            CHECK(st_prog.rays == (uint64_t)W * H && st_prog.levels == 5);
+            CHECK(strides[0] == 16 && strides[4] == 1);
+            rsv_renderer_free(r);
+            rsv_field_free(f);
+        }
+    /* cancellation from the level callback; a cancelled renderer renders again afterwards */
+    rsv_field *f = field_of(ds, RSV_INTERP_IDW);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = W;
+    p.height = H;
+    rsv_renderer *r = rsv_renderer_create();
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    int levels = 0;
+    CHECK(rsv_renderer_render_progressive(r, b, 8, stop_after_first, &levels, NULL) ==
+          RSV_ERR_CANCELLED);
+    CHECK(levels == 1);
+    CHECK(strstr(rsv_renderer_error(r), "cancel") != NULL);
+    CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
+    /* the ray dump: its last accumulated colour is the pixel's */
+    char path[512];
+    snprintf(path, sizeof path, "%s/ray.csv", dir);
+    int ti = W / 2, tj = H / 2;
+    CHECK(rsv_renderer_trace(r, ti, tj, path) == RSV_OK);
+    FILE *fp = fopen(path, "r");
+    char line[512], last[512] = "";
+    int lines = 0;
+    CHECK(fgets(line, sizeof line, fp) && strncmp(line, "t,x,y,z,value,s,r,g,b,a", 23) == 0);
+    while (fgets(line, sizeof line, fp)) {
+        strcpy(last, line);
+        lines++;
+    }
+    fclose(fp);
+    double t, x, y, z, v, s, cr, cg, cb, ca;
+    CHECK(lines > 10 && sscanf(last, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &x, &y, &z, &v,
+                               &s, &cr, &cg, &cb, &ca) == 10);
+    const uint8_t *px = b + 4 * ((size_t)tj * W + ti);
+    CHECK_MSG(abs(px[0] - (int)lround(255 * cr)) <= 1 && abs(px[1] - (int)lround(255 * cg)) <= 1 &&
+                  abs(px[2] - (int)lround(255 * cb)) <= 1,
+              "trace colour %g %g %g vs pixel %d %d %d", cr, cg, cb, px[0], px[1], px[2]);
+    CHECK(rsv_renderer_trace(r, W, 0, path) == RSV_ERR_ARGUMENT);
+    /* the default camera frames the bounds: every corner projects inside the image */
+    double eye[3], fwd[3], lo[3], hi[3], fov;
+    rsv_renderer_camera(r, eye, fwd, &fov);
+    rsv_dataset_bounds(ds, lo, hi);
+    rsv__camera cam;
+    CHECK(rsv__camera_init(&cam, eye, fwd, fov, W, H));
+    int inside = 1;
+    for (int c = 0; c < 8; c++) {
+        double pt[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
+        double v3[3] = {pt[0] - eye[0], pt[1] - eye[1], pt[2] - eye[2]};
+        double zc = rsv__dot(v3, cam.f);
+        double X = rsv__dot(v3, cam.r) / (zc * cam.tan_half * cam.aspect);
+        double Y = rsv__dot(v3, cam.u) / (zc * cam.tan_half);
+        inside &= zc > 0 && fabs(X) <= 1 && fabs(Y) <= 1;
+    }
+    CHECK(inside);
+    double dir3[3] = {eye[0] - 0.5 * (lo[0] + hi[0]), eye[1] - 0.5 * (lo[1] + hi[1]),
+                      eye[2] - 0.5 * (lo[2] + hi[2])};
+    rsv__normalize(dir3);
+    CHECK_NEAR(dir3[0], 1 / sqrt(1 + 0.64 + 0.25), 1e-9);
+    /* bad parameters */
+    rsv_render_params bad = p;
+    bad.width = 0;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    bad = p;
+    bad.width = RSV_MAX_IMAGE_SIDE + 1;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    bad = p;
+    bad.fov_deg = 180;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    bad = p;
+    bad.camera_set = 1;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT); /* zero forward */
+    CHECK(strstr(rsv_renderer_error(r), "forward") != NULL);
+    bad = p;
+    bad.step = -1;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    bad = p;
+    bad.opacity_threshold = 1.5;
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
+    free(a);
+    free(b);
+    rsv_tf_free(tf);
+    rsv_dataset_free(ds);
+}
+
+static void camera_math(void)
+{
+    rsv__camera c;
+    const double eye[3] = {0, 0, 0}, down[3] = {0, 0, -2};
+    CHECK(rsv__camera_init(&c, eye, down, 90, 4, 2));
+    CHECK_NEAR(c.u[1], 1, 1e-12); /* forward along z: up is +y */
+    CHECK_NEAR(c.r[0] * c.r[0] + c.r[1] * c.r[1] + c.r[2] * c.r[2], 1, 1e-12);
+    double d[3];
+    rsv__ray_dir(&c, 0, 0, d); /* top-left pixel looks up-left */
+    CHECK(rsv__dot(d, c.u) > 0 && rsv__dot(d, c.r) < 0);
+    const double zero[3] = {0, 0, 0};
+    CHECK(!rsv__camera_init(&c, eye, zero, 30, 4, 4));
+    const double o[3] = {-1, 0.5, 0.5}, dx[3] = {1, 0, 0}, lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+    double t0, t1;
+    CHECK(rsv__slab(o, dx, lo, hi, &t0, &t1) && t0 == 1 && t1 == 2);
+    const double inside[3] = {0.5, 0.5, 0.5};
+    CHECK(rsv__slab(inside, dx, lo, hi, &t0, &t1) && t0 == 0 && t1 == 0.5);
+    const double behind[3] = {2, 0.5, 0.5};
+    CHECK(!rsv__slab(behind, dx, lo, hi, &t0, &t1));
+    CHECK_NEAR(rsv__alpha_for_step(0.5, 2), 0.75, 1e-15);
+    CHECK(rsv__normalised(1, 0.1) == 0 && rsv__normalised(0.5, 0.1) == 0);
+    CHECK_NEAR(rsv__normalised(100, 1 / log(1e4)), 0.5, 1e-12);
+    CHECK(rsv__normalised(1e9, 1 / log(1e4)) == 1);
+    CHECK(rsv__to8(0.5) == 128 && rsv__to8(-1) == 0 && rsv__to8(2) == 255);
+}
+
+static void parsers(void)
+{
+    char path[512], why[1024];
+    rsv_tf *tf = rsv_tf_create();
+    double rgba[4];
+    write_file("tf5.txt", "# x r g b a\n0 0 0 0 0\n0.5 255 0 0 51\n1 255 255 255 255\n", path, sizeof path);
+    CHECK(rsv_tf_load(tf, path, 0) == RSV_OK && rsv_tf_count(tf) == 3);
+    rsv_tf_eval(tf, 0.25, rgba);
+    CHECK_NEAR(rgba[0], 0.5, 1e-12);
+    CHECK_NEAR(rgba[3], 0.1, 1e-12);
+    rsv_tf_eval(tf, 2, rgba);
+    CHECK(rgba[1] == 1);
+    write_file("tf4.txt", "0 0 0 0\n255 0 0 255\n0 0 255 255\n", path, sizeof path);
+    CHECK(rsv_tf_load(tf, path, 3) == RSV_OK && rsv_tf_count(tf) == 3);
+    double x;
+    rsv_tf_point(tf, 1, &x, rgba);
+    CHECK(x == 0.5 && rgba[0] == 1);
+    CHECK(rsv_tf_load(tf, path, 4) == RSV_ERR_FORMAT && strstr(rsv_tf_error(tf), "COLOR_BANDS"));
+    static const struct {
+        const char *text, *expect;
+    } bad_tf[] = {{"0 0 0 0 0\n0.5 1 1 1 1\n0.4 1 1 1 1\n", "line 3"},
+                  {"0 0 0 0 0\n0.5 1 1 1\n", "do not mix"},
+                  {"0 300 0 0 0\n", "outside 0-255"},
+                  {"0 0 0\n", "found 3"},
+                  {"0 a 0 0 0\n", "not a number"},
+                  {"# empty\n", "no colour lines"},
+                  {"1.5 0 0 0 0\n", "outside [0, 1]"}};
+    for (size_t i = 0; i < sizeof bad_tf / sizeof *bad_tf; i++) {
+        write_file("bad_tf.txt", bad_tf[i].text, path, sizeof path);
+        CHECK_MSG(rsv_tf_load(tf, path, 0) == RSV_ERR_FORMAT && strstr(rsv_tf_error(tf), bad_tf[i].expect),
+                  "'%s': %s", bad_tf[i].text, rsv_tf_error(tf));
+        CHECK(rsv_tf_count(tf) == 3); /* unchanged */
+    }
+    CHECK(rsv_tf_set_colormap(tf, "magma") == RSV_OK);
+    rsv_tf_eval(tf, 0.1, rgba);
+    CHECK(rgba[3] == 0); /* the ramp starts at 0.15 */
+    CHECK(rsv_tf_set_colormap(tf, "jet") == RSV_ERR_ARGUMENT);
+    /* save keeps the previous version as path~ */
+    snprintf(path, sizeof path, "%s/saved.txt", dir);
+    CHECK(rsv_tf_save(tf, path) == RSV_OK && rsv_tf_save(tf, path) == RSV_OK);
+    char backup[600];
+    snprintf(backup, sizeof backup, "%s~", path);
+    FILE *bf = fopen(backup, "r");
+    CHECK(bf != NULL);
+    if (bf)
+        fclose(bf);
+    rsv_tf_free(tf);
+
+    rsv_settings s;
+    rsv_settings_init(&s);
+    write_file("config.txt",
+               "# legacy RSV\nINTERPOLATION_RADIUS=0.004\nRESOLUTION=256\nINTERPOLATION_MODE=0\n"
+               "DATA_STRUCTURE = 0\nNEIGHBOUR_MODE=0\nSTEP_SIZE=0.002\n"
+               "ANISO_MATRIX=2 0 0 0 1 0 0 0 1\nEYE_INITIAL=1 2 3\nFORWARD_INITIAL=-1 0 0\n"
+               "FILTERING_THRESHOLD=10\nMEDIAN_FILTERING=1\nNUM_THREADS=2\nCOLOR_BANDS=8\n"
+               "OPACITY_THRESHOLD=0.95\nTHRESHOLD_MEDIAN_FILTER=12\nVARIOGRAM_RADIUS=0.01\n"
+               "BATCH_SIZE=1000000\nSTEP_FACTOR=1.5\nSTEP_LIMIT=4\nGRID_SPACING=0.05\n"
+               "GRID_BASE=0 0 0\nVERBOSE=1\nDEFAULT_FOLDER=/data/scan\n",
+               path, sizeof path);
+    CHECK_MSG(rsv_settings_read_config(&s, path, why, sizeof why) == RSV_OK, "%s", why);
+    CHECK(s.field.radius == 0.004 && s.radius_set && s.render.width == 256 && s.render.height == 256);
+    CHECK(s.field.method == RSV_INTERP_KRIGING && s.field.index == RSV_INDEX_OCTREE && s.field.leaf_mode);
+    CHECK(s.render.step == 0.002 && s.field.aniso[0] == 2 && s.render.camera_set);
+    CHECK(s.render.eye[2] == 3 && s.render.forward[0] == -1 && s.load.threshold == 10);
+    CHECK(s.median && s.field.threads == 2 && s.color_bands == 8 && s.render.opacity_threshold == 0.95);
+    CHECK(s.median_sigma == 12 && s.field.variogram_radius == 0.01 && s.load.batch_size == 1000000);
+    CHECK(s.render.step_factor == 1.5 && s.render.step_limit == 4 && s.grid_spacing == 0.05);
+    CHECK(strcmp(s.default_folder, "/data/scan") == 0 && s.verbose == 1);
+    static const struct {
+        const char *text, *expect;
+    } bad_cfg[] = {{"STEP_SIZ=0.1\n", "line 1: unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
+                   {"\n\nINTERPOLATON_RADIUS=1\n", "line 3: unknown key INTERPOLATON_RADIUS (did you mean INTERPOLATION_RADIUS?)"},
+                   {"INTERPOLATION_RADIUS=abc\n", "INTERPOLATION_RADIUS = 'abc': not a number"},
+                   {"INTERPOLATION_RADIUS=-1\n", "must be greater than 0"},
+                   {"RESOLUTION=0\n", "RESOLUTION"},
+                   {"RESOLUTION=20000\n", "RESOLUTION"},
+                   {"INTERPOLATION_MODE=3\n", "must be 0 (kriging)"},
+                   {"ANISO_MATRIX=1 0 0\n", "9 numbers"},
+                   {"EYE_INITIAL=1 2\n", "3 numbers"},
+                   {"OPACITY_THRESHOLD=2\n", "(0, 1]"},
+                   {"just words\n", "expected NAME=value"},
+                   {"STEP_SIZE=\n", "has no value"}};
+    for (size_t i = 0; i < sizeof bad_cfg / sizeof *bad_cfg; i++) {
+        write_file("bad.txt", bad_cfg[i].text, path, sizeof path);
+        rsv_settings_init(&s);
+        CHECK_MSG(rsv_settings_read_config(&s, path, why, sizeof why) == RSV_ERR_FORMAT &&
+                      strstr(why, bad_cfg[i].expect) && strstr(why, "bad.txt"),
+                  "'%s': %s", bad_cfg[i].text, why);
+    }
+    CHECK(rsv_settings_read_config(&s, "/no/such/config.txt", why, sizeof why) == RSV_ERR_IO);
+
+    /* batch.txt: keys and frame counts; parallel keys do not turn */
+    write_file("batch.txt", "0 0 0 1 0 0\n4\n4 0 0 1 0 0\n2\n4 0 0 0 1 0\n", path, sizeof path);
+    rsv_camera_key *keys;
+    size_t n;
+    CHECK(rsv_camera_path_load(path, &keys, &n, why, sizeof why) == RSV_OK && n == 3);
+    CHECK(rsv_camera_path_frames(keys, n) == 7);
+    double e[3], fw[3];
+    rsv_camera_path_at(keys, n, 2, e, fw);
+    CHECK_NEAR(e[0], 2, 1e-12);
+    CHECK_NEAR(fw[0], 1, 1e-12); /* parallel keys: no turn, and no NaN */
+    rsv_camera_path_at(keys, n, 5, e, fw); /* half way through a 90-degree turn */
+    CHECK_NEAR(fw[0], sqrt(0.5), 1e-12);
+    CHECK_NEAR(fw[1], sqrt(0.5), 1e-12);
+    rsv_camera_path_at(keys, n, 6, e, fw);
+    CHECK_NEAR(fw[1], 1, 1e-12);
+    free(keys);
+    write_file("batch_opposite.txt", "0 0 0 1 0 0\n2\n0 0 0 -1 0 0\n", path, sizeof path);
+    CHECK(rsv_camera_path_load(path, &keys, &n, why, sizeof why) == RSV_OK);
+    rsv_camera_path_at(keys, n, 1, e, fw);
+    CHECK(isfinite(fw[0]) && fabs(fw[0]) < 1e-9 && fabs(sqrt(rsv__dot(fw, fw)) - 1) < 1e-12);
+    free(keys);
+    static const struct {
+        const char *text, *expect;
+    } bad_batch[] = {{"0 0 0 1 0\n", "line 1: expected a camera key"},
+                     {"0 0 0 1 0 0\nx\n", "line 2: not a number"},
+                     {"0 0 0 1 0 0\n2.5\n1 1 1 1 0 0\n", "line 2: expected the frame count"},
+                     {"0 0 0 0 0 0\n", "forward vector is zero"},
+                     {"0 0 0 1 0 0\n5\n", "no key follows"},
+                     {"# nothing\n", "no camera keys"}};
+    for (size_t i = 0; i < sizeof bad_batch / sizeof *bad_batch; i++) {
+        write_file("bad_batch.txt", bad_batch[i].text, path, sizeof path);
+        CHECK_MSG(rsv_camera_path_load(path, &keys, &n, why, sizeof why) == RSV_ERR_FORMAT &&
+                      strstr(why, bad_batch[i].expect),
+                  "'%s': %s", bad_batch[i].text, why);
+    }
+    const double centre[3] = {1, 1, 0}, eye0[3] = {2, 1, 5};
+    rsv_camera_orbit(centre, eye0, 4, 1, e, fw); /* a quarter turn about z */
+    CHECK_NEAR(e[0], 1, 1e-12);
+    CHECK_NEAR(e[1], 2, 1e-12);
+    CHECK_NEAR(e[2], 5, 1e-12);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) {
+        fprintf(stderr, "usage: test_render WORKDIR\n");
+        return 2;
+    }
+    dir = argv[1];
+    camera_math();
+    parsers();
+    images();
+    return check_report("test_render");
+}
