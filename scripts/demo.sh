@@ -1,20 +1,29 @@
 #!/usr/bin/env bash
-# The demo: simulate the film-small experiment, then describe it with rsv info.
+# The demo: simulate the film-small experiment, describe it, cut it, render it.
 # Usage: scripts/demo.sh RSV_BINARY OUT_DIR
 set -euo pipefail
 rsv=${1:-build/rsv}
 out=${2:-demo}
+here=$(cd "$(dirname "$0")/.." && pwd)
 mkdir -p "$out"
 echo "== rsv simulate: a thin film on a Pilatus detector (film-small preset)"
 "$rsv" simulate --preset film-small -o "$out/film-small.h5"
 echo
 echo "== rsv info: what the file holds"
 "$rsv" info "$out/film-small.h5"
-if [ -f ../shared/data/au111-34idc.h5 ]; then
+echo
+echo "== rsv slice: the Qx-Qz plane through the rod"
+"$rsv" slice "$out/film-small.h5" --threshold 10 --origin -0.1,0,2.9 --u 0.2,0,0 --v 0,0,0.4 \
+  --size 300x600 -o "$out/film-small-slice.png"
+echo
+echo "== rsv render: the whole map, annotated"
+"$rsv" render "$out/film-small.h5" --threshold 10 --tf "$here/docs/examples/film-tf.txt" \
+  --size 800x800 --annotate -o "$out/film-small.png"
+if [ -f "$here/../shared/data/au111-34idc.h5" ]; then
   echo
   echo "== rsv info: a real measurement, the Au(111) Bragg peak from APS 34-ID-C"
-  "$rsv" info ../shared/data/au111-34idc.h5
+  "$rsv" info "$here/../shared/data/au111-34idc.h5"
 fi
 echo
-echo "Demo files are in $out/. Rendering (rsv render) and the browser viewer (rsv serve)"
-echo "are not built yet: see the open issues."
+echo "Open $out/film-small.png and $out/film-small-slice.png to see the results."
+echo "The browser viewer (rsv serve) is not built yet (issue #5): use rsv render / rsv movie."

@@ -78,10 +78,10 @@ void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__col
             rsv__text(cr, x + w + 8, py, 0, 0.5, buf);
         }
     }
-    cairo_save(cr);
-    cairo_translate(cr, x - 8, y + h / 2);
+    cairo_save(cr); /* to the right of the tick labels, reading upwards */
+    cairo_translate(cr, x + w + 62, y + h / 2);
     cairo_rotate(cr, -M_PI / 2);
-    rsv__text(cr, 0, 0, 0.5, 1, label);
+    rsv__text(cr, 0, 0, 0.5, 0, label);
     cairo_restore(cr);
 }
 

@@ -8,7 +8,7 @@
 #include "annotate.h"
 #include "renderer_internal.h"
 
-#define BAR_MARGIN 130
+#define BAR_MARGIN 150
 #define LINE_MARGIN 26
 
 /* Pixel position of relative point p; 0 if it is behind the eye. */
@@ -137,8 +137,13 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             char label[96];
             snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
             cairo_set_source_rgb(cr, 1, 0.9, 0.4);
-            rsv__text(cr, x + 34 * ox, y + 34 * oy, ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5,
-                      oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
+            cairo_text_extents_t e;
+            cairo_text_extents(cr, label, &e);
+            const double ax = ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5;
+            double lx = x + 34 * ox - ax * e.x_advance; /* keep the label inside the image */
+            lx = lx + e.x_advance > cam->width - 4 ? cam->width - 4 - e.x_advance : lx;
+            lx = lx < 4 ? 4 : lx;
+            rsv__text(cr, lx, y + 34 * oy, 0, oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
         }
     }
 }
@@ -177,9 +182,13 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     cairo_paint(cr);
     cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
     cairo_set_font_size(cr, W >= 800 ? 14 : 11);
+    cairo_save(cr);
+    cairo_rectangle(cr, 0, 0, W, H); /* the box and its labels stay on the image */
+    cairo_clip(cr);
     draw_box(cr, r, grid_base, grid_spacing);
+    cairo_restore(cr);
     cairo_set_source_rgb(cr, 1, 1, 1);
-    rsv__colorbar(cr, W + 44, 20, 18, H - 40, tf_colour, r->tf, r->field->i_max,
+    rsv__colorbar(cr, W + 30, 20, 18, H - 40, tf_colour, r->tf, r->field->i_max,
                   "intensity (counts, log)");
     char settings[256], line[600];
     rsv_field_describe(r->field, settings, sizeof settings);

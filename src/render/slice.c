@@ -137,7 +137,7 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
     const int big = p->width > p->height ? p->width : p->height;
     const int zoom = big >= 400 ? 1 : (400 + big - 1) / big; /* small slices drawn larger */
     const int w = p->width * zoom, h = p->height * zoom;
-    const int left = 100, right = 130, top = 56, bottom = 64;
+    const int left = 100, right = 150, top = 56, bottom = 64;
     cairo_surface_t *field_img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, p->width, p->height);
     cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w + left + right,
                                                       h + top + bottom);
@@ -185,7 +185,7 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
     cairo_stroke(cr);
     draw_axis(cr, p, p->u, 1, left, top + h, w, f->units);
     draw_axis(cr, p, p->v, 0, left, top + h, h, f->units);
-    rsv__colorbar(cr, left + w + 40, top, 18, h, rsv__table_colour, table, f->i_max,
+    rsv__colorbar(cr, left + w + 24, top, 18, h, rsv__table_colour, table, f->i_max,
                   "intensity (counts, log)");
     char settings[256], line[512];
     rsv_field_describe(f, settings, sizeof settings);

@@ -1,0 +1,132 @@
+#!/usr/bin/python3
+"""rsv render and rsv movie from the command line: every bad value gives a clear message
+and the exit status of SPEC §8, never a crash, and never touches an existing output; the
+legacy config.txt and DEFAULT_FOLDER, --annotate, --trace-ray, --transparent, odd sizes;
+movies from batch.txt and --orbit, and without ffmpeg the frames are kept."""
+import os
+import shutil
+import subprocess
+
+from rsvtest import RSV, check, finish, run, tmpdir
+
+d = tmpdir()
+film = os.path.join(d, "film.h5")
+run("simulate", "--preset", "film-small", "--frames", "4", "-o", film, check_rc=0)
+base = ["--radius", "0.0072", "--threshold", "5", "--size", "48x32", "--quiet"]
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(26)
+    check(head[:8] == b"\x89PNG\r\n\x1a\n", f"{path}: not a PNG")
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big"), head[25]
+
+
+out = os.path.join(d, "out.png")
+run("render", film, "-o", out, *base, check_rc=0)
+check(png_size(out) == (48, 32, 2), "48x32 RGB image")
+before = open(out, "rb").read()
+
+tf_bad = os.path.join(d, "bad_tf.txt")
+open(tf_bad, "w").write("0 0 0 0 0\n0.6 1 1 1 1\n0.5 2 2 2 2\n")
+cfg_bad = os.path.join(d, "bad_config.txt")
+open(cfg_bad, "w").write("INTERPOLATION_RADIUS=0.01\nSTEP_SIZ=0.002\n")
+bad = [
+    (["--radius", "0"], 2, "--radius"),
+    (["--radius", "nan"], 2, "not a number"),
+    (["--step", "0"], 2, "--step"),
+    (["--step", "-1"], 2, "--step"),
+    (["--fov", "0"], 2, "(0, 180)"),
+    (["--fov", "180"], 2, "(0, 180)"),
+    (["--eye", "1,1,1", "--look-at", "1,1,1"], 2, "forward vector is zero"),
+    (["--forward", "0,0,0"], 2, "forward vector is zero"),
+    (["--aniso", "1,2,0,2,1,0,0,0,1"], 2, "not positive definite"),
+    (["--tf", os.path.join(d, "missing.txt")], 1, "missing.txt: cannot open"),
+    (["--tf", tf_bad], 2, "bad_tf.txt: line 3: x = 0.5 is not greater than the previous 0.6"),
+    (["--size", "0x10"], 2, "--size"),
+    (["--size", "16385x10"], 2, "--size"),
+    (["--size", "abc"], 2, "WIDTHxHEIGHT"),
+    (["--config", cfg_bad], 2, "bad_config.txt: line 2: unknown key STEP_SIZ (did you mean STEP_SIZE?)"),
+    (["--config", os.path.join(d, "nope.txt")], 1, "nope.txt: cannot open"),
+    (["--mode", "xray"], 2, "dvr, mip or sum"),
+    (["--skip", "some"], 2, "exact, legacy or none"),
+    (["--opacity-threshold", "0"], 2, "--opacity-threshold"),
+    (["--background", "1,2"], 2, "--background"),
+    (["--background", "300,0,0"], 2, "0-255"),
+    (["--colormap", "jet"], 2, "unknown colormap 'jet'"),
+    (["--trace-ray", "1.5,2"], 2, "--trace-ray"),
+    (["--trace-ray", "100,1"], 2, "outside the 48x32 image"),
+    (["--interp", "idw:0"], 2, "idw:U"),
+]
+for args, want_rc, part in bad:
+    rc, o, err = run("render", film, "-o", out, *base, *args)
+    what = "rsv render " + " ".join(args)
+    check(rc == want_rc, f"{what}: exit {rc}, expected {want_rc}: {err.strip()}")
+    check(part in err, f"{what}: message lacks {part!r}: {err.strip()!r}")
+    if "--trace-ray" not in args:
+        check(open(out, "rb").read() == before, f"{what}: the existing output changed")
+rc, o, err = run("render", film, *base)
+check(rc == 2 and "-o OUT.png" in err, "render without -o")
+rc, o, err = run("render", "-o", out, *base)
+check(rc == 2 and "DEFAULT_FOLDER" in err, f"render without input: {err}")
+rc, o, err = run("render", film, "-o", os.path.join(d, "no", "such", "x.png"), *base)
+check(rc == 1 and "no/such" in err, f"render into a missing directory: {rc} {err}")
+
+# config.txt with DEFAULT_FOLDER (a directory of data files), flags overriding the file
+folder = os.path.join(d, "scan")
+os.mkdir(folder)
+shutil.copy(film, os.path.join(folder, "a.h5"))
+cfg = os.path.join(d, "config.txt")
+open(cfg, "w").write(f"DEFAULT_FOLDER={folder}\nINTERPOLATION_RADIUS=0.0072\nRESOLUTION=40\n"
+                     "INTERPOLATION_MODE=2\nFILTERING_THRESHOLD=5\nSTEP_SIZE=0.004\n")
+cfg_png = os.path.join(d, "cfg.png")
+rc, o, err = run("render", "--config", cfg, "-o", cfg_png, "--quiet")
+check(rc == 0 and png_size(cfg_png)[:2] == (40, 40), f"config + DEFAULT_FOLDER: {rc} {err}")
+rc, o, err = run("render", "--config", cfg, "-o", cfg_png, "--size", "30x20", "--quiet")
+check(rc == 0 and png_size(cfg_png)[:2] == (30, 20), "flags override the config")
+
+# annotate, trace, transparent
+ann = os.path.join(d, "ann.png")
+rc, o, err = run("render", film, "-o", ann, *base, "--annotate", "--trace-ray", "24,16")
+w, h, _ = png_size(ann)
+check(rc == 0 and w > 48 and h > 32, f"--annotate: {rc} {w}x{h} {err}")
+ray = ann + ".ray-24-16.csv"
+check(os.path.exists(ray) and open(ray).readline().startswith("t,x,y,z,value,s,r,g,b,a"), "ray dump")
+tr = os.path.join(d, "tr.png")
+run("render", film, "-o", tr, *base, "--transparent", "--background", "0,0,1", check_rc=0)
+check(png_size(tr)[2] == 6, "--transparent writes RGBA")
+odd = os.path.join(d, "odd.png")
+run("render", film, "-o", odd, "--radius", "0.0072", "--size", "33x17", "--mode", "sum", "--quiet", check_rc=0)
+check(png_size(odd)[:2] == (33, 17), "odd sizes")
+
+# movies
+batch = os.path.join(d, "batch.txt")
+open(batch, "w").write("1 -1 3.6 -1 1 -0.5\n3\n1 -1 3.6 -1 1 -0.5\n2\n-1 -1 3.6 1 1 -0.5\n")
+mp4 = os.path.join(d, "path.mp4")
+frames = os.path.join(d, "frames")
+rc, o, err = run("movie", film, "--path", batch, "-o", mp4, *base, "--frames-dir", frames)
+check(rc == 0, f"movie --path: {rc} {err}")
+check(sorted(os.listdir(frames)) == [f"frame-{i:05d}.png" for i in range(6)], f"frames: {os.listdir(frames)}")
+if shutil.which("ffprobe"):
+    p = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries", "stream=nb_read_frames,codec_name",
+                        "-of", "csv=p=0", mp4], capture_output=True, text=True)
+    check(p.stdout.strip() == "h264,6", f"ffprobe: {p.stdout!r} {p.stderr!r}")
+orbit = os.path.join(d, "orbit.mp4")
+rc, o, err = run("movie", film, "--orbit", "8", "-o", orbit, *base)
+check(rc == 0 and os.path.getsize(orbit) > 1000, f"movie --orbit: {rc} {err}")
+rc, o, err = run("movie", film, "-o", orbit, *base)
+check(rc == 2 and "--path" in err, "movie needs a path or an orbit")
+bad_batch = os.path.join(d, "bad_batch.txt")
+open(bad_batch, "w").write("1 2 3 0 0 0\n")
+rc, o, err = run("movie", film, "--path", bad_batch, "-o", orbit, *base)
+check(rc == 2 and "line 1: the forward vector is zero" in err, f"bad batch: {err}")
+# without ffmpeg on the PATH: a clear message, the frames kept, exit 1, no MP4
+env = dict(os.environ, PATH="/nonexistent")
+noff = os.path.join(d, "noff.mp4")
+p = subprocess.run([RSV, "movie", film, "--orbit", "3", "-o", noff, *map(str, base)], capture_output=True,
+                   text=True, env=env)
+check(p.returncode == 1 and "ffmpeg not found" in p.stderr, f"no ffmpeg: {p.returncode} {p.stderr}")
+check(not os.path.exists(noff), "an MP4 appeared without ffmpeg")
+check(sorted(os.listdir(noff + ".frames")) == [f"frame-{i:05d}.png" for i in range(3)], "frames kept")
+check(not any(".rsv-tmp-" in n for n in os.listdir(d)), "temporary files left behind")
+finish("test_render_cli")
