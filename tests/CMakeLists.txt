@@ -44,3 +44,11 @@ rsv_py_test(test_probe)
 rsv_py_test(test_real_data)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
+
+# Under the sanitizers, library caches that live until exit are not leaks of ours.
+if(RSV_SANITIZE)
+  get_property(all_tests DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${all_tests} APPEND PROPERTY ENVIRONMENT
+    "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+endif()
