@@ -3,6 +3,7 @@
 # and check its files with independent code. See tests/README.md.
 
 set(PY /usr/bin/python3)
+find_package(Threads REQUIRED)
 set(FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
 set(SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
 
@@ -11,7 +12,7 @@ set_tests_properties(fixtures PROPERTIES FIXTURES_SETUP loader_files)
 
 function(rsv_c_test name)
   add_executable(${name} ${name}.c)
-  target_link_libraries(${name} PRIVATE rsv_static)
+  target_link_libraries(${name} PRIVATE rsv_static Threads::Threads)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
   add_test(NAME ${name} COMMAND ${name} ${ARGN})
 endfunction()

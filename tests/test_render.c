@@ -4,6 +4,7 @@
  * parsers of color.txt, config.txt and batch.txt accept the legacy forms and reject bad
  * input with the place named. Usage: test_render WORKDIR */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,6 +89,53 @@ static int count_levels(void *user, int level, int stride, const uint8_t *rgba)
     return 0;
 }
 
+/* Cancellation from another thread, made deterministic: the render's progress callback
+ * waits until the main thread has called rsv_renderer_cancel(). */
+typedef struct cancel_sync {
+    pthread_mutex_t lock;
+    pthread_cond_t cond;
+    int started, cancelled;
+    rsv_renderer *r;
+    uint8_t *rgba;
+    rsv_status result;
+} cancel_sync;
+
+static int wait_for_cancel(void *user, double fraction)
+{
+    (void)fraction;
+    cancel_sync *c = user;
+    pthread_mutex_lock(&c->lock);
+    c->started = 1;
+    pthread_cond_broadcast(&c->cond);
+    while (!c->cancelled)
+        pthread_cond_wait(&c->cond, &c->lock);
+    pthread_mutex_unlock(&c->lock);
+    return 0;
+}
+
+static void *render_thread(void *arg)
+{
+    cancel_sync *c = arg;
+    c->result = rsv_renderer_render(c->r, c->rgba, NULL, wait_for_cancel, c);
+    return NULL;
+}
+
+static void cancel_from_thread(rsv_renderer *r, uint8_t *rgba)
+{
+    cancel_sync c = {PTHREAD_MUTEX_INITIALIZER, PTHREAD_COND_INITIALIZER, 0, 0, r, rgba, RSV_OK};
+    pthread_t t;
+    CHECK(pthread_create(&t, NULL, render_thread, &c) == 0);
+    pthread_mutex_lock(&c.lock);
+    while (!c.started)
+        pthread_cond_wait(&c.cond, &c.lock);
+    rsv_renderer_cancel(r);
+    c.cancelled = 1;
+    pthread_cond_broadcast(&c.cond);
+    pthread_mutex_unlock(&c.lock);
+    pthread_join(t, NULL);
+    CHECK(c.result == RSV_ERR_CANCELLED);
+}
+
 static void images(void)
 {
     rsv_dataset *ds = film();
@@ -119,12 +167,15 @@ static void images(void)
             if (method == 0 && mode == 0)
                 CHECK_MSG(st_exact.skipped > st_exact.estimates, "exact skipping skipped only %llu",
                           (unsigned long long)st_exact.skipped);
-            /* threads: 1 vs 2 with skipping */
+            /* any thread count gives the same pixels (as libvips checks) */
             p.skip = RSV_SKIP_EXACT;
-            p.threads = 1;
-            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
-            CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
-            CHECK(memcmp(a, b, bytes) == 0);
+            static const int thread_counts[] = {1, 3, 7};
+            for (int t = 0; t < 3; t++) {
+                p.threads = thread_counts[t];
+                CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+                CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
+                CHECK_MSG(memcmp(a, b, bytes) == 0, "%d threads differ", thread_counts[t]);
+            }
             /* progressive: the final image equals the render; each ray cast once */
             int strides[8] = {0};
             rsv_render_stats st_prog;
@@ -151,6 +202,8 @@ static void images(void)
           RSV_ERR_CANCELLED);
     CHECK(levels == 1);
     CHECK(strstr(rsv_renderer_error(r), "cancel") != NULL);
+    CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
+    cancel_from_thread(r, a);
     CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK);
     /* the ray dump: its last accumulated colour is the pixel's */
     char path[512];
