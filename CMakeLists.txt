@@ -29,6 +29,7 @@ find_package(PNG REQUIRED)
 # ---- the library: one object build, static and shared from it ----------------------------
 set(RSV_SOURCES
   src/core/status.c
+  src/core/select.c
   src/io/dataset.c
   src/io/load_hdf5.c
   src/io/load_text.c

@@ -7,6 +7,7 @@
 #include <omp.h>
 #endif
 
+#include "../core/select.h"
 #include "../index/index.h"
 #include "../io/dataset_internal.h"
 
@@ -42,45 +43,14 @@ static void collect(void *ctx, size_t start, size_t count)
             m->values[m->count++] = ix->v[i];
 }
 
-/* The k-th smallest of v[0..n) (reorders v). */
-static float kth(float *v, size_t n, size_t k)
-{
-    size_t lo = 0, hi = n - 1;
-    while (lo < hi) {
-        float pivot = v[lo + (hi - lo) / 2];
-        size_t i = lo, j = hi;
-        while (i <= j) {
-            while (v[i] < pivot)
-                i++;
-            while (v[j] > pivot)
-                j--;
-            if (i <= j) {
-                float t = v[i];
-                v[i] = v[j];
-                v[j] = t;
-                i++;
-                if (j == 0)
-                    break;
-                j--;
-            }
-        }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            break;
-    }
-    return v[k];
-}
-
 /* The median (the mean of the two middle values for an even count). */
 static double median_of(float *v, size_t n)
 {
-    double upper = kth(v, n, n / 2);
+    rsv__select_kth(v, 0, n - 1, n / 2);
+    double upper = v[n / 2];
     if (n % 2)
         return upper;
-    float lower = v[0]; /* after kth, v[0 .. n/2) are <= v[n/2]: their largest */
+    float lower = v[0]; /* after selection, v[0 .. n/2) are <= v[n/2]: their largest */
     for (size_t i = 1; i < n / 2; i++)
         lower = v[i] > lower ? v[i] : lower;
     return 0.5 * (upper + lower);
