@@ -24,6 +24,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
+find_package(Threads REQUIRED)
 find_package(PNG REQUIRED)
 
 # ---- the library: one object build, static and shared from it ----------------------------
@@ -53,6 +55,10 @@ set(RSV_SOURCES
   src/render/annotate_render.c
   src/render/camera_path.c
   src/render/movie.c
+  src/server/http.c
+  src/server/handlers.c
+  src/server/sessions.c
+  ${CMAKE_BINARY_DIR}/static_files.c
   src/analysis/stats.c
   src/analysis/spacing.c
   src/sim/presets.c
@@ -60,13 +66,22 @@ set(RSV_SOURCES
   src/sim/simulator.c
   src/sim/write_nexus.c
 )
+# The viewer's page (web/) embedded in the library at build time.
+file(GLOB RSV_WEB_FILES ${PROJECT_SOURCE_DIR}/web/*)
+add_custom_command(
+  OUTPUT ${CMAKE_BINARY_DIR}/static_files.c
+  COMMAND ${CMAKE_COMMAND} -DWEB=${PROJECT_SOURCE_DIR}/web -DOUT=${CMAKE_BINARY_DIR}/static_files.c
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+  DEPENDS ${RSV_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
+  COMMENT "Embedding web/")
+
 add_library(rsv_objects OBJECT ${RSV_SOURCES})
 set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
 target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
-target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS})
-target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PNG::PNG)
+target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)
+target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads)
 
-set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PNG::PNG OpenMP::OpenMP_C m)
+set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads OpenMP::OpenMP_C m)
 
 add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
 set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)
@@ -90,6 +105,7 @@ add_executable(rsv
   cli/render_options.c
   cli/cmd_render.c
   cli/cmd_movie.c
+  cli/cmd_serve.c
 )
 target_include_directories(rsv PRIVATE cli)
 target_link_libraries(rsv PRIVATE rsv_shared PkgConfig::CJSON m)

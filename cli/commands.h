@@ -9,5 +9,6 @@ int cmd_probe(int argc, char **argv);
 int cmd_slice(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_movie(int argc, char **argv);
+int cmd_serve(int argc, char **argv);
 
 #endif

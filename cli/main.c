@@ -19,6 +19,7 @@ static const command commands[] = {
     {"slice", cmd_slice, "the field on a plane patch as a PNG figure (and CSV)"},
     {"render", cmd_render, "one image of the samples (ray casting, DVR / MIP / sum)"},
     {"movie", cmd_movie, "frames along a camera path or an orbit, as an MP4 (ffmpeg)"},
+    {"serve", cmd_serve, "the interactive viewer in the browser"},
 };
 
 static void print_help(FILE *out)

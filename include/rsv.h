@@ -395,6 +395,11 @@ RSV_API const char *rsv_renderer_error(const rsv_renderer *renderer);
 RSV_API rsv_status rsv_renderer_setup(rsv_renderer *renderer, rsv_field *field, const rsv_tf *tf,
                                       const rsv_render_params *params);
 
+/* SPEC §5's default camera for bounds [lo, hi]: it looks at the centre from outside along
+ * (1, -0.8, 0.5), at the distance where the bounding sphere fits the narrower field of view. */
+RSV_API void rsv_default_camera(const double lo[3], const double hi[3], double fov_deg, int width,
+                                int height, double eye[3], double forward[3]);
+
 /* Changes the camera (eye, forward, fov) without rebuilding anything. */
 RSV_API rsv_status rsv_renderer_set_camera(rsv_renderer *renderer, const double eye[3],
                                            const double forward[3], double fov_deg);
@@ -508,6 +513,54 @@ RSV_API rsv_status rsv_settings_read_config(rsv_settings *settings, const char *
 
 /* The names of the config keys RSV reads, separated by spaces. */
 RSV_API const char *rsv_config_keys(void);
+
+/* ---------------------------------------------------------------------------------------
+ * The viewer's server (rsv serve): a JSON API over HTTP (docs/api.md) and the page in web/
+ * ------------------------------------------------------------------------------------- */
+
+typedef struct rsv_server rsv_server;
+
+typedef struct rsv_server_params {
+    const char *host;  /* address to bind ("127.0.0.1"); any other address needs the token */
+    int port;          /* 8080; 0: a free port */
+    size_t max_body;   /* largest request body accepted (1 MiB) */
+    int max_sessions;  /* browsers served at once (16); the least recently used goes first */
+    int threads;       /* render threads per frame (0: all) */
+} rsv_server_params;
+
+RSV_API void rsv_server_params_init(rsv_server_params *params);
+
+/* A server for `dataset` (borrowed: it must outlive the server) with `defaults` (the
+ * initial view: settings.field / settings.render) and the initial transfer function `tf`
+ * (copied). NULL with the reason in error. */
+RSV_API rsv_server *rsv_server_create(const rsv_dataset *dataset, const rsv_settings *defaults,
+                                      const rsv_tf *tf, const rsv_server_params *params,
+                                      char *error, size_t size);
+
+/* Binds and starts serving in background threads. */
+RSV_API rsv_status rsv_server_start(rsv_server *server, char *error, size_t size);
+
+/* The address to open, e.g. "http://127.0.0.1:8080/" (with "?token=..." when required). */
+RSV_API const char *rsv_server_url(const rsv_server *server);
+
+/* Stops serving (if started) and frees everything. */
+RSV_API void rsv_server_free(rsv_server *server);
+
+typedef struct rsv_http_response {
+    int status;                /* HTTP status */
+    const char *content_type;  /* static string */
+    uint8_t *body;             /* malloc'ed (free with rsv_http_response_free) */
+    size_t length;
+    char headers[512];         /* extra headers, "Name: value\n" lines */
+} rsv_http_response;
+
+/* Handles one request without a socket (the HTTP glue and the tests call this): method
+ * "GET"/"POST", path ("/api/view"), query string without '?' (may be NULL), the token the
+ * client sent (header or query; may be NULL) and the body. Thread-safe. */
+RSV_API void rsv_server_handle(rsv_server *server, const char *method, const char *path,
+                               const char *query, const char *token, const uint8_t *body,
+                               size_t length, rsv_http_response *response);
+RSV_API void rsv_http_response_free(rsv_http_response *response);
 
 /* ---------------------------------------------------------------------------------------
  * Simulator: synthetic experiments with real detector geometry (docs/simulation.md)

@@ -26,4 +26,5 @@ if [ -f "$here/../shared/data/au111-34idc.h5" ]; then
 fi
 echo
 echo "Open $out/film-small.png and $out/film-small-slice.png to see the results."
-echo "The browser viewer (rsv serve) is not built yet (issue #5): use rsv render / rsv movie."
+echo "For the interactive viewer run:  $rsv serve $out/film-small.h5 --threshold 10"
+echo "and open the address it prints (http://127.0.0.1:8080/) in a browser."

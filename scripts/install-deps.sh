@@ -8,6 +8,8 @@ packages=(
   build-essential cmake pkg-config      # compiler, CMake >= 3.25, CTest
   libhdf5-dev hdf5-tools                # HDF5 input/output (+ h5dump for debugging)
   libcjson-dev                          # JSON output (rsv info --json) and the server API
+  libmicrohttpd-dev                     # rsv serve: the viewer's HTTP server
+  chromium                              # the viewer's end-to-end test (headless, Playwright)
   libpng-dev                            # PNG output
   libcairo2-dev fonts-dejavu-core       # figure annotation (axes, colour bars, labels)
   liblapacke-dev libopenblas-dev        # kriging solves
@@ -21,6 +23,10 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+# Node.js runs the end-to-end test's Playwright; a machine may already have it from
+# elsewhere (NodeSource), so Debian's packages are only asked for when it is missing.
+command -v node >/dev/null 2>&1 || missing+=(nodejs)
+command -v npm >/dev/null 2>&1 || missing+=(npm)
 [ ${#missing[@]} -eq 0 ] && exit 0
 
 echo "install-deps: installing ${missing[*]}" >&2

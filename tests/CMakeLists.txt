@@ -22,6 +22,7 @@ rsv_c_test(test_stats)
 rsv_c_test(test_internal)
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
+rsv_c_test(test_server)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 
@@ -45,6 +46,11 @@ rsv_py_test(test_probe)
 rsv_py_test(test_real_data)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
+
+# The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
+# installs playwright-core there with npm).
+add_test(NAME test_viewer_e2e COMMAND sh -c "'${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh' '$<TARGET_FILE:rsv>' '${CMAKE_CURRENT_BINARY_DIR}'")
+set_tests_properties(test_viewer_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # Under the sanitizers, library caches that live until exit are not leaks of ours.
 if(RSV_SANITIZE)

@@ -8,6 +8,7 @@
 #include <strings.h>
 
 #include "rsv.h"
+#include "settings_internal.h"
 
 void rsv_settings_init(rsv_settings *s)
 {
@@ -277,21 +278,15 @@ static char *trim(char *p)
     return p;
 }
 
-rsv_status rsv_settings_read_config(rsv_settings *s, const char *path, char *error, size_t size)
+rsv_status rsv__settings_read_stream(rsv_settings *s, FILE *f, const char *path, char *error,
+                                     size_t size)
 {
 #define FAIL(status, ...)                              \
     do {                                               \
         if (error && size)                             \
             snprintf(error, size, __VA_ARGS__);        \
-        fclose(f);                                     \
         return status;                                 \
     } while (0)
-    FILE *f = fopen(path, "r");
-    if (!f) {
-        if (error && size)
-            snprintf(error, size, "%s: cannot open: %s", path, strerror(errno));
-        return RSV_ERR_IO;
-    }
     char line[4096];
     size_t line_no = 0;
     while (fgets(line, sizeof line, f)) {
@@ -325,7 +320,19 @@ rsv_status rsv_settings_read_config(rsv_settings *s, const char *path, char *err
             FAIL(RSV_ERR_FORMAT, "%s: line %zu: %s = '%.40s': %s", path, line_no, k->name, value,
                  why);
     }
-    fclose(f);
     return RSV_OK;
 #undef FAIL
+}
+
+rsv_status rsv_settings_read_config(rsv_settings *s, const char *path, char *error, size_t size)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        if (error && size)
+            snprintf(error, size, "%s: cannot open: %s", path, strerror(errno));
+        return RSV_ERR_IO;
+    }
+    rsv_status st = rsv__settings_read_stream(s, f, path, error, size);
+    fclose(f);
+    return st;
 }

@@ -85,8 +85,7 @@ void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__col
     cairo_restore(cr);
 }
 
-rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
-                                  int alpha)
+uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha)
 {
     cairo_surface_flush(surface);
     const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
@@ -94,7 +93,8 @@ rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, con
     const unsigned char *data = cairo_image_surface_get_data(surface);
     const int channels = alpha ? 4 : 3;
     uint8_t *rgb = malloc((size_t)w * (size_t)h * (size_t)channels);
-    RSV__FAIL_IF(!rgb, &*err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", w, h);
+    if (!rgb)
+        return NULL;
     for (int y = 0; y < h; y++) {
         const uint32_t *row = (const uint32_t *)(data + (size_t)y * (size_t)stride);
         for (int x = 0; x < w; x++) {
@@ -107,6 +107,16 @@ rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, con
                 o[3] = (uint8_t)a;
         }
     }
+    return rgb;
+}
+
+rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
+                                  int alpha)
+{
+    const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
+    const int channels = alpha ? 4 : 3;
+    uint8_t *rgb = rsv__surface_pixels(surface, alpha);
+    RSV__FAIL_IF(!rgb, err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", w, h);
     rsv_status st = rsv__png_write(err, path, w, h, channels, rgb, (size_t)w * (size_t)channels);
     free(rgb);
     return st;

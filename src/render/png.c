@@ -3,6 +3,7 @@
 #include <png.h>
 #include <setjmp.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../io/atomic_file.h"
@@ -25,9 +26,39 @@ static void on_png_warning(png_structp png, png_const_charp msg)
     (void)msg;
 }
 
-/* Writes the image to an open file; returns 0 or -1 with failure->message set. */
-static int write_stream(FILE *out, int width, int height, int channels, const uint8_t *pixels,
-                        size_t stride, png_failure *failure)
+typedef struct png_memory {
+    uint8_t *data;
+    size_t len, cap;
+    int failed;
+} png_memory;
+
+static void memory_write(png_structp png, png_bytep data, png_size_t len)
+{
+    png_memory *m = png_get_io_ptr(png);
+    if (m->failed)
+        return;
+    if (m->len + len > m->cap) {
+        size_t cap = m->cap ? m->cap : 65536;
+        while (cap < m->len + len)
+            cap *= 2;
+        uint8_t *p = realloc(m->data, cap);
+        if (!p) {
+            m->failed = 1;
+            return;
+        }
+        m->data = p;
+        m->cap = cap;
+    }
+    memcpy(m->data + m->len, data, len);
+    m->len += len;
+}
+
+static void memory_flush(png_structp png) { (void)png; }
+
+/* Writes the image to an open file (or, with out NULL, to *memory) at zlib `level`;
+ * returns 0 or -1 with failure->message set. */
+static int write_stream(FILE *out, png_memory *memory, int level, int width, int height,
+                        int channels, const uint8_t *pixels, size_t stride, png_failure *failure)
 {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, failure, on_png_error,
                                               on_png_warning);
@@ -42,11 +73,16 @@ static int write_stream(FILE *out, int width, int height, int channels, const ui
             snprintf(failure->message, sizeof failure->message, "libpng: out of memory");
         return -1;
     }
-    png_init_io(png, out);
+    if (out)
+        png_init_io(png, out);
+    else
+        png_set_write_fn(png, memory, memory_write, memory_flush);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
                  channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_set_compression_level(png, 6);
+    png_set_compression_level(png, level);
+    if (level <= 1)
+        png_set_filter(png, 0, PNG_FILTER_SUB); /* fast: for frames sent to the viewer */
     png_write_info(png, info);
     for (int y = 0; y < height; y++)
         png_write_row(png, (png_const_bytep)(pixels + (size_t)y * stride));
@@ -71,7 +107,7 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
     }
     png_failure failure = {""};
-    int rc = write_stream(out, width, height, channels, pixels, stride, &failure);
+    int rc = write_stream(out, NULL, 6, width, height, channels, pixels, stride, &failure);
     int close_rc = fclose(out);
     if (rc != 0 || close_rc != 0) {
         rsv__temp_discard(tmp);
@@ -79,4 +115,21 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
                          rc != 0 ? failure.message : strerror(errno));
     }
     return rsv__temp_commit(err, tmp, path);
+}
+
+rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
+                           const uint8_t *pixels, size_t stride, int level, uint8_t **out,
+                           size_t *len)
+{
+    png_memory m = {0};
+    png_failure failure = {""};
+    int rc = write_stream(NULL, &m, level, width, height, channels, pixels, stride, &failure);
+    if (rc != 0 || m.failed) {
+        free(m.data);
+        return rsv__fail(err, RSV_ERR_NOMEM, "PNG encoding failed: %s",
+                         m.failed ? "out of memory" : failure.message);
+    }
+    *out = m.data;
+    *len = m.len;
+    return RSV_OK;
 }

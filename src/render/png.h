@@ -12,4 +12,10 @@
 rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
                           const uint8_t *pixels, size_t stride);
 
+/* Encodes the image as PNG in memory at zlib `level` (1 fast ... 9 small); *out is
+ * malloc'ed. */
+rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
+                           const uint8_t *pixels, size_t stride, int level, uint8_t **out,
+                           size_t *len);
+
 #endif

@@ -58,22 +58,20 @@ void rsv_renderer_cancel(rsv_renderer *r) { atomic_store(&r->cancel, 1); }
 
 /* ---- setup ------------------------------------------------------------------------------- */
 
-/* SPEC §5's default camera: from outside along (1, -0.8, 0.5), at the distance where the
- * bounding sphere fits the narrower field of view. */
-static void default_camera(const rsv_renderer *r, const rsv_field *f, double eye[3],
-                           double forward[3])
+void rsv_default_camera(const double lo[3], const double hi[3], double fov_deg, int width,
+                        int height, double eye[3], double forward[3])
 {
     double dir[3] = {1, -0.8, 0.5}, centre[3], radius = 0;
     rsv__normalize(dir);
     for (int a = 0; a < 3; a++) {
-        centre[a] = 0.5 * (f->lo[a] + f->hi[a]);
-        radius += 0.25 * (f->hi[a] - f->lo[a]) * (f->hi[a] - f->lo[a]);
+        centre[a] = 0.5 * (lo[a] + hi[a]);
+        radius += 0.25 * (hi[a] - lo[a]) * (hi[a] - lo[a]);
     }
     radius = sqrt(radius);
-    if (radius <= 0)
-        radius = f->params.radius;
-    const double half_v = 0.5 * r->p.fov_deg * M_PI / 180;
-    const double half_h = atan(tan(half_v) * r->p.width / r->p.height);
+    if (!(radius > 0))
+        radius = 1e-3 * (fabs(centre[0]) + fabs(centre[1]) + fabs(centre[2]) + 1);
+    const double half_v = 0.5 * fov_deg * M_PI / 180;
+    const double half_h = atan(tan(half_v) * width / height);
     const double half = half_v < half_h ? half_v : half_h;
     const double dist = radius / sin(half);
     for (int a = 0; a < 3; a++) {
@@ -215,7 +213,8 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
         memcpy(eye, params->eye, sizeof eye);
         memcpy(fwd, params->forward, sizeof fwd);
     } else {
-        default_camera(r, field, eye, fwd);
+        rsv_default_camera(field->lo, field->hi, params->fov_deg, params->width, params->height,
+                           eye, fwd);
     }
     RSV__TRY(rsv_renderer_set_camera(r, eye, fwd, params->fov_deg));
     RSV__TRY(build_macrocells(r));

@@ -128,11 +128,10 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
     }
 }
 
-rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const double *values,
-                               const uint32_t *neighbours, const char *path)
+/* Draws the slice figure; NULL when out of memory. */
+cairo_surface_t *rsv__slice_figure(rsv_field *f, const rsv_slice_params *p, const double *values,
+                                   const uint32_t *neighbours)
 {
-    rsv__error_clear(&f->err);
-    RSV__TRY(check_params(f, p));
     const unsigned char(*table)[3] = rsv__colormap_find(p->colormap);
     const int big = p->width > p->height ? p->width : p->height;
     const int zoom = big >= 400 ? 1 : (400 + big - 1) / big; /* small slices drawn larger */
@@ -145,7 +144,7 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
         cairo_surface_status(fig) != CAIRO_STATUS_SUCCESS) {
         cairo_surface_destroy(field_img);
         cairo_surface_destroy(fig);
-        return rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", w, h);
+        return NULL;
     }
     /* The field: row j of the slice is drawn H-1-j rows from the top, so v points up. */
     cairo_surface_flush(field_img);
@@ -194,11 +193,25 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
     rsv__text(cr, 12, 10, 0, 0, line);
     rsv__text(cr, 12, 28, 0, 0, settings);
     cairo_destroy(cr);
-    rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0);
     cairo_surface_destroy(field_img);
+    return fig;
+}
+
+rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const double *values,
+                               const uint32_t *neighbours, const char *path)
+{
+    rsv__error_clear(&f->err);
+    RSV__TRY(check_params(f, p));
+    cairo_surface_t *fig = rsv__slice_figure(f, p, values, neighbours);
+    RSV__FAIL_IF(!fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
+                 p->height);
+    rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0);
     cairo_surface_destroy(fig);
     return st;
 }
+
+rsv_status rsv__slice_check(rsv_field *f, const rsv_slice_params *p) { return check_params(f, p); }
+
 
 rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const double *values,
                                const uint32_t *neighbours, const char *path)

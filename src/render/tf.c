@@ -11,6 +11,7 @@
 #include "render_math.h"
 #include "rsv.h"
 #include "tf_internal.h"
+#include "../io/settings_internal.h"
 
 #define RAMP_START 0.15
 #define COLORMAP_POINTS 65
@@ -105,6 +106,14 @@ rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands)
     rsv__error_clear(&tf->err);
     FILE *f = fopen(path, "r");
     RSV__FAIL_IF(!f, &tf->err, RSV_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+    rsv_status st = rsv__tf_read_stream(tf, f, path, color_bands);
+    fclose(f);
+    return st;
+}
+
+rsv_status rsv__tf_read_stream(rsv_tf *tf, FILE *f, const char *path, int color_bands)
+{
+    rsv__error_clear(&tf->err);
     double *px = malloc((RSV_TF_MAX_POINTS + 1) * sizeof *px);
     double(*prgba)[4] = malloc((RSV_TF_MAX_POINTS + 1) * sizeof *prgba);
     char line[1024];
@@ -190,7 +199,6 @@ rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands)
         }
         n++;
     }
-    fclose(f);
     if (st == RSV_OK && n == 0)
         st = rsv__fail(&tf->err, RSV_ERR_FORMAT, "%s: no colour lines", path);
     if (st == RSV_OK && form == 4) {

@@ -1,0 +1,114 @@
+/* cmd_serve.c — rsv serve INPUT [--host 127.0.0.1] [--port 8080]: the browser viewer. */
+#include <getopt.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "commands.h"
+#include "field_options.h"
+#include "options.h"
+#include "render_options.h"
+
+static const char *const serve_help_head =
+    "usage: rsv serve [INPUT] [--host 127.0.0.1] [--port 8080] [options]\n"
+    "\n"
+    "Loads INPUT and builds its index once, then serves the interactive viewer: open the\n"
+    "printed address in any browser (over SSH: ssh -L 8080:127.0.0.1:8080 host). Binds to\n"
+    "loopback by default; on any other address every API request needs the random access\n"
+    "token printed in the address. The render and field options set the initial view.\n"
+    "\n"
+    "  --host ADDR            IPv4 address to bind (default 127.0.0.1)\n"
+    "  --port N               TCP port (default 8080; 0: any free port)\n"
+    "  -h, --help             this help\n\n";
+
+static volatile sig_atomic_t stop;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop = 1;
+}
+
+int cmd_serve(int argc, char **argv)
+{
+    static const struct option own[] = {{"host", required_argument, 0, 'H'},
+                                        {"port", required_argument, 0, 'p'},
+                                        {"help", no_argument, 0, 'h'},
+                                        {0, 0, 0, 0}};
+    struct option longopts[96];
+    merge_render_longopts(own, longopts, 96);
+    field_options fo;
+    field_options_init(&fo);
+    render_options ro;
+    render_options_init(&ro);
+    int rc = field_config_from_argv("serve", argc, argv, &fo);
+    if (rc != 0)
+        return rc;
+    rsv_server_params sp;
+    rsv_server_params_init(&sp);
+    int c;
+    opterr = 0;
+    optind = 1;
+    fo.s.render.width = fo.s.render.height = 1024;
+    while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+        switch (c) {
+        case 'H': sp.host = optarg; break;
+        case 'p':
+            if (opt_int("serve", "--port", optarg, 0, 65535, &sp.port))
+                return EXIT_USAGE;
+            break;
+        case 'h':
+            fputs(serve_help_head, stdout);
+            fputs(render_options_help, stdout);
+            fputs(field_options_help, stdout);
+            return 0;
+        default: {
+            int r = render_option("serve", c, optarg, &fo, &ro);
+            if (r < 0)
+                return EXIT_USAGE;
+            if (r == 0)
+                return usage_error("serve", "unknown or incomplete option '%s'",
+                                   opt_rejected(argc, argv));
+        }
+        }
+    }
+    if (optind + 1 < argc)
+        return usage_error("serve", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    sp.threads = fo.s.render.threads;
+    rsv_tf *tf = render_tf("serve", &fo, &ro, &rc);
+    if (!tf)
+        return rc;
+    rsv_dataset *ds;
+    rsv_field *f;
+    rc = field_open_input("serve", optind < argc ? argv[optind] : NULL, &fo, &ds, &f);
+    if (rc != 0) {
+        rsv_tf_free(tf);
+        return rc;
+    }
+    rsv_field_free(f); /* the server keeps its own fields; this one validated the settings */
+    if (fo.s.eye_set || fo.s.forward_set)
+        fo.s.render.camera_set = fo.s.eye_set && fo.s.forward_set;
+    char why[512];
+    rsv_server *server = rsv_server_create(ds, &fo.s, tf, &sp, why, sizeof why);
+    if (!server || rsv_server_start(server, why, sizeof why) != RSV_OK) {
+        fprintf(stderr, "rsv serve: %s\n", why);
+        rsv_server_free(server);
+        rsv_dataset_free(ds);
+        rsv_tf_free(tf);
+        return 1;
+    }
+    printf("RSV viewer: open %s\n", rsv_server_url(server));
+    printf("(%zu samples; Ctrl-C stops the server)\n", rsv_dataset_count(ds));
+    fflush(stdout);
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    while (!stop)
+        pause();
+    fprintf(stderr, "rsv serve: stopping\n");
+    rsv_server_free(server);
+    rsv_dataset_free(ds);
+    rsv_tf_free(tf);
+    return 0;
+}

@@ -1,0 +1,282 @@
+/* http.c — the server's life and its HTTP glue (libmicrohttpd): one thread per connection
+ * (long polls block), connection limits and timeouts, request bodies collected up to the
+ * limit, the access token for non-loopback addresses. */
+#include <arpa/inet.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <math.h>
+#include <microhttpd.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "../io/dataset_internal.h"
+#include "rsv.h"
+#include "server_internal.h"
+
+void rsv_server_params_init(rsv_server_params *p)
+{
+    memset(p, 0, sizeof *p);
+    p->host = "127.0.0.1";
+    p->port = 8080;
+    p->max_body = 1 << 20;
+    p->max_sessions = 16;
+}
+
+static int is_loopback(const char *host)
+{
+    return strcmp(host, "127.0.0.1") == 0 || strcmp(host, "localhost") == 0 ||
+           strcmp(host, "::1") == 0 || strncmp(host, "127.", 4) == 0;
+}
+
+static int random_token(char *out, size_t size)
+{
+    unsigned char bytes[16];
+    int fd = open("/dev/urandom", O_RDONLY);
+    if (fd < 0 || read(fd, bytes, sizeof bytes) != (ssize_t)sizeof bytes) {
+        if (fd >= 0)
+            close(fd);
+        return -1;
+    }
+    close(fd);
+    for (size_t i = 0; i < sizeof bytes && 2 * i + 2 < size; i++)
+        snprintf(out + 2 * i, 3, "%02x", bytes[i]);
+    return 0;
+}
+
+rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *defaults, const rsv_tf *tf,
+                              const rsv_server_params *params, char *error, size_t size)
+{
+    rsv_server *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(error, size, "out of memory");
+        return NULL;
+    }
+    if (params)
+        s->params = *params;
+    else
+        rsv_server_params_init(&s->params);
+    if (!s->params.host)
+        s->params.host = "127.0.0.1";
+    if (s->params.max_sessions < 1 || s->params.max_sessions > 64)
+        s->params.max_sessions = 16;
+    if (s->params.max_body == 0)
+        s->params.max_body = 1 << 20;
+    s->dataset = ds;
+    s->defaults = *defaults;
+    pthread_mutex_init(&s->lock, NULL);
+    s->tf = rsv_tf_create();
+    int copied = s->tf != NULL;
+    if (copied && tf) { /* copy the caller's transfer function point by point */
+        double x[RSV_TF_MAX_POINTS], rgba[RSV_TF_MAX_POINTS][4];
+        int n = rsv_tf_count(tf);
+        for (int k = 0; k < n; k++)
+            rsv_tf_point(tf, k, &x[k], rgba[k]);
+        copied = rsv_tf_set_points(s->tf, n, x, (const double(*)[4])rgba) == RSV_OK;
+    }
+    if (!copied) {
+        snprintf(error, size, "out of memory");
+        rsv_server_free(s);
+        return NULL;
+    }
+    if (!ds || ds->count == 0 || !(s->defaults.field.radius > 0)) {
+        snprintf(error, size, "the server needs a loaded dataset and an interpolation radius");
+        rsv_server_free(s);
+        return NULL;
+    }
+    if (!is_loopback(s->params.host) && random_token(s->token, sizeof s->token) != 0) {
+        snprintf(error, size, "cannot read /dev/urandom for the access token");
+        rsv_server_free(s);
+        return NULL;
+    }
+    /* the histogram of s = log I / log I_max the transfer-function editor draws */
+    const double inv = ds->i_max > 1 ? 1 / log(ds->i_max) : 0;
+    for (size_t i = 0; i < ds->count; i++) {
+        double v = ds->intensity[i], sv = v > 1 ? log(v) * inv : 0;
+        int b = (int)(sv * 64);
+        s->histogram[b < 0 ? 0 : b > 63 ? 63 : b] += 1;
+    }
+    /* the initial camera: the default one of SPEC §5 unless the settings give one */
+    if (!s->defaults.render.camera_set) {
+        double lo[3], hi[3];
+        rsv_dataset_bounds(ds, lo, hi);
+        rsv_default_camera(lo, hi, s->defaults.render.fov_deg, s->defaults.render.width,
+                           s->defaults.render.height, s->defaults.render.eye,
+                           s->defaults.render.forward);
+        s->defaults.render.camera_set = 1;
+    }
+    return s;
+}
+
+typedef struct request_state {
+    uint8_t *body;
+    size_t len, cap;
+    int too_big;
+} request_state;
+
+static void add_headers(struct MHD_Response *resp, const char *headers)
+{
+    char line[256];
+    for (const char *p = headers; p && *p;) {
+        const char *nl = strchr(p, '\n');
+        size_t len = nl ? (size_t)(nl - p) : strlen(p);
+        if (len < sizeof line) {
+            memcpy(line, p, len);
+            line[len] = '\0';
+            char *colon = strchr(line, ':');
+            if (colon) {
+                *colon = '\0';
+                MHD_add_response_header(resp, line, colon + 1 + (colon[1] == ' '));
+            }
+        }
+        p = nl ? nl + 1 : p + len;
+    }
+}
+
+typedef struct query_build {
+    char buf[1024];
+    size_t len;
+} query_build;
+
+static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const char *key,
+                                   const char *value)
+{
+    (void)kind;
+    query_build *q = cls;
+    int n = snprintf(q->buf + q->len, sizeof q->buf - q->len, "%s%s=%s", q->len ? "&" : "", key,
+                     value ? value : "");
+    if (n > 0 && q->len + (size_t)n < sizeof q->buf)
+        q->len += (size_t)n;
+    return MHD_YES;
+}
+
+static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
+                                  const char *method, const char *version, const char *upload,
+                                  size_t *upload_size, void **con_cls)
+{
+    (void)version;
+    rsv_server *s = cls;
+    request_state *st = *con_cls;
+    if (!st) { /* the first call: headers only */
+        st = calloc(1, sizeof *st);
+        if (!st)
+            return MHD_NO;
+        *con_cls = st;
+        return MHD_YES;
+    }
+    if (*upload_size) { /* a piece of the body */
+        if (st->len + *upload_size > s->params.max_body) {
+            st->too_big = 1;
+        } else {
+            if (st->len + *upload_size > st->cap) {
+                size_t cap = st->cap ? st->cap : 4096;
+                while (cap < st->len + *upload_size)
+                    cap *= 2;
+                uint8_t *p = realloc(st->body, cap);
+                if (!p)
+                    return MHD_NO;
+                st->body = p;
+                st->cap = cap;
+            }
+            memcpy(st->body + st->len, upload, *upload_size);
+            st->len += *upload_size;
+        }
+        *upload_size = 0;
+        return MHD_YES;
+    }
+    query_build q = {"", 0};
+    MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_arg, &q);
+    const char *token = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "X-RSV-Token");
+    if (!token)
+        token = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "token");
+    rsv_http_response r;
+    if (st->too_big) {
+        memset(&r, 0, sizeof r);
+        static const char msg[] = "{\"error\":\"the body is over the limit\"}";
+        r.status = 400;
+        r.content_type = "application/json";
+        r.body = malloc(sizeof msg);
+        if (r.body)
+            memcpy(r.body, msg, sizeof msg - 1);
+        r.length = r.body ? sizeof msg - 1 : 0;
+    } else {
+        rsv_server_handle(s, method, url, q.buf, token, st->body, st->len, &r);
+    }
+    struct MHD_Response *resp = MHD_create_response_from_buffer(r.length, r.body, MHD_RESPMEM_MUST_FREE);
+    if (!resp) {
+        free(r.body);
+        return MHD_NO;
+    }
+    MHD_add_response_header(resp, "Content-Type", r.content_type ? r.content_type : "text/plain");
+    MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
+    MHD_add_response_header(resp, "Access-Control-Expose-Headers",
+                            "X-RSV-Seq, X-RSV-Level, X-RSV-Stride, X-RSV-Final, X-RSV-Seconds, X-RSV-Rays");
+    add_headers(resp, r.headers);
+    enum MHD_Result ret = MHD_queue_response(c, (unsigned)r.status, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
+static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
+                         enum MHD_RequestTerminationCode toe)
+{
+    (void)cls;
+    (void)c;
+    (void)toe;
+    request_state *st = *con_cls;
+    if (st) {
+        free(st->body);
+        free(st);
+    }
+    *con_cls = NULL;
+}
+
+rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
+{
+    struct sockaddr_in addr;
+    memset(&addr, 0, sizeof addr);
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons((uint16_t)s->params.port);
+    const char *host = strcmp(s->params.host, "localhost") == 0 ? "127.0.0.1" : s->params.host;
+    if (inet_pton(AF_INET, host, &addr.sin_addr) != 1) {
+        snprintf(error, size, "--host %s: not an IPv4 address", s->params.host);
+        return RSV_ERR_ARGUMENT;
+    }
+    if (s->params.port < 0 || s->params.port > 65535) {
+        snprintf(error, size, "--port %d: must be 0 to 65535", s->params.port);
+        return RSV_ERR_ARGUMENT;
+    }
+    struct MHD_Daemon *d = MHD_start_daemon(
+        MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
+        (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_SOCK_ADDR, &addr,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
+        (unsigned)30, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+        (size_t)65536, MHD_OPTION_END);
+    if (!d) {
+        snprintf(error, size, "cannot listen on %s:%d (in use? %s)", s->params.host, s->params.port,
+                 strerror(errno));
+        return RSV_ERR_IO;
+    }
+    s->daemon = d;
+    const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
+    int port = info ? info->port : s->params.port;
+    snprintf(s->url, sizeof s->url, "http://%s:%d/%s%s", s->params.host, port,
+             s->token[0] ? "?token=" : "", s->token);
+    return RSV_OK;
+}
+
+const char *rsv_server_url(const rsv_server *s) { return s->url; }
+
+void rsv_server_free(rsv_server *s)
+{
+    if (!s)
+        return;
+    if (s->daemon)
+        MHD_stop_daemon(s->daemon);
+    rsv__sessions_free(s);
+    rsv_tf_free(s->tf);
+    pthread_mutex_destroy(&s->lock);
+    free(s);
+}

@@ -1,0 +1,99 @@
+/* server_internal.h — the viewer's server: sessions with their own render thread, a cache
+ * of fields shared read-only by all sessions, and the request handlers (internal). */
+#ifndef RSV_SERVER_INTERNAL_H
+#define RSV_SERVER_INTERNAL_H
+
+#include <pthread.h>
+#include <stdint.h>
+
+#include "../core/error_internal.h"
+
+#define RSV__SESSION_ID_MAX 40
+#define RSV__FIELD_CACHE 3
+#define RSV__VIEW_MAX_SIDE 8192
+
+/* What selects a field: entries with equal keys are shared. */
+typedef struct rsv__field_key {
+    double threshold, radius, power;
+    rsv_interp_method method;
+} rsv__field_key;
+
+typedef struct rsv__cached_field {
+    rsv__field_key key;
+    rsv_field *field;
+    rsv_dataset *filtered; /* NULL: the server's dataset itself */
+    float *columns[4];     /* the filtered copy's arrays (owned) */
+    int users;
+    uint64_t last_used;
+} rsv__cached_field;
+
+/* A requested view: camera, image, field and transfer function. */
+typedef struct rsv__view {
+    int width, height;
+    double eye[3], forward[3], fov, step, background[3];
+    rsv_render_mode mode;
+    rsv__field_key key;
+    int tf_n;
+    double tf_x[256], tf_rgba[256][4];
+} rsv__view;
+
+typedef struct rsv__session {
+    char id[RSV__SESSION_ID_MAX];
+    struct rsv_server *server;
+    pthread_t thread;
+    int started, quit;
+    pthread_mutex_t lock;
+    pthread_cond_t changed;
+    rsv__view pending;
+    int has_pending;
+    uint64_t seq;              /* the latest view asked for */
+    rsv_renderer *renderer;    /* used by the session's thread only (cancel from any) */
+    /* the latest finished level */
+    uint64_t result_seq;
+    int result_level, result_stride, result_final;
+    uint8_t *png;
+    size_t png_len;
+    double seconds;
+    uint64_t rays, estimates;
+    uint64_t last_used;
+} rsv__session;
+
+struct rsv_server {
+    rsv_server_params params;
+    const rsv_dataset *dataset;
+    rsv_settings defaults;
+    rsv_tf *tf;                /* the initial transfer function */
+    char token[40];            /* "" when not required */
+    char url[256];
+    void *daemon;              /* struct MHD_Daemon * */
+    pthread_mutex_t lock;      /* sessions and the field cache */
+    rsv__session *sessions[64];
+    int session_count;
+    rsv__cached_field cache[RSV__FIELD_CACHE];
+    uint64_t clock;
+    double histogram[64];
+};
+
+/* Sessions (sessions.c). */
+rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create);
+void rsv__session_view(rsv__session *ss, const rsv__view *v);
+void rsv__sessions_free(struct rsv_server *s);
+
+/* The field for key, built if needed, with a reference taken; NULL with err set. */
+rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
+                                      rsv__error *err);
+void rsv__field_release(struct rsv_server *s, rsv__cached_field *c);
+
+/* Sets a renderer up for a view over a field. */
+rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rsv_field *f,
+                           const rsv__view *v, rsv__error *err);
+
+/* The embedded static files (generated from web/ at build time). */
+typedef struct rsv__static_file {
+    const char *path, *content_type;
+    const unsigned char *data;
+    size_t length;
+} rsv__static_file;
+extern const rsv__static_file rsv__static_files[];
+
+#endif

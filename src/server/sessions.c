@@ -1,0 +1,322 @@
+/* sessions.c — one render thread per browser session: a new view cancels the render in
+ * flight at once; the thread renders progressive levels and keeps only the latest one as a
+ * PNG for the page to fetch. Never a queue of stale frames. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../io/dataset_internal.h"
+#include "../render/png.h"
+#include "rsv.h"
+#include "server_internal.h"
+
+/* ---- the field cache --------------------------------------------------------------------- */
+
+static int same_key(const rsv__field_key *a, const rsv__field_key *b)
+{
+    return a->threshold == b->threshold && a->radius == b->radius && a->power == b->power &&
+           a->method == b->method;
+}
+
+static void drop_cached(rsv__cached_field *c)
+{
+    rsv_field_free(c->field);
+    rsv_dataset_free(c->filtered);
+    for (int k = 0; k < 4; k++)
+        free(c->columns[k]);
+    memset(c, 0, sizeof *c);
+}
+
+/* A copy of the dataset's samples with I >= threshold (borrowing arrays we own). */
+static rsv_status filtered_copy(const rsv_dataset *ds, double threshold, rsv__cached_field *c,
+                                rsv__error *err)
+{
+    size_t kept = 0;
+    for (size_t i = 0; i < ds->count; i++)
+        kept += ds->intensity[i] >= threshold;
+    RSV__FAIL_IF(kept == 0, err, RSV_ERR_EMPTY, "no sample has I >= %g", threshold);
+    for (int k = 0; k < 4; k++) {
+        c->columns[k] = malloc(kept * sizeof(float));
+        RSV__FAIL_IF(!c->columns[k], err, RSV_ERR_NOMEM, "out of memory for %zu samples", kept);
+    }
+    const float *src[4] = {ds->x, ds->y, ds->z, ds->intensity};
+    size_t j = 0;
+    for (size_t i = 0; i < ds->count; i++)
+        if (ds->intensity[i] >= threshold) {
+            for (int k = 0; k < 4; k++)
+                c->columns[k][j] = src[k][i];
+            j++;
+        }
+    c->filtered = rsv_dataset_create(NULL);
+    RSV__FAIL_IF(!c->filtered, err, RSV_ERR_NOMEM, "out of memory");
+    if (rsv_dataset_share_f32(c->filtered, kept, ds->origin, c->columns[0], c->columns[1],
+                              c->columns[2], c->columns[3]) != RSV_OK)
+        return rsv__fail(err, RSV_ERR_INTERNAL, "%s", rsv_dataset_error(c->filtered));
+    snprintf(c->filtered->units, sizeof c->filtered->units, "%s", ds->units);
+    return RSV_OK;
+}
+
+rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
+                                      rsv__error *err)
+{
+    pthread_mutex_lock(&s->lock);
+    rsv__cached_field *hit = NULL, *victim = NULL;
+    for (int i = 0; i < RSV__FIELD_CACHE; i++) {
+        rsv__cached_field *c = &s->cache[i];
+        if (c->field && same_key(&c->key, key))
+            hit = c;
+        else if (!c->field && !victim)
+            victim = c;
+    }
+    if (!hit && !victim) /* evict the least recently used entry nobody holds */
+        for (int i = 0; i < RSV__FIELD_CACHE; i++) {
+            rsv__cached_field *c = &s->cache[i];
+            if (c->users == 0 && (!victim || c->last_used < victim->last_used))
+                victim = c;
+        }
+    if (!hit && !victim) {
+        pthread_mutex_unlock(&s->lock);
+        rsv__fail(err, RSV_ERR_UNSUPPORTED, "every cached field is in use; try again");
+        return NULL;
+    }
+    if (!hit) { /* build while holding the lock: one build at a time, never twice */
+        drop_cached(victim);
+        victim->key = *key;
+        rsv_status st = RSV_OK;
+        const rsv_dataset *ds = s->dataset;
+        if (key->threshold > s->defaults.load.threshold)
+            st = filtered_copy(s->dataset, key->threshold, victim, err);
+        if (st == RSV_OK) {
+            if (victim->filtered)
+                ds = victim->filtered;
+            rsv_field_params p = s->defaults.field;
+            p.radius = key->radius;
+            p.method = key->method;
+            p.power = key->power;
+            p.threads = s->params.threads;
+            victim->field = rsv_field_create();
+            st = victim->field ? rsv_field_build(victim->field, ds, &p) : RSV_ERR_NOMEM;
+            if (st != RSV_OK)
+                rsv__fail(err, st, "%s", victim->field ? rsv_field_error(victim->field) : "out of memory");
+        }
+        if (st != RSV_OK) {
+            drop_cached(victim);
+            pthread_mutex_unlock(&s->lock);
+            return NULL;
+        }
+        hit = victim;
+    }
+    hit->users++;
+    hit->last_used = ++s->clock;
+    pthread_mutex_unlock(&s->lock);
+    return hit;
+}
+
+void rsv__field_release(struct rsv_server *s, rsv__cached_field *c)
+{
+    if (!c)
+        return;
+    pthread_mutex_lock(&s->lock);
+    c->users--;
+    pthread_mutex_unlock(&s->lock);
+}
+
+rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rsv_field *f,
+                           const rsv__view *v, rsv__error *err)
+{
+    if (rsv_tf_set_points(tf, v->tf_n, v->tf_x, (const double(*)[4])v->tf_rgba) != RSV_OK)
+        return rsv__fail(err, RSV_ERR_ARGUMENT, "%s", rsv_tf_error(tf));
+    rsv_render_params p = s->defaults.render;
+    p.width = v->width;
+    p.height = v->height;
+    p.camera_set = 1;
+    memcpy(p.eye, v->eye, sizeof p.eye);
+    memcpy(p.forward, v->forward, sizeof p.forward);
+    p.fov_deg = v->fov;
+    p.step = v->step;
+    p.mode = v->mode;
+    memcpy(p.background, v->background, sizeof p.background);
+    p.transparent = 0;
+    p.threads = s->params.threads;
+    rsv_status st = rsv_renderer_setup(r, f, tf, &p);
+    if (st != RSV_OK)
+        return rsv__fail(err, st, "%s", rsv_renderer_error(r));
+    return RSV_OK;
+}
+
+/* ---- sessions ---------------------------------------------------------------------------- */
+
+typedef struct level_ctx {
+    rsv__session *ss;
+    uint64_t seq;
+    int width, height;
+    uint8_t *small;
+    double t0;
+    rsv_renderer *r;
+} level_ctx;
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Keeps a finished level as a PNG (coarse levels at their own resolution); cancels when a
+ * newer view is waiting. */
+static int on_level(void *user, int level, int stride, const uint8_t *rgba)
+{
+    level_ctx *c = user;
+    const int w = (c->width + stride - 1) / stride, h = (c->height + stride - 1) / stride;
+    for (int j = 0; j < h; j++)
+        for (int i = 0; i < w; i++)
+            memcpy(c->small + 3 * ((size_t)j * w + i),
+                   rgba + 4 * ((size_t)j * stride * c->width + (size_t)i * stride), 3);
+    uint8_t *png = NULL;
+    size_t len = 0;
+    rsv__error err;
+    if (rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1, &png, &len) != RSV_OK)
+        return 1;
+    rsv__session *ss = c->ss;
+    pthread_mutex_lock(&ss->lock);
+    int stale = ss->seq != c->seq || ss->quit;
+    if (!stale) {
+        free(ss->png);
+        ss->png = png;
+        ss->png_len = len;
+        ss->result_seq = c->seq;
+        ss->result_level = level;
+        ss->result_stride = stride;
+        ss->result_final = stride == 1;
+        ss->seconds = now() - c->t0;
+        png = NULL;
+        pthread_cond_broadcast(&ss->changed);
+    }
+    pthread_mutex_unlock(&ss->lock);
+    free(png);
+    return stale;
+}
+
+static void *session_main(void *arg)
+{
+    rsv__session *ss = arg;
+    rsv_tf *tf = rsv_tf_create();
+    for (;;) {
+        pthread_mutex_lock(&ss->lock);
+        while (!ss->quit && !ss->has_pending)
+            pthread_cond_wait(&ss->changed, &ss->lock);
+        if (ss->quit) {
+            pthread_mutex_unlock(&ss->lock);
+            break;
+        }
+        rsv__view v = ss->pending;
+        uint64_t seq = ss->seq;
+        ss->has_pending = 0;
+        pthread_mutex_unlock(&ss->lock);
+
+        rsv__error err = {""};
+        rsv__cached_field *cf = tf ? rsv__field_acquire(ss->server, &v.key, &err) : NULL;
+        uint8_t *rgba = malloc((size_t)v.width * v.height * 4);
+        uint8_t *small = malloc((size_t)v.width * v.height * 3);
+        if (cf && rgba && small &&
+            rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err) == RSV_OK) {
+            level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer};
+            rsv_render_stats st = {0};
+            rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
+            pthread_mutex_lock(&ss->lock);
+            if (ss->result_seq == seq) {
+                ss->rays = st.rays;
+                ss->estimates = st.estimates;
+            }
+            pthread_mutex_unlock(&ss->lock);
+        }
+        rsv__field_release(ss->server, cf);
+        free(rgba);
+        free(small);
+    }
+    rsv_tf_free(tf);
+    return NULL;
+}
+
+static void session_free(rsv__session *ss)
+{
+    if (ss->started) {
+        pthread_mutex_lock(&ss->lock);
+        ss->quit = 1;
+        pthread_cond_broadcast(&ss->changed);
+        pthread_mutex_unlock(&ss->lock);
+        rsv_renderer_cancel(ss->renderer);
+        pthread_join(ss->thread, NULL);
+    }
+    rsv_renderer_free(ss->renderer);
+    pthread_mutex_destroy(&ss->lock);
+    pthread_cond_destroy(&ss->changed);
+    free(ss->png);
+    free(ss);
+}
+
+rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create)
+{
+    pthread_mutex_lock(&s->lock);
+    rsv__session *found = NULL;
+    for (int i = 0; i < s->session_count && !found; i++)
+        if (strcmp(s->sessions[i]->id, id) == 0)
+            found = s->sessions[i];
+    if (found || !create) {
+        if (found)
+            found->last_used = ++s->clock;
+        pthread_mutex_unlock(&s->lock);
+        return found;
+    }
+    rsv__session *old = NULL;
+    if (s->session_count >= s->params.max_sessions) { /* the least recently used goes */
+        int oldest = 0;
+        for (int i = 1; i < s->session_count; i++)
+            if (s->sessions[i]->last_used < s->sessions[oldest]->last_used)
+                oldest = i;
+        old = s->sessions[oldest];
+        s->sessions[oldest] = s->sessions[--s->session_count];
+    }
+    rsv__session *ss = calloc(1, sizeof *ss);
+    if (ss) {
+        snprintf(ss->id, sizeof ss->id, "%s", id);
+        ss->server = s;
+        ss->renderer = rsv_renderer_create();
+        pthread_mutex_init(&ss->lock, NULL);
+        pthread_cond_init(&ss->changed, NULL);
+        ss->last_used = ++s->clock;
+        if (ss->renderer && pthread_create(&ss->thread, NULL, session_main, ss) == 0) {
+            ss->started = 1;
+            s->sessions[s->session_count++] = ss;
+        } else {
+            session_free(ss);
+            ss = NULL;
+        }
+    }
+    pthread_mutex_unlock(&s->lock);
+    if (old)
+        session_free(old); /* outside the lock: it may wait for a field build */
+    return ss;
+}
+
+void rsv__session_view(rsv__session *ss, const rsv__view *v)
+{
+    pthread_mutex_lock(&ss->lock);
+    ss->pending = *v;
+    ss->has_pending = 1;
+    ss->seq++;
+    pthread_cond_broadcast(&ss->changed);
+    pthread_mutex_unlock(&ss->lock);
+    rsv_renderer_cancel(ss->renderer); /* the render in flight stops at once */
+}
+
+void rsv__sessions_free(struct rsv_server *s)
+{
+    for (int i = 0; i < s->session_count; i++)
+        session_free(s->sessions[i]);
+    s->session_count = 0;
+    for (int i = 0; i < RSV__FIELD_CACHE; i++)
+        drop_cached(&s->cache[i]);
+}

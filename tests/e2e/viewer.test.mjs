@@ -1,0 +1,106 @@
+// End-to-end test of the viewer (issue #5): rsv serve on a simulated film, the page in
+// headless Chromium through playwright-core. It waits for the full-resolution image, orbits
+// with the mouse, edits the transfer function, checks the image changed each time, saves a
+// PNG with 'b', checks a screenshot is not blank, and prints the latencies from a camera
+// change to the first preview and to the final image.
+// Usage: node viewer.test.mjs RSV DATA.h5
+import { spawn } from 'node:child_process';
+import { readFileSync, statSync, mkdtempSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { chromium } from 'playwright-core';
+
+const [rsv, data] = process.argv.slice(2);
+const failures = [];
+const check = (ok, msg) => { if (!ok) { failures.push(msg); console.error('FAIL:', msg); } };
+
+const server = spawn(rsv, ['serve', data, '--threshold', '10', '--port', '0'], { stdio: ['ignore', 'pipe', 'inherit'] });
+const url = await new Promise((resolve, reject) => {
+  let out = '';
+  server.stdout.on('data', (d) => { out += d; const m = out.match(/open (http:\/\/\S+)/); if (m) resolve(m[1]); });
+  server.on('exit', (code) => reject(new Error(`rsv serve exited with ${code}`)));
+  setTimeout(() => reject(new Error('rsv serve printed no address in 60 s')), 60000);
+});
+const browser = await chromium.launch({
+  executablePath: '/usr/bin/chromium',
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-quic',
+         '--no-first-run', '--disable-component-update', '--disable-sync'],
+});
+const latencies = [];
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 }, acceptDownloads: true });
+  page.on('pageerror', (e) => check(false, `page error: ${e.message}`));
+  await page.goto(url);
+  const waitFinal = async (what) => {
+    await page.waitForFunction(() => window.rsv && window.rsv.stats.final && window.rsv.stats.seq === window.rsv.seq,
+                               null, { timeout: 60000 });
+    const s = await page.evaluate(() => ({ ...window.rsv.stats }));
+    latencies.push({ what, firstMs: Math.round(s.firstMs), finalMs: Math.round(s.finalMs), renderS: s.seconds });
+    return s;
+  };
+  const pixels = () => page.evaluate(() => {
+    const c = document.getElementById('image'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let lit = 0, sum = 0;
+    for (let i = 0; i < d.length; i += 4) { const v = d[i] + d[i + 1] + d[i + 2]; sum += v * (i % 997); if (v > 30) lit++; }
+    return { lit, sum, w: c.width };
+  });
+  await waitFinal('first view');
+  const first = await pixels();
+  check(first.w === 1024, `the canvas is ${first.w} wide, not 1024`);
+  check(first.lit > 500, `the first image is nearly black (${first.lit} lit pixels)`);
+
+  // orbit with the mouse
+  const box = await page.locator('#image').boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  for (let k = 1; k <= 10; k++) await page.mouse.move(cx + 12 * k, cy + 3 * k);
+  await page.mouse.up();
+  const orbitSeq = await page.evaluate(() => window.rsv.seq);
+  await waitFinal('orbit');
+  const orbited = await pixels();
+  check(orbited.sum !== first.sum, 'orbiting did not change the image');
+  check(orbitSeq >= 2, `the orbit sent ${orbitSeq - 1} views`);
+
+  // one more camera change, timed alone
+  await page.keyboard.press('w');
+  await waitFinal('key w');
+
+  // edit the transfer function: drag its middle control point up
+  const tfBox = await page.locator('#tf').boundingBox();
+  const point = await page.evaluate(() => { const tf = window.rsv.view.tf, p = tf[Math.floor(tf.length / 2)]; return [p[0], p[4]]; });
+  const px = tfBox.x + point[0] * tfBox.width, py = tfBox.y + (1 - point[1] / 255) * tfBox.height;
+  await page.mouse.move(px, py);
+  await page.mouse.down();
+  await page.mouse.move(px, tfBox.y + 5, { steps: 5 });
+  await page.mouse.up();
+  await waitFinal('transfer function');
+  const edited = await pixels();
+  check(edited.sum !== orbited.sum, 'editing the transfer function did not change the image');
+
+  // save the full-resolution PNG with 'b'
+  await page.locator('#image').focus();
+  const [download] = await Promise.all([page.waitForEvent('download'), page.keyboard.press('b')]);
+  const dir = mkdtempSync(join(tmpdir(), 'rsv-e2e-'));
+  const saved = join(dir, 'saved.png');
+  await download.saveAs(saved);
+  const png = readFileSync(saved);
+  check(png.subarray(1, 4).toString() === 'PNG', 'the saved file is not a PNG');
+  check(png.readUInt32BE(16) === 1024 && png.readUInt32BE(20) === 1024, 'the saved PNG is not 1024x1024');
+
+  // a screenshot that is not blank
+  const shot = join(dir, 'screenshot.png');
+  await page.screenshot({ path: shot });
+  check(statSync(shot).size > 20000, `the screenshot is ${statSync(shot).size} bytes: blank?`);
+  const errorText = await page.locator('#error').textContent();
+  check(!errorText, `the page shows an error: ${errorText}`);
+} catch (e) {
+  check(false, String(e.stack || e));
+} finally {
+  await browser.close();
+  server.kill('SIGTERM');
+}
+for (const l of latencies) console.log(`latency ${l.what}: first preview ${l.firstMs} ms, final ${l.finalMs} ms (render ${l.renderS.toFixed(3)} s)`);
+if (failures.length) { console.error(`viewer e2e: ${failures.length} failures`); process.exit(1); }
+console.log('viewer e2e: ok');
+process.exit(0);

@@ -1,0 +1,249 @@
+/* test_server.c — the viewer's request handlers without a socket: every bad request gets
+ * 400 with a message naming the field, unknown paths 404, the token is enforced off
+ * loopback, static files come only from the embedded set, and two sessions never mix their
+ * images. Also one real HTTP round trip on a free loopback port. */
+#include <arpa/inet.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "check.h"
+#include "rsv.h"
+
+static rsv_dataset *make_dataset(void)
+{
+    enum { N = 4000 };
+    static double x[N], y[N], z[N], v[N];
+    for (int i = 0; i < N; i++) {
+        x[i] = (i % 20) * 0.001;
+        y[i] = ((i / 20) % 20) * 0.001;
+        z[i] = (i / 400) * 0.001;
+        double dx = x[i] - 0.01, dy = y[i] - 0.01, dz = z[i] - 0.005;
+        v[i] = 1 + 1e4 * exp(-(dx * dx + dy * dy + dz * dz) / 2e-5);
+    }
+    rsv_dataset *ds = rsv_dataset_create(NULL);
+    CHECK(rsv_dataset_append(ds, N, x, y, z, v, NULL) == RSV_OK);
+    return ds;
+}
+
+static int call(rsv_server *s, const char *method, const char *path, const char *query,
+                const char *token, const char *body, rsv_http_response *r)
+{
+    rsv_server_handle(s, method, path, query, token, (const uint8_t *)body, body ? strlen(body) : 0, r);
+    return r->status;
+}
+
+static int error_has(rsv_http_response *r, const char *part)
+{
+    int ok = r->body && strstr((const char *)r->body, part) != NULL;
+    if (!ok)
+        fprintf(stderr, "  response %d: %.*s\n", r->status, (int)r->length, r->body ? (char *)r->body : "");
+    return ok;
+}
+
+static const char *view_sized(const char *session, int w, int h, const char *extra, char *buf,
+                              size_t size)
+{
+    snprintf(buf, size,
+             "{\"session\":\"%s\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],\"width\":%d,"
+             "\"height\":%d%s}",
+             session, w, h, extra);
+    return buf;
+}
+
+static const char *view(const char *session, const char *extra, char *buf, size_t size)
+{
+    return view_sized(session, 40, 30, extra, buf, size);
+}
+
+/* Waits for the final frame of a session's view; returns the response (caller frees). */
+static int final_frame(rsv_server *s, const char *session, long seq, rsv_http_response *r)
+{
+    char q[128];
+    long level = -1;
+    for (int tries = 0; tries < 50; tries++) {
+        snprintf(q, sizeof q, "session=%s&seq=%ld&level=%ld", session, seq, level);
+        call(s, "GET", "/api/frame", q, NULL, NULL, r);
+        if (r->status == 200 && strstr(r->headers, "X-RSV-Final: 1"))
+            return 200;
+        if (r->status == 200) {
+            const char *l = strstr(r->headers, "X-RSV-Level: ");
+            level = l ? strtol(l + 13, NULL, 10) : level;
+        }
+        rsv_http_response_free(r);
+    }
+    return 0;
+}
+
+static void handlers(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    p.max_body = 4096;
+    char why[256], buf[1024];
+    rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK_MSG(s != NULL, "%s", why);
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
+    rsv_http_response_free(&r);
+    static const struct {
+        const char *method, *path, *body;
+        int status;
+        const char *part;
+    } bad[] = {
+        {"POST", "/api/view", "{\"session\":\"a\",", 400, "malformed JSON"},
+        {"POST", "/api/view", NULL, 400, "needs a JSON body"},
+        {"POST", "/api/view", "[1,2]", 400, "JSON object"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"forward\":[1,0,0]}", 400, "'eye' is missing"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0],\"forward\":[1,0,0]}", 400, "'eye' must be an array of 3"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,\"x\"],\"forward\":[1,0,0]}", 400, "3 finite numbers"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[0,0,0]}", 400, "zero vector"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":0}", 400, "'width' = 0 is out of range"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":99999}", 400, "'width'"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"fov\":\"wide\"}", 400, "'fov' must be a number"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"radius\":-1}", 400, "'radius'"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"mode\":\"xray\"}", 400, "'mode' must be one of dvr, mip, sum"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,0,0],[0,1,1,1,1]]}", 400, "point 2: x = 0 is not greater"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,300,0]]}", 400, "[0, 255]"},
+        {"POST", "/api/view", "{\"session\":\"../x\",\"eye\":[0,0,1],\"forward\":[1,0,0]}", 400, "'session'"},
+        {"POST", "/api/view", "{\"eye\":[0,0,1],\"forward\":[1,0,0]}", 400, "'session'"},
+        {"POST", "/api/trace", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5]}", 400, "'pixel' must be [i, j]"},
+        {"POST", "/api/trace", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5000,1]}", 400, "outside"},
+        {"POST", "/api/slice", "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[2,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "parallel"},
+        {"POST", "/api/slice", "{\"origin\":[0,0,0],\"u\":[1,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "'v' is missing"},
+        {"POST", "/api/settings/parse", "{\"config\":\"STEP_SIZ=1\\n\"}", 400, "unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
+        {"POST", "/api/settings/parse", "{\"color\":\"0 0 0 0 0\\n0.5 1 1 1\\n\"}", 400, "do not mix"},
+        {"POST", "/api/settings/parse", "{\"config\":5}", 400, "must be strings"},
+        {"GET", "/api/view", NULL, 405, "POST"},
+        {"POST", "/api/info", "{}", 405, "GET"},
+        {"GET", "/api/nothing", NULL, 404, "no such API"},
+        {"GET", "/../../etc/passwd", NULL, 404, "no such page"},
+        {"GET", "/web/index.html", NULL, 404, "no such page"},
+        {"POST", "/index.html", "{}", 405, "only GET"},
+        {"GET", "/api/frame", NULL, 400, "'session'"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        int st = call(s, bad[i].method, bad[i].path, NULL, NULL, bad[i].body, &r);
+        CHECK_MSG(st == bad[i].status && error_has(&r, bad[i].part), "%s %s %s: %d", bad[i].method,
+                  bad[i].path, bad[i].body ? bad[i].body : "", st);
+        rsv_http_response_free(&r);
+    }
+    /* a body over the limit */
+    char *big = malloc(8192);
+    memset(big, ' ', 8191);
+    big[8191] = '\0';
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, big, &r) == 400 && error_has(&r, "over the limit"));
+    rsv_http_response_free(&r);
+    free(big);
+    /* the frame of an unknown session */
+    CHECK(call(s, "GET", "/api/frame", "session=ghost&seq=1&level=-1", NULL, NULL, &r) == 404);
+    rsv_http_response_free(&r);
+    /* static files */
+    CHECK(call(s, "GET", "/", NULL, NULL, NULL, &r) == 200 && strstr(r.content_type, "text/html"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/app.js", NULL, NULL, NULL, &r) == 200 && strstr(r.content_type, "javascript"));
+    rsv_http_response_free(&r);
+
+    /* two sessions at once: each gets its own image */
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
+          error_has(&r, "\"seq\":1"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view_sized("B", 24, 24, ",\"mode\":\"dvr\"", buf, sizeof buf), &r) == 200);
+    rsv_http_response_free(&r);
+    rsv_http_response a, b;
+    CHECK(final_frame(s, "A", 1, &a) == 200 && final_frame(s, "B", 1, &b) == 200);
+    CHECK(a.length > 8 && memcmp(a.body + 1, "PNG", 3) == 0);
+    CHECK(a.length != b.length || memcmp(a.body, b.body, a.length) != 0);
+    /* PNG widths: A 40, B 24 */
+    CHECK_MSG(a.length > 24 && b.length > 24 && a.body[19] == 40 && b.body[19] == 24,
+              "widths %d and %d", a.length > 24 ? a.body[19] : -1, b.length > 24 ? b.body[19] : -1);
+    rsv_http_response_free(&a);
+    rsv_http_response_free(&b);
+    /* a newer view replaces the old: its frames carry the newer seq */
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"sum\"", buf, sizeof buf), &r) == 200 &&
+          error_has(&r, "\"seq\":2"));
+    rsv_http_response_free(&r);
+    CHECK(final_frame(s, "A", 2, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 2"));
+    rsv_http_response_free(&a);
+    /* trace, slice, settings */
+    snprintf(buf, sizeof buf, "{\"session\":\"A\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
+                              "\"width\":40,\"height\":30,\"pixel\":[20,15]}");
+    CHECK(call(s, "POST", "/api/trace", NULL, NULL, buf, &r) == 200 && error_has(&r, "\"points\":[["));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/slice", NULL, NULL,
+               "{\"origin\":[0,0,0.005],\"u\":[0.02,0,0],\"v\":[0,0.02,0],\"width\":32,\"height\":32,"
+               "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+               &r) == 200 && strcmp(r.content_type, "image/png") == 0);
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/settings/parse", NULL, NULL,
+               "{\"config\":\"INTERPOLATION_RADIUS=0.003\\nRESOLUTION=64\\n\",\"color\":\"0 0 0 0\\n255 255 255 255\\n\"}",
+               &r) == 200 && error_has(&r, "\"radius\":0.003") && error_has(&r, "\"width\":64") &&
+          error_has(&r, "[1,255,255,255,255]"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) == 200 &&
+          error_has(&r, "INTERPOLATION_RADIUS=0.0025") && error_has(&r, "RESOLUTION=40x30"));
+    rsv_http_response_free(&r);
+    rsv_server_free(s);
+
+    /* off loopback: the API needs the token */
+    p.host = "0.0.0.0";
+    s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK(s != NULL);
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 403 && error_has(&r, "token"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/api/info", NULL, "wrong", NULL, &r) == 403);
+    rsv_http_response_free(&r);
+    CHECK(rsv_server_start(s, why, sizeof why) == RSV_OK || 1); /* binding 0.0.0.0 may be refused */
+    const char *url = rsv_server_url(s), *tok = strstr(url, "?token=");
+    CHECK_MSG(tok != NULL && strlen(tok + 7) == 32, "url %s", url);
+    if (tok) {
+        CHECK(call(s, "GET", "/api/info", NULL, tok + 7, NULL, &r) == 200);
+        rsv_http_response_free(&r);
+    }
+    rsv_server_free(s);
+}
+
+/* One HTTP round trip through libmicrohttpd on a free loopback port. */
+static void over_http(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    p.port = 0;
+    char why[256];
+    rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK(s && rsv_server_start(s, why, sizeof why) == RSV_OK);
+    int port = 0;
+    sscanf(rsv_server_url(s), "http://127.0.0.1:%d/", &port);
+    CHECK(port > 0);
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
+    inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
+    CHECK(connect(fd, (struct sockaddr *)&addr, sizeof addr) == 0);
+    const char req[] = "POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"bad\": }";
+    CHECK(write(fd, req, sizeof req - 1) == (ssize_t)(sizeof req - 1));
+    char resp[2048] = "";
+    size_t got = 0;
+    ssize_t n;
+    while ((n = read(fd, resp + got, sizeof resp - 1 - got)) > 0)
+        got += (size_t)n;
+    close(fd);
+    CHECK_MSG(strncmp(resp, "HTTP/1.1 400", 12) == 0 && strstr(resp, "malformed JSON"), "%s", resp);
+    rsv_server_free(s);
+}
+
+int main(void)
+{
+    rsv_dataset *ds = make_dataset();
+    handlers(ds);
+    over_http(ds);
+    rsv_dataset_free(ds);
+    return check_report("test_server");
+}

@@ -1,0 +1,378 @@
+// RSV viewer: the page asks the server (docs/api.md) for views and shows each progressive
+// level as it finishes; a new view replaces the old one at once (the server cancels it).
+'use strict';
+const $ = (id) => document.getElementById(id);
+const token = new URLSearchParams(location.search).get('token') || '';
+const session = 's' + Math.random().toString(36).slice(2, 12);
+const headers = token ? { 'X-RSV-Token': token } : {};
+const st = {
+  info: null, view: null, home: null, seq: 0, level: -1, posting: false, dirty: false,
+  showGrid: true, showHud: true, trace: false, finalBlob: null,
+  stats: { requested: 0, firstMs: null, finalMs: null, level: -1, final: false, seq: 0, seconds: 0, rays: 0 },
+};
+window.rsv = st; // for the end-to-end test and for curious users
+
+// ---- vectors and the camera of SPEC §5 --------------------------------------------------
+const add = (a, b) => a.map((v, i) => v + b[i]);
+const sub = (a, b) => a.map((v, i) => v - b[i]);
+const mul = (a, k) => a.map((v) => v * k);
+const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => { const n = Math.hypot(...a); return n > 0 ? mul(a, 1 / n) : a; };
+function basis(f) {
+  f = norm(f);
+  let u = sub([0, 0, 1], mul(f, f[2]));
+  if (Math.hypot(...u) < 1e-9) u = sub([0, 1, 0], mul(f, f[1]));
+  u = norm(u);
+  return { f, u, r: cross(f, u) };
+}
+function rotate(v, axis, ang) { // Rodrigues
+  axis = norm(axis);
+  const c = Math.cos(ang), s = Math.sin(ang);
+  return add(add(mul(v, c), mul(cross(axis, v), s)), mul(axis, dot(axis, v) * (1 - c)));
+}
+const centre = () => mul(add(st.info.lo, st.info.hi), 0.5);
+const extent = () => Math.hypot(...sub(st.info.hi, st.info.lo));
+
+// ---- requests -----------------------------------------------------------------------------
+async function api(path, body) {
+  const res = await fetch(path, body === undefined ? { headers } :
+    { method: 'POST', headers: { ...headers, 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+  if (!res.ok && res.status !== 204) {
+    let msg = res.statusText;
+    try { msg = (await res.json()).error; } catch (e) { /* not JSON */ }
+    throw new Error(`${path}: ${msg}`);
+  }
+  return res;
+}
+function showError(e) { $('error').textContent = e ? String(e.message || e) : ''; }
+
+function viewBody() {
+  const v = st.view;
+  return { session, width: v.size, height: v.size, eye: v.eye, forward: v.forward, fov: v.fov,
+           step: v.step, radius: v.radius, threshold: v.threshold, mode: v.mode, interp: v.interp, tf: v.tf };
+}
+
+async function requestView() {
+  if (st.posting) { st.dirty = true; return; }
+  st.posting = true;
+  try {
+    st.stats.requested = performance.now();
+    st.stats.firstMs = st.stats.finalMs = null;
+    st.stats.final = false;
+    const res = await api('/api/view', viewBody());
+    st.seq = (await res.json()).seq;
+    st.level = -1;
+    showError(null);
+  } catch (e) { showError(e); }
+  st.posting = false;
+  if (st.dirty) { st.dirty = false; requestView(); }
+  drawOverlay();
+}
+
+async function pollFrames() {
+  for (;;) {
+    try {
+      const res = await api(`/api/frame?session=${session}&seq=${st.seq}&level=${st.level}`);
+      if (res.status !== 200) continue;
+      const seq = +res.headers.get('X-RSV-Seq'), level = +res.headers.get('X-RSV-Level');
+      const final = res.headers.get('X-RSV-Final') === '1';
+      const blob = await res.blob();
+      if (seq < st.seq) continue; // an older view: a newer one is on its way
+      st.level = level;
+      const bmp = await createImageBitmap(blob);
+      const ctx = $('image').getContext('2d');
+      ctx.imageSmoothingEnabled = false;
+      ctx.drawImage(bmp, 0, 0, $('image').width, $('image').height);
+      const ms = performance.now() - st.stats.requested;
+      if (st.stats.firstMs === null) st.stats.firstMs = ms;
+      Object.assign(st.stats, { level, final, seq, seconds: +res.headers.get('X-RSV-Seconds'),
+                                rays: +res.headers.get('X-RSV-Rays') });
+      if (final) { st.stats.finalMs = ms; st.finalBlob = blob; }
+      drawHud();
+    } catch (e) { showError(e); await new Promise((r) => setTimeout(r, 500)); }
+  }
+}
+
+// ---- overlay: the bounding box with ticks, and the HUD -------------------------------------
+function project(p) {
+  const v = st.view, b = basis(v.forward), d = sub(p, v.eye), zc = dot(d, b.f);
+  if (zc <= 1e-12) return null;
+  const t = Math.tan((v.fov * Math.PI) / 360), W = $('overlay').width;
+  return [(dot(d, b.r) / (zc * t) + 1) * W / 2, (1 - dot(d, b.u) / (zc * t)) * W / 2];
+}
+function niceStep(span) {
+  const raw = span / 4, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  return [1, 2, 5, 10].map((k) => k * mag).find((s) => s >= raw);
+}
+function drawOverlay() {
+  const c = $('overlay'), ctx = c.getContext('2d');
+  ctx.clearRect(0, 0, c.width, c.height);
+  if (!st.showGrid || !st.info) return;
+  const lo = st.info.lo, hi = st.info.hi;
+  const corner = (k) => [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a]));
+  ctx.strokeStyle = 'rgba(255,255,255,0.6)';
+  ctx.fillStyle = '#fff';
+  ctx.font = `${Math.round(c.width / 70)}px sans-serif`;
+  ctx.beginPath();
+  for (let k = 0; k < 8; k++) for (let a = 0; a < 3; a++) {
+    if ((k >> a) & 1) continue;
+    const p = project(corner(k)), q = project(corner(k | (1 << a)));
+    if (p && q) { ctx.moveTo(...p); ctx.lineTo(...q); }
+  }
+  ctx.stroke();
+  for (let a = 0; a < 3; a++) { // ticks along the edge from the lowest corner
+    const step = niceStep(hi[a] - lo[a]);
+    for (let t = Math.ceil(lo[a] / step) * step; t <= hi[a]; t += step) {
+      const p = lo.slice(); p[a] = t;
+      const s = project(p);
+      if (s) ctx.fillText(t.toFixed(Math.max(0, -Math.floor(Math.log10(step)))), s[0] + 3, s[1] - 3);
+    }
+    const m = lo.slice(); m[a] = (lo[a] + hi[a]) / 2;
+    const s = project(m);
+    if (s) { ctx.fillStyle = '#fd6'; ctx.fillText(`Q${'xyz'[a]} (Å⁻¹)`, s[0] + 3, s[1] + 14); ctx.fillStyle = '#fff'; }
+  }
+}
+function drawHud() {
+  const s = st.stats, v = st.view;
+  $('hud').textContent = !st.showHud ? '' :
+    `level ${s.level}${s.final ? ' (final)' : ''}  ${v.size}x${v.size}\n` +
+    `render ${(s.seconds * 1000).toFixed(0)} ms` + (s.final && s.seconds > 0 ? `  ${(s.rays / s.seconds / 1e6).toFixed(2)} Mrays/s` : '') + '\n' +
+    `first preview ${s.firstMs === null ? '-' : s.firstMs.toFixed(0) + ' ms'}  final ${s.finalMs === null ? '-' : s.finalMs.toFixed(0) + ' ms'}\n` +
+    `${st.info.samples.toLocaleString()} samples  ${v.interp}  r ${v.radius.toPrecision(3)}  ${v.mode}` +
+    (st.trace ? '\nTRACE: click a pixel' : '');
+}
+
+// ---- the transfer-function editor ----------------------------------------------------------
+function colourAt(x) { // the preset's colour at x
+  const pts = st.info.colormaps[$('preset').value] || st.info.colormaps.viridis;
+  let k = 0;
+  while (k < pts.length - 2 && pts[k + 1][0] < x) k++;
+  const a = pts[k], b = pts[k + 1], w = Math.min(1, Math.max(0, (x - a[0]) / (b[0] - a[0] || 1)));
+  return [1, 2, 3].map((c) => a[c] * (1 - w) + b[c] * w);
+}
+function recolour() { st.view.tf = st.view.tf.map((p) => [p[0], ...colourAt(p[0]), p[4]]); }
+function drawTf() {
+  const c = $('tf'), ctx = c.getContext('2d'), W = c.width, H = c.height, h = st.info.histogram;
+  ctx.clearRect(0, 0, W, H);
+  const top = Math.log1p(Math.max(...h));
+  ctx.fillStyle = '#444';
+  h.forEach((n, i) => { const bh = (Math.log1p(n) / top) * H; ctx.fillRect((i * W) / h.length, H - bh, W / h.length - 1, bh); });
+  const grad = ctx.createLinearGradient(0, 0, W, 0);
+  st.view.tf.forEach((p) => grad.addColorStop(p[0], `rgb(${p[1]},${p[2]},${p[3]})`));
+  ctx.fillStyle = grad;
+  ctx.fillRect(0, H - 6, W, 6);
+  ctx.strokeStyle = '#fff';
+  ctx.beginPath();
+  st.view.tf.forEach((p, i) => { const x = p[0] * W, y = H - (p[4] / 255) * H; i ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
+  ctx.stroke();
+  st.view.tf.forEach((p) => { ctx.fillStyle = `rgb(${p[1]},${p[2]},${p[3]})`; ctx.beginPath(); ctx.arc(p[0] * W, H - (p[4] / 255) * H, 5, 0, 7); ctx.fill(); ctx.stroke(); });
+}
+function tfEditor() {
+  const c = $('tf');
+  let drag = -1;
+  const at = (e) => { const r = c.getBoundingClientRect(); return [(e.clientX - r.left) / r.width, 1 - (e.clientY - r.top) / r.height]; };
+  const hit = (x, y) => st.view.tf.findIndex((p) => Math.abs(p[0] - x) < 0.03 && Math.abs(p[4] / 255 - y) < 0.08);
+  c.addEventListener('mousedown', (e) => {
+    const [x, y] = at(e);
+    drag = hit(x, y);
+    if (drag < 0) { // add a point
+      const tf = st.view.tf, a = Math.round(Math.min(1, Math.max(0, y)) * 255);
+      const k = tf.findIndex((p) => p[0] > x);
+      if (k <= 0) return;
+      tf.splice(k, 0, [x, ...colourAt(x), a]);
+      drag = k;
+      drawTf(); requestView();
+    }
+  });
+  window.addEventListener('mousemove', (e) => {
+    if (drag < 0) return;
+    const [x, y] = at(e), tf = st.view.tf, p = tf[drag];
+    const lo = drag > 0 ? tf[drag - 1][0] + 1e-3 : 0, hi = drag < tf.length - 1 ? tf[drag + 1][0] - 1e-3 : 1;
+    p[0] = drag === 0 ? 0 : drag === tf.length - 1 ? 1 : Math.min(hi, Math.max(lo, x));
+    p[4] = Math.round(Math.min(1, Math.max(0, y)) * 255);
+    const col = colourAt(p[0]); p[1] = col[0]; p[2] = col[1]; p[3] = col[2];
+    drawTf(); requestView();
+  });
+  window.addEventListener('mouseup', () => { drag = -1; });
+  c.addEventListener('dblclick', (e) => {
+    const [x, y] = at(e), k = hit(x, y);
+    if (k > 0 && k < st.view.tf.length - 1) { st.view.tf.splice(k, 1); drawTf(); requestView(); }
+  });
+}
+
+// ---- camera controls -------------------------------------------------------------------------
+function orbit(dx, dy) {
+  const v = st.view, c = centre(), b = basis(v.forward);
+  let off = sub(v.eye, c);
+  off = rotate(off, [0, 0, 1], -dx * 0.01);
+  const side = cross(norm(off), [0, 0, 1]);
+  const tilted = rotate(off, side, dy * 0.01);
+  if (Math.abs(norm(tilted)[2]) < 0.995) off = tilted;
+  v.eye = add(c, off);
+  v.forward = norm(sub(c, v.eye));
+  void b;
+}
+function pan(dx, dy) {
+  const v = st.view, b = basis(v.forward), k = Math.hypot(...sub(v.eye, centre())) * Math.tan((v.fov * Math.PI) / 360) * 2 / $('image').clientWidth;
+  v.eye = add(v.eye, add(mul(b.r, -dx * k), mul(b.u, dy * k)));
+}
+function cameraControls() {
+  const img = $('image');
+  let last = null, mode = null, start = null;
+  img.addEventListener('contextmenu', (e) => e.preventDefault());
+  img.addEventListener('mousedown', (e) => {
+    img.focus();
+    if (st.trace) return trace(e);
+    last = [e.clientX, e.clientY];
+    mode = e.ctrlKey ? 'rect' : e.shiftKey || e.button === 2 ? 'pan' : 'orbit';
+    start = last;
+  });
+  window.addEventListener('mousemove', (e) => {
+    if (!last) return;
+    const dx = e.clientX - last[0], dy = e.clientY - last[1];
+    if (mode === 'rect') {
+      const r = img.getBoundingClientRect(), box = $('rect');
+      Object.assign(box.style, { display: 'block', left: `${Math.min(start[0], e.clientX) - r.left}px`, top: `${Math.min(start[1], e.clientY) - r.top}px`,
+        width: `${Math.abs(e.clientX - start[0])}px`, height: `${Math.abs(e.clientY - start[1])}px` });
+      return;
+    }
+    last = [e.clientX, e.clientY];
+    if (mode === 'orbit') orbit(dx, dy); else pan(dx, dy);
+    requestView();
+  });
+  window.addEventListener('mouseup', (e) => {
+    if (mode === 'rect' && start) { // zoom into the rectangle: aim at its centre, narrow the view
+      $('rect').style.display = 'none';
+      const r = img.getBoundingClientRect(), v = st.view, b = basis(v.forward), t = Math.tan((v.fov * Math.PI) / 360);
+      const cx = ((start[0] + e.clientX) / 2 - r.left) / r.width * 2 - 1, cy = 1 - ((start[1] + e.clientY) / 2 - r.top) / r.height * 2;
+      const frac = Math.max(Math.abs(e.clientX - start[0]) / r.width, Math.abs(e.clientY - start[1]) / r.height, 0.02);
+      v.forward = norm(add(b.f, add(mul(b.r, cx * t), mul(b.u, cy * t))));
+      v.fov = Math.max(0.5, (2 * Math.atan(t * frac) * 180) / Math.PI);
+      requestView();
+    }
+    last = null; mode = null;
+  });
+  img.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    const v = st.view, k = Math.exp(Math.sign(e.deltaY) * 0.12);
+    v.eye = add(centre(), mul(sub(v.eye, centre()), k));
+    requestView();
+  }, { passive: false });
+  window.addEventListener('keydown', (e) => {
+    if (e.target.tagName === 'INPUT' || e.target.tagName === 'SELECT') return;
+    const v = st.view, b = basis(v.forward), s = extent() * 0.03, turn = 0.05;
+    const moves = { w: b.f, s: mul(b.f, -1), d: b.r, a: mul(b.r, -1), q: b.u, z: mul(b.u, -1) };
+    if (moves[e.key]) v.eye = add(v.eye, mul(moves[e.key], s));
+    else if (e.key === 'ArrowLeft') v.forward = rotate(v.forward, [0, 0, 1], turn);
+    else if (e.key === 'ArrowRight') v.forward = rotate(v.forward, [0, 0, 1], -turn);
+    else if (e.key === 'ArrowUp') v.forward = rotate(v.forward, b.r, turn);
+    else if (e.key === 'ArrowDown') v.forward = rotate(v.forward, b.r, -turn);
+    else if (e.key === 'x') v.fov = Math.max(1, v.fov / 1.1);
+    else if (e.key === 'c') v.fov = Math.min(170, v.fov * 1.1);
+    else if (e.key === 'X') Object.assign(v, { eye: st.home.eye.slice(), forward: st.home.forward.slice(), fov: st.home.fov });
+    else if (e.key === 'g' || e.key === 'n') { st.showGrid = !st.showGrid; drawOverlay(); return; }
+    else if (e.key === 'h') { st.showHud = !st.showHud; drawHud(); return; }
+    else if (e.key === 'b') { savePng(); return; }
+    else if (e.key === 't') { st.trace = !st.trace; drawHud(); return; }
+    else return;
+    e.preventDefault();
+    requestView();
+  });
+}
+
+// ---- trace, slice, files ---------------------------------------------------------------------
+async function trace(e) {
+  const r = $('image').getBoundingClientRect(), v = st.view;
+  const i = Math.floor(((e.clientX - r.left) / r.width) * v.size), j = Math.floor(((e.clientY - r.top) / r.height) * v.size);
+  try {
+    const pts = (await (await api('/api/trace', { ...viewBody(), pixel: [i, j] })).json()).points;
+    const c = $('trace'), ctx = c.getContext('2d'), W = c.width, H = c.height;
+    ctx.clearRect(0, 0, W, H);
+    if (!pts.length) { ctx.fillStyle = '#aaa'; ctx.fillText(`pixel ${i},${j}: the ray misses the data`, 8, 20); return; }
+    const t0 = pts[0][0], t1 = pts[pts.length - 1][0] || t0 + 1;
+    const line = (col, f) => { ctx.strokeStyle = col; ctx.beginPath(); pts.forEach((p, k) => { const x = ((p[0] - t0) / (t1 - t0 || 1)) * W, y = H - f(p) * (H - 12); k ? ctx.lineTo(x, y) : ctx.moveTo(x, y); }); ctx.stroke(); };
+    const vmax = Math.log1p(Math.max(...pts.map((p) => p[1])));
+    line('#6cf', (p) => Math.log1p(p[1]) / (vmax || 1)); line('#fc6', (p) => p[2]); line('#f66', (p) => p[3]);
+    ctx.fillStyle = '#ddd';
+    ctx.fillText(`pixel ${i},${j}: value (log, blue), s (yellow), opacity (red) along t`, 4, 10);
+  } catch (err) { showError(err); }
+}
+async function showSlice() {
+  const lo = st.info.lo, hi = st.info.hi, plane = $('slice-plane').value, at = +$('slice-at').value;
+  const axes = { xy: [0, 1, 2], xz: [0, 2, 1], yz: [1, 2, 0] }[plane], [a, b, n] = axes;
+  const origin = lo.slice(); origin[n] = lo[n] + at * (hi[n] - lo[n]);
+  const u = [0, 0, 0], v = [0, 0, 0]; u[a] = hi[a] - lo[a]; v[b] = hi[b] - lo[b];
+  try {
+    const blob = await (await api('/api/slice', { view: viewBody(), origin, u, v, width: 300, height: 300, colormap: $('preset').value })).blob();
+    $('slice').src = URL.createObjectURL(blob);
+  } catch (e) { showError(e); }
+}
+function download(name, blob) {
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob); a.download = name;
+  document.body.appendChild(a); a.click(); a.remove();
+}
+function savePng() { if (st.finalBlob) download('rsv.png', st.finalBlob); else showError('the full-resolution image is not ready yet'); }
+async function saveLegacy() {
+  try {
+    const j = await (await api('/api/settings/export', viewBody())).json();
+    download('config.txt', new Blob([j.config], { type: 'text/plain' }));
+    download('color.txt', new Blob([j.color], { type: 'text/plain' }));
+  } catch (e) { showError(e); }
+}
+async function load(files) {
+  try {
+    const body = {};
+    for (const f of files) {
+      const text = await f.text();
+      if (f.name.endsWith('.json')) { Object.assign(st.view, JSON.parse(text)); continue; }
+      if (/^\s*[A-Z_]+\s*=/m.test(text)) body.config = text; else body.color = text;
+    }
+    if (body.config || body.color) {
+      const v = (await (await api('/api/settings/parse', body)).json()).view;
+      if (v.width) v.size = v.width;
+      delete v.width; delete v.height;
+      Object.assign(st.view, v);
+    }
+    syncControls(); drawTf(); requestView();
+  } catch (e) { showError(e); }
+}
+
+// ---- controls and start ----------------------------------------------------------------------
+function syncControls() {
+  const v = st.view;
+  for (const k of ['interp', 'mode', 'radius', 'step', 'threshold']) $(k).value = v[k];
+  $('size').value = v.size;
+}
+function bindControls() {
+  for (const k of ['interp', 'mode']) $(k).addEventListener('change', () => { st.view[k] = $(k).value; requestView(); });
+  for (const k of ['radius', 'step', 'threshold']) $(k).addEventListener('change', () => {
+    const x = +$(k).value;
+    if (Number.isFinite(x) && (k === 'threshold' || x > 0)) { st.view[k] = x; requestView(); } else showError(`${k}: not a valid number`);
+  });
+  $('size').addEventListener('change', () => { st.view.size = +$('size').value; for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; } drawOverlay(); requestView(); });
+  $('preset').addEventListener('change', () => { recolour(); drawTf(); requestView(); });
+  $('tf-reset').addEventListener('click', () => { st.view.tf = st.info.view.tf.map((p) => p.slice()); drawTf(); requestView(); });
+  $('save-png').addEventListener('click', savePng);
+  $('save-json').addEventListener('click', () => download('rsv-view.json', new Blob([JSON.stringify(st.view, null, 1)], { type: 'application/json' })));
+  $('save-legacy').addEventListener('click', saveLegacy);
+  $('load').addEventListener('change', (e) => load([...e.target.files]));
+  $('slice-show').addEventListener('click', showSlice);
+}
+async function start() {
+  try {
+    st.info = await (await api('/api/info')).json();
+  } catch (e) { showError(e); return; }
+  const d = st.info.view;
+  st.view = { size: d.width, eye: d.eye, forward: d.forward, fov: d.fov, radius: d.radius, step: d.step,
+              threshold: d.threshold, mode: d.mode, interp: d.interp, tf: d.tf.map((p) => p.slice()) };
+  st.home = { eye: d.eye.slice(), forward: d.forward.slice(), fov: d.fov };
+  for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; }
+  $('source').textContent = `${st.info.source} · ${st.info.samples.toLocaleString()} samples`;
+  for (const name of Object.keys(st.info.colormaps)) $('preset').add(new Option(name));
+  syncControls(); bindControls(); tfEditor(); cameraControls(); drawTf(); drawHud();
+  requestView();
+  pollFrames();
+}
+start();
