@@ -342,7 +342,8 @@ async function load(files) {
 // ---- controls and start ----------------------------------------------------------------------
 function syncControls() {
   const v = st.view;
-  for (const k of ['interp', 'mode', 'radius', 'step', 'threshold']) $(k).value = v[k];
+  for (const k of ['interp', 'mode']) $(k).value = v[k];
+  for (const k of ['radius', 'step', 'threshold']) $(k).value = +Number(v[k]).toPrecision(4);
   $('size').value = v.size;
 }
 function bindControls() {

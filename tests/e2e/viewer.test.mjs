@@ -89,7 +89,7 @@ try {
   check(png.readUInt32BE(16) === 1024 && png.readUInt32BE(20) === 1024, 'the saved PNG is not 1024x1024');
 
   // a screenshot that is not blank
-  const shot = join(dir, 'screenshot.png');
+  const shot = process.env.RSV_E2E_SHOT || join(dir, 'screenshot.png');
   await page.screenshot({ path: shot });
   check(statSync(shot).size > 20000, `the screenshot is ${statSync(shot).size} bytes: blank?`);
   const errorText = await page.locator('#error').textContent();
