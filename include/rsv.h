@@ -375,8 +375,8 @@ typedef struct rsv_render_stats {
     int levels;           /* progressive levels completed */
 } rsv_render_stats;
 
-/* Progress: called from one thread with the fraction of the image done; a nonzero return
- * cancels the render. */
+/* Progress: called after each finished tile by the thread that finished it, one call at a
+ * time, with the fraction of the image done; a nonzero return cancels the render. */
 typedef int (*rsv_progress_fn)(void *user, double fraction);
 
 /* Progressive rendering: called after each level with the image so far (W x H RGBA, each

@@ -429,14 +429,13 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
                     rsv__march(r, &scratch, i, j, res, &mine, NULL, NULL);
                     store_pixel(r, res, rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
                 }
-#pragma omp atomic
-            done++;
-            if (progress && omp_get_thread_num() == 0) {
-                long seen;
-#pragma omp atomic read
-                seen = done;
-                if (progress(user, (double)seen / (double)tiles))
-                    atomic_store(&r->cancel, 1);
+            if (progress) { /* one thread at a time, whichever finished the tile */
+#pragma omp critical(rsv_progress)
+                {
+                    done++;
+                    if (progress(user, (double)done / (double)tiles))
+                        atomic_store(&r->cancel, 1);
+                }
             }
         }
         rsv__scratch_free(&scratch);
