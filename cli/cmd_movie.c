@@ -65,18 +65,11 @@ int cmd_movie(int argc, char **argv)
                 return EXIT_USAGE;
             break;
         case 'q': quiet = 1; break;
-        case 'h':
-            fputs(movie_help_head, stdout);
-            fputs(render_options_help, stdout);
-            fputs(field_options_help, stdout);
-            return 0;
+        case 'h': return print_command_help(movie_help_head, 1);
         default: {
-            int r = render_option("movie", c, optarg, &fo, &ro);
-            if (r < 0)
-                return EXIT_USAGE;
-            if (r == 0)
-                return usage_error("movie", "unknown or incomplete option '%s'",
-                                   opt_rejected(argc, argv));
+            int rc_opt = other_option("movie", c, argc, argv, &fo, &ro);
+            if (rc_opt)
+                return rc_opt;
         }
         }
     }

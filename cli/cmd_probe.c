@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "field_options.h"
 #include "options.h"
+#include "render_options.h"
 
 static const char *const probe_help_head =
     "usage: rsv probe INPUT --points PTS.csv [options]\n"
@@ -134,16 +135,11 @@ int cmd_probe(int argc, char **argv)
         if (c == 'p') {
             points = optarg;
         } else if (c == 'h') {
-            fputs(probe_help_head, stdout);
-            fputs(field_options_help, stdout);
-            return 0;
+            return print_command_help(probe_help_head, 0);
         } else {
-            int r = field_option("probe", c, optarg, &fo);
-            if (r < 0)
-                return EXIT_USAGE;
-            if (r == 0)
-                return usage_error("probe", "unknown or incomplete option '%s'",
-                                   opt_rejected(argc, argv));
+            int rc_opt = other_option("probe", c, argc, argv, &fo, NULL);
+            if (rc_opt)
+                return rc_opt;
         }
     }
     if (optind >= argc)

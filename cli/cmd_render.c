@@ -90,18 +90,11 @@ int cmd_render(int argc, char **argv)
             trace = 1;
             break;
         }
-        case 'h':
-            fputs(render_help_head, stdout);
-            fputs(render_options_help, stdout);
-            fputs(field_options_help, stdout);
-            return 0;
+        case 'h': return print_command_help(render_help_head, 1);
         default: {
-            int r = render_option("render", c, optarg, &fo, &ro);
-            if (r < 0)
-                return EXIT_USAGE;
-            if (r == 0)
-                return usage_error("render", "unknown or incomplete option '%s'",
-                                   opt_rejected(argc, argv));
+            int rc_opt = other_option("render", c, argc, argv, &fo, &ro);
+            if (rc_opt)
+                return rc_opt;
         }
         }
     }

@@ -59,18 +59,11 @@ int cmd_serve(int argc, char **argv)
             if (opt_int("serve", "--port", optarg, 0, 65535, &sp.port))
                 return EXIT_USAGE;
             break;
-        case 'h':
-            fputs(serve_help_head, stdout);
-            fputs(render_options_help, stdout);
-            fputs(field_options_help, stdout);
-            return 0;
+        case 'h': return print_command_help(serve_help_head, 1);
         default: {
-            int r = render_option("serve", c, optarg, &fo, &ro);
-            if (r < 0)
-                return EXIT_USAGE;
-            if (r == 0)
-                return usage_error("serve", "unknown or incomplete option '%s'",
-                                   opt_rejected(argc, argv));
+            int rc_opt = other_option("serve", c, argc, argv, &fo, &ro);
+            if (rc_opt)
+                return rc_opt;
         }
         }
     }

@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "field_options.h"
 #include "options.h"
+#include "render_options.h"
 
 static const char *const slice_help_head =
     "usage: rsv slice INPUT --origin X,Y,Z --u X,Y,Z --v X,Y,Z [--size WxH] -o slice.png\n"
@@ -68,17 +69,11 @@ int cmd_slice(int argc, char **argv)
         case 'c': sp.colormap = optarg; break;
         case 'o': out = optarg; break;
         case 'C': csv = optarg; break;
-        case 'h':
-            fputs(slice_help_head, stdout);
-            fputs(field_options_help, stdout);
-            return 0;
+        case 'h': return print_command_help(slice_help_head, 0);
         default: {
-            int r = field_option("slice", c, optarg, &fo);
-            if (r < 0)
-                return EXIT_USAGE;
-            if (r == 0)
-                return usage_error("slice", "unknown or incomplete option '%s'",
-                                   opt_rejected(argc, argv));
+            int rc_opt = other_option("slice", c, argc, argv, &fo, NULL);
+            if (rc_opt)
+                return rc_opt;
         }
         }
     }

@@ -1,4 +1,5 @@
 /* render_options.c — camera, step, mode, skipping and transfer-function flags. */
+#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -145,6 +146,26 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     default: return field_option(cmd, c, arg, fo);
     }
     return rc == 0 ? 1 : -1;
+}
+
+int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,
+                 render_options *ro)
+{
+    int r = ro ? render_option(cmd, c, optarg, fo, ro) : field_option(cmd, c, optarg, fo);
+    if (r < 0)
+        return EXIT_USAGE;
+    if (r == 0)
+        return usage_error(cmd, "unknown or incomplete option '%s'", opt_rejected(argc, argv));
+    return 0;
+}
+
+int print_command_help(const char *head, int with_render)
+{
+    fputs(head, stdout);
+    if (with_render)
+        fputs(render_options_help, stdout);
+    fputs(field_options_help, stdout);
+    return 0;
 }
 
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc)

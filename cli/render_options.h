@@ -22,6 +22,14 @@ void merge_render_longopts(const struct option *own, struct option *out, int max
 /* Handles a render or field option. 1 handled, 0 not ours, -1 bad value (printed). */
 int render_option(const char *cmd, int c, const char *arg, field_options *fo, render_options *ro);
 
+/* The default branch of a command's option switch: a render option (ro not NULL) or a field
+ * option. Returns 0 when handled, else the exit status after printing why. */
+int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,
+                 render_options *ro);
+
+/* Prints a command's help: its own lines, then the render (ro) and field options. */
+int print_command_help(const char *head, int with_render);
+
 /* The transfer function of --tf / --colormap; NULL with *rc set (message printed). */
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
