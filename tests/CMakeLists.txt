@@ -23,6 +23,7 @@ rsv_c_test(test_internal)
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
 rsv_c_test(test_server)
+set_tests_properties(test_server PROPERTIES TIMEOUT 180)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 

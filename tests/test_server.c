@@ -170,6 +170,19 @@ static void handlers(rsv_dataset *ds)
     rsv_http_response_free(&r);
     CHECK(final_frame(s, "A", 2, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 2"));
     rsv_http_response_free(&a);
+    /* a view that cannot be rendered: the frame request says why instead of waiting */
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("C", ",\"threshold\":1e9", buf, sizeof buf), &r) == 200);
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/api/frame", "session=C&seq=1&level=-1", NULL, NULL, &r) == 400 &&
+          error_has(&r, "no sample has I >= 1e+09"));
+    rsv_http_response_free(&r);
+    /* many views in a row: the last one always arrives (stale cancels never stick) */
+    for (int k = 0; k < 20; k++) {
+        CHECK(call(s, "POST", "/api/view", NULL, NULL, view("D", k % 2 ? ",\"mode\":\"mip\"" : "", buf, sizeof buf), &r) == 200);
+        rsv_http_response_free(&r);
+    }
+    CHECK(final_frame(s, "D", 20, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 20"));
+    rsv_http_response_free(&a);
     /* trace, slice, settings */
     snprintf(buf, sizeof buf, "{\"session\":\"A\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
                               "\"width\":40,\"height\":30,\"pixel\":[20,15]}");

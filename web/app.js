@@ -170,18 +170,28 @@ function drawTf() {
 }
 function tfEditor() {
   const c = $('tf');
-  let drag = -1;
+  let drag = -1, selected = -1;
+  const hex = (p) => '#' + [1, 2, 3].map((k) => Math.round(p[k]).toString(16).padStart(2, '0')).join('');
+  $('tf-colour').addEventListener('input', () => {
+    const p = st.view.tf[selected];
+    if (!p) return;
+    const v = $('tf-colour').value;
+    p[1] = parseInt(v.slice(1, 3), 16); p[2] = parseInt(v.slice(3, 5), 16); p[3] = parseInt(v.slice(5, 7), 16);
+    drawTf(); requestView();
+  });
   const at = (e) => { const r = c.getBoundingClientRect(); return [(e.clientX - r.left) / r.width, 1 - (e.clientY - r.top) / r.height]; };
   const hit = (x, y) => st.view.tf.findIndex((p) => Math.abs(p[0] - x) < 0.03 && Math.abs(p[4] / 255 - y) < 0.08);
   c.addEventListener('mousedown', (e) => {
     const [x, y] = at(e);
     drag = hit(x, y);
+    if (drag >= 0) { selected = drag; $('tf-colour').value = hex(st.view.tf[drag]); }
     if (drag < 0) { // add a point
       const tf = st.view.tf, a = Math.round(Math.min(1, Math.max(0, y)) * 255);
       const k = tf.findIndex((p) => p[0] > x);
       if (k <= 0) return;
       tf.splice(k, 0, [x, ...colourAt(x), a]);
-      drag = k;
+      drag = selected = k;
+      $('tf-colour').value = hex(tf[k]);
       drawTf(); requestView();
     }
   });
@@ -191,7 +201,6 @@ function tfEditor() {
     const lo = drag > 0 ? tf[drag - 1][0] + 1e-3 : 0, hi = drag < tf.length - 1 ? tf[drag + 1][0] - 1e-3 : 1;
     p[0] = drag === 0 ? 0 : drag === tf.length - 1 ? 1 : Math.min(hi, Math.max(lo, x));
     p[4] = Math.round(Math.min(1, Math.max(0, y)) * 255);
-    const col = colourAt(p[0]); p[1] = col[0]; p[2] = col[1]; p[3] = col[2];
     drawTf(); requestView();
   });
   window.addEventListener('mouseup', () => { drag = -1; });

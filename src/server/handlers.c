@@ -385,9 +385,17 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
     clock_gettime(CLOCK_REALTIME, &until);
     until.tv_sec += 10;
     pthread_mutex_lock(&ss->lock);
-    while (!ss->png || ss->result_seq < seq || (ss->result_seq == seq && ss->result_level <= level)) {
+    while ((!ss->png || ss->result_seq < seq || (ss->result_seq == seq && ss->result_level <= level)) &&
+           ss->error_seq != seq) {
         if (pthread_cond_timedwait(&ss->changed, &ss->lock, &until) != 0)
             break;
+    }
+    if (ss->error_seq == seq && seq > 0 && ss->result_seq < seq) {
+        char msg[256];
+        snprintf(msg, sizeof msg, "%s", ss->error);
+        pthread_mutex_unlock(&ss->lock);
+        respond_error(r, 400, "view %llu cannot be rendered: %s", (unsigned long long)seq, msg);
+        return;
     }
     int ready = ss->png && (ss->result_seq > seq || (ss->result_seq == seq && ss->result_level > level));
     if (ready) {

@@ -55,6 +55,8 @@ typedef struct rsv__session {
     size_t png_len;
     double seconds;
     uint64_t rays, estimates;
+    uint64_t error_seq;        /* the view that failed, and why */
+    char error[256];
     uint64_t last_used;
 } rsv__session;
 

@@ -220,18 +220,28 @@ static void *session_main(void *arg)
         rsv__cached_field *cf = tf ? rsv__field_acquire(ss->server, &v.key, &err) : NULL;
         uint8_t *rgba = malloc((size_t)v.width * v.height * 4);
         uint8_t *small = malloc((size_t)v.width * v.height * 3);
+        rsv_status status = RSV_ERR_NOMEM;
+        rsv_render_stats st = {0};
         if (cf && rgba && small &&
-            rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err) == RSV_OK) {
+            (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err)) == RSV_OK) {
             level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer};
-            rsv_render_stats st = {0};
-            rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
-            pthread_mutex_lock(&ss->lock);
-            if (ss->result_seq == seq) {
-                ss->rays = st.rays;
-                ss->estimates = st.estimates;
-            }
-            pthread_mutex_unlock(&ss->lock);
+            status = rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
         }
+        pthread_mutex_lock(&ss->lock);
+        if (status == RSV_OK && ss->result_seq == seq) {
+            ss->rays = st.rays;
+            ss->estimates = st.estimates;
+        } else if (status == RSV_ERR_CANCELLED && ss->seq == seq && !ss->has_pending && !ss->quit) {
+            /* cancelled although no newer view came (a cancel meant for the previous render
+             * arrived after this one started): render this view again */
+            ss->pending = v;
+            ss->has_pending = 1;
+        } else if (status != RSV_OK && status != RSV_ERR_CANCELLED) {
+            ss->error_seq = seq; /* the page gets the reason instead of waiting */
+            snprintf(ss->error, sizeof ss->error, "%s", err.message[0] ? err.message : "out of memory");
+            pthread_cond_broadcast(&ss->changed);
+        }
+        pthread_mutex_unlock(&ss->lock);
         rsv__field_release(ss->server, cf);
         free(rgba);
         free(small);
