@@ -205,13 +205,14 @@ static void handlers(rsv_dataset *ds)
 
     /* off loopback: the API needs the token */
     p.host = "0.0.0.0";
+    p.port = 0; /* any free port */
     s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
     CHECK(s != NULL);
     CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 403 && error_has(&r, "token"));
     rsv_http_response_free(&r);
     CHECK(call(s, "GET", "/api/info", NULL, "wrong", NULL, &r) == 403);
     rsv_http_response_free(&r);
-    CHECK(rsv_server_start(s, why, sizeof why) == RSV_OK || 1); /* binding 0.0.0.0 may be refused */
+    CHECK_MSG(rsv_server_start(s, why, sizeof why) == RSV_OK, "%s", why);
     const char *url = rsv_server_url(s), *tok = strstr(url, "?token=");
     CHECK_MSG(tok != NULL && strlen(tok + 7) == 32, "url %s", url);
     if (tok) {
