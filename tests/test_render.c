@@ -189,6 +189,41 @@ static void images(void)
             rsv_renderer_free(r);
             rsv_field_free(f);
         }
+    /* every interpolator works in the renderer: IDW with power 3, anisotropy, octree leaf mode */
+    for (int variant = 0; variant < 3; variant++) {
+        rsv_field_params fp;
+        rsv_field_params_init(&fp);
+        fp.radius = 0.0072;
+        if (variant == 0)
+            fp.power = 3;
+        if (variant == 1) {
+            const double spd[9] = {2, 0.5, -0.3, 0.5, 1, 0.2, -0.3, 0.2, 0.7};
+            memcpy(fp.aniso, spd, sizeof spd);
+        }
+        if (variant == 2) {
+            fp.index = RSV_INDEX_OCTREE;
+            fp.leaf_mode = 1;
+        }
+        rsv_field *fv = rsv_field_create();
+        CHECK(rsv_field_build(fv, ds, &fp) == RSV_OK);
+        rsv_render_params pv;
+        rsv_render_params_init(&pv);
+        pv.width = W;
+        pv.height = H;
+        rsv_renderer *rv = rsv_renderer_create();
+        CHECK(rsv_renderer_setup(rv, fv, tf, &pv) == RSV_OK);
+        CHECK(rsv_renderer_render(rv, a, NULL, NULL, NULL) == RSV_OK);
+        pv.skip = RSV_SKIP_NONE;
+        CHECK(rsv_renderer_setup(rv, fv, tf, &pv) == RSV_OK);
+        CHECK(rsv_renderer_render(rv, b, NULL, NULL, NULL) == RSV_OK);
+        CHECK_MSG(memcmp(a, b, bytes) == 0, "variant %d: skipping changed the image", variant);
+        int lit = 0;
+        for (size_t k = 0; k < bytes; k += 4)
+            lit += a[k] + a[k + 1] + a[k + 2] > 30;
+        CHECK_MSG(lit > 20, "variant %d: only %d lit pixels", variant, lit);
+        rsv_renderer_free(rv);
+        rsv_field_free(fv);
+    }
     /* cancellation from the level callback; a cancelled renderer renders again afterwards */
     rsv_field *f = field_of(ds, RSV_INTERP_IDW);
     rsv_render_params p;

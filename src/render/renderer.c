@@ -411,10 +411,13 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
     const long tiles = (long)tiles_x * tiles_y;
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
     long done = 0;
-    rsv_render_stats total = {0};
+    /* per-thread counters, summed after the parallel region: no lock in the ray loop */
+    rsv_render_stats *mine_all = calloc((size_t)threads, sizeof *mine_all);
+    RSV__FAIL_IF(!mine_all, &r->err, RSV_ERR_NOMEM, "out of memory for %d threads", threads);
 #pragma omp parallel num_threads(threads)
     {
         rsv__scratch scratch = {0};
+        rsv_render_stats *mine_p = &mine_all[omp_get_thread_num()];
         rsv_render_stats mine = {0};
 #pragma omp for schedule(dynamic, 1)
         for (long t = 0; t < tiles; t++) {
@@ -439,10 +442,11 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
             }
         }
         rsv__scratch_free(&scratch);
-#pragma omp critical
-        add_stats(&total, &mine);
+        *mine_p = mine;
     }
-    add_stats(stats, &total);
+    for (int t = 0; t < threads; t++)
+        add_stats(stats, &mine_all[t]);
+    free(mine_all);
     return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
 }
 
