@@ -103,9 +103,13 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
     g->keys = malloc(cells * sizeof *g->keys);
     g->start = malloc((cells + 1) * sizeof *g->start);
     size_t slots = 16;
-    while (slots < 2 * cells)
+    int bits = 4;
+    while (slots < 2 * cells) {
         slots *= 2;
+        bits++;
+    }
     g->slot_mask = slots - 1;
+    g->slot_shift = 64 - bits;
     g->slot_key = calloc(slots, sizeof *g->slot_key);
     g->slot_cell = malloc(slots * sizeof *g->slot_cell);
     if (!g->keys || !g->start || !g->slot_key || !g->slot_cell)
@@ -118,8 +122,10 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
         }
     g->start[cells] = n;
     for (size_t cc = 0; cc < cells; cc++) {
-        const uint64_t key = g->keys[cc] + 1;
-        size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 20) & g->slot_mask;
+        const uint32_t first = g->order[g->start[cc]]; /* any sample of the cell names it */
+        const uint64_t key = rsv__grid_pack(rsv__grid_axis(g, 0, x[first]), rsv__grid_axis(g, 1, y[first]),
+                                            rsv__grid_axis(g, 2, z[first])) + 1;
+        size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> g->slot_shift);
         while (g->slot_key[s] != 0)
             s = (s + 1) & g->slot_mask;
         g->slot_key[s] = key;

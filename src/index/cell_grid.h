@@ -23,9 +23,10 @@ typedef struct rsv__cell_grid {
     uint64_t *keys;    /* Morton key of each occupied cell, ascending */
     size_t *start;     /* samples of cell c: [start[c], start[c+1]) in grid order */
     uint32_t *order;   /* grid order -> caller's sample index */
-    uint64_t *slot_key; /* hash table: key + 1 (0 = empty) */
+    uint64_t *slot_key; /* hash table of cells: packed (i, j, k) + 1 (0 = empty) */
     uint32_t *slot_cell;
     size_t slot_mask;
+    int slot_shift;    /* 64 - log2(slots): Fibonacci hashing keeps the product's top bits */
 } rsv__cell_grid;
 
 /* Builds the grid over n points with cells of side `cell` (enlarged if the box would need
@@ -49,13 +50,20 @@ static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
 /* The Morton key of cell (i, j, k). */
 uint64_t rsv__morton(int64_t i, int64_t j, int64_t k);
 
+/* Cell coordinates packed 21 bits each: the hash key (cheaper than the Morton key, which
+ * only orders the samples). */
+static inline uint64_t rsv__grid_pack(int64_t i, int64_t j, int64_t k)
+{
+    return (uint64_t)i | (uint64_t)j << RSV__GRID_AXIS_BITS | (uint64_t)k << (2 * RSV__GRID_AXIS_BITS);
+}
+
 /* The occupied cell with coordinates (i, j, k), or RSV__NO_CELL. */
 static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
 {
     if (i < 0 || j < 0 || k < 0 || i >= g->dims[0] || j >= g->dims[1] || k >= g->dims[2])
         return RSV__NO_CELL;
-    const uint64_t key = rsv__morton(i, j, k) + 1;
-    size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 20) & g->slot_mask;
+    const uint64_t key = rsv__grid_pack(i, j, k) + 1;
+    size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> g->slot_shift);
     for (;;) {
         if (g->slot_key[s] == key)
             return g->slot_cell[s];
