@@ -41,6 +41,7 @@ static void free_macrocells(rsv__macrocells *mc)
 {
     free(mc->vmax);
     free(mc->skip);
+    free(mc->coarse_skip);
     memset(mc, 0, sizeof *mc);
 }
 
@@ -139,7 +140,13 @@ static rsv_status build_macrocells(rsv_renderer *r)
     }
     mc->vmax = malloc(total * sizeof *mc->vmax);
     mc->skip = malloc(total);
-    RSV__FAIL_IF(!mc->vmax || !mc->skip, &r->err, RSV_ERR_NOMEM,
+    size_t coarse = 1;
+    for (int a = 0; a < 3; a++) {
+        mc->coarse_dims[a] = (mc->dims[a] + RSV__COARSE - 1) / RSV__COARSE;
+        coarse *= (size_t)mc->coarse_dims[a];
+    }
+    mc->coarse_skip = malloc(coarse);
+    RSV__FAIL_IF(!mc->vmax || !mc->skip || !mc->coarse_skip, &r->err, RSV_ERR_NOMEM,
                  "out of memory for %zu macrocells", total);
     for (size_t c = 0; c < total; c++)
         mc->vmax[c] = -1;
@@ -188,6 +195,15 @@ static void mark_skippable(rsv_renderer *r)
         }
         mc->skip[c] = (unsigned char)skip;
     }
+    /* a coarse block is skippable when every cell in it is */
+    const int *cd = mc->coarse_dims;
+    memset(mc->coarse_skip, 1, (size_t)cd[0] * (size_t)cd[1] * (size_t)cd[2]);
+    for (int z = 0; z < mc->dims[2]; z++)
+        for (int y = 0; y < mc->dims[1]; y++)
+            for (int x = 0; x < mc->dims[0]; x++)
+                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x])
+                    mc->coarse_skip[((size_t)(z / RSV__COARSE) * (size_t)cd[1] + (size_t)(y / RSV__COARSE)) *
+                                        (size_t)cd[0] + (size_t)(x / RSV__COARSE)] = 0;
 }
 
 rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *tf,
@@ -254,9 +270,9 @@ void rsv_renderer_camera(const rsv_renderer *r, double eye[3], double forward[3]
 
 /* ---- one ray ----------------------------------------------------------------------------- */
 
-static long macrocell_of(const rsv__macrocells *mc, const double q[3])
+/* The macrocell holding q (its coordinates in c), or -1 outside the grid. */
+static long macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
 {
-    int c[3];
     for (int a = 0; a < 3; a++) {
         double v = floor((q[a] - mc->lo[a]) / mc->size);
         if (v < 0 || v >= mc->dims[a])
@@ -266,17 +282,36 @@ static long macrocell_of(const rsv__macrocells *mc, const double q[3])
     return ((long)c[2] * mc->dims[1] + c[1]) * mc->dims[0] + c[0];
 }
 
-/* The ray parameter where it leaves macrocell c. */
-static double macrocell_exit(const rsv__macrocells *mc, long c, const double o[3], const double d[3])
+/* The ray parameter where it leaves the box of `cells` macrocells a side whose first cell
+ * has coordinates c0. */
+static double block_exit(const rsv__macrocells *mc, const int c0[3], int cells, const double o[3],
+                         const double d[3])
 {
-    int cc[3] = {(int)(c % mc->dims[0]), (int)((c / mc->dims[0]) % mc->dims[1]),
-                 (int)(c / ((long)mc->dims[0] * mc->dims[1]))};
     double lo[3], hi[3], t0, t1;
     for (int a = 0; a < 3; a++) {
-        lo[a] = mc->lo[a] + cc[a] * mc->size;
-        hi[a] = lo[a] + mc->size;
+        lo[a] = mc->lo[a] + c0[a] * mc->size;
+        hi[a] = lo[a] + cells * mc->size;
     }
     return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
+}
+
+/* If q lies in provably transparent space, the ray parameter where that space ends (a
+ * coarse block when all of it is transparent, else the cell); -INFINITY otherwise. */
+static double skippable_until(const rsv__macrocells *mc, const double q[3], const double o[3],
+                              const double d[3])
+{
+    int c[3];
+    long cell = macrocell_of(mc, q, c);
+    if (cell < 0 || !mc->skip[cell])
+        return -INFINITY;
+    const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
+    const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
+                             (size_t)mc->coarse_dims[0] + (size_t)b[0];
+    if (mc->coarse_skip[block]) {
+        const int c0[3] = {b[0] * RSV__COARSE, b[1] * RSV__COARSE, b[2] * RSV__COARSE};
+        return block_exit(mc, c0, RSV__COARSE, o, d);
+    }
+    return block_exit(mc, c, 1, o, d);
 }
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
@@ -303,12 +338,11 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
             break;
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
         if (exact) {
-            long c = macrocell_of(&r->mc, q);
-            if (c >= 0 && r->mc.skip[c]) {
-                /* Jump to the first lattice point at or beyond the cell's exit: the points
-                 * skipped lie in the cell (up to rounding, which the cells' dilation by r
-                 * covers), so each has alpha 0 (DVR) or s = 0 (MIP, sum). */
-                const double texit = macrocell_exit(&r->mc, c, cam->eye, d);
+            const double texit = skippable_until(&r->mc, q, cam->eye, d);
+            if (texit > -INFINITY) {
+                /* Jump to the first lattice point at or beyond the exit of the transparent
+                 * cell or block: the points skipped lie in it (up to rounding, which the
+                 * cells' dilation by r covers), so each has alpha 0 (DVR) or s = 0. */
                 double k_next = ceil((texit - t0) / step);
                 if (k_next <= k)
                     k_next = k + 1;

@@ -17,7 +17,11 @@ typedef struct rsv__macrocells {
     int dims[3];
     float *vmax;    /* dims[0] * dims[1] * dims[2] */
     unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
+    int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
+    unsigned char *coarse_skip;
 } rsv__macrocells;
+
+#define RSV__COARSE 4
 
 struct rsv_renderer {
     rsv__error err;
