@@ -71,9 +71,8 @@ rsv_status rsv_field_probe(rsv_field *f, size_t n, const double *xyz, double *va
                  "rsv_field_probe: NULL points or values");
     const int threads = f->params.threads;
     uint64_t fallbacks = 0;
-    int oom = 0;
 #pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads()) \
-    reduction(+ : fallbacks) reduction(| : oom)
+    reduction(+ : fallbacks)
     {
         rsv__scratch s = {0};
 #pragma omp for schedule(dynamic, 64)
@@ -89,7 +88,6 @@ rsv_status rsv_field_probe(rsv_field *f, size_t n, const double *xyz, double *va
         }
         rsv__scratch_free(&s);
     }
-    (void)oom;
     f->estimates += n;
     f->fallbacks += fallbacks;
     return RSV_OK;
