@@ -369,3 +369,58 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
     }
     return b.found;
 }
+
+/* Collects the merged blocks of a grid query into the cache instead of visiting them. */
+typedef struct cache_fill {
+    rsv__block_cache *cache;
+    int overflow;
+} cache_fill;
+
+static void fill_visit(void *ctx, size_t start, size_t count)
+{
+    cache_fill *f = ctx;
+    if (f->cache->count >= RSV__BLOCK_CACHE) {
+        f->overflow = 1;
+        return;
+    }
+    f->cache->start[f->cache->count] = start;
+    f->cache->end[f->cache->count] = start + count;
+    f->cache->count++;
+}
+
+void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], double r,
+                                  rsv__block_cache *cache, rsv__visit visit, void *ctx)
+{
+    if (!cache || ix->kind != RSV_INDEX_GRID) {
+        rsv__index_candidates(ix, q, r, visit, ctx);
+        return;
+    }
+    const rsv__cell_grid *g = &ix->grid;
+    const double rp = padded(r);
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        double l = floor((q[a] - rp - g->lo[a]) / g->cell), h = floor((q[a] + rp - g->lo[a]) / g->cell);
+        if (h < 0 || l >= (double)g->dims[a])
+            return; /* the sphere misses the grid */
+        lo[a] = l < 0 ? 0 : (int64_t)l;
+        hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
+    }
+    int same = cache->ix == ix && cache->count >= 0;
+    for (int a = 0; a < 3 && same; a++)
+        same = cache->lo[a] == lo[a] && cache->hi[a] == hi[a];
+    if (!same) {
+        cache->ix = ix;
+        cache->count = 0;
+        memcpy(cache->lo, lo, sizeof lo);
+        memcpy(cache->hi, hi, sizeof hi);
+        cache_fill f = {cache, 0};
+        grid_candidates(ix, q, r, fill_visit, &f);
+        if (f.overflow) { /* more blocks than the cache holds: no caching for this range */
+            cache->count = -1;
+            grid_candidates(ix, q, r, visit, ctx);
+            return;
+        }
+    }
+    for (int b = 0; b < cache->count; b++)
+        visit(ctx, cache->start[b], cache->end[b] - cache->start[b]);
+}

@@ -51,9 +51,24 @@ size_t rsv__index_memory(const rsv__index *ix);
 /* Called for each block of candidates. */
 typedef void (*rsv__visit)(void *ctx, size_t start, size_t count);
 
+/* The candidate blocks of the last grid query, kept per thread: consecutive points of a ray
+ * usually need the same cells, and then the hash lookups are skipped. */
+#define RSV__BLOCK_CACHE 27
+typedef struct rsv__block_cache {
+    const struct rsv__index *ix;
+    int64_t lo[3], hi[3];
+    int count; /* -1: empty */
+    size_t start[RSV__BLOCK_CACHE], end[RSV__BLOCK_CACHE];
+} rsv__block_cache;
+
 /* Visits every block that may hold a sample within r of q (relative coordinates). */
 void rsv__index_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
                            void *ctx);
+
+/* The same through a cache (may be NULL): for the grid, a query needing the same cell range
+ * as the cache's last one reuses its blocks. */
+void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], double r,
+                                  rsv__block_cache *cache, rsv__visit visit, void *ctx);
 
 /* 1 if any sample lies within r of the axis-aligned box [lo, hi] (relative coordinates):
  * distance from the sample to the nearest point of the box < r. Exact; stops at the first

@@ -7,6 +7,7 @@
 
 void rsv__scratch_free(rsv__scratch *s)
 {
+    /* (the block cache holds no memory) */
     free(s->d2);
     free(s->px);
     free(s->py);
@@ -142,7 +143,8 @@ static double idw_result(const idw_acc *acc)
     return acc->count ? acc->sum_wv / acc->sum_w : 0.0;
 }
 
-static double idw_stream(const rsv__interp *in, const double q[3], uint32_t *neighbours)
+static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[3],
+                         uint32_t *neighbours)
 {
     idw_acc acc = {.in = in, .q = q, .test_radius = !in->leaf_mode};
     if (in->leaf_mode) {
@@ -150,7 +152,7 @@ static double idw_stream(const rsv__interp *in, const double q[3], uint32_t *nei
         if (rsv__index_leaf(in->ix, q, &start, &count))
             idw_visit(&acc, start, count);
     } else {
-        rsv__index_candidates(in->ix, q, in->r, idw_visit, &acc);
+        rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL, idw_visit, &acc);
     }
     *neighbours = acc.count;
     return idw_result(&acc);
@@ -248,11 +250,11 @@ double rsv__estimate(const rsv__interp *in, rsv__scratch *s, const double q[3],
 {
     *fallback = 0;
     if (in->method == RSV_INTERP_IDW)
-        return idw_stream(in, q, neighbours);
+        return idw_stream(in, s, q, neighbours);
     size_t count = rsv__gather(in, s, q);
     if (count == SIZE_MAX) { /* out of memory for this point's neighbours: use IDW */
         *fallback = 1;
-        return idw_stream(in, q, neighbours);
+        return idw_stream(in, s, q, neighbours);
     }
     const size_t used = count < (size_t)in->kriging_max ? count : (size_t)in->kriging_max;
     *neighbours = (uint32_t)used;

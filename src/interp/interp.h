@@ -22,6 +22,7 @@ typedef struct rsv__interp {
 
 /* Per-thread working memory; grows as needed, never shrinks, freed by rsv__scratch_free. */
 typedef struct rsv__scratch {
+    rsv__block_cache blocks; /* the last grid query's candidate blocks */
     size_t capacity;
     double *d2, *px, *py, *pz, *v;
     uint32_t *order;
