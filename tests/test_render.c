@@ -302,6 +302,10 @@ static void images(void)
     bad = p;
     bad.opacity_threshold = 1.5;
     CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    bad = p;
+    bad.step = 1e-12; /* 10^12 points a ray: refused, never an endless render */
+    CHECK(rsv_renderer_setup(r, f, tf, &bad) == RSV_ERR_ARGUMENT);
+    CHECK(strstr(rsv_renderer_error(r), "too small") != NULL);
     rsv_renderer_free(r);
     rsv_field_free(f);
     free(a);

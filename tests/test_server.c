@@ -176,6 +176,12 @@ static void handlers(rsv_dataset *ds)
     CHECK(call(s, "GET", "/api/frame", "session=C&seq=1&level=-1", NULL, NULL, &r) == 400 &&
           error_has(&r, "no sample has I >= 1e+09"));
     rsv_http_response_free(&r);
+    /* a step that would make endless rays is refused, not rendered forever */
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("E", ",\"step\":1e-12", buf, sizeof buf), &r) == 200);
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/api/frame", "session=E&seq=1&level=-1", NULL, NULL, &r) == 400 &&
+          error_has(&r, "too small"));
+    rsv_http_response_free(&r);
     /* many views in a row: the last one always arrives (stale cancels never stick) */
     for (int k = 0; k < 20; k++) {
         CHECK(call(s, "POST", "/api/view", NULL, NULL, view("D", k % 2 ? ",\"mode\":\"mip\"" : "", buf, sizeof buf), &r) == 200);

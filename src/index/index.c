@@ -112,7 +112,10 @@ static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, 
     rsv__octree *t = &ix->octree;
     uint32_t *tmp = malloc(ix->n * sizeof *tmp);
     t->nodes = malloc(1024 * sizeof *t->nodes);
-    RSV__FAIL_IF(!tmp || !t->nodes, err, RSV_ERR_NOMEM, "out of memory for an octree");
+    if (!tmp || !t->nodes) {
+        free(tmp);
+        return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for an octree");
+    }
     t->node_capacity = 1024;
     t->node_count = 1;
     rsv__octree_node *root = &t->nodes[0];

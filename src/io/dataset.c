@@ -221,11 +221,10 @@ static void shrink_to_fit(rsv_dataset *ds)
     float **arrays[4] = {&ds->x, &ds->y, &ds->z, &ds->intensity};
     for (int a = 0; a < 4; a++) {
         float *p = realloc(*arrays[a], ds->count * sizeof(float));
-        if (!p)
-            return; /* keeping the larger block is harmless */
-        *arrays[a] = p;
+        if (p)
+            *arrays[a] = p; /* a failed shrink keeps a larger block: still >= count */
     }
-    ds->capacity = ds->count;
+    ds->capacity = ds->count; /* every array holds at least this many */
 }
 
 rsv_status rsv_dataset_append(rsv_dataset *ds, size_t count, const double *qx, const double *qy,

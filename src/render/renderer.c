@@ -16,6 +16,7 @@
 
 #define TILE 16
 #define MACROCELLS_MAX (1 << 22)
+#define RSV__MAX_RAY_POINTS 1e6 /* lattice points along the bounds' diagonal */
 
 void rsv_render_params_init(rsv_render_params *p)
 {
@@ -219,6 +220,14 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     r->tf = tf;
     r->p = *params;
     r->step = params->step > 0 ? params->step : 0.5 * field->params.radius;
+    double diagonal = 0;
+    for (int a = 0; a < 3; a++)
+        diagonal += (field->hi[a] - field->lo[a]) * (field->hi[a] - field->lo[a]);
+    diagonal = sqrt(diagonal);
+    RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS, &r->err, RSV_ERR_ARGUMENT,
+                 "STEP_SIZE %g is too small for the data: %.3g points along the bounds' diagonal "
+                 "(at most %g)",
+                 r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
     r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
     for (int a = 0; a < 3; a++) {
         r->lo[a] = field->lo[a] - field->origin[a];
@@ -332,10 +341,12 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
     uint64_t points = 0;
     double stride = 1; /* legacy: the current step in units of d */
     double k = 0;      /* the lattice index of the current point (fractional for legacy) */
-    for (;;) {
+    for (unsigned iter = 1;; iter++) {
         const double t = t0 + k * step;
         if (!(t <= t1))
             break;
+        if ((iter & 4095) == 0 && atomic_load_explicit(&((rsv_renderer *)r)->cancel, memory_order_relaxed))
+            break; /* a long ray stops soon after a cancel; the image is discarded anyway */
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
         if (exact) {
             const double texit = skippable_until(&r->mc, q, cam->eye, d);

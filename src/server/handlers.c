@@ -291,7 +291,9 @@ static rsv__session *session_of(rsv_server *s, const cJSON *obj, const char *que
     }
     rsv__session *ss = rsv__session_get(s, id, create);
     if (!ss)
-        respond_error(r, create ? 503 : 404, create ? "cannot start a session" : "no session '%s'", id);
+        respond_error(r, create ? 503 : 404,
+                      create ? "cannot start a session: every session is busy (try again)"
+                             : "no session '%s'", id);
     return ss;
 }
 
@@ -367,6 +369,7 @@ static void handle_view(rsv_server *s, const uint8_t *body, size_t len, rsv_http
     pthread_mutex_lock(&ss->lock);
     uint64_t seq = ss->seq;
     pthread_mutex_unlock(&ss->lock);
+    rsv__session_release(s, ss);
     cJSON *out = cJSON_CreateObject();
     cJSON_AddNumberToObject(out, "seq", (double)seq);
     respond_json(r, 200, out);
@@ -386,7 +389,7 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
     until.tv_sec += 10;
     pthread_mutex_lock(&ss->lock);
     while ((!ss->png || ss->result_seq < seq || (ss->result_seq == seq && ss->result_level <= level)) &&
-           ss->error_seq != seq) {
+           !(seq > 0 && ss->error_seq == seq)) {
         if (pthread_cond_timedwait(&ss->changed, &ss->lock, &until) != 0)
             break;
     }
@@ -394,6 +397,7 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
         char msg[256];
         snprintf(msg, sizeof msg, "%s", ss->error);
         pthread_mutex_unlock(&ss->lock);
+        rsv__session_release(s, ss);
         respond_error(r, 400, "view %llu cannot be rendered: %s", (unsigned long long)seq, msg);
         return;
     }
@@ -407,6 +411,7 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
                  ss->result_final, ss->seconds, (unsigned long long)ss->rays);
     }
     pthread_mutex_unlock(&ss->lock);
+    rsv__session_release(s, ss);
     if (!ready)
         respond(r, 204, "text/plain", "", 0);
 }
@@ -517,11 +522,16 @@ static void handle_slice(rsv_server *s, const uint8_t *body, size_t len, rsv_htt
     double *values = malloc(n * sizeof *values);
     uint32_t *counts = malloc(n * sizeof *counts);
     cairo_surface_t *fig = NULL;
+    /* slices write the shared field's error and counters: one at a time (renders only read) */
+    pthread_mutex_lock(&s->slice_lock);
     if (values && counts && rsv__slice_check(cf->field, &sp) == RSV_OK &&
         rsv_field_slice(cf->field, &sp, values, counts) == RSV_OK)
         fig = rsv__slice_figure(cf->field, &sp, values, counts);
+    char why[RSV__ERROR_SIZE];
+    snprintf(why, sizeof why, "%s", rsv_field_error(cf->field)[0] ? rsv_field_error(cf->field) : "out of memory");
+    pthread_mutex_unlock(&s->slice_lock);
     if (!fig) {
-        respond_error(r, 400, "%s", rsv_field_error(cf->field)[0] ? rsv_field_error(cf->field) : "out of memory");
+        respond_error(r, 400, "%s", why);
     } else {
         uint8_t *rgb = rsv__surface_pixels(fig, 0), *png = NULL;
         size_t png_len = 0;

@@ -66,6 +66,7 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
     s->dataset = ds;
     s->defaults = *defaults;
     pthread_mutex_init(&s->lock, NULL);
+    pthread_mutex_init(&s->slice_lock, NULL);
     s->tf = rsv_tf_create();
     int copied = s->tf != NULL;
     if (copied && tf) { /* copy the caller's transfer function point by point */
@@ -278,5 +279,6 @@ void rsv_server_free(rsv_server *s)
     rsv__sessions_free(s);
     rsv_tf_free(s->tf);
     pthread_mutex_destroy(&s->lock);
+    pthread_mutex_destroy(&s->slice_lock);
     free(s);
 }

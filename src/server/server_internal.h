@@ -55,6 +55,7 @@ typedef struct rsv__session {
     size_t png_len;
     double seconds;
     uint64_t rays, estimates;
+    int users;                 /* requests holding the session (under the server's lock) */
     uint64_t error_seq;        /* the view that failed, and why */
     char error[256];
     uint64_t last_used;
@@ -69,6 +70,7 @@ struct rsv_server {
     char url[256];
     void *daemon;              /* struct MHD_Daemon * */
     pthread_mutex_t lock;      /* sessions and the field cache */
+    pthread_mutex_t slice_lock; /* slices write the shared field's error and counters */
     rsv__session *sessions[64];
     int session_count;
     rsv__cached_field cache[RSV__FIELD_CACHE];
@@ -77,7 +79,10 @@ struct rsv_server {
 };
 
 /* Sessions (sessions.c). */
+/* The session `id` (created if asked), with a reference taken: release it with
+ * rsv__session_release(). NULL if absent, or if every session is busy. */
 rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create);
+void rsv__session_release(struct rsv_server *s, rsv__session *ss);
 void rsv__session_view(rsv__session *ss, const rsv__view *v);
 void rsv__sessions_free(struct rsv_server *s);
 

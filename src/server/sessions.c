@@ -155,6 +155,7 @@ typedef struct level_ctx {
     uint8_t *small;
     double t0;
     rsv_renderer *r;
+    int encode_failed;
 } level_ctx;
 
 static double now(void)
@@ -177,8 +178,10 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
     uint8_t *png = NULL;
     size_t len = 0;
     rsv__error err;
-    if (rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1, &png, &len) != RSV_OK)
+    if (rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1, &png, &len) != RSV_OK) {
+        c->encode_failed = 1;
         return 1;
+    }
     rsv__session *ss = c->ss;
     pthread_mutex_lock(&ss->lock);
     int stale = ss->seq != c->seq || ss->quit;
@@ -191,6 +194,8 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
         ss->result_stride = stride;
         ss->result_final = stride == 1;
         ss->seconds = now() - c->t0;
+        if (stride == 1) /* every ray has been cast once by the final level */
+            ss->rays = (uint64_t)c->width * (uint64_t)c->height;
         png = NULL;
         pthread_cond_broadcast(&ss->changed);
     }
@@ -224,12 +229,15 @@ static void *session_main(void *arg)
         rsv_render_stats st = {0};
         if (cf && rgba && small &&
             (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err)) == RSV_OK) {
-            level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer};
+            level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer, 0};
             status = rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
+            if (c.encode_failed) {
+                status = RSV_ERR_NOMEM;
+                rsv__fail(&err, status, "out of memory encoding a %dx%d PNG", v.width, v.height);
+            }
         }
         pthread_mutex_lock(&ss->lock);
         if (status == RSV_OK && ss->result_seq == seq) {
-            ss->rays = st.rays;
             ss->estimates = st.estimates;
         } else if (status == RSV_ERR_CANCELLED && ss->seq == seq && !ss->has_pending && !ss->quit) {
             /* cancelled although no newer view came (a cancel meant for the previous render
@@ -275,17 +283,25 @@ rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create)
         if (strcmp(s->sessions[i]->id, id) == 0)
             found = s->sessions[i];
     if (found || !create) {
-        if (found)
+        if (found) {
             found->last_used = ++s->clock;
+            found->users++;
+        }
         pthread_mutex_unlock(&s->lock);
         return found;
     }
     rsv__session *old = NULL;
-    if (s->session_count >= s->params.max_sessions) { /* the least recently used goes */
-        int oldest = 0;
-        for (int i = 1; i < s->session_count; i++)
-            if (s->sessions[i]->last_used < s->sessions[oldest]->last_used)
+    if (s->session_count >= s->params.max_sessions) {
+        /* the least recently used session that no request holds goes */
+        int oldest = -1;
+        for (int i = 0; i < s->session_count; i++)
+            if (s->sessions[i]->users == 0 &&
+                (oldest < 0 || s->sessions[i]->last_used < s->sessions[oldest]->last_used))
                 oldest = i;
+        if (oldest < 0) {
+            pthread_mutex_unlock(&s->lock);
+            return NULL;
+        }
         old = s->sessions[oldest];
         s->sessions[oldest] = s->sessions[--s->session_count];
     }
@@ -299,6 +315,7 @@ rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create)
         ss->last_used = ++s->clock;
         if (ss->renderer && pthread_create(&ss->thread, NULL, session_main, ss) == 0) {
             ss->started = 1;
+            ss->users = 1;
             s->sessions[s->session_count++] = ss;
         } else {
             session_free(ss);
@@ -309,6 +326,15 @@ rsv__session *rsv__session_get(struct rsv_server *s, const char *id, int create)
     if (old)
         session_free(old); /* outside the lock: it may wait for a field build */
     return ss;
+}
+
+void rsv__session_release(struct rsv_server *s, rsv__session *ss)
+{
+    if (!ss)
+        return;
+    pthread_mutex_lock(&s->lock);
+    ss->users--;
+    pthread_mutex_unlock(&s->lock);
 }
 
 void rsv__session_view(rsv__session *ss, const rsv__view *v)
