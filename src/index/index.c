@@ -198,19 +198,33 @@ static void merge_block(block_merge *m, size_t start, size_t end)
     m->end = end;
 }
 
-static void grid_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
-                            void *ctx)
+/* The cells overlapping the box [qlo, qhi], clamped to the grid; 0 if it misses the grid. */
+static int cell_range(const rsv__cell_grid *g, const double qlo[3], const double qhi[3],
+                      int64_t lo[3], int64_t hi[3])
 {
-    const rsv__cell_grid *g = &ix->grid;
-    const double rp = padded(r);
-    int64_t lo[3], hi[3];
     for (int a = 0; a < 3; a++) {
-        double l = floor((q[a] - rp - g->lo[a]) / g->cell), h = floor((q[a] + rp - g->lo[a]) / g->cell);
+        double l = floor((qlo[a] - g->lo[a]) / g->cell), h = floor((qhi[a] - g->lo[a]) / g->cell);
         if (h < 0 || l >= (double)g->dims[a])
-            return; /* the sphere misses the grid */
+            return 0;
         lo[a] = l < 0 ? 0 : (int64_t)l;
         hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
     }
+    return 1;
+}
+
+/* The cells of the range around q, for a query of radius r; 0 if it misses the grid. */
+static int query_range(const rsv__cell_grid *g, const double q[3], double r, int64_t lo[3],
+                       int64_t hi[3])
+{
+    const double rp = padded(r);
+    const double qlo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, qhi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
+    return cell_range(g, qlo, qhi, lo, hi);
+}
+
+/* Visits the occupied cells of a range, neighbouring blocks merged. */
+static void visit_range(const rsv__cell_grid *g, const int64_t lo[3], const int64_t hi[3],
+                        rsv__visit visit, void *ctx)
+{
     block_merge m = {visit, ctx, 0, 0};
     for (int64_t k = lo[2]; k <= hi[2]; k++)
         for (int64_t j = lo[1]; j <= hi[1]; j++)
@@ -221,6 +235,14 @@ static void grid_candidates(const rsv__index *ix, const double q[3], double r, r
             }
     if (m.end > m.start)
         visit(ctx, m.start, m.end - m.start);
+}
+
+static void grid_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
+                            void *ctx)
+{
+    int64_t lo[3], hi[3];
+    if (query_range(&ix->grid, q, r, lo, hi))
+        visit_range(&ix->grid, lo, hi, visit, ctx);
 }
 
 /* ---- common ------------------------------------------------------------------------------ */
@@ -339,13 +361,9 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
         int64_t c0[3], c1[3];
-        for (int a = 0; a < 3; a++) {
-            double l = floor((lo[a] - rp - g->lo[a]) / g->cell), h = floor((hi[a] + rp - g->lo[a]) / g->cell);
-            if (h < 0 || l >= (double)g->dims[a])
-                return 0;
-            c0[a] = l < 0 ? 0 : (int64_t)l;
-            c1[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
-        }
+        const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
+        if (!cell_range(g, blo, bhi, c0, c1))
+            return 0;
         for (int64_t k = c0[2]; k <= c1[2] && !b.found; k++)
             for (int64_t j = c0[1]; j <= c1[1] && !b.found; j++)
                 for (int64_t i = c0[0]; i <= c1[0] && !b.found; i++) {
@@ -398,16 +416,9 @@ void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], doubl
         rsv__index_candidates(ix, q, r, visit, ctx);
         return;
     }
-    const rsv__cell_grid *g = &ix->grid;
-    const double rp = padded(r);
     int64_t lo[3], hi[3];
-    for (int a = 0; a < 3; a++) {
-        double l = floor((q[a] - rp - g->lo[a]) / g->cell), h = floor((q[a] + rp - g->lo[a]) / g->cell);
-        if (h < 0 || l >= (double)g->dims[a])
-            return; /* the sphere misses the grid */
-        lo[a] = l < 0 ? 0 : (int64_t)l;
-        hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
-    }
+    if (!query_range(&ix->grid, q, r, lo, hi))
+        return; /* the sphere misses the grid */
     int same = cache->ix == ix && cache->count >= 0;
     for (int a = 0; a < 3 && same; a++)
         same = cache->lo[a] == lo[a] && cache->hi[a] == hi[a];
@@ -417,10 +428,10 @@ void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], doubl
         memcpy(cache->lo, lo, sizeof lo);
         memcpy(cache->hi, hi, sizeof hi);
         cache_fill f = {cache, 0};
-        grid_candidates(ix, q, r, fill_visit, &f);
+        visit_range(&ix->grid, lo, hi, fill_visit, &f);
         if (f.overflow) { /* more blocks than the cache holds: no caching for this range */
             cache->count = -1;
-            grid_candidates(ix, q, r, visit, ctx);
+            visit_range(&ix->grid, lo, hi, visit, ctx);
             return;
         }
     }
