@@ -290,6 +290,8 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
         ix->y[i] = y[s];
         ix->z[i] = z[s];
         ix->v[i] = v ? v[s] : 0.0f;
+        const double m = fmax(fabs((double)x[s]), fmax(fabs((double)y[s]), fabs((double)z[s])));
+        ix->coord_max = m > ix->coord_max ? m : ix->coord_max;
     }
     return RSV_OK;
 }

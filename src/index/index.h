@@ -36,6 +36,7 @@ typedef struct rsv__index {
     size_t n;
     float *x, *y, *z, *v; /* samples in index order */
     uint32_t *perm;       /* index order -> dataset order */
+    double coord_max;     /* the largest |coordinate| of the samples (for float bounds) */
     rsv__cell_grid grid;  /* RSV_INDEX_GRID: cell side = radius */
     rsv__octree octree;   /* RSV_INDEX_OCTREE */
 } rsv__index;

@@ -1,4 +1,5 @@
 /* interp.c — neighbours and inverse distance weighting (SPEC §3). */
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -100,6 +101,7 @@ typedef struct idw_acc {
     double sum_zero;        /* intensities at distance 0 */
     uint32_t count, zeros;
     int test_radius;        /* 0 in leaf mode: every sample of the block counts */
+    float keep2;            /* the float pre-filter's bound (see prefilter_bound) */
 } idw_acc;
 
 /* The IDW weight of a neighbour at squared Euclidean distance d2 > 0 and offset d. */
@@ -113,27 +115,66 @@ static inline double idw_weight(const rsv__interp *in, double d2, double dx, dou
     }
 }
 
+/* One candidate: the exact test of SPEC §3 and its weight. */
+static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
+{
+    const double *q = acc->q;
+    const double dx = (double)ix->x[i] - q[0], dy = (double)ix->y[i] - q[1],
+                 dz = (double)ix->z[i] - q[2];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (acc->test_radius && !(d2 < acc->in->r2))
+        return;
+    acc->count++;
+    if (d2 == 0) {
+        acc->zeros++;
+        acc->sum_zero += ix->v[i];
+        return;
+    }
+    const double w = idw_weight(acc->in, d2, dx, dy, dz);
+    acc->sum_w += w;
+    acc->sum_wv += w * ix->v[i];
+}
+
+#define PREFILTER_CHUNK 64
+
+/* The candidates of a block. With a radius test, a float pass (which the compiler
+ * vectorises) first discards the candidates that are certainly farther than r, with a
+ * margin that covers float rounding; the rest take the exact double test. */
 static void idw_visit(void *ctx, size_t start, size_t count)
 {
     idw_acc *acc = ctx;
     const rsv__index *ix = acc->in->ix;
-    const double *q = acc->q, r2 = acc->in->r2;
-    for (size_t i = start; i < start + count; i++) {
-        const double dx = (double)ix->x[i] - q[0], dy = (double)ix->y[i] - q[1],
-                     dz = (double)ix->z[i] - q[2];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        if (acc->test_radius && !(d2 < r2))
-            continue;
-        acc->count++;
-        if (d2 == 0) {
-            acc->zeros++;
-            acc->sum_zero += ix->v[i];
-            continue;
-        }
-        const double w = idw_weight(acc->in, d2, dx, dy, dz);
-        acc->sum_w += w;
-        acc->sum_wv += w * ix->v[i];
+    if (!acc->test_radius) {
+        for (size_t i = start; i < start + count; i++)
+            idw_candidate(acc, ix, i);
+        return;
     }
+    const float qx = (float)acc->q[0], qy = (float)acc->q[1], qz = (float)acc->q[2];
+    const float keep2 = acc->keep2;
+    float d2f[PREFILTER_CHUNK];
+    for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {
+        const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base : PREFILTER_CHUNK;
+        const float *x = ix->x + base, *y = ix->y + base, *z = ix->z + base;
+        for (size_t i = 0; i < n; i++) {
+            const float dx = x[i] - qx, dy = y[i] - qy, dz = z[i] - qz;
+            d2f[i] = dx * dx + dy * dy + dz * dz;
+        }
+        for (size_t i = 0; i < n; i++)
+            if (d2f[i] < keep2)
+                idw_candidate(acc, ix, base + i);
+    }
+}
+
+/* The float pre-filter's bound: (r + margin)^2, the margin covering the rounding of the
+ * float differences (a few float ulps of the largest coordinate in play). */
+static float prefilter_bound(const rsv__interp *in, const double q[3])
+{
+    double big = in->ix->coord_max;
+    for (int a = 0; a < 3; a++)
+        big = fabs(q[a]) > big ? fabs(q[a]) : big;
+    const double margin = 16 * FLT_EPSILON * (big + in->r) + 1e-30;
+    const double b = in->r + margin;
+    return (float)(b * b * (1 + 16 * FLT_EPSILON));
 }
 
 static double idw_result(const idw_acc *acc)
@@ -152,6 +193,7 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
         if (rsv__index_leaf(in->ix, q, &start, &count))
             idw_visit(&acc, start, count);
     } else {
+        acc.keep2 = prefilter_bound(in, q);
         rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL, idw_visit, &acc);
     }
     *neighbours = acc.count;
