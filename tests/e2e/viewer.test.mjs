@@ -1,8 +1,9 @@
 // End-to-end test of the viewer (issue #5): rsv serve on a simulated film, the page in
 // headless Chromium through playwright-core. It waits for the full-resolution image, orbits
-// with the mouse, edits the transfer function, checks the image changed each time, saves a
-// PNG with 'b', checks a screenshot is not blank, and prints the latencies from a camera
-// change to the first preview and to the final image.
+// with the mouse, edits the transfer function, checks the image changed each time, traces a
+// ray, shows a slice, saves the settings as config.txt + color.txt and a PNG with 'b',
+// checks a screenshot is not blank, and prints the latencies from a camera change to the
+// first preview and to the final image.
 // Usage: node viewer.test.mjs RSV DATA.h5
 import { spawn } from 'node:child_process';
 import { readFileSync, statSync, mkdtempSync } from 'node:fs';
@@ -87,6 +88,26 @@ try {
   const png = readFileSync(saved);
   check(png.subarray(1, 4).toString() === 'PNG', 'the saved file is not a PNG');
   check(png.readUInt32BE(16) === 1024 && png.readUInt32BE(20) === 1024, 'the saved PNG is not 1024x1024');
+
+  // trace mode: 't', then a click on the image plots the ray's profile
+  await page.locator('#image').focus();
+  await page.keyboard.press('t');
+  await page.mouse.click(cx, cy);
+  await page.waitForFunction(() => {
+    const c = document.getElementById('trace'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    for (let i = 3; i < d.length; i += 4) if (d[i] > 0) return true;
+    return false;
+  }, null, { timeout: 30000 });
+  await page.keyboard.press('t');
+  // the slice view beside the 3D view
+  await page.locator('#slice-show').click();
+  await page.waitForFunction(() => document.getElementById('slice').naturalWidth > 300, null, { timeout: 30000 });
+  // settings as legacy files: two downloads, config.txt and color.txt
+  const names = [];
+  page.on('download', (d) => names.push(d.suggestedFilename()));
+  await page.locator('#save-legacy').click();
+  for (let k = 0; k < 50 && names.length < 2; k++) await page.waitForTimeout(100);
+  check(names.includes('config.txt') && names.includes('color.txt'), `legacy settings downloads: ${names}`);
 
   // a screenshot that is not blank
   const shot = process.env.RSV_E2E_SHOT || join(dir, 'screenshot.png');
