@@ -18,6 +18,7 @@ void rsv__scratch_free(rsv__scratch *s)
     free(s->matrix);
     free(s->rhs);
     free(s->pivots);
+    free(s->keep);
     memset(s, 0, sizeof *s);
 }
 

@@ -29,6 +29,8 @@ typedef struct rsv__scratch {
     size_t matrix_capacity;
     double *matrix, *rhs;
     int *pivots;
+    void *keep;               /* kriging's nearest-K selection */
+    size_t keep_capacity;
 } rsv__scratch;
 
 void rsv__scratch_free(rsv__scratch *s);

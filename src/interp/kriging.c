@@ -18,15 +18,19 @@ static double variogram(const rsv__interp *in, double dx, double dy, double dz)
 static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
 {
     typedef struct { double d2; uint32_t order; uint32_t slot; } entry;
-    entry *e = malloc(count * sizeof *e);
-    double *tmp = malloc(k * 5 * sizeof *tmp);
-    uint32_t *otmp = malloc(k * sizeof *otmp);
-    if (!e || !tmp || !otmp) {
-        free(e);
-        free(tmp);
-        free(otmp);
-        return -1;
+    /* working memory from the per-thread scratch: it grows, so a point allocates nothing
+     * once the scratch has seen as many neighbours */
+    const size_t need = count * sizeof(entry) + k * (5 * sizeof(double) + sizeof(uint32_t));
+    if (need > s->keep_capacity) {
+        void *p = realloc(s->keep, need + need / 2);
+        if (!p)
+            return -1;
+        s->keep = p;
+        s->keep_capacity = need + need / 2;
     }
+    entry *e = s->keep;
+    double *tmp = (double *)(e + count);
+    uint32_t *otmp = (uint32_t *)(tmp + 5 * k);
     for (size_t i = 0; i < count; i++)
         e[i] = (entry){s->d2[i], s->order[i], (uint32_t)i};
     /* Shell sort by (d2, order): deterministic, no allocation beyond e, no global state. */
@@ -59,9 +63,6 @@ static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
         s->v[i] = tmp[5 * i + 4];
         s->order[i] = otmp[i];
     }
-    free(e);
-    free(tmp);
-    free(otmp);
     return 0;
 }
 
