@@ -151,6 +151,17 @@ function colourAt(x) { // the preset's colour at x
   const a = pts[k], b = pts[k + 1], w = Math.min(1, Math.max(0, (x - a[0]) / (b[0] - a[0] || 1)));
   return [1, 2, 3].map((c) => a[c] * (1 - w) + b[c] * w);
 }
+// A preset arrives with many points (65); the editor works with 17, sampled from it.
+function thin(tf, n = 17) {
+  if (tf.length <= 24) return tf.map((p) => p.slice());
+  const at = (x) => {
+    let k = 0;
+    while (k < tf.length - 2 && tf[k + 1][0] < x) k++;
+    const a = tf[k], b = tf[k + 1], w = Math.min(1, Math.max(0, (x - a[0]) / (b[0] - a[0] || 1)));
+    return a.map((v, c) => (c === 0 ? x : v * (1 - w) + b[c] * w));
+  };
+  return Array.from({ length: n }, (_, i) => at(i / (n - 1)));
+}
 function recolour() { st.view.tf = st.view.tf.map((p) => [p[0], ...colourAt(p[0]), p[4]]); }
 function drawTf() {
   const c = $('tf'), ctx = c.getContext('2d'), W = c.width, H = c.height, h = st.info.histogram;
@@ -363,7 +374,7 @@ function bindControls() {
   });
   $('size').addEventListener('change', () => { st.view.size = +$('size').value; for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; } drawOverlay(); requestView(); });
   $('preset').addEventListener('change', () => { recolour(); drawTf(); requestView(); });
-  $('tf-reset').addEventListener('click', () => { st.view.tf = st.info.view.tf.map((p) => p.slice()); drawTf(); requestView(); });
+  $('tf-reset').addEventListener('click', () => { st.view.tf = thin(st.info.view.tf); drawTf(); requestView(); });
   $('save-png').addEventListener('click', savePng);
   $('save-json').addEventListener('click', () => download('rsv-view.json', new Blob([JSON.stringify(st.view, null, 1)], { type: 'application/json' })));
   $('save-legacy').addEventListener('click', saveLegacy);
@@ -376,7 +387,7 @@ async function start() {
   } catch (e) { showError(e); return; }
   const d = st.info.view;
   st.view = { size: d.width, eye: d.eye, forward: d.forward, fov: d.fov, radius: d.radius, step: d.step,
-              threshold: d.threshold, mode: d.mode, interp: d.interp, tf: d.tf.map((p) => p.slice()) };
+              threshold: d.threshold, mode: d.mode, interp: d.interp, tf: thin(d.tf) };
   st.home = { eye: d.eye.slice(), forward: d.forward.slice(), fov: d.fov };
   for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; }
   $('source').textContent = `${st.info.source} · ${st.info.samples.toLocaleString()} samples`;
