@@ -164,11 +164,10 @@ int cmd_info(int argc, char **argv)
             return usage_error("info", "unknown or incomplete option '%s'", opt_rejected(argc, argv));
         }
     }
-    if (optind >= argc)
-        return usage_error("info", "no INPUT named");
-    if (optind + 1 < argc)
-        return usage_error("info", "one INPUT expected, got '%s' too", argv[optind + 1]);
-    const char *input = argv[optind];
+    const char *input;
+    int bad = command_input("info", argc, argv, 1, &input);
+    if (bad)
+        return bad;
 
     rsv_dataset *ds = rsv_dataset_create(&lo);
     if (!ds) {

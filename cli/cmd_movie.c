@@ -38,19 +38,14 @@ int cmd_movie(int argc, char **argv)
         {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
     struct option longopts[96];
-    merge_render_longopts(own, longopts, 96);
     field_options fo;
-    field_options_init(&fo);
     render_options ro;
-    render_options_init(&ro);
-    int rc = field_config_from_argv("movie", argc, argv, &fo);
-    if (rc != 0)
-        return rc;
     const char *out = NULL, *path = NULL, *frames_dir = NULL;
     int orbit = 0, quiet = 0, c;
     double fps = 25;
-    opterr = 0;
-    optind = 1;
+    int rc = command_begin("movie", argc, argv, own, longopts, 96, &fo, &ro);
+    if (rc != 0)
+        return rc;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         switch (c) {
         case 'P': path = optarg; break;
@@ -73,8 +68,9 @@ int cmd_movie(int argc, char **argv)
         }
         }
     }
-    if (optind + 1 < argc)
-        return usage_error("movie", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input;
+    if ((rc = command_input("movie", argc, argv, 0, &input)) != 0)
+        return rc;
     if (!out)
         return usage_error("movie", "-o OUT.mp4 is required");
     if (!path == !orbit)
@@ -108,7 +104,7 @@ int cmd_movie(int argc, char **argv)
     rsv_dataset *ds = NULL;
     rsv_field *f = NULL;
     if (tf)
-        rc = field_open_input("movie", optind < argc ? argv[optind] : NULL, &fo, &ds, &f);
+        rc = field_open_input("movie", input, &fo, &ds, &f);
     rsv_renderer *r = NULL;
     if (tf && rc == 0) {
         r = rsv_renderer_create();

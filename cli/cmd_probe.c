@@ -123,14 +123,13 @@ int cmd_probe(int argc, char **argv)
     static const struct option own[] = {{"points", required_argument, 0, 'p'},
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
-    struct option longopts[64];
-    merge_longopts(own, longopts, 64);
+    struct option longopts[96];
     field_options fo;
-    field_options_init(&fo);
     const char *points = NULL;
     int c;
-    opterr = 0;
-    optind = 1;
+    int rc = command_begin("probe", argc, argv, own, longopts, 96, &fo, NULL);
+    if (rc != 0)
+        return rc;
     while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         if (c == 'p') {
             points = optarg;
@@ -142,10 +141,9 @@ int cmd_probe(int argc, char **argv)
                 return rc_opt;
         }
     }
-    if (optind >= argc)
-        return usage_error("probe", "no INPUT named");
-    if (optind + 1 < argc)
-        return usage_error("probe", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input;
+    if ((rc = command_input("probe", argc, argv, 1, &input)) != 0)
+        return rc;
     if (!points)
         return usage_error("probe", "--points PTS.csv is required");
     double *xyz;
@@ -154,7 +152,7 @@ int cmd_probe(int argc, char **argv)
         return 1;
     rsv_dataset *ds;
     rsv_field *f;
-    int rc = field_open("probe", argv[optind], &fo, &ds, &f);
+    rc = field_open("probe", input, &fo, &ds, &f);
     if (rc != 0) {
         free(xyz);
         return rc;

@@ -60,18 +60,13 @@ int cmd_render(int argc, char **argv)
         {"quiet", no_argument, 0, 'q'},        {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
     struct option longopts[96];
-    merge_render_longopts(own, longopts, 96);
     field_options fo;
-    field_options_init(&fo);
     render_options ro;
-    render_options_init(&ro);
-    int rc = field_config_from_argv("render", argc, argv, &fo);
-    if (rc != 0)
-        return rc;
     const char *out = NULL, *trace_file = NULL;
     int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, c;
-    opterr = 0;
-    optind = 1;
+    int rc = command_begin("render", argc, argv, own, longopts, 96, &fo, &ro);
+    if (rc != 0)
+        return rc;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         switch (c) {
         case 'o': out = optarg; break;
@@ -98,11 +93,11 @@ int cmd_render(int argc, char **argv)
         }
         }
     }
-    if (optind + 1 < argc)
-        return usage_error("render", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input;
+    if ((rc = command_input("render", argc, argv, 0, &input)) != 0)
+        return rc;
     if (!out)
         return usage_error("render", "-o OUT.png is required");
-    const char *input = optind < argc ? argv[optind] : NULL;
     rsv_tf *tf = render_tf("render", &fo, &ro, &rc);
     if (!tf)
         return rc;

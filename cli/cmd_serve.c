@@ -38,20 +38,14 @@ int cmd_serve(int argc, char **argv)
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
     struct option longopts[96];
-    merge_render_longopts(own, longopts, 96);
     field_options fo;
-    field_options_init(&fo);
     render_options ro;
-    render_options_init(&ro);
-    int rc = field_config_from_argv("serve", argc, argv, &fo);
-    if (rc != 0)
-        return rc;
     rsv_server_params sp;
     rsv_server_params_init(&sp);
     int c;
-    opterr = 0;
-    optind = 1;
-    fo.s.render.width = fo.s.render.height = 1024;
+    int rc = command_begin("serve", argc, argv, own, longopts, 96, &fo, &ro);
+    if (rc != 0)
+        return rc;
     while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
         switch (c) {
         case 'H': sp.host = optarg; break;
@@ -67,15 +61,18 @@ int cmd_serve(int argc, char **argv)
         }
         }
     }
-    if (optind + 1 < argc)
-        return usage_error("serve", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input;
+    if ((rc = command_input("serve", argc, argv, 0, &input)) != 0)
+        return rc;
+    if (!fo.s.resolution_set) /* the viewer's default image: 1024 x 1024 */
+        fo.s.render.width = fo.s.render.height = 1024;
     sp.threads = fo.s.render.threads;
     rsv_tf *tf = render_tf("serve", &fo, &ro, &rc);
     if (!tf)
         return rc;
     rsv_dataset *ds;
     rsv_field *f;
-    rc = field_open_input("serve", optind < argc ? argv[optind] : NULL, &fo, &ds, &f);
+    rc = field_open_input("serve", input, &fo, &ds, &f);
     if (rc != 0) {
         rsv_tf_free(tf);
         return rc;

@@ -34,17 +34,16 @@ int cmd_slice(int argc, char **argv)
         {"colormap", required_argument, 0, 'c'}, {"output", required_argument, 0, 'o'},
         {"csv", required_argument, 0, 'C'},    {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
-    struct option longopts[64];
-    merge_longopts(own, longopts, 64);
+    struct option longopts[96];
     field_options fo;
-    field_options_init(&fo);
     rsv_slice_params sp;
     rsv_slice_params_init(&sp);
     sp.width = sp.height = 512;
     const char *out = NULL, *csv = NULL;
     int have_origin = 0, have_u = 0, have_v = 0, c;
-    opterr = 0;
-    optind = 1;
+    int rc = command_begin("slice", argc, argv, own, longopts, 96, &fo, NULL);
+    if (rc != 0)
+        return rc;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
         switch (c) {
         case 'O':
@@ -77,15 +76,14 @@ int cmd_slice(int argc, char **argv)
         }
         }
     }
-    if (optind >= argc)
-        return usage_error("slice", "no INPUT named");
-    if (optind + 1 < argc)
-        return usage_error("slice", "one INPUT expected, got '%s' too", argv[optind + 1]);
+    const char *input;
+    if ((rc = command_input("slice", argc, argv, 1, &input)) != 0)
+        return rc;
     if (!out)
         return usage_error("slice", "-o slice.png is required");
     rsv_dataset *ds;
     rsv_field *f;
-    int rc = field_open("slice", argv[optind], &fo, &ds, &f);
+    rc = field_open("slice", input, &fo, &ds, &f);
     if (rc != 0)
         return rc;
     double lo[3], hi[3];

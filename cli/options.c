@@ -157,3 +157,13 @@ int opt_vec(const char *cmd, const char *flag, const char *text, int count, doub
     }
     return 0;
 }
+
+int command_input(const char *cmd, int argc, char **argv, int required, const char **input)
+{
+    *input = optind < argc ? argv[optind] : NULL;
+    if (optind + 1 < argc)
+        return usage_error(cmd, "one INPUT expected, got '%s' too", argv[optind + 1]);
+    if (required && !*input)
+        return usage_error(cmd, "no INPUT named");
+    return 0;
+}

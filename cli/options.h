@@ -20,6 +20,10 @@ int opt_wxh(const char *cmd, const char *flag, const char *text, int lo, int hi,
 /* Prints "rsv CMD: message" and a pointer to --help; returns EXIT_USAGE. */
 int usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* After the option loop: the one INPUT at argv[optind] into *input (NULL when absent and
+ * not `required`). Returns 0 or the usage-error exit status. */
+int command_input(const char *cmd, int argc, char **argv, int required, const char **input);
+
 /* The name of the option getopt_long rejected (for its messages). */
 const char *opt_rejected(int argc, char **argv);
 

@@ -74,7 +74,10 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     rsv_render_params *p = &s->render;
     int rc = 0;
     switch (c) {
-    case OPT_SIZE: rc = opt_wxh(cmd, "--size", arg, 1, RSV_MAX_IMAGE_SIDE, &p->width, &p->height); break;
+    case OPT_SIZE:
+        rc = opt_wxh(cmd, "--size", arg, 1, RSV_MAX_IMAGE_SIDE, &p->width, &p->height);
+        s->resolution_set = 1;
+        break;
     case OPT_EYE:
         rc = opt_vec(cmd, "--eye", arg, 3, p->eye);
         s->eye_set = 1;
@@ -146,6 +149,21 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     default: return field_option(cmd, c, arg, fo);
     }
     return rc == 0 ? 1 : -1;
+}
+
+int command_begin(const char *cmd, int argc, char **argv, const struct option *own,
+                  struct option *longopts, int max, field_options *fo, render_options *ro)
+{
+    if (ro)
+        merge_render_longopts(own, longopts, max);
+    else
+        merge_longopts(own, longopts, max);
+    field_options_init(fo);
+    if (ro)
+        render_options_init(ro);
+    opterr = 0;
+    optind = 1;
+    return field_config_from_argv(cmd, argc, argv, fo);
 }
 
 int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,

@@ -22,6 +22,13 @@ void merge_render_longopts(const struct option *own, struct option *out, int max
 /* Handles a render or field option. 1 handled, 0 not ours, -1 bad value (printed). */
 int render_option(const char *cmd, int c, const char *arg, field_options *fo, render_options *ro);
 
+/* The start of every command that estimates the field: the option table (own, then the
+ * render options when ro is not NULL, then the field options) into longopts (max entries),
+ * the settings initialised, `--config FILE` read first so that flags override it, getopt
+ * reset. Returns 0 or the exit status (message printed). */
+int command_begin(const char *cmd, int argc, char **argv, const struct option *own,
+                  struct option *longopts, int max, field_options *fo, render_options *ro);
+
 /* The default branch of a command's option switch: a render option (ro not NULL) or a field
  * option. Returns 0 when handled, else the exit status after printing why. */
 int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,

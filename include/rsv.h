@@ -494,6 +494,7 @@ typedef struct rsv_settings {
     int radius_set;            /* INTERPOLATION_RADIUS was given */
     rsv_render_params render;  /* RESOLUTION, STEP_SIZE, EYE_INITIAL, FORWARD_INITIAL, ... */
     int eye_set, forward_set;  /* EYE_INITIAL / FORWARD_INITIAL given (both: camera_set) */
+    int resolution_set;        /* RESOLUTION given */
     char default_folder[1024]; /* DEFAULT_FOLDER: the input when none is named */
     int color_bands;           /* COLOR_BANDS of a legacy color.txt (0: any) */
     double grid_base[3];       /* GRID_BASE: where annotation ticks start */

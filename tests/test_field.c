@@ -567,7 +567,7 @@ static void median_filter(void)
 {
     const int side = 40;
     samples s = make_samples((size_t)side * side * 4);
-    size_t k = 0, hot = 0, peak = 0;
+    size_t k = 0, peak = 0;
     for (int l = 0; l < 4; l++)
         for (int i = 0; i < side; i++)
             for (int j = 0; j < side; j++, k++) {
@@ -578,10 +578,8 @@ static void median_filter(void)
                 s.v[k] = 10 + 2000 * exp(-(dx * dx + dy * dy + dz * dz) / (2 * 10e-3 * 10e-3));
                 if (i == 20 && j == 20 && l == 2)
                     peak = k;
-                if (i == 5 && j == 33 && l == 1) {
-                    hot = k;
-                    s.v[k] = 1048575;
-                }
+                if (i == 5 && j == 33 && l == 1)
+                    s.v[k] = 1048575; /* the hot pixel */
             }
     size_t kept[2];
     for (int th = 1; th <= 2; th++) {
@@ -598,7 +596,6 @@ static void median_filter(void)
         CHECK(imax < 1048575);
         rsv_dataset_free(ds);
     }
-    (void)hot;
     CHECK(kept[0] == kept[1]);
     rsv_dataset *ds = dataset_of(&s);
     CHECK(rsv_dataset_median_filter(ds, -1, 15, 0) == RSV_ERR_ARGUMENT);

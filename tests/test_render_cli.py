@@ -85,6 +85,36 @@ check(rc == 0 and png_size(cfg_png)[:2] == (40, 40), f"config + DEFAULT_FOLDER: 
 rc, o, err = run("render", "--config", cfg, "-o", cfg_png, "--size", "30x20", "--quiet")
 check(rc == 0 and png_size(cfg_png)[:2] == (30, 20), "flags override the config")
 
+# --config is read by every command that estimates the field (slice and probe too)
+slice_cfg = os.path.join(d, "slice_config.txt")
+open(slice_cfg, "w").write("INTERPOLATION_RADIUS=0.0072\nFILTERING_THRESHOLD=5\n")
+rc, o, err = run("slice", film, "--config", slice_cfg, "--size", "20x20", "-o", os.path.join(d, "s.png"))
+check(rc == 0 and "no --radius given" not in err, f"slice --config: {rc} {err}")
+
+# rsv serve: the viewer's image size comes from --size or RESOLUTION, else 1024
+import json
+import urllib.request
+
+
+def serve_width(*args):
+    p = subprocess.Popen([RSV, "serve", film, "--radius", "0.0072", "--port", "0", *args],
+                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        line = p.stdout.readline()
+        url = line.split("open ", 1)[1].strip()
+        info = json.load(urllib.request.urlopen(url + "api/info", timeout=30))
+        return info["view"]["width"], info["view"]["height"]
+    finally:
+        p.terminate()
+        p.wait(timeout=30)
+
+
+serve_cfg = os.path.join(d, "serve_config.txt")
+open(serve_cfg, "w").write("RESOLUTION=256\n")
+check(serve_width() == (1024, 1024), "serve: default 1024x1024")
+check(serve_width("--size", "300x200") == (300, 200), "serve: --size")
+check(serve_width("--config", serve_cfg) == (256, 256), "serve: RESOLUTION from --config")
+
 # annotate, trace, transparent
 ann = os.path.join(d, "ann.png")
 rc, o, err = run("render", film, "-o", ann, *base, "--annotate", "--trace-ray", "24,16")

@@ -156,6 +156,7 @@ static const char *apply(rsv_settings *s, const config_key *k, const char *value
     case K_RESOLUTION:
         if (!parse_resolution(value, &s->render.width, &s->render.height))
             return "expected N or WxH with sides 1 to 16384";
+        s->resolution_set = 1;
         return NULL;
     case K_VEC3:
         if (!parse_numbers(value, v, 3))

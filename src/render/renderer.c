@@ -345,7 +345,7 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
         const double t = t0 + k * step;
         if (!(t <= t1))
             break;
-        if ((iter & 4095) == 0 && atomic_load_explicit(&((rsv_renderer *)r)->cancel, memory_order_relaxed))
+        if ((iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))
             break; /* a long ray stops soon after a cancel; the image is discarded anyway */
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
         if (exact) {
