@@ -1,6 +1,8 @@
 /* test_internal.c — internal pieces: the k-NN grid against brute force, Poisson deviates,
  * the simulator's geometry helpers, atomic output files. */
+#include <dirent.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -170,40 +172,81 @@ static void check_geometry(void)
     rsv_simulator_free(sim);
 }
 
-static void check_atomic_file(void)
+/* Entries of dir other than . and .. */
+static int dir_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    int n = 0;
+    for (struct dirent *e; d && (e = readdir(d));)
+        n += strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
+    if (d)
+        closedir(d);
+    return n;
+}
+
+static int file_says(const char *path, const char *text)
+{
+    char buf[32] = "";
+    FILE *f = fopen(path, "r");
+    int same = f && fgets(buf, sizeof buf, f) && strcmp(buf, text) == 0;
+    if (f)
+        fclose(f);
+    return same;
+}
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    CHECK(f != NULL);
+    if (f) {
+        fputs(text, f);
+        fclose(f);
+    }
+}
+
+/* Both kinds of temporary file: unnamed (O_TMPFILE; nothing in the directory until the
+ * commit) and named (".NAME.rsv-tmp-XXXXXX"). */
+static void check_atomic_file(int named)
 {
     char dir[] = "/tmp/rsv-atomic-XXXXXX";
     CHECK(mkdtemp(dir) != NULL);
-    char target[256], tmp[512];
+    char target[256], tmp[512], backup[300];
     snprintf(target, sizeof target, "%s/out.h5", dir);
-    FILE *f = fopen(target, "w");
-    fputs("previous", f);
-    fclose(f);
+    snprintf(backup, sizeof backup, "%s~", target);
+    write_text(target, "previous");
     rsv__error err;
-    CHECK(rsv__temp_create(&err, target, tmp, sizeof tmp) == RSV_OK);
-    CHECK(strncmp(tmp, dir, strlen(dir)) == 0 && strstr(tmp, ".out.h5.rsv-tmp-"));
-    rsv__temp_discard(tmp); /* a failed write: the old file is untouched */
-    struct stat st;
-    CHECK(stat(tmp, &st) != 0);
-    f = fopen(target, "r");
-    char buf[16] = "";
-    CHECK(fgets(buf, sizeof buf, f) && strcmp(buf, "previous") == 0);
-    fclose(f);
-    CHECK(rsv__temp_create(&err, target, tmp, sizeof tmp) == RSV_OK);
-    f = fopen(tmp, "w");
-    fputs("new", f);
-    fclose(f);
+    rsv_status (*create)(rsv__error *, const char *, char *, size_t) =
+        named ? rsv__temp_create_named : rsv__temp_create;
+    CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
+    if (named)
+        CHECK(strncmp(tmp, dir, strlen(dir)) == 0 && strstr(tmp, ".out.h5.rsv-tmp-"));
+    else /* the machines this runs on have O_TMPFILE */
+        CHECK(strncmp(tmp, "/proc/self/fd/", 14) == 0 && dir_entries(dir) == 1);
+    write_text(tmp, "half");
+    rsv__temp_discard(tmp); /* a failed write: the old file is untouched, nothing left */
+    CHECK(dir_entries(dir) == 1 && file_says(target, "previous"));
+
+    CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
+    write_text(tmp, "new");
     CHECK(rsv__temp_commit(&err, tmp, target) == RSV_OK);
-    f = fopen(target, "r");
-    CHECK(fgets(buf, sizeof buf, f) && strcmp(buf, "new") == 0);
-    fclose(f);
-    CHECK(rsv__temp_create(&err, dir, tmp, sizeof tmp) == RSV_ERR_IO); /* a directory */
+    CHECK(file_says(target, "new") && dir_entries(dir) == 1);
+
+    /* with a backup: the previous version is kept, an older backup replaced */
+    for (int round = 0; round < 2; round++) {
+        CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
+        write_text(tmp, round ? "third" : "second");
+        CHECK(rsv__temp_commit_with_backup(&err, tmp, target, backup) == RSV_OK);
+        CHECK(file_says(target, round ? "third" : "second"));
+        CHECK(file_says(backup, round ? "second" : "new") && dir_entries(dir) == 2);
+    }
+    CHECK(create(&err, dir, tmp, sizeof tmp) == RSV_ERR_IO); /* a directory */
     char missing[300];
     snprintf(missing, sizeof missing, "%s/no/such/dir/x.h5", dir);
-    CHECK(rsv__temp_create(&err, missing, tmp, sizeof tmp) == RSV_ERR_IO);
+    CHECK(create(&err, missing, tmp, sizeof tmp) == RSV_ERR_IO);
     CHECK(strstr(err.message, "no/such/dir") != NULL);
     unlink(target);
-    rmdir(dir);
+    unlink(backup);
+    CHECK(rmdir(dir) == 0);
 }
 
 int main(void)
@@ -220,6 +263,7 @@ int main(void)
     check_poisson(250);
     check_poisson(1e5);
     check_geometry();
-    check_atomic_file();
+    check_atomic_file(0);
+    check_atomic_file(1);
     return check_report("test_internal");
 }

@@ -1,6 +1,7 @@
-/* atomic_file.c — temporary file + rename. */
-#define _POSIX_C_SOURCE 200809L
+/* atomic_file.c — temporary file + rename; unnamed (O_TMPFILE) where the file system can. */
+#define _GNU_SOURCE
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -9,38 +10,166 @@
 
 #include "atomic_file.h"
 
-rsv_status rsv__temp_create(rsv__error *err, const char *target, char *tmp, size_t size)
+static const char fd_prefix[] = "/proc/self/fd/";
+
+/* The descriptor of an unnamed temporary file, or -1 for a named one. */
+static int unnamed_fd(const char *tmp)
+{
+    if (strncmp(tmp, fd_prefix, sizeof fd_prefix - 1) != 0)
+        return -1;
+    char *end;
+    long fd = strtol(tmp + sizeof fd_prefix - 1, &end, 10);
+    return *end == '\0' && fd >= 0 && fd < 1 << 20 ? (int)fd : -1;
+}
+
+/* "DIR/.NAME.rsv-tmp-XXXXXX" for target "DIR/NAME". */
+static rsv_status temp_name(rsv__error *err, const char *target, char *out, size_t size)
 {
     const char *slash = strrchr(target, '/');
     int dir_len = slash ? (int)(slash - target + 1) : 0;
     const char *name = slash ? slash + 1 : target;
     RSV__FAIL_IF(!*name, err, RSV_ERR_ARGUMENT, "%s: output path names a directory", target);
-    int n = snprintf(tmp, size, "%.*s.%s.rsv-tmp-XXXXXX", dir_len, target, name);
+    int n = snprintf(out, size, "%.*s.%s.rsv-tmp-XXXXXX", dir_len, target, name);
     RSV__FAIL_IF(n < 0 || (size_t)n >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
                  target);
+    return RSV_OK;
+}
+
+static int open_unnamed(const char *target, mode_t mode)
+{
+#ifdef O_TMPFILE
+    char dir[4096];
+    const char *slash = strrchr(target, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == target)
+        snprintf(dir, sizeof dir, "/");
+    else if (snprintf(dir, sizeof dir, "%.*s", (int)(slash - target), target) >= (int)sizeof dir)
+        return -1;
+    /* Without O_CLOEXEC: an ffmpeg child writes the movie through the inherited descriptor. */
+    return open(dir, O_TMPFILE | O_RDWR, mode);
+#else
+    (void)target;
+    (void)mode;
+    return -1;
+#endif
+}
+
+static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t size,
+                         int unnamed)
+{
+    char named[4200];
+    RSV__TRY(temp_name(err, target, named, sizeof named));
     struct stat st;
     RSV__FAIL_IF(stat(target, &st) == 0 && S_ISDIR(st.st_mode), err, RSV_ERR_IO,
                  "%s: is a directory", target);
-    int fd = mkstemp(tmp);
-    RSV__FAIL_IF(fd < 0, err, RSV_ERR_IO, "%s: cannot create a file in that directory: %s",
-                 target, strerror(errno));
-    /* mkstemp makes 0600 files; outputs get the usual permissions. */
     mode_t mask = umask(0);
     umask(mask);
-    fchmod(fd, 0666 & ~mask);
+    int fd = unnamed ? open_unnamed(target, 0666 & ~mask) : -1;
+    if (fd >= 0) {
+        int n = snprintf(tmp, size, "%s%d", fd_prefix, fd);
+        if (n > 0 && (size_t)n < size)
+            return RSV_OK;
+        close(fd);
+    }
+    RSV__FAIL_IF(strlen(named) >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
+                 target);
+    strcpy(tmp, named);
+    fd = mkstemp(tmp);
+    RSV__FAIL_IF(fd < 0, err, RSV_ERR_IO, "%s: cannot create a file in that directory: %s",
+                 target, strerror(errno));
+    fchmod(fd, 0666 & ~mask); /* mkstemp makes 0600 files; outputs get the usual permissions */
     close(fd);
     return RSV_OK;
 }
 
-rsv_status rsv__temp_commit(rsv__error *err, const char *tmp, const char *target)
+rsv_status rsv__temp_create(rsv__error *err, const char *target, char *tmp, size_t size)
 {
-    if (rename(tmp, target) != 0) {
-        int e = errno;
-        unlink(tmp);
+    return create(err, target, tmp, size, 1);
+}
+
+rsv_status rsv__temp_create_named(rsv__error *err, const char *target, char *tmp, size_t size)
+{
+    return create(err, target, tmp, size, 0);
+}
+
+/* Gives an unnamed temporary file a unique name beside target (into named); a named one
+ * keeps its own. Returns 0, or an errno value. */
+static int name_it(const char *tmp, const char *target, char *named, size_t size)
+{
+    int fd = unnamed_fd(tmp);
+    if (fd < 0) {
+        snprintf(named, size, "%s", tmp);
+        int f = open(tmp, O_RDONLY);
+        if (f >= 0) {
+            fsync(f);
+            close(f);
+        }
+        return 0;
+    }
+    if (fsync(fd) != 0)
+        return errno;
+    rsv__error ignored;
+    if (temp_name(&ignored, target, named, size) != RSV_OK)
+        return ENAMETOOLONG;
+    size_t len = strlen(named);
+    for (unsigned attempt = 0; attempt < 100; attempt++) {
+        snprintf(named + len - 6, 7, "%06x", (unsigned)((getpid() * 7919u + attempt * 104729u +
+                                                          (unsigned)fd) & 0xffffff));
+        if (linkat(AT_FDCWD, tmp, AT_FDCWD, named, AT_SYMLINK_FOLLOW) == 0)
+            return 0;
+        if (errno != EEXIST)
+            return errno;
+    }
+    return EEXIST;
+}
+
+static void close_unnamed(const char *tmp)
+{
+    int fd = unnamed_fd(tmp);
+    if (fd >= 0)
+        close(fd);
+}
+
+rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const char *target,
+                                        const char *backup)
+{
+    char named[4200];
+    int e = name_it(tmp, target, named, sizeof named);
+    close_unnamed(tmp);
+    if (e != 0)
+        return rsv__fail(err, RSV_ERR_IO, "%s: cannot finish writing: %s", target,
+                         strerror(e));
+    if (backup && access(target, F_OK) == 0) {
+        /* A second name for the previous version, then moved over the older backup. */
+        char link_name[4200];
+        if (snprintf(link_name, sizeof link_name, "%s.rsv-prev", named) >= (int)sizeof link_name ||
+            link(target, link_name) != 0 || rename(link_name, backup) != 0) {
+            e = errno;
+            unlink(link_name);
+            unlink(named);
+            return rsv__fail(err, RSV_ERR_IO, "%s: cannot keep the previous version as %s: %s",
+                             target, backup, strerror(e));
+        }
+    }
+    if (rename(named, target) != 0) {
+        e = errno;
+        unlink(named);
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot move the finished file into place: %s",
                          target, strerror(e));
     }
     return RSV_OK;
 }
 
-void rsv__temp_discard(const char *tmp) { unlink(tmp); }
+rsv_status rsv__temp_commit(rsv__error *err, const char *tmp, const char *target)
+{
+    return rsv__temp_commit_with_backup(err, tmp, target, NULL);
+}
+
+void rsv__temp_discard(const char *tmp)
+{
+    if (unnamed_fd(tmp) >= 0)
+        close_unnamed(tmp);
+    else
+        unlink(tmp);
+}

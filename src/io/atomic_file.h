@@ -1,5 +1,10 @@
 /* atomic_file.h — outputs are written to a temporary file beside the target and renamed
- * into place, so a failure never leaves a half-written or clobbered file (internal). */
+ * into place, so a failure never leaves a half-written or clobbered file (internal).
+ *
+ * Where the file system allows it (Linux O_TMPFILE), the temporary file has no name until it
+ * is committed: its path is "/proc/self/fd/N", which the writer (fopen, HDF5, an ffmpeg
+ * child that inherits the descriptor) opens like any file. A process killed mid-write then
+ * leaves nothing behind. Elsewhere it is ".NAME.rsv-tmp-XXXXXX" beside the target. */
 #ifndef RSV_ATOMIC_FILE_H
 #define RSV_ATOMIC_FILE_H
 
@@ -7,12 +12,21 @@
 
 #include "../core/error_internal.h"
 
-/* Creates an empty, uniquely named temporary file in the directory of `target`
- * (".NAME.rsv-tmp-XXXXXX") and writes its path into tmp[0..size). */
+/* Creates an empty temporary file on the file system of `target` and writes the path to
+ * open it with into tmp[0..size). */
 rsv_status rsv__temp_create(rsv__error *err, const char *target, char *tmp, size_t size);
 
-/* Renames `tmp` onto `target` (atomic on POSIX file systems). Removes tmp on failure. */
+/* rsv__temp_create that always makes the named kind (for HDF5, which resolves the path of
+ * the file it creates and so cannot open an unnamed one). */
+rsv_status rsv__temp_create_named(rsv__error *err, const char *target, char *tmp, size_t size);
+
+/* Flushes tmp to disk and moves it onto `target` atomically. Discards tmp on failure. */
 rsv_status rsv__temp_commit(rsv__error *err, const char *tmp, const char *target);
+
+/* rsv__temp_commit that first keeps an existing `target` as `backup` (replacing an older
+ * backup); at every moment `target` names either the previous or the new version. */
+rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const char *target,
+                                        const char *backup);
 
 /* Removes a temporary file after a failure. */
 void rsv__temp_discard(const char *tmp);

@@ -236,15 +236,7 @@ rsv_status rsv_tf_save(rsv_tf *tf, const char *path)
         rsv__temp_discard(tmp);
         return rsv__fail(&tf->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
     }
+    /* never lose the previous version: it stays as path~ */
     snprintf(backup, sizeof backup, "%s~", path);
-    FILE *old = fopen(path, "r");
-    if (old) { /* never lose the previous version: keep it as path~ */
-        fclose(old);
-        if (rename(path, backup) != 0) {
-            rsv__temp_discard(tmp);
-            return rsv__fail(&tf->err, RSV_ERR_IO, "%s: cannot keep a backup as %s: %s", path,
-                             backup, strerror(errno));
-        }
-    }
-    return rsv__temp_commit(&tf->err, tmp, path);
+    return rsv__temp_commit_with_backup(&tf->err, tmp, path, backup);
 }

@@ -103,7 +103,7 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
     rsv__hdf5_quiet();
     double t0 = rsv__now();
     char tmp[4200];
-    RSV__TRY(rsv__temp_create(&sim->err, path, tmp, sizeof tmp));
+    RSV__TRY(rsv__temp_create_named(&sim->err, path, tmp, sizeof tmp));
 #ifdef _OPENMP
     if (threads > 0)
         omp_set_num_threads(threads);
