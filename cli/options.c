@@ -3,6 +3,7 @@
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
+#include <string.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -129,6 +130,9 @@ const char *opt_rejected(int argc, char **argv)
 
 int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out)
 {
+    double got[16]; /* out changes only on success */
+    if (count < 1 || count > 16)
+        return -1;
     const char *p = text;
     for (int i = 0; i < count; i++) {
         while (*p == ' ' || (i > 0 && *p == ','))
@@ -141,7 +145,7 @@ int opt_vec(const char *cmd, const char *flag, const char *text, int count, doub
                     text, count);
             return -1;
         }
-        out[i] = v;
+        got[i] = v;
         p = end;
         while (*p == ' ')
             p++;
@@ -155,6 +159,7 @@ int opt_vec(const char *cmd, const char *flag, const char *text, int count, doub
         fprintf(stderr, "rsv %s: %s: '%s' has more than %d numbers\n", cmd, flag, text, count);
         return -1;
     }
+    memcpy(out, got, (size_t)count * sizeof *out);
     return 0;
 }
 

@@ -90,13 +90,17 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
         rc = opt_vec(cmd, "--look-at", arg, 3, ro->look_at);
         ro->look_at_set = 1;
         break;
-    case OPT_FOV:
-        rc = opt_double(cmd, "--fov", arg, -INFINITY, INFINITY, &p->fov_deg);
-        if (rc == 0 && !(p->fov_deg > 0 && p->fov_deg < 180)) {
+    case OPT_FOV: {
+        double fov;
+        rc = opt_double(cmd, "--fov", arg, -INFINITY, INFINITY, &fov);
+        if (rc == 0 && !(fov > 0 && fov < 180)) {
             fprintf(stderr, "rsv %s: --fov: %s is outside (0, 180) degrees\n", cmd, arg);
             rc = -1;
         }
+        if (rc == 0)
+            p->fov_deg = fov;
         break;
+    }
     case OPT_STEP: rc = opt_double(cmd, "--step", arg, 1e-300, 1e300, &p->step); break;
     case OPT_MODE:
         if (strcmp(arg, "dvr") == 0)
@@ -127,22 +131,22 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
         break;
     case OPT_STEP_FACTOR: rc = opt_double(cmd, "--step-factor", arg, 1, 1e6, &p->step_factor); break;
     case OPT_STEP_LIMIT: rc = opt_double(cmd, "--step-limit", arg, 1, 1e6, &p->step_limit); break;
-    case OPT_BACKGROUND:
-        rc = opt_vec(cmd, "--background", arg, 3, p->background);
-        if (rc == 0) {
-            int bytes = 0;
-            for (int k = 0; k < 3; k++) {
-                if (p->background[k] < 0 || p->background[k] > 255) {
-                    fprintf(stderr, "rsv %s: --background: %s: channels must be in [0, 1] or 0-255\n",
-                            cmd, arg);
-                    return -1;
-                }
-                bytes |= p->background[k] > 1;
+    case OPT_BACKGROUND: {
+        double bg[3];
+        rc = opt_vec(cmd, "--background", arg, 3, bg);
+        int bytes = 0;
+        for (int k = 0; rc == 0 && k < 3; k++) {
+            if (bg[k] < 0 || bg[k] > 255) {
+                fprintf(stderr, "rsv %s: --background: %s: channels must be in [0, 1] or 0-255\n",
+                        cmd, arg);
+                return -1;
             }
-            for (int k = 0; bytes && k < 3; k++)
-                p->background[k] /= 255;
+            bytes |= bg[k] > 1;
         }
+        for (int k = 0; rc == 0 && k < 3; k++)
+            p->background[k] = bytes ? bg[k] / 255 : bg[k];
         break;
+    }
     case OPT_TRANSPARENT: p->transparent = 1; break;
     case OPT_TF: ro->tf_path = arg; break;
     case OPT_COLORMAP: ro->colormap = arg; break;
@@ -162,7 +166,7 @@ int command_begin(const char *cmd, int argc, char **argv, const struct option *o
     if (ro)
         render_options_init(ro);
     opterr = 0;
-    optind = 1;
+    optind = 0; /* glibc: 0 re-initialises getopt completely (no state from an earlier scan) */
     return field_config_from_argv(cmd, argc, argv, fo);
 }
 

@@ -527,6 +527,7 @@ typedef struct rsv_server_params {
     size_t max_body;   /* largest request body accepted (1 MiB) */
     int max_sessions;  /* browsers served at once (16); the least recently used goes first */
     int threads;       /* render threads per frame (0: all) */
+    double frame_wait; /* seconds GET /api/frame waits for a newer frame before 204 (10) */
 } rsv_server_params;
 
 RSV_API void rsv_server_params_init(rsv_server_params *params);

@@ -53,6 +53,28 @@ rsv_py_test(test_render_cli)
 add_test(NAME test_viewer_e2e COMMAND sh -c "'${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh' '$<TARGET_FILE:rsv>' '${CMAKE_CURRENT_BINARY_DIR}'")
 set_tests_properties(test_viewer_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# Fuzz targets (tests/fuzz/, docs/reliability.md): every build replays each target's corpus
+# through a plain main(); with -DRSV_FUZZ=ON (clang) the libFuzzer binaries are built too.
+set(RSV_FUZZ_TARGETS text_samples config color batch server_json cli_options hdf5)
+set(RSV_CLI_PARSERS ${PROJECT_SOURCE_DIR}/cli/options.c ${PROJECT_SOURCE_DIR}/cli/field_options.c
+    ${PROJECT_SOURCE_DIR}/cli/render_options.c)
+foreach(t ${RSV_FUZZ_TARGETS})
+  set(sources fuzz/fuzz_${t}.c)
+  if(t STREQUAL "cli_options")
+    list(APPEND sources ${RSV_CLI_PARSERS})
+  endif()
+  add_executable(replay_${t} ${sources} fuzz/replay_main.c)
+  target_link_libraries(replay_${t} PRIVATE rsv_static PkgConfig::CJSON m)
+  target_include_directories(replay_${t} PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  add_test(NAME fuzz_replay_${t} COMMAND replay_${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t})
+  if(RSV_FUZZ)
+    add_executable(fuzz_${t} ${sources})
+    target_link_libraries(fuzz_${t} PRIVATE rsv_static PkgConfig::CJSON m)
+    target_include_directories(fuzz_${t} PRIVATE ${HDF5_C_INCLUDE_DIRS})
+    target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  endif()
+endforeach()
+
 # Under the sanitizers, library caches that live until exit are not leaks of ours.
 if(RSV_SANITIZE)
   get_property(all_tests DIRECTORY PROPERTY TESTS)

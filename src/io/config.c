@@ -125,8 +125,10 @@ static int parse_resolution(const char *text, int *w, int *h)
     while (isspace((unsigned char)*end))
         end++;
     if (*end == '\0') {
-        *w = *h = (int)(a > 0 && a <= RSV_MAX_IMAGE_SIDE ? a : -1);
-        return a > 0 && a <= RSV_MAX_IMAGE_SIDE;
+        if (a < 1 || a > RSV_MAX_IMAGE_SIDE)
+            return 0; /* the settings keep their size */
+        *w = *h = (int)a;
+        return 1;
     }
     if (*end != 'x' && *end != 'X' && !isdigit((unsigned char)*end))
         return 0;

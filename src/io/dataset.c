@@ -126,9 +126,13 @@ static rsv_status push_run(rsv_dataset *ds, int32_t frame, size_t start)
     return RSV_OK;
 }
 
+/* Finite, and small enough that float32 holds it (and its offset from the origin): values
+ * beyond RSV_SAMPLE_LIMIT count as non-finite (docs/spec-decisions.md). */
+#define RSV_SAMPLE_LIMIT 1e30
 static int sample_is_finite(double x, double y, double z, double v)
 {
-    return isfinite(x) && isfinite(y) && isfinite(z) && isfinite(v);
+    return fabs(x) <= RSV_SAMPLE_LIMIT && fabs(y) <= RSV_SAMPLE_LIMIT &&
+           fabs(z) <= RSV_SAMPLE_LIMIT && fabs(v) <= RSV_SAMPLE_LIMIT;
 }
 
 rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,

@@ -386,7 +386,10 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
     long level = query_value(query, "level", buf, sizeof buf) ? strtol(buf, NULL, 10) : -1;
     struct timespec until;
     clock_gettime(CLOCK_REALTIME, &until);
-    until.tv_sec += 10;
+    double wait = s->params.frame_wait >= 0 && s->params.frame_wait <= 3600 ? s->params.frame_wait : 10;
+    long long ns = until.tv_nsec + (long long)(1e9 * (wait - floor(wait)));
+    until.tv_sec += (time_t)floor(wait) + (time_t)(ns / 1000000000);
+    until.tv_nsec = (long)(ns % 1000000000);
     pthread_mutex_lock(&ss->lock);
     while ((!ss->png || ss->result_seq < seq || (ss->result_seq == seq && ss->result_level <= level)) &&
            !(seq > 0 && ss->error_seq == seq)) {

@@ -22,6 +22,7 @@ void rsv_server_params_init(rsv_server_params *p)
     p->port = 8080;
     p->max_body = 1 << 20;
     p->max_sessions = 16;
+    p->frame_wait = 10;
 }
 
 static int is_loopback(const char *host)
