@@ -4,10 +4,11 @@
 
 BUILD      ?= build
 ASAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_DIR   ?= demo
 
-.PHONY: all deps e2e-deps build demo test test-release test-asan clean
+.PHONY: all deps e2e-deps build demo test test-release test-asan test-tsan fuzz clean
 
 all: build
 
@@ -25,7 +26,7 @@ build: deps
 demo: build
 	@./scripts/demo.sh $(BUILD)/rsv $(DEMO_DIR)
 
-test: test-release test-asan
+test: test-release test-asan test-tsan
 
 test-release: build e2e-deps
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
@@ -35,5 +36,18 @@ test-asan: e2e-deps
 	@cmake --build $(ASAN_BUILD) -j $(JOBS)
 	@cd $(ASAN_BUILD) && ctest --output-on-failure -j $(JOBS)
 
+# ThreadSanitizer (clang + LLVM's libomp): the renderer's tile threads, progressive rendering
+# and cancellation, the server's request and session threads.
+TSAN_TESTS = test_render|test_server|test_server_abuse|test_field
+test-tsan: deps
+	@cmake -S . -B $(TSAN_BUILD) -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRSV_TSAN=ON >/dev/null
+	@cmake --build $(TSAN_BUILD) -j $(JOBS) --target rsv test_render test_server test_field
+	@cd $(TSAN_BUILD) && ctest --output-on-failure -j $(JOBS) -R '^($(TSAN_TESTS))$$'
+
+# libFuzzer runs (clang): scripts/fuzz.sh [-t SECONDS] [TARGET...]; FUZZ_SECONDS each (600)
+FUZZ_SECONDS ?= 600
+fuzz: deps
+	@./scripts/fuzz.sh -t $(FUZZ_SECONDS)
+
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) $(DEMO_DIR)
+	rm -rf $(BUILD) $(ASAN_BUILD) $(TSAN_BUILD) build-fuzz $(DEMO_DIR)

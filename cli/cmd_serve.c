@@ -21,6 +21,7 @@ static const char *const serve_help_head =
     "\n"
     "  --host ADDR            IPv4 address to bind (default 127.0.0.1)\n"
     "  --port N               TCP port (default 8080; 0: any free port)\n"
+    "  --timeout S            close connections idle or slow for S seconds (default 30)\n"
     "  -h, --help             this help\n\n";
 
 static volatile sig_atomic_t stop;
@@ -35,6 +36,7 @@ int cmd_serve(int argc, char **argv)
 {
     static const struct option own[] = {{"host", required_argument, 0, 'H'},
                                         {"port", required_argument, 0, 'p'},
+                                        {"timeout", required_argument, 0, 't'},
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
     struct option longopts[96];
@@ -51,6 +53,10 @@ int cmd_serve(int argc, char **argv)
         case 'H': sp.host = optarg; break;
         case 'p':
             if (opt_int("serve", "--port", optarg, 0, 65535, &sp.port))
+                return EXIT_USAGE;
+            break;
+        case 't':
+            if (opt_int("serve", "--timeout", optarg, 1, 3600, &sp.timeout))
                 return EXIT_USAGE;
             break;
         case 'h': return print_command_help(serve_help_head, 1);

@@ -528,6 +528,7 @@ typedef struct rsv_server_params {
     int max_sessions;  /* browsers served at once (16); the least recently used goes first */
     int threads;       /* render threads per frame (0: all) */
     double frame_wait; /* seconds GET /api/frame waits for a newer frame before 204 (10) */
+    int timeout;       /* seconds an idle or slow connection is kept (30) */
 } rsv_server_params;
 
 RSV_API void rsv_server_params_init(rsv_server_params *params);

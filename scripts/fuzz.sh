@@ -12,7 +12,7 @@ seconds=600
 if [ "${1:-}" = "-t" ]; then seconds=$2; shift 2; fi
 targets=${*:-"text_samples config color batch server_json cli_options hdf5"}
 
-command -v clang >/dev/null || apt-get install -y --no-install-recommends clang libclang-rt-14-dev libomp-14-dev
+./scripts/install-deps.sh
 cmake -S . -B build-fuzz -DCMAKE_C_COMPILER=clang -DRSV_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo >/dev/null
 for t in $targets; do cmake --build build-fuzz -j "$(nproc)" --target "fuzz_$t" >/dev/null; done
 

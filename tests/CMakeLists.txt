@@ -53,6 +53,17 @@ rsv_py_test(test_render_cli)
 add_test(NAME test_viewer_e2e COMMAND sh -c "'${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh' '$<TARGET_FILE:rsv>' '${CMAKE_CURRENT_BINARY_DIR}'")
 set_tests_properties(test_viewer_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# The server under abuse: 200 connections, slow clients, oversized and invalid requests,
+# views racing with render cancellation; memory bounds in the plain build only.
+if(RSV_SANITIZE OR RSV_TSAN)
+  set(RSV_BUILD_FLAVOUR sanitized)
+else()
+  set(RSV_BUILD_FLAVOUR plain)
+endif()
+add_test(NAME test_server_abuse COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_server_abuse.py
+         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/abuse ${RSV_BUILD_FLAVOUR})
+set_tests_properties(test_server_abuse PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 # Fuzz targets (tests/fuzz/, docs/reliability.md): every build replays each target's corpus
 # through a plain main(); with -DRSV_FUZZ=ON (clang) the libFuzzer binaries are built too.
 set(RSV_FUZZ_TARGETS text_samples config color batch server_json cli_options hdf5)
@@ -74,6 +85,18 @@ foreach(t ${RSV_FUZZ_TARGETS})
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
+
+# ThreadSanitizer: the libomp runtime is not annotated (tests/tsan.supp explains).
+if(RSV_TSAN)
+  find_library(RSV_ARCHER archer PATHS /usr/lib/llvm-14/lib /usr/lib/llvm-16/lib NO_DEFAULT_PATH)
+  if(NOT RSV_ARCHER)
+    message(FATAL_ERROR "RSV_TSAN needs LLVM's Archer (libarcher.so, Debian package libomp-14-dev)")
+  endif()
+  get_property(all_tests DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${all_tests} APPEND PROPERTY ENVIRONMENT
+    "OMP_TOOL_LIBRARIES=${RSV_ARCHER}"
+    "TSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/tsan.supp:halt_on_error=1:second_deadlock_stack=1")
+endif()
 
 # Under the sanitizers, library caches that live until exit are not leaks of ours.
 if(RSV_SANITIZE)

@@ -254,7 +254,7 @@ static void images(void)
         lines++;
     }
     fclose(fp);
-    double t, x, y, z, v, s, cr, cg, cb, ca;
+    double t = 0, x = 0, y = 0, z = 0, v = 0, s = 0, cr = 0, cg = 0, cb = 0, ca = 0;
     CHECK(lines > 10 && sscanf(last, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &t, &x, &y, &z, &v,
                                &s, &cr, &cg, &cb, &ca) == 10);
     const uint8_t *px = b + 4 * ((size_t)tj * W + ti);

@@ -32,9 +32,40 @@ static void respond(rsv_http_response *r, int status, const char *type, const vo
         memcpy(r->body, body, len);
 }
 
+/* Length of the valid UTF-8 sequence at p (1 to 4), or 0 if there is none. */
+static int utf8_sequence(const unsigned char *p)
+{
+    if (p[0] < 0x80)
+        return 1;
+    int n = p[0] >= 0xc2 && p[0] <= 0xdf ? 2 : p[0] >= 0xe0 && p[0] <= 0xef ? 3
+            : p[0] >= 0xf0 && p[0] <= 0xf4 ? 4 : 0;
+    for (int k = 1; k < n; k++)
+        if ((p[k] & 0xc0) != 0x80)
+            return 0;
+    if ((n == 3 && p[0] == 0xe0 && p[1] < 0xa0) || (n == 3 && p[0] == 0xed && p[1] >= 0xa0) ||
+        (n == 4 && p[0] == 0xf0 && p[1] < 0x90) || (n == 4 && p[0] == 0xf4 && p[1] >= 0x90))
+        return 0; /* overlong, surrogate, beyond U+10FFFF */
+    return n;
+}
+
+/* Replaces each byte that is not part of valid UTF-8 with '?': requests may carry any bytes,
+ * and what is echoed back in a JSON answer must still be valid JSON text. */
+static void utf8_sanitize(char *text)
+{
+    for (unsigned char *p = (unsigned char *)text; *p;) {
+        int n = utf8_sequence(p);
+        if (n == 0)
+            *p++ = '?';
+        else
+            p += n;
+    }
+}
+
 static void respond_json(rsv_http_response *r, int status, cJSON *json)
 {
     char *text = json ? cJSON_PrintUnformatted(json) : NULL;
+    if (text)
+        utf8_sanitize(text);
     if (!text) {
         respond(r, 500, "application/json", "{\"error\":\"out of memory\"}", 25);
     } else {
@@ -672,7 +703,7 @@ void rsv_server_handle(rsv_server *s, const char *method, const char *path, cons
     memset(r, 0, sizeof *r);
     const int is_get = strcmp(method, "GET") == 0, is_post = strcmp(method, "POST") == 0;
     if (length > s->params.max_body) {
-        respond_error(r, 400, "the body is over the limit of %zu bytes", s->params.max_body);
+        respond_error(r, 413, "the body is over the limit of %zu bytes", s->params.max_body);
         return;
     }
     if (strncmp(path, "/api/", 5) != 0) {

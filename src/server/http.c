@@ -23,6 +23,7 @@ void rsv_server_params_init(rsv_server_params *p)
     p->max_body = 1 << 20;
     p->max_sessions = 16;
     p->frame_wait = 10;
+    p->timeout = 30;
 }
 
 static int is_loopback(const char *host)
@@ -64,6 +65,8 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         s->params.max_sessions = 16;
     if (s->params.max_body == 0)
         s->params.max_body = 1 << 20;
+    if (s->params.timeout < 1 || s->params.timeout > 3600)
+        s->params.timeout = 30;
     s->dataset = ds;
     s->defaults = *defaults;
     pthread_mutex_init(&s->lock, NULL);
@@ -153,6 +156,22 @@ static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const cha
     return MHD_YES;
 }
 
+/* 413 with a JSON error; the connection is closed after it. */
+static enum MHD_Result queue_too_big(const rsv_server *s, struct MHD_Connection *c)
+{
+    char msg[128];
+    int n = snprintf(msg, sizeof msg, "{\"error\":\"the body is over the limit of %zu bytes\"}",
+                     s->params.max_body);
+    struct MHD_Response *resp = MHD_create_response_from_buffer((size_t)n, msg, MHD_RESPMEM_MUST_COPY);
+    if (!resp)
+        return MHD_NO;
+    MHD_add_response_header(resp, "Content-Type", "application/json");
+    MHD_add_response_header(resp, "Connection", "close");
+    enum MHD_Result ret = MHD_queue_response(c, 413, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
                                   const char *method, const char *version, const char *upload,
                                   size_t *upload_size, void **con_cls)
@@ -165,6 +184,16 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         if (!st)
             return MHD_NO;
         *con_cls = st;
+        /* A declared body over the limit is refused before it is read. */
+        const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Length");
+        if (cl && strtoull(cl, NULL, 10) > s->params.max_body) {
+            st->too_big = 1;
+            return queue_too_big(s, c);
+        }
+        return MHD_YES;
+    }
+    if (st->too_big && *upload_size) { /* already answered: drop the rest */
+        *upload_size = 0;
         return MHD_YES;
     }
     if (*upload_size) { /* a piece of the body */
@@ -192,19 +221,10 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     const char *token = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "X-RSV-Token");
     if (!token)
         token = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "token");
+    if (st->too_big)
+        return queue_too_big(s, c);
     rsv_http_response r;
-    if (st->too_big) {
-        memset(&r, 0, sizeof r);
-        static const char msg[] = "{\"error\":\"the body is over the limit\"}";
-        r.status = 400;
-        r.content_type = "application/json";
-        r.body = malloc(sizeof msg);
-        if (r.body)
-            memcpy(r.body, msg, sizeof msg - 1);
-        r.length = r.body ? sizeof msg - 1 : 0;
-    } else {
-        rsv_server_handle(s, method, url, q.buf, token, st->body, st->len, &r);
-    }
+    rsv_server_handle(s, method, url, q.buf, token, st->body, st->len, &r);
     struct MHD_Response *resp = MHD_create_response_from_buffer(r.length, r.body, MHD_RESPMEM_MUST_FREE);
     if (!resp) {
         free(r.body);
@@ -253,7 +273,7 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
         (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_SOCK_ADDR, &addr,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
-        (unsigned)30, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
+        (unsigned)s->params.timeout, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
         (size_t)65536, MHD_OPTION_END);
     if (!d) {

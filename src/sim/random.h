@@ -6,6 +6,13 @@
 #include <math.h>
 #include <stdint.h>
 
+/* ln k!, thread-safe (lgamma writes the global signgam: a data race in parallel loops). */
+static inline double log_factorial(double k)
+{
+    int sign;
+    return lgamma_r(k + 1, &sign);
+}
+
 typedef struct rsv__rng {
     uint64_t state;
 } rsv__rng;
@@ -62,7 +69,7 @@ static inline double rsv__poisson(rsv__rng *r, double mu)
             return k;
         if (k < 0 || (us < 0.013 && v > us))
             continue;
-        if (log(v) + log(inv_alpha) - log(a / (us * us) + b) <= -mu + k * log_mu - lgamma(k + 1))
+        if (log(v) + log(inv_alpha) - log(a / (us * us) + b) <= -mu + k * log_mu - log_factorial(k))
             return k;
     }
 }
