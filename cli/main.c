@@ -1,4 +1,5 @@
 /* main.c — the rsv command: a table of subcommands over the public API. */
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -33,8 +34,20 @@ static void print_help(FILE *out)
     fprintf(out, "\n  --version  print the version\n");
 }
 
+/* Ctrl-C or a kill while an output is written: its named temporary goes too (unnamed ones
+ * vanish by themselves), then the default action (rsv serve installs its own handler). */
+static void on_fatal_signal(int sig)
+{
+    rsv_discard_temporaries();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
 int main(int argc, char **argv)
 {
+    signal(SIGINT, on_fatal_signal);
+    signal(SIGTERM, on_fatal_signal);
+    signal(SIGHUP, on_fatal_signal);
     if (rsv_version_number() != RSV_VERSION_NUMBER) {
         fprintf(stderr, "rsv: library version %s does not match the tool (%s)\n",
                 rsv_version_string(), RSV_VERSION_STRING);

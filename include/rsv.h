@@ -480,6 +480,13 @@ RSV_API rsv_status rsv_movie_add(rsv_movie *movie, const uint8_t *rgba);
 /* Finishes the file (commit = 1) or discards it (commit = 0); frees the movie. */
 RSV_API rsv_status rsv_movie_finish(rsv_movie *movie, int commit, char *error, size_t size);
 
+/* Outputs are written to a temporary file and renamed into place. Most temporaries have no
+ * name (a killed process leaves nothing); HDF5 outputs need a named one beside the target
+ * (".NAME.rsv-tmp-PID-XXXXXX", removed by the next write of NAME once PID is gone). This
+ * removes the named temporaries of the writes in progress; it is async-signal-safe, for an
+ * application's SIGINT/SIGTERM handler (the rsv tool installs one). */
+RSV_API void rsv_discard_temporaries(void);
+
 /* ---------------------------------------------------------------------------------------
  * Settings and the legacy config.txt (SPEC §7)
  * ------------------------------------------------------------------------------------- */

@@ -47,6 +47,9 @@ rsv_py_test(test_probe)
 rsv_py_test(test_real_data)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
+add_test(NAME test_output_safety COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_output_safety.py
+         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/output_safety)
+set_tests_properties(test_output_safety PROPERTIES TIMEOUT 300)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).

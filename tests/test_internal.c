@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/index/knn.h"
@@ -249,6 +250,33 @@ static void check_atomic_file(int named)
     CHECK(rmdir(dir) == 0);
 }
 
+/* Named temporaries: a dead process's leftover is removed by the next write of the same
+ * target, a live one's is not; rsv_discard_temporaries() removes the writes in progress. */
+static void check_stale_temporaries(void)
+{
+    char dir[] = "/tmp/rsv-stale-XXXXXX";
+    CHECK(mkdtemp(dir) != NULL);
+    pid_t child = fork();
+    if (child == 0)
+        _exit(0);
+    waitpid(child, NULL, 0); /* its pid is now free: a dead writer */
+    char dead[512], alive[512], target[300], tmp[600];
+    snprintf(target, sizeof target, "%s/sim.h5", dir);
+    snprintf(dead, sizeof dead, "%s/.sim.h5.rsv-tmp-%ld-abcdef", dir, (long)child);
+    snprintf(alive, sizeof alive, "%s/.sim.h5.rsv-tmp-%ld-abcdef", dir, (long)getppid());
+    write_text(dead, "partial");
+    write_text(alive, "in progress elsewhere");
+    rsv__error err;
+    CHECK(rsv__temp_create_named(&err, target, tmp, sizeof tmp) == RSV_OK);
+    struct stat st;
+    CHECK(stat(dead, &st) != 0 && stat(alive, &st) == 0 && stat(tmp, &st) == 0);
+    rsv_discard_temporaries();
+    CHECK(stat(tmp, &st) != 0 && stat(alive, &st) == 0);
+    rsv__temp_discard(tmp);
+    unlink(alive);
+    CHECK(rmdir(dir) == 0);
+}
+
 int main(void)
 {
     check_knn(1, 0.1, 0);
@@ -265,5 +293,6 @@ int main(void)
     check_geometry();
     check_atomic_file(0);
     check_atomic_file(1);
+    check_stale_temporaries();
     return check_report("test_internal");
 }

@@ -1,7 +1,10 @@
 /* atomic_file.c — temporary file + rename; unnamed (O_TMPFILE) where the file system can. */
 #define _GNU_SOURCE
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,14 +25,16 @@ static int unnamed_fd(const char *tmp)
     return *end == '\0' && fd >= 0 && fd < 1 << 20 ? (int)fd : -1;
 }
 
-/* "DIR/.NAME.rsv-tmp-XXXXXX" for target "DIR/NAME". */
+/* "DIR/.NAME.rsv-tmp-PID-XXXXXX" for target "DIR/NAME": the PID lets a later write of the
+ * same target remove what a killed process left. */
 static rsv_status temp_name(rsv__error *err, const char *target, char *out, size_t size)
 {
     const char *slash = strrchr(target, '/');
     int dir_len = slash ? (int)(slash - target + 1) : 0;
     const char *name = slash ? slash + 1 : target;
     RSV__FAIL_IF(!*name, err, RSV_ERR_ARGUMENT, "%s: output path names a directory", target);
-    int n = snprintf(out, size, "%.*s.%s.rsv-tmp-XXXXXX", dir_len, target, name);
+    int n = snprintf(out, size, "%.*s.%s.rsv-tmp-%ld-XXXXXX", dir_len, target, name,
+                     (long)getpid());
     RSV__FAIL_IF(n < 0 || (size_t)n >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
                  target);
     return RSV_OK;
@@ -55,6 +60,79 @@ static int open_unnamed(const char *target, mode_t mode)
 #endif
 }
 
+/* Named temporary files of writes in progress, for rsv_discard_temporaries() (a signal
+ * handler): fixed slots, claimed and released with atomics, no allocation. */
+#define TEMP_SLOTS 8
+static char temp_paths[TEMP_SLOTS][4200];
+static atomic_int temp_used[TEMP_SLOTS];
+
+static void remember(const char *tmp)
+{
+    if (strlen(tmp) >= sizeof temp_paths[0])
+        return;
+    for (int k = 0; k < TEMP_SLOTS; k++) {
+        int expected = 0;
+        if (atomic_compare_exchange_strong(&temp_used[k], &expected, 2)) {
+            strcpy(temp_paths[k], tmp);
+            atomic_store(&temp_used[k], 1); /* 1: a path the handler may remove */
+            return;
+        }
+    }
+}
+
+static void forget(const char *tmp)
+{
+    for (int k = 0; k < TEMP_SLOTS; k++) {
+        int expected = 1;
+        if (strcmp(temp_paths[k], tmp) == 0 &&
+            atomic_compare_exchange_strong(&temp_used[k], &expected, 2)) {
+            temp_paths[k][0] = '\0';
+            atomic_store(&temp_used[k], 0);
+        }
+    }
+}
+
+void rsv_discard_temporaries(void)
+{
+    for (int k = 0; k < TEMP_SLOTS; k++)
+        if (atomic_load(&temp_used[k]) == 1)
+            unlink(temp_paths[k]);
+}
+
+/* Removes ".NAME.rsv-tmp-PID-*" files beside target whose process no longer exists. */
+static void sweep_stale(const char *target)
+{
+    char dir[4096], prefix[1100];
+    const char *slash = strrchr(target, '/');
+    const char *name = slash ? slash + 1 : target;
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == target)
+        snprintf(dir, sizeof dir, "/");
+    else if (snprintf(dir, sizeof dir, "%.*s", (int)(slash - target), target) >= (int)sizeof dir)
+        return;
+    if (snprintf(prefix, sizeof prefix, ".%s.rsv-tmp-", name) >= (int)sizeof prefix)
+        return;
+    DIR *d = opendir(dir);
+    if (!d)
+        return;
+    const size_t plen = strlen(prefix);
+    for (struct dirent *e; (e = readdir(d));) {
+        if (strncmp(e->d_name, prefix, plen) != 0)
+            continue;
+        char *end;
+        long pid = strtol(e->d_name + plen, &end, 10);
+        if (end == e->d_name + plen || *end != '-' || pid <= 0 || pid == (long)getpid())
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue; /* alive (or not ours to judge) */
+        char path[4200 + 256];
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        unlink(path);
+    }
+    closedir(d);
+}
+
 static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t size,
                          int unnamed)
 {
@@ -75,11 +153,13 @@ static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t 
     RSV__FAIL_IF(strlen(named) >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
                  target);
     strcpy(tmp, named);
+    sweep_stale(target);
     fd = mkstemp(tmp);
     RSV__FAIL_IF(fd < 0, err, RSV_ERR_IO, "%s: cannot create a file in that directory: %s",
                  target, strerror(errno));
     fchmod(fd, 0666 & ~mask); /* mkstemp makes 0600 files; outputs get the usual permissions */
     close(fd);
+    remember(tmp);
     return RSV_OK;
 }
 
@@ -137,6 +217,7 @@ rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const 
     char named[4200];
     int e = name_it(tmp, target, named, sizeof named);
     close_unnamed(tmp);
+    forget(tmp);
     if (e != 0)
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot finish writing: %s", target,
                          strerror(e));
@@ -168,8 +249,10 @@ rsv_status rsv__temp_commit(rsv__error *err, const char *tmp, const char *target
 
 void rsv__temp_discard(const char *tmp)
 {
-    if (unnamed_fd(tmp) >= 0)
+    if (unnamed_fd(tmp) >= 0) {
         close_unnamed(tmp);
-    else
+    } else {
         unlink(tmp);
+        forget(tmp);
+    }
 }
