@@ -39,7 +39,7 @@ const char *const field_options_help =
     "  --radius R             INTERPOLATION_RADIUS (default: the suggestion of rsv info)\n"
     "  --interp M             idw1 (default), idw2, idw:U (any power U > 0), kriging\n"
     "  --variogram-radius R   VARIOGRAM_RADIUS of kriging's 1 - exp(-h/R) (default: radius)\n"
-    "  --kriging-max K        kriging uses the K nearest neighbours within r (default 64)\n"
+    "  --kriging-max K        kriging uses the K nearest neighbours within r (default 64, <= 512)\n"
     "  --aniso a11,...,a33    ANISO_MATRIX, 9 numbers, symmetric positive definite\n"
     "  --index grid|octree    DATA_STRUCTURE (default grid)\n"
     "  --neighbours radius|leaf  NEIGHBOUR_MODE: within r (1, default) or the octree leaf (0)\n"
@@ -86,7 +86,7 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
     case OPT_VARIOGRAM:
         rc = opt_double(cmd, "--variogram-radius", arg, 1e-300, big, &o->s.field.variogram_radius);
         break;
-    case OPT_KMAX: rc = opt_int(cmd, "--kriging-max", arg, 1, 4096, &o->s.field.kriging_max); break;
+    case OPT_KMAX: rc = opt_int(cmd, "--kriging-max", arg, 1, RSV_KRIGING_MAX, &o->s.field.kriging_max); break;
     case OPT_ANISO: rc = opt_vec(cmd, "--aniso", arg, 9, o->s.field.aniso); break;
     case OPT_INDEX:
         if (strcmp(arg, "grid") == 0)
@@ -139,6 +139,42 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
     return field_open_many(cmd, &input, 1, o, ds_out, field_out);
 }
 
+/* The mean number of samples within r of 16 samples spread over the data (counted on at
+ * most ~10^6 of them, scaled up). */
+static double mean_neighbours(const rsv_dataset *ds, double r)
+{
+    const size_t n = rsv_dataset_count(ds);
+    if (n == 0)
+        return 0;
+    const float *x, *y, *z, *in;
+    rsv_dataset_columns(ds, &x, &y, &z, &in);
+    const size_t stride = n > 1000000 ? (n + 999999) / 1000000 : 1;
+    const double r2 = r * r;
+    double total = 0;
+    for (int k = 0; k < 16; k++) {
+        const size_t p = (size_t)k * n / 16 + n / 32;
+        size_t within = 0;
+        for (size_t j = 0; j < n; j += stride) {
+            const double dx = x[j] - x[p], dy = y[j] - y[p], dz = z[j] - z[p];
+            within += dx * dx + dy * dy + dz * dz <= r2;
+        }
+        total += (double)within * (double)stride;
+    }
+    return total / 16;
+}
+
+/* A radius so wide that every estimate tests (nearly) all samples works, but slowly: say so. */
+static void warn_wide_radius(const char *cmd, const char *what, const rsv_dataset *ds, double r)
+{
+    const double m = mean_neighbours(ds, r);
+    if (m >= 50000)
+        fprintf(stderr,
+                "rsv %s: warning: %s %g holds ~%.3g samples around each point (%zu in all): "
+                "every estimate tests them all, which is slow; `rsv info` suggests a radius "
+                "from the sample spacing\n",
+                cmd, what, r, m, rsv_dataset_count(ds));
+}
+
 int field_open_many(const char *cmd, const char *const *inputs, size_t count, field_options *o,
                     rsv_dataset **ds_out, rsv_field **field_out)
 {
@@ -175,6 +211,7 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
     }
     if (st == RSV_OK && o->s.median) {
         double r = o->s.median_radius > 0 ? o->s.median_radius : o->s.field.radius;
+        warn_wide_radius(cmd, "the median radius", ds, r);
         st = rsv_dataset_median_filter(ds, r, o->s.median_sigma, o->s.field.threads);
         if (st == RSV_OK && rsv_dataset_count(ds) == 0) {
             fprintf(stderr, "rsv %s: %s: the median filter removed every sample\n", cmd, input);
@@ -189,6 +226,8 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
         rsv_field_free(f);
         return 1;
     }
+    if (o->s.field.radius > 0 && isfinite(o->s.field.radius))
+        warn_wide_radius(cmd, "the radius", ds, o->s.field.radius);
     st = rsv_field_build(f, ds, &o->s.field);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_field_error(f));

@@ -1,5 +1,8 @@
 /* main.c — the rsv command: a table of subcommands over the public API. */
 #include <signal.h>
+#include <stdlib.h>
+#include <sys/resource.h>
+#include <unistd.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -43,8 +46,24 @@ static void on_fatal_signal(int sig)
     raise(sig);
 }
 
+/* OpenBLAS (Debian's pthread build) starts a thread per core as it loads, and each spins
+ * until it can map a 128 MiB buffer: under an address-space limit (ulimit -v) that may never
+ * succeed, and the process then hangs at exit. RSV's kriging solves are small, one per point
+ * on RSV's own threads, so BLAS threads gain nothing: with such a limit set, rsv runs itself
+ * again once with OPENBLAS_NUM_THREADS=1 (which makes OpenBLAS start none). */
+static void blas_single_threaded_under_limit(char **argv)
+{
+    struct rlimit rl;
+    if (getenv("OPENBLAS_NUM_THREADS") || getrlimit(RLIMIT_AS, &rl) != 0 ||
+        rl.rlim_cur == RLIM_INFINITY)
+        return;
+    setenv("OPENBLAS_NUM_THREADS", "1", 1);
+    execv("/proc/self/exe", argv); /* returns only on failure: go on as we are */
+}
+
 int main(int argc, char **argv)
 {
+    blas_single_threaded_under_limit(argv);
     signal(SIGINT, on_fatal_signal);
     signal(SIGTERM, on_fatal_signal);
     signal(SIGHUP, on_fatal_signal);

@@ -194,6 +194,8 @@ typedef enum rsv_interp_method {
     RSV_INTERP_KRIGING = 1 /* ordinary kriging, exponential variogram */
 } rsv_interp_method;
 
+#define RSV_KRIGING_MAX 512
+
 typedef struct rsv_field_params {
     rsv_index_kind index;    /* DATA_STRUCTURE (grid) */
     double radius;           /* INTERPOLATION_RADIUS r; must be set (> 0) */
@@ -201,7 +203,8 @@ typedef struct rsv_field_params {
     double power;            /* IDW power u (1); 1 and 2 take fast paths */
     double aniso[9];         /* ANISO_MATRIX A, row-major, symmetric positive definite (I) */
     double variogram_radius; /* VARIOGRAM_RADIUS R of gamma(h) = 1 - exp(-h/R) (0: = r) */
-    int kriging_max;         /* kriging keeps the K nearest neighbours within r (64) */
+    int kriging_max;         /* kriging keeps the K nearest neighbours within r (64; at most
+                                RSV_KRIGING_MAX: each point solves a (K+1)^2 system) */
     int leaf_mode;           /* NEIGHBOUR_MODE = 0: the neighbours are the octree leaf (0) */
     int threads;             /* OpenMP threads for probes (0: all) */
 } rsv_field_params;

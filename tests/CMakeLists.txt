@@ -66,6 +66,10 @@ endif()
 add_test(NAME test_server_abuse COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_server_abuse.py
          $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/abuse ${RSV_BUILD_FLAVOUR})
 set_tests_properties(test_server_abuse PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# Sizes validated before allocation; failed allocations reported (ulimit -v cases: plain only).
+add_test(NAME test_resource_limits COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_resource_limits.py
+         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/resource_limits ${RSV_BUILD_FLAVOUR})
+set_tests_properties(test_resource_limits PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Fuzz targets (tests/fuzz/, docs/reliability.md): every build replays each target's corpus
 # through a plain main(); with -DRSV_FUZZ=ON (clang) the libFuzzer binaries are built too.

@@ -55,8 +55,8 @@ rsv_status rsv__interp_init(rsv__interp *in, rsv__error *err, const rsv__index *
                  RSV_ERR_ARGUMENT, "unknown interpolation method %d", (int)p->method);
     RSV__FAIL_IF(!(p->power > 0) || !isfinite(p->power) || p->power > 64, err, RSV_ERR_ARGUMENT,
                  "the IDW power must be in (0, 64] (got %g)", p->power);
-    RSV__FAIL_IF(p->kriging_max < 1 || p->kriging_max > 4096, err, RSV_ERR_ARGUMENT,
-                 "the kriging neighbour cap must be 1 to 4096 (got %d)", p->kriging_max);
+    RSV__FAIL_IF(p->kriging_max < 1 || p->kriging_max > RSV_KRIGING_MAX, err, RSV_ERR_ARGUMENT,
+                 "the kriging neighbour cap must be 1 to %d (got %d)", RSV_KRIGING_MAX, p->kriging_max);
     RSV__FAIL_IF(!(p->variogram_radius >= 0) || !isfinite(p->variogram_radius), err,
                  RSV_ERR_ARGUMENT, "VARIOGRAM_RADIUS must be >= 0 (got %g)", p->variogram_radius);
     RSV__FAIL_IF(p->leaf_mode && p->index != RSV_INDEX_OCTREE, err, RSV_ERR_ARGUMENT,

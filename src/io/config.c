@@ -239,7 +239,7 @@ static const char *apply(rsv_settings *s, const config_key *k, const char *value
         }
         return NULL;
     case K_SIZE:
-        if (!whole || x < 1 || x > 17179869184.0)
+        if (x != floor(x) || x < 1 || x > 17179869184.0)
             return "must be a whole number from 1 to 17179869184";
         s->load.batch_size = (size_t)x;
         return NULL;

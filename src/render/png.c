@@ -84,6 +84,8 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
     if (level <= 1)
         png_set_filter(png, 0, PNG_FILTER_SUB); /* fast: for frames sent to the viewer */
     png_write_info(png, info);
+    if (channels == RSV__PNG_RGBX)
+        png_set_filler(png, 0, PNG_FILLER_AFTER); /* on writing: strips the 4th byte */
     for (int y = 0; y < height; y++)
         png_write_row(png, (png_const_bytep)(pixels + (size_t)y * stride));
     png_write_end(png, info);
@@ -97,7 +99,8 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
     RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err,
                  RSV_ERR_ARGUMENT, "%s: image size %dx%d is not 1 to 65535 a side", path, width,
                  height);
-    RSV__FAIL_IF(channels != 3 && channels != 4, err, RSV_ERR_ARGUMENT, "PNG: %d channels",
+    RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err,
+                 RSV_ERR_ARGUMENT, "PNG: %d channels",
                  channels);
     char tmp[4200];
     RSV__TRY(rsv__temp_create(err, path, tmp, sizeof tmp));

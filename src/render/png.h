@@ -7,8 +7,12 @@
 
 #include "../core/error_internal.h"
 
-/* Writes width x height pixels of `channels` (3 RGB or 4 RGBA) bytes, rows `stride` bytes
- * apart, to `path` through a temporary file renamed into place. */
+/* Pixel layouts: `channels` is 3 (RGB), 4 (RGBA) or RSV__PNG_RGBX: RGBA rows written as an
+ * RGB image (the fourth byte dropped by libpng while it writes, without a copy). */
+#define RSV__PNG_RGBX 5
+
+/* Writes width x height pixels of `channels` bytes, rows `stride` bytes apart, to `path`
+ * through a temporary file renamed into place. */
 rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
                           const uint8_t *pixels, size_t stride);
 

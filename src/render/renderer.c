@@ -613,13 +613,6 @@ rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const ch
 {
     rsv__error_clear(&r->err);
     const int W = r->p.width, H = r->p.height;
-    if (r->p.transparent)
-        return rsv__png_write(&r->err, path, W, H, 4, rgba, (size_t)W * 4);
-    uint8_t *rgb = malloc((size_t)W * (size_t)H * 3);
-    RSV__FAIL_IF(!rgb, &r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", W, H);
-    for (size_t p = 0; p < (size_t)W * (size_t)H; p++)
-        memcpy(rgb + 3 * p, rgba + 4 * p, 3);
-    rsv_status st = rsv__png_write(&r->err, path, W, H, 3, rgb, (size_t)W * 3);
-    free(rgb);
-    return st;
+    return rsv__png_write(&r->err, path, W, H, r->p.transparent ? 4 : RSV__PNG_RGBX, rgba,
+                          (size_t)W * 4);
 }

@@ -10,7 +10,7 @@
 
 #define RSV__SESSION_ID_MAX 40
 #define RSV__FIELD_CACHE 3
-#define RSV__VIEW_MAX_SIDE 8192
+#define RSV__VIEW_MAX_SIDE 4096 /* 64 MiB of pixels a session at most */
 
 /* What selects a field: entries with equal keys are shared. */
 typedef struct rsv__field_key {
