@@ -137,7 +137,7 @@ static void handlers(rsv_dataset *ds)
     char *big = malloc(8192);
     memset(big, ' ', 8191);
     big[8191] = '\0';
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, big, &r) == 413 && error_has(&r, "over the limit"));
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, big, &r) == 400 && error_has(&r, "over the limit"));
     rsv_http_response_free(&r);
     free(big);
     /* the frame of an unknown session */

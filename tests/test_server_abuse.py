@@ -149,12 +149,12 @@ def oversized(port):
     # headers over libmicrohttpd's 64 KiB connection memory: refused (4xx) or cut off
     status, _, _ = request(port, "GET", "/api/info", headers={"X-Big": "a" * 100000})
     check(status is None or 400 <= status < 500, f"100 kB header: status {status}")
-    # a declared body over the 1 MiB limit: 413 before it is sent
+    # a declared body over the 1 MiB limit: 400 (issue #5) before it is sent
     s = socket.create_connection(("127.0.0.1", port), timeout=30)
     s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 50000000\r\n\r\n" + b"{" * 1000)
     status, _, body = read_response(s)
     s.close()
-    json_error(status, body, 413, "50 MB declared body")
+    json_error(status, body, 400, "50 MB declared body")
     # a chunked body (no length) that grows over the limit
     s = socket.create_connection(("127.0.0.1", port), timeout=30)
     s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\nConnection: close\r\n\r\n")
@@ -167,7 +167,7 @@ def oversized(port):
         pass
     status, _, body = read_response(s)
     s.close()
-    check(status in (413, None), f"1.5 MiB chunked body: status {status}")
+    check(status in (400, None), f"1.5 MiB chunked body: status {status}")
 
 
 def bad_bodies(port):

@@ -703,7 +703,7 @@ void rsv_server_handle(rsv_server *s, const char *method, const char *path, cons
     memset(r, 0, sizeof *r);
     const int is_get = strcmp(method, "GET") == 0, is_post = strcmp(method, "POST") == 0;
     if (length > s->params.max_body) {
-        respond_error(r, 413, "the body is over the limit of %zu bytes", s->params.max_body);
+        respond_error(r, 400, "the body is over the limit of %zu bytes", s->params.max_body);
         return;
     }
     if (strncmp(path, "/api/", 5) != 0) {

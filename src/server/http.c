@@ -156,7 +156,7 @@ static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const cha
     return MHD_YES;
 }
 
-/* 413 with a JSON error; the connection is closed after it. */
+/* 400 with a JSON error for a body over the limit; the connection is closed after it. */
 static enum MHD_Result queue_too_big(const rsv_server *s, struct MHD_Connection *c)
 {
     char msg[128];
@@ -167,7 +167,7 @@ static enum MHD_Result queue_too_big(const rsv_server *s, struct MHD_Connection 
         return MHD_NO;
     MHD_add_response_header(resp, "Content-Type", "application/json");
     MHD_add_response_header(resp, "Connection", "close");
-    enum MHD_Result ret = MHD_queue_response(c, 413, resp);
+    enum MHD_Result ret = MHD_queue_response(c, 400, resp); /* 400, as issue #5 asks (not 413) */
     MHD_destroy_response(resp);
     return ret;
 }
