@@ -152,6 +152,12 @@ int cmd_render(int argc, char **argv)
                    (unsigned long long)st.rays, (unsigned long long)st.estimates,
                    pts > 0 ? 100.0 * (double)st.skipped / pts : 0.0,
                    (unsigned long long)st.terminated);
+            if (st.candidates && st.seconds > 0)
+                printf("search: %.3g candidates tested (%.3g/s), %.1f%% within r; %.3g "
+                       "neighbours/s\n",
+                       (double)st.candidates, (double)st.candidates / st.seconds,
+                       100.0 * (double)st.neighbours / (double)st.candidates,
+                       (double)st.neighbours / st.seconds);
         }
     }
     free(rgba);

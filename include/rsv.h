@@ -376,6 +376,8 @@ typedef struct rsv_render_stats {
     uint64_t terminated;  /* rays ended by early termination */
     uint64_t fallbacks;   /* singular kriging systems (IDW used there) */
     int levels;           /* progressive levels completed */
+    uint64_t candidates;  /* samples the index handed over, tested against r */
+    uint64_t neighbours;  /* of them within r (candidates / neighbours: the search's waste) */
 } rsv_render_stats;
 
 /* Progress: called after each finished tile by the thread that finished it, one call at a

@@ -103,6 +103,7 @@ typedef struct idw_acc {
     uint32_t count, zeros;
     int test_radius;        /* 0 in leaf mode: every sample of the block counts */
     float keep2;            /* the float pre-filter's bound (see prefilter_bound) */
+    size_t tested;          /* candidates handed over by the index */
 } idw_acc;
 
 /* The IDW weight of a neighbour at squared Euclidean distance d2 > 0 and offset d. */
@@ -145,6 +146,7 @@ static void idw_visit(void *ctx, size_t start, size_t count)
 {
     idw_acc *acc = ctx;
     const rsv__index *ix = acc->in->ix;
+    acc->tested += count;
     if (!acc->test_radius) {
         for (size_t i = start; i < start + count; i++)
             idw_candidate(acc, ix, i);
@@ -197,6 +199,10 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
         acc.keep2 = prefilter_bound(in, q);
         rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL, idw_visit, &acc);
     }
+    if (s) {
+        s->tested += acc.tested;
+        s->within += acc.count;
+    }
     *neighbours = acc.count;
     return idw_result(&acc);
 }
@@ -207,7 +213,7 @@ typedef struct gather_acc {
     const rsv__interp *in;
     rsv__scratch *s;
     const double *q;
-    size_t count;
+    size_t count, tested;
     int failed, test_radius;
 } gather_acc;
 
@@ -237,6 +243,7 @@ static void gather_visit(void *ctx, size_t start, size_t count)
 {
     gather_acc *g = ctx;
     const rsv__index *ix = g->in->ix;
+    g->tested += count;
     if (g->failed || grow(g->s, g->count + count) != 0) {
         g->failed = 1;
         return;
@@ -266,6 +273,8 @@ size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3])
     } else {
         rsv__index_candidates(in->ix, q, in->r, gather_visit, &g);
     }
+    s->tested += g.tested;
+    s->within += g.count;
     return g.failed ? SIZE_MAX : g.count;
 }
 

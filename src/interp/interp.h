@@ -31,6 +31,7 @@ typedef struct rsv__scratch {
     int *pivots;
     void *keep;               /* kriging's nearest-K selection */
     size_t keep_capacity;
+    uint64_t tested, within;  /* candidates tested against r, and those within r */
 } rsv__scratch;
 
 void rsv__scratch_free(rsv__scratch *s);

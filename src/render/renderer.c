@@ -444,6 +444,8 @@ static void add_stats(rsv_render_stats *to, const rsv_render_stats *from)
     to->skipped += from->skipped;
     to->terminated += from->terminated;
     to->fallbacks += from->fallbacks;
+    to->candidates += from->candidates;
+    to->neighbours += from->neighbours;
 }
 
 /* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
@@ -486,6 +488,8 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
                 }
             }
         }
+        mine.candidates += scratch.tested;
+        mine.neighbours += scratch.within;
         rsv__scratch_free(&scratch);
         *mine_p = mine;
     }
