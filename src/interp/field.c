@@ -41,8 +41,12 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     RSV__FAIL_IF(ds->count == 0, &f->err, RSV_ERR_EMPTY, "the dataset holds no samples");
     rsv__index_free(&f->ix);
     f->built = 0;
+    /* Grid cells of side 2r: a query then spans 2^3 cells instead of 3^3. It tests 2.4x more
+     * candidates (6.6 % within r instead of 15.6 %), but the time is in the per-cell work
+     * (hash probes, block merging), not in the vectorised candidate test: 2.3x more IDW
+     * queries a second and 10-20 % faster renders (bench/RESULTS.md, issue #6). */
     RSV__TRY(rsv__index_build(&f->ix, &f->err, p->index, ds->count, ds->x, ds->y, ds->z,
-                              ds->intensity, p->radius, 0));
+                              ds->intensity, p->radius, 2 * p->radius));
     RSV__TRY(rsv__interp_init(&f->in, &f->err, &f->ix, p));
     f->params = *p;
     memcpy(f->origin, ds->origin, sizeof f->origin);
