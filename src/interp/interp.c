@@ -162,9 +162,15 @@ static void idw_visit(void *ctx, size_t start, size_t count)
             const float dx = x[i] - qx, dy = y[i] - qy, dz = z[i] - qz;
             d2f[i] = dx * dx + dy * dy + dz * dz;
         }
-        for (size_t i = 0; i < n; i++)
-            if (d2f[i] < keep2)
-                idw_candidate(acc, ix, base + i);
+        /* the survivors' indices, gathered without a branch (few pass: a branch per
+         * candidate mispredicts), then the exact test on them */
+        unsigned pass[PREFILTER_CHUNK], m = 0;
+        for (size_t i = 0; i < n; i++) {
+            pass[m] = (unsigned)i;
+            m += d2f[i] < keep2;
+        }
+        for (unsigned k = 0; k < m; k++)
+            idw_candidate(acc, ix, base + pass[k]);
     }
 }
 
