@@ -28,9 +28,15 @@ RSV_HD static inline double rsv__dot(const double a[3], const double b[3])
 
 RSV_HD static inline int rsv__normalize(double v[3])
 {
-    double n = sqrt(rsv__dot(v, v));
-    if (!(n > 0) || !isfinite(n))
+    /* scaled by the largest component first, so that 1e200-long vectors do not overflow */
+    double m = fabs(v[0]) > fabs(v[1]) ? fabs(v[0]) : fabs(v[1]);
+    m = fabs(v[2]) > m ? fabs(v[2]) : m;
+    if (!(m > 0) || !isfinite(m))
         return 0;
+    v[0] /= m;
+    v[1] /= m;
+    v[2] /= m;
+    double n = sqrt(rsv__dot(v, v));
     v[0] /= n;
     v[1] /= n;
     v[2] /= n;
