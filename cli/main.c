@@ -57,16 +57,19 @@ static void blas_single_threaded_under_limit(char **argv)
     if (getenv("OPENBLAS_NUM_THREADS") || getrlimit(RLIMIT_AS, &rl) != 0 ||
         rl.rlim_cur == RLIM_INFINITY)
         return;
-    setenv("OPENBLAS_NUM_THREADS", "1", 1);
-    execv("/proc/self/exe", argv); /* returns only on failure: go on as we are */
+    if (setenv("OPENBLAS_NUM_THREADS", "1", 1) == 0)
+        execv("/proc/self/exe", argv); /* returns only on failure: go on as we are */
 }
 
 int main(int argc, char **argv)
 {
     blas_single_threaded_under_limit(argv);
-    signal(SIGINT, on_fatal_signal);
-    signal(SIGTERM, on_fatal_signal);
-    signal(SIGHUP, on_fatal_signal);
+    const int fatal[] = {SIGINT, SIGTERM, SIGHUP};
+    for (int k = 0; k < 3; k++) { /* signals ignored by whoever started us stay ignored */
+        struct sigaction old;
+        if (sigaction(fatal[k], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
+            signal(fatal[k], on_fatal_signal);
+    }
     if (rsv_version_number() != RSV_VERSION_NUMBER) {
         fprintf(stderr, "rsv: library version %s does not match the tool (%s)\n",
                 rsv_version_string(), RSV_VERSION_STRING);

@@ -23,10 +23,10 @@ extern "C" {
 #endif
 
 #define RSV_VERSION_MAJOR 0
-#define RSV_VERSION_MINOR 1
+#define RSV_VERSION_MINOR 2
 #define RSV_VERSION_PATCH 0
 #define RSV_VERSION_NUMBER (RSV_VERSION_MAJOR * 10000 + RSV_VERSION_MINOR * 100 + RSV_VERSION_PATCH)
-#define RSV_VERSION_STRING "0.1.0"
+#define RSV_VERSION_STRING "0.2.0"
 
 #if defined(RSV_BUILDING_LIBRARY) && defined(__GNUC__)
 #define RSV_API __attribute__((visibility("default")))
@@ -487,7 +487,8 @@ RSV_API rsv_status rsv_movie_finish(rsv_movie *movie, int commit, char *error, s
 
 /* Outputs are written to a temporary file and renamed into place. Most temporaries have no
  * name (a killed process leaves nothing); HDF5 outputs need a named one beside the target
- * (".NAME.rsv-tmp-PID-XXXXXX", removed by the next write of NAME once PID is gone). This
+ * (".NAME.rsv-tmp-PID-XXXXXX", removed by the next write of NAME once PID is gone and the
+ * file has been untouched for a minute). This
  * removes the named temporaries of the writes in progress; it is async-signal-safe, for an
  * application's SIGINT/SIGTERM handler (the rsv tool installs one). */
 RSV_API void rsv_discard_temporaries(void);

@@ -6,7 +6,9 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/time.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "../src/index/knn.h"
@@ -266,6 +268,8 @@ static void check_stale_temporaries(void)
     snprintf(alive, sizeof alive, "%s/.sim.h5.rsv-tmp-%ld-abcdef", dir, (long)getppid());
     write_text(dead, "partial");
     write_text(alive, "in progress elsewhere");
+    struct timeval old[2] = {{time(NULL) - 120, 0}, {time(NULL) - 120, 0}};
+    CHECK(utimes(dead, old) == 0 && utimes(alive, old) == 0); /* untouched for 2 minutes */
     rsv__error err;
     CHECK(rsv__temp_create_named(&err, target, tmp, sizeof tmp) == RSV_OK);
     struct stat st;

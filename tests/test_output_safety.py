@@ -160,6 +160,10 @@ def main():
             check(not left and listing(WORK) == files, f"HDF5 SIGTERM: temporary removed: {listing(WORK)}")
         else:
             check(len(left) == 1, f"HDF5 SIGKILL: the dead process's temporary stays until the next write: {left}")
+    # the leftover is removed once untouched for a minute (a live writer elsewhere, e.g. in
+    # another PID namespace, would still be changing it): age it
+    for t in named_temps():
+        os.utime(t, (time.time() - 120, time.time() - 120))
     r = subprocess.run(sim[:-2] + ["--frames", "2", "-o", h5], capture_output=True)
     check(r.returncode == 0 and read(h5)[:8] == b"\x89HDF\r\n\x1a\n", f"HDF5 rewrite: {r.stderr.decode()[-300:]}")
     check(not named_temps() and listing(WORK) == files, f"HDF5: the stale temporary is gone: {listing(WORK)}")

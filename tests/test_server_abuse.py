@@ -151,7 +151,8 @@ def oversized(port):
     check(status is None or 400 <= status < 500, f"100 kB header: status {status}")
     # a declared body over the 1 MiB limit: 400 (issue #5) before it is sent
     s = socket.create_connection(("127.0.0.1", port), timeout=30)
-    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 50000000\r\n\r\n" + b"{" * 1000)
+    # (headers only: body bytes the server never reads would turn its close into a reset)
+    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 50000000\r\n\r\n")
     status, _, body = read_response(s)
     s.close()
     json_error(status, body, 400, "50 MB declared body")

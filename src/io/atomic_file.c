@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "atomic_file.h"
@@ -100,6 +101,7 @@ void rsv_discard_temporaries(void)
 }
 
 /* Removes ".NAME.rsv-tmp-PID-*" files beside target whose process no longer exists. */
+#define STALE_SECONDS 60
 static void sweep_stale(const char *target)
 {
     char dir[4096], prefix[1100];
@@ -128,7 +130,11 @@ static void sweep_stale(const char *target)
             continue; /* alive (or not ours to judge) */
         char path[4200 + 256];
         snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        unlink(path);
+        /* A writer in another PID namespace or on another host sharing the directory would
+         * still be changing its file: only one untouched for STALE_SECONDS is removed. */
+        struct stat st;
+        if (stat(path, &st) == 0 && time(NULL) - st.st_mtime >= STALE_SECONDS)
+            unlink(path);
     }
     closedir(d);
 }
@@ -141,15 +147,15 @@ static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t 
     struct stat st;
     RSV__FAIL_IF(stat(target, &st) == 0 && S_ISDIR(st.st_mode), err, RSV_ERR_IO,
                  "%s: is a directory", target);
-    mode_t mask = umask(0);
-    umask(mask);
-    int fd = unnamed ? open_unnamed(target, 0666 & ~mask) : -1;
+    int fd = unnamed ? open_unnamed(target, 0666) : -1; /* the kernel applies the umask */
     if (fd >= 0) {
         int n = snprintf(tmp, size, "%s%d", fd_prefix, fd);
-        if (n > 0 && (size_t)n < size)
+        if (n > 0 && (size_t)n < size && access(tmp, W_OK) == 0) /* /proc may be missing */
             return RSV_OK;
         close(fd);
     }
+    mode_t mask = umask(0); /* (process-wide for an instant: only on this fallback path) */
+    umask(mask);
     RSV__FAIL_IF(strlen(named) >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
                  target);
     strcpy(tmp, named);
@@ -216,19 +222,36 @@ rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const 
 {
     char named[4200];
     int e = name_it(tmp, target, named, sizeof named);
+    const int was_unnamed = unnamed_fd(tmp) >= 0;
     close_unnamed(tmp);
-    forget(tmp);
-    if (e != 0)
+    if (e != 0) {
+        forget(tmp);
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot finish writing: %s", target,
                          strerror(e));
+    }
+    if (was_unnamed)
+        remember(named); /* named now: a signal before the rename removes it */
     if (backup && access(target, F_OK) == 0) {
-        /* A second name for the previous version, then moved over the older backup. */
+        /* A second name for the previous version, then moved over the older backup; where
+         * hard links are refused (vfat, some network file systems, protected_hardlinks),
+         * the previous version is renamed instead (not atomic, but kept). */
         char link_name[4200];
-        if (snprintf(link_name, sizeof link_name, "%s.rsv-prev", named) >= (int)sizeof link_name ||
-            link(target, link_name) != 0 || rename(link_name, backup) != 0) {
+        e = snprintf(link_name, sizeof link_name, "%s.rsv-prev", named) >= (int)sizeof link_name
+                ? ENAMETOOLONG
+                : 0;
+        if (e == 0 && link(target, link_name) != 0)
+            e = errno;
+        if (e == 0 && rename(link_name, backup) != 0) {
             e = errno;
             unlink(link_name);
+        }
+        if ((e == EPERM || e == EXDEV || e == EMLINK || e == ENOTSUP || e == EOPNOTSUPP) &&
+            rename(target, backup) == 0)
+            e = 0;
+        if (e != 0) {
             unlink(named);
+            forget(named);
+            forget(tmp);
             return rsv__fail(err, RSV_ERR_IO, "%s: cannot keep the previous version as %s: %s",
                              target, backup, strerror(e));
         }
@@ -236,9 +259,13 @@ rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const 
     if (rename(named, target) != 0) {
         e = errno;
         unlink(named);
+        forget(named);
+        forget(tmp);
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot move the finished file into place: %s",
                          target, strerror(e));
     }
+    forget(named);
+    forget(tmp);
     return RSV_OK;
 }
 

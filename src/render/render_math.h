@@ -29,9 +29,11 @@ RSV_HD static inline double rsv__dot(const double a[3], const double b[3])
 RSV_HD static inline int rsv__normalize(double v[3])
 {
     /* scaled by the largest component first, so that 1e200-long vectors do not overflow */
+    if (!isfinite(v[0]) || !isfinite(v[1]) || !isfinite(v[2]))
+        return 0;
     double m = fabs(v[0]) > fabs(v[1]) ? fabs(v[0]) : fabs(v[1]);
     m = fabs(v[2]) > m ? fabs(v[2]) : m;
-    if (!(m > 0) || !isfinite(m))
+    if (!(m > 0))
         return 0;
     v[0] /= m;
     v[1] /= m;

@@ -67,6 +67,8 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         s->params.max_body = 1 << 20;
     if (s->params.timeout < 1 || s->params.timeout > 3600)
         s->params.timeout = 30;
+    if (!(s->params.frame_wait > 0) || s->params.frame_wait > 3600)
+        s->params.frame_wait = 10; /* a zero-filled struct: the default, not a busy poll */
     s->dataset = ds;
     s->defaults = *defaults;
     pthread_mutex_init(&s->lock, NULL);
