@@ -46,6 +46,33 @@ static void on_fatal_signal(int sig)
     raise(sig);
 }
 
+/* A crash while an input is read is most likely the HDF5 library's on a corrupted file
+ * (HDF5 1.10 crashes on some, docs/reliability.md): say so and which file, then die by the
+ * signal as before. Only write(2) and strlen: async-signal-safe. */
+static void on_crash(int sig)
+{
+    const char *in = cli_input_in_progress;
+    if (in) {
+        static const char a[] = "rsv: crashed while reading ", b[] =
+            ": a corrupted file? (the HDF5 library does not survive some; check it with "
+            "h5dump, and report it if h5dump reads it)\n";
+        if (write(STDERR_FILENO, a, sizeof a - 1) < 0 ||
+            write(STDERR_FILENO, in, strlen(in)) < 0 || write(STDERR_FILENO, b, sizeof b - 1) < 0)
+            (void)0;
+    }
+    rsv_discard_temporaries();
+    signal(sig, SIG_DFL);
+    raise(sig);
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+#define RSV_CLI_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define RSV_CLI_ASAN 1
+#endif
+#endif
+
 /* OpenBLAS (Debian's pthread build) starts a thread per core as it loads, and each spins
  * until it can map a 128 MiB buffer: under an address-space limit (ulimit -v) that may never
  * succeed, and the process then hangs at exit. RSV's kriging solves are small, one per point
@@ -70,6 +97,11 @@ int main(int argc, char **argv)
         if (sigaction(fatal[k], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
             signal(fatal[k], on_fatal_signal);
     }
+#ifndef RSV_CLI_ASAN /* the sanitizers report crashes themselves */
+    signal(SIGSEGV, on_crash);
+    signal(SIGBUS, on_crash);
+    signal(SIGFPE, on_crash);
+#endif
     if (rsv_version_number() != RSV_VERSION_NUMBER) {
         fprintf(stderr, "rsv: library version %s does not match the tool (%s)\n",
                 rsv_version_string(), RSV_VERSION_STRING);

@@ -10,6 +10,8 @@
 
 #include "options.h"
 
+const char *volatile cli_input_in_progress;
+
 int usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;

@@ -29,5 +29,9 @@ const char *opt_rejected(int argc, char **argv);
 
 #endif
 
+/* The input file being read (NULL when none): a crash while it is set is reported as a
+ * crash while reading that file (the HDF5 library does not survive some corrupted files). */
+extern const char *volatile cli_input_in_progress;
+
 /* "X,Y,Z" (commas or spaces). */
 int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out);

@@ -117,6 +117,20 @@ def main():
     rc, err, _ = run(["render", wide, "-o", out, "--radius", "0.0015", "--size", "12x12", "--quiet"])
     check(rc == 0 and "warning" not in err, f"a fitting radius gives no warning: {err[-300:]}")
 
+    # a file that crashes the HDF5 library (found by fuzz_hdf5): the crash names the file
+    if PLAIN:
+        bug = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fuzz", "hdf5-library-bugs",
+                           "crash-1be21c92ed749d")
+        corrupt = os.path.join(WORK, "corrupt.h5")
+        with open(bug, "rb") as f, open(corrupt, "wb") as g:
+            g.write(f.read()[1:])  # the first byte is the fuzz target's object selector
+        rc, err, _ = run(["info", corrupt])
+        if rc == 1:  # an HDF5 that no longer crashes on it: a plain error is right too
+            check(corrupt in err, f"corrupted HDF5: error names the file: {err[-300:]}")
+        else:
+            check(rc == -11 and f"crashed while reading {corrupt}" in err,
+                  f"corrupted HDF5 crash reported with the file: {rc} {err[-300:]}")
+
     if failures:
         sys.exit(f"{len(failures)} failures")
     print("resource limits: all checks passed")
