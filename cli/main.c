@@ -46,6 +46,15 @@ static void on_fatal_signal(int sig)
     raise(sig);
 }
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RSV_CLI_ASAN 1 /* the sanitizers report crashes themselves */
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define RSV_CLI_ASAN 1
+#endif
+#endif
+
+#ifndef RSV_CLI_ASAN
 /* A crash while an input is read is most likely the HDF5 library's on a corrupted file
  * (HDF5 1.10 crashes on some, docs/reliability.md): say so and which file, then die by the
  * signal as before. Only write(2) and strlen: async-signal-safe. */
@@ -64,13 +73,6 @@ static void on_crash(int sig)
     signal(sig, SIG_DFL);
     raise(sig);
 }
-
-#if defined(__SANITIZE_ADDRESS__)
-#define RSV_CLI_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-#define RSV_CLI_ASAN 1
-#endif
 #endif
 
 /* OpenBLAS (Debian's pthread build) starts a thread per core as it loads, and each spins
@@ -97,7 +99,7 @@ int main(int argc, char **argv)
         if (sigaction(fatal[k], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
             signal(fatal[k], on_fatal_signal);
     }
-#ifndef RSV_CLI_ASAN /* the sanitizers report crashes themselves */
+#ifndef RSV_CLI_ASAN
     signal(SIGSEGV, on_crash);
     signal(SIGBUS, on_crash);
     signal(SIGFPE, on_crash);
