@@ -34,9 +34,10 @@ struct rsv_dataset {
 };
 
 /* Loaders read at most this many samples at a time (and never more than BATCH_SIZE): a
- * block this small stays in cache between the HDF5 read and the filter, which measured
- * 4.6x faster than 10^7-sample blocks, and keeps the transient memory to ~36 MB. */
-#define RSV__READ_BLOCK ((size_t)1 << 20)
+ * block this small (2.4 MB in flight) stays in cache between the kernel's copy, HDF5's
+ * conversion and the filter: 2^20 measured 4.6x faster than 10^7, and 2^16 another 1.3-2.5x
+ * faster than 2^20 (bench/RESULTS.md). */
+#define RSV__READ_BLOCK ((size_t)1 << 16)
 
 /* Samples to read at a time for a BATCH_SIZE of `batch_size`. */
 static inline size_t rsv__read_block(size_t batch_size)
