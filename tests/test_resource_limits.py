@@ -88,7 +88,8 @@ def main():
               f"16384^2 under a 700 MiB limit: clear failure ({rc}) {err[-300:]}")
         with open(out, "rb") as f:
             check(f.read() == b"previous", "the failed render left the old file")
-        rc, err, _ = run(["render"] + base + ["--size", "256x256"], limit_as=100 << 20, timeout=60)
+        # (a 4096^2 image needs 64 MiB more than the process has: no hang at exit either)
+        rc, err, _ = run(["render"] + base + ["--size", "4096x4096"], limit_as=100 << 20, timeout=60)
         check(rc == 1 and "out of memory" in err, f"100 MiB address space: clear failure ({rc}) {err[-300:]}")
         rc, err, peak = run(["render"] + base + away + ["--size", "16384x16384"], timeout=600)
         check(rc == 0 and png_size(out) == (16384, 16384), f"16384^2 renders: {rc} {err[-300:]}")

@@ -33,16 +33,23 @@ struct rsv_dataset {
     rsv_load_report report;
 };
 
-/* Loaders read at most this many samples at a time (and never more than BATCH_SIZE): a
- * block this small (2.4 MB in flight) stays in cache between the kernel's copy, HDF5's
- * conversion and the filter: 2^20 measured 4.6x faster than 10^7, and 2^16 another 1.3-2.5x
- * faster than 2^20 (bench/RESULTS.md). */
+/* Loaders read at most this many samples at a time after the first block (and never more
+ * than BATCH_SIZE): a block this small (2.4 MB in flight) stays in cache between the
+ * kernel's copy, HDF5's conversion and the filter (bench/RESULTS.md: 2^20 measured 4.6x
+ * faster than 10^7; 2^16 after a first 2^20 block another 1.15x on the sparse file). */
 #define RSV__READ_BLOCK ((size_t)1 << 16)
 
-/* Samples to read at a time for a BATCH_SIZE of `batch_size`. */
-static inline size_t rsv__read_block(size_t batch_size)
+/* The first block is larger: its kept samples fix the dataset's origin (the float32 offsets
+ * are exact to ~6e-8 of their size, so the origin should lie near the data's centre); 2^20
+ * samples (36 MB in flight, once) see most files whole or a good part of them. */
+#define RSV__FIRST_READ_BLOCK ((size_t)1 << 20)
+
+/* Samples to read at a time for a BATCH_SIZE of `batch_size`: the first block (`first`),
+ * then the others. */
+static inline size_t rsv__read_block(size_t batch_size, int first)
 {
-    return batch_size < RSV__READ_BLOCK ? batch_size : RSV__READ_BLOCK;
+    const size_t cap = first ? RSV__FIRST_READ_BLOCK : RSV__READ_BLOCK;
+    return batch_size < cap ? batch_size : cap;
 }
 
 /* The state a failed load rolls back to. */

@@ -291,8 +291,8 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
                  group, labels[0], labels[1], labels[2], labels[3], ncols == 5 ? "; frames " : "",
                  ncols == 5 ? labels[4] : "");
         const hsize_t total = rows[0];
-        const hsize_t block = rsv__read_block(ds->options.batch_size);
-        const hsize_t batch = total < block ? total : block;
+        const hsize_t block = rsv__read_block(ds->options.batch_size, 1);
+        const hsize_t batch = total < block ? total : block; /* the buffer: the first block */
         double bytes_per_row = 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
@@ -301,8 +301,9 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
         if (!buf || (ncols == 5 && !frames))
             st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                            src->file, (unsigned long long)batch);
-        for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
-            hsize_t n = total - start < batch ? total - start : batch;
+        for (hsize_t start = 0, n; st == RSV_OK && start < total; start += n) {
+            const hsize_t want = rsv__read_block(ds->options.batch_size, start == 0);
+            n = total - start < want ? total - start : want;
             for (int c = 0; c < 4 && st == RSV_OK; c++)
                 st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
             if (st == RSV_OK && ncols == 5)
@@ -330,16 +331,17 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
     read_units(ds, d);
     snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I)", src->file, path);
-    const hsize_t block = rsv__read_block(ds->options.batch_size);
-        const hsize_t batch = total < block ? total : block;
+    const hsize_t block = rsv__read_block(ds->options.batch_size, 1);
+    const hsize_t batch = total < block ? total : block; /* the buffer: the first block */
     const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
     double *buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
     rsv_status st = RSV_OK;
     if (!buf)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                        src->file, (unsigned long long)batch);
-    for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
-        hsize_t n = total - start < batch ? total - start : batch;
+    for (hsize_t start = 0, n; st == RSV_OK && start < total; start += n) {
+        const hsize_t want = rsv__read_block(ds->options.batch_size, start == 0);
+        n = total - start < want ? total - start : want;
         st = read_rows(src, d, path, start, n, 4, H5T_NATIVE_DOUBLE, buf);
         if (st == RSV_OK)
             st = rsv__dataset_append_batch(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, NULL);

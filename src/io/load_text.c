@@ -100,7 +100,8 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
 {
     FILE *f = fopen(file, "rb");
     RSV__FAIL_IF(!f, &ds->err, RSV_ERR_IO, "%s: cannot open: %s", file, strerror(errno));
-    const size_t batch = rsv__read_block(ds->options.batch_size);
+    const size_t batch = rsv__read_block(ds->options.batch_size, 1); /* the buffer */
+    size_t limit = batch; /* this batch's size: the first, then the others */
     double *buf = malloc(batch * 4 * sizeof(double));
     char *line = malloc(LINE_MAX_CHARS + 1);
     line_reader *reader = malloc(sizeof *reader);
@@ -175,10 +176,11 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
             break;
         }
         memcpy(buf + 4 * pending, v, sizeof v);
-        if (++pending == batch) {
+        if (++pending == limit) {
             st = rsv__dataset_append_batch(ds, pending, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
             ds->report.batches++;
             pending = 0;
+            limit = rsv__read_block(ds->options.batch_size, 0);
         }
     }
     if (st == RSV_OK && pending) {
