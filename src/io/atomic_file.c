@@ -41,16 +41,22 @@ static rsv_status temp_name(rsv__error *err, const char *target, char *out, size
     return RSV_OK;
 }
 
+/* The directory of target ("." or "/" included) into dir; 0, or -1 if it does not fit. */
+static int target_dir(const char *target, char *dir, size_t size)
+{
+    const char *slash = strrchr(target, '/');
+    if (!slash)
+        return snprintf(dir, size, ".") < (int)size ? 0 : -1;
+    if (slash == target)
+        return snprintf(dir, size, "/") < (int)size ? 0 : -1;
+    return snprintf(dir, size, "%.*s", (int)(slash - target), target) < (int)size ? 0 : -1;
+}
+
 static int open_unnamed(const char *target, mode_t mode)
 {
 #ifdef O_TMPFILE
     char dir[4096];
-    const char *slash = strrchr(target, '/');
-    if (!slash)
-        snprintf(dir, sizeof dir, ".");
-    else if (slash == target)
-        snprintf(dir, sizeof dir, "/");
-    else if (snprintf(dir, sizeof dir, "%.*s", (int)(slash - target), target) >= (int)sizeof dir)
+    if (target_dir(target, dir, sizeof dir) != 0)
         return -1;
     /* Without O_CLOEXEC: an ffmpeg child writes the movie through the inherited descriptor. */
     return open(dir, O_TMPFILE | O_RDWR, mode);
@@ -107,11 +113,7 @@ static void sweep_stale(const char *target)
     char dir[4096], prefix[1100];
     const char *slash = strrchr(target, '/');
     const char *name = slash ? slash + 1 : target;
-    if (!slash)
-        snprintf(dir, sizeof dir, ".");
-    else if (slash == target)
-        snprintf(dir, sizeof dir, "/");
-    else if (snprintf(dir, sizeof dir, "%.*s", (int)(slash - target), target) >= (int)sizeof dir)
+    if (target_dir(target, dir, sizeof dir) != 0)
         return;
     if (snprintf(prefix, sizeof prefix, ".%s.rsv-tmp-", name) >= (int)sizeof prefix)
         return;
