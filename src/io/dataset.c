@@ -135,6 +135,25 @@ static int sample_is_finite(double x, double y, double z, double v)
            fabs(z) <= RSV_SAMPLE_LIMIT && fabs(v) <= RSV_SAMPLE_LIMIT;
 }
 
+size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
+                                const double *qy, const double *qz, const double *in,
+                                double lo[3], double hi[3])
+{
+    size_t kept = 0;
+    for (size_t i = 0; i < n; i++) {
+        const size_t j = i * stride;
+        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j]) || in[j] < ds->options.threshold)
+            continue;
+        kept++;
+        const double p[3] = {qx[j], qy[j], qz[j]};
+        for (int a = 0; a < 3; a++) {
+            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
+            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+        }
+    }
+    return kept;
+}
+
 rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,
                                      const double *qx, const double *qy, const double *qz,
                                      const double *in, const int32_t *frame)

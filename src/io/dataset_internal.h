@@ -33,15 +33,15 @@ struct rsv_dataset {
     rsv_load_report report;
 };
 
-/* Loaders read at most this many samples at a time after the first block (and never more
- * than BATCH_SIZE): a block this small (2.4 MB in flight) stays in cache between the
- * kernel's copy, HDF5's conversion and the filter (bench/RESULTS.md: 2^20 measured 4.6x
- * faster than 10^7; 2^16 after a first 2^20 block another 1.15x on the sparse file). */
+/* Loaders read at most this many samples at a time (and never more than BATCH_SIZE): a
+ * block this small (2.4 MB in flight) stays in cache between the kernel's copy, HDF5's
+ * conversion and the filter (bench/RESULTS.md: 2^20 measured 4.6x faster than 10^7, 2^16
+ * 1.3-2.5x faster than 2^20). The text loader's first batch is RSV__FIRST_READ_BLOCK. */
 #define RSV__READ_BLOCK ((size_t)1 << 16)
 
-/* The first block is larger: its kept samples fix the dataset's origin (the float32 offsets
- * are exact to ~6e-8 of their size, so the origin should lie near the data's centre); 2^20
- * samples (36 MB in flight, once) see most files whole or a good part of them. */
+/* The dataset's origin is the centre of the kept samples among the first this many (the
+ * float32 offsets are exact to ~6e-8 of their size, so the origin should lie near the data's
+ * centre): HDF5 loaders read these rows once ahead for their bounds (prescan_origin). */
 #define RSV__FIRST_READ_BLOCK ((size_t)1 << 20)
 
 /* Samples to read at a time for a BATCH_SIZE of `batch_size`: the first block (`first`),
@@ -71,6 +71,12 @@ void rsv__dataset_rollback(rsv_dataset *ds, const rsv__dataset_mark *mark);
 rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride, const double *qx,
                                      const double *qy, const double *qz, const double *intensity,
                                      const int32_t *frame);
+
+/* Widens lo/hi by the samples of a batch that the filter would keep (laid out as for
+ * rsv__dataset_append_batch); returns how many. */
+size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
+                                const double *qy, const double *qz, const double *intensity,
+                                double lo[3], double hi[3]);
 
 /* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);

@@ -1,6 +1,7 @@
 /* load_hdf5.c — samples from HDF5: a group of 1-D columns (NeXus NXdata) or an (N,4)
  * dataset, auto-detected or named, read in batches and filtered batch by batch. */
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -254,6 +255,42 @@ static rsv_status read_rows(hdf5_source *src, hid_t d, const char *path, hsize_t
     return RSV_OK;
 }
 
+/* The origin of the float32 offsets is the centre of the kept samples of the first block
+ * (rsv__dataset_append_batch), so it should see a good part of the file: the first
+ * RSV__FIRST_READ_BLOCK rows are read once ahead, in small blocks, for their kept bounds only
+ * (re-reading them costs ~1/100 of a large file's load; a large first block cost more in page
+ * faults, bench/RESULTS.md). `cols` 1: d[0..3] are the columns; 4: d[0] is the (N, 4) matrix.
+ * buf holds `batch` rows. */
+static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *const *paths,
+                                 hsize_t cols, hsize_t total, hsize_t batch, double *buf)
+{
+    rsv_dataset *ds = src->ds;
+    if (ds->origin_set || ds->count > 0)
+        return RSV_OK;
+    const hsize_t upto = total < RSV__FIRST_READ_BLOCK ? total : RSV__FIRST_READ_BLOCK;
+    if (upto <= batch)
+        return RSV_OK; /* the first block is all of it: nothing to gain */
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    size_t kept = 0;
+    for (hsize_t start = 0; start < upto; start += batch) {
+        const hsize_t n = upto - start < batch ? upto - start : batch;
+        if (cols == 1) {
+            for (int c = 0; c < 4; c++)
+                RSV__TRY(read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n));
+            kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi);
+        } else {
+            RSV__TRY(read_rows(src, d[0], paths[0], start, n, 4, H5T_NATIVE_DOUBLE, buf));
+            kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi);
+        }
+    }
+    if (kept) {
+        for (int a = 0; a < 3; a++)
+            ds->origin[a] = 0.5 * (lo[a] + hi[a]);
+        ds->origin_set = 1;
+    }
+    return RSV_OK;
+}
+
 /* Storage bytes of a dataset (compressed size on disk). */
 static double storage_bytes(hid_t d) { return (double)H5Dget_storage_size(d); }
 
@@ -291,8 +328,8 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
                  group, labels[0], labels[1], labels[2], labels[3], ncols == 5 ? "; frames " : "",
                  ncols == 5 ? labels[4] : "");
         const hsize_t total = rows[0];
-        const hsize_t block = rsv__read_block(ds->options.batch_size, 1);
-        const hsize_t batch = total < block ? total : block; /* the buffer: the first block */
+        const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
+        const hsize_t batch = total < block ? total : block;
         double bytes_per_row = 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
@@ -301,9 +338,11 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
         if (!buf || (ncols == 5 && !frames))
             st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                            src->file, (unsigned long long)batch);
-        for (hsize_t start = 0, n; st == RSV_OK && start < total; start += n) {
-            const hsize_t want = rsv__read_block(ds->options.batch_size, start == 0);
-            n = total - start < want ? total - start : want;
+        const char *const names[4] = {paths[0], paths[1], paths[2], paths[3]};
+        if (st == RSV_OK)
+            st = prescan_origin(src, d, names, 1, total, batch, buf);
+        for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
+            hsize_t n = total - start < batch ? total - start : batch;
             for (int c = 0; c < 4 && st == RSV_OK; c++)
                 st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
             if (st == RSV_OK && ncols == 5)
@@ -331,17 +370,18 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
     read_units(ds, d);
     snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I)", src->file, path);
-    const hsize_t block = rsv__read_block(ds->options.batch_size, 1);
-    const hsize_t batch = total < block ? total : block; /* the buffer: the first block */
+    const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
+    const hsize_t batch = total < block ? total : block;
     const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
     double *buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
     rsv_status st = RSV_OK;
     if (!buf)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                        src->file, (unsigned long long)batch);
-    for (hsize_t start = 0, n; st == RSV_OK && start < total; start += n) {
-        const hsize_t want = rsv__read_block(ds->options.batch_size, start == 0);
-        n = total - start < want ? total - start : want;
+    if (st == RSV_OK)
+        st = prescan_origin(src, &d, &path, 4, total, batch, buf);
+    for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
+        hsize_t n = total - start < batch ? total - start : batch;
         st = read_rows(src, d, path, start, n, 4, H5T_NATIVE_DOUBLE, buf);
         if (st == RSV_OK)
             st = rsv__dataset_append_batch(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
