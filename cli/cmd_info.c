@@ -175,9 +175,7 @@ int cmd_info(int argc, char **argv)
         return 1;
     }
     info_result r = {0};
-    cli_input_in_progress = input;
-    rsv_status st = rsv_dataset_load(ds, input);
-    cli_input_in_progress = NULL;
+    rsv_status st = cli_load(ds, input);
     if (st == RSV_OK)
         st = rsv_dataset_intensity_stats(ds, &r.stats);
     if (st == RSV_OK && spacing && rsv_dataset_count(ds) >= 2) {

@@ -191,11 +191,7 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
     }
     rsv_status st = RSV_OK;
     for (size_t i = 0; i < count && st == RSV_OK; i++)
-    {
-        cli_input_in_progress = inputs[i];
-        st = rsv_dataset_load(ds, inputs[i]);
-        cli_input_in_progress = NULL;
-    }
+        st = cli_load(ds, inputs[i]);
     if (st == RSV_OK && !o->s.radius_set) {
         rsv_spacing sp;
         if (rsv_dataset_count(ds) >= 2 &&

@@ -12,6 +12,14 @@
 
 const char *volatile cli_input_in_progress;
 
+rsv_status cli_load(rsv_dataset *ds, const char *input)
+{
+    cli_input_in_progress = input;
+    rsv_status st = rsv_dataset_load(ds, input);
+    cli_input_in_progress = NULL;
+    return st;
+}
+
 int usage_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;

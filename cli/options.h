@@ -5,6 +5,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "rsv.h"
+
 #define EXIT_USAGE 2
 
 /* Each returns 0 on success; on failure prints "rsv CMD: --flag: ..." and returns -1. */
@@ -29,9 +31,12 @@ const char *opt_rejected(int argc, char **argv);
 
 #endif
 
-/* The input file being read (NULL when none): a crash while it is set is reported as a
- * crash while reading that file (the HDF5 library does not survive some corrupted files). */
+/* The input file being read by cli_load (NULL when none): main()'s crash handler names it
+ * (the HDF5 library does not survive some corrupted files). */
 extern const char *volatile cli_input_in_progress;
+
+/* rsv_dataset_load, with cli_input_in_progress set while it runs. */
+rsv_status cli_load(rsv_dataset *ds, const char *input);
 
 /* "X,Y,Z" (commas or spaces). */
 int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out);

@@ -34,9 +34,15 @@ target_compile_options(test_api_c99 PRIVATE -pedantic)
 target_link_libraries(test_api_c99 PRIVATE rsv_shared)
 add_test(NAME test_api_c99 COMMAND test_api_c99)
 
+if(RSV_SANITIZE OR RSV_TSAN)
+  set(RSV_BUILD_FLAVOUR sanitized)
+else()
+  set(RSV_BUILD_FLAVOUR plain)
+endif()
+# Python tests get: rsv, the fixtures directory, ../shared/data, plain|sanitized.
 function(rsv_py_test name)
   add_test(NAME ${name} COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.py $<TARGET_FILE:rsv>
-           ${FIXTURES} ${SHARED_DATA})
+           ${FIXTURES} ${SHARED_DATA} ${RSV_BUILD_FLAVOUR})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 ${ARGN})
 endfunction()
 
@@ -47,29 +53,18 @@ rsv_py_test(test_probe)
 rsv_py_test(test_real_data)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
-add_test(NAME test_output_safety COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_output_safety.py
-         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/output_safety)
-set_tests_properties(test_output_safety PROPERTIES TIMEOUT 300)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).
 add_test(NAME test_viewer_e2e COMMAND sh -c "'${CMAKE_CURRENT_SOURCE_DIR}/e2e/run.sh' '$<TARGET_FILE:rsv>' '${CMAKE_CURRENT_BINARY_DIR}'")
 set_tests_properties(test_viewer_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
-# The server under abuse: 200 connections, slow clients, oversized and invalid requests,
-# views racing with render cancellation; memory bounds in the plain build only.
-if(RSV_SANITIZE OR RSV_TSAN)
-  set(RSV_BUILD_FLAVOUR sanitized)
-else()
-  set(RSV_BUILD_FLAVOUR plain)
-endif()
-add_test(NAME test_server_abuse COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_server_abuse.py
-         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/abuse ${RSV_BUILD_FLAVOUR})
-set_tests_properties(test_server_abuse PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
-# Sizes validated before allocation; failed allocations reported (ulimit -v cases: plain only).
-add_test(NAME test_resource_limits COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_resource_limits.py
-         $<TARGET_FILE:rsv> ${CMAKE_CURRENT_BINARY_DIR}/resource_limits ${RSV_BUILD_FLAVOUR})
-set_tests_properties(test_resource_limits PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+# The server under abuse (200 connections, slow clients, oversized and invalid requests,
+# views racing with render cancellation), writers killed mid-file, and resource limits.
+# Memory bounds and ulimit cases run in the plain build only (the 4th argument).
+rsv_py_test(test_server_abuse TIMEOUT 300 RUN_SERIAL TRUE)
+rsv_py_test(test_output_safety TIMEOUT 300)
+rsv_py_test(test_resource_limits TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Fuzz targets (tests/fuzz/, docs/reliability.md): every build replays each target's corpus
 # through a plain main(); with -DRSV_FUZZ=ON (clang) the libFuzzer binaries are built too.

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """No data loss: outputs killed in the middle of a large write.
 
-Usage: test_output_safety.py RSV WORK_DIR
+Usage: test_output_safety.py RSV FIXTURES SHARED [plain|sanitized]
 
 For a PNG (rsv render) and an MP4 (rsv movie, written by an ffmpeg child), the process is
 killed with SIGKILL while its temporary file is being written: the previous output must be
@@ -18,14 +18,10 @@ import subprocess
 import sys
 import time
 
-RSV, WORK = sys.argv[1], sys.argv[2]
-failures = []
+from rsvtest import RSV, check, finish, tmpdir
 
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what, flush=True)
+PLAIN = len(sys.argv) < 5 or sys.argv[4] == "plain"
+WORK = tmpdir()
 
 
 def listing(d):
@@ -99,8 +95,6 @@ def make_data(d):
 
 
 def main():
-    shutil.rmtree(WORK, ignore_errors=True)
-    os.makedirs(WORK)
     data = make_data(WORK)
     common = ["--radius", "0.0015", "--quiet"]
 
@@ -168,9 +162,8 @@ def main():
     check(r.returncode == 0 and read(h5)[:8] == b"\x89HDF\r\n\x1a\n", f"HDF5 rewrite: {r.stderr.decode()[-300:]}")
     check(not named_temps() and listing(WORK) == files, f"HDF5: the stale temporary is gone: {listing(WORK)}")
 
-    if failures:
-        sys.exit(f"{len(failures)} failures")
-    print("output safety: all checks passed")
+    shutil.rmtree(WORK, ignore_errors=True)
+    finish("output_safety")
 
 
 main()

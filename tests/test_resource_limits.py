@@ -2,7 +2,7 @@
 """Resource limits: sizes are validated before allocation, and what is allowed either works or
 fails with a clear message (never a crash, a hang or silently exhausted memory).
 
-Usage: test_resource_limits.py RSV WORK_DIR [plain|sanitized]
+Usage: test_resource_limits.py RSV FIXTURES SHARED [plain|sanitized]
 
 The address-space limit cases (ulimit -v) and the full 16384 x 16384 image run in the plain
 build only: the sanitizers reserve terabytes of shadow memory and run several times slower.
@@ -17,15 +17,10 @@ import sys
 import tempfile
 import time
 
-RSV, WORK = sys.argv[1], sys.argv[2]
-PLAIN = len(sys.argv) < 4 or sys.argv[3] == "plain"
-failures = []
+from rsvtest import RSV, check, finish, tmpdir
 
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what, flush=True)
+PLAIN = len(sys.argv) < 5 or sys.argv[4] == "plain"
+WORK = tmpdir()
 
 
 def run(args, limit_as=None, timeout=240):
@@ -66,8 +61,6 @@ def make_data(path, n_side):
 
 
 def main():
-    shutil.rmtree(WORK, ignore_errors=True)
-    os.makedirs(WORK)
     small, wide = os.path.join(WORK, "small.txt"), os.path.join(WORK, "wide.txt")
     make_data(small, 12)
     make_data(wide, 40)  # 64 000 samples
@@ -132,9 +125,8 @@ def main():
             check(rc == -11 and f"crashed while reading {corrupt}" in err,
                   f"corrupted HDF5 crash reported with the file: {rc} {err[-300:]}")
 
-    if failures:
-        sys.exit(f"{len(failures)} failures")
-    print("resource limits: all checks passed")
+    shutil.rmtree(WORK, ignore_errors=True)
+    finish("resource_limits")
 
 
 main()

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The viewer's server under abuse (loopback only; every loop is bounded and stops by itself).
 
-Usage: test_server_abuse.py RSV WORK_DIR [plain|sanitized]
+Usage: test_server_abuse.py RSV FIXTURES SHARED [plain|sanitized]
 
 Starts `rsv serve` on a small dataset and, twice over, throws at it: 200 concurrent
 connections, slow clients that stall mid-header (closed after --timeout), headers and bodies
@@ -15,6 +15,7 @@ import json
 import os
 import random
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -22,20 +23,14 @@ import sys
 import threading
 import time
 
-RSV, WORK = sys.argv[1], sys.argv[2]
-PLAIN = len(sys.argv) < 4 or sys.argv[3] == "plain"
+from rsvtest import RSV, check, finish, tmpdir
+
+PLAIN = len(sys.argv) < 5 or sys.argv[4] == "plain"
+WORK = tmpdir()
 TIMEOUT = 2  # the server's --timeout (seconds)
-failures = []
-
-
-def check(cond, what):
-    if not cond:
-        failures.append(what)
-        print("FAIL:", what, flush=True)
 
 
 def make_data():
-    os.makedirs(WORK, exist_ok=True)
     path = os.path.join(WORK, "abuse.txt")
     rng = random.Random(5)
     with open(path, "w") as f:
@@ -277,9 +272,8 @@ def main():
         err = p.stderr.read()
     check(rc == 0, f"stops cleanly on SIGINT: exit {rc}; stderr tail: {err[-2000:]}")
     token_required(data)
-    if failures:
-        sys.exit(f"{len(failures)} failures")
-    print("server abuse: all checks passed")
+    shutil.rmtree(WORK, ignore_errors=True)
+    finish("server_abuse")
 
 
 main()

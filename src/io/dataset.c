@@ -137,12 +137,16 @@ static int sample_is_finite(double x, double y, double z, double v)
 
 size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
                                 const double *qy, const double *qz, const double *in,
-                                double lo[3], double hi[3])
+                                double lo[3], double hi[3], size_t *nonfinite)
 {
-    size_t kept = 0;
+    size_t kept = 0, bad = 0;
     for (size_t i = 0; i < n; i++) {
         const size_t j = i * stride;
-        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j]) || in[j] < ds->options.threshold)
+        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j])) {
+            bad++;
+            continue;
+        }
+        if (in[j] < ds->options.threshold)
             continue;
         kept++;
         const double p[3] = {qx[j], qy[j], qz[j]};
@@ -151,6 +155,8 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
             hi[a] = p[a] > hi[a] ? p[a] : hi[a];
         }
     }
+    if (nonfinite)
+        *nonfinite = bad;
     return kept;
 }
 
@@ -163,23 +169,9 @@ rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,
     const double threshold = ds->options.threshold;
 
     /* Pass 1: count what is kept and its bounds, so the arrays grow once. */
-    size_t kept = 0, nonfinite = 0;
+    size_t nonfinite;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (size_t i = 0; i < n; i++) {
-        const size_t j = i * stride;
-        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j])) {
-            nonfinite++;
-            continue;
-        }
-        if (in[j] < threshold)
-            continue;
-        kept++;
-        const double p[3] = {qx[j], qy[j], qz[j]};
-        for (int a = 0; a < 3; a++) {
-            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
-            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
-        }
-    }
+    const size_t kept = rsv__dataset_kept_bounds(ds, n, stride, qx, qy, qz, in, lo, hi, &nonfinite);
     ds->report.read += n;
     ds->report.dropped_nonfinite += nonfinite;
     ds->report.dropped_threshold += n - nonfinite - kept;

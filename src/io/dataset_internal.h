@@ -72,11 +72,12 @@ rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride, c
                                      const double *qy, const double *qz, const double *intensity,
                                      const int32_t *frame);
 
-/* Widens lo/hi by the samples of a batch that the filter would keep (laid out as for
- * rsv__dataset_append_batch); returns how many. */
+/* Widens lo/hi by the samples of a batch that the filter keeps (laid out as for
+ * rsv__dataset_append_batch); returns how many, and the non-finite ones in *nonfinite (may
+ * be NULL). */
 size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
                                 const double *qy, const double *qz, const double *intensity,
-                                double lo[3], double hi[3]);
+                                double lo[3], double hi[3], size_t *nonfinite);
 
 /* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);

@@ -277,10 +277,10 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
         if (cols == 1) {
             for (int c = 0; c < 4; c++)
                 RSV__TRY(read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n));
-            kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi);
+            kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi, NULL);
         } else {
             RSV__TRY(read_rows(src, d[0], paths[0], start, n, 4, H5T_NATIVE_DOUBLE, buf));
-            kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi);
+            kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi, NULL);
         }
     }
     if (kept) {
