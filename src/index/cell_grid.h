@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include "../core/error_internal.h"
+#include "../core/hd.h"
 
 #define RSV__GRID_AXIS_BITS 21
 #define RSV__GRID_AXIS_CELLS ((int64_t)1 << RSV__GRID_AXIS_BITS)
@@ -37,7 +38,7 @@ void rsv__grid_free(rsv__cell_grid *g);
 size_t rsv__grid_memory(const rsv__cell_grid *g);
 
 /* The cell coordinate of v along axis a, clamped into the grid. */
-static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
+RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
 {
     double c = (v - g->lo[a]) / g->cell;
     if (c < 0)
@@ -52,13 +53,13 @@ uint64_t rsv__morton(int64_t i, int64_t j, int64_t k);
 
 /* Cell coordinates packed 21 bits each: the hash key (cheaper than the Morton key, which
  * only orders the samples). */
-static inline uint64_t rsv__grid_pack(int64_t i, int64_t j, int64_t k)
+RSV_HD static inline uint64_t rsv__grid_pack(int64_t i, int64_t j, int64_t k)
 {
     return (uint64_t)i | (uint64_t)j << RSV__GRID_AXIS_BITS | (uint64_t)k << (2 * RSV__GRID_AXIS_BITS);
 }
 
 /* The occupied cell with coordinates (i, j, k), or RSV__NO_CELL. */
-static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
+RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
 {
     if (i < 0 || j < 0 || k < 0 || i >= g->dims[0] || j >= g->dims[1] || k >= g->dims[2])
         return RSV__NO_CELL;

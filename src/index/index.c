@@ -5,21 +5,10 @@
 
 #include "index.h"
 
-/* Candidate boxes are padded so float rounding in the exact test can never lose a sample. */
-static double padded(double r) { return r * (1 + 1e-5) + 1e-30; }
 
 /* ---- octree ------------------------------------------------------------------------------ */
 
 #define OCTREE_LEAF_SIZE 8
-#define OCTREE_MAX_DEPTH 21
-
-static float split_of(float lo, float hi) { return 0.5f * (lo + hi); }
-
-static int octant_of(const rsv__octree_node *nd, float x, float y, float z)
-{
-    return (x >= split_of(nd->lo[0], nd->hi[0])) | (y >= split_of(nd->lo[1], nd->hi[1])) << 1 |
-           (z >= split_of(nd->lo[2], nd->hi[2])) << 2;
-}
 
 static int new_children(rsv__octree *t)
 {
@@ -63,7 +52,7 @@ static int build_node(octree_build *b, int id, size_t start, size_t count, int d
     size_t counts[8] = {0}, offs[8];
     for (size_t i = start; i < start + count; i++) {
         uint32_t s = b->perm[i];
-        counts[octant_of(&parent, b->x[s], b->y[s], b->z[s])]++;
+        counts[rsv__octree_octant(&parent, b->x[s], b->y[s], b->z[s])]++;
     }
     offs[0] = start;
     for (int o = 1; o < 8; o++)
@@ -72,13 +61,13 @@ static int build_node(octree_build *b, int id, size_t start, size_t count, int d
     memcpy(fill, offs, sizeof fill);
     for (size_t i = start; i < start + count; i++) {
         uint32_t s = b->perm[i];
-        b->tmp[fill[octant_of(&parent, b->x[s], b->y[s], b->z[s])]++] = s;
+        b->tmp[fill[rsv__octree_octant(&parent, b->x[s], b->y[s], b->z[s])]++] = s;
     }
     memcpy(b->perm + start, b->tmp + start, count * sizeof *b->perm);
     for (int o = 0; o < 8; o++) {
         rsv__octree_node *c = &t->nodes[first + o];
         for (int a = 0; a < 3; a++) {
-            float mid = split_of(parent.lo[a], parent.hi[a]);
+            float mid = rsv__octree_split(parent.lo[a], parent.hi[a]);
             int upper = (o >> a) & 1;
             c->lo[a] = upper ? mid : parent.lo[a];
             c->hi[a] = upper ? parent.hi[a] : mid;
@@ -103,7 +92,7 @@ static int octree_depth(const float lo[3], const float hi[3], double r)
     if (!isfinite(side))
         return 0;
     double h = floor(log2(side / r)) + 2;
-    return h < 0 ? 0 : h > OCTREE_MAX_DEPTH ? OCTREE_MAX_DEPTH : (int)h;
+    return h < 0 ? 0 : h > RSV__OCTREE_MAX_DEPTH ? RSV__OCTREE_MAX_DEPTH : (int)h;
 }
 
 static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, const float *y,
@@ -142,9 +131,9 @@ static void octree_candidates(const rsv__index *ix, const double q[3], double r,
                               void *ctx)
 {
     const rsv__octree *t = &ix->octree;
-    const double rp = padded(r);
+    const double rp = rsv__padded(r);
     const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
-    int32_t stack[8 * (OCTREE_MAX_DEPTH + 2)];
+    int32_t stack[RSV__OCTREE_STACK];
     int top = 0;
     stack[top++] = 0;
     while (top > 0) {
@@ -171,7 +160,7 @@ int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size
         if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
             return 0;
     while (nd->child >= 0)
-        nd = &ix->octree.nodes[nd->child + octant_of(nd, qf[0], qf[1], qf[2])];
+        nd = &ix->octree.nodes[nd->child + rsv__octree_octant(nd, qf[0], qf[1], qf[2])];
     *start = nd->start;
     *count = nd->count;
     return 1;
@@ -198,29 +187,6 @@ static void merge_block(block_merge *m, size_t start, size_t end)
     m->end = end;
 }
 
-/* The cells overlapping the box [qlo, qhi], clamped to the grid; 0 if it misses the grid. */
-static int cell_range(const rsv__cell_grid *g, const double qlo[3], const double qhi[3],
-                      int64_t lo[3], int64_t hi[3])
-{
-    for (int a = 0; a < 3; a++) {
-        double l = floor((qlo[a] - g->lo[a]) / g->cell), h = floor((qhi[a] - g->lo[a]) / g->cell);
-        if (h < 0 || l >= (double)g->dims[a])
-            return 0;
-        lo[a] = l < 0 ? 0 : (int64_t)l;
-        hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
-    }
-    return 1;
-}
-
-/* The cells of the range around q, for a query of radius r; 0 if it misses the grid. */
-static int query_range(const rsv__cell_grid *g, const double q[3], double r, int64_t lo[3],
-                       int64_t hi[3])
-{
-    const double rp = padded(r);
-    const double qlo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, qhi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
-    return cell_range(g, qlo, qhi, lo, hi);
-}
-
 /* Visits the occupied cells of a range, neighbouring blocks merged. */
 static void visit_range(const rsv__cell_grid *g, const int64_t lo[3], const int64_t hi[3],
                         rsv__visit visit, void *ctx)
@@ -241,7 +207,7 @@ static void grid_candidates(const rsv__index *ix, const double q[3], double r, r
                             void *ctx)
 {
     int64_t lo[3], hi[3];
-    if (query_range(&ix->grid, q, r, lo, hi))
+    if (rsv__grid_query_range(&ix->grid, q, r, lo, hi))
         visit_range(&ix->grid, lo, hi, visit, ctx);
 }
 
@@ -359,12 +325,12 @@ static void box_visit(void *ctx, size_t start, size_t count)
 int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const double hi[3], double r)
 {
     box_acc b = {ix, lo, hi, r * r, 0};
-    const double rp = padded(r);
+    const double rp = rsv__padded(r);
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
         int64_t c0[3], c1[3];
         const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
-        if (!cell_range(g, blo, bhi, c0, c1))
+        if (!rsv__grid_cell_range(g, blo, bhi, c0, c1))
             return 0;
         for (int64_t k = c0[2]; k <= c1[2] && !b.found; k++)
             for (int64_t j = c0[1]; j <= c1[1] && !b.found; j++)
@@ -376,7 +342,7 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
         return b.found;
     }
     const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
-    int32_t stack[8 * (OCTREE_MAX_DEPTH + 2)];
+    int32_t stack[RSV__OCTREE_STACK];
     int top = 0;
     stack[top++] = 0;
     while (top > 0 && !b.found) {
@@ -419,7 +385,7 @@ void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], doubl
         return;
     }
     int64_t lo[3], hi[3];
-    if (!query_range(&ix->grid, q, r, lo, hi))
+    if (!rsv__grid_query_range(&ix->grid, q, r, lo, hi))
         return; /* the sphere misses the grid */
     int same = cache->ix == ix && cache->count >= 0;
     for (int a = 0; a < 3 && same; a++)

@@ -10,11 +10,16 @@
 #ifndef RSV_INDEX_H
 #define RSV_INDEX_H
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
 #include "../core/error_internal.h"
 #include "cell_grid.h"
+
+#define RSV__OCTREE_MAX_DEPTH 21
+/* The traversal stack of an octree query: 8 children a level pending at most. */
+#define RSV__OCTREE_STACK (8 * (RSV__OCTREE_MAX_DEPTH + 2))
 
 typedef struct rsv__octree_node {
     float lo[3], hi[3];
@@ -82,10 +87,46 @@ int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size
 
 /* The squared distance of SPEC §3's neighbour test |p - q| < r, in double from the stored
  * float32 sample: every index and every reference in the tests use this one definition. */
-static inline double rsv__dist2(float px, float py, float pz, const double q[3])
+RSV_HD static inline double rsv__dist2(float px, float py, float pz, const double q[3])
 {
     const double dx = (double)px - q[0], dy = (double)py - q[1], dz = (double)pz - q[2];
     return dx * dx + dy * dy + dz * dz;
+}
+
+/* Candidate boxes are padded so float rounding in the exact test can never lose a sample. */
+RSV_HD static inline double rsv__padded(double r) { return r * (1 + 1e-5) + 1e-30; }
+
+/* The octree's split plane between lo and hi, and the octant of a point in a node. */
+RSV_HD static inline float rsv__octree_split(float lo, float hi) { return 0.5f * (lo + hi); }
+
+RSV_HD static inline int rsv__octree_octant(const rsv__octree_node *nd, float x, float y, float z)
+{
+    return (x >= rsv__octree_split(nd->lo[0], nd->hi[0])) |
+           (y >= rsv__octree_split(nd->lo[1], nd->hi[1])) << 1 |
+           (z >= rsv__octree_split(nd->lo[2], nd->hi[2])) << 2;
+}
+
+/* The cells overlapping the box [qlo, qhi], clamped to the grid; 0 if it misses the grid. */
+RSV_HD static inline int rsv__grid_cell_range(const rsv__cell_grid *g, const double qlo[3],
+                                              const double qhi[3], int64_t lo[3], int64_t hi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        double l = floor((qlo[a] - g->lo[a]) / g->cell), h = floor((qhi[a] - g->lo[a]) / g->cell);
+        if (h < 0 || l >= (double)g->dims[a])
+            return 0;
+        lo[a] = l < 0 ? 0 : (int64_t)l;
+        hi[a] = h >= (double)g->dims[a] ? g->dims[a] - 1 : (int64_t)h;
+    }
+    return 1;
+}
+
+/* The cells of the range around q, for a query of radius r; 0 if it misses the grid. */
+RSV_HD static inline int rsv__grid_query_range(const rsv__cell_grid *g, const double q[3], double r,
+                                               int64_t lo[3], int64_t hi[3])
+{
+    const double rp = rsv__padded(r);
+    const double qlo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, qhi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
+    return rsv__grid_cell_range(g, qlo, qhi, lo, hi);
 }
 
 #endif

@@ -102,20 +102,9 @@ typedef struct idw_acc {
     double sum_zero;        /* intensities at distance 0 */
     uint32_t count, zeros;
     int test_radius;        /* 0 in leaf mode: every sample of the block counts */
-    float keep2;            /* the float pre-filter's bound (see prefilter_bound) */
+    float keep2;            /* the float pre-filter's bound (see rsv__prefilter_bound) */
     size_t tested;          /* candidates handed over by the index */
 } idw_acc;
-
-/* The IDW weight of a neighbour at squared Euclidean distance d2 > 0 and offset d. */
-static inline double idw_weight(const rsv__interp *in, double d2, double dx, double dy, double dz)
-{
-    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : d2;
-    switch (in->power_kind) {
-    case 1: return 1 / sqrt(h2);
-    case 2: return 1 / h2;
-    default: return pow(h2, -0.5 * in->power);
-    }
-}
 
 /* One candidate: the exact test of SPEC §3 and its weight. */
 static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
@@ -132,7 +121,7 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
         acc->sum_zero += ix->v[i];
         return;
     }
-    const double w = idw_weight(acc->in, d2, dx, dy, dz);
+    const double w = rsv__idw_weight(acc->in, d2, dx, dy, dz);
     acc->sum_w += w;
     acc->sum_wv += w * ix->v[i];
 }
@@ -174,18 +163,6 @@ static void idw_visit(void *ctx, size_t start, size_t count)
     }
 }
 
-/* The float pre-filter's bound: (r + margin)^2, the margin covering the rounding of the
- * float differences (a few float ulps of the largest coordinate in play). */
-static float prefilter_bound(const rsv__interp *in, const double q[3])
-{
-    double big = in->ix->coord_max;
-    for (int a = 0; a < 3; a++)
-        big = fabs(q[a]) > big ? fabs(q[a]) : big;
-    const double margin = 16 * FLT_EPSILON * (big + in->r) + 1e-30;
-    const double b = in->r + margin;
-    return (float)(b * b * (1 + 16 * FLT_EPSILON));
-}
-
 static double idw_result(const idw_acc *acc)
 {
     if (acc->zeros)
@@ -202,7 +179,7 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
         if (rsv__index_leaf(in->ix, q, &start, &count))
             idw_visit(&acc, start, count);
     } else {
-        acc.keep2 = prefilter_bound(in, q);
+        acc.keep2 = rsv__prefilter_bound(in->r, in->ix->coord_max, q);
         rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL, idw_visit, &acc);
     }
     if (s) {
@@ -296,7 +273,7 @@ static double idw_gathered(const rsv__interp *in, const rsv__scratch *s, size_t 
             acc.sum_zero += s->v[i];
             continue;
         }
-        const double w = idw_weight(in, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2]);
+        const double w = rsv__idw_weight(in, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2]);
         acc.sum_w += w;
         acc.sum_wv += w * s->v[i];
     }

@@ -2,6 +2,8 @@
 #ifndef RSV_INTERP_H
 #define RSV_INTERP_H
 
+#include <float.h>
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -46,10 +48,43 @@ double rsv__estimate(const rsv__interp *in, rsv__scratch *s, const double q[3],
                      uint32_t *neighbours, int *fallback);
 
 /* Squared anisotropic distance (p - q)^T A (p - q) for an offset d. */
-static inline double rsv__aniso2(const double a[6], double dx, double dy, double dz)
+RSV_HD static inline double rsv__aniso2(const double a[6], double dx, double dy, double dz)
 {
     return a[0] * dx * dx + a[3] * dy * dy + a[5] * dz * dz +
            2 * (a[1] * dx * dy + a[2] * dx * dz + a[4] * dy * dz);
+}
+
+/* The IDW weight of SPEC §3 for a neighbour at squared Euclidean distance d2 > 0 and offset
+ * d: 1 / h^u with h the (anisotropic) distance. */
+RSV_HD static inline double rsv__idw_weight(const rsv__interp *in, double d2, double dx, double dy,
+                                            double dz)
+{
+    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : d2;
+    switch (in->power_kind) {
+    case 1: return 1 / sqrt(h2);
+    case 2: return 1 / h2;
+    default: return pow(h2, -0.5 * in->power);
+    }
+}
+
+/* The exponential variogram of SPEC §3, gamma(h) = 1 - exp(-h / R), for an offset d. */
+RSV_HD static inline double rsv__variogram(const rsv__interp *in, double dx, double dy, double dz)
+{
+    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
+    return 1 - exp(-sqrt(h2) / in->variogram_r);
+}
+
+/* The float pre-filter's bound: (r + margin)^2, the margin covering the rounding of the
+ * float differences (a few float ulps of the largest coordinate in play). A candidate
+ * whose float squared distance is not below it is certainly farther than r. */
+RSV_HD static inline float rsv__prefilter_bound(double r, double coord_max, const double q[3])
+{
+    double big = coord_max;
+    for (int a = 0; a < 3; a++)
+        big = fabs(q[a]) > big ? fabs(q[a]) : big;
+    const double margin = 16 * FLT_EPSILON * (big + r) + 1e-30;
+    const double b = r + margin;
+    return (float)(b * b * (1 + 16 * FLT_EPSILON));
 }
 
 /* Collects the neighbours of q (within r, or the leaf) into s; returns the count, or

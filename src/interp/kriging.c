@@ -8,12 +8,6 @@
 
 #include "interp.h"
 
-static double variogram(const rsv__interp *in, double dx, double dy, double dz)
-{
-    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
-    return 1 - exp(-sqrt(h2) / in->variogram_r);
-}
-
 /* Moves the K nearest of the gathered neighbours to the front (ties: index order). */
 static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
 {
@@ -94,10 +88,10 @@ int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const dou
     for (size_t j = 0; j < m; j++) { /* column-major; the lower triangle is what LAPACK reads */
         for (size_t i = j; i < m; i++)
             A[j * n + i] = i == j ? 0.0
-                                  : variogram(in, s->px[i] - s->px[j], s->py[i] - s->py[j],
+                                  : rsv__variogram(in, s->px[i] - s->px[j], s->py[i] - s->py[j],
                                               s->pz[i] - s->pz[j]);
         A[j * n + m] = 1.0;
-        b[j] = variogram(in, s->px[j] - q[0], s->py[j] - q[1], s->pz[j] - q[2]);
+        b[j] = rsv__variogram(in, s->px[j] - q[0], s->py[j] - q[1], s->pz[j] - q[2]);
     }
     A[m * n + m] = 0.0;
     b[m] = 1.0;

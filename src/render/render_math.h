@@ -6,12 +6,10 @@
 #define RSV_RENDER_MATH_H
 
 #include <math.h>
+#include <stddef.h>
+#include <stdint.h>
 
-#ifdef __CUDACC__
-#define RSV_HD __host__ __device__
-#else
-#define RSV_HD
-#endif
+#include "../core/hd.h"
 
 typedef struct rsv__camera {
     double eye[3];
@@ -175,11 +173,111 @@ RSV_HD static inline void rsv__composite(double C[3], double *A, const double rg
     *A += t;
 }
 
+/* Macrocells of exact empty-space skipping: a coarse grid over the bounds; each cell keeps
+ * the largest intensity of the samples within r of it (-1: none), from which a render
+ * derives which cells are provably transparent for its transfer function and mode. */
+typedef struct rsv__macrocells {
+    double lo[3];   /* relative coordinates */
+    double size;    /* cell side */
+    int dims[3];
+    float *vmax;    /* dims[0] * dims[1] * dims[2] */
+    unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
+    int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
+    unsigned char *coarse_skip;
+} rsv__macrocells;
+
+#define RSV__COARSE 4
+
+/* The macrocell holding q (its coordinates in c), or -1 outside the grid. */
+RSV_HD static inline long rsv__macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
+{
+    for (int a = 0; a < 3; a++) {
+        double v = floor((q[a] - mc->lo[a]) / mc->size);
+        if (v < 0 || v >= mc->dims[a])
+            return -1;
+        c[a] = (int)v;
+    }
+    return ((long)c[2] * mc->dims[1] + c[1]) * mc->dims[0] + c[0];
+}
+
+/* The ray parameter where it leaves the box of `cells` macrocells a side whose first cell
+ * has coordinates c0. */
+RSV_HD static inline double rsv__block_exit(const rsv__macrocells *mc, const int c0[3], int cells,
+                                            const double o[3], const double d[3])
+{
+    double lo[3], hi[3], t0, t1;
+    for (int a = 0; a < 3; a++) {
+        lo[a] = mc->lo[a] + c0[a] * mc->size;
+        hi[a] = lo[a] + cells * mc->size;
+    }
+    return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
+}
+
+/* If q lies in provably transparent space, the ray parameter where that space ends (a
+ * coarse block when all of it is transparent, else the cell); -INFINITY otherwise. */
+RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, const double q[3],
+                                                 const double o[3], const double d[3])
+{
+    int c[3];
+    long cell = rsv__macrocell_of(mc, q, c);
+    if (cell < 0 || !mc->skip[cell])
+        return -INFINITY;
+    const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
+    const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
+                             (size_t)mc->coarse_dims[0] + (size_t)b[0];
+    if (mc->coarse_skip[block]) {
+        const int c0[3] = {b[0] * RSV__COARSE, b[1] * RSV__COARSE, b[2] * RSV__COARSE};
+        return rsv__block_exit(mc, c0, RSV__COARSE, o, d);
+    }
+    return rsv__block_exit(mc, c, 1, o, d);
+}
+
+/* Exact skipping's jump: from lattice point k (t = t0 + k step), the first lattice point at
+ * or beyond texit (the exit of a transparent cell or block). *skipped gets the number of
+ * points passed over that lie on the ray (t <= t1). */
+RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, double k, double texit,
+                                         uint64_t *skipped)
+{
+    double k_next = ceil((texit - t0) / step);
+    if (k_next <= k)
+        k_next = k + 1;
+    double k_end = k_next; /* points skipped: k .. k_end - 1, all with t <= t1 */
+    while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
+        k_end -= 1;
+    *skipped = (uint64_t)(k_end - k);
+    return k_next;
+}
+
 /* 8-bit channel of SPEC §6: round(255 clamp(v)). */
 RSV_HD static inline unsigned char rsv__to8(double v)
 {
     v = v < 0 ? 0 : v > 1 ? 1 : v;
     return (unsigned char)(255.0 * v + 0.5);
+}
+
+/* SPEC §6: the 8-bit pixel of a ray's result `res` (rsv__march's out). mode: 0 DVR, else MIP
+ * or sum (rsv_render_mode values). */
+RSV_HD static inline void rsv__store_pixel(int mode, int transparent, const double bg[3],
+                                           const double res[4], unsigned char px[4])
+{
+    double rgb[3], alpha;
+    if (mode != 0) { /* MIP / sum: the TF colour where the ray met the bounds */
+        alpha = res[3];
+        for (int c = 0; c < 3; c++)
+            rgb[c] = alpha > 0 ? res[c] : (transparent ? 0 : bg[c]);
+    } else if (transparent) { /* straight colour C / A with alpha A */
+        alpha = res[3];
+        for (int c = 0; c < 3; c++)
+            rgb[c] = alpha > 0 ? res[c] / alpha : 0;
+    } else {
+        alpha = 1;
+        for (int c = 0; c < 3; c++)
+            rgb[c] = res[c] + (1 - res[3]) * bg[c];
+    }
+    px[0] = rsv__to8(rgb[0]);
+    px[1] = rsv__to8(rgb[1]);
+    px[2] = rsv__to8(rgb[2]);
+    px[3] = transparent ? rsv__to8(alpha) : 255;
 }
 
 #endif

@@ -279,50 +279,6 @@ void rsv_renderer_camera(const rsv_renderer *r, double eye[3], double forward[3]
 
 /* ---- one ray ----------------------------------------------------------------------------- */
 
-/* The macrocell holding q (its coordinates in c), or -1 outside the grid. */
-static long macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
-{
-    for (int a = 0; a < 3; a++) {
-        double v = floor((q[a] - mc->lo[a]) / mc->size);
-        if (v < 0 || v >= mc->dims[a])
-            return -1;
-        c[a] = (int)v;
-    }
-    return ((long)c[2] * mc->dims[1] + c[1]) * mc->dims[0] + c[0];
-}
-
-/* The ray parameter where it leaves the box of `cells` macrocells a side whose first cell
- * has coordinates c0. */
-static double block_exit(const rsv__macrocells *mc, const int c0[3], int cells, const double o[3],
-                         const double d[3])
-{
-    double lo[3], hi[3], t0, t1;
-    for (int a = 0; a < 3; a++) {
-        lo[a] = mc->lo[a] + c0[a] * mc->size;
-        hi[a] = lo[a] + cells * mc->size;
-    }
-    return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
-}
-
-/* If q lies in provably transparent space, the ray parameter where that space ends (a
- * coarse block when all of it is transparent, else the cell); -INFINITY otherwise. */
-static double skippable_until(const rsv__macrocells *mc, const double q[3], const double o[3],
-                              const double d[3])
-{
-    int c[3];
-    long cell = macrocell_of(mc, q, c);
-    if (cell < 0 || !mc->skip[cell])
-        return -INFINITY;
-    const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
-    const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
-                             (size_t)mc->coarse_dims[0] + (size_t)b[0];
-    if (mc->coarse_skip[block]) {
-        const int c0[3] = {b[0] * RSV__COARSE, b[1] * RSV__COARSE, b[2] * RSV__COARSE};
-        return block_exit(mc, c0, RSV__COARSE, o, d);
-    }
-    return block_exit(mc, c, 1, o, d);
-}
-
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv_render_stats *stats, rsv__trace_fn trace, void *trace_ctx)
 {
@@ -349,18 +305,13 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
             break; /* a long ray stops soon after a cancel; the image is discarded anyway */
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
         if (exact) {
-            const double texit = skippable_until(&r->mc, q, cam->eye, d);
+            const double texit = rsv__skippable_until(&r->mc, q, cam->eye, d);
             if (texit > -INFINITY) {
                 /* Jump to the first lattice point at or beyond the exit of the transparent
                  * cell or block: the points skipped lie in it (up to rounding, which the
                  * cells' dilation by r covers), so each has alpha 0 (DVR) or s = 0. */
-                double k_next = ceil((texit - t0) / step);
-                if (k_next <= k)
-                    k_next = k + 1;
-                double k_end = k_next; /* points skipped: k .. k_end - 1, all with t <= t1 */
-                while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
-                    k_end -= 1;
-                const uint64_t n = (uint64_t)(k_end - k);
+                uint64_t n;
+                const double k_next = rsv__skip_to(t0, t1, step, k, texit, &n);
                 stats->skipped += n;
                 points += n;
                 k = k_next;
@@ -411,30 +362,6 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
     out[3] = points ? 1 : 0;
 }
 
-/* SPEC §6: the 8-bit pixel of a ray's result. */
-static void store_pixel(const rsv_renderer *r, const double res[4], uint8_t *px)
-{
-    const double *bg = r->p.background;
-    double rgb[3], alpha;
-    if (r->p.mode != RSV_MODE_DVR) { /* MIP / sum: the TF colour where the ray met the bounds */
-        alpha = res[3];
-        for (int c = 0; c < 3; c++)
-            rgb[c] = alpha > 0 ? res[c] : (r->p.transparent ? 0 : bg[c]);
-    } else if (r->p.transparent) { /* straight colour C / A with alpha A */
-        alpha = res[3];
-        for (int c = 0; c < 3; c++)
-            rgb[c] = alpha > 0 ? res[c] / alpha : 0;
-    } else {
-        alpha = 1;
-        for (int c = 0; c < 3; c++)
-            rgb[c] = res[c] + (1 - res[3]) * bg[c];
-    }
-    px[0] = rsv__to8(rgb[0]);
-    px[1] = rsv__to8(rgb[1]);
-    px[2] = rsv__to8(rgb[2]);
-    px[3] = r->p.transparent ? rsv__to8(alpha) : 255;
-}
-
 /* ---- images ------------------------------------------------------------------------------ */
 
 static void add_stats(rsv_render_stats *to, const rsv_render_stats *from)
@@ -477,7 +404,8 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
                         continue;
                     double res[4];
                     rsv__march(r, &scratch, i, j, res, &mine, NULL, NULL);
-                    store_pixel(r, res, rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
+                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
+                                     rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
                 }
             if (progress) { /* one thread at a time, whichever finished the tile */
 #pragma omp critical(rsv_progress)

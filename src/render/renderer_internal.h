@@ -8,21 +8,6 @@
 #include "render_math.h"
 #include "tf_internal.h"
 
-/* Macrocells of exact empty-space skipping: a coarse grid over the bounds; each cell keeps
- * the largest intensity of the samples within r of it (-1: none), from which a render
- * derives which cells are provably transparent for its transfer function and mode. */
-typedef struct rsv__macrocells {
-    double lo[3];   /* relative coordinates */
-    double size;    /* cell side */
-    int dims[3];
-    float *vmax;    /* dims[0] * dims[1] * dims[2] */
-    unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
-    int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
-    unsigned char *coarse_skip;
-} rsv__macrocells;
-
-#define RSV__COARSE 4
-
 struct rsv_renderer {
     rsv__error err;
     rsv_field *field;
