@@ -14,9 +14,9 @@ option(RSV_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies the s
 option(RSV_TSAN "Build with ThreadSanitizer" OFF)
 
 # Messages are bounded on purpose: snprintf truncation of long paths is intended.
-add_compile_options(-Wall -Wextra -Werror)
+add_compile_options($<$<COMPILE_LANGUAGE:C>:-Wall> $<$<COMPILE_LANGUAGE:C>:-Wextra> $<$<COMPILE_LANGUAGE:C>:-Werror>)
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
-  add_compile_options(-Wno-format-truncation)
+  add_compile_options($<$<COMPILE_LANGUAGE:C>:-Wno-format-truncation>)
 endif()
 if(RSV_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
@@ -33,6 +33,33 @@ if(RSV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
+
+# ---- the CUDA backend (src/gpu): built when nvcc is found (CUDA 12+ at /usr/local/cuda, or
+# CMAKE_CUDA_COMPILER); RSV_CUDA=OFF leaves it out, RSV_CUDA=ON insists. The sanitizer and
+# fuzz builds leave it out: they test the C code, which includes the GPU's per-pixel code.
+set(RSV_CUDA AUTO CACHE STRING "Build the CUDA backend: AUTO, ON or OFF")
+if(RSV_SANITIZE OR RSV_TSAN OR RSV_FUZZ)
+  set(RSV_CUDA OFF)
+endif()
+set(RSV_HAVE_CUDA OFF)
+if(NOT RSV_CUDA STREQUAL "OFF")
+  if(NOT CMAKE_CUDA_COMPILER AND EXISTS /usr/local/cuda/bin/nvcc)
+    set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc)
+  endif()
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 80 90) # A100, H100 / H200 (each with its PTX for later cards)
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(RSV_HAVE_CUDA ON)
+  elseif(RSV_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "RSV_CUDA=ON but no CUDA compiler (nvcc) was found")
+  endif()
+endif()
+message(STATUS "RSV CUDA backend: ${RSV_HAVE_CUDA}")
 
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS C)
@@ -71,6 +98,7 @@ set(RSV_SOURCES
   src/render/annotate_render.c
   src/render/camera_path.c
   src/render/movie.c
+  src/gpu/scene.c
   src/server/http.c
   src/server/handlers.c
   src/server/sessions.c
@@ -91,13 +119,29 @@ add_custom_command(
   DEPENDS ${RSV_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
   COMMENT "Embedding web/")
 
+if(RSV_HAVE_CUDA)
+  list(APPEND RSV_SOURCES src/gpu/cuda.cu)
+else()
+  list(APPEND RSV_SOURCES src/gpu/gpu_none.c)
+endif()
+
 add_library(rsv_objects OBJECT ${RSV_SOURCES})
-set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden)
+set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden
+                      CUDA_VISIBILITY_PRESET hidden)
+if(RSV_HAVE_CUDA)
+  # every warning an error, as for the C code; the scene's functions are checked by both
+  target_compile_options(rsv_objects PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra>)
+endif()
 target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
 target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)
 target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads)
 
 set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads OpenMP::OpenMP_C m)
+if(RSV_HAVE_CUDA)
+  # the static runtime: librsv needs no libcudart at run time, and finds the driver itself
+  list(APPEND RSV_LINK_LIBS CUDA::cudart_static)
+  target_link_libraries(rsv_objects PUBLIC CUDA::cudart_static)
+endif()
 
 add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
 set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)

@@ -23,10 +23,10 @@ extern "C" {
 #endif
 
 #define RSV_VERSION_MAJOR 0
-#define RSV_VERSION_MINOR 2
+#define RSV_VERSION_MINOR 3
 #define RSV_VERSION_PATCH 0
 #define RSV_VERSION_NUMBER (RSV_VERSION_MAJOR * 10000 + RSV_VERSION_MINOR * 100 + RSV_VERSION_PATCH)
-#define RSV_VERSION_STRING "0.2.0"
+#define RSV_VERSION_STRING "0.3.0"
 
 #if defined(RSV_BUILDING_LIBRARY) && defined(__GNUC__)
 #define RSV_API __attribute__((visibility("default")))
@@ -47,7 +47,8 @@ typedef enum rsv_status {
     RSV_ERR_EMPTY = 5,       /* no samples (e.g. none left after filtering) */
     RSV_ERR_UNSUPPORTED = 6, /* a valid request this build cannot serve */
     RSV_ERR_CANCELLED = 7,   /* stopped by the caller */
-    RSV_ERR_INTERNAL = 8     /* a bug in RSV: please report it */
+    RSV_ERR_INTERNAL = 8,    /* a bug in RSV: please report it */
+    RSV_ERR_DEVICE = 9       /* the GPU failed (a CUDA call returned an error) */
 } rsv_status;
 
 /* A static, human-readable name for a status ("invalid argument", ...). Never NULL. */
@@ -350,6 +351,14 @@ typedef enum rsv_skip_method {
     RSV_SKIP_NONE = 2
 } rsv_skip_method;
 
+/* Where rays are cast. AUTO (the default) uses a CUDA GPU when one is found and the
+ * settings fit it, else the CPU, saying why in rsv_device_info.note. */
+typedef enum rsv_device {
+    RSV_DEVICE_AUTO = 0,
+    RSV_DEVICE_CPU = 1,
+    RSV_DEVICE_CUDA = 2 /* a CUDA GPU, or an error saying why there is none */
+} rsv_device;
+
 typedef struct rsv_render_params {
     int width, height;          /* RESOLUTION: 1 to 16384 a side (512 x 512) */
     int camera_set;             /* 0: the default camera of SPEC §5 */
@@ -364,6 +373,7 @@ typedef struct rsv_render_params {
     double background[3];       /* in [0, 1] (black) */
     int transparent;            /* 1: RGBA with alpha = accumulated opacity */
     int threads;                /* NUM_THREADS (0: all) */
+    rsv_device device;          /* AUTO, CPU or CUDA (AUTO) */
 } rsv_render_params;
 
 RSV_API void rsv_render_params_init(rsv_render_params *params);
@@ -378,6 +388,7 @@ typedef struct rsv_render_stats {
     int levels;           /* progressive levels completed */
     uint64_t candidates;  /* samples the index handed over, tested against r */
     uint64_t neighbours;  /* of them within r (candidates / neighbours: the search's waste) */
+    double device_seconds; /* GPU: time in the kernels (CUDA events); 0 on the CPU */
 } rsv_render_stats;
 
 /* Progress: called after each finished tile by the thread that finished it, one call at a
@@ -423,6 +434,21 @@ RSV_API rsv_status rsv_renderer_render(rsv_renderer *renderer, uint8_t *rgba,
 RSV_API rsv_status rsv_renderer_render_progressive(rsv_renderer *renderer, uint8_t *rgba,
                                                    int coarsest, rsv_level_fn on_level,
                                                    void *user, rsv_render_stats *stats);
+
+/* The device a set-up renderer casts its rays on. */
+typedef struct rsv_device_info {
+    rsv_device device;     /* RSV_DEVICE_CPU or RSV_DEVICE_CUDA */
+    char name[160];        /* the GPU's name and memory, or "CPU" */
+    char note[320];        /* why AUTO chose the CPU ("" otherwise) */
+    size_t upload_bytes;   /* GPU: samples and index copied to the device at the last upload */
+    double upload_seconds; /* GPU: how long that upload took */
+} rsv_device_info;
+
+RSV_API void rsv_renderer_device_info(const rsv_renderer *renderer, rsv_device_info *info);
+
+/* 1 if this build has the CUDA backend and a CUDA device is usable, with its name in info;
+ * 0 with the reason in info. */
+RSV_API int rsv_cuda_available(char *info, size_t size);
 
 /* Asks a render running in another thread to stop (it returns RSV_ERR_CANCELLED soon). */
 RSV_API void rsv_renderer_cancel(rsv_renderer *renderer);

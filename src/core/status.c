@@ -18,6 +18,7 @@ const char *rsv_status_string(rsv_status status)
     case RSV_ERR_UNSUPPORTED: return "not supported";
     case RSV_ERR_CANCELLED: return "cancelled";
     case RSV_ERR_INTERNAL: return "internal error";
+    case RSV_ERR_DEVICE: return "GPU error";
     }
     return "unknown status";
 }

@@ -1,5 +1,6 @@
 /* field.c — rsv_field: an index plus an interpolator over a dataset's samples. */
 #include <math.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -61,6 +62,8 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     for (size_t i = 0; i < sizeof inverse_angstrom / sizeof *inverse_angstrom; i++)
         if (strcmp(ds->units, inverse_angstrom[i]) == 0)
             snprintf(f->units, sizeof f->units, "Å⁻¹");
+    static atomic_uint_fast64_t builds = 0;
+    f->id = atomic_fetch_add(&builds, 1) + 1;
     f->built = 1;
     f->estimates = f->fallbacks = 0;
     f->build_seconds = rsv__now() - t0;

@@ -16,6 +16,7 @@ struct rsv_field {
     int built;
     double build_seconds;
     uint64_t estimates, fallbacks;
+    uint64_t id;       /* unique to each build in the process: what a GPU upload is of */
 };
 
 #endif

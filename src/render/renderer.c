@@ -10,6 +10,10 @@
 #include <omp.h>
 #endif
 
+#include <pthread.h>
+
+#include "../gpu/gpu.h"
+#include "../gpu/scene_internal.h"
 #include "../io/atomic_file.h"
 #include "png.h"
 #include "renderer_internal.h"
@@ -28,6 +32,7 @@ void rsv_render_params_init(rsv_render_params *p)
     p->step_factor = 2;
     p->step_limit = 8;
     p->opacity_threshold = 0.99;
+    p->device = RSV_DEVICE_AUTO;
 }
 
 rsv_renderer *rsv_renderer_create(void)
@@ -51,6 +56,7 @@ void rsv_renderer_free(rsv_renderer *r)
     if (!r)
         return;
     free_macrocells(&r->mc);
+    rsv__gpu_close(r->gpu);
     free(r);
 }
 
@@ -102,6 +108,8 @@ static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
                  "STEP_LIMIT must be >= 1 (got %g)", p->step_limit);
     RSV__FAIL_IF(!(p->opacity_threshold > 0 && p->opacity_threshold <= 1), err, RSV_ERR_ARGUMENT,
                  "OPACITY_THRESHOLD must be in (0, 1] (got %g)", p->opacity_threshold);
+    RSV__FAIL_IF(p->device < RSV_DEVICE_AUTO || p->device > RSV_DEVICE_CUDA, err, RSV_ERR_ARGUMENT,
+                 "unknown device %d", (int)p->device);
     for (int c = 0; c < 3; c++)
         RSV__FAIL_IF(!(p->background[c] >= 0 && p->background[c] <= 1), err, RSV_ERR_ARGUMENT,
                      "background channel %d = %g is outside [0, 1]", c + 1, p->background[c]);
@@ -207,6 +215,66 @@ static void mark_skippable(rsv_renderer *r)
                                         (size_t)cd[0] + (size_t)(x / RSV__COARSE)] = 0;
 }
 
+/* ---- device ------------------------------------------------------------------------------ */
+
+/* The CUDA probe, once a process: starting the CUDA runtime can take a second. */
+static pthread_once_t probe_once = PTHREAD_ONCE_INIT;
+static int probe_ok;
+static char probe_info[256];
+
+static void probe_run(void) { probe_ok = rsv__gpu_probe(probe_info, sizeof probe_info); }
+
+int rsv_cuda_available(char *info, size_t size)
+{
+    pthread_once(&probe_once, probe_run);
+    if (info && size)
+        snprintf(info, size, "%s", probe_info);
+    return probe_ok;
+}
+
+/* Chooses the device of this setup and, for the GPU, uploads what it needs (the samples and
+ * index only when the field is not the one uploaded last). AUTO falls back to the CPU with
+ * a note; CUDA fails with the reason. */
+static rsv_status choose_device(rsv_renderer *r)
+{
+    rsv_device_info *d = &r->device;
+    memset(d, 0, sizeof *d);
+    r->use_gpu = 0;
+    d->device = RSV_DEVICE_CPU;
+    snprintf(d->name, sizeof d->name, "CPU");
+    if (r->p.device == RSV_DEVICE_CPU)
+        return RSV_OK;
+    char why[sizeof d->note];
+    rsv_status st = RSV_ERR_UNSUPPORTED;
+    if (!rsv_cuda_available(why, sizeof why)) {
+        /* why: the probe's reason */
+    } else if (rsv__scene_unsupported(r, why, sizeof why)) {
+        /* why: the setting */
+    } else {
+        rsv__scene sc;
+        rsv__scene_from_renderer(&sc, r);
+        st = r->gpu ? RSV_OK : rsv__gpu_open(&r->gpu, &r->err);
+        if (st == RSV_OK)
+            st = rsv__gpu_prepare(r->gpu, &r->err, &sc, r->field->id);
+        if (st == RSV_OK) {
+            r->use_gpu = 1;
+            d->device = RSV_DEVICE_CUDA;
+            rsv_cuda_available(d->name, sizeof d->name);
+            rsv__gpu_upload_stats(r->gpu, &d->upload_bytes, &d->upload_seconds);
+            return RSV_OK;
+        }
+        snprintf(why, sizeof why, "%s", r->err.message);
+    }
+    if (r->p.device == RSV_DEVICE_CUDA)
+        return rsv__fail(&r->err, st == RSV_ERR_NOMEM || st == RSV_ERR_DEVICE ? st : RSV_ERR_UNSUPPORTED,
+                         "cannot render on the GPU: %s", why);
+    rsv__error_clear(&r->err);
+    snprintf(d->note, sizeof d->note, "%s; rendering on the CPU", why);
+    return RSV_OK;
+}
+
+void rsv_renderer_device_info(const rsv_renderer *r, rsv_device_info *info) { *info = r->device; }
+
 rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *tf,
                               const rsv_render_params *params)
 {
@@ -244,6 +312,7 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     RSV__TRY(rsv_renderer_set_camera(r, eye, fwd, params->fov_deg));
     RSV__TRY(build_macrocells(r));
     mark_skippable(r);
+    RSV__TRY(choose_device(r));
     r->ready = 1;
     return RSV_OK;
 }
@@ -375,11 +444,42 @@ static void add_stats(rsv_render_stats *to, const rsv_render_stats *from)
     to->neighbours += from->neighbours;
 }
 
+typedef struct gpu_poll_ctx {
+    rsv_renderer *r;
+    rsv_progress_fn progress;
+    void *user;
+} gpu_poll_ctx;
+
+/* Between the GPU's launches: the cancel flag, and the progress callback. */
+static int gpu_poll(void *ctx, double fraction)
+{
+    gpu_poll_ctx *c = ctx;
+    if (c->progress && fraction < 1 && c->progress(c->user, fraction))
+        atomic_store(&c->r->cancel, 1);
+    return atomic_load(&c->r->cancel);
+}
+
+static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
+                                   rsv_render_stats *stats, rsv_progress_fn progress, void *user)
+{
+    rsv__ray_counts cnt = {0};
+    gpu_poll_ctx c = {r, progress, user};
+    RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
+    rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
+                                          skip_coarser, &cnt, &stats->device_seconds, gpu_poll, &c);
+    rsv__ray_counts_add(stats, &cnt);
+    if (st == RSV_ERR_CANCELLED || atomic_load(&r->cancel))
+        return RSV_ERR_CANCELLED;
+    return st;
+}
+
 /* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
  * those of the coarser level (stride * 2) when `skip_coarser`; tiles claimed dynamically. */
 static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
                                rsv_render_stats *stats, rsv_progress_fn progress, void *user)
 {
+    if (r->use_gpu)
+        return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     const long tiles = (long)tiles_x * tiles_y;

@@ -21,6 +21,9 @@ struct rsv_renderer {
     rsv__macrocells mc;
     atomic_int cancel;
     int ready;
+    struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
+    int use_gpu;           /* this setup renders on the GPU */
+    rsv_device_info device;
 };
 
 /* Marches the ray of pixel (i, j). out: DVR: the associated colour C and opacity A; MIP and

@@ -1,0 +1,297 @@
+/* cuda.cu — the CUDA backend: the scene's arrays in device memory, one thread a pixel
+ * running rsv__scene_pixel (scene.h, the code the CPU tests run), launches in bands so that
+ * a cancel or a progress report lands between them, counters reduced a warp at a time.
+ * Every CUDA call is checked; a failure names the call and CUDA's reason. */
+#include <cuda_runtime.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+extern "C" {
+#include "gpu.h"
+}
+
+/* Checks a CUDA call; on failure records "CUDA: <call> failed: <reason>" and returns. */
+#define CUDA_TRY(err, call)                                                                     \
+    do {                                                                                        \
+        cudaError_t rsv_e_ = (call);                                                            \
+        if (rsv_e_ != cudaSuccess)                                                              \
+            return rsv__fail((err), rsv_e_ == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM         \
+                                                                        : RSV_ERR_DEVICE,       \
+                             "CUDA: %s failed: %s (%s:%d)", #call, cudaGetErrorString(rsv_e_), \
+                             __FILE__, __LINE__);                                               \
+    } while (0)
+
+#define LEVEL_THREADS 128
+#define COUNTERS 7
+
+/* A device buffer that grows. */
+typedef struct dbuf {
+    void *p;
+    size_t capacity;
+} dbuf;
+
+struct rsv__gpu {
+    int device;
+    uint64_t field_id; /* of the uploaded samples and index (0: none) */
+    dbuf x, y, z, v, start, slot_key, slot_cell, nodes, skip, coarse_skip, tf, image, counters;
+    rsv__scene scene; /* device pointers */
+    size_t upload_bytes;
+    double upload_seconds;
+    cudaEvent_t e0, e1;
+    int events;
+};
+
+extern "C" int rsv__gpu_probe(char *info, size_t size)
+{
+    int n = 0;
+    cudaError_t e = cudaGetDeviceCount(&n);
+    if (e != cudaSuccess) {
+        snprintf(info, size, "no CUDA device: %s", cudaGetErrorString(e));
+        cudaGetLastError(); /* clear it */
+        return 0;
+    }
+    if (n == 0) {
+        snprintf(info, size, "no CUDA device: the driver reports none");
+        return 0;
+    }
+    int dev = 0;
+    cudaDeviceProp p;
+    e = cudaGetDevice(&dev);
+    if (e == cudaSuccess)
+        e = cudaGetDeviceProperties(&p, dev);
+    if (e != cudaSuccess) {
+        snprintf(info, size, "no usable CUDA device: %s", cudaGetErrorString(e));
+        cudaGetLastError();
+        return 0;
+    }
+    snprintf(info, size, "%s (sm_%d%d, %.1f GiB)", p.name, p.major, p.minor,
+             (double)p.totalGlobalMem / (1024.0 * 1024 * 1024));
+    return 1;
+}
+
+extern "C" rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err)
+{
+    *out = NULL;
+    rsv__gpu *g = (rsv__gpu *)calloc(1, sizeof *g);
+    RSV__FAIL_IF(!g, err, RSV_ERR_NOMEM, "out of memory for the GPU backend");
+    cudaError_t e = cudaGetDevice(&g->device);
+    if (e == cudaSuccess)
+        e = cudaEventCreate(&g->e0);
+    if (e == cudaSuccess) {
+        e = cudaEventCreate(&g->e1);
+        if (e != cudaSuccess)
+            cudaEventDestroy(g->e0);
+    }
+    if (e != cudaSuccess) {
+        free(g);
+        return rsv__fail(err, RSV_ERR_DEVICE, "CUDA: cannot open the device: %s",
+                         cudaGetErrorString(e));
+    }
+    g->events = 1;
+    *out = g;
+    return RSV_OK;
+}
+
+static void dbuf_free(dbuf *b)
+{
+    if (b->p)
+        cudaFree(b->p);
+    b->p = NULL;
+    b->capacity = 0;
+}
+
+extern "C" void rsv__gpu_close(rsv__gpu *g)
+{
+    if (!g)
+        return;
+    dbuf *all[] = {&g->x, &g->y, &g->z, &g->v, &g->start, &g->slot_key, &g->slot_cell, &g->nodes,
+                   &g->skip, &g->coarse_skip, &g->tf, &g->image, &g->counters};
+    for (size_t i = 0; i < sizeof all / sizeof *all; i++)
+        dbuf_free(all[i]);
+    if (g->events) {
+        cudaEventDestroy(g->e0);
+        cudaEventDestroy(g->e1);
+    }
+    free(g);
+}
+
+/* Makes b hold at least `bytes` (contents not kept). */
+static rsv_status dbuf_reserve(dbuf *b, rsv__error *err, size_t bytes, const char *what)
+{
+    if (bytes <= b->capacity && b->p)
+        return RSV_OK;
+    dbuf_free(b);
+    cudaError_t e = cudaMalloc(&b->p, bytes ? bytes : 1);
+    if (e != cudaSuccess) {
+        b->p = NULL;
+        cudaGetLastError();
+        return rsv__fail(err, e == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM : RSV_ERR_DEVICE,
+                         "CUDA: cudaMalloc of %zu bytes for %s failed: %s", bytes, what,
+                         cudaGetErrorString(e));
+    }
+    b->capacity = bytes ? bytes : 1;
+    return RSV_OK;
+}
+
+/* Copies `bytes` from host src into b (grown as needed); *dst gets the device pointer. */
+static rsv_status upload(dbuf *b, rsv__error *err, const void *src, size_t bytes, const char *what,
+                         size_t *total)
+{
+    RSV__TRY(dbuf_reserve(b, err, bytes, what));
+    if (bytes)
+        CUDA_TRY(err, cudaMemcpy(b->p, src, bytes, cudaMemcpyHostToDevice));
+    *total += bytes;
+    return RSV_OK;
+}
+
+extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
+                                       uint64_t field_id)
+{
+    rsv__scene sc = *host;
+    const rsv__index *ix = &host->ix;
+    size_t bytes = 0;
+    if (field_id == 0 || field_id != g->field_id) {
+        g->field_id = 0;
+        const double t0 = rsv__now();
+        const size_t n = ix->n;
+        RSV__TRY(upload(&g->x, err, ix->x, n * sizeof(float), "sample x", &bytes));
+        RSV__TRY(upload(&g->y, err, ix->y, n * sizeof(float), "sample y", &bytes));
+        RSV__TRY(upload(&g->z, err, ix->z, n * sizeof(float), "sample z", &bytes));
+        RSV__TRY(upload(&g->v, err, ix->v, n * sizeof(float), "intensities", &bytes));
+        if (ix->kind == RSV_INDEX_GRID) {
+            const rsv__cell_grid *gr = &ix->grid;
+            RSV__TRY(upload(&g->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start,
+                            "grid cells", &bytes));
+            RSV__TRY(upload(&g->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
+                            "grid hash keys", &bytes));
+            RSV__TRY(upload(&g->slot_cell, err, gr->slot_cell,
+                            (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes));
+        } else {
+            RSV__TRY(upload(&g->nodes, err, ix->octree.nodes,
+                            ix->octree.node_count * sizeof *ix->octree.nodes, "octree nodes", &bytes));
+        }
+        g->upload_bytes = bytes;
+        g->upload_seconds = rsv__now() - t0;
+        g->field_id = field_id;
+    }
+    sc.ix.x = (float *)g->x.p;
+    sc.ix.y = (float *)g->y.p;
+    sc.ix.z = (float *)g->z.p;
+    sc.ix.v = (float *)g->v.p;
+    sc.ix.perm = NULL;
+    sc.ix.grid.keys = NULL;
+    sc.ix.grid.order = NULL;
+    sc.ix.grid.start = ix->kind == RSV_INDEX_GRID ? (size_t *)g->start.p : NULL;
+    sc.ix.grid.slot_key = ix->kind == RSV_INDEX_GRID ? (uint64_t *)g->slot_key.p : NULL;
+    sc.ix.grid.slot_cell = ix->kind == RSV_INDEX_GRID ? (uint32_t *)g->slot_cell.p : NULL;
+    sc.ix.octree.nodes = ix->kind == RSV_INDEX_OCTREE ? (rsv__octree_node *)g->nodes.p : NULL;
+    sc.in.ix = NULL;
+    /* the per-render parts: skip flags and the transfer function */
+    const rsv__macrocells *mc = &host->mc;
+    const size_t cells = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
+    const size_t coarse = (size_t)mc->coarse_dims[0] * (size_t)mc->coarse_dims[1] * (size_t)mc->coarse_dims[2];
+    size_t small = 0;
+    RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small));
+    RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small));
+    sc.mc.vmax = NULL;
+    sc.mc.skip = (unsigned char *)g->skip.p;
+    sc.mc.coarse_skip = (unsigned char *)g->coarse_skip.p;
+    const size_t tf_bytes = (size_t)host->tf_n * 5 * sizeof(double);
+    double *tf = (double *)malloc(tf_bytes);
+    RSV__FAIL_IF(!tf, err, RSV_ERR_NOMEM, "out of memory for the transfer function");
+    memcpy(tf, host->tf_x, (size_t)host->tf_n * sizeof(double));
+    memcpy(tf + host->tf_n, host->tf_rgba, (size_t)host->tf_n * 4 * sizeof(double));
+    rsv_status st = upload(&g->tf, err, tf, tf_bytes, "the transfer function", &small);
+    free(tf);
+    RSV__TRY(st);
+    sc.tf_x = (const double *)g->tf.p;
+    sc.tf_rgba = (const double(*)[4])((const double *)g->tf.p + host->tf_n);
+    RSV__TRY(dbuf_reserve(&g->counters, err, COUNTERS * sizeof(unsigned long long), "counters"));
+    g->scene = sc;
+    return RSV_OK;
+}
+
+extern "C" rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *cam)
+{
+    (void)err;
+    g->scene.cam = *cam; /* a kernel parameter: nothing to copy now */
+    return RSV_OK;
+}
+
+extern "C" void rsv__gpu_upload_stats(const rsv__gpu *g, size_t *bytes, double *seconds)
+{
+    *bytes = g ? g->upload_bytes : 0;
+    *seconds = g ? g->upload_seconds : 0;
+}
+
+/* One thread a pixel of the level; counters summed over the warp, then one atomic each. */
+__global__ void __launch_bounds__(LEVEL_THREADS)
+level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, int skip_coarser,
+             long first, long end, unsigned long long *counters)
+{
+    const long n = first + (long)blockIdx.x * blockDim.x + threadIdx.x;
+    rsv__ray_counts c = {0, 0, 0, 0, 0, 0, 0};
+    if (n < end) {
+        int i, j;
+        if (rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
+            rsv__scene_pixel(&sc, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
+    }
+    unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
+                                      c.candidates, c.neighbours};
+    for (int k = 0; k < COUNTERS; k++) {
+        for (int off = 16; off > 0; off /= 2)
+            v[k] += __shfl_down_sync(0xffffffffu, v[k], off);
+        if ((threadIdx.x & 31) == 0 && v[k])
+            atomicAdd(&counters[k], v[k]);
+    }
+}
+
+extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsigned char *rgba,
+                                            int width, int height, int stride, int skip_coarser,
+                                            rsv__ray_counts *cnt, double *kernel_seconds,
+                                            rsv__gpu_poll poll, void *ctx)
+{
+    const size_t image_bytes = (size_t)width * (size_t)height * 4;
+    RSV__TRY(dbuf_reserve(&g->image, err, image_bytes, "the image"));
+    if (stride > 1 || skip_coarser) /* the pixels of the levels before stay as they are */
+        CUDA_TRY(err, cudaMemcpy(g->image.p, rgba, image_bytes, cudaMemcpyHostToDevice));
+    unsigned long long *counters = (unsigned long long *)g->counters.p;
+    CUDA_TRY(err, cudaMemset(counters, 0, COUNTERS * sizeof *counters));
+    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
+    const long total = cols * rows;
+    /* about 16 launches a level, none under 64 Ki pixels: a cancel lands within ~1/16 of a
+     * frame, and the launches cost nothing next to the rays */
+    long band = (total + 15) / 16;
+    band = band < 65536 ? 65536 : band;
+    band = (band + LEVEL_THREADS - 1) / LEVEL_THREADS * LEVEL_THREADS;
+    CUDA_TRY(err, cudaEventRecord(g->e0));
+    int stopped = 0;
+    for (long first = 0; first < total && !stopped; first += band) {
+        const long end = first + band < total ? first + band : total;
+        const unsigned blocks = (unsigned)((end - first + LEVEL_THREADS - 1) / LEVEL_THREADS);
+        level_kernel<<<blocks, LEVEL_THREADS>>>(g->scene, (unsigned char *)g->image.p, width,
+                                                stride, skip_coarser, first, end, counters);
+        CUDA_TRY(err, cudaGetLastError());
+        if (poll) {
+            CUDA_TRY(err, cudaDeviceSynchronize());
+            stopped = poll(ctx, (double)end / (double)total);
+        }
+    }
+    CUDA_TRY(err, cudaEventRecord(g->e1));
+    CUDA_TRY(err, cudaEventSynchronize(g->e1));
+    float ms = 0;
+    CUDA_TRY(err, cudaEventElapsedTime(&ms, g->e0, g->e1));
+    *kernel_seconds += ms / 1000.0;
+    CUDA_TRY(err, cudaMemcpy(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost));
+    unsigned long long v[COUNTERS];
+    CUDA_TRY(err, cudaMemcpy(v, counters, sizeof v, cudaMemcpyDeviceToHost));
+    cnt->rays += v[0];
+    cnt->estimates += v[1];
+    cnt->skipped += v[2];
+    cnt->terminated += v[3];
+    cnt->fallbacks += v[4];
+    cnt->candidates += v[5];
+    cnt->neighbours += v[6];
+    return stopped ? RSV_ERR_CANCELLED : RSV_OK;
+}

@@ -1,0 +1,89 @@
+/* scene.c — the host side of the GPU backend's scene: flattening a set-up renderer, the
+ * settings the GPU cannot serve, and a host run of the GPU's per-pixel code (the tests
+ * compare it with the CPU renderer, pixel for pixel). */
+#include <stdio.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "../render/renderer_internal.h"
+#include "scene_internal.h"
+
+void rsv__scene_from_renderer(rsv__scene *sc, const rsv_renderer *r)
+{
+    memset(sc, 0, sizeof *sc);
+    const rsv_field *f = r->field;
+    sc->ix = f->ix;
+    sc->in = f->in;
+    sc->in.ix = NULL;
+    sc->mc = r->mc;
+    sc->cam = r->cam;
+    memcpy(sc->lo, r->lo, sizeof sc->lo);
+    memcpy(sc->hi, r->hi, sizeof sc->hi);
+    sc->step = r->step;
+    sc->inv_log_max = r->inv_log_max;
+    sc->mode = (int)r->p.mode;
+    sc->skip = (int)r->p.skip;
+    sc->step_factor = r->p.step_factor;
+    sc->step_limit = r->p.step_limit;
+    sc->opacity_threshold = r->p.opacity_threshold;
+    memcpy(sc->background, r->p.background, sizeof sc->background);
+    sc->transparent = r->p.transparent;
+    sc->tf_n = r->tf->n;
+    sc->tf_x = r->tf->x;
+    sc->tf_rgba = (const double(*)[4])r->tf->rgba;
+}
+
+int rsv__scene_unsupported(const rsv_renderer *r, char *why, size_t size)
+{
+    const rsv_field_params *p = &r->field->params;
+    if (p->method == RSV_INTERP_KRIGING && p->kriging_max > RSV__GPU_KRIGING_MAX) {
+        snprintf(why, size,
+                 "kriging on the GPU takes at most %d neighbours a point (KRIGING_MAX is %d)",
+                 RSV__GPU_KRIGING_MAX, p->kriging_max);
+        return 1;
+    }
+    return 0;
+}
+
+void rsv__ray_counts_add(rsv_render_stats *st, const rsv__ray_counts *c)
+{
+    st->rays += c->rays;
+    st->estimates += c->estimates;
+    st->skipped += c->skipped;
+    st->terminated += c->terminated;
+    st->fallbacks += c->fallbacks;
+    st->candidates += c->candidates;
+    st->neighbours += c->neighbours;
+}
+
+void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int height, int stride,
+                            int skip_coarser, int threads, rsv__ray_counts *cnt)
+{
+    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
+    uint64_t c[7] = {0};
+#pragma omp parallel for schedule(dynamic, 64) num_threads(threads > 0 ? threads : omp_get_max_threads()) \
+    reduction(+ : c[:7])
+    for (long n = 0; n < cols * rows; n++) {
+        int i, j;
+        if (!rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
+            continue;
+        rsv__ray_counts mine = {0};
+        rsv__scene_pixel(sc, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
+        c[0] += mine.rays;
+        c[1] += mine.estimates;
+        c[2] += mine.skipped;
+        c[3] += mine.terminated;
+        c[4] += mine.fallbacks;
+        c[5] += mine.candidates;
+        c[6] += mine.neighbours;
+    }
+    cnt->rays += c[0];
+    cnt->estimates += c[1];
+    cnt->skipped += c[2];
+    cnt->terminated += c[3];
+    cnt->fallbacks += c[4];
+    cnt->candidates += c[5];
+    cnt->neighbours += c[6];
+}
