@@ -225,7 +225,10 @@ extern "C" void rsv__gpu_upload_stats(const rsv__gpu *g, size_t *bytes, double *
     *seconds = g ? g->upload_seconds : 0;
 }
 
-/* One thread a pixel of the level; counters summed over the warp, then one atomic each. */
+/* One thread a pixel of the level; counters summed over the warp, then one atomic each.
+ * PATHS (RSV__SCENE_*) is a constant: the grid's IDW kernel carries neither kriging's
+ * per-thread system nor the octree's stack. */
+template <int PATHS>
 __global__ void __launch_bounds__(LEVEL_THREADS)
 level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, int skip_coarser,
              long first, long end, unsigned long long *counters)
@@ -235,7 +238,7 @@ level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, i
     if (n < end) {
         int i, j;
         if (rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
-            rsv__scene_pixel(&sc, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
+            rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
     }
     unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
                                       c.candidates, c.neighbours};
@@ -270,8 +273,25 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     for (long first = 0; first < total && !stopped; first += band) {
         const long end = first + band < total ? first + band : total;
         const unsigned blocks = (unsigned)((end - first + LEVEL_THREADS - 1) / LEVEL_THREADS);
-        level_kernel<<<blocks, LEVEL_THREADS>>>(g->scene, (unsigned char *)g->image.p, width,
-                                                stride, skip_coarser, first, end, counters);
+        unsigned char *image = (unsigned char *)g->image.p;
+        switch (rsv__scene_paths(&g->scene)) {
+        case 0:
+            level_kernel<0><<<blocks, LEVEL_THREADS>>>(g->scene, image, width, stride, skip_coarser,
+                                                       first, end, counters);
+            break;
+        case RSV__SCENE_KRIGING:
+            level_kernel<RSV__SCENE_KRIGING><<<blocks, LEVEL_THREADS>>>(
+                g->scene, image, width, stride, skip_coarser, first, end, counters);
+            break;
+        case RSV__SCENE_TREE:
+            level_kernel<RSV__SCENE_TREE><<<blocks, LEVEL_THREADS>>>(
+                g->scene, image, width, stride, skip_coarser, first, end, counters);
+            break;
+        default:
+            level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE><<<blocks, LEVEL_THREADS>>>(
+                g->scene, image, width, stride, skip_coarser, first, end, counters);
+            break;
+        }
         CUDA_TRY(err, cudaGetLastError());
         if (poll) {
             CUDA_TRY(err, cudaDeviceSynchronize());

@@ -62,6 +62,7 @@ void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int 
                             int skip_coarser, int threads, rsv__ray_counts *cnt)
 {
     const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
+    const int paths = rsv__scene_paths(sc);
     uint64_t c[7] = {0};
 #pragma omp parallel for schedule(dynamic, 64) num_threads(threads > 0 ? threads : omp_get_max_threads()) \
     reduction(+ : c[:7])
@@ -70,7 +71,7 @@ void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int 
         if (!rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
             continue;
         rsv__ray_counts mine = {0};
-        rsv__scene_pixel(sc, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
+        rsv__scene_pixel(sc, paths, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
         c[0] += mine.rays;
         c[1] += mine.estimates;
         c[2] += mine.skipped;

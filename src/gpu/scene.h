@@ -48,6 +48,12 @@ typedef struct rsv__ray_counts {
     uint64_t rays, estimates, skipped, terminated, fallbacks, candidates, neighbours;
 } rsv__ray_counts;
 
+/* The code paths of a scene, as constants the GPU's kernels are compiled for (so that a
+ * kernel carries no memory of the paths it does not take): kriging, and the octree (with
+ * or without leaf mode) instead of the grid. */
+#define RSV__SCENE_KRIGING 1
+#define RSV__SCENE_TREE 2
+
 /* The nearest neighbours of a kriging point, ascending by (d2, index order): the same
  * selection as kriging.c's keep_nearest. */
 typedef struct rsv__knn {
@@ -123,25 +129,14 @@ RSV_HD static inline void rsv__scene_block(const rsv__scene *sc, rsv__scene_acc 
     }
 }
 
-/* Every candidate block of q, in the CPU index's order: the grid's cells of the query range
+/* Every candidate block of q (paths: rsv__scene_paths), in the CPU index's order: the grid's cells of the query range
  * (k, j, i), the octree's leaves overlapping the padded box (octant order), or in leaf mode
  * the leaf holding q. */
-RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, rsv__scene_acc *acc)
+RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths, rsv__scene_acc *acc)
 {
     const rsv__index *ix = &sc->ix;
     const double *q = acc->q;
-    if (sc->in.leaf_mode) {
-        const float qf[3] = {(float)q[0], (float)q[1], (float)q[2]};
-        const rsv__octree_node *nd = &ix->octree.nodes[0];
-        for (int a = 0; a < 3; a++)
-            if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
-                return;
-        while (nd->child >= 0)
-            nd = &ix->octree.nodes[nd->child + rsv__octree_octant(nd, qf[0], qf[1], qf[2])];
-        rsv__scene_block(sc, acc, nd->start, (size_t)nd->start + nd->count);
-        return;
-    }
-    if (ix->kind == RSV_INDEX_GRID) {
+    if (!(paths & RSV__SCENE_TREE)) {
         const rsv__cell_grid *g = &ix->grid;
         int64_t lo[3], hi[3];
         if (!rsv__grid_query_range(g, q, sc->in.r, lo, hi))
@@ -153,6 +148,17 @@ RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, rsv__scene
                     if (c != RSV__NO_CELL)
                         rsv__scene_block(sc, acc, g->start[c], g->start[c + 1]);
                 }
+        return;
+    }
+    if (sc->in.leaf_mode) {
+        const float qf[3] = {(float)q[0], (float)q[1], (float)q[2]};
+        const rsv__octree_node *nd = &ix->octree.nodes[0];
+        for (int a = 0; a < 3; a++)
+            if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
+                return;
+        while (nd->child >= 0)
+            nd = &ix->octree.nodes[nd->child + rsv__octree_octant(nd, qf[0], qf[1], qf[2])];
+        rsv__scene_block(sc, acc, nd->start, (size_t)nd->start + nd->count);
         return;
     }
     const double rp = rsv__padded(sc->in.r);
@@ -172,6 +178,13 @@ RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, rsv__scene
         for (int o = 7; o >= 0; o--)
             stack[top++] = nd->child + o;
     }
+}
+
+/* The paths a scene takes (RSV__SCENE_*). */
+RSV_HD static inline int rsv__scene_paths(const rsv__scene *sc)
+{
+    return (sc->in.method == RSV_INTERP_KRIGING ? RSV__SCENE_KRIGING : 0) |
+           (sc->ix.kind == RSV_INDEX_OCTREE ? RSV__SCENE_TREE : 0);
 }
 
 RSV_HD static inline void rsv__scene_acc_init(const rsv__scene *sc, rsv__scene_acc *acc,
@@ -274,14 +287,14 @@ RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *
 }
 
 /* The estimate at q (relative coordinates), as rsv__estimate: *nb the neighbours used,
- * counters in *cnt. */
-RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, const double q[3], uint32_t *nb,
-                                                rsv__ray_counts *cnt)
+ * counters in *cnt. paths is rsv__scene_paths(sc), a constant in the GPU's kernels. */
+RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths, const double q[3],
+                                                uint32_t *nb, rsv__ray_counts *cnt)
 {
     rsv__scene_acc acc;
-    if (sc->in.method == RSV_INTERP_IDW) {
+    if (!(paths & RSV__SCENE_KRIGING)) {
         rsv__scene_acc_init(sc, &acc, q, NULL);
-        rsv__scene_candidates(sc, &acc);
+        rsv__scene_candidates(sc, paths, &acc);
         cnt->candidates += acc.tested;
         cnt->neighbours += acc.count;
         *nb = acc.count;
@@ -289,7 +302,7 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, const doub
     }
     rsv__knn knn;
     rsv__scene_acc_init(sc, &acc, q, &knn);
-    rsv__scene_candidates(sc, &acc);
+    rsv__scene_candidates(sc, paths, &acc);
     cnt->candidates += acc.tested;
     cnt->neighbours += acc.count;
     *nb = (uint32_t)knn.count;
@@ -321,8 +334,8 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, const doub
 
 /* Marches the ray of pixel (i, j) as rsv__march does (without a trace): out gets DVR's
  * associated colour and opacity, or MIP's / sum's TF colour and 1 (0 on a miss). */
-RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int i, int j, double out[4],
-                                           rsv__ray_counts *cnt)
+RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int i, int j,
+                                           double out[4], rsv__ray_counts *cnt)
 {
     const rsv__camera *cam = &sc->cam;
     double d[3], t0, t1;
@@ -355,7 +368,7 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int i, int j, d
             }
         }
         uint32_t nb = 0;
-        const double v = rsv__scene_estimate(sc, q, &nb, cnt);
+        const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);
         cnt->estimates++;
         const double s = rsv__normalised(v, sc->inv_log_max);
         points++;
@@ -394,12 +407,12 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int i, int j, d
     out[3] = points ? 1 : 0;
 }
 
-/* The pixel (i, j) of a scene, as the CPU renderer stores it. */
-RSV_HD static inline void rsv__scene_pixel(const rsv__scene *sc, int i, int j, unsigned char px[4],
-                                           rsv__ray_counts *cnt)
+/* The pixel (i, j) of a scene, as the CPU renderer stores it (paths: rsv__scene_paths). */
+RSV_HD static inline void rsv__scene_pixel(const rsv__scene *sc, int paths, int i, int j,
+                                           unsigned char px[4], rsv__ray_counts *cnt)
 {
     double res[4];
-    rsv__scene_march(sc, i, j, res, cnt);
+    rsv__scene_march(sc, paths, i, j, res, cnt);
     rsv__store_pixel(sc->mode, sc->transparent, sc->background, res, px);
 }
 

@@ -1,0 +1,345 @@
+/* test_gpu_scene.c — the GPU backend's per-pixel code (src/gpu/scene.h), run on the host,
+ * against the CPU renderer: IDW (u = 1, 2, 1.5), anisotropy, the grid and the octree, leaf
+ * mode, DVR / MIP / sum, exact / legacy / no skipping, transparency and progressive levels
+ * give the CPU's pixels and counters exactly; kriging (a different solver) agrees to
+ * PSNR >= 45 dB and its values to 1e-6; the nearest-K selection matches a full sort; and
+ * device selection says why there is no GPU. Runs with or without a GPU: it tests the code,
+ * not the card. Usage: test_gpu_scene */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/gpu/scene_internal.h"
+#include "../src/render/renderer_internal.h"
+#include "check.h"
+#include "rsv.h"
+
+/* film-small, 6 frames, threshold 5 (as test_render) */
+static rsv_dataset *film(void)
+{
+    rsv_sim_params p;
+    rsv_sim_params_init(&p, "film-small");
+    p.frames = 6;
+    rsv_simulator *sim = rsv_simulator_create(&p, NULL, 0);
+    size_t per = rsv_simulator_frame_samples(sim);
+    double *q = malloc(3 * per * sizeof *q), *in = malloc(per * sizeof *in);
+    float *fi = malloc(per * sizeof *fi);
+    rsv_load_options lo;
+    rsv_load_options_init(&lo);
+    lo.threshold = 5;
+    rsv_dataset *ds = rsv_dataset_create(&lo);
+    for (int f = 0; f < p.frames; f++) {
+        rsv_simulator_frame(sim, f, q, q + per, q + 2 * per, fi);
+        for (size_t i = 0; i < per; i++)
+            in[i] = fi[i];
+        rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
+    }
+    free(q);
+    free(in);
+    free(fi);
+    rsv_simulator_free(sim);
+    return ds;
+}
+
+typedef struct scene_case {
+    const char *name;
+    rsv_interp_method method;
+    rsv_index_kind index;
+    int leaf_mode;
+    double power;
+    int aniso;
+    rsv_render_mode mode;
+    rsv_skip_method skip;
+    int transparent;
+    int kriging_max;
+} scene_case;
+
+static double psnr(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    double se = 0;
+    for (size_t i = 0; i < n; i++)
+        se += ((double)a[i] - b[i]) * ((double)a[i] - b[i]);
+    return se == 0 ? INFINITY : 10 * log10(255.0 * 255.0 / (se / (double)n));
+}
+
+static int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    int worst = 0;
+    for (size_t i = 0; i < n; i++) {
+        int d = abs((int)a[i] - (int)b[i]);
+        worst = d > worst ? d : worst;
+    }
+    return worst;
+}
+
+static rsv_field *build_field(rsv_dataset *ds, const scene_case *c)
+{
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.0072;
+    fp.method = c->method;
+    fp.index = c->index;
+    fp.leaf_mode = c->leaf_mode;
+    fp.power = c->power;
+    fp.kriging_max = c->kriging_max;
+    if (c->aniso) { /* stretched across the layers, with a shear */
+        const double a[9] = {1, 0.2, 0, 0.2, 0.6, 0.1, 0, 0.1, 2.5};
+        memcpy(fp.aniso, a, sizeof a);
+    }
+    rsv_field *f = rsv_field_create();
+    CHECK_MSG(rsv_field_build(f, ds, &fp) == RSV_OK, "%s: %s", c->name, rsv_field_error(f));
+    return f;
+}
+
+static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
+{
+    rsv_field *f = build_field(ds, c);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = 96;
+    p.height = 72;
+    p.mode = c->mode;
+    p.skip = c->skip;
+    p.transparent = c->transparent;
+    p.background[2] = 0.25;
+    p.device = RSV_DEVICE_CPU;
+    rsv_renderer *r = rsv_renderer_create();
+    CHECK_MSG(rsv_renderer_setup(r, f, tf, &p) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(r));
+    const size_t bytes = (size_t)p.width * (size_t)p.height * 4;
+    uint8_t *cpu = malloc(bytes), *host = malloc(bytes), *prog = malloc(bytes);
+    rsv_render_stats st;
+    CHECK(rsv_renderer_render(r, cpu, &st, NULL, NULL) == RSV_OK);
+
+    rsv__scene sc;
+    rsv__scene_from_renderer(&sc, r);
+    rsv__ray_counts cnt = {0};
+    memset(host, 0x5a, bytes);
+    rsv__scene_render_host(&sc, host, p.width, p.height, 1, 0, 0, &cnt);
+    /* the same image built from progressive levels, as the viewer asks the GPU for it */
+    rsv__ray_counts pc = {0};
+    for (int stride = 8; stride >= 1; stride /= 2)
+        rsv__scene_render_host(&sc, prog, p.width, p.height, stride, stride != 8, 2, &pc);
+    CHECK_MSG(memcmp(prog, host, bytes) == 0, "%s: progressive levels differ from one pass", c->name);
+    CHECK_MSG(pc.rays == cnt.rays, "%s: progressive levels cast %llu rays, one pass %llu", c->name,
+              (unsigned long long)pc.rays, (unsigned long long)cnt.rays);
+
+    const double db = psnr(cpu, host, bytes);
+    const int worst = max_diff(cpu, host, bytes);
+    CHECK_MSG(cnt.rays == st.rays && cnt.estimates == st.estimates && cnt.skipped == st.skipped &&
+                  cnt.terminated == st.terminated,
+              "%s: rays %llu/%llu estimates %llu/%llu skipped %llu/%llu terminated %llu/%llu", c->name,
+              (unsigned long long)cnt.rays, (unsigned long long)st.rays,
+              (unsigned long long)cnt.estimates, (unsigned long long)st.estimates,
+              (unsigned long long)cnt.skipped, (unsigned long long)st.skipped,
+              (unsigned long long)cnt.terminated, (unsigned long long)st.terminated);
+    CHECK_MSG(cnt.candidates == st.candidates && cnt.neighbours == st.neighbours,
+              "%s: candidates %llu/%llu neighbours %llu/%llu", c->name,
+              (unsigned long long)cnt.candidates, (unsigned long long)st.candidates,
+              (unsigned long long)cnt.neighbours, (unsigned long long)st.neighbours);
+    if (c->method == RSV_INTERP_IDW) {
+        /* the same candidates in the same order with the same arithmetic: the same bytes */
+        CHECK_MSG(worst == 0, "%s: the scene differs from the CPU by up to %d (PSNR %.1f dB)",
+                  c->name, worst, db);
+    } else {
+        CHECK_MSG(db >= 45, "%s: kriging PSNR %.1f dB < 45 (max difference %d)", c->name, db, worst);
+    }
+    /* the picture is not empty: a test of two blank images would prove nothing */
+    size_t lit = 0;
+    for (size_t i = 0; i < bytes; i += 4)
+        lit += cpu[i] > 0;
+    CHECK_MSG(lit > 50, "%s: only %zu lit pixels", c->name, lit);
+    printf("%-28s PSNR %s%.1f dB, max diff %d, %llu estimates, %zu lit pixels\n", c->name,
+           isinf(db) ? "inf " : "", isinf(db) ? 0.0 : db, worst, (unsigned long long)cnt.estimates, lit);
+    free(cpu);
+    free(host);
+    free(prog);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
+}
+
+/* Point values: the scene's estimate against rsv_field_probe (the CPU's estimate). */
+static void compare_points(rsv_dataset *ds, const scene_case *c, double tol)
+{
+    rsv_field *f = build_field(ds, c);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    enum { N = 400 };
+    double *xyz = malloc(3 * N * sizeof *xyz), *v = malloc(N * sizeof *v);
+    uint32_t *nb = malloc(N * sizeof *nb);
+    unsigned seed = 12345;
+    for (int i = 0; i < 3 * N; i++) {
+        seed = seed * 1103515245u + 12345u;
+        const int a = i % 3;
+        xyz[i] = lo[a] + (hi[a] - lo[a]) * ((seed >> 8) & 0xffff) / 65535.0;
+    }
+    CHECK(rsv_field_probe(f, N, xyz, v, nb) == RSV_OK);
+    rsv__scene sc;
+    memset(&sc, 0, sizeof sc);
+    sc.ix = f->ix;
+    sc.in = f->in;
+    const int paths = rsv__scene_paths(&sc);
+    int nonzero = 0, bad = 0;
+    double worst = 0;
+    for (int i = 0; i < N; i++) {
+        const double q[3] = {xyz[3 * i] - f->origin[0], xyz[3 * i + 1] - f->origin[1],
+                             xyz[3 * i + 2] - f->origin[2]};
+        rsv__ray_counts cnt = {0};
+        uint32_t n = 0;
+        const double s = rsv__scene_estimate(&sc, paths, q, &n, &cnt);
+        const double rel = fabs(s - v[i]) / fmax(fabs(v[i]), 1);
+        worst = rel > worst ? rel : worst;
+        bad += rel > tol || n != nb[i];
+        nonzero += v[i] != 0;
+    }
+    CHECK_MSG(bad == 0, "%s: %d of %d points differ (worst relative %.3g, tolerance %g)", c->name,
+              bad, N, worst, tol);
+    CHECK_MSG(nonzero > 20, "%s: only %d of %d points have neighbours", c->name, nonzero, N);
+    free(xyz);
+    free(v);
+    free(nb);
+    rsv_field_free(f);
+}
+
+static int compare_entry(const void *a, const void *b)
+{
+    const double *x = a, *y = b;
+    if (x[0] != y[0])
+        return x[0] < y[0] ? -1 : 1;
+    return x[1] < y[1] ? -1 : x[1] > y[1];
+}
+
+/* rsv__knn_insert keeps the K smallest (d2, index), ascending, ties by index. */
+static void knn_selection(void)
+{
+    unsigned seed = 7;
+    for (int round = 0; round < 50; round++) {
+        const int n = 1 + round * 7, k = 1 + round % RSV__GPU_KRIGING_MAX;
+        double (*all)[2] = malloc((size_t)n * sizeof *all);
+        rsv__knn knn = {0};
+        for (int i = 0; i < n; i++) {
+            seed = seed * 1103515245u + 12345u;
+            const double d2 = (double)((seed >> 16) % 13); /* many ties */
+            all[i][0] = d2;
+            all[i][1] = i;
+            rsv__knn_insert(&knn, k, d2, (uint32_t)i);
+        }
+        qsort(all, (size_t)n, sizeof *all, compare_entry);
+        const int expect = n < k ? n : k;
+        CHECK_MSG(knn.count == expect, "round %d: kept %d, expected %d", round, knn.count, expect);
+        for (int i = 0; i < expect && i < knn.count; i++)
+            CHECK_MSG(knn.d2[i] == all[i][0] && knn.idx[i] == (uint32_t)all[i][1],
+                      "round %d, rank %d: (%g, %u) instead of (%g, %g)", round, i, knn.d2[i],
+                      knn.idx[i], all[i][0], all[i][1]);
+        free(all);
+    }
+}
+
+/* Every pixel belongs to exactly one progressive level. */
+static void level_pixels(void)
+{
+    const int W = 37, H = 23;
+    int *seen = calloc((size_t)W * H, sizeof *seen);
+    for (int stride = 16; stride >= 1; stride /= 2) {
+        const long cols = (W + stride - 1) / stride, rows = (H + stride - 1) / stride;
+        for (long n = 0; n < cols * rows; n++) {
+            int i, j;
+            if (rsv__level_pixel(W, stride, stride != 16, n, &i, &j)) {
+                CHECK(i >= 0 && i < W && j >= 0 && j < H);
+                if (i >= 0 && i < W && j >= 0 && j < H)
+                    seen[j * W + i]++;
+            }
+        }
+    }
+    int wrong = 0;
+    for (int i = 0; i < W * H; i++)
+        wrong += seen[i] != 1;
+    CHECK_MSG(wrong == 0, "%d pixels computed other than once over the levels", wrong);
+    free(seen);
+}
+
+/* Device selection: CUDA says why it cannot be had; AUTO renders on the CPU with a note;
+ * the GPU refuses kriging beyond its neighbour cap. */
+static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
+{
+    scene_case c = {"device", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    rsv_field *f = build_field(ds, &c);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    CHECK(p.device == RSV_DEVICE_AUTO);
+    p.width = p.height = 16;
+    rsv_renderer *r = rsv_renderer_create();
+    char info[256];
+    const int gpu = rsv_cuda_available(info, sizeof info);
+    CHECK(strlen(info) > 0);
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    rsv_device_info d;
+    rsv_renderer_device_info(r, &d);
+    if (gpu) {
+        CHECK(d.device == RSV_DEVICE_CUDA && d.note[0] == 0 && d.upload_bytes > 0);
+    } else {
+        CHECK(d.device == RSV_DEVICE_CPU);
+        CHECK_MSG(strstr(d.note, info) && strstr(d.note, "rendering on the CPU"), "note '%s'", d.note);
+        p.device = RSV_DEVICE_CUDA;
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_ERR_UNSUPPORTED);
+        CHECK_MSG(strstr(rsv_renderer_error(r), "cannot render on the GPU") &&
+                      strstr(rsv_renderer_error(r), info),
+                  "error '%s'", rsv_renderer_error(r));
+    }
+    p.device = RSV_DEVICE_CPU;
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    rsv_renderer_device_info(r, &d);
+    CHECK(d.device == RSV_DEVICE_CPU && d.note[0] == 0 && strcmp(d.name, "CPU") == 0);
+    p.device = (rsv_device)7;
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_ERR_ARGUMENT);
+    CHECK(strstr(rsv_renderer_error(r), "unknown device 7") != NULL);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
+
+    c.method = RSV_INTERP_KRIGING;
+    c.kriging_max = RSV__GPU_KRIGING_MAX + 1;
+    f = build_field(ds, &c);
+    r = rsv_renderer_create();
+    p.device = RSV_DEVICE_CPU;
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    char why[256] = "";
+    CHECK(rsv__scene_unsupported(r, why, sizeof why) == 1);
+    CHECK_MSG(strstr(why, "at most 64 neighbours") && strstr(why, "KRIGING_MAX is 65"), "'%s'", why);
+    rsv_field_free(f);
+    rsv_renderer_free(r);
+}
+
+int main(void)
+{
+    rsv_dataset *ds = film();
+    rsv_tf *tf = rsv_tf_create();
+    const double x[4] = {0, 0.3, 0.6, 1};
+    const double rgba[4][4] = {{0, 0, 0, 0}, {0.1, 0.2, 0.9, 0.05}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
+    const scene_case cases[] = {
+        {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
+        {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_NONE, 0, 16},
+        {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM, RSV_SKIP_EXACT, 0, 16},
+        {"idw1 aniso grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
+        {"idw1 grid dvr transparent", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 1, 16},
+        {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_LEGACY, 0, 16},
+        {"idw1 octree leaf dvr", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 1, 1, 0, RSV_MODE_DVR, RSV_SKIP_NONE, 0, 16},
+        {"idw2 octree mip exact", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_EXACT, 0, 16},
+        {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
+        {"kriging64 aniso grid mip", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_MIP, RSV_SKIP_EXACT, 0, 64},
+        {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM, RSV_SKIP_NONE, 0, 8},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
+        compare_case(ds, tf, &cases[i]);
+    compare_points(ds, &cases[0], 1e-12);
+    compare_points(ds, &cases[3], 1e-12);
+    compare_points(ds, &cases[6], 1e-12);
+    compare_points(ds, &cases[8], 1e-6);
+    compare_points(ds, &cases[9], 1e-6);
+    knn_selection();
+    level_pixels();
+    device_choice(ds, tf);
+    rsv_tf_free(tf);
+    rsv_dataset_free(ds);
+    return check_report("test_gpu_scene");
+}
