@@ -166,8 +166,11 @@ int cmd_movie(int argc, char **argv)
     if (rc == 0 && !have_ffmpeg)
         rc = 1; /* frames kept, but the MP4 asked for was not made */
     else if (rc == 0 && !quiet)
+    {
         printf("wrote %s: %zu frames of %dx%d at %g fps%s%s\n", out, frames, p->width, p->height,
                fps, frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
+        print_device(r);
+    }
     free(rgba);
     free(keys);
     rsv_renderer_free(r);

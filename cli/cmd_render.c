@@ -158,6 +158,9 @@ int cmd_render(int argc, char **argv)
                        (double)st.candidates, (double)st.candidates / st.seconds,
                        100.0 * (double)st.neighbours / (double)st.candidates,
                        (double)st.neighbours / st.seconds);
+            print_device(r);
+            if (st.device_seconds > 0)
+                printf("gpu: %.2f ms in the kernels\n", 1e3 * st.device_seconds);
         }
     }
     free(rgba);

@@ -84,6 +84,14 @@ int cmd_serve(int argc, char **argv)
         return rc;
     }
     rsv_field_free(f); /* the server keeps its own fields; this one validated the settings */
+    char gpu_info[256];
+    const int gpu = fo.s.render.device != RSV_DEVICE_CPU && rsv_cuda_available(gpu_info, sizeof gpu_info);
+    if (fo.s.render.device == RSV_DEVICE_CUDA && !gpu) { /* say so now, not at the first frame */
+        fprintf(stderr, "rsv serve: --device cuda: cannot render on the GPU: %s\n", gpu_info);
+        rsv_dataset_free(ds);
+        rsv_tf_free(tf);
+        return 1;
+    }
     if (fo.s.eye_set || fo.s.forward_set)
         fo.s.render.camera_set = fo.s.eye_set && fo.s.forward_set;
     char why[512];
@@ -97,6 +105,12 @@ int cmd_serve(int argc, char **argv)
     }
     printf("RSV viewer: open %s\n", rsv_server_url(server));
     printf("(%zu samples; Ctrl-C stops the server)\n", rsv_dataset_count(ds));
+    if (fo.s.render.device == RSV_DEVICE_CPU)
+        printf("device: CPU\n");
+    else if (gpu)
+        printf("device: GPU %s\n", gpu_info);
+    else
+        printf("device: CPU (auto: %s; rendering on the CPU)\n", gpu_info);
     fflush(stdout);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);

@@ -119,7 +119,13 @@ int main(int argc, char **argv)
         return 0;
     }
     if (strcmp(name, "--version") == 0 || strcmp(name, "version") == 0) {
+        char gpu[256];
+        const int have = rsv_cuda_available(gpu, sizeof gpu);
         printf("rsv %s\n", rsv_version_string());
+        if (have)
+            printf("GPU: %s\n", gpu);
+        else
+            printf("GPU: none (%s)\n", gpu);
         return 0;
     }
     for (size_t i = 0; i < sizeof commands / sizeof *commands; i++)

@@ -10,7 +10,7 @@
 enum {
     OPT_SIZE = 2000, OPT_EYE, OPT_FORWARD, OPT_LOOK_AT, OPT_FOV, OPT_STEP, OPT_MODE,
     OPT_OPACITY, OPT_SKIP, OPT_STEP_FACTOR, OPT_STEP_LIMIT, OPT_BACKGROUND, OPT_TRANSPARENT,
-    OPT_TF, OPT_COLORMAP
+    OPT_TF, OPT_COLORMAP, OPT_DEVICE
 };
 
 static const struct option render_longopts[] = {
@@ -29,6 +29,7 @@ static const struct option render_longopts[] = {
     {"transparent", no_argument, 0, OPT_TRANSPARENT},
     {"tf", required_argument, 0, OPT_TF},
     {"colormap", required_argument, 0, OPT_COLORMAP},
+    {"device", required_argument, 0, OPT_DEVICE},
     {0, 0, 0, 0}};
 
 const char *const render_options_help =
@@ -49,7 +50,9 @@ const char *const render_options_help =
     "  --transparent          RGBA with alpha = accumulated opacity\n"
     "  --tf FILE              color.txt: 'x r g b a' lines, or legacy 'r g b a' lines\n"
     "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray, with an\n"
-    "                         opacity ramp alpha = ((s - 0.15) / 0.85)^2\n";
+    "                         opacity ramp alpha = ((s - 0.15) / 0.85)^2\n"
+    "  --device auto|cpu|cuda where rays are cast: auto (default) uses an NVIDIA GPU when one\n"
+    "                         is found and says so, else the CPU; cuda fails without one\n";
 
 void render_options_init(render_options *o)
 {
@@ -150,6 +153,18 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_TRANSPARENT: p->transparent = 1; break;
     case OPT_TF: ro->tf_path = arg; break;
     case OPT_COLORMAP: ro->colormap = arg; break;
+    case OPT_DEVICE:
+        if (strcmp(arg, "auto") == 0)
+            p->device = RSV_DEVICE_AUTO;
+        else if (strcmp(arg, "cpu") == 0)
+            p->device = RSV_DEVICE_CPU;
+        else if (strcmp(arg, "cuda") == 0)
+            p->device = RSV_DEVICE_CUDA;
+        else {
+            fprintf(stderr, "rsv %s: --device: '%s' is not auto, cpu or cuda\n", cmd, arg);
+            rc = -1;
+        }
+        break;
     default: return field_option(cmd, c, arg, fo);
     }
     return rc == 0 ? 1 : -1;
@@ -225,6 +240,7 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
         /* Fill in what was not given from the default camera. */
         rsv_render_params d = *p;
         d.camera_set = 0;
+        d.device = RSV_DEVICE_CPU; /* only the camera is wanted from this setup */
         if (rsv_renderer_setup(r, f, tf, &d) != RSV_OK) {
             fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
             return EXIT_USAGE;
@@ -246,9 +262,23 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
         memcpy(p->forward, fwd, sizeof fwd);
         p->camera_set = 1;
     }
-    if (rsv_renderer_setup(r, f, tf, p) != RSV_OK) {
+    rsv_status st = rsv_renderer_setup(r, f, tf, p);
+    if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
-        return EXIT_USAGE;
+        return st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
     }
     return 0;
+}
+
+void print_device(const rsv_renderer *r)
+{
+    rsv_device_info d;
+    rsv_renderer_device_info(r, &d);
+    if (d.device == RSV_DEVICE_CUDA)
+        printf("device: GPU %s (samples and index uploaded once: %.1f MB in %.3f s)\n", d.name,
+               (double)d.upload_bytes / 1e6, d.upload_seconds);
+    else if (d.note[0])
+        printf("device: CPU (auto: %s)\n", d.note);
+    else
+        printf("device: CPU\n");
 }

@@ -45,4 +45,7 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
                  const rsv_tf *tf, field_options *fo, const render_options *ro);
 
+/* Prints the "device: ..." line of a set-up renderer: the GPU, or the CPU and why. */
+void print_device(const rsv_renderer *r);
+
 #endif

@@ -57,6 +57,7 @@ bad = [
     (["--trace-ray", "1.5,2"], 2, "--trace-ray"),
     (["--trace-ray", "100,1"], 2, "outside the 48x32 image"),
     (["--interp", "idw:0"], 2, "idw:U"),
+    (["--device", "gpu"], 2, "--device: 'gpu' is not auto, cpu or cuda"),
 ]
 for args, want_rc, part in bad:
     rc, o, err = run("render", film, "-o", out, *base, *args)
@@ -128,6 +129,30 @@ check(png_size(tr)[2] == 6, "--transparent writes RGBA")
 odd = os.path.join(d, "odd.png")
 run("render", film, "-o", odd, "--radius", "0.0072", "--size", "33x17", "--mode", "sum", "--quiet", check_rc=0)
 check(png_size(odd)[:2] == (33, 17), "odd sizes")
+
+# --device: auto renders on the GPU when there is one, else on the CPU and says why; cuda
+# without a GPU is an error that leaves the output alone; cpu and auto agree
+rc, ver, err = run("--version")
+has_gpu = rc == 0 and "GPU: none" not in ver
+check(rc == 0 and "GPU: " in ver, f"--version names the GPU or why there is none: {ver!r}")
+base_loud = [a for a in base if a != "--quiet"]
+cpu_png, auto_png, cuda_png = (os.path.join(d, f"{n}.png") for n in ("cpu", "auto", "cuda"))
+rc, o, err = run("render", film, "-o", cpu_png, *base_loud, "--device", "cpu")
+check(rc == 0 and "device: CPU\n" in o, f"--device cpu: {rc} {o!r} {err!r}")
+rc, o, err = run("render", film, "-o", auto_png, *base_loud, "--device", "auto")
+if has_gpu:  # the images themselves are compared by test_render_reference and bench/gpu-check.sh
+    check(rc == 0 and "device: GPU " in o, f"--device auto with a GPU: {rc} {o!r} {err!r}")
+    rc, o, err = run("render", film, "-o", cuda_png, *base_loud, "--device", "cuda")
+    check(rc == 0 and "device: GPU " in o and "gpu: " in o, f"--device cuda with a GPU: {rc} {o!r} {err!r}")
+else:
+    check(rc == 0 and "device: CPU (auto: no CUDA device" in o and "rendering on the CPU" in o,
+          f"--device auto without a GPU: {rc} {o!r} {err!r}")
+    check(open(auto_png, "rb").read() == open(cpu_png, "rb").read(), "auto (CPU) and cpu differ")
+    shutil.copy(cpu_png, cuda_png)
+    keep = open(cuda_png, "rb").read()
+    rc, o, err = run("render", film, "-o", cuda_png, *base_loud, "--device", "cuda")
+    check(rc == 1 and "cannot render on the GPU: no CUDA device" in err, f"--device cuda: {rc} {err!r}")
+    check(open(cuda_png, "rb").read() == keep, "a failed --device cuda touched the output")
 
 # movies
 batch = os.path.join(d, "batch.txt")

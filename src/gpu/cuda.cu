@@ -3,6 +3,7 @@
  * a cancel or a progress report lands between them, counters reduced a warp at a time.
  * Every CUDA call is checked; a failure names the call and CUDA's reason. */
 #include <cuda_runtime.h>
+#include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -47,8 +48,15 @@ extern "C" int rsv__gpu_probe(char *info, size_t size)
     int n = 0;
     cudaError_t e = cudaGetDeviceCount(&n);
     if (e != cudaSuccess) {
-        snprintf(info, size, "no CUDA device: %s", cudaGetErrorString(e));
         cudaGetLastError(); /* clear it */
+        void *driver = dlopen("libcuda.so.1", RTLD_LAZY | RTLD_LOCAL);
+        if (!driver && e == cudaErrorInsufficientDriver) /* CUDA's wording suggests an old one */
+            snprintf(info, size, "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 "
+                                 "not found)");
+        else
+            snprintf(info, size, "no CUDA device: %s", cudaGetErrorString(e));
+        if (driver)
+            dlclose(driver);
         return 0;
     }
     if (n == 0) {
