@@ -23,6 +23,8 @@ static const char *const render_help_head =
     "                         counts and the settings (GRID_SPACING, GRID_BASE from --config)\n"
     "  --trace-ray I,J        write the ray dump of pixel I,J (t,x,y,z,value,s,r,g,b,a)\n"
     "  --trace-file FILE      where the ray dump goes (default OUT.png.ray-I-J.csv)\n"
+    "  --repeat N             benchmark: after one warm-up render, render N more times and\n"
+    "                         print the median and fastest (and on a GPU the kernels' time)\n"
     "  --quiet                no progress bar\n"
     "  -h, --help             this help\n\n";
 
@@ -52,18 +54,56 @@ static int show_progress(void *user, double fraction)
     return 0;
 }
 
+static int compare_double(const void *a, const void *b)
+{
+    const double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* --repeat: n more renders of the same image (the first render was the warm-up); prints
+ * the median and the fastest of the wall time and, on a GPU, of the kernels' time. */
+static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quiet)
+{
+    double *wall_s = malloc(2 * (size_t)n * sizeof *wall_s);
+    if (!wall_s)
+        return RSV_ERR_NOMEM;
+    double *kernel_s = wall_s + n;
+    rsv_status s = RSV_OK;
+    for (int k = 0; k < n && s == RSV_OK; k++) {
+        rsv_render_stats st;
+        s = rsv_renderer_render(r, rgba, &st, NULL, NULL);
+        wall_s[k] = st.seconds;
+        kernel_s[k] = st.device_seconds;
+    }
+    if (s == RSV_OK && !quiet) {
+        qsort(wall_s, (size_t)n, sizeof *wall_s, compare_double);
+        qsort(kernel_s, (size_t)n, sizeof *kernel_s, compare_double);
+        const double med = n % 2 ? wall_s[n / 2] : 0.5 * (wall_s[n / 2 - 1] + wall_s[n / 2]);
+        printf("repeat: %d renders after a warm-up: median %.2f ms, fastest %.2f ms, %.1f "
+               "frames/s", n, 1e3 * med, 1e3 * wall_s[0], med > 0 ? 1 / med : 0.0);
+        if (kernel_s[n - 1] > 0) {
+            const double kmed = n % 2 ? kernel_s[n / 2] : 0.5 * (kernel_s[n / 2 - 1] + kernel_s[n / 2]);
+            printf("; kernels median %.2f ms, fastest %.2f ms (CUDA events)", 1e3 * kmed,
+                   1e3 * kernel_s[0]);
+        }
+        printf("\n");
+    }
+    free(wall_s);
+    return s;
+}
+
 int cmd_render(int argc, char **argv)
 {
     static const struct option own[] = {
         {"output", required_argument, 0, 'o'}, {"annotate", no_argument, 0, 'A'},
         {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
         {"quiet", no_argument, 0, 'q'},        {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+        {"repeat", required_argument, 0, 'R'}, {0, 0, 0, 0}};
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *trace_file = NULL;
-    int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, c;
+    int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, repeat = 0, c;
     int rc = command_begin("render", argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
         return rc;
@@ -73,6 +113,10 @@ int cmd_render(int argc, char **argv)
         case 'A': annotate = 1; break;
         case 'q': quiet = 1; break;
         case 'F': trace_file = optarg; break;
+        case 'R':
+            if (opt_int("render", "--repeat", optarg, 1, 1000, &repeat))
+                return EXIT_USAGE;
+            break;
         case 'T': {
             double v[2];
             if (opt_vec("render", "--trace-ray", optarg, 2, v))
@@ -126,6 +170,8 @@ int cmd_render(int argc, char **argv)
         rsv_status s = rsv_renderer_render(r, rgba, &st, bar ? show_progress : NULL, &ps);
         if (ps.shown)
             fputc('\n', stderr);
+        if (s == RSV_OK && repeat > 0)
+            s = repeat_renders(r, rgba, repeat, quiet);
         if (s == RSV_OK)
             s = annotate ? rsv_renderer_write_annotated_png(r, rgba, out,
                                                             fo.s.grid_base_set ? fo.s.grid_base : NULL,

@@ -450,11 +450,12 @@ typedef struct gpu_poll_ctx {
     void *user;
 } gpu_poll_ctx;
 
-/* Between the GPU's launches: the cancel flag, and the progress callback. */
+/* After each of the GPU's launches (the last one too, as the CPU reports its last tile):
+ * the progress callback, then the cancel flag. */
 static int gpu_poll(void *ctx, double fraction)
 {
     gpu_poll_ctx *c = ctx;
-    if (c->progress && fraction < 1 && c->progress(c->user, fraction))
+    if (c->progress && c->progress(c->user, fraction))
         atomic_store(&c->r->cancel, 1);
     return atomic_load(&c->r->cancel);
 }
