@@ -145,13 +145,14 @@ if has_gpu:  # the images themselves are compared by test_render_reference and b
     rc, o, err = run("render", film, "-o", cuda_png, *base_loud, "--device", "cuda")
     check(rc == 0 and "device: GPU " in o and "gpu: " in o, f"--device cuda with a GPU: {rc} {o!r} {err!r}")
 else:
-    check(rc == 0 and "device: CPU (auto: no CUDA device" in o and "rendering on the CPU" in o,
+    why = "no CUDA backend" if "no CUDA backend" in ver else "no CUDA device"  # sanitizer builds have none
+    check(rc == 0 and "device: CPU (auto: " in o and why in o and "rendering on the CPU" in o,
           f"--device auto without a GPU: {rc} {o!r} {err!r}")
     check(open(auto_png, "rb").read() == open(cpu_png, "rb").read(), "auto (CPU) and cpu differ")
     shutil.copy(cpu_png, cuda_png)
     keep = open(cuda_png, "rb").read()
     rc, o, err = run("render", film, "-o", cuda_png, *base_loud, "--device", "cuda")
-    check(rc == 1 and "cannot render on the GPU: no CUDA device" in err, f"--device cuda: {rc} {err!r}")
+    check(rc == 1 and "cannot render on the GPU: " in err and why in err, f"--device cuda: {rc} {err!r}")
     check(open(cuda_png, "rb").read() == keep, "a failed --device cuda touched the output")
 
 # movies

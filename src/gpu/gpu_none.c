@@ -3,10 +3,13 @@
 
 #include "gpu.h"
 
+#ifndef RSV_NO_CUDA_REASON
+#define RSV_NO_CUDA_REASON "it was built without nvcc"
+#endif
+
 int rsv__gpu_probe(char *info, size_t size)
 {
-    snprintf(info, size, "this build of RSV has no CUDA backend (nvcc was not found when it "
-                         "was built)");
+    snprintf(info, size, "this build of RSV has no CUDA backend (%s)", RSV_NO_CUDA_REASON);
     return 0;
 }
 
