@@ -440,8 +440,9 @@ typedef struct rsv_device_info {
     rsv_device device;     /* RSV_DEVICE_CPU or RSV_DEVICE_CUDA */
     char name[160];        /* the GPU's name and memory, or "CPU" */
     char note[320];        /* why AUTO chose the CPU ("" otherwise) */
-    size_t upload_bytes;   /* GPU: samples and index copied to the device at the last upload */
-    double upload_seconds; /* GPU: how long that upload took */
+    size_t upload_bytes;   /* GPU: the field's samples and index on the device (copied once
+                              per field, shared by its renderers) */
+    double upload_seconds; /* GPU: how long that copy took */
 } rsv_device_info;
 
 RSV_API void rsv_renderer_device_info(const rsv_renderer *renderer, rsv_device_info *info);

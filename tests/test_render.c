@@ -23,8 +23,8 @@ static void write_file(const char *name, const char *text, char *path, size_t si
     fclose(f);
 }
 
-/* film-small, 6 frames, threshold 5 */
-static rsv_dataset *film(void)
+/* film-small, 6 frames, above a threshold */
+static rsv_dataset *film_above(double threshold)
 {
     rsv_sim_params p;
     rsv_sim_params_init(&p, "film-small");
@@ -35,7 +35,7 @@ static rsv_dataset *film(void)
     float *fi = malloc(per * sizeof *fi);
     rsv_load_options lo;
     rsv_load_options_init(&lo);
-    lo.threshold = 5;
+    lo.threshold = threshold;
     rsv_dataset *ds = rsv_dataset_create(&lo);
     for (int f = 0; f < p.frames; f++) {
         rsv_simulator_frame(sim, f, q, q + per, q + 2 * per, fi);
@@ -49,6 +49,8 @@ static rsv_dataset *film(void)
     rsv_simulator_free(sim);
     return ds;
 }
+
+static rsv_dataset *film(void) { return film_above(5); }
 
 static rsv_field *field_of(rsv_dataset *ds, rsv_interp_method m)
 {
@@ -473,6 +475,66 @@ static void parsers(void)
     CHECK_NEAR(e[2], 5, 1e-12);
 }
 
+/* A renderer set up again keeps what does not depend on the change (the macrocells of a
+ * field and step) and redoes what does: after a new step, a rebuilt field or another field,
+ * it renders exactly what a fresh renderer renders. */
+static void setup_again(void)
+{
+    /* the bright part alone, then everything: macrocells of the first that were kept would
+     * skip space that the second fills */
+    rsv_dataset *bright = film_above(300), *all = film();
+    rsv_tf *tf = rsv_tf_create();
+    const int W = 40, H = 30;
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes), *prev = malloc(bytes);
+    rsv_field *f = field_of(bright, RSV_INTERP_IDW), *g = rsv_field_create();
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.012; /* a wider radius: other macrocells, other pixels */
+    CHECK(rsv_field_build(g, all, &fp) == RSV_OK);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = W;
+    p.height = H;
+    p.camera_set = 1; /* one camera throughout, so that only the field and the step change */
+    double lo[3], hi[3];
+    rsv_dataset_bounds(all, lo, hi);
+    rsv_default_camera(lo, hi, p.fov_deg, W, H, p.eye, p.forward);
+    rsv_renderer *kept = rsv_renderer_create();
+    CHECK(rsv_renderer_setup(kept, f, tf, &p) == RSV_OK);
+    CHECK(rsv_renderer_render(kept, prev, NULL, NULL, NULL) == RSV_OK);
+    /* a new step; the same field object rebuilt over all samples (same step); another
+     * field; a new step */
+    struct { rsv_field *field; double step; } steps[] = {{f, 0.002}, {f, 0.002}, {g, 0.004}, {g, 0}};
+    int changed = 0;
+    for (int k = 0; k < 4; k++) {
+        if (k == 1)
+            CHECK(rsv_field_build(f, all, &fp) == RSV_OK);
+        p.step = steps[k].step;
+        CHECK(rsv_renderer_setup(kept, steps[k].field, tf, &p) == RSV_OK);
+        CHECK(rsv_renderer_render(kept, a, NULL, NULL, NULL) == RSV_OK);
+        rsv_renderer *fresh = rsv_renderer_create();
+        CHECK(rsv_renderer_setup(fresh, steps[k].field, tf, &p) == RSV_OK);
+        memset(b, 0, bytes);
+        CHECK(rsv_renderer_render(fresh, b, NULL, NULL, NULL) == RSV_OK);
+        CHECK_MSG(memcmp(a, b, bytes) == 0, "set-up %d: a reused renderer differs from a fresh one "
+                  "by up to %d", k, max_diff(a, b, bytes));
+        changed += memcmp(a, prev, bytes) != 0; /* each change shows, or the test proves nothing */
+        memcpy(prev, a, bytes);
+        rsv_renderer_free(fresh);
+    }
+    CHECK_MSG(changed == 4, "only %d of 4 set-ups changed the image", changed);
+    rsv_renderer_free(kept);
+    rsv_field_free(f);
+    rsv_field_free(g);
+    rsv_tf_free(tf);
+    rsv_dataset_free(bright);
+    rsv_dataset_free(all);
+    free(a);
+    free(b);
+    free(prev);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -483,5 +545,6 @@ int main(int argc, char **argv)
     camera_math();
     parsers();
     images();
+    setup_again();
     return check_report("test_render");
 }

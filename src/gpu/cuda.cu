@@ -32,15 +32,17 @@ typedef struct dbuf {
     size_t capacity;
 } dbuf;
 
+struct rsv__gpu_samples {
+    dbuf x, y, z, v, start, slot_key, slot_cell, nodes;
+    size_t bytes;
+    double seconds;
+};
+
 struct rsv__gpu {
-    int device;
-    uint64_t field_id; /* of the uploaded samples and index (0: none) */
-    dbuf x, y, z, v, start, slot_key, slot_cell, nodes, skip, coarse_skip, tf, image, counters;
-    rsv__scene scene; /* device pointers */
-    size_t upload_bytes;
-    double upload_seconds;
+    cudaStream_t stream; /* a renderer's own: sessions of the viewer render concurrently */
+    dbuf skip, coarse_skip, tf, image, counters;
+    rsv__scene scene;    /* device pointers */
     cudaEvent_t e0, e1;
-    int events;
 };
 
 extern "C" int rsv__gpu_probe(char *info, size_t size)
@@ -83,24 +85,27 @@ extern "C" rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err)
     *out = NULL;
     rsv__gpu *g = (rsv__gpu *)calloc(1, sizeof *g);
     RSV__FAIL_IF(!g, err, RSV_ERR_NOMEM, "out of memory for the GPU backend");
-    cudaError_t e = cudaGetDevice(&g->device);
-    if (e == cudaSuccess)
-        e = cudaEventCreate(&g->e0);
-    if (e == cudaSuccess) {
+    int made = 0; /* stream, e0, e1 */
+    cudaError_t e = cudaStreamCreateWithFlags(&g->stream, cudaStreamNonBlocking);
+    if (e == cudaSuccess && ++made && (e = cudaEventCreate(&g->e0)) == cudaSuccess && ++made)
         e = cudaEventCreate(&g->e1);
-        if (e != cudaSuccess)
-            cudaEventDestroy(g->e0);
-    }
     if (e != cudaSuccess) {
+        /* teardown of what was made; its own errors have nowhere to go */
+        if (made > 1)
+            cudaEventDestroy(g->e0);
+        if (made > 0)
+            cudaStreamDestroy(g->stream);
         free(g);
+        cudaGetLastError();
         return rsv__fail(err, RSV_ERR_DEVICE, "CUDA: cannot open the device: %s",
                          cudaGetErrorString(e));
     }
-    g->events = 1;
     *out = g;
     return RSV_OK;
 }
 
+/* Teardown: errors of cudaFree / cudaEventDestroy / cudaStreamDestroy have nowhere to go
+ * (the caller is freeing), and a failed free leaves nothing to retry. */
 static void dbuf_free(dbuf *b)
 {
     if (b->p)
@@ -113,15 +118,23 @@ extern "C" void rsv__gpu_close(rsv__gpu *g)
 {
     if (!g)
         return;
-    dbuf *all[] = {&g->x, &g->y, &g->z, &g->v, &g->start, &g->slot_key, &g->slot_cell, &g->nodes,
-                   &g->skip, &g->coarse_skip, &g->tf, &g->image, &g->counters};
+    dbuf *all[] = {&g->skip, &g->coarse_skip, &g->tf, &g->image, &g->counters};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++)
         dbuf_free(all[i]);
-    if (g->events) {
-        cudaEventDestroy(g->e0);
-        cudaEventDestroy(g->e1);
-    }
+    cudaEventDestroy(g->e0);
+    cudaEventDestroy(g->e1);
+    cudaStreamDestroy(g->stream);
     free(g);
+}
+
+extern "C" void rsv__gpu_samples_free(rsv__gpu_samples *s)
+{
+    if (!s)
+        return;
+    dbuf *all[] = {&s->x, &s->y, &s->z, &s->v, &s->start, &s->slot_key, &s->slot_cell, &s->nodes};
+    for (size_t i = 0; i < sizeof all / sizeof *all; i++)
+        dbuf_free(all[i]);
+    free(s);
 }
 
 /* Makes b hold at least `bytes` (contents not kept). */
@@ -142,66 +155,90 @@ static rsv_status dbuf_reserve(dbuf *b, rsv__error *err, size_t bytes, const cha
     return RSV_OK;
 }
 
-/* Copies `bytes` from host src into b (grown as needed); *dst gets the device pointer. */
+/* Copies `bytes` from host src into b (grown as needed), on `stream`; done when it returns
+ * (pageable host memory). */
 static rsv_status upload(dbuf *b, rsv__error *err, const void *src, size_t bytes, const char *what,
-                         size_t *total)
+                         size_t *total, cudaStream_t stream)
 {
     RSV__TRY(dbuf_reserve(b, err, bytes, what));
-    if (bytes)
-        CUDA_TRY(err, cudaMemcpy(b->p, src, bytes, cudaMemcpyHostToDevice));
+    if (bytes) {
+        CUDA_TRY(err, cudaMemcpyAsync(b->p, src, bytes, cudaMemcpyHostToDevice, stream));
+        CUDA_TRY(err, cudaStreamSynchronize(stream));
+    }
     *total += bytes;
     return RSV_OK;
 }
 
+extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error *err,
+                                              const rsv__index *ix)
+{
+    *out = NULL;
+    rsv__gpu_samples *s = (rsv__gpu_samples *)calloc(1, sizeof *s);
+    RSV__FAIL_IF(!s, err, RSV_ERR_NOMEM, "out of memory for the GPU backend");
+    const double t0 = rsv__now();
+    const size_t n = ix->n;
+    size_t bytes = 0;
+    rsv_status st = upload(&s->x, err, ix->x, n * sizeof(float), "sample x", &bytes, 0);
+    if (st == RSV_OK)
+        st = upload(&s->y, err, ix->y, n * sizeof(float), "sample y", &bytes, 0);
+    if (st == RSV_OK)
+        st = upload(&s->z, err, ix->z, n * sizeof(float), "sample z", &bytes, 0);
+    if (st == RSV_OK)
+        st = upload(&s->v, err, ix->v, n * sizeof(float), "intensities", &bytes, 0);
+    if (st == RSV_OK && ix->kind == RSV_INDEX_GRID) {
+        const rsv__cell_grid *gr = &ix->grid;
+        st = upload(&s->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start, "grid cells",
+                    &bytes, 0);
+        if (st == RSV_OK)
+            st = upload(&s->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
+                        "grid hash keys", &bytes, 0);
+        if (st == RSV_OK)
+            st = upload(&s->slot_cell, err, gr->slot_cell, (gr->slot_mask + 1) * sizeof *gr->slot_cell,
+                        "grid hash cells", &bytes, 0);
+    } else if (st == RSV_OK) {
+        st = upload(&s->nodes, err, ix->octree.nodes, ix->octree.node_count * sizeof *ix->octree.nodes,
+                    "octree nodes", &bytes, 0);
+    }
+    if (st != RSV_OK) {
+        rsv__gpu_samples_free(s);
+        return st;
+    }
+    s->bytes = bytes;
+    s->seconds = rsv__now() - t0;
+    *out = s;
+    return RSV_OK;
+}
+
+extern "C" void rsv__gpu_samples_stats(const rsv__gpu_samples *s, size_t *bytes, double *seconds)
+{
+    *bytes = s ? s->bytes : 0;
+    *seconds = s ? s->seconds : 0;
+}
+
 extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
-                                       uint64_t field_id)
+                                       const rsv__gpu_samples *smp)
 {
     rsv__scene sc = *host;
-    const rsv__index *ix = &host->ix;
-    size_t bytes = 0;
-    if (field_id == 0 || field_id != g->field_id) {
-        g->field_id = 0;
-        const double t0 = rsv__now();
-        const size_t n = ix->n;
-        RSV__TRY(upload(&g->x, err, ix->x, n * sizeof(float), "sample x", &bytes));
-        RSV__TRY(upload(&g->y, err, ix->y, n * sizeof(float), "sample y", &bytes));
-        RSV__TRY(upload(&g->z, err, ix->z, n * sizeof(float), "sample z", &bytes));
-        RSV__TRY(upload(&g->v, err, ix->v, n * sizeof(float), "intensities", &bytes));
-        if (ix->kind == RSV_INDEX_GRID) {
-            const rsv__cell_grid *gr = &ix->grid;
-            RSV__TRY(upload(&g->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start,
-                            "grid cells", &bytes));
-            RSV__TRY(upload(&g->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
-                            "grid hash keys", &bytes));
-            RSV__TRY(upload(&g->slot_cell, err, gr->slot_cell,
-                            (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes));
-        } else {
-            RSV__TRY(upload(&g->nodes, err, ix->octree.nodes,
-                            ix->octree.node_count * sizeof *ix->octree.nodes, "octree nodes", &bytes));
-        }
-        g->upload_bytes = bytes;
-        g->upload_seconds = rsv__now() - t0;
-        g->field_id = field_id;
-    }
-    sc.ix.x = (float *)g->x.p;
-    sc.ix.y = (float *)g->y.p;
-    sc.ix.z = (float *)g->z.p;
-    sc.ix.v = (float *)g->v.p;
+    const int grid = host->ix.kind == RSV_INDEX_GRID;
+    sc.ix.x = (float *)smp->x.p;
+    sc.ix.y = (float *)smp->y.p;
+    sc.ix.z = (float *)smp->z.p;
+    sc.ix.v = (float *)smp->v.p;
     sc.ix.perm = NULL;
     sc.ix.grid.keys = NULL;
     sc.ix.grid.order = NULL;
-    sc.ix.grid.start = ix->kind == RSV_INDEX_GRID ? (size_t *)g->start.p : NULL;
-    sc.ix.grid.slot_key = ix->kind == RSV_INDEX_GRID ? (uint64_t *)g->slot_key.p : NULL;
-    sc.ix.grid.slot_cell = ix->kind == RSV_INDEX_GRID ? (uint32_t *)g->slot_cell.p : NULL;
-    sc.ix.octree.nodes = ix->kind == RSV_INDEX_OCTREE ? (rsv__octree_node *)g->nodes.p : NULL;
+    sc.ix.grid.start = grid ? (size_t *)smp->start.p : NULL;
+    sc.ix.grid.slot_key = grid ? (uint64_t *)smp->slot_key.p : NULL;
+    sc.ix.grid.slot_cell = grid ? (uint32_t *)smp->slot_cell.p : NULL;
+    sc.ix.octree.nodes = grid ? NULL : (rsv__octree_node *)smp->nodes.p;
     sc.in.ix = NULL;
     /* the per-render parts: skip flags and the transfer function */
     const rsv__macrocells *mc = &host->mc;
     const size_t cells = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
     const size_t coarse = (size_t)mc->coarse_dims[0] * (size_t)mc->coarse_dims[1] * (size_t)mc->coarse_dims[2];
     size_t small = 0;
-    RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small));
-    RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small));
+    RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small, g->stream));
+    RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small, g->stream));
     sc.mc.vmax = NULL;
     sc.mc.skip = (unsigned char *)g->skip.p;
     sc.mc.coarse_skip = (unsigned char *)g->coarse_skip.p;
@@ -210,7 +247,7 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     RSV__FAIL_IF(!tf, err, RSV_ERR_NOMEM, "out of memory for the transfer function");
     memcpy(tf, host->tf_x, (size_t)host->tf_n * sizeof(double));
     memcpy(tf + host->tf_n, host->tf_rgba, (size_t)host->tf_n * 4 * sizeof(double));
-    rsv_status st = upload(&g->tf, err, tf, tf_bytes, "the transfer function", &small);
+    rsv_status st = upload(&g->tf, err, tf, tf_bytes, "the transfer function", &small, g->stream);
     free(tf);
     RSV__TRY(st);
     sc.tf_x = (const double *)g->tf.p;
@@ -225,12 +262,6 @@ extern "C" rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rs
     (void)err;
     g->scene.cam = *cam; /* a kernel parameter: nothing to copy now */
     return RSV_OK;
-}
-
-extern "C" void rsv__gpu_upload_stats(const rsv__gpu *g, size_t *bytes, double *seconds)
-{
-    *bytes = g ? g->upload_bytes : 0;
-    *seconds = g ? g->upload_seconds : 0;
 }
 
 /* One thread a pixel of the level; counters summed over the warp, then one atomic each.
@@ -266,9 +297,9 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     const size_t image_bytes = (size_t)width * (size_t)height * 4;
     RSV__TRY(dbuf_reserve(&g->image, err, image_bytes, "the image"));
     if (stride > 1 || skip_coarser) /* the pixels of the levels before stay as they are */
-        CUDA_TRY(err, cudaMemcpy(g->image.p, rgba, image_bytes, cudaMemcpyHostToDevice));
+        CUDA_TRY(err, cudaMemcpyAsync(g->image.p, rgba, image_bytes, cudaMemcpyHostToDevice, g->stream));
     unsigned long long *counters = (unsigned long long *)g->counters.p;
-    CUDA_TRY(err, cudaMemset(counters, 0, COUNTERS * sizeof *counters));
+    CUDA_TRY(err, cudaMemsetAsync(counters, 0, COUNTERS * sizeof *counters, g->stream));
     const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
     const long total = cols * rows;
     /* about 16 launches a level, none under 64 Ki pixels: a cancel lands within ~1/16 of a
@@ -276,7 +307,7 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     long band = (total + 15) / 16;
     band = band < 65536 ? 65536 : band;
     band = (band + LEVEL_THREADS - 1) / LEVEL_THREADS * LEVEL_THREADS;
-    CUDA_TRY(err, cudaEventRecord(g->e0));
+    CUDA_TRY(err, cudaEventRecord(g->e0, g->stream));
     int stopped = 0;
     for (long first = 0; first < total && !stopped; first += band) {
         const long end = first + band < total ? first + band : total;
@@ -284,36 +315,37 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
         unsigned char *image = (unsigned char *)g->image.p;
         switch (rsv__scene_paths(&g->scene)) {
         case 0:
-            level_kernel<0><<<blocks, LEVEL_THREADS>>>(g->scene, image, width, stride, skip_coarser,
+            level_kernel<0><<<blocks, LEVEL_THREADS, 0, g->stream>>>(g->scene, image, width, stride, skip_coarser,
                                                        first, end, counters);
             break;
         case RSV__SCENE_KRIGING:
-            level_kernel<RSV__SCENE_KRIGING><<<blocks, LEVEL_THREADS>>>(
+            level_kernel<RSV__SCENE_KRIGING><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
                 g->scene, image, width, stride, skip_coarser, first, end, counters);
             break;
         case RSV__SCENE_TREE:
-            level_kernel<RSV__SCENE_TREE><<<blocks, LEVEL_THREADS>>>(
+            level_kernel<RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
                 g->scene, image, width, stride, skip_coarser, first, end, counters);
             break;
         default:
-            level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE><<<blocks, LEVEL_THREADS>>>(
+            level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
                 g->scene, image, width, stride, skip_coarser, first, end, counters);
             break;
         }
         CUDA_TRY(err, cudaGetLastError());
         if (poll) {
-            CUDA_TRY(err, cudaDeviceSynchronize());
+            CUDA_TRY(err, cudaStreamSynchronize(g->stream));
             stopped = poll(ctx, (double)end / (double)total);
         }
     }
-    CUDA_TRY(err, cudaEventRecord(g->e1));
+    CUDA_TRY(err, cudaEventRecord(g->e1, g->stream));
     CUDA_TRY(err, cudaEventSynchronize(g->e1));
     float ms = 0;
     CUDA_TRY(err, cudaEventElapsedTime(&ms, g->e0, g->e1));
     *kernel_seconds += ms / 1000.0;
-    CUDA_TRY(err, cudaMemcpy(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost));
+    CUDA_TRY(err, cudaMemcpyAsync(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost, g->stream));
     unsigned long long v[COUNTERS];
-    CUDA_TRY(err, cudaMemcpy(v, counters, sizeof v, cudaMemcpyDeviceToHost));
+    CUDA_TRY(err, cudaMemcpyAsync(v, counters, sizeof v, cudaMemcpyDeviceToHost, g->stream));
+    CUDA_TRY(err, cudaStreamSynchronize(g->stream));
     cnt->rays += v[0];
     cnt->estimates += v[1];
     cnt->skipped += v[2];

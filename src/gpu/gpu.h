@@ -12,26 +12,34 @@ extern "C" {
 #endif
 
 typedef struct rsv__gpu rsv__gpu;
+typedef struct rsv__gpu_samples rsv__gpu_samples;
 
 /* 1 if a CUDA device can render, with its name and memory in info; 0 with the reason
- * ("no CUDA device: ...", "this build has no CUDA backend ..."). */
+ * ("no CUDA device: ...", "this build of RSV has no CUDA backend ..."). */
 int rsv__gpu_probe(char *info, size_t size);
 
+/* A field's samples and index on the device (x, y, z, v; the grid's cells and hash table or
+ * the octree's nodes), uploaded once and shared by every renderer of the field. */
+rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error *err, const rsv__index *ix);
+void rsv__gpu_samples_free(rsv__gpu_samples *s);
+/* Bytes and seconds of that upload. */
+void rsv__gpu_samples_stats(const rsv__gpu_samples *s, size_t *bytes, double *seconds);
+
+/* A renderer's GPU state: its stream, per-render buffers and the scene with device
+ * pointers. */
 rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err);
 void rsv__gpu_close(rsv__gpu *g);
 
-/* Uploads what a frame of `host` needs (a scene whose pointers address host memory). The
- * samples and the index are uploaded only when `field_id` differs from the last upload's;
- * the macrocells' skip flags and the transfer function every time (they are small). */
-rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host, uint64_t field_id);
+/* Prepares a frame of `host` (a scene whose pointers address host memory) over the
+ * field's uploaded `samples`: copies the macrocells' skip flags and the transfer function
+ * (they are small) and makes the device scene. */
+rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
+                            const rsv__gpu_samples *samples);
 
 /* Changes the prepared scene's camera (the renderer's camera moves without a new setup). */
 rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *cam);
 
-/* Bytes and seconds of the last sample-and-index upload. */
-void rsv__gpu_upload_stats(const rsv__gpu *g, size_t *bytes, double *seconds);
-
-/* Called between launches with the fraction of the level done; nonzero stops the level
+/* Called after each launch with the fraction of the level done; nonzero stops the level
  * (the renderer's cancellation and progress). */
 typedef int (*rsv__gpu_poll)(void *ctx, double fraction);
 

@@ -21,9 +21,26 @@ rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err)
 
 void rsv__gpu_close(rsv__gpu *g) { (void)g; }
 
-rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host, uint64_t field_id)
+rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error *err, const rsv__index *ix)
 {
-    (void)g, (void)host, (void)field_id;
+    (void)ix;
+    *out = NULL;
+    return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
+}
+
+void rsv__gpu_samples_free(rsv__gpu_samples *s) { (void)s; }
+
+void rsv__gpu_samples_stats(const rsv__gpu_samples *s, size_t *bytes, double *seconds)
+{
+    (void)s;
+    *bytes = 0;
+    *seconds = 0;
+}
+
+rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
+                            const rsv__gpu_samples *samples)
+{
+    (void)g, (void)host, (void)samples;
     return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
 }
 
@@ -31,13 +48,6 @@ rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *
 {
     (void)g, (void)cam;
     return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
-}
-
-void rsv__gpu_upload_stats(const rsv__gpu *g, size_t *bytes, double *seconds)
-{
-    (void)g;
-    *bytes = 0;
-    *seconds = 0;
 }
 
 rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsigned char *rgba, int width,

@@ -8,6 +8,7 @@
 #include <omp.h>
 #endif
 
+#include "../gpu/gpu.h"
 #include "../io/dataset_internal.h"
 #include "field_internal.h"
 
@@ -21,14 +22,42 @@ void rsv_field_params_init(rsv_field_params *p)
     p->kriging_max = 64;
 }
 
-rsv_field *rsv_field_create(void) { return calloc(1, sizeof(rsv_field)); }
+rsv_field *rsv_field_create(void)
+{
+    rsv_field *f = calloc(1, sizeof(rsv_field));
+    if (f && pthread_mutex_init(&f->gpu_lock, NULL) != 0) {
+        free(f);
+        return NULL;
+    }
+    return f;
+}
+
+/* The GPU's copy is of the index: it goes when the index does. */
+static void drop_gpu_copy(rsv_field *f)
+{
+    pthread_mutex_lock(&f->gpu_lock);
+    rsv__gpu_samples_free(f->gpu);
+    f->gpu = NULL;
+    pthread_mutex_unlock(&f->gpu_lock);
+}
 
 void rsv_field_free(rsv_field *f)
 {
     if (!f)
         return;
+    drop_gpu_copy(f);
+    pthread_mutex_destroy(&f->gpu_lock);
     rsv__index_free(&f->ix);
     free(f);
+}
+
+rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rsv__gpu_samples **out)
+{
+    pthread_mutex_lock(&f->gpu_lock);
+    rsv_status st = f->gpu ? RSV_OK : rsv__gpu_samples_upload(&f->gpu, err, &f->ix);
+    *out = f->gpu;
+    pthread_mutex_unlock(&f->gpu_lock);
+    return st;
 }
 
 const char *rsv_field_error(const rsv_field *f) { return f ? f->err.message : "no field"; }
@@ -40,6 +69,7 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     rsv__interp probe_in;
     RSV__TRY(rsv__interp_init(&probe_in, &f->err, NULL, p)); /* validate before building */
     RSV__FAIL_IF(ds->count == 0, &f->err, RSV_ERR_EMPTY, "the dataset holds no samples");
+    drop_gpu_copy(f);
     rsv__index_free(&f->ix);
     f->built = 0;
     /* Grid cells of side 2r: a query then spans 2^3 cells instead of 3^3. It tests 2.4x more

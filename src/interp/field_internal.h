@@ -2,7 +2,11 @@
 #ifndef RSV_FIELD_INTERNAL_H
 #define RSV_FIELD_INTERNAL_H
 
+#include <pthread.h>
+
 #include "interp.h"
+
+struct rsv__gpu_samples;
 
 struct rsv_field {
     rsv__error err;
@@ -16,7 +20,12 @@ struct rsv_field {
     int built;
     double build_seconds;
     uint64_t estimates, fallbacks;
-    uint64_t id;       /* unique to each build in the process: what a GPU upload is of */
+    uint64_t id;       /* unique to each build in the process (what derived data is of) */
+    pthread_mutex_t gpu_lock;
+    struct rsv__gpu_samples *gpu; /* the samples and index on the GPU, made at first use */
 };
+
+/* The field's samples and index on the GPU, uploaded by the first caller (any thread). */
+rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rsv__gpu_samples **out);
 
 #endif

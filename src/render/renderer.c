@@ -232,9 +232,9 @@ int rsv_cuda_available(char *info, size_t size)
     return probe_ok;
 }
 
-/* Chooses the device of this setup and, for the GPU, uploads what it needs (the samples and
- * index only when the field is not the one uploaded last). AUTO falls back to the CPU with
- * a note; CUDA fails with the reason. */
+/* Chooses the device of this setup and, for the GPU, uploads what it needs (the field's
+ * samples and index once per field, shared by its renderers). AUTO falls back to the CPU
+ * with a note; CUDA fails with the reason. */
 static rsv_status choose_device(rsv_renderer *r)
 {
     rsv_device_info *d = &r->device;
@@ -253,14 +253,17 @@ static rsv_status choose_device(rsv_renderer *r)
     } else {
         rsv__scene sc;
         rsv__scene_from_renderer(&sc, r);
-        st = r->gpu ? RSV_OK : rsv__gpu_open(&r->gpu, &r->err);
+        const rsv__gpu_samples *samples = NULL;
+        st = rsv__field_gpu_samples(r->field, &r->err, &samples);
+        if (st == RSV_OK && !r->gpu)
+            st = rsv__gpu_open(&r->gpu, &r->err);
         if (st == RSV_OK)
-            st = rsv__gpu_prepare(r->gpu, &r->err, &sc, r->field->id);
+            st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples);
         if (st == RSV_OK) {
             r->use_gpu = 1;
             d->device = RSV_DEVICE_CUDA;
             rsv_cuda_available(d->name, sizeof d->name);
-            rsv__gpu_upload_stats(r->gpu, &d->upload_bytes, &d->upload_seconds);
+            rsv__gpu_samples_stats(samples, &d->upload_bytes, &d->upload_seconds);
             return RSV_OK;
         }
         snprintf(why, sizeof why, "%s", r->err.message);
@@ -310,7 +313,14 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
                            eye, fwd);
     }
     RSV__TRY(rsv_renderer_set_camera(r, eye, fwd, params->fov_deg));
-    RSV__TRY(build_macrocells(r));
+    if (r->mc_field != field->id || r->mc_step != r->step || !r->mc.vmax) {
+        /* the samples' largest intensities per cell depend on the field and the step only:
+         * a new view of the same field (the viewer's next frame) reuses them */
+        r->mc_field = 0;
+        RSV__TRY(build_macrocells(r));
+        r->mc_field = field->id;
+        r->mc_step = r->step;
+    }
     mark_skippable(r);
     RSV__TRY(choose_device(r));
     r->ready = 1;

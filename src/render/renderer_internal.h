@@ -19,6 +19,8 @@ struct rsv_renderer {
     double step;
     double inv_log_max;
     rsv__macrocells mc;
+    uint64_t mc_field; /* the field build (rsv_field.id) and step the macrocells are of */
+    double mc_step;
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
