@@ -90,6 +90,8 @@ static void handlers(rsv_dataset *ds)
     CHECK_MSG(s != NULL, "%s", why);
     rsv_http_response r;
     CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
+    char gpu[256];
+    CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU " : "\"device\":\"CPU ("));
     rsv_http_response_free(&r);
     static const struct {
         const char *method, *path, *body;
@@ -169,6 +171,7 @@ static void handlers(rsv_dataset *ds)
           error_has(&r, "\"seq\":2"));
     rsv_http_response_free(&r);
     CHECK(final_frame(s, "A", 2, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 2"));
+    CHECK(strstr(a.headers, rsv_cuda_available(NULL, 0) ? "X-RSV-Device: gpu" : "X-RSV-Device: cpu"));
     rsv_http_response_free(&a);
     /* a view that cannot be rendered: the frame request says why instead of waiting */
     CHECK(call(s, "POST", "/api/view", NULL, NULL, view("C", ",\"threshold\":1e9", buf, sizeof buf), &r) == 200);

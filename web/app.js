@@ -87,6 +87,7 @@ async function pollFrames() {
       const ms = performance.now() - st.stats.requested;
       if (st.stats.firstMs === null) st.stats.firstMs = ms;
       Object.assign(st.stats, { level, final, seq, seconds: +res.headers.get('X-RSV-Seconds'),
+                                device: res.headers.get('X-RSV-Device') || '',
                                 rays: +res.headers.get('X-RSV-Rays') });
       if (final) { st.stats.finalMs = ms; st.finalBlob = blob; }
       drawHud();
@@ -137,7 +138,7 @@ function drawHud() {
   const s = st.stats, v = st.view;
   $('hud').textContent = !st.showHud ? '' :
     `level ${s.level}${s.final ? ' (final)' : ''}  ${v.size}x${v.size}\n` +
-    `render ${(s.seconds * 1000).toFixed(0)} ms` + (s.final && s.seconds > 0 ? `  ${(s.rays / s.seconds / 1e6).toFixed(2)} Mrays/s` : '') + '\n' +
+    `render ${(s.seconds * 1000).toFixed(0)} ms${s.device ? ' on the ' + s.device.toUpperCase() : ''}` + (s.final && s.seconds > 0 ? `  ${(s.rays / s.seconds / 1e6).toFixed(2)} Mrays/s` : '') + '\n' +
     `first preview ${s.firstMs === null ? '-' : s.firstMs.toFixed(0) + ' ms'}  final ${s.finalMs === null ? '-' : s.finalMs.toFixed(0) + ' ms'}\n` +
     `${st.info.samples.toLocaleString()} samples  ${v.interp}  r ${v.radius.toPrecision(3)}  ${v.mode}` +
     (st.trace ? '\nTRACE: click a pixel' : '');

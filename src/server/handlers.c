@@ -347,6 +347,14 @@ static void handle_info(rsv_server *s, rsv_http_response *r)
     const rsv_dataset *ds = s->dataset;
     cJSON *j = cJSON_CreateObject();
     cJSON_AddStringToObject(j, "version", rsv_version_string());
+    char gpu[256], device[300];
+    if (s->defaults.render.device == RSV_DEVICE_CPU)
+        snprintf(device, sizeof device, "CPU");
+    else if (rsv_cuda_available(gpu, sizeof gpu))
+        snprintf(device, sizeof device, "GPU %s", gpu);
+    else
+        snprintf(device, sizeof device, "CPU (%s)", gpu);
+    cJSON_AddStringToObject(j, "device", device);
     cJSON_AddStringToObject(j, "source", ds->source);
     cJSON_AddStringToObject(j, "units", ds->units);
     cJSON_AddNumberToObject(j, "samples", (double)ds->count);
@@ -440,9 +448,10 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
         respond(r, 200, "image/png", ss->png, ss->png_len);
         snprintf(r->headers, sizeof r->headers,
                  "X-RSV-Seq: %llu\nX-RSV-Level: %d\nX-RSV-Stride: %d\nX-RSV-Final: %d\n"
-                 "X-RSV-Seconds: %.4f\nX-RSV-Rays: %llu\nCache-Control: no-store\n",
+                 "X-RSV-Seconds: %.4f\nX-RSV-Rays: %llu\nX-RSV-Device: %s\nCache-Control: no-store\n",
                  (unsigned long long)ss->result_seq, ss->result_level, ss->result_stride,
-                 ss->result_final, ss->seconds, (unsigned long long)ss->rays);
+                 ss->result_final, ss->seconds, (unsigned long long)ss->rays,
+                 ss->device == RSV_DEVICE_CUDA ? "gpu" : "cpu");
     }
     pthread_mutex_unlock(&ss->lock);
     rsv__session_release(s, ss);

@@ -55,6 +55,7 @@ typedef struct rsv__session {
     size_t png_len;
     double seconds;
     uint64_t rays, estimates;
+    rsv_device device;          /* where the last view was rendered */
     int users;                 /* requests holding the session (under the server's lock) */
     uint64_t error_seq;        /* the view that failed, and why */
     char error[256];

@@ -229,6 +229,11 @@ static void *session_main(void *arg)
         rsv_render_stats st = {0};
         if (cf && rgba && small &&
             (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err)) == RSV_OK) {
+            rsv_device_info di;
+            rsv_renderer_device_info(ss->renderer, &di);
+            pthread_mutex_lock(&ss->lock);
+            ss->device = di.device;
+            pthread_mutex_unlock(&ss->lock);
             level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer, 0};
             status = rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
             if (c.encode_failed) {
