@@ -28,6 +28,12 @@ set_tests_properties(test_server PROPERTIES TIMEOUT 180)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 
+# The CUDA backend was compiled into the library for the architectures we promise (issue #7:
+# sm_80 and sm_90), checked from the library's own fat binary.
+if(RSV_HAVE_CUDA)
+  add_test(NAME cuda_build COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/check_fatbin.py $<TARGET_FILE:rsv_shared>)
+endif()
+
 # The public header must compile as plain C99 with pedantic warnings (as Embree checks).
 add_executable(test_api_c99 test_api_c99.c)
 set_target_properties(test_api_c99 PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
