@@ -136,7 +136,10 @@ set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISI
                       CUDA_VISIBILITY_PRESET hidden)
 if(RSV_HAVE_CUDA)
   # every warning an error, as for the C code; the scene's functions are checked by both
-  target_compile_options(rsv_objects PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra>)
+  # -fmad=false: no fused multiply-adds, so that the exact test, the skipping lattice and the
+  # compositing round as on the CPU (the GPU's images then match the CPU's to the byte but
+  # for libdevice's log/exp/pow, a few ulp apart)
+  target_compile_options(rsv_objects PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra -fmad=false>)
 endif()
 target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
 target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)

@@ -19,10 +19,16 @@ cp $bins "$stage/bin/"
 cp -L "$build/librsv.so.0" "$stage/lib/"
 for lib in $(ldd $bins | awk '/=>/ && $3 ~ /^\// {print $3}' | sort -u); do
   case $(basename "$lib") in
-    libc.so.*|libm.so.*|libpthread.so.*|libdl.so.*|librt.so.*|ld-linux*|libcuda.so*|librsv.so*) ;;
+    # the C library's own parts stay the machine's (they must match its libc), and so does
+    # the NVIDIA driver
+    libc.so.*|libm.so.*|libpthread.so.*|libdl.so.*|librt.so.*|ld-linux*|libresolv.so.*|\
+    libnss_*|libutil.so.*|libanl.so.*|libmvec.so.*|libthread_db.so.*|libBrokenLocale.so.*|\
+    libcuda.so*|libnvidia*|librsv.so*) ;;
     *) cp -L "$lib" "$stage/lib/" ;;
   esac
 done
-echo "$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- src include cli || echo +changes) $(date -u +%FT%TZ)" >"$stage/COMMIT"
+# what it was built from: bench/gpu-check.sh refuses a bundle of other sources
+echo "$(git rev-parse --short HEAD) $(date -u +%FT%TZ)" >"$stage/COMMIT"
+"$here/bench/gpu-check.sh" --source-hash >"$stage/SOURCE"
 tar -C "$stage" -cJf .gpu-bundle.tar.xz .
 echo "gpu-bundle: .gpu-bundle.tar.xz, $(du -h .gpu-bundle.tar.xz | cut -f1) ($(ls "$stage/lib" | wc -l) libraries)"

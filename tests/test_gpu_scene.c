@@ -15,8 +15,9 @@
 #include "check.h"
 #include "rsv.h"
 
-/* film-small, 6 frames, threshold 5 (as test_render) */
-static rsv_dataset *film(void)
+/* film-small, 6 frames, threshold 5 (as test_render); with `twice`, every sample twice
+ * (duplicate positions: singular kriging systems, which fall back to IDW) */
+static rsv_dataset *film_samples(int twice)
 {
     rsv_sim_params p;
     rsv_sim_params_init(&p, "film-small");
@@ -34,6 +35,8 @@ static rsv_dataset *film(void)
         for (size_t i = 0; i < per; i++)
             in[i] = fi[i];
         rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
+        if (twice)
+            rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
     }
     free(q);
     free(in);
@@ -41,6 +44,8 @@ static rsv_dataset *film(void)
     rsv_simulator_free(sim);
     return ds;
 }
+
+static rsv_dataset *film(void) { return film_samples(0); }
 
 typedef struct scene_case {
     const char *name;
@@ -133,10 +138,37 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
               (unsigned long long)cnt.estimates, (unsigned long long)st.estimates,
               (unsigned long long)cnt.skipped, (unsigned long long)st.skipped,
               (unsigned long long)cnt.terminated, (unsigned long long)st.terminated);
-    CHECK_MSG(cnt.candidates == st.candidates && cnt.neighbours == st.neighbours,
-              "%s: candidates %llu/%llu neighbours %llu/%llu", c->name,
+    CHECK_MSG(cnt.candidates == st.candidates && cnt.neighbours == st.neighbours &&
+                  cnt.fallbacks == st.fallbacks,
+              "%s: candidates %llu/%llu neighbours %llu/%llu fallbacks %llu/%llu", c->name,
               (unsigned long long)cnt.candidates, (unsigned long long)st.candidates,
-              (unsigned long long)cnt.neighbours, (unsigned long long)st.neighbours);
+              (unsigned long long)cnt.neighbours, (unsigned long long)st.neighbours,
+              (unsigned long long)cnt.fallbacks, (unsigned long long)st.fallbacks);
+    if (rsv_cuda_available(NULL, 0)) {
+        /* on a GPU machine, the device itself: the same counters, and pixels within 1 (its
+         * log / exp / pow are libdevice's, a few ulp from glibc's) */
+        uint8_t *gpu = malloc(bytes);
+        rsv_render_params pg = p;
+        pg.device = RSV_DEVICE_CUDA;
+        rsv_renderer *rg = rsv_renderer_create();
+        rsv_render_stats sg;
+        CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(rg));
+        CHECK_MSG(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK, "%s: %s", c->name,
+                  rsv_renderer_error(rg));
+        const int gworst = max_diff(cpu, gpu, bytes);
+        CHECK_MSG(sg.rays == st.rays && sg.estimates == st.estimates && sg.skipped == st.skipped &&
+                      sg.candidates == st.candidates && sg.neighbours == st.neighbours,
+                  "%s: GPU counters differ: estimates %llu/%llu candidates %llu/%llu", c->name,
+                  (unsigned long long)sg.estimates, (unsigned long long)st.estimates,
+                  (unsigned long long)sg.candidates, (unsigned long long)st.candidates);
+        CHECK_MSG(c->method == RSV_INTERP_IDW ? gworst <= 1 : psnr(cpu, gpu, bytes) >= 45,
+                  "%s: the GPU differs from the CPU by up to %d (PSNR %.1f dB)", c->name, gworst,
+                  psnr(cpu, gpu, bytes));
+        printf("%-28s GPU: max diff %d, PSNR %.1f dB, %.3f ms in the kernels\n", c->name, gworst,
+               psnr(cpu, gpu, bytes), 1e3 * sg.device_seconds);
+        rsv_renderer_free(rg);
+        free(gpu);
+    }
     if (c->method == RSV_INTERP_IDW) {
         /* the same candidates in the same order with the same arithmetic: the same bytes */
         CHECK_MSG(worst == 0, "%s: the scene differs from the CPU by up to %d (PSNR %.1f dB)",
@@ -149,8 +181,11 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     for (size_t i = 0; i < bytes; i += 4)
         lit += cpu[i] > 0;
     CHECK_MSG(lit > 50, "%s: only %zu lit pixels", c->name, lit);
-    printf("%-28s PSNR %s%.1f dB, max diff %d, %llu estimates, %zu lit pixels\n", c->name,
-           isinf(db) ? "inf " : "", isinf(db) ? 0.0 : db, worst, (unsigned long long)cnt.estimates, lit);
+    if (strstr(c->name, "duplicates"))
+        CHECK_MSG(cnt.fallbacks > 0, "%s: no singular system, the fallback is not tested", c->name);
+    printf("%-28s PSNR %.1f dB, max diff %d, %llu estimates, %llu fallbacks, %zu lit pixels\n",
+           c->name, db, worst, (unsigned long long)cnt.estimates,
+           (unsigned long long)cnt.fallbacks, lit);
     free(cpu);
     free(host);
     free(prog);
@@ -221,8 +256,10 @@ static void knn_selection(void)
             seed = seed * 1103515245u + 12345u;
             const double d2 = (double)((seed >> 16) % 13); /* many ties */
             all[i][0] = d2;
-            all[i][1] = i;
-            rsv__knn_insert(&knn, k, d2, (uint32_t)i);
+            /* odd rounds insert the indices backwards: equal d2 with a smaller index arriving
+             * later, as a grid's cell order gives */
+            rsv__knn_insert(&knn, k, d2, (uint32_t)(round % 2 ? n - 1 - i : i));
+            all[i][1] = round % 2 ? n - 1 - i : i;
         }
         qsort(all, (size_t)n, sizeof *all, compare_entry);
         const int expect = n < k ? n : k;
@@ -233,6 +270,31 @@ static void knn_selection(void)
                       knn.idx[i], all[i][0], all[i][1]);
         free(all);
     }
+}
+
+/* A field rebuilt under a set-up renderer: rendering refuses (the macrocells and the GPU's
+ * copy of the samples are of the old build) until the renderer is set up again. */
+static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
+{
+    scene_case c = {"rebuilt", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    rsv_field *f = build_field(ds, &c);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = p.height = 8;
+    rsv_renderer *r = rsv_renderer_create();
+    uint8_t px[8 * 8 * 4];
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_OK);
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.01;
+    CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+    CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_ERR_ARGUMENT);
+    CHECK_MSG(strstr(rsv_renderer_error(r), "the field was rebuilt"), "'%s'", rsv_renderer_error(r));
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_OK);
+    rsv_renderer_free(r);
+    rsv_field_free(f);
 }
 
 /* Every pixel belongs to exactly one progressive level. */
@@ -331,6 +393,13 @@ int main(void)
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
         compare_case(ds, tf, &cases[i]);
+    /* duplicate positions: singular systems, IDW over the same neighbours on both */
+    rsv_dataset *twice = film_samples(1);
+    const scene_case dup = {"kriging16 duplicates", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0,
+                            RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    compare_case(twice, tf, &dup);
+    rebuilt_field(twice, tf);
+    rsv_dataset_free(twice);
     compare_points(ds, &cases[0], 1e-12);
     compare_points(ds, &cases[3], 1e-12);
     compare_points(ds, &cases[6], 1e-12);

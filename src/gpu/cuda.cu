@@ -12,15 +12,19 @@ extern "C" {
 #include "gpu.h"
 }
 
-/* Checks a CUDA call; on failure records "CUDA: <call> failed: <reason>" and returns. */
+/* Checks a CUDA call; on failure records "CUDA: <call> failed: <reason>", clears the
+ * runtime's last error (so that the next call's check is not answered with this one) and
+ * returns. */
 #define CUDA_TRY(err, call)                                                                     \
     do {                                                                                        \
         cudaError_t rsv_e_ = (call);                                                            \
-        if (rsv_e_ != cudaSuccess)                                                              \
+        if (rsv_e_ != cudaSuccess) {                                                            \
+            cudaGetLastError();                                                                 \
             return rsv__fail((err), rsv_e_ == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM         \
                                                                         : RSV_ERR_DEVICE,       \
                              "CUDA: %s failed: %s (%s:%d)", #call, cudaGetErrorString(rsv_e_), \
                              __FILE__, __LINE__);                                               \
+        }                                                                                       \
     } while (0)
 
 #define LEVEL_THREADS 128
@@ -44,6 +48,31 @@ struct rsv__gpu {
     rsv__scene scene;    /* device pointers */
     cudaEvent_t e0, e1;
 };
+
+/* One thread a pixel of the level; counters summed over the warp, then one atomic each.
+ * PATHS (RSV__SCENE_*) is a constant: the grid's IDW kernel carries neither kriging's
+ * per-thread system nor the octree's stack. */
+template <int PATHS>
+__global__ void __launch_bounds__(LEVEL_THREADS)
+level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, int skip_coarser,
+             long first, long end, unsigned long long *counters)
+{
+    const long n = first + (long)blockIdx.x * blockDim.x + threadIdx.x;
+    rsv__ray_counts c = {0, 0, 0, 0, 0, 0, 0};
+    if (n < end) {
+        int i, j;
+        if (rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
+            rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
+    }
+    unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
+                                      c.candidates, c.neighbours};
+    for (int k = 0; k < COUNTERS; k++) {
+        for (int off = 16; off > 0; off /= 2)
+            v[k] += __shfl_down_sync(0xffffffffu, v[k], off);
+        if ((threadIdx.x & 31) == 0 && v[k])
+            atomicAdd(&counters[k], v[k]);
+    }
+}
 
 extern "C" int rsv__gpu_probe(char *info, size_t size)
 {
@@ -73,6 +102,14 @@ extern "C" int rsv__gpu_probe(char *info, size_t size)
     if (e != cudaSuccess) {
         snprintf(info, size, "no usable CUDA device: %s", cudaGetErrorString(e));
         cudaGetLastError();
+        return 0;
+    }
+    cudaFuncAttributes fa; /* this build's kernels can run on the card (sm_80 and later) */
+    e = cudaFuncGetAttributes(&fa, level_kernel<0>);
+    if (e != cudaSuccess) {
+        cudaGetLastError();
+        snprintf(info, size, "no usable CUDA device: %s (sm_%d%d) cannot run this build's "
+                 "kernels: %s", p.name, p.major, p.minor, cudaGetErrorString(e));
         return 0;
     }
     snprintf(info, size, "%s (sm_%d%d, %.1f GiB)", p.name, p.major, p.minor,
@@ -253,6 +290,21 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.tf_x = (const double *)g->tf.p;
     sc.tf_rgba = (const double(*)[4])((const double *)g->tf.p + host->tf_n);
     RSV__TRY(dbuf_reserve(&g->counters, err, COUNTERS * sizeof(unsigned long long), "counters"));
+    /* what rendering will need, asked for now, so that a shortage shows at set-up (where
+     * --device auto can still choose the CPU) and not in the middle of a render: the image,
+     * and for kriging the kernels' local memory (~18.6 KB a thread, some GB a device) */
+    RSV__TRY(dbuf_reserve(&g->image, err, (size_t)host->cam.width * (size_t)host->cam.height * 4,
+                          "the image"));
+    if (rsv__scene_paths(&sc) & RSV__SCENE_KRIGING) {
+        cudaFuncAttributes fa;
+        CUDA_TRY(err, (rsv__scene_paths(&sc) & RSV__SCENE_TREE)
+                          ? cudaFuncGetAttributes(&fa, level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE>)
+                          : cudaFuncGetAttributes(&fa, level_kernel<RSV__SCENE_KRIGING>));
+        size_t limit = 0;
+        CUDA_TRY(err, cudaDeviceGetLimit(&limit, cudaLimitStackSize));
+        if (limit < fa.localSizeBytes)
+            CUDA_TRY(err, cudaDeviceSetLimit(cudaLimitStackSize, fa.localSizeBytes));
+    }
     g->scene = sc;
     return RSV_OK;
 }
@@ -264,40 +316,14 @@ extern "C" rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rs
     return RSV_OK;
 }
 
-/* One thread a pixel of the level; counters summed over the warp, then one atomic each.
- * PATHS (RSV__SCENE_*) is a constant: the grid's IDW kernel carries neither kriging's
- * per-thread system nor the octree's stack. */
-template <int PATHS>
-__global__ void __launch_bounds__(LEVEL_THREADS)
-level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, int skip_coarser,
-             long first, long end, unsigned long long *counters)
-{
-    const long n = first + (long)blockIdx.x * blockDim.x + threadIdx.x;
-    rsv__ray_counts c = {0, 0, 0, 0, 0, 0, 0};
-    if (n < end) {
-        int i, j;
-        if (rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
-            rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
-    }
-    unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
-                                      c.candidates, c.neighbours};
-    for (int k = 0; k < COUNTERS; k++) {
-        for (int off = 16; off > 0; off /= 2)
-            v[k] += __shfl_down_sync(0xffffffffu, v[k], off);
-        if ((threadIdx.x & 31) == 0 && v[k])
-            atomicAdd(&counters[k], v[k]);
-    }
-}
-
 extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsigned char *rgba,
                                             int width, int height, int stride, int skip_coarser,
                                             rsv__ray_counts *cnt, double *kernel_seconds,
                                             rsv__gpu_poll poll, void *ctx)
 {
+    /* the device image keeps the pixels of the levels before (nothing else writes it) */
     const size_t image_bytes = (size_t)width * (size_t)height * 4;
     RSV__TRY(dbuf_reserve(&g->image, err, image_bytes, "the image"));
-    if (stride > 1 || skip_coarser) /* the pixels of the levels before stay as they are */
-        CUDA_TRY(err, cudaMemcpyAsync(g->image.p, rgba, image_bytes, cudaMemcpyHostToDevice, g->stream));
     unsigned long long *counters = (unsigned long long *)g->counters.p;
     CUDA_TRY(err, cudaMemsetAsync(counters, 0, COUNTERS * sizeof *counters, g->stream));
     const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;

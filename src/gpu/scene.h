@@ -226,12 +226,12 @@ RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *
         const double pa[3] = {ix->x[a], ix->y[a], ix->z[a]};
         for (int j = 0; j < i; j++) {
             const uint32_t b = k->idx[j];
-            L[i * (i + 1) / 2 + j] = 1 - rsv__variogram(&sc->in, pa[0] - (double)ix->x[b],
-                                                        pa[1] - (double)ix->y[b],
-                                                        pa[2] - (double)ix->z[b]);
+            L[i * (i + 1) / 2 + j] = rsv__covariance(&sc->in, pa[0] - (double)ix->x[b],
+                                                     pa[1] - (double)ix->y[b],
+                                                     pa[2] - (double)ix->z[b]);
         }
         L[i * (i + 1) / 2 + i] = 1;
-        x[i] = 1 - rsv__variogram(&sc->in, pa[0] - q[0], pa[1] - q[1], pa[2] - q[2]);
+        x[i] = rsv__covariance(&sc->in, pa[0] - q[0], pa[1] - q[1], pa[2] - q[2]);
         y[i] = 1;
     }
     for (int i = 0; i < m; i++) { /* Cholesky, row by row: L L^T = C */

@@ -38,6 +38,7 @@ static void drop_gpu_copy(rsv_field *f)
     pthread_mutex_lock(&f->gpu_lock);
     rsv__gpu_samples_free(f->gpu);
     f->gpu = NULL;
+    f->gpu_status = RSV_OK;
     pthread_mutex_unlock(&f->gpu_lock);
 }
 
@@ -54,7 +55,12 @@ void rsv_field_free(rsv_field *f)
 rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rsv__gpu_samples **out)
 {
     pthread_mutex_lock(&f->gpu_lock);
-    rsv_status st = f->gpu ? RSV_OK : rsv__gpu_samples_upload(&f->gpu, err, &f->ix);
+    if (!f->gpu && f->gpu_status == RSV_OK) /* the first try (a failure, e.g. too little GPU
+                                              * memory, would fail again at every frame) */
+        f->gpu_status = rsv__gpu_samples_upload(&f->gpu, &f->gpu_err, &f->ix);
+    rsv_status st = f->gpu_status;
+    if (st != RSV_OK)
+        rsv__fail_copy(err, st, &f->gpu_err);
     *out = f->gpu;
     pthread_mutex_unlock(&f->gpu_lock);
     return st;

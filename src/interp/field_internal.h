@@ -23,6 +23,8 @@ struct rsv_field {
     uint64_t id;       /* unique to each build in the process (what derived data is of) */
     pthread_mutex_t gpu_lock;
     struct rsv__gpu_samples *gpu; /* the samples and index on the GPU, made at first use */
+    rsv_status gpu_status;        /* of that upload's last try: a failure is not retried */
+    rsv__error gpu_err;
 };
 
 /* The field's samples and index on the GPU, uploaded by the first caller (any thread). */

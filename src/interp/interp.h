@@ -74,6 +74,14 @@ RSV_HD static inline double rsv__variogram(const rsv__interp *in, double dx, dou
     return 1 - exp(-sqrt(h2) / in->variogram_r);
 }
 
+/* The covariance of that model, C(h) = 1 - gamma(h) = exp(-h / R), computed directly (1 -
+ * gamma would cancel where h << R). */
+RSV_HD static inline double rsv__covariance(const rsv__interp *in, double dx, double dy, double dz)
+{
+    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
+    return exp(-sqrt(h2) / in->variogram_r);
+}
+
 /* The float pre-filter's bound: (r + margin)^2, the margin covering the rounding of the
  * float differences (a few float ulps of the largest coordinate in play). A candidate
  * whose float squared distance is not below it is certainly farther than r. */

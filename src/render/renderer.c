@@ -356,6 +356,16 @@ void rsv_renderer_camera(const rsv_renderer *r, double eye[3], double forward[3]
         *fov_deg = r->p.fov_deg;
 }
 
+/* A render needs a set-up renderer whose field has not been rebuilt since (the macrocells,
+ * the bounds and the GPU's copy of the samples are of the build it was set up with). */
+static rsv_status check_ready(rsv_renderer *r)
+{
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__FAIL_IF(r->field->id != r->mc_field, &r->err, RSV_ERR_ARGUMENT,
+                 "the field was rebuilt after rsv_renderer_setup: set the renderer up again");
+    return RSV_OK;
+}
+
 /* ---- one ray ----------------------------------------------------------------------------- */
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
@@ -476,12 +486,15 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
     rsv__ray_counts cnt = {0};
     gpu_poll_ctx c = {r, progress, user};
     RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
+    /* with a progress callback, the level stops after each launch to report (and see a
+     * cancel); without, its launches run back to back and a cancel is seen at its end */
     rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
-                                          skip_coarser, &cnt, &stats->device_seconds, gpu_poll, &c);
+                                          skip_coarser, &cnt, &stats->device_seconds,
+                                          progress ? gpu_poll : NULL, &c);
     rsv__ray_counts_add(stats, &cnt);
-    if (st == RSV_ERR_CANCELLED || atomic_load(&r->cancel))
-        return RSV_ERR_CANCELLED;
-    return st;
+    if (st != RSV_OK && st != RSV_ERR_CANCELLED)
+        return st; /* a device error stays one, whether or not a cancel came too */
+    return st == RSV_ERR_CANCELLED || atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
 }
 
 /* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
@@ -542,7 +555,7 @@ rsv_status rsv_renderer_render(rsv_renderer *r, uint8_t *rgba, rsv_render_stats 
                                rsv_progress_fn progress, void *user)
 {
     rsv__error_clear(&r->err);
-    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__TRY(check_ready(r));
     atomic_store(&r->cancel, 0);
     double t0 = rsv__now();
     rsv_render_stats st = {0};
@@ -573,7 +586,7 @@ rsv_status rsv_renderer_render_progressive(rsv_renderer *r, uint8_t *rgba, int c
                                            rsv_render_stats *stats)
 {
     rsv__error_clear(&r->err);
-    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__TRY(check_ready(r));
     RSV__FAIL_IF(coarsest < 1 || coarsest > 1024 || (coarsest & (coarsest - 1)), &r->err,
                  RSV_ERR_ARGUMENT, "the coarsest level stride %d is not a power of two up to 1024",
                  coarsest);
@@ -628,7 +641,7 @@ static void trace_line(void *ctx, double t, const double q[3], double value, dou
 rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
 {
     rsv__error_clear(&r->err);
-    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    RSV__TRY(check_ready(r));
     RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
                  "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
     char tmp[4200];
