@@ -297,16 +297,18 @@ static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
     rsv_field_free(f);
 }
 
-/* Every pixel belongs to exactly one progressive level. */
+/* Every pixel belongs to exactly one progressive level, and a warp's 32 pixels lie in one
+ * 8 x 4 tile of its level. */
 static void level_pixels(void)
 {
     const int W = 37, H = 23;
     int *seen = calloc((size_t)W * H, sizeof *seen);
     for (int stride = 16; stride >= 1; stride /= 2) {
-        const long cols = (W + stride - 1) / stride, rows = (H + stride - 1) / stride;
-        for (long n = 0; n < cols * rows; n++) {
+        const long count = rsv__level_count(W, H, stride);
+        CHECK(count % 32 == 0); /* whole warps of 8 x 4 tiles */
+        for (long n = 0; n < count; n++) {
             int i, j;
-            if (rsv__level_pixel(W, stride, stride != 16, n, &i, &j)) {
+            if (rsv__level_pixel(W, H, stride, stride != 16, n, &i, &j)) {
                 CHECK(i >= 0 && i < W && j >= 0 && j < H);
                 if (i >= 0 && i < W && j >= 0 && j < H)
                     seen[j * W + i]++;
@@ -316,6 +318,10 @@ static void level_pixels(void)
     int wrong = 0;
     for (int i = 0; i < W * H; i++)
         wrong += seen[i] != 1;
+    for (long n = 0; n < 32; n++) { /* the first warp of the full level: columns 0-7, rows 0-3 */
+        int i = -1, j = -1;
+        CHECK(rsv__level_pixel(W, H, 1, 0, n, &i, &j) && i == n % 8 && j == n / 8);
+    }
     CHECK_MSG(wrong == 0, "%d pixels computed other than once over the levels", wrong);
     free(seen);
 }

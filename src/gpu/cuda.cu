@@ -54,14 +54,14 @@ struct rsv__gpu {
  * per-thread system nor the octree's stack. */
 template <int PATHS>
 __global__ void __launch_bounds__(LEVEL_THREADS)
-level_kernel(const rsv__scene sc, unsigned char *image, int width, int stride, int skip_coarser,
-             long first, long end, unsigned long long *counters)
+level_kernel(const rsv__scene sc, unsigned char *image, int width, int height, int stride,
+             int skip_coarser, long first, long end, unsigned long long *counters)
 {
     const long n = first + (long)blockIdx.x * blockDim.x + threadIdx.x;
     rsv__ray_counts c = {0, 0, 0, 0, 0, 0, 0};
     if (n < end) {
         int i, j;
-        if (rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
+        if (rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
             rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
     }
     unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
@@ -326,8 +326,7 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     RSV__TRY(dbuf_reserve(&g->image, err, image_bytes, "the image"));
     unsigned long long *counters = (unsigned long long *)g->counters.p;
     CUDA_TRY(err, cudaMemsetAsync(counters, 0, COUNTERS * sizeof *counters, g->stream));
-    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
-    const long total = cols * rows;
+    const long total = rsv__level_count(width, height, stride);
     /* about 16 launches a level, none under 64 Ki pixels: a cancel lands within ~1/16 of a
      * frame, and the launches cost nothing next to the rays */
     long band = (total + 15) / 16;
@@ -341,20 +340,20 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
         unsigned char *image = (unsigned char *)g->image.p;
         switch (rsv__scene_paths(&g->scene)) {
         case 0:
-            level_kernel<0><<<blocks, LEVEL_THREADS, 0, g->stream>>>(g->scene, image, width, stride, skip_coarser,
-                                                       first, end, counters);
+            level_kernel<0><<<blocks, LEVEL_THREADS, 0, g->stream>>>(g->scene, image, width, height, stride,
+                                                       skip_coarser, first, end, counters);
             break;
         case RSV__SCENE_KRIGING:
             level_kernel<RSV__SCENE_KRIGING><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, stride, skip_coarser, first, end, counters);
+                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
             break;
         case RSV__SCENE_TREE:
             level_kernel<RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, stride, skip_coarser, first, end, counters);
+                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
             break;
         default:
             level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, stride, skip_coarser, first, end, counters);
+                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
             break;
         }
         CUDA_TRY(err, cudaGetLastError());

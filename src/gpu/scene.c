@@ -61,14 +61,14 @@ void rsv__ray_counts_add(rsv_render_stats *st, const rsv__ray_counts *c)
 void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int height, int stride,
                             int skip_coarser, int threads, rsv__ray_counts *cnt)
 {
-    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
     const int paths = rsv__scene_paths(sc);
+    const long count = rsv__level_count(width, height, stride);
     uint64_t c[7] = {0};
 #pragma omp parallel for schedule(dynamic, 64) num_threads(threads > 0 ? threads : omp_get_max_threads()) \
     reduction(+ : c[:7])
-    for (long n = 0; n < cols * rows; n++) {
+    for (long n = 0; n < count; n++) {
         int i, j;
-        if (!rsv__level_pixel(width, stride, skip_coarser, n, &i, &j))
+        if (!rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
             continue;
         rsv__ray_counts mine = {0};
         rsv__scene_pixel(sc, paths, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);

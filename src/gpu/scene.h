@@ -416,15 +416,33 @@ RSV_HD static inline void rsv__scene_pixel(const rsv__scene *sc, int paths, int 
     rsv__store_pixel(sc->mode, sc->transparent, sc->background, res, px);
 }
 
-/* Level pixels (SPEC of progressive rendering): the n-th pixel of a level of `stride`,
- * counting the level's lattice (every stride-th column and row) row by row; 0 when it is a
- * pixel of the coarser level (skip_coarser) and so already computed. */
-RSV_HD static inline int rsv__level_pixel(int width, int stride, int skip_coarser, long n, int *i,
-                                          int *j)
+/* The pixels of a progressive level of `stride` (every stride-th column and row; the
+ * coarser level's pixels excepted when skip_coarser), numbered n = 0 .. rsv__level_count - 1
+ * in tiles of 8 x 4 level pixels, so that a warp of 32 GPU threads casts 32 neighbouring
+ * rays (through the same cells) rather than a row's. Returns 0 for an n that names no pixel
+ * to cast: beyond the image in a border tile, or one of the coarser level. */
+#define RSV__TILE_W 8
+#define RSV__TILE_H 4
+
+RSV_HD static inline long rsv__level_count(int width, int height, int stride)
 {
-    const int cols = (width + stride - 1) / stride;
-    *i = (int)(n % cols) * stride;
-    *j = (int)(n / cols) * stride;
+    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
+    return ((cols + RSV__TILE_W - 1) / RSV__TILE_W) * ((rows + RSV__TILE_H - 1) / RSV__TILE_H) *
+           (RSV__TILE_W * RSV__TILE_H);
+}
+
+RSV_HD static inline int rsv__level_pixel(int width, int height, int stride, int skip_coarser,
+                                          long n, int *i, int *j)
+{
+    const long cols = (width + stride - 1) / stride, rows = (height + stride - 1) / stride;
+    const long tiles_x = (cols + RSV__TILE_W - 1) / RSV__TILE_W;
+    const long tile = n / (RSV__TILE_W * RSV__TILE_H), in = n % (RSV__TILE_W * RSV__TILE_H);
+    const long c = (tile % tiles_x) * RSV__TILE_W + in % RSV__TILE_W;
+    const long r = (tile / tiles_x) * RSV__TILE_H + in / RSV__TILE_W;
+    if (c >= cols || r >= rows)
+        return 0;
+    *i = (int)c * stride;
+    *j = (int)r * stride;
     return !(skip_coarser && *i % (2 * stride) == 0 && *j % (2 * stride) == 0);
 }
 
