@@ -279,16 +279,17 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.mc.vmax = NULL;
     sc.mc.skip = (unsigned char *)g->skip.p;
     sc.mc.coarse_skip = (unsigned char *)g->coarse_skip.p;
-    const size_t tf_bytes = (size_t)host->tf_n * 5 * sizeof(double);
+    const int tf_n = host->comp.tf_n;
+    const size_t tf_bytes = (size_t)tf_n * 5 * sizeof(double);
     double *tf = (double *)malloc(tf_bytes);
     RSV__FAIL_IF(!tf, err, RSV_ERR_NOMEM, "out of memory for the transfer function");
-    memcpy(tf, host->tf_x, (size_t)host->tf_n * sizeof(double));
-    memcpy(tf + host->tf_n, host->tf_rgba, (size_t)host->tf_n * 4 * sizeof(double));
+    memcpy(tf, host->comp.tf_x, (size_t)tf_n * sizeof(double));
+    memcpy(tf + tf_n, host->comp.tf_rgba, (size_t)tf_n * 4 * sizeof(double));
     rsv_status st = upload(&g->tf, err, tf, tf_bytes, "the transfer function", &small, g->stream);
     free(tf);
     RSV__TRY(st);
-    sc.tf_x = (const double *)g->tf.p;
-    sc.tf_rgba = (const double(*)[4])((const double *)g->tf.p + host->tf_n);
+    sc.comp.tf_x = (const double *)g->tf.p;
+    sc.comp.tf_rgba = (const double(*)[4])((const double *)g->tf.p + tf_n);
     RSV__TRY(dbuf_reserve(&g->counters, err, COUNTERS * sizeof(unsigned long long), "counters"));
     /* what rendering will need, asked for now, so that a shortage shows at set-up (where
      * --device auto can still choose the CPU) and not in the middle of a render: the image,

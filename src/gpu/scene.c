@@ -23,16 +23,10 @@ void rsv__scene_from_renderer(rsv__scene *sc, const rsv_renderer *r)
     memcpy(sc->hi, r->hi, sizeof sc->hi);
     sc->step = r->step;
     sc->inv_log_max = r->inv_log_max;
-    sc->mode = (int)r->p.mode;
     sc->skip = (int)r->p.skip;
-    sc->step_factor = r->p.step_factor;
-    sc->step_limit = r->p.step_limit;
-    sc->opacity_threshold = r->p.opacity_threshold;
+    sc->comp = r->comp;
     memcpy(sc->background, r->p.background, sizeof sc->background);
     sc->transparent = r->p.transparent;
-    sc->tf_n = r->tf->n;
-    sc->tf_x = r->tf->x;
-    sc->tf_rgba = (const double(*)[4])r->tf->rgba;
 }
 
 int rsv__scene_unsupported(const rsv_renderer *r, char *why, size_t size)

@@ -34,13 +34,10 @@ typedef struct rsv__scene {
     rsv__camera cam;
     double lo[3], hi[3]; /* the bounds, relative */
     double step, inv_log_max;
-    int mode, skip;      /* rsv_render_mode, rsv_skip_method */
-    double step_factor, step_limit, opacity_threshold;
+    int skip;            /* rsv_skip_method */
+    rsv__compositing comp; /* its tf_x, tf_rgba: tf_n entries */
     double background[3];
     int transparent;
-    int tf_n;
-    const double *tf_x;          /* tf_n */
-    const double (*tf_rgba)[4];  /* tf_n */
 } rsv__scene;
 
 /* The per-ray counters of rsv_render_stats. */
@@ -345,12 +342,10 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
     if (!rsv__slab(cam->eye, d, sc->lo, sc->hi, &t0, &t1))
         return;
     const double step = sc->step;
-    const int mode = sc->mode;
     const int exact = sc->skip == RSV_SKIP_EXACT;
-    const int legacy = sc->skip == RSV_SKIP_LEGACY;
-    double C[3] = {0, 0, 0}, A = 0, s_max = 0, s_sum = 0, rgba[4];
-    uint64_t points = 0;
-    double stride = 1, k = 0;
+    rsv__ray_acc acc;
+    rsv__ray_acc_init(&acc);
+    double k = 0;
     for (;;) {
         const double t = t0 + k * step;
         if (!(t <= t1))
@@ -362,7 +357,7 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
                 uint64_t n;
                 const double k_next = rsv__skip_to(t0, t1, step, k, texit, &n);
                 cnt->skipped += n;
-                points += n;
+                acc.points += n;
                 k = k_next;
                 continue;
             }
@@ -370,41 +365,14 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
         uint32_t nb = 0;
         const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);
         cnt->estimates++;
-        const double s = rsv__normalised(v, sc->inv_log_max);
-        points++;
-        if (mode == RSV_MODE_DVR) {
-            rsv__tf_eval(sc->tf_x, sc->tf_rgba, sc->tf_n, s, rgba);
-            const double alpha = legacy && stride != 1 ? rsv__alpha_for_step(rgba[3], stride) : rgba[3];
-            rsv__composite(C, &A, rgba, alpha);
-            if (A >= sc->opacity_threshold) {
-                cnt->terminated++;
-                break;
-            }
-        } else if (mode == RSV_MODE_MIP) {
-            s_max = s > s_max ? s : s_max;
-        } else {
-            s_sum += s;
+        const double steps = rsv__ray_add(&sc->comp, &acc, rsv__normalised(v, sc->inv_log_max), nb);
+        if (steps == 0) {
+            cnt->terminated++;
+            break;
         }
-        if (legacy) {
-            stride = nb == 0 ? fmin(stride * sc->step_factor, sc->step_limit) : 1;
-            k += stride;
-        } else {
-            k += 1;
-        }
+        k += steps;
     }
-    if (mode == RSV_MODE_DVR) {
-        out[0] = C[0];
-        out[1] = C[1];
-        out[2] = C[2];
-        out[3] = A;
-        return;
-    }
-    const double s = mode == RSV_MODE_MIP ? s_max : (points ? s_sum / (double)points : 0);
-    rsv__tf_eval(sc->tf_x, sc->tf_rgba, sc->tf_n, s, rgba);
-    out[0] = rgba[0];
-    out[1] = rgba[1];
-    out[2] = rgba[2];
-    out[3] = points ? 1 : 0;
+    rsv__ray_result(&sc->comp, &acc, out);
 }
 
 /* The pixel (i, j) of a scene, as the CPU renderer stores it (paths: rsv__scene_paths). */
@@ -413,7 +381,7 @@ RSV_HD static inline void rsv__scene_pixel(const rsv__scene *sc, int paths, int 
 {
     double res[4];
     rsv__scene_march(sc, paths, i, j, res, cnt);
-    rsv__store_pixel(sc->mode, sc->transparent, sc->background, res, px);
+    rsv__store_pixel(sc->comp.mode, sc->transparent, sc->background, res, px);
 }
 
 /* The pixels of a progressive level of `stride` (every stride-th column and row; the

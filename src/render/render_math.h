@@ -255,6 +255,76 @@ RSV_HD static inline unsigned char rsv__to8(double v)
     return (unsigned char)(255.0 * v + 0.5);
 }
 
+/* How a render composites the points of its rays (SPEC §4, §6): the mode (0 DVR, 1 MIP,
+ * 2 sum: rsv_render_mode), legacy skipping's longer steps, early termination, the TF. */
+typedef struct rsv__compositing {
+    int mode, legacy;
+    double opacity_threshold;
+    double step_factor, step_limit; /* legacy: the growth and the longest step, in steps */
+    int tf_n;
+    const double *tf_x;
+    const double (*tf_rgba)[4];
+} rsv__compositing;
+
+/* What a ray has gathered: DVR's associated colour C and opacity A, MIP's largest s, sum's
+ * total, the lattice points passed (skipped ones included), legacy's current stride (the
+ * last step, in steps). */
+typedef struct rsv__ray_acc {
+    double C[3], A, s_max, s_sum;
+    uint64_t points;
+    double stride;
+} rsv__ray_acc;
+
+RSV_HD static inline void rsv__ray_acc_init(rsv__ray_acc *a)
+{
+    a->C[0] = a->C[1] = a->C[2] = a->A = a->s_max = a->s_sum = 0;
+    a->points = 0;
+    a->stride = 1;
+}
+
+/* Adds the point of normalised value s, estimated from nb neighbours, to the ray. Returns
+ * the lattice steps to the next point (legacy skipping: longer while nothing is found), or
+ * 0 when the ray has become opaque enough to end (early termination). */
+RSV_HD static inline double rsv__ray_add(const rsv__compositing *cm, rsv__ray_acc *a, double s,
+                                         uint32_t nb)
+{
+    a->points++;
+    if (cm->mode == 0) {
+        double rgba[4];
+        rsv__tf_eval(cm->tf_x, cm->tf_rgba, cm->tf_n, s, rgba);
+        const double alpha = cm->legacy && a->stride != 1 ? rsv__alpha_for_step(rgba[3], a->stride)
+                                                          : rgba[3];
+        rsv__composite(a->C, &a->A, rgba, alpha);
+        if (a->A >= cm->opacity_threshold)
+            return 0;
+    } else if (cm->mode == 1) {
+        a->s_max = s > a->s_max ? s : a->s_max;
+    } else {
+        a->s_sum += s;
+    }
+    if (!cm->legacy)
+        return 1;
+    a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;
+    return a->stride;
+}
+
+/* A ray's result: DVR's C and A; MIP's / sum's TF colour of the ray's s and 1 (0 when the
+ * ray passed no point). */
+RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv__ray_acc *a,
+                                          double out[4])
+{
+    if (cm->mode == 0) {
+        out[0] = a->C[0];
+        out[1] = a->C[1];
+        out[2] = a->C[2];
+        out[3] = a->A;
+        return;
+    }
+    const double s = cm->mode == 1 ? a->s_max : (a->points ? a->s_sum / (double)a->points : 0);
+    rsv__tf_eval(cm->tf_x, cm->tf_rgba, cm->tf_n, s, out);
+    out[3] = a->points ? 1 : 0;
+}
+
 /* SPEC §6: the 8-bit pixel of a ray's result `res` (rsv__march's out). mode: 0 DVR, else MIP
  * or sum (rsv_render_mode values). */
 RSV_HD static inline void rsv__store_pixel(int mode, int transparent, const double bg[3],

@@ -300,6 +300,9 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
                  "(at most %g)",
                  r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
     r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
+    r->comp = (rsv__compositing){(int)params->mode, params->skip == RSV_SKIP_LEGACY,
+                                 params->opacity_threshold, params->step_factor,
+                                 params->step_limit, tf->n, tf->x, (const double(*)[4])tf->rgba};
     for (int a = 0; a < 3; a++) {
         r->lo[a] = field->lo[a] - field->origin[a];
         r->hi[a] = field->hi[a] - field->origin[a];
@@ -379,13 +382,11 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
     if (!rsv__slab(cam->eye, d, r->lo, r->hi, &t0, &t1))
         return; /* missed: the caller uses the background */
     const double step = r->step;
-    const rsv_render_mode mode = r->p.mode;
     const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
-    const int legacy = r->p.skip == RSV_SKIP_LEGACY;
-    double C[3] = {0, 0, 0}, A = 0, s_max = 0, s_sum = 0, rgba[4];
-    uint64_t points = 0;
-    double stride = 1; /* legacy: the current step in units of d */
-    double k = 0;      /* the lattice index of the current point (fractional for legacy) */
+    const rsv__compositing comp = r->comp; /* a local copy: the counters' stores cannot alias it */
+    rsv__ray_acc acc;
+    rsv__ray_acc_init(&acc);
+    double k = 0; /* the lattice index of the current point (fractional for legacy) */
     for (unsigned iter = 1;; iter++) {
         const double t = t0 + k * step;
         if (!(t <= t1))
@@ -402,7 +403,7 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
                 uint64_t n;
                 const double k_next = rsv__skip_to(t0, t1, step, k, texit, &n);
                 stats->skipped += n;
-                points += n;
+                acc.points += n;
                 k = k_next;
                 continue;
             }
@@ -413,42 +414,16 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
         stats->estimates++;
         stats->fallbacks += (uint64_t)fb;
         const double s = rsv__normalised(v, r->inv_log_max);
-        points++;
-        if (mode == RSV_MODE_DVR) {
-            rsv__tf_eval(r->tf->x, (const double(*)[4])r->tf->rgba, r->tf->n, s, rgba);
-            double alpha = legacy && stride != 1 ? rsv__alpha_for_step(rgba[3], stride) : rgba[3];
-            rsv__composite(C, &A, rgba, alpha);
-        } else if (mode == RSV_MODE_MIP) {
-            s_max = s > s_max ? s : s_max;
-        } else {
-            s_sum += s;
-        }
+        const double steps = rsv__ray_add(&comp, &acc, s, nb);
         if (trace)
-            trace(trace_ctx, t, q, v, s, C, A);
-        if (mode == RSV_MODE_DVR && A >= r->p.opacity_threshold) {
+            trace(trace_ctx, t, q, v, s, acc.C, acc.A);
+        if (steps == 0) {
             stats->terminated++;
             break;
         }
-        if (legacy) { /* longer steps while nothing is found (approximate) */
-            stride = nb == 0 ? fmin(stride * r->p.step_factor, r->p.step_limit) : 1;
-            k += stride;
-        } else {
-            k += 1;
-        }
+        k += steps;
     }
-    if (mode == RSV_MODE_DVR) {
-        out[0] = C[0];
-        out[1] = C[1];
-        out[2] = C[2];
-        out[3] = A;
-        return;
-    }
-    const double s = mode == RSV_MODE_MIP ? s_max : (points ? s_sum / (double)points : 0);
-    rsv__tf_eval(r->tf->x, (const double(*)[4])r->tf->rgba, r->tf->n, s, rgba);
-    out[0] = rgba[0];
-    out[1] = rgba[1];
-    out[2] = rgba[2];
-    out[3] = points ? 1 : 0;
+    rsv__ray_result(&comp, &acc, out);
 }
 
 /* ---- images ------------------------------------------------------------------------------ */

@@ -18,6 +18,7 @@ struct rsv_renderer {
     double lo[3], hi[3];       /* bounds, relative to the field's origin */
     double step;
     double inv_log_max;
+    rsv__compositing comp; /* of p and tf */
     rsv__macrocells mc;
     uint64_t mc_field; /* the field build (rsv_field.id) and step the macrocells are of */
     double mc_step;
