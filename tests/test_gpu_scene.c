@@ -13,37 +13,12 @@
 #include "../src/gpu/scene_internal.h"
 #include "../src/render/renderer_internal.h"
 #include "check.h"
+#include "film_data.h"
 #include "rsv.h"
 
 /* film-small, 6 frames, threshold 5 (as test_render); with `twice`, every sample twice
  * (duplicate positions: singular kriging systems, which fall back to IDW) */
-static rsv_dataset *film_samples(int twice)
-{
-    rsv_sim_params p;
-    rsv_sim_params_init(&p, "film-small");
-    p.frames = 6;
-    rsv_simulator *sim = rsv_simulator_create(&p, NULL, 0);
-    size_t per = rsv_simulator_frame_samples(sim);
-    double *q = malloc(3 * per * sizeof *q), *in = malloc(per * sizeof *in);
-    float *fi = malloc(per * sizeof *fi);
-    rsv_load_options lo;
-    rsv_load_options_init(&lo);
-    lo.threshold = 5;
-    rsv_dataset *ds = rsv_dataset_create(&lo);
-    for (int f = 0; f < p.frames; f++) {
-        rsv_simulator_frame(sim, f, q, q + per, q + 2 * per, fi);
-        for (size_t i = 0; i < per; i++)
-            in[i] = fi[i];
-        rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
-        if (twice)
-            rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
-    }
-    free(q);
-    free(in);
-    free(fi);
-    rsv_simulator_free(sim);
-    return ds;
-}
+static rsv_dataset *film_samples(int twice) { return film_data(6, 5, twice ? 2 : 1); }
 
 static rsv_dataset *film(void) { return film_samples(0); }
 

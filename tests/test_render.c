@@ -11,6 +11,7 @@
 
 #include "../src/render/render_math.h"
 #include "check.h"
+#include "film_data.h"
 #include "rsv.h"
 
 static const char *dir;
@@ -24,31 +25,7 @@ static void write_file(const char *name, const char *text, char *path, size_t si
 }
 
 /* film-small, 6 frames, above a threshold */
-static rsv_dataset *film_above(double threshold)
-{
-    rsv_sim_params p;
-    rsv_sim_params_init(&p, "film-small");
-    p.frames = 6;
-    rsv_simulator *sim = rsv_simulator_create(&p, NULL, 0);
-    size_t per = rsv_simulator_frame_samples(sim);
-    double *q = malloc(3 * per * sizeof *q), *in = malloc(per * sizeof *in);
-    float *fi = malloc(per * sizeof *fi);
-    rsv_load_options lo;
-    rsv_load_options_init(&lo);
-    lo.threshold = threshold;
-    rsv_dataset *ds = rsv_dataset_create(&lo);
-    for (int f = 0; f < p.frames; f++) {
-        rsv_simulator_frame(sim, f, q, q + per, q + 2 * per, fi);
-        for (size_t i = 0; i < per; i++)
-            in[i] = fi[i];
-        rsv_dataset_append(ds, per, q, q + per, q + 2 * per, in, NULL);
-    }
-    free(q);
-    free(in);
-    free(fi);
-    rsv_simulator_free(sim);
-    return ds;
-}
+static rsv_dataset *film_above(double threshold) { return film_data(6, threshold, 1); }
 
 static rsv_dataset *film(void) { return film_above(5); }
 

@@ -369,15 +369,10 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     CUDA_TRY(err, cudaEventElapsedTime(&ms, g->e0, g->e1));
     *kernel_seconds += ms / 1000.0;
     CUDA_TRY(err, cudaMemcpyAsync(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost, g->stream));
-    unsigned long long v[COUNTERS];
-    CUDA_TRY(err, cudaMemcpyAsync(v, counters, sizeof v, cudaMemcpyDeviceToHost, g->stream));
+    rsv__ray_counts got; /* the counters in the struct's order (the kernel's v[]) */
+    static_assert(sizeof got == COUNTERS * sizeof(unsigned long long), "rsv__ray_counts layout");
+    CUDA_TRY(err, cudaMemcpyAsync(&got, counters, sizeof got, cudaMemcpyDeviceToHost, g->stream));
     CUDA_TRY(err, cudaStreamSynchronize(g->stream));
-    cnt->rays += v[0];
-    cnt->estimates += v[1];
-    cnt->skipped += v[2];
-    cnt->terminated += v[3];
-    cnt->fallbacks += v[4];
-    cnt->candidates += v[5];
-    cnt->neighbours += v[6];
+    rsv__ray_counts_sum(cnt, &got);
     return stopped ? RSV_ERR_CANCELLED : RSV_OK;
 }

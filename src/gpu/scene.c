@@ -41,44 +41,21 @@ int rsv__scene_unsupported(const rsv_renderer *r, char *why, size_t size)
     return 0;
 }
 
-void rsv__ray_counts_add(rsv_render_stats *st, const rsv__ray_counts *c)
-{
-    st->rays += c->rays;
-    st->estimates += c->estimates;
-    st->skipped += c->skipped;
-    st->terminated += c->terminated;
-    st->fallbacks += c->fallbacks;
-    st->candidates += c->candidates;
-    st->neighbours += c->neighbours;
-}
-
 void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int height, int stride,
                             int skip_coarser, int threads, rsv__ray_counts *cnt)
 {
     const int paths = rsv__scene_paths(sc);
     const long count = rsv__level_count(width, height, stride);
-    uint64_t c[7] = {0};
-#pragma omp parallel for schedule(dynamic, 64) num_threads(threads > 0 ? threads : omp_get_max_threads()) \
-    reduction(+ : c[:7])
-    for (long n = 0; n < count; n++) {
-        int i, j;
-        if (!rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
-            continue;
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
+    {
         rsv__ray_counts mine = {0};
-        rsv__scene_pixel(sc, paths, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
-        c[0] += mine.rays;
-        c[1] += mine.estimates;
-        c[2] += mine.skipped;
-        c[3] += mine.terminated;
-        c[4] += mine.fallbacks;
-        c[5] += mine.candidates;
-        c[6] += mine.neighbours;
+#pragma omp for schedule(dynamic, 64)
+        for (long n = 0; n < count; n++) {
+            int i, j;
+            if (rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
+                rsv__scene_pixel(sc, paths, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
+        }
+#pragma omp critical(rsv_scene_counts)
+        rsv__ray_counts_sum(cnt, &mine);
     }
-    cnt->rays += c[0];
-    cnt->estimates += c[1];
-    cnt->skipped += c[2];
-    cnt->terminated += c[3];
-    cnt->fallbacks += c[4];
-    cnt->candidates += c[5];
-    cnt->neighbours += c[6];
 }

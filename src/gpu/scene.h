@@ -40,11 +40,6 @@ typedef struct rsv__scene {
     int transparent;
 } rsv__scene;
 
-/* The per-ray counters of rsv_render_stats. */
-typedef struct rsv__ray_counts {
-    uint64_t rays, estimates, skipped, terminated, fallbacks, candidates, neighbours;
-} rsv__ray_counts;
-
 /* The code paths of a scene, as constants the GPU's kernels are compiled for (so that a
  * kernel carries no memory of the paths it does not take): kriging, and the octree (with
  * or without leaf mode) instead of the grid. */

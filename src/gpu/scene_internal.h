@@ -11,9 +11,6 @@ void rsv__scene_from_renderer(rsv__scene *sc, const rsv_renderer *r);
 /* 1 with the reason in why when the renderer's settings are beyond what the GPU serves. */
 int rsv__scene_unsupported(const rsv_renderer *r, char *why, size_t size);
 
-/* Adds a scene's counters to render statistics. */
-void rsv__ray_counts_add(rsv_render_stats *st, const rsv__ray_counts *c);
-
 /* Runs the GPU's per-pixel code on the host for the pixels of one level (as
  * rsv__gpu_render_level does on the device), with `threads` OpenMP threads (0: all). */
 void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int height, int stride,

@@ -255,6 +255,23 @@ RSV_HD static inline unsigned char rsv__to8(double v)
     return (unsigned char)(255.0 * v + 0.5);
 }
 
+/* The per-ray counters of rsv_render_stats, kept apart while threads (or GPU warps) cast
+ * rays and summed after. */
+typedef struct rsv__ray_counts {
+    uint64_t rays, estimates, skipped, terminated, fallbacks, candidates, neighbours;
+} rsv__ray_counts;
+
+RSV_HD static inline void rsv__ray_counts_sum(rsv__ray_counts *to, const rsv__ray_counts *from)
+{
+    to->rays += from->rays;
+    to->estimates += from->estimates;
+    to->skipped += from->skipped;
+    to->terminated += from->terminated;
+    to->fallbacks += from->fallbacks;
+    to->candidates += from->candidates;
+    to->neighbours += from->neighbours;
+}
+
 /* How a render composites the points of its rays (SPEC §4, §6): the mode (0 DVR, 1 MIP,
  * 2 sum: rsv_render_mode), legacy skipping's longer steps, early termination, the TF. */
 typedef struct rsv__compositing {

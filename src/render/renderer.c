@@ -372,7 +372,7 @@ static rsv_status check_ready(rsv_renderer *r)
 /* ---- one ray ----------------------------------------------------------------------------- */
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
-                rsv_render_stats *stats, rsv__trace_fn trace, void *trace_ctx)
+                rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
 {
     const rsv__camera *cam = &r->cam;
     double d[3], t0, t1;
@@ -428,15 +428,16 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
 
 /* ---- images ------------------------------------------------------------------------------ */
 
-static void add_stats(rsv_render_stats *to, const rsv_render_stats *from)
+/* The rays' counters into a render's statistics. */
+static void add_counts(rsv_render_stats *st, const rsv__ray_counts *c)
 {
-    to->rays += from->rays;
-    to->estimates += from->estimates;
-    to->skipped += from->skipped;
-    to->terminated += from->terminated;
-    to->fallbacks += from->fallbacks;
-    to->candidates += from->candidates;
-    to->neighbours += from->neighbours;
+    st->rays += c->rays;
+    st->estimates += c->estimates;
+    st->skipped += c->skipped;
+    st->terminated += c->terminated;
+    st->fallbacks += c->fallbacks;
+    st->candidates += c->candidates;
+    st->neighbours += c->neighbours;
 }
 
 typedef struct gpu_poll_ctx {
@@ -466,7 +467,7 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
     rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
                                           skip_coarser, &cnt, &stats->device_seconds,
                                           progress ? gpu_poll : NULL, &c);
-    rsv__ray_counts_add(stats, &cnt);
+    add_counts(stats, &cnt);
     if (st != RSV_OK && st != RSV_ERR_CANCELLED)
         return st; /* a device error stays one, whether or not a cancel came too */
     return st == RSV_ERR_CANCELLED || atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
@@ -485,13 +486,13 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
     long done = 0;
     /* per-thread counters, summed after the parallel region: no lock in the ray loop */
-    rsv_render_stats *mine_all = calloc((size_t)threads, sizeof *mine_all);
+    rsv__ray_counts *mine_all = calloc((size_t)threads, sizeof *mine_all);
     RSV__FAIL_IF(!mine_all, &r->err, RSV_ERR_NOMEM, "out of memory for %d threads", threads);
 #pragma omp parallel num_threads(threads)
     {
         rsv__scratch scratch = {0};
-        rsv_render_stats *mine_p = &mine_all[omp_get_thread_num()];
-        rsv_render_stats mine = {0};
+        rsv__ray_counts *mine_p = &mine_all[omp_get_thread_num()];
+        rsv__ray_counts mine = {0};
 #pragma omp for schedule(dynamic, 1)
         for (long t = 0; t < tiles; t++) {
             if (atomic_load_explicit(&r->cancel, memory_order_relaxed))
@@ -521,7 +522,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
         *mine_p = mine;
     }
     for (int t = 0; t < threads; t++)
-        add_stats(stats, &mine_all[t]);
+        add_counts(stats, &mine_all[t]);
     free(mine_all);
     return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
 }
@@ -629,7 +630,7 @@ rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
     fprintf(f, "t,x,y,z,value,s,r,g,b,a\n");
     trace_out o = {f, r->field->origin};
     rsv__scratch scratch = {0};
-    rsv_render_stats st = {0};
+    rsv__ray_counts st = {0};
     double res[4];
     rsv__march(r, &scratch, i, j, res, &st, trace_line, &o);
     rsv__scratch_free(&scratch);

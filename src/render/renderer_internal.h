@@ -35,6 +35,6 @@ struct rsv_renderer {
 typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double value, double s,
                               const double C[3], double A);
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
-                rsv_render_stats *stats, rsv__trace_fn trace, void *trace_ctx);
+                rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
 
 #endif

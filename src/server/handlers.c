@@ -509,7 +509,7 @@ static void handle_trace(rsv_server *s, const uint8_t *body, size_t len, rsv_htt
     if (cf && rr && tf && rsv__view_setup(s, rr, tf, cf->field, &v, &err) == RSV_OK) {
         trace_collect tc = {cJSON_CreateArray()};
         rsv__scratch scratch = {0};
-        rsv_render_stats st = {0};
+        rsv__ray_counts st = {0};
         double res[4];
         rsv__march(rr, &scratch, (int)px[0], (int)px[1], res, &st, collect_point, &tc);
         rsv__scratch_free(&scratch);
