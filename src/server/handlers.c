@@ -506,7 +506,7 @@ static void handle_trace(rsv_server *s, const uint8_t *body, size_t len, rsv_htt
     rsv__cached_field *cf = rsv__field_acquire(s, &v.key, &err);
     rsv_renderer *rr = rsv_renderer_create();
     rsv_tf *tf = rsv_tf_create();
-    if (cf && rr && tf && rsv__view_setup(s, rr, tf, cf->field, &v, &err) == RSV_OK) {
+    if (cf && rr && tf && rsv__view_setup(s, rr, tf, cf->field, &v, 1, &err) == RSV_OK) {
         trace_collect tc = {cJSON_CreateArray()};
         rsv__scratch scratch = {0};
         rsv__ray_counts st = {0};

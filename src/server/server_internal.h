@@ -92,9 +92,10 @@ rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key
                                       rsv__error *err);
 void rsv__field_release(struct rsv_server *s, rsv__cached_field *c);
 
-/* Sets a renderer up for a view over a field. */
+/* Sets a renderer up for a view over a field, on the server's device (on the CPU with
+ * `cpu`: a trace casts one ray, which a GPU would not speed up). */
 rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rsv_field *f,
-                           const rsv__view *v, rsv__error *err);
+                           const rsv__view *v, int cpu, rsv__error *err);
 
 /* The embedded static files (generated from web/ at build time). */
 typedef struct rsv__static_file {

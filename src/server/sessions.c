@@ -124,7 +124,7 @@ void rsv__field_release(struct rsv_server *s, rsv__cached_field *c)
 }
 
 rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rsv_field *f,
-                           const rsv__view *v, rsv__error *err)
+                           const rsv__view *v, int cpu, rsv__error *err)
 {
     if (rsv_tf_set_points(tf, v->tf_n, v->tf_x, (const double(*)[4])v->tf_rgba) != RSV_OK)
         return rsv__fail(err, RSV_ERR_ARGUMENT, "%s", rsv_tf_error(tf));
@@ -140,6 +140,10 @@ rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rs
     memcpy(p.background, v->background, sizeof p.background);
     p.transparent = 0;
     p.threads = s->params.threads;
+    if (cpu)
+        p.device = RSV_DEVICE_CPU;
+    if (cpu)
+        p.device = RSV_DEVICE_CPU;
     rsv_status st = rsv_renderer_setup(r, f, tf, &p);
     if (st != RSV_OK)
         return rsv__fail(err, st, "%s", rsv_renderer_error(r));
@@ -228,7 +232,7 @@ static void *session_main(void *arg)
         rsv_status status = RSV_ERR_NOMEM;
         rsv_render_stats st = {0};
         if (cf && rgba && small &&
-            (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, &err)) == RSV_OK) {
+            (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, 0, &err)) == RSV_OK) {
             rsv_device_info di;
             rsv_renderer_device_info(ss->renderer, &di);
             pthread_mutex_lock(&ss->lock);
