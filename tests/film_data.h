@@ -1,8 +1,10 @@
-/* film_data.h — the small simulated data set of the C tests: the film-small preset's first
- * frames, appended above a threshold (each frame `copies` times: duplicate positions). */
+/* film_data.h — the small simulated data set of the C tests (the film-small preset's first
+ * frames, appended above a threshold, each frame `copies` times: duplicate positions), and
+ * the largest difference of two images. */
 #ifndef RSV_TEST_FILM_DATA_H
 #define RSV_TEST_FILM_DATA_H
 
+#include <stdint.h>
 #include <stdlib.h>
 
 #include "rsv.h"
@@ -32,6 +34,17 @@ static rsv_dataset *film_data(int frames, double threshold, int copies)
     free(fi);
     rsv_simulator_free(sim);
     return ds;
+}
+
+/* The largest difference of two byte arrays (images: any channel). */
+static inline int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    int worst = 0;
+    for (size_t i = 0; i < n; i++) {
+        int d = abs((int)a[i] - (int)b[i]);
+        worst = d > worst ? d : worst;
+    }
+    return worst;
 }
 
 #endif

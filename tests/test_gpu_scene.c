@@ -43,16 +43,6 @@ static double psnr(const uint8_t *a, const uint8_t *b, size_t n)
     return se == 0 ? INFINITY : 10 * log10(255.0 * 255.0 / (se / (double)n));
 }
 
-static int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
-{
-    int worst = 0;
-    for (size_t i = 0; i < n; i++) {
-        int d = abs((int)a[i] - (int)b[i]);
-        worst = d > worst ? d : worst;
-    }
-    return worst;
-}
-
 static rsv_field *build_field(rsv_dataset *ds, const scene_case *c)
 {
     rsv_field_params fp;

@@ -41,16 +41,6 @@ static rsv_field *field_of(rsv_dataset *ds, rsv_interp_method m)
     return f;
 }
 
-static int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
-{
-    int worst = 0;
-    for (size_t i = 0; i < n; i++) {
-        int d = abs((int)a[i] - (int)b[i]);
-        worst = d > worst ? d : worst;
-    }
-    return worst;
-}
-
 static int stop_after_first(void *user, int level, int stride, const uint8_t *rgba)
 {
     (void)rgba;
