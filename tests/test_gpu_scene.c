@@ -35,6 +35,13 @@ typedef struct scene_case {
     int kriging_max;
 } scene_case;
 
+/* IDW1 on the grid, DVR with exact skipping: the plain case. */
+static scene_case idw_case(const char *name)
+{
+    const scene_case c = {name, RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    return c;
+}
+
 static double psnr(const uint8_t *a, const uint8_t *b, size_t n)
 {
     double se = 0;
@@ -241,7 +248,7 @@ static void knn_selection(void)
  * copy of the samples are of the old build) until the renderer is set up again. */
 static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
 {
-    scene_case c = {"rebuilt", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    const scene_case c = idw_case("rebuilt");
     rsv_field *f = build_field(ds, &c);
     rsv_render_params p;
     rsv_render_params_init(&p);
@@ -259,6 +266,28 @@ static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
     CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
     CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_OK);
     rsv_renderer_free(r);
+    rsv_field_free(f);
+}
+
+/* Without a GPU, the field's upload fails; the failure is kept, so a second set-up does not
+ * try again (each viewer frame would), and a rebuild forgets it. */
+static void gpu_copy_failure(rsv_dataset *ds)
+{
+    if (rsv_cuda_available(NULL, 0))
+        return; /* the upload works there: test_gpu_scene's GPU comparisons cover it */
+    const scene_case c = idw_case("gpu copy");
+    rsv_field *f = build_field(ds, &c);
+    const struct rsv__gpu_samples *g = (const struct rsv__gpu_samples *)1;
+    rsv__error e1 = {""}, e2 = {""};
+    const rsv_status s1 = rsv__field_gpu_samples(f, &e1, &g);
+    CHECK(s1 != RSV_OK && g == NULL && e1.message[0]);
+    CHECK(f->gpu_status == s1); /* kept */
+    CHECK(rsv__field_gpu_samples(f, &e2, &g) == s1 && strcmp(e1.message, e2.message) == 0);
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.0072;
+    CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+    CHECK(f->gpu_status == RSV_OK); /* forgotten with the old index */
     rsv_field_free(f);
 }
 
@@ -295,7 +324,7 @@ static void level_pixels(void)
  * the GPU refuses kriging beyond its neighbour cap. */
 static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
 {
-    scene_case c = {"device", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    scene_case c = idw_case("device");
     rsv_field *f = build_field(ds, &c);
     rsv_render_params p;
     rsv_render_params_init(&p);
@@ -370,6 +399,7 @@ int main(void)
                             RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
     compare_case(twice, tf, &dup);
     rebuilt_field(twice, tf);
+    gpu_copy_failure(twice);
     rsv_dataset_free(twice);
     compare_points(ds, &cases[0], 1e-12);
     compare_points(ds, &cases[3], 1e-12);

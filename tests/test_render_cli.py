@@ -58,6 +58,8 @@ bad = [
     (["--trace-ray", "100,1"], 2, "outside the 48x32 image"),
     (["--interp", "idw:0"], 2, "idw:U"),
     (["--device", "gpu"], 2, "--device: 'gpu' is not auto, cpu or cuda"),
+    (["--repeat", "0"], 2, "--repeat"),
+    (["--repeat", "x"], 2, "--repeat"),
 ]
 for args, want_rc, part in bad:
     rc, o, err = run("render", film, "-o", out, *base, *args)
@@ -154,6 +156,11 @@ else:
     rc, o, err = run("render", film, "-o", cuda_png, *base_loud, "--device", "cuda")
     check(rc == 1 and "cannot render on the GPU: " in err and why in err, f"--device cuda: {rc} {err!r}")
     check(open(cuda_png, "rb").read() == keep, "a failed --device cuda touched the output")
+
+# --repeat N: N renders after the first, their median and fastest
+rc, o, err = run("render", film, "-o", os.path.join(d, "rep.png"), *base_loud, "--repeat", "3")
+check(rc == 0 and "repeat: 3 renders after a warm-up: median " in o and " ms, fastest " in o,
+      f"--repeat 3: {rc} {o!r} {err!r}")
 
 # movies
 batch = os.path.join(d, "batch.txt")

@@ -346,17 +346,8 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
         if (!(t <= t1))
             break;
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
-        if (exact) {
-            const double texit = rsv__skippable_until(&sc->mc, q, cam->eye, d);
-            if (texit > -INFINITY) {
-                uint64_t n;
-                const double k_next = rsv__skip_to(t0, t1, step, k, texit, &n);
-                cnt->skipped += n;
-                acc.points += n;
-                k = k_next;
-                continue;
-            }
-        }
+        if (exact && rsv__ray_skip(&sc->mc, q, cam->eye, d, t0, t1, step, &k, &acc, &cnt->skipped))
+            continue;
         uint32_t nb = 0;
         const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);
         cnt->estimates++;

@@ -342,6 +342,25 @@ RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv_
     out[3] = a->points ? 1 : 0;
 }
 
+/* Exact skipping at the ray's lattice point k (position q; ray o + t d, t0 <= t <= t1):
+ * when q lies in provably transparent space, moves k to the first lattice point beyond it,
+ * counts the points passed over (they lie in that space, up to rounding, which the cells'
+ * dilation by r covers: each has alpha 0 in DVR, s = 0 otherwise) in the ray's points and
+ * *skipped, and returns 1; else 0. */
+RSV_HD static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q[3], const double o[3],
+                                       const double d[3], double t0, double t1, double step,
+                                       double *k, rsv__ray_acc *acc, uint64_t *skipped)
+{
+    const double texit = rsv__skippable_until(mc, q, o, d);
+    if (!(texit > -INFINITY))
+        return 0;
+    uint64_t n;
+    *k = rsv__skip_to(t0, t1, step, *k, texit, &n);
+    *skipped += n;
+    acc->points += n;
+    return 1;
+}
+
 /* SPEC §6: the 8-bit pixel of a ray's result `res` (rsv__march's out). mode: 0 DVR, else MIP
  * or sum (rsv_render_mode values). */
 RSV_HD static inline void rsv__store_pixel(int mode, int transparent, const double bg[3],

@@ -239,7 +239,6 @@ static rsv_status choose_device(rsv_renderer *r)
 {
     rsv_device_info *d = &r->device;
     memset(d, 0, sizeof *d);
-    r->use_gpu = 0;
     d->device = RSV_DEVICE_CPU;
     snprintf(d->name, sizeof d->name, "CPU");
     if (r->p.device == RSV_DEVICE_CPU)
@@ -260,7 +259,6 @@ static rsv_status choose_device(rsv_renderer *r)
         if (st == RSV_OK)
             st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples);
         if (st == RSV_OK) {
-            r->use_gpu = 1;
             d->device = RSV_DEVICE_CUDA;
             rsv_cuda_available(d->name, sizeof d->name);
             rsv__gpu_samples_stats(samples, &d->upload_bytes, &d->upload_seconds);
@@ -394,20 +392,8 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
         if ((iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))
             break; /* a long ray stops soon after a cancel; the image is discarded anyway */
         const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
-        if (exact) {
-            const double texit = rsv__skippable_until(&r->mc, q, cam->eye, d);
-            if (texit > -INFINITY) {
-                /* Jump to the first lattice point at or beyond the exit of the transparent
-                 * cell or block: the points skipped lie in it (up to rounding, which the
-                 * cells' dilation by r covers), so each has alpha 0 (DVR) or s = 0. */
-                uint64_t n;
-                const double k_next = rsv__skip_to(t0, t1, step, k, texit, &n);
-                stats->skipped += n;
-                acc.points += n;
-                k = k_next;
-                continue;
-            }
-        }
+        if (exact && rsv__ray_skip(&r->mc, q, cam->eye, d, t0, t1, step, &k, &acc, &stats->skipped))
+            continue;
         uint32_t nb = 0;
         int fb = 0;
         const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
@@ -478,7 +464,7 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
 static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
                                rsv_render_stats *stats, rsv_progress_fn progress, void *user)
 {
-    if (r->use_gpu)
+    if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;

@@ -25,8 +25,7 @@ struct rsv_renderer {
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
-    int use_gpu;           /* this setup renders on the GPU */
-    rsv_device_info device;
+    rsv_device_info device; /* .device: where this setup renders */
 };
 
 /* Marches the ray of pixel (i, j). out: DVR: the associated colour C and opacity A; MIP and
