@@ -43,9 +43,11 @@ rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *
  * (the renderer's cancellation and progress). */
 typedef int (*rsv__gpu_poll)(void *ctx, double fraction);
 
-/* Renders the pixels of one progressive level (rsv__level_pixel) into rgba (width x height
- * x 4, only the level's pixels written); counters added to *cnt and the kernels' time (CUDA
- * events) to *kernel_seconds. Returns RSV_ERR_CANCELLED when poll stopped it. */
+/* Renders the pixels of one progressive level (rsv__level_pixel) and copies the device's
+ * image to rgba (width x height x 4): this level's pixels and those of the levels before it
+ * in the same render (which the device image keeps), the rest undefined. Counters are added
+ * to *cnt and the kernels' time (CUDA events) to *kernel_seconds. With a poll (may be
+ * NULL) the level stops after each launch to call it; RSV_ERR_CANCELLED when it said stop. */
 rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsigned char *rgba, int width,
                                  int height, int stride, int skip_coarser, rsv__ray_counts *cnt,
                                  double *kernel_seconds, rsv__gpu_poll poll, void *ctx);
