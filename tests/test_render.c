@@ -105,6 +105,56 @@ static void cancel_from_thread(rsv_renderer *r, uint8_t *rgba)
     CHECK(c.result == RSV_ERR_CANCELLED);
 }
 
+/* Exact skipping where only part of the volume can show (a TF transparent below s0): rays
+ * outside the live cells' box jump over it, and the image still equals the unskipped one,
+ * every point counted once; with a TF transparent everywhere nothing is estimated. */
+static void live_range(void)
+{
+    rsv_dataset *ds = film();
+    rsv_field *f = field_of(ds, RSV_INTERP_IDW);
+    const int W = 61, H = 53;
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    static const double s0[] = {0.3, 0.5, 2};
+    for (int t = 0; t < 3; t++) {
+        rsv_tf *tf = rsv_tf_create();
+        const double x[3] = {0, s0[t] < 1 ? s0[t] : 0.5, 1};
+        const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, s0[t] < 1 ? 0.9 : 0}};
+        CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        p.threads = 2;
+        rsv_renderer *r = rsv_renderer_create();
+        rsv_render_stats st_exact, st_none;
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        CHECK(rsv_renderer_render(r, a, &st_exact, NULL, NULL) == RSV_OK);
+        p.skip = RSV_SKIP_NONE;
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        CHECK(rsv_renderer_render(r, b, &st_none, NULL, NULL) == RSV_OK);
+        CHECK_MSG(max_diff(a, b, bytes) == 0, "TF above %g: exact skipping differs by %d", s0[t],
+                  max_diff(a, b, bytes));
+        CHECK(st_exact.estimates + st_exact.skipped == st_none.estimates);
+        if (s0[t] > 1) {
+            CHECK_MSG(st_exact.estimates == 0, "a transparent TF still estimated %llu points",
+                      (unsigned long long)st_exact.estimates);
+        } else {
+            CHECK(st_exact.estimates > 0 && st_exact.estimates * 4 < st_none.estimates);
+            int lit = 0;
+            for (size_t k = 0; k < bytes; k += 4)
+                lit += a[k] + a[k + 1] + a[k + 2] > 30;
+            CHECK_MSG(lit > 5, "TF above %g: only %d lit pixels", s0[t], lit);
+        }
+        rsv_renderer_free(r);
+        rsv_tf_free(tf);
+    }
+    free(a);
+    free(b);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
 static void images(void)
 {
     rsv_dataset *ds = film();
@@ -133,6 +183,11 @@ static void images(void)
             CHECK_MSG(max_diff(a, b, bytes) == 0, "method %d mode %d: exact skipping differs by %d",
                       method, mode, max_diff(a, b, bytes));
             CHECK(st_none.skipped == 0);
+            /* every lattice point is either estimated or skipped (rays stop at the same point) */
+            CHECK_MSG(st_exact.estimates + st_exact.skipped == st_none.estimates,
+                      "method %d mode %d: %llu estimated + %llu skipped != %llu points", method, mode,
+                      (unsigned long long)st_exact.estimates, (unsigned long long)st_exact.skipped,
+                      (unsigned long long)st_none.estimates);
             if (method == 0 && mode == 0)
                 CHECK_MSG(st_exact.skipped > st_exact.estimates, "exact skipping skipped only %llu",
                           (unsigned long long)st_exact.skipped);
@@ -512,6 +567,7 @@ int main(int argc, char **argv)
     camera_math();
     parsers();
     images();
+    live_range();
     setup_again();
     return check_report("test_render");
 }

@@ -184,6 +184,8 @@ typedef struct rsv__macrocells {
     unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
     int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
     unsigned char *coarse_skip;
+    int live_lo[3], live_hi[3]; /* per render: the cell range that holds every cell not
+                                   skippable (live_lo[0] > live_hi[0]: there is none) */
 } rsv__macrocells;
 
 #define RSV__COARSE 4
@@ -213,15 +215,39 @@ RSV_HD static inline double rsv__block_exit(const rsv__macrocells *mc, const int
     return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
 }
 
-/* If q lies in provably transparent space, the ray parameter where that space ends (a
- * coarse block when all of it is transparent, else the cell); -INFINITY otherwise. */
+/* For a point q (ray parameter t) in a cell c outside the live range, which holds every cell
+ * that is not skippable: the parameter where the ray enters that range's box, or INFINITY
+ * if it does not meet the box again. The ray to the box's entry is in
+ * skippable cells (a rounding's worth across the box's face is covered by the cells'
+ * dilation, as at every cell's exit). */
+RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const double o[3],
+                                            const double d[3], double t)
+{
+    double lo[3], hi[3], tin, tout;
+    if (mc->live_lo[0] > mc->live_hi[0])
+        return INFINITY;
+    for (int a = 0; a < 3; a++) {
+        lo[a] = mc->lo[a] + mc->live_lo[a] * mc->size;
+        hi[a] = mc->lo[a] + (mc->live_hi[a] + 1) * mc->size;
+    }
+    if (rsv__slab(o, d, lo, hi, &tin, &tout) && tout >= t)
+        return tin; /* ahead (or, rounding, at t: the caller still moves one point on) */
+    return INFINITY;
+}
+
+/* If q (ray parameter t) lies in provably transparent space, the ray
+ * parameter where that space ends (the live range's entry when q is outside it, a coarse
+ * block when all of it is transparent, else the cell); -INFINITY otherwise. */
 RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, const double q[3],
-                                                 const double o[3], const double d[3])
+                                                 const double o[3], const double d[3], double t)
 {
     int c[3];
     long cell = rsv__macrocell_of(mc, q, c);
     if (cell < 0 || !mc->skip[cell])
         return -INFINITY;
+    for (int a = 0; a < 3; a++)
+        if (c[a] < mc->live_lo[a] || c[a] > mc->live_hi[a])
+            return rsv__live_entry(mc, o, d, t);
     const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
     const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
                              (size_t)mc->coarse_dims[0] + (size_t)b[0];
@@ -238,10 +264,13 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
 RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, double k, double texit,
                                          uint64_t *skipped)
 {
-    double k_next = ceil((texit - t0) / step);
+    double k_next = texit > t1 ? INFINITY : ceil((texit - t0) / step);
     if (k_next <= k)
         k_next = k + 1;
-    double k_end = k_next; /* points skipped: k .. k_end - 1, all with t <= t1 */
+    /* points skipped: k .. k_end - 1, all with t <= t1; from two points past the ray's end
+     * (a whole step beyond any rounding) at most */
+    const double k_cap = floor((t1 - t0) / step) + 2;
+    double k_end = k_next < k_cap ? k_next : k_cap;
     while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
         k_end -= 1;
     *skipped = (uint64_t)(k_end - k);
@@ -351,7 +380,7 @@ RSV_HD static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q
                                        const double d[3], double t0, double t1, double step,
                                        double *k, rsv__ray_acc *acc, uint64_t *skipped)
 {
-    const double texit = rsv__skippable_until(mc, q, o, d);
+    const double texit = rsv__skippable_until(mc, q, o, d, t0 + *k * step);
     if (!(texit > -INFINITY))
         return 0;
     uint64_t n;

@@ -204,15 +204,26 @@ static void mark_skippable(rsv_renderer *r)
         }
         mc->skip[c] = (unsigned char)skip;
     }
+    /* the live range: the box of the cells that are not skippable */
+    for (int a = 0; a < 3; a++) {
+        mc->live_lo[a] = mc->dims[a];
+        mc->live_hi[a] = -1;
+    }
     /* a coarse block is skippable when every cell in it is */
     const int *cd = mc->coarse_dims;
     memset(mc->coarse_skip, 1, (size_t)cd[0] * (size_t)cd[1] * (size_t)cd[2]);
     for (int z = 0; z < mc->dims[2]; z++)
         for (int y = 0; y < mc->dims[1]; y++)
             for (int x = 0; x < mc->dims[0]; x++)
-                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x])
+                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x]) {
                     mc->coarse_skip[((size_t)(z / RSV__COARSE) * (size_t)cd[1] + (size_t)(y / RSV__COARSE)) *
                                         (size_t)cd[0] + (size_t)(x / RSV__COARSE)] = 0;
+                    const int c[3] = {x, y, z};
+                    for (int a = 0; a < 3; a++) {
+                        mc->live_lo[a] = c[a] < mc->live_lo[a] ? c[a] : mc->live_lo[a];
+                        mc->live_hi[a] = c[a] > mc->live_hi[a] ? c[a] : mc->live_hi[a];
+                    }
+                }
 }
 
 /* ---- device ------------------------------------------------------------------------------ */
