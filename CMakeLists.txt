@@ -18,6 +18,9 @@ add_compile_options($<$<COMPILE_LANGUAGE:C>:-Wall> $<$<COMPILE_LANGUAGE:C>:-Wext
 if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
   add_compile_options($<$<COMPILE_LANGUAGE:C>:-Wno-format-truncation>)
 endif()
+# No fused multiply-adds behind the code's back: the AVX-512 candidate loop (run-time
+# dispatch, src/interp) must give the very sums of the portable one, as the GPU's -fmad=false does.
+add_compile_options($<$<COMPILE_LANGUAGE:C>:-ffp-contract=off>)
 if(RSV_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "RSV_FUZZ needs clang: cmake -DCMAKE_C_COMPILER=clang")

@@ -122,6 +122,7 @@ int main(int argc, char **argv)
         char gpu[256];
         const int have = rsv_cuda_available(gpu, sizeof gpu);
         printf("rsv %s\n", rsv_version_string());
+        printf("CPU: %ld cores, %s candidate loop\n", sysconf(_SC_NPROCESSORS_ONLN), rsv_cpu_simd());
         if (have)
             printf("GPU: %s\n", gpu);
         else

@@ -12,10 +12,12 @@
 #include <unistd.h>
 
 #include "../src/index/knn.h"
+#include "../src/interp/field_internal.h"
 #include "../src/io/atomic_file.h"
 #include "../src/sim/random.h"
 #include "../src/sim/sim_internal.h"
 #include "check.h"
+#include "film_data.h"
 
 static int accept_even(const void *ctx, size_t index, const double off[3])
 {
@@ -281,6 +283,58 @@ static void check_stale_temporaries(void)
     CHECK(rmdir(dir) == 0);
 }
 
+/* The candidate loop's AVX-512 variant against the portable one: at points near samples, on
+ * samples (distance 0), between layers, with the grid and the octree and IDW powers 1 and 2,
+ * the same value bit for bit, the same neighbours and candidates. */
+static void check_simd_idw(void)
+{
+    if (rsv__simd_best() != RSV__SIMD_AVX512) {
+        printf("test_internal: this CPU has no AVX-512F (or RSV_NO_AVX512 is set): the AVX-512 "
+               "candidate loop is not compared here\n");
+        return;
+    }
+    rsv_dataset *ds = film_data(4, 5, 1);
+    for (int variant = 0; variant < 3; variant++) {
+        rsv_field_params fp;
+        rsv_field_params_init(&fp);
+        fp.radius = variant == 2 ? 0.011 : 0.0072;
+        fp.power = variant == 1 ? 2 : 1;
+        fp.index = variant == 2 ? RSV_INDEX_OCTREE : RSV_INDEX_GRID;
+        rsv_field *f = rsv_field_create();
+        CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+        const rsv__index *ix = &f->ix;
+        rsv__interp in = f->in;
+        rsv__scratch s0 = {0}, s1 = {0};
+        rsv__rng rng = rsv__rng_for(11, (uint64_t)variant, 0);
+        int differ = 0, lit = 0;
+        for (int k = 0; k < 4000; k++) {
+            const size_t i = (size_t)(rsv__uniform(&rng) * (double)ix->n) % ix->n;
+            const double jitter = k % 4 == 0 ? 0 : fp.radius * (k % 4);
+            double q[3] = {ix->x[i], ix->y[i], ix->z[i]};
+            for (int a = 0; a < 3; a++)
+                q[a] += jitter * (rsv__uniform(&rng) - 0.5);
+            uint32_t n0 = 0, n1 = 0;
+            int fb0 = 0, fb1 = 0;
+            in.simd = RSV__SIMD_NONE;
+            const double v0 = rsv__estimate(&in, &s0, q, &n0, &fb0);
+            in.simd = RSV__SIMD_AVX512;
+            const double v1 = rsv__estimate(&in, &s1, q, &n1, &fb1);
+            differ += memcmp(&v0, &v1, sizeof v0) != 0 || n0 != n1;
+            lit += n0 > 1;
+        }
+        CHECK_MSG(differ == 0, "variant %d: %d of 4000 estimates differ between the loops", variant, differ);
+        CHECK_MSG(s0.tested == s1.tested && s0.within == s1.within,
+                  "variant %d: candidates %llu / %llu, within r %llu / %llu", variant,
+                  (unsigned long long)s0.tested, (unsigned long long)s1.tested,
+                  (unsigned long long)s0.within, (unsigned long long)s1.within);
+        CHECK_MSG(lit > 2000, "variant %d: only %d points with several neighbours", variant, lit);
+        rsv__scratch_free(&s0);
+        rsv__scratch_free(&s1);
+        rsv_field_free(f);
+    }
+    rsv_dataset_free(ds);
+}
+
 int main(void)
 {
     check_knn(1, 0.1, 0);
@@ -298,5 +352,6 @@ int main(void)
     check_atomic_file(0);
     check_atomic_file(1);
     check_stale_temporaries();
+    check_simd_idw();
     return check_report("test_internal");
 }

@@ -4,6 +4,7 @@ and the exit status of SPEC §8, never a crash, and never touches an existing ou
 legacy config.txt and DEFAULT_FOLDER, --annotate, --trace-ray, --transparent, odd sizes;
 movies from batch.txt and --orbit, and without ffmpeg the frames are kept."""
 import os
+import re
 import shutil
 import subprocess
 
@@ -137,6 +138,19 @@ check(png_size(odd)[:2] == (33, 17), "odd sizes")
 rc, ver, err = run("--version")
 has_gpu = rc == 0 and "GPU: none" not in ver
 check(rc == 0 and "GPU: " in ver, f"--version names the GPU or why there is none: {ver!r}")
+# the CPU's candidate loop: AVX-512F where the CPU has it, SSE2 when told not to; same image
+check(re.search(r"^CPU: \d+ cores, (AVX-512F|SSE2) candidate loop$", ver, re.M) is not None,
+      f"--version names the CPU's candidate loop: {ver!r}")
+os.environ["RSV_NO_AVX512"] = "1"
+rc, ver_sse, err = run("--version")
+check("SSE2 candidate loop" in ver_sse, f"RSV_NO_AVX512 picks the SSE2 loop: {ver_sse!r}")
+sse_png = os.path.join(d, "sse2.png")
+run("render", film, "-o", sse_png, *base, "--size", "200x150", "--device", "cpu", check_rc=0)
+del os.environ["RSV_NO_AVX512"]
+simd_png = os.path.join(d, "simd.png")
+run("render", film, "-o", simd_png, *base, "--size", "200x150", "--device", "cpu", check_rc=0)
+check(open(sse_png, "rb").read() == open(simd_png, "rb").read(),
+      "the SSE2 and AVX-512F candidate loops render the same PNG")
 base_loud = [a for a in base if a != "--quiet"]
 cpu_png, auto_png, cuda_png = (os.path.join(d, f"{n}.png") for n in ("cpu", "auto", "cuda"))
 rc, o, err = run("render", film, "-o", cpu_png, *base_loud, "--device", "cpu")

@@ -1,10 +1,15 @@
 /* interp.c — neighbours and inverse distance weighting (SPEC §3). */
 #include <float.h>
 #include <math.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "interp.h"
+
+#if RSV__HAVE_AVX512
+#include <immintrin.h>
+#endif
 
 void rsv__scratch_free(rsv__scratch *s)
 {
@@ -90,8 +95,27 @@ rsv_status rsv__interp_init(rsv__interp *in, rsv__error *err, const rsv__index *
     in->variogram_r = p->variogram_radius > 0 ? p->variogram_radius : p->radius;
     in->kriging_max = p->kriging_max;
     in->leaf_mode = p->leaf_mode;
+    in->simd = rsv__simd_best();
     return RSV_OK;
 }
+
+int rsv__simd_best(void)
+{
+#if RSV__HAVE_AVX512
+    static atomic_int best = -1; /* threads that race here compute the same value */
+    int b = atomic_load_explicit(&best, memory_order_relaxed);
+    if (b < 0) {
+        b = getenv("RSV_NO_AVX512") || !__builtin_cpu_supports("avx512f") ? RSV__SIMD_NONE
+                                                                           : RSV__SIMD_AVX512;
+        atomic_store_explicit(&best, b, memory_order_relaxed);
+    }
+    return b;
+#else
+    return RSV__SIMD_NONE;
+#endif
+}
+
+const char *rsv_cpu_simd(void) { return rsv__simd_best() == RSV__SIMD_AVX512 ? "AVX-512F" : "SSE2"; }
 
 /* ---- IDW, streaming over the candidates --------------------------------------------- */
 
@@ -133,12 +157,14 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
  * margin that covers float rounding; the rest take the exact double test. */
 static void idw_visit(void *ctx, size_t start, size_t count)
 {
-    idw_acc *acc = ctx;
+    /* a local copy, so the sums stay in registers (the intensity loads could alias them) */
+    idw_acc local = *(idw_acc *)ctx, *acc = &local;
     const rsv__index *ix = acc->in->ix;
     acc->tested += count;
     if (!acc->test_radius) {
         for (size_t i = start; i < start + count; i++)
             idw_candidate(acc, ix, i);
+        *(idw_acc *)ctx = local;
         return;
     }
     const float qx = (float)acc->q[0], qy = (float)acc->q[1], qz = (float)acc->q[2];
@@ -161,7 +187,46 @@ static void idw_visit(void *ctx, size_t start, size_t count)
         for (unsigned k = 0; k < m; k++)
             idw_candidate(acc, ix, base + pass[k]);
     }
+    *(idw_acc *)ctx = local;
 }
+
+#if RSV__HAVE_AVX512
+/* idw_visit with a radius test, 16 candidates a vector (AVX-512F, chosen at run time): the
+ * same float pre-filter (the last vector masked, so no scalar tail), the survivors'
+ * indices compressed out of the mask, then the same exact test in the same order, so the
+ * same neighbours and sums as idw_visit. */
+__attribute__((target("avx512f"))) static void idw_visit_avx512(void *ctx, size_t start, size_t count)
+{
+    idw_acc local = *(idw_acc *)ctx, *acc = &local; /* as in idw_visit */
+    const rsv__index *ix = acc->in->ix;
+    acc->tested += count;
+    const __m512 qx = _mm512_set1_ps((float)acc->q[0]), qy = _mm512_set1_ps((float)acc->q[1]),
+                 qz = _mm512_set1_ps((float)acc->q[2]), keep2 = _mm512_set1_ps(acc->keep2);
+    const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    const size_t end = start + count;
+    for (size_t chunk = start; chunk < end; chunk += PREFILTER_CHUNK) {
+        const size_t chunk_end = end - chunk < PREFILTER_CHUNK ? end : chunk + PREFILTER_CHUNK;
+        int pass[PREFILTER_CHUNK];
+        unsigned m = 0;
+        for (size_t base = chunk; base < chunk_end; base += 16) {
+            const size_t n = chunk_end - base;
+            const __mmask16 live = n >= 16 ? (__mmask16)0xFFFF : (__mmask16)((1u << n) - 1);
+            const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->x + base), qx);
+            const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->y + base), qy);
+            const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->z + base), qz);
+            const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+                                            _mm512_mul_ps(dz, dz));
+            const __mmask16 near = _mm512_mask_cmp_ps_mask(live, d2, keep2, _CMP_LT_OQ);
+            const __m512i idx = _mm512_add_epi32(lane, _mm512_set1_epi32((int)(base - chunk)));
+            _mm512_mask_compressstoreu_epi32(pass + m, near, idx);
+            m += (unsigned)__builtin_popcount(near);
+        }
+        for (unsigned k = 0; k < m; k++)
+            idw_candidate(acc, ix, chunk + (size_t)pass[k]);
+    }
+    *(idw_acc *)ctx = local;
+}
+#endif
 
 static double idw_result(const idw_acc *acc)
 {
@@ -180,7 +245,11 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
             idw_visit(&acc, start, count);
     } else {
         acc.keep2 = rsv__prefilter_bound(in->r, in->ix->coord_max, q);
-        rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL, idw_visit, &acc);
+        rsv__index_candidates_cached(in->ix, q, in->r, s ? &s->blocks : NULL,
+#if RSV__HAVE_AVX512
+                                     in->simd == RSV__SIMD_AVX512 ? idw_visit_avx512 :
+#endif
+                                     idw_visit, &acc);
     }
     if (s) {
         s->tested += acc.tested;

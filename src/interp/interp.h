@@ -20,7 +20,20 @@ typedef struct rsv__interp {
     double variogram_r;
     int kriging_max;
     int leaf_mode;
+    int simd;         /* the candidate loop's instruction set (rsv__simd_best at init) */
 } rsv__interp;
+
+/* The candidate loop's instruction sets: the portable one (SSE2 on x86-64, what the compiler
+ * vectorises), or AVX-512F where the CPU has it. Same neighbours, same sums, either way. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__CUDACC__)
+#define RSV__HAVE_AVX512 1
+#else
+#define RSV__HAVE_AVX512 0
+#endif
+enum { RSV__SIMD_NONE = 0, RSV__SIMD_AVX512 = 1 };
+
+/* The best instruction set of this CPU (none when RSV_NO_AVX512 is set in the environment). */
+int rsv__simd_best(void);
 
 /* Per-thread working memory; grows as needed, never shrinks, freed by rsv__scratch_free. */
 typedef struct rsv__scratch {
