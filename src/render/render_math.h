@@ -194,10 +194,10 @@ typedef struct rsv__macrocells {
 RSV_HD static inline long rsv__macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
 {
     for (int a = 0; a < 3; a++) {
-        double v = floor((q[a] - mc->lo[a]) / mc->size);
-        if (v < 0 || v >= mc->dims[a])
+        const double v = (q[a] - mc->lo[a]) / mc->size;
+        if (!(v >= 0) || v >= mc->dims[a])
             return -1;
-        c[a] = (int)v;
+        c[a] = (int)v; /* v >= 0: truncation is floor (and cheaper without SSE4.1) */
     }
     return ((long)c[2] * mc->dims[1] + c[1]) * mc->dims[0] + c[0];
 }
