@@ -179,6 +179,8 @@ RSV_HD static inline void rsv__composite(double C[3], double *A, const double rg
 typedef struct rsv__macrocells {
     double lo[3];   /* relative coordinates */
     double size;    /* cell side */
+    double inv_size; /* 1 / size: a point's cell is found by a product (a rounding's
+                        difference at a face is covered by the cells' dilation) */
     int dims[3];
     float *vmax;    /* dims[0] * dims[1] * dims[2] */
     unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
@@ -194,7 +196,7 @@ typedef struct rsv__macrocells {
 RSV_HD static inline long rsv__macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
 {
     for (int a = 0; a < 3; a++) {
-        const double v = (q[a] - mc->lo[a]) / mc->size;
+        const double v = (q[a] - mc->lo[a]) * mc->inv_size;
         if (!(v >= 0) || v >= mc->dims[a])
             return -1;
         c[a] = (int)v; /* v >= 0: truncation is floor (and cheaper without SSE4.1) */

@@ -142,6 +142,7 @@ static rsv_status build_macrocells(rsv_renderer *r)
         size *= 1.25;
     }
     mc->size = size;
+    mc->inv_size = 1 / size;
     size_t total = 1;
     for (int a = 0; a < 3; a++) {
         mc->dims[a] = (int)floor(extent[a] / size) + 1;
