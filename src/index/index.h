@@ -110,8 +110,10 @@ RSV_HD static inline int rsv__octree_octant(const rsv__octree_node *nd, float x,
 RSV_HD static inline int rsv__grid_cell_range(const rsv__cell_grid *g, const double qlo[3],
                                               const double qhi[3], int64_t lo[3], int64_t hi[3])
 {
+    /* the cell coordinates' floors, by truncation where they are >= 0 (no floor call: it is
+     * a long sequence without SSE4.1); a negative one only ever clamps to 0 or misses */
     for (int a = 0; a < 3; a++) {
-        double l = floor((qlo[a] - g->lo[a]) / g->cell), h = floor((qhi[a] - g->lo[a]) / g->cell);
+        const double l = (qlo[a] - g->lo[a]) / g->cell, h = (qhi[a] - g->lo[a]) / g->cell;
         if (h < 0 || l >= (double)g->dims[a])
             return 0;
         lo[a] = l < 0 ? 0 : (int64_t)l;

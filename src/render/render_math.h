@@ -266,7 +266,16 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
 RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, double k, double texit,
                                          uint64_t *skipped)
 {
-    double k_next = texit > t1 ? INFINITY : ceil((texit - t0) / step);
+    const double x = (texit - t0) / step;
+    double k_next;
+    if (texit > t1) {
+        k_next = INFINITY;
+    } else if (x >= 0 && x < 0x1p52) { /* ceil by truncation (no SSE4.1 in the baseline) */
+        k_next = (double)(int64_t)x;
+        k_next += k_next < x;
+    } else {
+        k_next = ceil(x);
+    }
     if (k_next <= k)
         k_next = k + 1;
     /* points skipped: k .. k_end - 1, all with t <= t1; from two points past the ray's end
