@@ -250,27 +250,36 @@ void merge_longopts(const struct option *own, struct option *out, int max)
     memset(&out[n], 0, sizeof out[n]);
 }
 
-int field_config_from_argv(const char *cmd, int argc, char **argv, field_options *o)
+int field_config_from_argv(const char *cmd, int argc, char **argv, const struct option *longopts,
+                           field_options *o)
 {
-    for (int i = 1; i < argc; i++) {
-        const char *path = NULL;
-        if (strcmp(argv[i], "--config") == 0) {
-            if (i + 1 >= argc)
-                return usage_error(cmd, "--config needs a FILE");
-            path = argv[i + 1];
-        } else if (strncmp(argv[i], "--config=", 9) == 0) {
-            path = argv[i] + 9;
-        }
-        if (!path)
+    /* getopt's own scan, so that what the flags' pass reads as --config (an unambiguous
+     * abbreviation such as --conf, or --config=FILE) is the file read here; what it rejects
+     * (a missing FILE, an ambiguous abbreviation) that pass reports */
+    char **copy = malloc(((size_t)argc + 1) * sizeof *copy); /* getopt permutes what it scans */
+    if (!copy) {
+        fprintf(stderr, "rsv %s: out of memory\n", cmd);
+        return 1;
+    }
+    memcpy(copy, argv, ((size_t)argc + 1) * sizeof *copy);
+    const int saved_opterr = opterr;
+    opterr = 0;
+    optind = 0; /* glibc: 0 re-initialises getopt completely */
+    int c, rc = 0;
+    while (rc == 0 && (c = getopt_long(argc, copy, "o:h", longopts, NULL)) != -1) {
+        if (c != OPT_CONFIG)
             continue;
         char why[1024];
-        rsv_status st = rsv_settings_read_config(&o->s, path, why, sizeof why);
+        rsv_status st = rsv_settings_read_config(&o->s, optarg, why, sizeof why);
         if (st != RSV_OK) {
             fprintf(stderr, "rsv %s: %s\n", cmd, why);
-            return st == RSV_ERR_FORMAT ? EXIT_USAGE : 1;
+            rc = st == RSV_ERR_FORMAT ? EXIT_USAGE : 1;
         }
     }
-    return 0;
+    opterr = saved_opterr;
+    optind = 0;
+    free(copy);
+    return rc;
 }
 
 static int is_data_file(const char *name)

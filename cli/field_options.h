@@ -34,7 +34,8 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
 
 /* Reads `--config FILE` (if argv has it) into o before the flags are parsed, so flags win.
  * Returns 0, or the exit status after printing the error. */
-int field_config_from_argv(const char *cmd, int argc, char **argv, field_options *o);
+int field_config_from_argv(const char *cmd, int argc, char **argv, const struct option *longopts,
+                           field_options *o);
 
 /* Loads the input: INPUT, or DEFAULT_FOLDER (a file, or a directory whose data files are
  * loaded in name order) when input is NULL. */

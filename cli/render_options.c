@@ -181,8 +181,7 @@ int command_begin(const char *cmd, int argc, char **argv, const struct option *o
     if (ro)
         render_options_init(ro);
     opterr = 0;
-    optind = 0; /* glibc: 0 re-initialises getopt completely (no state from an earlier scan) */
-    return field_config_from_argv(cmd, argc, argv, fo);
+    return field_config_from_argv(cmd, argc, argv, longopts, fo); /* leaves optind = 0 */
 }
 
 int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,

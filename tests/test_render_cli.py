@@ -88,6 +88,16 @@ rc, o, err = run("render", "--config", cfg, "-o", cfg_png, "--quiet")
 check(rc == 0 and png_size(cfg_png)[:2] == (40, 40), f"config + DEFAULT_FOLDER: {rc} {err}")
 rc, o, err = run("render", "--config", cfg, "-o", cfg_png, "--size", "30x20", "--quiet")
 check(rc == 0 and png_size(cfg_png)[:2] == (30, 20), "flags override the config")
+# what getopt reads as --config is the file read: an abbreviation, --config=FILE, a flag
+# after it still winning; a missing FILE is a usage error, and the other flags keep theirs
+rc, o, err = run("render", "--conf", cfg, "-o", cfg_png, "--quiet")
+check(rc == 0 and png_size(cfg_png)[:2] == (40, 40), f"--conf (abbreviation) reads the config: {rc} {err}")
+rc, o, err = run("render", f"--config={cfg}", "--size", "24x16", "-o", cfg_png, "--quiet")
+check(rc == 0 and png_size(cfg_png)[:2] == (24, 16), f"--config=FILE, then a flag: {rc} {err}")
+rc, o, err = run("render", film, "-o", cfg_png, "--quiet", "--config")
+check(rc == 2 and "'--config'" in err, f"--config without FILE: {rc} {err!r}")
+rc, o, err = run("render", film, "--threads", "-o", cfg_png, "--quiet")
+check(rc == 2 and "--threads" in err, f"--threads without N: {rc} {err!r}")
 
 # --config is read by every command that estimates the field (slice and probe too)
 slice_cfg = os.path.join(d, "slice_config.txt")

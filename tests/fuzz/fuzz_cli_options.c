@@ -2,7 +2,7 @@
  * numbers, vectors, WxH sizes, 3x3 matrices, choices). The input is argv, one argument per
  * line. Accepted options leave settings in their promised ranges; rejected ones print a
  * message and give the usage exit status. `--config` and `--tf` (which read files) are
- * dropped. */
+ * dropped, abbreviated too. */
 #include <getopt.h>
 #include <string.h>
 
@@ -11,6 +11,14 @@
 #include "fuzz.h"
 
 #define MAX_ARGS 64
+
+/* 1 if getopt could read tok as `name` (a file-reading option): the name, an abbreviation
+ * of it, either with =VALUE. */
+static int names_option(const char *tok, const char *name)
+{
+    const size_t n = strcspn(tok, "=");
+    return n > 2 && n <= strlen(name) && strncmp(tok, name, n) == 0;
+}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -25,7 +33,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     argv[argc++] = "render";
     for (char *save = NULL, *tok = strtok_r(text, "\n", &save); tok && argc < MAX_ARGS;
          tok = strtok_r(NULL, "\n", &save))
-        if (strncmp(tok, "--config", 8) != 0 && strncmp(tok, "--tf", 4) != 0)
+        if (!names_option(tok, "--config") && !names_option(tok, "--tf"))
             argv[argc++] = tok;
     argv[argc] = NULL;
 
