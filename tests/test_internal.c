@@ -1,6 +1,7 @@
 /* test_internal.c — internal pieces: the k-NN grid against brute force, Poisson deviates,
  * the simulator's geometry helpers, atomic output files. */
 #include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -211,6 +212,9 @@ static void write_text(const char *path, const char *text)
 
 /* Both kinds of temporary file: unnamed (O_TMPFILE; nothing in the directory until the
  * commit) and named (".NAME.rsv-tmp-XXXXXX"). */
+/* 1 under tests/no_links.c (test_internal no-links): no O_TMPFILE, no hard links */
+static int no_links;
+
 static void check_atomic_file(int named)
 {
     char dir[] = "/tmp/rsv-atomic-XXXXXX";
@@ -223,7 +227,7 @@ static void check_atomic_file(int named)
     rsv_status (*create)(rsv__error *, const char *, char *, size_t) =
         named ? rsv__temp_create_named : rsv__temp_create;
     CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
-    if (named)
+    if (named || no_links) /* without O_TMPFILE an unnamed temporary falls back to a name */
         CHECK(strncmp(tmp, dir, strlen(dir)) == 0 && strstr(tmp, ".out.h5.rsv-tmp-"));
     else /* the machines this runs on have O_TMPFILE */
         CHECK(strncmp(tmp, "/proc/self/fd/", 14) == 0 && dir_entries(dir) == 1);
@@ -236,7 +240,8 @@ static void check_atomic_file(int named)
     CHECK(rsv__temp_commit(&err, tmp, target) == RSV_OK);
     CHECK(file_says(target, "new") && dir_entries(dir) == 1);
 
-    /* with a backup: the previous version is kept, an older backup replaced */
+    /* with a backup: the previous version is kept, an older backup replaced (without hard
+     * links, by renaming the previous version) */
     for (int round = 0; round < 2; round++) {
         CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
         write_text(tmp, round ? "third" : "second");
@@ -335,8 +340,18 @@ static void check_simd_idw(void)
     rsv_dataset_free(ds);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    if (argc > 1 && strcmp(argv[1], "no-links") == 0) {
+        /* under the shim: only what it changes (and check that it is in place) */
+        no_links = 1;
+        CHECK_MSG(link("/nonexistent-a", "/nonexistent-b") != 0 && errno == EPERM,
+                  "no-links: run with LD_PRELOAD=no_links.so");
+        check_atomic_file(0);
+        check_atomic_file(1);
+        check_stale_temporaries();
+        return check_report("test_internal no-links");
+    }
     check_knn(1, 0.1, 0);
     check_knn(50, 0.05, 0);
     check_knn(3000, 0.05, 0);
