@@ -152,80 +152,86 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
 
 #define PREFILTER_CHUNK 64
 
-/* The candidates of a block. With a radius test, a float pass (which the compiler
- * vectorises) first discards the candidates that are certainly farther than r, with a
- * margin that covers float rounding; the rest take the exact double test. */
-static void idw_visit(void *ctx, size_t start, size_t count)
+/* The float pre-filter of the candidates [base, base + n), n <= PREFILTER_CHUNK: writes to
+ * pass the offsets (from base), in order, of those not certainly farther than r from qf —
+ * keep2 (rsv__prefilter_bound) has a margin that covers float rounding — and returns their
+ * count. The exact double test on them decides. */
+static inline unsigned prefilter(const rsv__index *ix, size_t base, size_t n, const float qf[3],
+                                 float keep2, unsigned pass[PREFILTER_CHUNK])
 {
-    /* a local copy, so the sums stay in registers (the intensity loads could alias them) */
-    idw_acc local = *(idw_acc *)ctx, *acc = &local;
-    const rsv__index *ix = acc->in->ix;
-    acc->tested += count;
-    if (!acc->test_radius) {
-        for (size_t i = start; i < start + count; i++)
-            idw_candidate(acc, ix, i);
-        *(idw_acc *)ctx = local;
-        return;
-    }
-    const float qx = (float)acc->q[0], qy = (float)acc->q[1], qz = (float)acc->q[2];
-    const float keep2 = acc->keep2;
     float d2f[PREFILTER_CHUNK];
-    for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {
-        const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base : PREFILTER_CHUNK;
-        const float *x = ix->x + base, *y = ix->y + base, *z = ix->z + base;
-        for (size_t i = 0; i < n; i++) {
-            const float dx = x[i] - qx, dy = y[i] - qy, dz = z[i] - qz;
-            d2f[i] = dx * dx + dy * dy + dz * dz;
-        }
-        /* the survivors' indices, gathered without a branch (few pass: a branch per
-         * candidate mispredicts), then the exact test on them */
-        unsigned pass[PREFILTER_CHUNK], m = 0;
-        for (size_t i = 0; i < n; i++) {
-            pass[m] = (unsigned)i;
-            m += d2f[i] < keep2;
-        }
-        for (unsigned k = 0; k < m; k++)
-            idw_candidate(acc, ix, base + pass[k]);
+    const float *x = ix->x + base, *y = ix->y + base, *z = ix->z + base;
+    for (size_t i = 0; i < n; i++) { /* the compiler vectorises this */
+        const float dx = x[i] - qf[0], dy = y[i] - qf[1], dz = z[i] - qf[2];
+        d2f[i] = dx * dx + dy * dy + dz * dz;
     }
-    *(idw_acc *)ctx = local;
+    /* the survivors gathered without a branch (few pass: a branch per candidate mispredicts) */
+    unsigned m = 0;
+    for (size_t i = 0; i < n; i++) {
+        pass[m] = (unsigned)i;
+        m += d2f[i] < keep2;
+    }
+    return m;
 }
 
 #if RSV__HAVE_AVX512
-/* idw_visit with a radius test, 16 candidates a vector (AVX-512F, chosen at run time): the
- * same float pre-filter (the last vector masked, so no scalar tail), the survivors'
- * indices compressed out of the mask, then the same exact test in the same order, so the
- * same neighbours and sums as idw_visit. */
-__attribute__((target("avx512f"))) static void idw_visit_avx512(void *ctx, size_t start, size_t count)
+/* prefilter, 16 candidates a vector (AVX-512F, chosen at run time): the same float
+ * operations (no fused multiply-add: -ffp-contract=off), the last vector masked (no scalar
+ * tail), the survivors' offsets compressed out of the compare mask. The same survivors. */
+__attribute__((target("avx512f"))) static inline unsigned
+prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3], float keep2,
+                 unsigned pass[PREFILTER_CHUNK])
 {
-    idw_acc local = *(idw_acc *)ctx, *acc = &local; /* as in idw_visit */
-    const rsv__index *ix = acc->in->ix;
-    acc->tested += count;
-    const __m512 qx = _mm512_set1_ps((float)acc->q[0]), qy = _mm512_set1_ps((float)acc->q[1]),
-                 qz = _mm512_set1_ps((float)acc->q[2]), keep2 = _mm512_set1_ps(acc->keep2);
+    const __m512 qx = _mm512_set1_ps(qf[0]), qy = _mm512_set1_ps(qf[1]), qz = _mm512_set1_ps(qf[2]),
+                 bound = _mm512_set1_ps(keep2);
     const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-    const size_t end = start + count;
-    for (size_t chunk = start; chunk < end; chunk += PREFILTER_CHUNK) {
-        const size_t chunk_end = end - chunk < PREFILTER_CHUNK ? end : chunk + PREFILTER_CHUNK;
-        int pass[PREFILTER_CHUNK];
-        unsigned m = 0;
-        for (size_t base = chunk; base < chunk_end; base += 16) {
-            const size_t n = chunk_end - base;
-            const __mmask16 live = n >= 16 ? (__mmask16)0xFFFF : (__mmask16)((1u << n) - 1);
-            const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->x + base), qx);
-            const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->y + base), qy);
-            const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->z + base), qz);
-            const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
-                                            _mm512_mul_ps(dz, dz));
-            const __mmask16 near = _mm512_mask_cmp_ps_mask(live, d2, keep2, _CMP_LT_OQ);
-            const __m512i idx = _mm512_add_epi32(lane, _mm512_set1_epi32((int)(base - chunk)));
-            _mm512_mask_compressstoreu_epi32(pass + m, near, idx);
-            m += (unsigned)__builtin_popcount(near);
-        }
-        for (unsigned k = 0; k < m; k++)
-            idw_candidate(acc, ix, chunk + (size_t)pass[k]);
+    unsigned m = 0;
+    for (size_t off = 0; off < n; off += 16) {
+        const size_t left = n - off;
+        const __mmask16 live = left >= 16 ? (__mmask16)0xFFFF : (__mmask16)((1u << left) - 1);
+        const size_t i = base + off;
+        const __m512 dx = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->x + i), qx);
+        const __m512 dy = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->y + i), qy);
+        const __m512 dz = _mm512_sub_ps(_mm512_maskz_loadu_ps(live, ix->z + i), qz);
+        const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
+                                        _mm512_mul_ps(dz, dz));
+        const __mmask16 near = _mm512_mask_cmp_ps_mask(live, d2, bound, _CMP_LT_OQ);
+        _mm512_mask_compressstoreu_epi32(pass + m, near, _mm512_add_epi32(lane, _mm512_set1_epi32((int)off)));
+        m += (unsigned)__builtin_popcount(near);
     }
-    *(idw_acc *)ctx = local;
+    return m;
 }
+#endif
+
+/* The candidates of a block: the pre-filter, then the exact test and weight of SPEC §3 on
+ * the survivors (every candidate in leaf mode, which has no radius). */
+#define IDW_VISIT(name, filter, attr)                                                              \
+    attr static void name(void *ctx, size_t start, size_t count)                                  \
+    {                                                                                              \
+        /* a local copy, so the sums stay in registers (the intensity loads could alias them) */   \
+        idw_acc local = *(idw_acc *)ctx, *acc = &local;                                            \
+        const rsv__index *ix = acc->in->ix;                                                        \
+        acc->tested += count;                                                                      \
+        if (!acc->test_radius) {                                                                   \
+            for (size_t i = start; i < start + count; i++)                                         \
+                idw_candidate(acc, ix, i);                                                         \
+        } else {                                                                                   \
+            const float qf[3] = {(float)acc->q[0], (float)acc->q[1], (float)acc->q[2]};            \
+            unsigned pass[PREFILTER_CHUNK];                                                        \
+            for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {             \
+                const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base     \
+                                                                         : PREFILTER_CHUNK;        \
+                const unsigned m = filter(ix, base, n, qf, acc->keep2, pass);                      \
+                for (unsigned k = 0; k < m; k++)                                                   \
+                    idw_candidate(acc, ix, base + pass[k]);                                        \
+            }                                                                                      \
+        }                                                                                          \
+        *(idw_acc *)ctx = local;                                                                   \
+    }
+
+IDW_VISIT(idw_visit, prefilter, )
+#if RSV__HAVE_AVX512
+IDW_VISIT(idw_visit_avx512, prefilter_avx512, __attribute__((target("avx512f"))))
 #endif
 
 static double idw_result(const idw_acc *acc)
@@ -267,6 +273,7 @@ typedef struct gather_acc {
     const double *q;
     size_t count, tested;
     int failed, test_radius;
+    float keep2; /* the pre-filter's bound, as in idw_acc */
 } gather_acc;
 
 static int grow(rsv__scratch *s, size_t need)
@@ -291,6 +298,18 @@ static int grow(rsv__scratch *s, size_t need)
     return 0;
 }
 
+static inline void gather_one(gather_acc *g, const rsv__index *ix, size_t i, double d2)
+{
+    rsv__scratch *s = g->s;
+    s->d2[g->count] = d2;
+    s->px[g->count] = ix->x[i];
+    s->py[g->count] = ix->y[i];
+    s->pz[g->count] = ix->z[i];
+    s->v[g->count] = ix->v[i];
+    s->order[g->count] = (uint32_t)i;
+    g->count++;
+}
+
 static void gather_visit(void *ctx, size_t start, size_t count)
 {
     gather_acc *g = ctx;
@@ -300,24 +319,34 @@ static void gather_visit(void *ctx, size_t start, size_t count)
         g->failed = 1;
         return;
     }
-    rsv__scratch *s = g->s;
-    for (size_t i = start; i < start + count; i++) {
-        const double d2 = rsv__dist2(ix->x[i], ix->y[i], ix->z[i], g->q);
-        if (g->test_radius && !(d2 < g->in->r2))
-            continue;
-        s->d2[g->count] = d2;
-        s->px[g->count] = ix->x[i];
-        s->py[g->count] = ix->y[i];
-        s->pz[g->count] = ix->z[i];
-        s->v[g->count] = ix->v[i];
-        s->order[g->count] = (uint32_t)i;
-        g->count++;
+    if (!g->test_radius) {
+        for (size_t i = start; i < start + count; i++)
+            gather_one(g, ix, i, rsv__dist2(ix->x[i], ix->y[i], ix->z[i], g->q));
+        return;
+    }
+    /* the pre-filter of idw_visit, then the exact test on its survivors (in order) */
+    const float qf[3] = {(float)g->q[0], (float)g->q[1], (float)g->q[2]};
+    unsigned pass[PREFILTER_CHUNK];
+    for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {
+        const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base : PREFILTER_CHUNK;
+        const unsigned m =
+#if RSV__HAVE_AVX512
+            g->in->simd == RSV__SIMD_AVX512 ? prefilter_avx512(ix, base, n, qf, g->keep2, pass) :
+#endif
+                                              prefilter(ix, base, n, qf, g->keep2, pass);
+        for (unsigned k = 0; k < m; k++) {
+            const size_t i = base + pass[k];
+            const double d2 = rsv__dist2(ix->x[i], ix->y[i], ix->z[i], g->q);
+            if (d2 < g->in->r2)
+                gather_one(g, ix, i, d2);
+        }
     }
 }
 
 size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3])
 {
-    gather_acc g = {.in = in, .s = s, .q = q, .test_radius = !in->leaf_mode};
+    gather_acc g = {.in = in, .s = s, .q = q, .test_radius = !in->leaf_mode,
+                    .keep2 = rsv__prefilter_bound(in->r, in->ix->coord_max, q)};
     if (in->leaf_mode) {
         size_t start, count;
         if (rsv__index_leaf(in->ix, q, &start, &count))
