@@ -37,16 +37,17 @@ int cmd_movie(int argc, char **argv)
         {"output", required_argument, 0, 'o'}, {"frames-dir", required_argument, 0, 'D'},
         {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
+    static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *path = NULL, *frames_dir = NULL;
     int orbit = 0, quiet = 0, c;
     double fps = 25;
-    int rc = command_begin("movie", argc, argv, own, longopts, 96, &fo, &ro);
+    int rc = command_begin("movie", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
         return rc;
-    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         switch (c) {
         case 'P': path = optarg; break;
         case 'O':

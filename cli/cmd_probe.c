@@ -123,14 +123,15 @@ int cmd_probe(int argc, char **argv)
     static const struct option own[] = {{"points", required_argument, 0, 'p'},
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
+    static const char shortopts[] = "h";
     struct option longopts[96];
     field_options fo;
     const char *points = NULL;
     int c;
-    int rc = command_begin("probe", argc, argv, own, longopts, 96, &fo, NULL);
+    int rc = command_begin("probe", shortopts, argc, argv, own, longopts, 96, &fo, NULL);
     if (rc != 0)
         return rc;
-    while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         if (c == 'p') {
             points = optarg;
         } else if (c == 'h') {

@@ -99,15 +99,16 @@ int cmd_render(int argc, char **argv)
         {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
         {"quiet", no_argument, 0, 'q'},        {"help", no_argument, 0, 'h'},
         {"repeat", required_argument, 0, 'R'}, {0, 0, 0, 0}};
+    static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *trace_file = NULL;
     int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, repeat = 0, c;
-    int rc = command_begin("render", argc, argv, own, longopts, 96, &fo, &ro);
+    int rc = command_begin("render", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
         return rc;
-    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         switch (c) {
         case 'o': out = optarg; break;
         case 'A': annotate = 1; break;

@@ -39,16 +39,17 @@ int cmd_serve(int argc, char **argv)
                                         {"timeout", required_argument, 0, 't'},
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
+    static const char shortopts[] = "h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     rsv_server_params sp;
     rsv_server_params_init(&sp);
     int c;
-    int rc = command_begin("serve", argc, argv, own, longopts, 96, &fo, &ro);
+    int rc = command_begin("serve", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
         return rc;
-    while ((c = getopt_long(argc, argv, "h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         switch (c) {
         case 'H': sp.host = optarg; break;
         case 'p':

@@ -34,6 +34,7 @@ int cmd_slice(int argc, char **argv)
         {"colormap", required_argument, 0, 'c'}, {"output", required_argument, 0, 'o'},
         {"csv", required_argument, 0, 'C'},    {"help", no_argument, 0, 'h'},
         {0, 0, 0, 0}};
+    static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     rsv_slice_params sp;
@@ -41,10 +42,10 @@ int cmd_slice(int argc, char **argv)
     sp.width = sp.height = 512;
     const char *out = NULL, *csv = NULL;
     int have_origin = 0, have_u = 0, have_v = 0, c;
-    int rc = command_begin("slice", argc, argv, own, longopts, 96, &fo, NULL);
+    int rc = command_begin("slice", shortopts, argc, argv, own, longopts, 96, &fo, NULL);
     if (rc != 0)
         return rc;
-    while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         switch (c) {
         case 'O':
             if (opt_vec("slice", "--origin", optarg, 3, sp.origin))

@@ -250,8 +250,8 @@ void merge_longopts(const struct option *own, struct option *out, int max)
     memset(&out[n], 0, sizeof out[n]);
 }
 
-int field_config_from_argv(const char *cmd, int argc, char **argv, const struct option *longopts,
-                           field_options *o)
+int field_config_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
+                           const struct option *longopts, field_options *o)
 {
     /* getopt's own scan, so that what the flags' pass reads as --config (an unambiguous
      * abbreviation such as --conf, or --config=FILE) is the file read here; what it rejects
@@ -266,7 +266,7 @@ int field_config_from_argv(const char *cmd, int argc, char **argv, const struct 
     opterr = 0;
     optind = 0; /* glibc: 0 re-initialises getopt completely */
     int c, rc = 0;
-    while (rc == 0 && (c = getopt_long(argc, copy, "o:h", longopts, NULL)) != -1) {
+    while (rc == 0 && (c = getopt_long(argc, copy, shortopts, longopts, NULL)) != -1) {
         if (c != OPT_CONFIG)
             continue;
         char why[1024];

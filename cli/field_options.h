@@ -32,10 +32,11 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
 int field_open_many(const char *cmd, const char *const *inputs, size_t count, field_options *o,
                     rsv_dataset **ds, rsv_field **field);
 
-/* Reads `--config FILE` (if argv has it) into o before the flags are parsed, so flags win.
+/* Reads `--config FILE` (if argv has it) into o before the flags are parsed, so flags win;
+ * shortopts and longopts are those of the command's own getopt_long pass.
  * Returns 0, or the exit status after printing the error. */
-int field_config_from_argv(const char *cmd, int argc, char **argv, const struct option *longopts,
-                           field_options *o);
+int field_config_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
+                           const struct option *longopts, field_options *o);
 
 /* Loads the input: INPUT, or DEFAULT_FOLDER (a file, or a directory whose data files are
  * loaded in name order) when input is NULL. */

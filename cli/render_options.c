@@ -170,8 +170,9 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     return rc == 0 ? 1 : -1;
 }
 
-int command_begin(const char *cmd, int argc, char **argv, const struct option *own,
-                  struct option *longopts, int max, field_options *fo, render_options *ro)
+int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
+                  const struct option *own, struct option *longopts, int max, field_options *fo,
+                  render_options *ro)
 {
     if (ro)
         merge_render_longopts(own, longopts, max);
@@ -181,7 +182,7 @@ int command_begin(const char *cmd, int argc, char **argv, const struct option *o
     if (ro)
         render_options_init(ro);
     opterr = 0;
-    return field_config_from_argv(cmd, argc, argv, longopts, fo); /* leaves optind = 0 */
+    return field_config_from_argv(cmd, argc, argv, shortopts, longopts, fo); /* leaves optind = 0 */
 }
 
 int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,

@@ -25,9 +25,11 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
 /* The start of every command that estimates the field: the option table (own, then the
  * render options when ro is not NULL, then the field options) into longopts (max entries),
  * the settings initialised, `--config FILE` read first so that flags override it, getopt
- * reset. Returns 0 or the exit status (message printed). */
-int command_begin(const char *cmd, int argc, char **argv, const struct option *own,
-                  struct option *longopts, int max, field_options *fo, render_options *ro);
+ * reset. shortopts: the command's getopt_long option string. Returns 0 or the exit status
+ * (message printed). */
+int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
+                  const struct option *own, struct option *longopts, int max, field_options *fo,
+                  render_options *ro);
 
 /* The default branch of a command's option switch: a render option (ro not NULL) or a field
  * option. Returns 0 when handled, else the exit status after printing why. */

@@ -452,8 +452,8 @@ RSV_API void rsv_renderer_device_info(const rsv_renderer *renderer, rsv_device_i
 RSV_API int rsv_cuda_available(char *info, size_t size);
 
 /* The instruction set of the CPU's candidate loop (the neighbour search's distance tests):
- * "AVX-512F" where the CPU has it, else "SSE2" (portable; also with RSV_NO_AVX512 set in the
- * environment). Either gives the same images; the first is faster. */
+ * "AVX-512F" where the CPU has it, else "SSE2" on x86-64 (also with RSV_NO_AVX512 set in the
+ * environment), "portable" on other CPUs. All give the same images; the first is faster. */
 RSV_API const char *rsv_cpu_simd(void);
 
 /* Asks a render running in another thread to stop (it returns RSV_ERR_CANCELLED soon). */

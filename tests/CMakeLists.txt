@@ -25,8 +25,9 @@ rsv_c_test(test_internal)
 add_library(no_links MODULE no_links.c)
 target_link_libraries(no_links PRIVATE ${CMAKE_DL_LIBS})
 add_test(NAME test_internal_no_links COMMAND test_internal no-links)
-set_tests_properties(test_internal_no_links PROPERTIES ENVIRONMENT
-  "LD_PRELOAD=$<TARGET_FILE:no_links>;ASAN_OPTIONS=verify_asan_link_order=0")
+set_tests_properties(test_internal_no_links PROPERTIES
+  ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:no_links>"
+  ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::verify_asan_link_order=0")
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
 rsv_c_test(test_gpu_scene)

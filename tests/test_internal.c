@@ -289,8 +289,9 @@ static void check_stale_temporaries(void)
 }
 
 /* The candidate loop's AVX-512 variant against the portable one: at points near samples, on
- * samples (distance 0), between layers, with the grid and the octree and IDW powers 1 and 2,
- * the same value bit for bit, the same neighbours and candidates. */
+ * samples (distance 0), between layers, with the grid and the octree, IDW powers 1 and 2 and
+ * kriging (whose neighbours are gathered through the same pre-filter), the same value bit
+ * for bit, the same neighbours and candidates. */
 static void check_simd_idw(void)
 {
     if (rsv__simd_best() != RSV__SIMD_AVX512) {
@@ -299,12 +300,14 @@ static void check_simd_idw(void)
         return;
     }
     rsv_dataset *ds = film_data(4, 5, 1);
-    for (int variant = 0; variant < 3; variant++) {
+    for (int variant = 0; variant < 4; variant++) {
         rsv_field_params fp;
         rsv_field_params_init(&fp);
         fp.radius = variant == 2 ? 0.011 : 0.0072;
         fp.power = variant == 1 ? 2 : 1;
         fp.index = variant == 2 ? RSV_INDEX_OCTREE : RSV_INDEX_GRID;
+        if (variant == 3)
+            fp.method = RSV_INTERP_KRIGING;
         rsv_field *f = rsv_field_create();
         CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
         const rsv__index *ix = &f->ix;
@@ -312,7 +315,8 @@ static void check_simd_idw(void)
         rsv__scratch s0 = {0}, s1 = {0};
         rsv__rng rng = rsv__rng_for(11, (uint64_t)variant, 0);
         int differ = 0, lit = 0;
-        for (int k = 0; k < 4000; k++) {
+        const int points = variant == 3 ? 1500 : 4000;
+        for (int k = 0; k < points; k++) {
             const size_t i = (size_t)(rsv__uniform(&rng) * (double)ix->n) % ix->n;
             const double jitter = k % 4 == 0 ? 0 : fp.radius * (k % 4);
             double q[3] = {ix->x[i], ix->y[i], ix->z[i]};
@@ -324,15 +328,16 @@ static void check_simd_idw(void)
             const double v0 = rsv__estimate(&in, &s0, q, &n0, &fb0);
             in.simd = RSV__SIMD_AVX512;
             const double v1 = rsv__estimate(&in, &s1, q, &n1, &fb1);
-            differ += memcmp(&v0, &v1, sizeof v0) != 0 || n0 != n1;
+            differ += memcmp(&v0, &v1, sizeof v0) != 0 || n0 != n1 || fb0 != fb1;
             lit += n0 > 1;
         }
-        CHECK_MSG(differ == 0, "variant %d: %d of 4000 estimates differ between the loops", variant, differ);
+        CHECK_MSG(differ == 0, "variant %d: %d of %d estimates differ between the loops", variant, differ,
+                  points);
         CHECK_MSG(s0.tested == s1.tested && s0.within == s1.within,
                   "variant %d: candidates %llu / %llu, within r %llu / %llu", variant,
                   (unsigned long long)s0.tested, (unsigned long long)s1.tested,
                   (unsigned long long)s0.within, (unsigned long long)s1.within);
-        CHECK_MSG(lit > 2000, "variant %d: only %d points with several neighbours", variant, lit);
+        CHECK_MSG(lit > points / 2, "variant %d: only %d points with several neighbours", variant, lit);
         rsv__scratch_free(&s0);
         rsv__scratch_free(&s1);
         rsv_field_free(f);

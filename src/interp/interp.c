@@ -115,7 +115,12 @@ int rsv__simd_best(void)
 #endif
 }
 
-const char *rsv_cpu_simd(void) { return rsv__simd_best() == RSV__SIMD_AVX512 ? "AVX-512F" : "SSE2"; }
+const char *rsv_cpu_simd(void)
+{
+    if (rsv__simd_best() == RSV__SIMD_AVX512)
+        return "AVX-512F";
+    return RSV__HAVE_AVX512 ? "SSE2" : "portable"; /* x86-64's baseline, or another CPU's */
+}
 
 /* ---- IDW, streaming over the candidates --------------------------------------------- */
 

@@ -270,7 +270,7 @@ RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, doub
     double k_next;
     if (texit > t1) {
         k_next = INFINITY;
-    } else if (x >= 0 && x < 0x1p52) { /* ceil by truncation (no SSE4.1 in the baseline) */
+    } else if (x >= 0 && x < 4503599627370496.0 /* 2^52 */) { /* ceil by truncation (no SSE4.1 in the baseline) */
         k_next = (double)(int64_t)x;
         k_next += k_next < x;
     } else {

@@ -43,7 +43,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     struct option longopts[96];
     field_options fo;
     render_options ro;
-    int rc = command_begin("render", argc, argv, own, longopts, 96, &fo, &ro);
+    int rc = command_begin("render", "o:", argc, argv, own, longopts, 96, &fo, &ro);
     FUZZ_CHECK(rc == 0);
     int c;
     while (rc == 0 && (c = getopt_long(argc, argv, "o:", longopts, NULL)) != -1)
