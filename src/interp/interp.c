@@ -156,13 +156,14 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
 }
 
 #define PREFILTER_CHUNK 64
+#define PREFILTER_PASS (PREFILTER_CHUNK + 16) /* room for a whole vector's store past the survivors */
 
 /* The float pre-filter of the candidates [base, base + n), n <= PREFILTER_CHUNK: writes to
  * pass the offsets (from base), in order, of those not certainly farther than r from qf —
  * keep2 (rsv__prefilter_bound) has a margin that covers float rounding — and returns their
  * count. The exact double test on them decides. */
 static inline unsigned prefilter(const rsv__index *ix, size_t base, size_t n, const float qf[3],
-                                 float keep2, unsigned pass[PREFILTER_CHUNK])
+                                 float keep2, unsigned pass[PREFILTER_PASS])
 {
     float d2f[PREFILTER_CHUNK];
     const float *x = ix->x + base, *y = ix->y + base, *z = ix->z + base;
@@ -185,7 +186,7 @@ static inline unsigned prefilter(const rsv__index *ix, size_t base, size_t n, co
  * tail), the survivors' offsets compressed out of the compare mask. The same survivors. */
 __attribute__((target("avx512f"))) static inline unsigned
 prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3], float keep2,
-                 unsigned pass[PREFILTER_CHUNK])
+                 unsigned pass[PREFILTER_PASS])
 {
     const __m512 qx = _mm512_set1_ps(qf[0]), qy = _mm512_set1_ps(qf[1]), qz = _mm512_set1_ps(qf[2]),
                  bound = _mm512_set1_ps(keep2);
@@ -201,7 +202,10 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
         const __m512 d2 = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)),
                                         _mm512_mul_ps(dz, dz));
         const __mmask16 near = _mm512_mask_cmp_ps_mask(live, d2, bound, _CMP_LT_OQ);
-        _mm512_mask_compressstoreu_epi32(pass + m, near, _mm512_add_epi32(lane, _mm512_set1_epi32((int)off)));
+        /* compressed in a register, then stored whole (a compress to memory is microcoded on
+         * some cores); the lanes past the survivors are overwritten or ignored */
+        _mm512_storeu_si512(pass + m, _mm512_maskz_compress_epi32(
+                                          near, _mm512_add_epi32(lane, _mm512_set1_epi32((int)off))));
         m += (unsigned)__builtin_popcount(near);
     }
     return m;
@@ -222,7 +226,7 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
                 idw_candidate(acc, ix, i);                                                         \
         } else {                                                                                   \
             const float qf[3] = {(float)acc->q[0], (float)acc->q[1], (float)acc->q[2]};            \
-            unsigned pass[PREFILTER_CHUNK];                                                        \
+            unsigned pass[PREFILTER_PASS];                                                         \
             for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {             \
                 const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base     \
                                                                          : PREFILTER_CHUNK;        \
@@ -331,7 +335,7 @@ static void gather_visit(void *ctx, size_t start, size_t count)
     }
     /* the pre-filter of idw_visit, then the exact test on its survivors (in order) */
     const float qf[3] = {(float)g->q[0], (float)g->q[1], (float)g->q[2]};
-    unsigned pass[PREFILTER_CHUNK];
+    unsigned pass[PREFILTER_PASS];
     for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {
         const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base : PREFILTER_CHUNK;
         const unsigned m =
