@@ -45,14 +45,8 @@ int open(const char *path, int flags, ...)
     return forward("open", path, flags, mode);
 }
 
-int open64(const char *path, int flags, ...)
-{
-    va_list ap;
-    va_start(ap, flags);
-    const mode_t mode = mode_of(flags, ap);
-    va_end(ap);
-    return forward("open64", path, flags, mode);
-}
+/* glibc's large-file name for the same call (off_t is 64-bit on x86-64 anyway) */
+int open64(const char *path, int flags, ...) __attribute__((alias("open")));
 
 int link(const char *from, const char *to)
 {
