@@ -272,7 +272,7 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     /* the per-render parts: skip flags and the transfer function */
     const rsv__macrocells *mc = &host->mc;
     const size_t cells = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
-    const size_t coarse = (size_t)mc->coarse_dims[0] * (size_t)mc->coarse_dims[1] * (size_t)mc->coarse_dims[2];
+    const size_t coarse = rsv__coarse_count(mc); /* blocks and super-blocks */
     size_t small = 0;
     RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small, g->stream));
     RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small, g->stream));

@@ -185,12 +185,26 @@ typedef struct rsv__macrocells {
     float *vmax;    /* dims[0] * dims[1] * dims[2] */
     unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
     int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
-    unsigned char *coarse_skip;
+    int coarser_dims[3]; /* super-blocks of RSV__COARSER^3 blocks, likewise */
+    unsigned char *coarse_skip; /* the blocks' flags, then the super-blocks' (rsv__coarse_count) */
     int live_lo[3], live_hi[3]; /* per render: the cell range that holds every cell not
                                    skippable (live_lo[0] > live_hi[0]: there is none) */
 } rsv__macrocells;
 
-#define RSV__COARSE 4
+#define RSV__COARSE 4  /* cells a side of a block */
+#define RSV__COARSER 4 /* blocks a side of a super-block */
+
+/* The entries of coarse_skip: the blocks, then the super-blocks (the first index of which is
+ * the blocks' count). */
+RSV_HD static inline size_t rsv__coarse_blocks(const rsv__macrocells *mc)
+{
+    return (size_t)mc->coarse_dims[0] * (size_t)mc->coarse_dims[1] * (size_t)mc->coarse_dims[2];
+}
+RSV_HD static inline size_t rsv__coarse_count(const rsv__macrocells *mc)
+{
+    return rsv__coarse_blocks(mc) +
+           (size_t)mc->coarser_dims[0] * (size_t)mc->coarser_dims[1] * (size_t)mc->coarser_dims[2];
+}
 
 /* The macrocell holding q (its coordinates in c), or -1 outside the grid. */
 RSV_HD static inline long rsv__macrocell_of(const rsv__macrocells *mc, const double q[3], int c[3])
@@ -238,8 +252,9 @@ RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const dou
 }
 
 /* If q (ray parameter t) lies in provably transparent space, the ray
- * parameter where that space ends (the live range's entry when q is outside it, a coarse
- * block when all of it is transparent, else the cell); -INFINITY otherwise. */
+ * parameter where that space ends (the live range's entry when q is outside it, a
+ * super-block or a block when all of it is transparent, else the cell); -INFINITY
+ * otherwise. */
 RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, const double q[3],
                                                  const double o[3], const double d[3], double t)
 {
@@ -251,6 +266,15 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
         if (c[a] < mc->live_lo[a] || c[a] > mc->live_hi[a])
             return rsv__live_entry(mc, o, d, t);
     const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
+    const int sb[3] = {b[0] / RSV__COARSER, b[1] / RSV__COARSER, b[2] / RSV__COARSER};
+    const size_t super = rsv__coarse_blocks(mc) +
+                         ((size_t)sb[2] * (size_t)mc->coarser_dims[1] + (size_t)sb[1]) *
+                             (size_t)mc->coarser_dims[0] + (size_t)sb[0];
+    if (mc->coarse_skip[super]) {
+        const int side = RSV__COARSE * RSV__COARSER;
+        const int c0[3] = {sb[0] * side, sb[1] * side, sb[2] * side};
+        return rsv__block_exit(mc, c0, side, o, d);
+    }
     const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
                              (size_t)mc->coarse_dims[0] + (size_t)b[0];
     if (mc->coarse_skip[block]) {

@@ -150,12 +150,11 @@ static rsv_status build_macrocells(rsv_renderer *r)
     }
     mc->vmax = malloc(total * sizeof *mc->vmax);
     mc->skip = malloc(total);
-    size_t coarse = 1;
     for (int a = 0; a < 3; a++) {
         mc->coarse_dims[a] = (mc->dims[a] + RSV__COARSE - 1) / RSV__COARSE;
-        coarse *= (size_t)mc->coarse_dims[a];
+        mc->coarser_dims[a] = (mc->coarse_dims[a] + RSV__COARSER - 1) / RSV__COARSER;
     }
-    mc->coarse_skip = malloc(coarse);
+    mc->coarse_skip = malloc(rsv__coarse_count(mc));
     RSV__FAIL_IF(!mc->vmax || !mc->skip || !mc->coarse_skip, &r->err, RSV_ERR_NOMEM,
                  "out of memory for %zu macrocells", total);
     for (size_t c = 0; c < total; c++)
@@ -210,15 +209,20 @@ static void mark_skippable(rsv_renderer *r)
         mc->live_lo[a] = mc->dims[a];
         mc->live_hi[a] = -1;
     }
-    /* a coarse block is skippable when every cell in it is */
-    const int *cd = mc->coarse_dims;
-    memset(mc->coarse_skip, 1, (size_t)cd[0] * (size_t)cd[1] * (size_t)cd[2]);
+    /* a block (super-block) is skippable when every cell in it is */
+    const int *cd = mc->coarse_dims, *sd = mc->coarser_dims;
+    unsigned char *super = mc->coarse_skip + rsv__coarse_blocks(mc);
+    memset(mc->coarse_skip, 1, rsv__coarse_count(mc));
     for (int z = 0; z < mc->dims[2]; z++)
         for (int y = 0; y < mc->dims[1]; y++)
             for (int x = 0; x < mc->dims[0]; x++)
                 if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x]) {
-                    mc->coarse_skip[((size_t)(z / RSV__COARSE) * (size_t)cd[1] + (size_t)(y / RSV__COARSE)) *
-                                        (size_t)cd[0] + (size_t)(x / RSV__COARSE)] = 0;
+                    const int b[3] = {x / RSV__COARSE, y / RSV__COARSE, z / RSV__COARSE};
+                    mc->coarse_skip[((size_t)b[2] * (size_t)cd[1] + (size_t)b[1]) * (size_t)cd[0] +
+                                    (size_t)b[0]] = 0;
+                    super[((size_t)(b[2] / RSV__COARSER) * (size_t)sd[1] + (size_t)(b[1] / RSV__COARSER)) *
+                              (size_t)sd[0] +
+                          (size_t)(b[0] / RSV__COARSER)] = 0;
                     const int c[3] = {x, y, z};
                     for (int a = 0; a < 3; a++) {
                         mc->live_lo[a] = c[a] < mc->live_lo[a] ? c[a] : mc->live_lo[a];
