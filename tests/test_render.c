@@ -115,7 +115,10 @@ static void live_range(void)
     const int W = 61, H = 53;
     const size_t bytes = (size_t)W * H * 4;
     uint8_t *a = malloc(bytes), *b = malloc(bytes);
-    static const double s0[] = {0.3, 0.5, 2};
+    /* one renderer for all, the most transparent TF first: skip flags kept from an earlier
+     * setup would skip what a later TF shows */
+    rsv_renderer *r = rsv_renderer_create();
+    static const double s0[] = {2, 0.5, 0.3};
     for (int t = 0; t < 3; t++) {
         rsv_tf *tf = rsv_tf_create();
         const double x[3] = {0, s0[t] < 1 ? s0[t] : 0.5, 1};
@@ -126,7 +129,6 @@ static void live_range(void)
         p.width = W;
         p.height = H;
         p.threads = 2;
-        rsv_renderer *r = rsv_renderer_create();
         rsv_render_stats st_exact, st_none;
         CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
         CHECK(rsv_renderer_render(r, a, &st_exact, NULL, NULL) == RSV_OK);
@@ -146,9 +148,15 @@ static void live_range(void)
                 lit += a[k] + a[k + 1] + a[k + 2] > 30;
             CHECK_MSG(lit > 5, "TF above %g: only %d lit pixels", s0[t], lit);
         }
-        rsv_renderer_free(r);
+        /* the same TF again, exact: the kept flags give the same image and counts */
+        rsv_render_stats st_again;
+        p.skip = RSV_SKIP_EXACT;
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        CHECK(rsv_renderer_render(r, b, &st_again, NULL, NULL) == RSV_OK);
+        CHECK(memcmp(a, b, bytes) == 0 && st_again.estimates == st_exact.estimates);
         rsv_tf_free(tf);
     }
+    rsv_renderer_free(r);
     free(a);
     free(b);
     rsv_field_free(f);

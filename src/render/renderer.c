@@ -128,7 +128,7 @@ static rsv_status build_macrocells(rsv_renderer *r)
     rsv__macrocells *mc = &r->mc;
     free_macrocells(mc);
     const double rad = f->params.radius;
-    double extent[3], size = 4 * r->step > 2 * rad ? 4 * r->step : 2 * rad;
+    double extent[3], size = 2 * r->step > rad ? 2 * r->step : rad;
     for (int a = 0; a < 3; a++) {
         mc->lo[a] = r->lo[a] - rad;
         extent[a] = r->hi[a] - r->lo[a] + 2 * rad;
@@ -191,6 +191,8 @@ static void mark_skippable(rsv_renderer *r)
     const size_t total = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
     const int bounded = r->field->params.method == RSV_INTERP_IDW && !r->field->params.leaf_mode;
     const double alpha0 = rsv__tf_max_alpha(r->tf, 0, 0);
+    const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
+#pragma omp parallel for schedule(static) num_threads(threads) if (total > 65536)
     for (size_t c = 0; c < total; c++) {
         int skip = 0;
         if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
@@ -229,6 +231,29 @@ static void mark_skippable(rsv_renderer *r)
                         mc->live_hi[a] = c[a] > mc->live_hi[a] ? c[a] : mc->live_hi[a];
                     }
                 }
+}
+
+/* 1 if the skip flags are already marked for this setup's skipping, mode and TF alphas (the
+ * field and step are the macrocells' own: a rebuild clears `valid`); else records them for
+ * the marking that follows. */
+static int marked_for(rsv_renderer *r)
+{
+    const rsv_tf *tf = r->tf;
+    int same = r->marked.valid && r->marked.skip == (int)r->p.skip &&
+               r->marked.mode == (int)r->p.mode && r->marked.tf_n == tf->n;
+    for (int k = 0; same && k < tf->n; k++)
+        same = r->marked.tf[k][0] == tf->x[k] && r->marked.tf[k][1] == tf->rgba[k][3];
+    if (same)
+        return 1;
+    r->marked.valid = 1;
+    r->marked.skip = (int)r->p.skip;
+    r->marked.mode = (int)r->p.mode;
+    r->marked.tf_n = tf->n;
+    for (int k = 0; k < tf->n; k++) {
+        r->marked.tf[k][0] = tf->x[k];
+        r->marked.tf[k][1] = tf->rgba[k][3];
+    }
+    return 0;
 }
 
 /* ---- device ------------------------------------------------------------------------------ */
@@ -334,11 +359,13 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
         /* the samples' largest intensities per cell depend on the field and the step only:
          * a new view of the same field (the viewer's next frame) reuses them */
         r->mc_field = 0;
+        r->marked.valid = 0;
         RSV__TRY(build_macrocells(r));
         r->mc_field = field->id;
         r->mc_step = r->step;
     }
-    mark_skippable(r);
+    if (!marked_for(r)) /* a new view of the same field, TF and mode keeps the flags */
+        mark_skippable(r);
     RSV__TRY(choose_device(r));
     r->ready = 1;
     return RSV_OK;

@@ -22,6 +22,10 @@ struct rsv_renderer {
     rsv__macrocells mc;
     uint64_t mc_field; /* the field build (rsv_field.id) and step the macrocells are of */
     double mc_step;
+    struct {           /* what the macrocells' skip flags were marked for (mark_skippable) */
+        int valid, skip, mode, tf_n;
+        double tf[RSV_TF_MAX_POINTS][2]; /* the TF's x and alpha: its colours do not matter */
+    } marked;
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
