@@ -192,19 +192,33 @@ static void mark_skippable(rsv_renderer *r)
     const int bounded = r->field->params.method == RSV_INTERP_IDW && !r->field->params.leaf_mode;
     const double alpha0 = rsv__tf_max_alpha(r->tf, 0, 0);
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
-#pragma omp parallel for schedule(static) num_threads(threads) if (total > 65536)
-    for (size_t c = 0; c < total; c++) {
-        int skip = 0;
-        if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
-            if (mc->vmax[c] < 0)
-                skip = r->p.mode == RSV_MODE_DVR ? alpha0 == 0 : 1;
-            else if (bounded) {
-                double s_hi = rsv__normalised(mc->vmax[c], r->inv_log_max);
-                skip = r->p.mode == RSV_MODE_DVR ? rsv__tf_max_alpha(r->tf, 0, s_hi) == 0
-                                                 : s_hi == 0;
+#pragma omp parallel num_threads(threads) if (total > 65536)
+    {
+        /* The test is monotone in vmax (s is, and alpha 0 on [0, s] is), so a thread keeps the
+         * largest vmax it found skippable and the smallest it found not, and tests only the
+         * values between: a TF of many points is not searched at every cell. */
+        double yes = -INFINITY, no = INFINITY;
+#pragma omp for schedule(static)
+        for (size_t c = 0; c < total; c++) {
+            int skip = 0;
+            const double v = mc->vmax[c];
+            if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
+                if (v < 0) {
+                    skip = r->p.mode == RSV_MODE_DVR ? alpha0 == 0 : 1;
+                } else if (bounded && (v <= yes || v >= no)) {
+                    skip = v <= yes;
+                } else if (bounded) {
+                    const double s_hi = rsv__normalised(v, r->inv_log_max);
+                    skip = r->p.mode == RSV_MODE_DVR ? rsv__tf_max_alpha(r->tf, 0, s_hi) == 0
+                                                     : s_hi == 0;
+                    if (skip)
+                        yes = v;
+                    else
+                        no = v;
+                }
             }
+            mc->skip[c] = (unsigned char)skip;
         }
-        mc->skip[c] = (unsigned char)skip;
     }
     /* the live range: the box of the cells that are not skippable */
     for (int a = 0; a < 3; a++) {
