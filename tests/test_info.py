@@ -16,8 +16,37 @@ for name, ref in (("cols_f32.h5", "cols_f32"), ("matrix_f64.h5", "matrix_f64"), 
         if info:
             compare(info, q, t, f"{name} threshold {t}")
 
-# Simulated film: the spacing estimate matches the geometry, with frames and without them.
 d = tmpdir()
+
+# Columns over many read blocks (2^16 rows), most of them keeping nothing: their coordinates
+# are not read, and the counts, bounds and statistics are those numpy gives. NaN coordinates
+# below the threshold count as below it, NaN or Inf intensities and NaN coordinates of
+# samples above it as NaN/Inf; one kept sample sits alone in a late block.
+rng = np.random.default_rng(5)
+rows = 5 * 65536 + 123
+q = np.empty((rows, 4))
+q[:, :3] = rng.normal(size=(rows, 3))
+q[:, 3] = rng.uniform(0, 9, rows)
+q[70000:70010, 3] = rng.uniform(50, 500, 10)   # kept, second block
+q[300001, 3] = 77                              # kept, alone in the fifth block
+q[5, 0] = np.nan                               # below the threshold: dropped by it
+q[200000, 3] = np.inf                          # non-finite intensity
+q[70003, 1] = np.nan                           # above the threshold, NaN coordinate
+q[rows - 1, 3] = np.nan
+blocks = os.path.join(d, "blocks.h5")
+with h5py.File(blocks, "w") as f:
+    for k, name in enumerate(("qx", "qy", "qz", "intensity")):
+        f[f"data/{name}"] = q[:, k].astype(np.float32)
+q32 = q.astype(np.float32).astype(np.float64)
+info = info_json(blocks, "--threshold", 10, "--no-spacing")
+if info:
+    compare(info, q32, 10, "blocks.h5 threshold 10")
+    check(info["samples"]["kept"] == 10, f"blocks.h5: kept {info['samples']['kept']}")
+    check(info["samples"]["dropped"]["nonfinite"] == 3, f"blocks.h5: nonfinite {info['samples']['dropped']}")
+    check(info["load"]["bytes_read"] < 0.6 * 16 * rows,
+          f"blocks.h5: {info['load']['bytes_read']} bytes read: the dropped blocks' coordinates too?")
+
+# Simulated film: the spacing estimate matches the geometry, with frames and without them.
 path = os.path.join(d, "fs.h5")
 run("simulate", "--preset", "film-small", "-o", path, check_rc=0)
 info = info_json(path)

@@ -17,8 +17,10 @@ def compare(info, q, threshold, label):
     k = q[keep]
     check(info["samples"]["read"] == len(q), f"{label}: read")
     check(info["samples"]["kept"] == keep.sum(), f"{label}: kept {info['samples']['kept']} vs {keep.sum()}")
-    check(info["samples"]["dropped"]["nonfinite"] == (~finite).sum(), f"{label}: nonfinite")
-    check(info["samples"]["dropped"]["threshold"] == (finite & ~keep).sum(), f"{label}: threshold")
+    # a finite intensity below the threshold drops a sample whatever its coordinates
+    below = np.isfinite(q[:, 3]) & (q[:, 3] < threshold)
+    check(info["samples"]["dropped"]["nonfinite"] == (~finite & ~below).sum(), f"{label}: nonfinite")
+    check(info["samples"]["dropped"]["threshold"] == below.sum(), f"{label}: threshold")
     check(np.allclose(info["bounds"]["lo"], k[:, :3].min(axis=0), rtol=0, atol=1e-12), f"{label}: lo")
     check(np.allclose(info["bounds"]["hi"], k[:, :3].max(axis=0), rtol=0, atol=1e-12), f"{label}: hi")
     inten = k[:, 3].astype(np.float32)

@@ -64,12 +64,12 @@ static void check_layout(const char *input, const char *ref_name, double thresho
     double imax = -INFINITY;
     for (size_t i = 0; i < rows; i++) {
         const double *r = ref + 4 * i;
-        if (!(isfinite(r[0]) && isfinite(r[1]) && isfinite(r[2]) && isfinite(r[3]))) {
-            nonfinite++;
+        if (isfinite(r[3]) && r[3] < threshold) { /* whatever its coordinates */
+            below++;
             continue;
         }
-        if (r[3] < threshold) {
-            below++;
+        if (!(isfinite(r[0]) && isfinite(r[1]) && isfinite(r[2]) && isfinite(r[3]))) {
+            nonfinite++;
             continue;
         }
         if (kept < rsv_dataset_count(ds)) {

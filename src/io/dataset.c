@@ -139,15 +139,19 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
                                 const double *qy, const double *qz, const double *in,
                                 double lo[3], double hi[3], size_t *nonfinite)
 {
+    /* A finite intensity below the threshold drops the sample whatever its coordinates (so a
+     * loader need not read the coordinates of a block that keeps nothing: intensity_keeps) */
     size_t kept = 0, bad = 0;
+    const double threshold = ds->options.threshold;
     for (size_t i = 0; i < n; i++) {
         const size_t j = i * stride;
-        if (!sample_is_finite(qx[j], qy[j], qz[j], in[j])) {
+        const double v = in[j];
+        if (fabs(v) <= RSV_SAMPLE_LIMIT && v < threshold)
+            continue;
+        if (!sample_is_finite(qx[j], qy[j], qz[j], v)) {
             bad++;
             continue;
         }
-        if (in[j] < ds->options.threshold)
-            continue;
         kept++;
         const double p[3] = {qx[j], qy[j], qz[j]};
         for (int a = 0; a < 3; a++) {
@@ -158,6 +162,24 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
     if (nonfinite)
         *nonfinite = bad;
     return kept;
+}
+
+int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *in, int account)
+{
+    const double threshold = ds->options.threshold;
+    size_t bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        const int finite = fabs(in[i]) <= RSV_SAMPLE_LIMIT;
+        if (finite && in[i] >= threshold)
+            return 1;
+        bad += (size_t)!finite;
+    }
+    if (account) {
+        ds->report.read += n;
+        ds->report.dropped_nonfinite += bad;
+        ds->report.dropped_threshold += n - bad;
+    }
+    return 0;
 }
 
 rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,

@@ -79,6 +79,12 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
                                 const double *qy, const double *qz, const double *intensity,
                                 double lo[3], double hi[3], size_t *nonfinite);
 
+/* 0 if no sample of a batch with these n intensities can be kept (each is non-finite or
+ * below the threshold, which drops a sample whatever its coordinates); then, if `account`,
+ * the batch goes into the report as read and dropped, and its coordinates need not be read.
+ * 1 if the batch needs rsv__dataset_append_batch. */
+int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *intensity, int account);
+
 /* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);
 rsv_status rsv__load_text(rsv_dataset *ds, const char *file);

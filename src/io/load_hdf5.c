@@ -275,7 +275,10 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
     for (hsize_t start = 0; start < upto; start += batch) {
         const hsize_t n = upto - start < batch ? upto - start : batch;
         if (cols == 1) {
-            for (int c = 0; c < 4; c++)
+            RSV__TRY(read_rows(src, d[3], paths[3], start, n, 1, H5T_NATIVE_DOUBLE, buf + 3 * n));
+            if (!rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 0))
+                continue; /* nothing kept: the coordinates are not needed */
+            for (int c = 0; c < 3; c++)
                 RSV__TRY(read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n));
             kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi, NULL);
         } else {
@@ -330,7 +333,7 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
         const hsize_t total = rows[0];
         const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
         const hsize_t batch = total < block ? total : block;
-        double bytes_per_row = 0;
+        double bytes_per_row = 0, intensity_per_row = total ? storage_bytes(d[3]) / (double)total : 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
         buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
@@ -343,8 +346,17 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
             st = prescan_origin(src, d, names, 1, total, batch, buf);
         for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
             hsize_t n = total - start < batch ? total - start : batch;
-            for (int c = 0; c < 4 && st == RSV_OK; c++)
+            /* the intensities first: a block that keeps nothing (most of a thresholded scan)
+             * is counted from them alone, its coordinates and frames not read */
+            st = read_rows(src, d[3], paths[3], start, n, 1, H5T_NATIVE_DOUBLE, buf + 3 * n);
+            const int keeps = st == RSV_OK && rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 1);
+            for (int c = 0; c < 3 && keeps && st == RSV_OK; c++)
                 st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
+            if (!keeps) {
+                ds->report.bytes_read += (uint64_t)(intensity_per_row * (double)n);
+                ds->report.batches++;
+                continue;
+            }
             if (st == RSV_OK && ncols == 5)
                 st = read_rows(src, d[4], paths[4], start, n, 1, H5T_NATIVE_INT32, frames);
             if (st == RSV_OK)
