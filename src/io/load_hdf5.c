@@ -352,7 +352,7 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
             const int keeps = st == RSV_OK && rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 1);
             for (int c = 0; c < 3 && keeps && st == RSV_OK; c++)
                 st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
-            if (!keeps) {
+            if (st == RSV_OK && !keeps) {
                 ds->report.bytes_read += (uint64_t)(intensity_per_row * (double)n);
                 ds->report.batches++;
                 continue;

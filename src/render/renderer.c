@@ -201,7 +201,9 @@ static void mark_skippable(rsv_renderer *r)
 #pragma omp for schedule(static)
         for (size_t c = 0; c < total; c++) {
             int skip = 0;
-            const double v = mc->vmax[c];
+            /* an estimate is a weighted mean of intensities <= vmax, but computed, so it may
+             * round a little above: the test takes vmax a little larger */
+            const double v = mc->vmax[c] < 0 ? -1 : mc->vmax[c] * (1 + 1e-12);
             if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
                 if (v < 0) {
                     skip = r->p.mode == RSV_MODE_DVR ? alpha0 == 0 : 1;
