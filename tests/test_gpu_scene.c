@@ -217,6 +217,53 @@ static int compare_entry(const void *a, const void *b)
 }
 
 /* rsv__knn_insert keeps the K smallest (d2, index), ascending, ties by index. */
+/* DVR's transparent estimates (at or below v_clear) skip s and the TF: the same pixels and
+ * counters as evaluating every one, with exact and legacy skipping, and v_clear covers real
+ * intensities for a TF transparent below s = 0.4. */
+static void clear_intensities(rsv_dataset *ds)
+{
+    rsv_tf *tf = rsv_tf_create();
+    const double x[4] = {0, 0.4, 0.7, 1};
+    const double rgba[4][4] = {{0, 0, 1, 0}, {0.2, 0.5, 1, 0}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
+    for (int legacy = 0; legacy < 2; legacy++) {
+        const scene_case c = {"clear", RSV_INTERP_IDW, legacy ? RSV_INDEX_OCTREE : RSV_INDEX_GRID, 0, 1, 0,
+                              RSV_MODE_DVR, legacy ? RSV_SKIP_LEGACY : RSV_SKIP_EXACT, 0, 16};
+        rsv_field *f = build_field(ds, &c);
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = 80;
+        p.height = 64;
+        p.skip = c.skip;
+        p.device = RSV_DEVICE_CPU;
+        rsv_renderer *r = rsv_renderer_create();
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        const size_t bytes = (size_t)p.width * (size_t)p.height * 4;
+        uint8_t *fast = malloc(bytes), *full = malloc(bytes);
+        rsv__scene sc;
+        rsv__scene_from_renderer(&sc, r);
+        const double vmax = f->i_max; /* (field_internal.h) */
+        CHECK_MSG(sc.comp.v_clear > 1 && sc.comp.v_clear < pow(vmax, 0.4) &&
+                      sc.comp.v_clear > 0.999 * pow(vmax, 0.4),
+                  "v_clear %g for I_max %g, s0 0.4", sc.comp.v_clear, vmax);
+        rsv__ray_counts a = {0}, b = {0};
+        rsv__scene_render_host(&sc, fast, p.width, p.height, 1, 0, 2, &a);
+        sc.comp.v_clear = -1; /* every estimate through s and the TF */
+        rsv__scene_render_host(&sc, full, p.width, p.height, 1, 0, 2, &b);
+        int lit = 0;
+        for (size_t k = 0; k < bytes; k += 4)
+            lit += full[k] + full[k + 1] + full[k + 2] > 30;
+        CHECK_MSG(memcmp(fast, full, bytes) == 0 && a.estimates == b.estimates &&
+                      a.skipped == b.skipped && a.terminated == b.terminated && lit > 20,
+                  "legacy %d: the fast path changed the image (lit %d) or the counts", legacy, lit);
+        free(fast);
+        free(full);
+        rsv_renderer_free(r);
+        rsv_field_free(f);
+    }
+    rsv_tf_free(tf);
+}
+
 static void knn_selection(void)
 {
     unsigned seed = 7;
@@ -407,6 +454,7 @@ int main(void)
     compare_points(ds, &cases[8], 1e-6);
     compare_points(ds, &cases[9], 1e-6);
     knn_selection();
+    clear_intensities(ds);
     level_pixels();
     device_choice(ds, tf);
     rsv_tf_free(tf);

@@ -351,7 +351,7 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
         uint32_t nb = 0;
         const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);
         cnt->estimates++;
-        const double steps = rsv__ray_add(&sc->comp, &acc, rsv__normalised(v, sc->inv_log_max), nb);
+        const double steps = rsv__ray_add_value(&sc->comp, &acc, v, nb);
         if (steps == 0) {
             cnt->terminated++;
             break;

@@ -345,6 +345,9 @@ typedef struct rsv__compositing {
     int tf_n;
     const double *tf_x;
     const double (*tf_rgba)[4];
+    double inv_log_max; /* SPEC §4's 1 / log(I_max) (rsv__normalised) */
+    double v_clear;     /* DVR: the estimates up to this are transparent (TF alpha 0 on
+                           [0, s(v_clear)]), -1 if none is */
 } rsv__compositing;
 
 /* What a ray has gathered: DVR's associated colour C and opacity A, MIP's largest s, sum's
@@ -383,6 +386,21 @@ RSV_HD static inline double rsv__ray_add(const rsv__compositing *cm, rsv__ray_ac
     } else {
         a->s_sum += s;
     }
+    if (!cm->legacy)
+        return 1;
+    a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;
+    return a->stride;
+}
+
+/* rsv__ray_add for an estimate v (SPEC §4's s computed here): a DVR point at or below
+ * v_clear is transparent, which leaves C and A as they are, so neither s nor the TF is
+ * evaluated for it; the ray's point count and legacy stride change as rsv__ray_add would. */
+RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__ray_acc *a, double v,
+                                               uint32_t nb)
+{
+    if (cm->mode != 0 || !(v <= cm->v_clear))
+        return rsv__ray_add(cm, a, rsv__normalised(v, cm->inv_log_max), nb);
+    a->points++;
     if (!cm->legacy)
         return 1;
     a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;

@@ -249,6 +249,27 @@ static void mark_skippable(rsv_renderer *r)
                 }
 }
 
+/* The largest intensity up to which every estimate is transparent in DVR: TF alpha 0 on
+ * [0, s(v)] (s of SPEC §4, monotone in v). -1 if alpha(0) > 0. The TF is 0 up to its last
+ * control point x_k with alpha 0 on [0, x_k]; v is taken a little below I_max^x_k and checked. */
+static double clear_intensity(const rsv_tf *tf, double inv_log_max)
+{
+    if (rsv__tf_max_alpha(tf, 0, 0) != 0)
+        return -1;
+    if (!(inv_log_max > 0))
+        return INFINITY; /* I_max <= 1: every s is 0 */
+    double s0 = 0;
+    for (int k = 0; k < tf->n; k++)
+        if (tf->x[k] > s0 && tf->x[k] <= 1 && rsv__tf_max_alpha(tf, 0, tf->x[k]) == 0)
+            s0 = tf->x[k];
+    if (s0 >= 1)
+        return INFINITY;
+    double v = exp(s0 / inv_log_max) * (1 - 1e-9);
+    for (int tries = 0; v > 1 && rsv__tf_max_alpha(tf, 0, rsv__normalised(v, inv_log_max)) != 0; tries++)
+        v = tries < 64 ? v * (1 - 1e-9) : 1;
+    return v > 1 ? v : 1; /* values <= 1 have s = 0 */
+}
+
 /* 1 if the skip flags are already marked for this setup's skipping, mode and TF alphas (the
  * field and step are the macrocells' own: a rebuild clears `valid`); else records them for
  * the marking that follows. */
@@ -357,7 +378,8 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
     r->comp = (rsv__compositing){(int)params->mode, params->skip == RSV_SKIP_LEGACY,
                                  params->opacity_threshold, params->step_factor,
-                                 params->step_limit, tf->n, tf->x, (const double(*)[4])tf->rgba};
+                                 params->step_limit, tf->n, tf->x, (const double(*)[4])tf->rgba,
+                                 r->inv_log_max, clear_intensity(tf, r->inv_log_max)};
     for (int a = 0; a < 3; a++) {
         r->lo[a] = field->lo[a] - field->origin[a];
         r->hi[a] = field->hi[a] - field->origin[a];
@@ -458,10 +480,9 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
         const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
         stats->estimates++;
         stats->fallbacks += (uint64_t)fb;
-        const double s = rsv__normalised(v, r->inv_log_max);
-        const double steps = rsv__ray_add(&comp, &acc, s, nb);
+        const double steps = rsv__ray_add_value(&comp, &acc, v, nb);
         if (trace)
-            trace(trace_ctx, t, q, v, s, acc.C, acc.A);
+            trace(trace_ctx, t, q, v, rsv__normalised(v, r->inv_log_max), acc.C, acc.A);
         if (steps == 0) {
             stats->terminated++;
             break;
