@@ -366,6 +366,16 @@ RSV_HD static inline void rsv__ray_acc_init(rsv__ray_acc *a)
     a->stride = 1;
 }
 
+/* The lattice steps from a point estimated from nb neighbours to the next: 1, or legacy
+ * skipping's longer strides while nothing is found. */
+RSV_HD static inline double rsv__ray_next(const rsv__compositing *cm, rsv__ray_acc *a, uint32_t nb)
+{
+    if (!cm->legacy)
+        return 1;
+    a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;
+    return a->stride;
+}
+
 /* Adds the point of normalised value s, estimated from nb neighbours, to the ray. Returns
  * the lattice steps to the next point (legacy skipping: longer while nothing is found), or
  * 0 when the ray has become opaque enough to end (early termination). */
@@ -386,10 +396,7 @@ RSV_HD static inline double rsv__ray_add(const rsv__compositing *cm, rsv__ray_ac
     } else {
         a->s_sum += s;
     }
-    if (!cm->legacy)
-        return 1;
-    a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;
-    return a->stride;
+    return rsv__ray_next(cm, a, nb);
 }
 
 /* rsv__ray_add for an estimate v (SPEC §4's s computed here): a DVR point at or below
@@ -401,10 +408,7 @@ RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__
     if (cm->mode != 0 || !(v <= cm->v_clear))
         return rsv__ray_add(cm, a, rsv__normalised(v, cm->inv_log_max), nb);
     a->points++;
-    if (!cm->legacy)
-        return 1;
-    a->stride = nb == 0 ? fmin(a->stride * cm->step_factor, cm->step_limit) : 1;
-    return a->stride;
+    return rsv__ray_next(cm, a, nb);
 }
 
 /* A ray's result: DVR's C and A; MIP's / sum's TF colour of the ray's s and 1 (0 when the

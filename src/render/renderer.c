@@ -182,45 +182,29 @@ static rsv_status build_macrocells(rsv_renderer *r)
 }
 
 /* Which macrocells are provably transparent for this transfer function: no estimate in the
- * cell can have TF alpha > 0. IDW estimates are weighted means of the samples within r
- * (so in [0, vmax]); kriging can overshoot, so only empty cells (value 0) qualify; in leaf
- * mode the neighbours are not bounded by r, so nothing is skipped. */
+ * cell can have TF alpha > 0 (DVR) or s > 0 (MIP, sum). IDW estimates are weighted means of
+ * the samples within r (so in [0, vmax]); kriging can overshoot, so only empty cells (value
+ * 0) qualify; in leaf mode the neighbours are not bounded by r, so nothing is skipped. */
 static void mark_skippable(rsv_renderer *r)
 {
     rsv__macrocells *mc = &r->mc;
     const size_t total = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
     const int bounded = r->field->params.method == RSV_INTERP_IDW && !r->field->params.leaf_mode;
-    const double alpha0 = rsv__tf_max_alpha(r->tf, 0, 0);
-    const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
-#pragma omp parallel num_threads(threads) if (total > 65536)
-    {
-        /* The test is monotone in vmax (s is, and alpha 0 on [0, s] is), so a thread keeps the
-         * largest vmax it found skippable and the smallest it found not, and tests only the
-         * values between: a TF of many points is not searched at every cell. */
-        double yes = -INFINITY, no = INFINITY;
-#pragma omp for schedule(static)
-        for (size_t c = 0; c < total; c++) {
-            int skip = 0;
-            /* an estimate is a weighted mean of intensities <= vmax, but computed, so it may
-             * round a little above: the test takes vmax a little larger */
-            const double v = mc->vmax[c] < 0 ? -1 : mc->vmax[c] * (1 + 1e-12);
-            if (r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode) {
-                if (v < 0) {
-                    skip = r->p.mode == RSV_MODE_DVR ? alpha0 == 0 : 1;
-                } else if (bounded && (v <= yes || v >= no)) {
-                    skip = v <= yes;
-                } else if (bounded) {
-                    const double s_hi = rsv__normalised(v, r->inv_log_max);
-                    skip = r->p.mode == RSV_MODE_DVR ? rsv__tf_max_alpha(r->tf, 0, s_hi) == 0
-                                                     : s_hi == 0;
-                    if (skip)
-                        yes = v;
-                    else
-                        no = v;
-                }
-            }
-            mc->skip[c] = (unsigned char)skip;
-        }
+    /* The values every estimate up to which is transparent: DVR's v_clear (the setup's, from
+     * the TF; -1 when alpha(0) > 0), MIP's and sum's s = 0 (v <= 1, or any v when I_max <= 1) */
+    const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
+                                                   : (r->inv_log_max > 0 ? 1 : INFINITY);
+    const int exact = r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode;
+    for (size_t c = 0; c < total; c++) {
+        /* an estimate is a weighted mean of intensities <= vmax, but computed, so it may
+         * round a little above: the test takes vmax a little larger */
+        const double v = mc->vmax[c];
+        int skip = 0;
+        if (exact && v < 0) /* no sample within r: every estimate is 0 */
+            skip = clear >= 0;
+        else if (exact && bounded)
+            skip = v * (1 + 1e-12) <= clear;
+        mc->skip[c] = (unsigned char)skip;
     }
     /* the live range: the box of the cells that are not skippable */
     for (int a = 0; a < 3; a++) {
