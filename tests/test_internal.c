@@ -46,7 +46,7 @@ static void check_knn(size_t n, double cell, int clustered)
     double *all = malloc(n * sizeof *all);
     rsv__index g;
     rsv__error err;
-    CHECK(rsv__index_build(&g, &err, RSV_INDEX_GRID, n, x, y, z, NULL, cell, cell) == RSV_OK);
+    CHECK(rsv__index_build(&g, &err, RSV_INDEX_GRID, n, x, y, z, NULL, cell, cell, 1) == RSV_OK);
     int bad = 0;
     for (int t = 0; t < 200; t++) {
         double q[3] = {1.2 * rsv__uniform(&r) - 0.1, 1.2 * rsv__uniform(&r) - 0.1,
@@ -101,7 +101,7 @@ static void check_box(void)
     for (int kind = 0; kind < 2; kind++) {
         rsv__index ix;
         rsv__error err;
-        CHECK(rsv__index_build(&ix, &err, (rsv_index_kind)kind, n, x, y, z, NULL, 0.01, 0) == RSV_OK);
+        CHECK(rsv__index_build(&ix, &err, (rsv_index_kind)kind, n, x, y, z, NULL, 0.01, 0, 1) == RSV_OK);
         int bad = 0, hits = 0;
         for (int t = 0; t < 3000; t++) {
             double lo[3], hi[3], rad = 0.002 + 0.03 * rsv__uniform(&r);
@@ -123,6 +123,74 @@ static void check_box(void)
         }
         CHECK_MSG(bad == 0 && hits > 100 && hits < 2900, "kind %d: %d wrong of 3000 (%d hits)",
                   kind, bad, hits);
+        rsv__index_free(&ix);
+    }
+    free(x);
+    free(y);
+    free(z);
+}
+
+/* The grid's candidate blocks against brute force: narrow cells along x with the dense
+ * table, cubic cells with it, and (samples spread over a box too large for it) the hash
+ * table alone. Every sample within r is in a block, the blocks come in ascending order
+ * without overlap (the order the sums of SPEC §3 are taken in, on the CPU and the GPU). */
+typedef struct blocks_seen {
+    size_t n, last_end;
+    int ordered;
+    unsigned char *in;
+} blocks_seen;
+
+static void note_block(void *ctx, size_t start, size_t count)
+{
+    blocks_seen *b = ctx;
+    b->ordered &= start >= b->last_end && count > 0 && start + count <= b->n;
+    b->last_end = start + count;
+    for (size_t i = start; i < start + count && i < b->n; i++)
+        b->in[i] = 1;
+}
+
+static void check_rows(void)
+{
+    const size_t n = 3000;
+    const double r = 0.004;
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+    rsv__rng g = rsv__rng_for(13, 0, 0);
+    struct { int fine; double far; int dense; double side_x; } cases[] = {
+        {4, 0, 1, 2 * r / 4}, {1, 0, 1, 2 * r}, {4, 10, 0, 2 * r}};
+    for (int c = 0; c < 3; c++) {
+        for (size_t i = 0; i < n; i++) { /* a slab, and with `far` a second cluster far off */
+            const double off = cases[c].far * (double)(i % 2);
+            x[i] = (float)(off + 0.05 * rsv__uniform(&g));
+            y[i] = (float)(off + 0.05 * rsv__uniform(&g));
+            z[i] = (float)(off + 0.01 * rsv__uniform(&g));
+        }
+        rsv__index ix;
+        rsv__error err;
+        CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, NULL, r, 2 * r,
+                               cases[c].fine) == RSV_OK);
+        CHECK_MSG((ix.grid.first != NULL) == cases[c].dense && ix.grid.side[0] == cases[c].side_x &&
+                      ix.grid.side[1] == 2 * r && ix.grid.side[2] == 2 * r,
+                  "case %d: dense %d, sides %g %g %g", c, ix.grid.first != NULL, ix.grid.side[0],
+                  ix.grid.side[1], ix.grid.side[2]);
+        blocks_seen b = {n, 0, 1, malloc(n)};
+        int missing = 0, disorder = 0;
+        for (int t = 0; t < 500; t++) {
+            double q[3];
+            const size_t near = (size_t)(rsv__uniform(&g) * (double)n);
+            q[0] = ix.x[near] + (rsv__uniform(&g) - 0.5) * 4 * r;
+            q[1] = ix.y[near] + (rsv__uniform(&g) - 0.5) * 4 * r;
+            q[2] = ix.z[near] + (rsv__uniform(&g) - 0.5) * 4 * r;
+            memset(b.in, 0, n);
+            b.last_end = 0;
+            b.ordered = 1;
+            rsv__index_candidates(&ix, q, r, note_block, &b);
+            disorder += !b.ordered;
+            for (size_t i = 0; i < n; i++)
+                missing += rsv__dist2(ix.x[i], ix.y[i], ix.z[i], q) < r * r && !b.in[i];
+        }
+        CHECK_MSG(missing == 0 && disorder == 0, "case %d: %d neighbours missing, %d queries out of order",
+                  c, missing, disorder);
+        free(b.in);
         rsv__index_free(&ix);
     }
     free(x);
@@ -363,6 +431,7 @@ int main(int argc, char **argv)
     check_knn(3000, 0.5, 1);  /* coarse cells, flat clustered data */
     check_knn(3000, 0.002, 1); /* fine cells: long ring searches */
     check_box();
+    check_rows();
     check_poisson(0.3);
     check_poisson(4.5);
     check_poisson(12);

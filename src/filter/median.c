@@ -118,7 +118,7 @@ rsv_status rsv_dataset_median_filter(rsv_dataset *ds, double radius, double sigm
         return RSV_OK;
     rsv__index ix;
     RSV__TRY(rsv__index_build(&ix, &ds->err, RSV_INDEX_GRID, ds->count, ds->x, ds->y, ds->z,
-                              ds->intensity, radius, 0));
+                              ds->intensity, radius, 0, 1));
     unsigned char *drop = calloc(ds->count, 1);
     if (!drop) {
         rsv__index_free(&ix);

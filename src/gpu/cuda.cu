@@ -37,7 +37,7 @@ typedef struct dbuf {
 } dbuf;
 
 struct rsv__gpu_samples {
-    dbuf x, y, z, v, start, slot_key, slot_cell, nodes;
+    dbuf x, y, z, v, start, first, slot_key, slot_cell, nodes;
     size_t bytes;
     double seconds;
 };
@@ -168,7 +168,7 @@ extern "C" void rsv__gpu_samples_free(rsv__gpu_samples *s)
 {
     if (!s)
         return;
-    dbuf *all[] = {&s->x, &s->y, &s->z, &s->v, &s->start, &s->slot_key, &s->slot_cell, &s->nodes};
+    dbuf *all[] = {&s->x, &s->y, &s->z, &s->v, &s->start, &s->first, &s->slot_key, &s->slot_cell, &s->nodes};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++)
         dbuf_free(all[i]);
     free(s);
@@ -226,6 +226,11 @@ extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error
         const rsv__cell_grid *gr = &ix->grid;
         st = upload(&s->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start, "grid cells",
                     &bytes, 0);
+        if (st == RSV_OK && gr->first)
+            st = upload(&s->first, err, gr->first,
+                        ((size_t)gr->dims[0] * (size_t)gr->dims[1] * (size_t)gr->dims[2] + 1) *
+                            sizeof *gr->first,
+                        "grid rows", &bytes, 0);
         if (st == RSV_OK)
             st = upload(&s->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
                         "grid hash keys", &bytes, 0);
@@ -262,7 +267,7 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.ix.z = (float *)smp->z.p;
     sc.ix.v = (float *)smp->v.p;
     sc.ix.perm = NULL;
-    sc.ix.grid.keys = NULL;
+    sc.ix.grid.first = grid && host->ix.grid.first ? (uint32_t *)smp->first.p : NULL;
     sc.ix.grid.order = NULL;
     sc.ix.grid.start = grid ? (size_t *)smp->start.p : NULL;
     sc.ix.grid.slot_key = grid ? (uint64_t *)smp->slot_key.p : NULL;

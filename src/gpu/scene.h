@@ -122,7 +122,7 @@ RSV_HD static inline void rsv__scene_block(const rsv__scene *sc, rsv__scene_acc 
 }
 
 /* Every candidate block of q (paths: rsv__scene_paths), in the CPU index's order: the grid's cells of the query range
- * (k, j, i), the octree's leaves overlapping the padded box (octant order), or in leaf mode
+ * (k, j, i; a row at a time with the dense table), the octree's leaves overlapping the padded box (octant order), or in leaf mode
  * the leaf holding q. */
 RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths, rsv__scene_acc *acc)
 {
@@ -134,12 +134,19 @@ RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths,
         if (!rsv__grid_query_range(g, q, sc->in.r, lo, hi))
             return;
         for (int64_t k = lo[2]; k <= hi[2]; k++)
-            for (int64_t j = lo[1]; j <= hi[1]; j++)
+            for (int64_t j = lo[1]; j <= hi[1]; j++) {
+                if (g->first) { /* the row's cells: one block */
+                    size_t start, end;
+                    rsv__grid_row(g, lo[0], hi[0], j, k, &start, &end);
+                    rsv__scene_block(sc, acc, start, end);
+                    continue;
+                }
                 for (int64_t i = lo[0]; i <= hi[0]; i++) {
                     const uint32_t c = rsv__grid_find(g, i, j, k);
                     if (c != RSV__NO_CELL)
                         rsv__scene_block(sc, acc, g->start[c], g->start[c + 1]);
                 }
+            }
         return;
     }
     if (sc->in.leaf_mode) {

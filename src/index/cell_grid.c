@@ -1,26 +1,9 @@
-/* cell_grid.c — building the sparse Morton-ordered grid. */
+/* cell_grid.c — building the row-ordered grid. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "cell_grid.h"
-
-/* Spreads the low 21 bits of v to every third bit. */
-static uint64_t spread3(uint64_t v)
-{
-    v &= 0x1FFFFF;
-    v = (v | v << 32) & 0x1F00000000FFFFull;
-    v = (v | v << 16) & 0x1F0000FF0000FFull;
-    v = (v | v << 8) & 0x100F00F00F00F00Full;
-    v = (v | v << 4) & 0x10C30C30C30C30C3ull;
-    v = (v | v << 2) & 0x1249249249249249ull;
-    return v;
-}
-
-uint64_t rsv__morton(int64_t i, int64_t j, int64_t k)
-{
-    return spread3((uint64_t)i) | spread3((uint64_t)j) << 1 | spread3((uint64_t)k) << 2;
-}
 
 int rsv__radix_sort(uint64_t *keys, uint32_t *values, size_t n)
 {
@@ -60,8 +43,26 @@ int rsv__radix_sort(uint64_t *keys, uint32_t *values, size_t n)
     return 0;
 }
 
+/* The dense table's size limit: 4 bytes a cell, at most ~32 bytes a sample (or 4 MiB). */
+static int dense_affordable(const int64_t dims[3], size_t n)
+{
+    const double cells = (double)dims[0] * (double)dims[1] * (double)dims[2];
+    return cells < (double)UINT32_MAX && cells <= fmax(8.0 * (double)n, 1048576.0);
+}
+
+static void grid_shape(rsv__cell_grid *g, const double lo[3], const double hi[3], double cell,
+                       int fine)
+{
+    g->cell = cell;
+    for (int a = 0; a < 3; a++) {
+        g->side[a] = a == 0 ? cell / fine : cell;
+        g->lo[a] = lo[a];
+        g->dims[a] = (int64_t)floor((hi[a] - lo[a]) / g->side[a]) + 1;
+    }
+}
+
 rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
-                           const float *y, const float *z, double cell)
+                           const float *y, const float *z, double cell, int fine)
 {
     memset(g, 0, sizeof *g);
     RSV__FAIL_IF(n == 0 || n >= UINT32_MAX, err, RSV_ERR_ARGUMENT,
@@ -73,34 +74,35 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
             lo[a] = c3[a][i] < lo[a] ? c3[a][i] : lo[a];
             hi[a] = c3[a][i] > hi[a] ? c3[a][i] : hi[a];
         }
-    double extent = 0;
-    for (int a = 0; a < 3; a++)
-        extent = hi[a] - lo[a] > extent ? hi[a] - lo[a] : extent;
+    fine = fine < 1 ? 1 : fine;
+    /* every axis within 2^21 cells: the sides enlarged together where one would not be */
     const double cells_max = (double)(RSV__GRID_AXIS_CELLS - 4);
-    if (!(cell > 0) || extent / cell >= cells_max)
-        cell = extent > 0 ? extent / cells_max : 1.0;
-    g->cell = cell;
-    g->n = n;
-    for (int a = 0; a < 3; a++) {
-        g->lo[a] = lo[a];
-        g->dims[a] = (int64_t)floor((hi[a] - lo[a]) / cell) + 1;
+    double need = 0;
+    for (int a = 0; a < 3; a++)
+        need = fmax(need, (hi[a] - lo[a]) / (a == 0 ? cell / fine : cell));
+    if (!(cell > 0) || !(need < cells_max)) {
+        const double extent = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
+        cell = extent > 0 ? fine * extent / cells_max : 1.0;
     }
+    grid_shape(g, lo, hi, cell, fine);
+    if (fine > 1 && !dense_affordable(g->dims, n)) /* narrow cells only with the dense table */
+        grid_shape(g, lo, hi, cell, 1);
+    g->n = n;
     uint64_t *keys = malloc(n * sizeof *keys);
     g->order = malloc(n * sizeof *g->order);
     if (!keys || !g->order)
         goto nomem;
     for (size_t i = 0; i < n; i++) {
-        keys[i] = rsv__morton(rsv__grid_axis(g, 0, x[i]), rsv__grid_axis(g, 1, y[i]),
-                              rsv__grid_axis(g, 2, z[i]));
+        keys[i] = rsv__grid_pack(rsv__grid_axis(g, 0, x[i]), rsv__grid_axis(g, 1, y[i]),
+                                 rsv__grid_axis(g, 2, z[i]));
         g->order[i] = (uint32_t)i;
     }
-    if (rsv__radix_sort(keys, g->order, n) != 0)
+    if (rsv__radix_sort(keys, g->order, n) != 0) /* stable: a cell keeps the caller's order */
         goto nomem;
     size_t cells = 0;
     for (size_t i = 0; i < n; i++)
         cells += i == 0 || keys[i] != keys[i - 1];
     g->cells = cells;
-    g->keys = malloc(cells * sizeof *g->keys);
     g->start = malloc((cells + 1) * sizeof *g->start);
     size_t slots = 16;
     int bits = 4;
@@ -112,25 +114,38 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
     g->slot_shift = 64 - bits;
     g->slot_key = calloc(slots, sizeof *g->slot_key);
     g->slot_cell = malloc(slots * sizeof *g->slot_cell);
-    if (!g->keys || !g->start || !g->slot_key || !g->slot_cell)
+    if (!g->start || !g->slot_key || !g->slot_cell)
         goto nomem;
+    if (dense_affordable(g->dims, n)) {
+        const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
+        g->first = malloc((total + 1) * sizeof *g->first);
+        if (!g->first)
+            goto nomem;
+        /* first[l]: the samples before cell l (its first sample when it holds any) */
+        size_t l = 0;
+        for (size_t i = 0; i < n; i++) {
+            const uint64_t key = keys[i];
+            const size_t cell_l = rsv__grid_linear(g, (int64_t)(key & (RSV__GRID_AXIS_CELLS - 1)),
+                                                   (int64_t)(key >> RSV__GRID_AXIS_BITS & (RSV__GRID_AXIS_CELLS - 1)),
+                                                   (int64_t)(key >> (2 * RSV__GRID_AXIS_BITS)));
+            while (l <= cell_l)
+                g->first[l++] = (uint32_t)i;
+        }
+        while (l <= total)
+            g->first[l++] = (uint32_t)n;
+    }
     size_t c = 0;
     for (size_t i = 0; i < n; i++)
         if (i == 0 || keys[i] != keys[i - 1]) {
-            g->keys[c] = keys[i];
+            const uint64_t key = keys[i] + 1;
+            size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> g->slot_shift);
+            while (g->slot_key[s] != 0)
+                s = (s + 1) & g->slot_mask;
+            g->slot_key[s] = key;
+            g->slot_cell[s] = (uint32_t)c;
             g->start[c++] = i;
         }
     g->start[cells] = n;
-    for (size_t cc = 0; cc < cells; cc++) {
-        const uint32_t first = g->order[g->start[cc]]; /* any sample of the cell names it */
-        const uint64_t key = rsv__grid_pack(rsv__grid_axis(g, 0, x[first]), rsv__grid_axis(g, 1, y[first]),
-                                            rsv__grid_axis(g, 2, z[first])) + 1;
-        size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> g->slot_shift);
-        while (g->slot_key[s] != 0)
-            s = (s + 1) & g->slot_mask;
-        g->slot_key[s] = key;
-        g->slot_cell[s] = (uint32_t)cc;
-    }
     free(keys);
     return RSV_OK;
 nomem:
@@ -141,8 +156,8 @@ nomem:
 
 void rsv__grid_free(rsv__cell_grid *g)
 {
-    free(g->keys);
     free(g->start);
+    free(g->first);
     free(g->order);
     free(g->slot_key);
     free(g->slot_cell);
@@ -151,6 +166,7 @@ void rsv__grid_free(rsv__cell_grid *g)
 
 size_t rsv__grid_memory(const rsv__cell_grid *g)
 {
-    return g->cells * (sizeof *g->keys + sizeof *g->start) + g->n * sizeof *g->order +
+    const size_t dense = g->first ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) : 0;
+    return g->cells * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
            (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
 }

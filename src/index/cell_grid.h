@@ -1,7 +1,10 @@
-/* cell_grid.h — a sparse uniform grid over samples: samples sorted by the Morton key of
- * their cell, each occupied cell a contiguous run, occupied cells found through a hash
- * table. Memory follows the samples (about 44 bytes an occupied cell), not the box.
- * Shared by the radius index and the k-NN queries (internal). */
+/* cell_grid.h — a uniform grid over samples: samples sorted by their cell in row order
+ * (k, then j, then i), so that each occupied cell is a contiguous run and so is each row of
+ * cells along x; occupied cells found through a hash table, and where the box's cells are
+ * few enough for the samples, through a dense table of each cell's first sample too (a row
+ * of cells is then one block from two loads). Cells may be narrower along x than along y
+ * and z: a row costs the same whatever its cells, and narrower cells hold fewer candidates.
+ * Shared by the radius index and the k-NN queries (which need cubic cells) (internal). */
 #ifndef RSV_CELL_GRID_H
 #define RSV_CELL_GRID_H
 
@@ -17,12 +20,14 @@
 
 typedef struct rsv__cell_grid {
     double lo[3];      /* corner of cell (0,0,0) */
-    double cell;       /* cell side */
+    double cell;       /* cell side along y and z */
+    double side[3];    /* cell side along each axis (x: cell / rows_fine) */
     int64_t dims[3];   /* cells along each axis */
     size_t n;          /* samples */
     size_t cells;      /* occupied cells */
-    uint64_t *keys;    /* Morton key of each occupied cell, ascending */
-    size_t *start;     /* samples of cell c: [start[c], start[c+1]) in grid order */
+    size_t *start;     /* samples of occupied cell c: [start[c], start[c+1]) in grid order */
+    uint32_t *first;   /* dense (NULL where too large): the samples of cell (i, j, k) are
+                          [first[l], first[l + 1]) with l = rsv__grid_linear(g, i, j, k) */
     uint32_t *order;   /* grid order -> caller's sample index */
     uint64_t *slot_key; /* hash table of cells: packed (i, j, k) + 1 (0 = empty) */
     uint32_t *slot_cell;
@@ -30,17 +35,18 @@ typedef struct rsv__cell_grid {
     int slot_shift;    /* 64 - log2(slots): Fibonacci hashing keeps the product's top bits */
 } rsv__cell_grid;
 
-/* Builds the grid over n points with cells of side `cell` (enlarged if the box would need
+/* Builds the grid over n points with cells of side `cell`, narrowed along x by the factor
+ * `fine` >= 1 where the dense table stays small (all sides enlarged if the box would need
  * more than 2^21 cells an axis). */
 rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
-                           const float *y, const float *z, double cell);
+                           const float *y, const float *z, double cell, int fine);
 void rsv__grid_free(rsv__cell_grid *g);
 size_t rsv__grid_memory(const rsv__cell_grid *g);
 
 /* The cell coordinate of v along axis a, clamped into the grid. */
 RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
 {
-    double c = (v - g->lo[a]) / g->cell;
+    double c = (v - g->lo[a]) / g->side[a];
     if (c < 0)
         return 0;
     if (c >= (double)g->dims[a])
@@ -48,11 +54,7 @@ RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, doub
     return (int64_t)c;
 }
 
-/* The Morton key of cell (i, j, k). */
-uint64_t rsv__morton(int64_t i, int64_t j, int64_t k);
-
-/* Cell coordinates packed 21 bits each: the hash key (cheaper than the Morton key, which
- * only orders the samples). */
+/* Cell coordinates packed 21 bits each: the hash key, and the samples' order (row order). */
 RSV_HD static inline uint64_t rsv__grid_pack(int64_t i, int64_t j, int64_t k)
 {
     return (uint64_t)i | (uint64_t)j << RSV__GRID_AXIS_BITS | (uint64_t)k << (2 * RSV__GRID_AXIS_BITS);
@@ -72,6 +74,22 @@ RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i,
             return RSV__NO_CELL;
         s = (s + 1) & g->slot_mask;
     }
+}
+
+/* The dense table's index of cell (i, j, k). */
+RSV_HD static inline size_t rsv__grid_linear(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
+{
+    return ((size_t)k * (size_t)g->dims[1] + (size_t)j) * (size_t)g->dims[0] + (size_t)i;
+}
+
+/* The samples [*start, *end) of the cells i0..i1 of row (j, k), in grid order: one block
+ * (empty cells hold none). Needs the dense table. */
+RSV_HD static inline void rsv__grid_row(const rsv__cell_grid *g, int64_t i0, int64_t i1, int64_t j,
+                                        int64_t k, size_t *start, size_t *end)
+{
+    const size_t l = rsv__grid_linear(g, 0, j, k);
+    *start = g->first[l + (size_t)i0];
+    *end = g->first[l + (size_t)i1 + 1];
 }
 
 /* Sorts (key, value) pairs by key (LSD radix). Returns 0, or -1 if out of memory. */

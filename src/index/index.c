@@ -187,18 +187,28 @@ static void merge_block(block_merge *m, size_t start, size_t end)
     m->end = end;
 }
 
-/* Visits the occupied cells of a range, neighbouring blocks merged. */
+/* Visits the samples of the cells of a range, row by row (k, then j), in grid order:
+ * with the dense table one block a row, else the occupied cells' blocks, neighbouring
+ * blocks merged either way. */
 static void visit_range(const rsv__cell_grid *g, const int64_t lo[3], const int64_t hi[3],
                         rsv__visit visit, void *ctx)
 {
     block_merge m = {visit, ctx, 0, 0};
     for (int64_t k = lo[2]; k <= hi[2]; k++)
-        for (int64_t j = lo[1]; j <= hi[1]; j++)
+        for (int64_t j = lo[1]; j <= hi[1]; j++) {
+            if (g->first) {
+                size_t start, end;
+                rsv__grid_row(g, lo[0], hi[0], j, k, &start, &end);
+                if (end > start)
+                    merge_block(&m, start, end);
+                continue;
+            }
             for (int64_t i = lo[0]; i <= hi[0]; i++) {
                 uint32_t c = rsv__grid_find(g, i, j, k);
                 if (c != RSV__NO_CELL)
                     merge_block(&m, g->start[c], g->start[c + 1]);
             }
+        }
     if (m.end > m.start)
         visit(ctx, m.start, m.end - m.start);
 }
@@ -215,7 +225,7 @@ static void grid_candidates(const rsv__index *ix, const double q[3], double r, r
 
 rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
                             const float *x, const float *y, const float *z, const float *v,
-                            double r, double cell)
+                            double r, double cell, int fine)
 {
     memset(ix, 0, sizeof *ix);
     RSV__FAIL_IF(!(r > 0) || !isfinite(r), err, RSV_ERR_ARGUMENT,
@@ -229,7 +239,7 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
     ix->n = n;
     rsv_status st;
     if (kind == RSV_INDEX_GRID) {
-        st = rsv__grid_build(&ix->grid, err, n, x, y, z, cell > 0 ? cell : r);
+        st = rsv__grid_build(&ix->grid, err, n, x, y, z, cell > 0 ? cell : r, fine);
         if (st == RSV_OK)
             ix->perm = ix->grid.order; /* shared: freed with the grid */
     } else {
@@ -332,13 +342,7 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
         const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
         if (!rsv__grid_cell_range(g, blo, bhi, c0, c1))
             return 0;
-        for (int64_t k = c0[2]; k <= c1[2] && !b.found; k++)
-            for (int64_t j = c0[1]; j <= c1[1] && !b.found; j++)
-                for (int64_t i = c0[0]; i <= c1[0] && !b.found; i++) {
-                    uint32_t c = rsv__grid_find(g, i, j, k);
-                    if (c != RSV__NO_CELL)
-                        box_visit(&b, g->start[c], g->start[c + 1] - g->start[c]);
-                }
+        visit_range(g, c0, c1, box_visit, &b);
         return b.found;
     }
     const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};

@@ -42,15 +42,16 @@ typedef struct rsv__index {
     float *x, *y, *z, *v; /* samples in index order */
     uint32_t *perm;       /* index order -> dataset order */
     double coord_max;     /* the largest |coordinate| of the samples (for float bounds) */
-    rsv__cell_grid grid;  /* RSV_INDEX_GRID: cell side = radius */
+    rsv__cell_grid grid;  /* RSV_INDEX_GRID */
     rsv__octree octree;   /* RSV_INDEX_OCTREE */
 } rsv__index;
 
 /* Builds an index of `kind` for radius r (> 0) over n samples. For the grid, `cell` > 0
- * overrides the cell side (k-NN queries use their own). */
+ * overrides the cell side (k-NN queries use their own) and `fine` > 1 narrows the cells
+ * along x by that factor (rsv__grid_build; k-NN queries need 1). */
 rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
                             const float *x, const float *y, const float *z, const float *v,
-                            double r, double cell);
+                            double r, double cell, int fine);
 void rsv__index_free(rsv__index *ix);
 size_t rsv__index_memory(const rsv__index *ix);
 
@@ -113,7 +114,7 @@ RSV_HD static inline int rsv__grid_cell_range(const rsv__cell_grid *g, const dou
     /* the cell coordinates' floors, by truncation where they are >= 0 (no floor call: it is
      * a long sequence without SSE4.1); a negative one only ever clamps to 0 or misses */
     for (int a = 0; a < 3; a++) {
-        const double l = (qlo[a] - g->lo[a]) / g->cell, h = (qhi[a] - g->lo[a]) / g->cell;
+        const double l = (qlo[a] - g->lo[a]) / g->side[a], h = (qhi[a] - g->lo[a]) / g->side[a];
         if (!(h >= 0) || !(l < (double)g->dims[a])) /* (a NaN misses) */
             return 0;
         lo[a] = l < 0 ? 0 : (int64_t)l;

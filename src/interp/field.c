@@ -12,6 +12,8 @@
 #include "../io/dataset_internal.h"
 #include "field_internal.h"
 
+#define RSV__FIELD_ROW_FINE 4 /* the grid cells' narrowing along x */
+
 void rsv_field_params_init(rsv_field_params *p)
 {
     memset(p, 0, sizeof *p);
@@ -78,12 +80,12 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     drop_gpu_copy(f);
     rsv__index_free(&f->ix);
     f->built = 0;
-    /* Grid cells of side 2r: a query then spans 2^3 cells instead of 3^3. It tests 2.4x more
-     * candidates (6.6 % within r instead of 15.6 %), but the time is in the per-cell work
-     * (hash probes, block merging), not in the vectorised candidate test: 2.3x more IDW
-     * queries a second and 10-20 % faster renders (bench/RESULTS.md, issue #6). */
+    /* Grid cells of side 2r across, r / 2 along x (where the dense table allows): a query
+     * then reads 2 x 2 rows of cells, each one contiguous block. Cells of 2r test more
+     * candidates than cells of r, but the time follows the blocks, not the candidates
+     * (bench/RESULTS.md, issue #6). */
     RSV__TRY(rsv__index_build(&f->ix, &f->err, p->index, ds->count, ds->x, ds->y, ds->z,
-                              ds->intensity, p->radius, 2 * p->radius));
+                              ds->intensity, p->radius, 2 * p->radius, RSV__FIELD_ROW_FINE));
     RSV__TRY(rsv__interp_init(&f->in, &f->err, &f->ix, p));
     f->params = *p;
     memcpy(f->origin, ds->origin, sizeof f->origin);
