@@ -336,14 +336,12 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths,
 RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int i, int j,
                                            double out[4], rsv__ray_counts *cnt)
 {
-    const rsv__camera *cam = &sc->cam;
-    double d[3], t0, t1;
-    rsv__ray_dir(cam, i, j, d);
+    rsv__ray ray;
     out[0] = out[1] = out[2] = out[3] = 0;
     cnt->rays++;
-    if (!rsv__slab(cam->eye, d, sc->lo, sc->hi, &t0, &t1))
+    if (!rsv__ray_begin(&sc->cam, i, j, sc->lo, sc->hi, sc->step, &ray))
         return;
-    const double step = sc->step;
+    const double step = ray.step, t0 = ray.t0, t1 = ray.t1, *eye = ray.o, *d = ray.d;
     const int exact = sc->skip == RSV_SKIP_EXACT;
     rsv__ray_acc acc;
     rsv__ray_acc_init(&acc);
@@ -352,8 +350,8 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
         const double t = t0 + k * step;
         if (!(t <= t1))
             break;
-        const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
-        if (exact && rsv__ray_skip(&sc->mc, q, cam->eye, d, t0, t1, step, &k, &acc, &cnt->skipped))
+        const double q[3] = {eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]};
+        if (exact && rsv__ray_skip(&sc->mc, q, &ray, &k, &acc, &cnt->skipped))
             continue;
         uint32_t nb = 0;
         const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);

@@ -88,10 +88,12 @@ RSV_HD static inline void rsv__ray_dir(const rsv__camera *c, int i, int j, doubl
     rsv__normalize(d);
 }
 
-/* Slab test against [lo, hi]: on a hit, *t0 = max(entry, 0) and *t1 = exit; returns 0 on
- * a miss (or when the box lies behind the eye). */
-RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const double lo[3],
-                                   const double hi[3], double *t0, double *t1)
+/* Slab test against [lo, hi] of the ray o + t d, with inv[a] = 1 / d[a] (any value where
+ * d[a] = 0): on a hit, *t0 = max(entry, 0) and *t1 = exit; returns 0 on a miss (or when the
+ * box lies behind the eye). */
+RSV_HD static inline int rsv__slab_inv(const double o[3], const double d[3], const double inv[3],
+                                       const double lo[3], const double hi[3], double *t0,
+                                       double *t1)
 {
     double tn = -INFINITY, tf = INFINITY;
     for (int a = 0; a < 3; a++) {
@@ -100,8 +102,7 @@ RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const d
                 return 0;
             continue;
         }
-        double inv = 1.0 / d[a];
-        double ta = (lo[a] - o[a]) * inv, tb = (hi[a] - o[a]) * inv;
+        double ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
         if (ta > tb) {
             double t = ta;
             ta = tb;
@@ -116,6 +117,38 @@ RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const d
         return 0;
     *t0 = tn;
     *t1 = tf;
+    return 1;
+}
+
+/* rsv__slab_inv for a direction d alone. */
+RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const double lo[3],
+                                   const double hi[3], double *t0, double *t1)
+{
+    const double inv[3] = {1.0 / d[0], 1.0 / d[1], 1.0 / d[2]};
+    return rsv__slab_inv(o, d, inv, lo, hi, t0, t1);
+}
+
+/* A ray's lattice (SPEC §5): points o + t d at t = t0 + k step, t <= t1, and what exact
+ * skipping asks of it at every jump, computed once. */
+typedef struct rsv__ray {
+    double o[3], d[3], inv[3]; /* origin (the eye), unit direction, 1 / d */
+    double t0, t1, step;
+    double k_cap; /* two points past the ray's end: floor((t1 - t0) / step) + 2 */
+} rsv__ray;
+
+/* The ray of pixel (i, j) through the bounds [lo, hi]; 0 if it misses them. */
+RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, const double lo[3],
+                                        const double hi[3], double step, rsv__ray *ray)
+{
+    rsv__ray_dir(cam, i, j, ray->d);
+    for (int a = 0; a < 3; a++) {
+        ray->o[a] = cam->eye[a];
+        ray->inv[a] = 1.0 / ray->d[a];
+    }
+    if (!rsv__slab_inv(ray->o, ray->d, ray->inv, lo, hi, &ray->t0, &ray->t1))
+        return 0;
+    ray->step = step;
+    ray->k_cap = floor((ray->t1 - ray->t0) / step) + 2;
     return 1;
 }
 
@@ -221,14 +254,14 @@ RSV_HD static inline long rsv__macrocell_of(const rsv__macrocells *mc, const dou
 /* The ray parameter where it leaves the box of `cells` macrocells a side whose first cell
  * has coordinates c0. */
 RSV_HD static inline double rsv__block_exit(const rsv__macrocells *mc, const int c0[3], int cells,
-                                            const double o[3], const double d[3])
+                                            const rsv__ray *ray)
 {
     double lo[3], hi[3], t0, t1;
     for (int a = 0; a < 3; a++) {
         lo[a] = mc->lo[a] + c0[a] * mc->size;
         hi[a] = lo[a] + cells * mc->size;
     }
-    return rsv__slab(o, d, lo, hi, &t0, &t1) ? t1 : -INFINITY;
+    return rsv__slab_inv(ray->o, ray->d, ray->inv, lo, hi, &t0, &t1) ? t1 : -INFINITY;
 }
 
 /* For a point q (ray parameter t) in a cell c outside the live range, which holds every cell
@@ -236,8 +269,7 @@ RSV_HD static inline double rsv__block_exit(const rsv__macrocells *mc, const int
  * if it does not meet the box again. The ray to the box's entry is in
  * skippable cells (a rounding's worth across the box's face is covered by the cells'
  * dilation, as at every cell's exit). */
-RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const double o[3],
-                                            const double d[3], double t)
+RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const rsv__ray *ray, double t)
 {
     double lo[3], hi[3], tin, tout;
     if (mc->live_lo[0] > mc->live_hi[0])
@@ -246,7 +278,7 @@ RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const dou
         lo[a] = mc->lo[a] + mc->live_lo[a] * mc->size;
         hi[a] = mc->lo[a] + (mc->live_hi[a] + 1) * mc->size;
     }
-    if (rsv__slab(o, d, lo, hi, &tin, &tout) && tout >= t)
+    if (rsv__slab_inv(ray->o, ray->d, ray->inv, lo, hi, &tin, &tout) && tout >= t)
         return tin; /* ahead (or, rounding, at t: the caller still moves one point on) */
     return INFINITY;
 }
@@ -256,7 +288,7 @@ RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const dou
  * super-block or a block when all of it is transparent, else the cell); -INFINITY
  * otherwise. */
 RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, const double q[3],
-                                                 const double o[3], const double d[3], double t)
+                                                 const rsv__ray *ray, double t)
 {
     int c[3];
     long cell = rsv__macrocell_of(mc, q, c);
@@ -264,7 +296,7 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
         return -INFINITY;
     for (int a = 0; a < 3; a++)
         if (c[a] < mc->live_lo[a] || c[a] > mc->live_hi[a])
-            return rsv__live_entry(mc, o, d, t);
+            return rsv__live_entry(mc, ray, t);
     const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
     const int sb[3] = {b[0] / RSV__COARSER, b[1] / RSV__COARSER, b[2] / RSV__COARSER};
     const size_t super = rsv__coarse_blocks(mc) +
@@ -273,23 +305,24 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
     if (mc->coarse_skip[super]) {
         const int side = RSV__COARSE * RSV__COARSER;
         const int c0[3] = {sb[0] * side, sb[1] * side, sb[2] * side};
-        return rsv__block_exit(mc, c0, side, o, d);
+        return rsv__block_exit(mc, c0, side, ray);
     }
     const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
                              (size_t)mc->coarse_dims[0] + (size_t)b[0];
     if (mc->coarse_skip[block]) {
         const int c0[3] = {b[0] * RSV__COARSE, b[1] * RSV__COARSE, b[2] * RSV__COARSE};
-        return rsv__block_exit(mc, c0, RSV__COARSE, o, d);
+        return rsv__block_exit(mc, c0, RSV__COARSE, ray);
     }
-    return rsv__block_exit(mc, c, 1, o, d);
+    return rsv__block_exit(mc, c, 1, ray);
 }
 
 /* Exact skipping's jump: from lattice point k (t = t0 + k step), the first lattice point at
  * or beyond texit (the exit of a transparent cell or block). *skipped gets the number of
  * points passed over that lie on the ray (t <= t1). */
-RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, double k, double texit,
+RSV_HD static inline double rsv__skip_to(const rsv__ray *ray, double k, double texit,
                                          uint64_t *skipped)
 {
+    const double t0 = ray->t0, t1 = ray->t1, step = ray->step;
     const double x = (texit - t0) / step;
     double k_next;
     if (texit > t1) {
@@ -304,8 +337,7 @@ RSV_HD static inline double rsv__skip_to(double t0, double t1, double step, doub
         k_next = k + 1;
     /* points skipped: k .. k_end - 1, all with t <= t1; from two points past the ray's end
      * (a whole step beyond any rounding) at most */
-    const double k_cap = floor((t1 - t0) / step) + 2;
-    double k_end = k_next < k_cap ? k_next : k_cap;
+    double k_end = k_next < ray->k_cap ? k_next : ray->k_cap;
     while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
         k_end -= 1;
     *skipped = (uint64_t)(k_end - k);
@@ -428,20 +460,19 @@ RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv_
     out[3] = a->points ? 1 : 0;
 }
 
-/* Exact skipping at the ray's lattice point k (position q; ray o + t d, t0 <= t <= t1):
- * when q lies in provably transparent space, moves k to the first lattice point beyond it,
- * counts the points passed over (they lie in that space, up to rounding, which the cells'
- * dilation by r covers: each has alpha 0 in DVR, s = 0 otherwise) in the ray's points and
- * *skipped, and returns 1; else 0. */
-RSV_HD static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q[3], const double o[3],
-                                       const double d[3], double t0, double t1, double step,
+/* Exact skipping at the ray's lattice point k (position q): when q lies in provably
+ * transparent space, moves k to the first lattice point beyond it, counts the points
+ * passed over (they lie in that space, up to rounding, which the cells' dilation by r
+ * covers: each has alpha 0 in DVR, s = 0 otherwise) in the ray's points and *skipped, and
+ * returns 1; else 0. */
+RSV_HD static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q[3], const rsv__ray *ray,
                                        double *k, rsv__ray_acc *acc, uint64_t *skipped)
 {
-    const double texit = rsv__skippable_until(mc, q, o, d, t0 + *k * step);
+    const double texit = rsv__skippable_until(mc, q, ray, ray->t0 + *k * ray->step);
     if (!(texit > -INFINITY))
         return 0;
     uint64_t n;
-    *k = rsv__skip_to(t0, t1, step, *k, texit, &n);
+    *k = rsv__skip_to(ray, *k, texit, &n);
     *skipped += n;
     acc->points += n;
     return 1;

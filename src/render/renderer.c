@@ -437,14 +437,12 @@ static rsv_status check_ready(rsv_renderer *r)
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
 {
-    const rsv__camera *cam = &r->cam;
-    double d[3], t0, t1;
-    rsv__ray_dir(cam, i, j, d);
+    rsv__ray ray;
     out[0] = out[1] = out[2] = out[3] = 0;
     stats->rays++;
-    if (!rsv__slab(cam->eye, d, r->lo, r->hi, &t0, &t1))
+    if (!rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &ray))
         return; /* missed: the caller uses the background */
-    const double step = r->step;
+    const double step = ray.step, t0 = ray.t0, t1 = ray.t1, *eye = ray.o, *d = ray.d;
     const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
     const rsv__compositing comp = r->comp; /* a local copy: the counters' stores cannot alias it */
     rsv__ray_acc acc;
@@ -456,8 +454,8 @@ void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, doub
             break;
         if ((iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))
             break; /* a long ray stops soon after a cancel; the image is discarded anyway */
-        const double q[3] = {cam->eye[0] + t * d[0], cam->eye[1] + t * d[1], cam->eye[2] + t * d[2]};
-        if (exact && rsv__ray_skip(&r->mc, q, cam->eye, d, t0, t1, step, &k, &acc, &stats->skipped))
+        const double q[3] = {eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]};
+        if (exact && rsv__ray_skip(&r->mc, q, &ray, &k, &acc, &stats->skipped))
             continue;
         uint32_t nb = 0;
         int fb = 0;
