@@ -132,7 +132,7 @@ RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const d
  * skipping asks of it at every jump, computed once. */
 typedef struct rsv__ray {
     double o[3], d[3], inv[3]; /* origin (the eye), unit direction, 1 / d */
-    double t0, t1, step;
+    double t0, t1, step, inv_step;
     double k_cap; /* two points past the ray's end: floor((t1 - t0) / step) + 2 */
 } rsv__ray;
 
@@ -148,6 +148,7 @@ RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, co
     if (!rsv__slab_inv(ray->o, ray->d, ray->inv, lo, hi, &ray->t0, &ray->t1))
         return 0;
     ray->step = step;
+    ray->inv_step = 1.0 / step;
     ray->k_cap = floor((ray->t1 - ray->t0) / step) + 2;
     return 1;
 }
@@ -323,7 +324,9 @@ RSV_HD static inline double rsv__skip_to(const rsv__ray *ray, double k, double t
                                          uint64_t *skipped)
 {
     const double t0 = ray->t0, t1 = ray->t1, step = ray->step;
-    const double x = (texit - t0) / step;
+    /* a rounding off the quotient (texit - t0) / step: at worst a point on the exit face
+     * itself is passed over, and the closed cell (dilated by r) holds it */
+    const double x = (texit - t0) * ray->inv_step;
     double k_next;
     if (texit > t1) {
         k_next = INFINITY;
