@@ -82,6 +82,18 @@ int cmd_slice(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("slice", "-o slice.png is required");
+    /* the plane's parameters checked before the load (u and v not given come from the
+     * bounds: here, stand-ins along x and y) */
+    rsv_slice_params early = sp;
+    for (int a = 0; a < 3; a++) {
+        if (!have_u)
+            early.u[a] = a == 0;
+        if (!have_v)
+            early.v[a] = a == 1;
+    }
+    char why[256];
+    if (rsv_slice_params_check(&early, why, sizeof why) != RSV_OK) /* (less its "slice: ") */
+        return usage_error("slice", "%s", strncmp(why, "slice: ", 7) == 0 ? why + 7 : why);
     rsv_dataset *ds;
     rsv_field *f;
     rc = field_open("slice", input, &fo, &ds, &f);

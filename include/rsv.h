@@ -271,6 +271,11 @@ typedef struct rsv_slice_params {
 
 RSV_API void rsv_slice_params_init(rsv_slice_params *params);
 
+/* Checks a slice's parameters without a field (size, finite and non-parallel u and v, the
+ * colormap), so that a caller can reject them before loading anything: RSV_OK, or
+ * RSV_ERR_ARGUMENT with the reason in error (may be NULL). rsv_field_slice checks the same. */
+RSV_API rsv_status rsv_slice_params_check(const rsv_slice_params *params, char *error, size_t size);
+
 /* Estimates the field at the W x H points of the patch: values[j * W + i] and, if not
  * NULL, neighbours[j * W + i]. */
 RSV_API rsv_status rsv_field_slice(rsv_field *field, const rsv_slice_params *params,

@@ -21,32 +21,48 @@ void rsv_slice_params_init(rsv_slice_params *p)
     p->colormap = "viridis";
 }
 
-static rsv_status check_params(rsv_field *f, const rsv_slice_params *p)
+/* The parameters' checks, into err (no field needed). */
+static rsv_status check_slice(rsv__error *err, const rsv_slice_params *p)
 {
-    RSV__FAIL_IF(!f->built, &f->err, RSV_ERR_ARGUMENT, "slice: the field is not built");
     RSV__FAIL_IF(p->width < 1 || p->height < 1 || p->width > SLICE_MAX_SIDE ||
                      p->height > SLICE_MAX_SIDE,
-                 &f->err, RSV_ERR_ARGUMENT, "slice size %dx%d: each side must be 1 to %d",
+                 err, RSV_ERR_ARGUMENT, "slice size %dx%d: each side must be 1 to %d",
                  p->width, p->height, SLICE_MAX_SIDE);
     double nu = 0, nv = 0;
     for (int a = 0; a < 3; a++) {
-        RSV__FAIL_IF(!isfinite(p->origin[a]) || !isfinite(p->u[a]) || !isfinite(p->v[a]), &f->err,
+        RSV__FAIL_IF(!isfinite(p->origin[a]) || !isfinite(p->u[a]) || !isfinite(p->v[a]), err,
                      RSV_ERR_ARGUMENT, "slice: origin, u and v must be finite");
         nu += p->u[a] * p->u[a];
         nv += p->v[a] * p->v[a];
     }
-    RSV__FAIL_IF(nu == 0 || nv == 0, &f->err, RSV_ERR_ARGUMENT,
+    RSV__FAIL_IF(nu == 0 || nv == 0, err, RSV_ERR_ARGUMENT,
                  "slice: u and v must be non-zero vectors");
     const double cross[3] = {p->u[1] * p->v[2] - p->u[2] * p->v[1],
                              p->u[2] * p->v[0] - p->u[0] * p->v[2],
                              p->u[0] * p->v[1] - p->u[1] * p->v[0]};
     double nc = sqrt(cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2]);
-    RSV__FAIL_IF(nc < 1e-9 * sqrt(nu * nv), &f->err, RSV_ERR_ARGUMENT,
+    RSV__FAIL_IF(nc < 1e-9 * sqrt(nu * nv), err, RSV_ERR_ARGUMENT,
                  "slice: u and v are parallel; they must span a plane");
-    RSV__FAIL_IF(!p->colormap || !rsv__colormap_find(p->colormap), &f->err, RSV_ERR_ARGUMENT,
+    RSV__FAIL_IF(!p->colormap || !rsv__colormap_find(p->colormap), err, RSV_ERR_ARGUMENT,
                  "unknown colormap '%s' (choose %s)", p->colormap ? p->colormap : "",
                  rsv_colormap_names());
     return RSV_OK;
+}
+
+rsv_status rsv_slice_params_check(const rsv_slice_params *p, char *error, size_t size)
+{
+    rsv__error err;
+    rsv__error_clear(&err);
+    rsv_status st = check_slice(&err, p);
+    if (error && size)
+        snprintf(error, size, "%s", st == RSV_OK ? "" : err.message);
+    return st;
+}
+
+static rsv_status check_params(rsv_field *f, const rsv_slice_params *p)
+{
+    RSV__FAIL_IF(!f->built, &f->err, RSV_ERR_ARGUMENT, "slice: the field is not built");
+    return check_slice(&f->err, p);
 }
 
 rsv_status rsv_field_slice(rsv_field *f, const rsv_slice_params *p, double *values,
