@@ -46,7 +46,7 @@ static void check_knn(size_t n, double cell, int clustered)
     double *all = malloc(n * sizeof *all);
     rsv__index g;
     rsv__error err;
-    CHECK(rsv__index_build(&g, &err, RSV_INDEX_GRID, n, x, y, z, NULL, cell, cell, 1) == RSV_OK);
+    CHECK(rsv__index_build(&g, &err, RSV_INDEX_GRID, n, x, y, z, NULL, cell, cell, 0) == RSV_OK);
     int bad = 0;
     for (int t = 0; t < 200; t++) {
         double q[3] = {1.2 * rsv__uniform(&r) - 0.1, 1.2 * rsv__uniform(&r) - 0.1,
@@ -155,9 +155,13 @@ static void check_rows(void)
     const double r = 0.004;
     float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
     rsv__rng g = rsv__rng_for(13, 0, 0);
+    /* far 1e4: narrow cells would need over 2^21 cells along x, cubic ones not (the cell
+     * stays 2r); far 1e5: cubic ones too (the cells grow to the least side that fits) */
+    const double cells_max = (double)(RSV__GRID_AXIS_CELLS - 4);
     struct { int fine; double far; int dense; double side_x; } cases[] = {
-        {4, 0, 1, 2 * r / 4}, {1, 0, 1, 2 * r}, {4, 10, 0, 2 * r}};
-    for (int c = 0; c < 3; c++) {
+        {4, 0, 1, 2 * r / 4}, {1, 0, 1, 2 * r}, {4, 10, 0, 2 * r}, {4, 1e4, 0, 2 * r},
+        {4, 1e5, 0, (1e5 + 0.05) / cells_max}};
+    for (int c = 0; c < 5; c++) {
         for (size_t i = 0; i < n; i++) { /* a slab, and with `far` a second cluster far off */
             const double off = cases[c].far * (double)(i % 2);
             x[i] = (float)(off + 0.05 * rsv__uniform(&g));
@@ -168,8 +172,11 @@ static void check_rows(void)
         rsv__error err;
         CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, NULL, r, 2 * r,
                                cases[c].fine) == RSV_OK);
-        CHECK_MSG((ix.grid.first != NULL) == cases[c].dense && ix.grid.side[0] == cases[c].side_x &&
-                      ix.grid.side[1] == 2 * r && ix.grid.side[2] == 2 * r,
+        const double want_x = cases[c].side_x, want_yz = cases[c].fine > 1 && cases[c].dense ? 2 * r : want_x;
+        CHECK_MSG((ix.grid.first != NULL) == cases[c].dense &&
+                      fabs(ix.grid.side[0] - want_x) <= 1e-6 * want_x &&
+                      fabs(ix.grid.side[1] - want_yz) <= 1e-6 * want_yz && ix.grid.side[2] == ix.grid.side[1] &&
+                      ix.grid.dims[0] < RSV__GRID_AXIS_CELLS && ix.grid.dims[1] < RSV__GRID_AXIS_CELLS,
                   "case %d: dense %d, sides %g %g %g", c, ix.grid.first != NULL, ix.grid.side[0],
                   ix.grid.side[1], ix.grid.side[2]);
         blocks_seen b = {n, 0, 1, malloc(n)};

@@ -195,7 +195,7 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
     double cell = initial_cell(ds);
     for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
         st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, ds->count, ds->x, ds->y, ds->z, NULL,
-                               cell, cell, 1);
+                               cell, cell, 0);
         if (st != RSV_OK)
             break;
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;

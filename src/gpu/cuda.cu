@@ -267,7 +267,7 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.ix.z = (float *)smp->z.p;
     sc.ix.v = (float *)smp->v.p;
     sc.ix.perm = NULL;
-    sc.ix.grid.first = grid && host->ix.grid.first ? (uint32_t *)smp->first.p : NULL;
+    sc.ix.grid.first = grid && host->ix.grid.first && smp->first.p ? (uint32_t *)smp->first.p : NULL;
     sc.ix.grid.order = NULL;
     sc.ix.grid.start = grid ? (size_t *)smp->start.p : NULL;
     sc.ix.grid.slot_key = grid ? (uint64_t *)smp->slot_key.p : NULL;

@@ -28,7 +28,7 @@
 #define RSV__GPU_KRIGING_MAX 64
 
 typedef struct rsv__scene {
-    rsv__index ix;     /* by value: x, y, z, v, grid.start/slot_key/slot_cell, octree.nodes */
+    rsv__index ix;     /* by value: x, y, z, v, grid.start/first/slot_key/slot_cell, octree.nodes */
     rsv__interp in;    /* in.ix is not used */
     rsv__macrocells mc;
     rsv__camera cam;

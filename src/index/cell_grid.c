@@ -50,9 +50,17 @@ static int dense_affordable(const int64_t dims[3], size_t n)
     return cells < (double)UINT32_MAX && cells <= fmax(8.0 * (double)n, 1048576.0);
 }
 
+/* The grid's shape for cells of side `cell` (y, z) and cell / fine (x), the sides enlarged
+ * together, as little as needed, where an axis would need more than 2^21 cells. */
 static void grid_shape(rsv__cell_grid *g, const double lo[3], const double hi[3], double cell,
                        int fine)
 {
+    const double cells_max = (double)(RSV__GRID_AXIS_CELLS - 4);
+    double need = 0; /* the smallest side (y, z) that keeps every axis within cells_max */
+    for (int a = 0; a < 3; a++)
+        need = fmax(need, (a == 0 ? fine : 1) * (hi[a] - lo[a]) / cells_max);
+    if (!(cell > 0) || !(cell > need))
+        cell = need > 0 ? need : 1.0;
     g->cell = cell;
     for (int a = 0; a < 3; a++) {
         g->side[a] = a == 0 ? cell / fine : cell;
@@ -74,17 +82,8 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
             lo[a] = c3[a][i] < lo[a] ? c3[a][i] : lo[a];
             hi[a] = c3[a][i] > hi[a] ? c3[a][i] : hi[a];
         }
-    fine = fine < 1 ? 1 : fine;
-    /* every axis within 2^21 cells: the sides enlarged together where one would not be */
-    const double cells_max = (double)(RSV__GRID_AXIS_CELLS - 4);
-    double need = 0;
-    for (int a = 0; a < 3; a++)
-        need = fmax(need, (hi[a] - lo[a]) / (a == 0 ? cell / fine : cell));
-    if (!(cell > 0) || !(need < cells_max)) {
-        const double extent = fmax(hi[0] - lo[0], fmax(hi[1] - lo[1], hi[2] - lo[2]));
-        cell = extent > 0 ? fine * extent / cells_max : 1.0;
-    }
-    grid_shape(g, lo, hi, cell, fine);
+    const int dense = fine >= 1; /* fine 0: cubic cells and the hash alone (k-NN grids) */
+    grid_shape(g, lo, hi, cell, dense ? fine : 1);
     if (fine > 1 && !dense_affordable(g->dims, n)) /* narrow cells only with the dense table */
         grid_shape(g, lo, hi, cell, 1);
     g->n = n;
@@ -116,7 +115,7 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
     g->slot_cell = malloc(slots * sizeof *g->slot_cell);
     if (!g->start || !g->slot_key || !g->slot_cell)
         goto nomem;
-    if (dense_affordable(g->dims, n)) {
+    if (dense && dense_affordable(g->dims, n)) {
         const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
         g->first = malloc((total + 1) * sizeof *g->first);
         if (!g->first)
@@ -167,6 +166,6 @@ void rsv__grid_free(rsv__cell_grid *g)
 size_t rsv__grid_memory(const rsv__cell_grid *g)
 {
     const size_t dense = g->first ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) : 0;
-    return g->cells * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
+    return (g->cells + 1) * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
            (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
 }

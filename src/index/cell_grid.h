@@ -36,8 +36,9 @@ typedef struct rsv__cell_grid {
 } rsv__cell_grid;
 
 /* Builds the grid over n points with cells of side `cell`, narrowed along x by the factor
- * `fine` >= 1 where the dense table stays small (all sides enlarged if the box would need
- * more than 2^21 cells an axis). */
+ * `fine` >= 1 where the dense table stays small (all sides enlarged, as little as needed,
+ * if the box would need more than 2^21 cells an axis). fine = 0: cubic cells found through
+ * the hash alone (the k-NN queries need nothing else). */
 rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
                            const float *y, const float *z, double cell, int fine);
 void rsv__grid_free(rsv__cell_grid *g);

@@ -189,13 +189,15 @@ static void merge_block(block_merge *m, size_t start, size_t end)
 
 /* Visits the samples of the cells of a range, row by row (k, then j), in grid order:
  * with the dense table one block a row, else the occupied cells' blocks, neighbouring
- * blocks merged either way. */
+ * blocks merged either way. Stops between rows once *stop (may be NULL) is set. */
 static void visit_range(const rsv__cell_grid *g, const int64_t lo[3], const int64_t hi[3],
-                        rsv__visit visit, void *ctx)
+                        rsv__visit visit, void *ctx, const int *stop)
 {
     block_merge m = {visit, ctx, 0, 0};
     for (int64_t k = lo[2]; k <= hi[2]; k++)
         for (int64_t j = lo[1]; j <= hi[1]; j++) {
+            if (stop && *stop)
+                return;
             if (g->first) {
                 size_t start, end;
                 rsv__grid_row(g, lo[0], hi[0], j, k, &start, &end);
@@ -218,7 +220,7 @@ static void grid_candidates(const rsv__index *ix, const double q[3], double r, r
 {
     int64_t lo[3], hi[3];
     if (rsv__grid_query_range(&ix->grid, q, r, lo, hi))
-        visit_range(&ix->grid, lo, hi, visit, ctx);
+        visit_range(&ix->grid, lo, hi, visit, ctx, NULL);
 }
 
 /* ---- common ------------------------------------------------------------------------------ */
@@ -342,7 +344,7 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
         const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
         if (!rsv__grid_cell_range(g, blo, bhi, c0, c1))
             return 0;
-        visit_range(g, c0, c1, box_visit, &b);
+        visit_range(g, c0, c1, box_visit, &b, &b.found);
         return b.found;
     }
     const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
@@ -400,10 +402,10 @@ void rsv__index_candidates_cached(const rsv__index *ix, const double q[3], doubl
         memcpy(cache->lo, lo, sizeof lo);
         memcpy(cache->hi, hi, sizeof hi);
         cache_fill f = {cache, 0};
-        visit_range(&ix->grid, lo, hi, fill_visit, &f);
+        visit_range(&ix->grid, lo, hi, fill_visit, &f, NULL);
         if (f.overflow) { /* more blocks than the cache holds: no caching for this range */
             cache->count = -1;
-            visit_range(&ix->grid, lo, hi, visit, ctx);
+            visit_range(&ix->grid, lo, hi, visit, ctx, NULL);
             return;
         }
     }
