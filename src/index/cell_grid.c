@@ -64,6 +64,7 @@ static void grid_shape(rsv__cell_grid *g, const double lo[3], const double hi[3]
     g->cell = cell;
     for (int a = 0; a < 3; a++) {
         g->side[a] = a == 0 ? cell / fine : cell;
+        g->inv_side[a] = 1 / g->side[a];
         g->lo[a] = lo[a];
         g->dims[a] = (int64_t)floor((hi[a] - lo[a]) / g->side[a]) + 1;
     }

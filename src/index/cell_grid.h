@@ -21,7 +21,9 @@
 typedef struct rsv__cell_grid {
     double lo[3];      /* corner of cell (0,0,0) */
     double cell;       /* cell side along y and z */
-    double side[3];    /* cell side along each axis (x: cell / rows_fine) */
+    double side[3];    /* cell side along each axis (x: cell / fine) */
+    double inv_side[3]; /* 1 / side: every cell coordinate, of a sample or of a query's
+                           bounds, is (v - lo) * inv_side, one monotone function for both */
     int64_t dims[3];   /* cells along each axis */
     size_t n;          /* samples */
     size_t cells;      /* occupied cells */
@@ -47,7 +49,7 @@ size_t rsv__grid_memory(const rsv__cell_grid *g);
 /* The cell coordinate of v along axis a, clamped into the grid. */
 RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
 {
-    double c = (v - g->lo[a]) / g->side[a];
+    double c = (v - g->lo[a]) * g->inv_side[a];
     if (c < 0)
         return 0;
     if (c >= (double)g->dims[a])

@@ -42,7 +42,7 @@ int rsv__knn_query(const rsv__index *ix, const double q[3], size_t self, int k, 
     const rsv__cell_grid *g = &ix->grid;
     int64_t home[3], max_ring = 0;
     for (int a = 0; a < 3; a++) {
-        home[a] = (int64_t)floor((q[a] - g->lo[a]) / g->cell);
+        home[a] = (int64_t)floor((q[a] - g->lo[a]) * g->inv_side[a]); /* as rsv__grid_axis */
         int64_t to_low = llabs(home[a]), to_high = llabs(g->dims[a] - 1 - home[a]);
         int64_t reach = to_low > to_high ? to_low : to_high;
         max_ring = reach > max_ring ? reach : max_ring;
