@@ -434,44 +434,102 @@ static rsv_status check_ready(rsv_renderer *r)
 
 /* ---- one ray ----------------------------------------------------------------------------- */
 
+/* A ray on its way: rsv__march's state between two points, so that a thread can walk two
+ * rays at once (their skip jumps are long chains of dependent operations; walked side by
+ * side, the processor overlaps them). */
+typedef struct ray_walk {
+    rsv__ray ray;
+    rsv__ray_acc acc;
+    double k;      /* the lattice index of the current point (fractional for legacy) */
+    unsigned iter; /* points visited (for the cancel check) */
+    int live;      /* 0 once the ray has ended */
+} ray_walk;
+
+static inline void walk_begin(const rsv_renderer *r, int i, int j, ray_walk *w,
+                              rsv__ray_counts *stats)
+{
+    stats->rays++;
+    rsv__ray_acc_init(&w->acc);
+    w->k = 0;
+    w->iter = 0;
+    w->live = rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &w->ray);
+}
+
+/* The walk's next point: a jump over provably transparent space (exact), or an estimate
+ * composited into the ray; clears w->live where the ray ends (its end, early termination,
+ * a cancel). */
+static inline void walk_step(const rsv_renderer *r, rsv__scratch *scratch,
+                             const rsv__compositing *comp, int exact, ray_walk *w,
+                             rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
+{
+    const rsv__ray *ray = &w->ray;
+    const double t = ray->t0 + w->k * ray->step;
+    if (!(t <= ray->t1) ||
+        ((++w->iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))) {
+        w->live = 0; /* a long ray stops soon after a cancel; the image is discarded anyway */
+        return;
+    }
+    const double q[3] = {ray->o[0] + t * ray->d[0], ray->o[1] + t * ray->d[1], ray->o[2] + t * ray->d[2]};
+    if (exact && rsv__ray_skip(&r->mc, q, ray, &w->k, &w->acc, &stats->skipped))
+        return;
+    uint32_t nb = 0;
+    int fb = 0;
+    const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
+    stats->estimates++;
+    stats->fallbacks += (uint64_t)fb;
+    const double steps = rsv__ray_add_value(comp, &w->acc, v, nb);
+    if (trace)
+        trace(trace_ctx, t, q, v, rsv__normalised(v, r->inv_log_max), w->acc.C, w->acc.A);
+    if (steps == 0) {
+        stats->terminated++;
+        w->live = 0;
+        return;
+    }
+    w->k += steps;
+}
+
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
 {
-    rsv__ray ray;
-    out[0] = out[1] = out[2] = out[3] = 0;
-    stats->rays++;
-    if (!rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &ray))
-        return; /* missed: the caller uses the background */
-    const double step = ray.step, t0 = ray.t0, t1 = ray.t1, *eye = ray.o, *d = ray.d;
-    const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
     const rsv__compositing comp = r->comp; /* a local copy: the counters' stores cannot alias it */
-    rsv__ray_acc acc;
-    rsv__ray_acc_init(&acc);
-    double k = 0; /* the lattice index of the current point (fractional for legacy) */
-    for (unsigned iter = 1;; iter++) {
-        const double t = t0 + k * step;
-        if (!(t <= t1))
-            break;
-        if ((iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))
-            break; /* a long ray stops soon after a cancel; the image is discarded anyway */
-        const double q[3] = {eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]};
-        if (exact && rsv__ray_skip(&r->mc, q, &ray, &k, &acc, &stats->skipped))
-            continue;
-        uint32_t nb = 0;
-        int fb = 0;
-        const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
-        stats->estimates++;
-        stats->fallbacks += (uint64_t)fb;
-        const double steps = rsv__ray_add_value(&comp, &acc, v, nb);
-        if (trace)
-            trace(trace_ctx, t, q, v, rsv__normalised(v, r->inv_log_max), acc.C, acc.A);
-        if (steps == 0) {
-            stats->terminated++;
-            break;
-        }
-        k += steps;
+    const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
+    ray_walk w;
+    walk_begin(r, i, j, &w, stats);
+    out[0] = out[1] = out[2] = out[3] = 0;
+    if (!w.live)
+        return; /* missed: the caller uses the background */
+    while (w.live)
+        walk_step(r, scratch, &comp, exact, &w, stats, trace, trace_ctx);
+    rsv__ray_result(&comp, &w.acc, out);
+}
+
+#define WALKS 2 /* the rays a thread walks side by side */
+
+/* rsv__march for WALKS pixels at once (no trace), their walks interleaved point by point. */
+static void march_group(const rsv_renderer *r, rsv__scratch *scratch, const int px[WALKS][2],
+                        double out[WALKS][4], rsv__ray_counts *stats)
+{
+    const rsv__compositing comp = r->comp;
+    const int exact = r->p.skip == RSV_SKIP_EXACT;
+    ray_walk w[WALKS];
+    int hit[WALKS], live = 0;
+    for (int n = 0; n < WALKS; n++) {
+        walk_begin(r, px[n][0], px[n][1], &w[n], stats);
+        hit[n] = w[n].live;
+        live |= hit[n];
+        out[n][0] = out[n][1] = out[n][2] = out[n][3] = 0;
     }
-    rsv__ray_result(&comp, &acc, out);
+    while (live) {
+        live = 0;
+        for (int n = 0; n < WALKS; n++)
+            if (w[n].live) {
+                walk_step(r, scratch, &comp, exact, &w[n], stats, NULL, NULL);
+                live |= w[n].live;
+            }
+    }
+    for (int n = 0; n < WALKS; n++)
+        if (hit[n])
+            rsv__ray_result(&comp, &w[n].acc, out[n]);
 }
 
 /* ---- images ------------------------------------------------------------------------------ */
@@ -546,15 +604,28 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
             if (atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
             const int x0 = (int)(t % tiles_x) * tile, y0 = (int)(t / tiles_x) * tile;
+            int px[WALKS][2], held = 0; /* pixels are marched WALKS at a time */
             for (int j = y0; j < y0 + tile && j < H; j += stride)
                 for (int i = x0; i < x0 + tile && i < W; i += stride) {
                     if (skip_coarser && i % (2 * stride) == 0 && j % (2 * stride) == 0)
                         continue;
-                    double res[4];
-                    rsv__march(r, &scratch, i, j, res, &mine, NULL, NULL);
-                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
-                                     rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
+                    px[held][0] = i;
+                    px[held][1] = j;
+                    if (++held < WALKS)
+                        continue;
+                    held = 0;
+                    double res[WALKS][4];
+                    march_group(r, &scratch, (const int(*)[2])px, res, &mine);
+                    for (int n = 0; n < WALKS; n++)
+                        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res[n],
+                                         rgba + 4 * ((size_t)px[n][1] * (size_t)W + (size_t)px[n][0]));
                 }
+            for (int n = 0; n < held; n++) { /* the tile's last few */
+                double res[4];
+                rsv__march(r, &scratch, px[n][0], px[n][1], res, &mine, NULL, NULL);
+                rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
+                                 rgba + 4 * ((size_t)px[n][1] * (size_t)W + (size_t)px[n][0]));
+            }
             if (progress) { /* one thread at a time, whichever finished the tile */
 #pragma omp critical(rsv_progress)
                 {
