@@ -93,7 +93,11 @@ int cmd_slice(int argc, char **argv)
     }
     char why[256];
     if (rsv_slice_params_check(&early, why, sizeof why) != RSV_OK) /* (less its "slice: ") */
-        return usage_error("slice", "%s", strncmp(why, "slice: ", 7) == 0 ? why + 7 : why);
+        return usage_error("slice", "%s%s", strncmp(why, "slice: ", 7) == 0 ? why + 7 : why,
+                           have_u && have_v ? ""
+                           : have_u         ? " (v not given: it runs along y, the bounds' extent)"
+                           : have_v         ? " (u not given: it runs along x, the bounds' extent)"
+                                            : "");
     rsv_dataset *ds;
     rsv_field *f;
     rc = field_open("slice", input, &fo, &ds, &f);

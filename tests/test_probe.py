@@ -137,7 +137,8 @@ bad = [
     (["probe", film], 2, "--points"),
     (["slice", film, "--radius", "0.01", "--u", "1,0,0", "--v", "2,0,0", "-o", png], 2, "parallel"),
     # checked before the load: a missing input is never opened (u along y meets the default v)
-    (["slice", os.path.join(d, "missing.h5"), "--u", "0,1,0", "-o", png], 2, "u and v are parallel"),
+    (["slice", os.path.join(d, "missing.h5"), "--u", "0,1,0", "-o", png], 2,
+     "u and v are parallel; they must span a plane (v not given: it runs along y"),
     (["slice", os.path.join(d, "missing.h5"), "--colormap", "jet", "-o", png], 2, "unknown colormap"),
     (["slice", film, "--radius", "0.01", "--size", "0x10", "-o", png], 2, "--size"),
     (["slice", film, "--radius", "0.01", "--size", "20000x10", "-o", png], 2, "--size"),

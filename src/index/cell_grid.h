@@ -50,7 +50,7 @@ size_t rsv__grid_memory(const rsv__cell_grid *g);
 RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, double v)
 {
     double c = (v - g->lo[a]) * g->inv_side[a];
-    if (c < 0)
+    if (!(c >= 0)) /* (a NaN, from 0 times an infinite 1/side, too) */
         return 0;
     if (c >= (double)g->dims[a])
         return g->dims[a] - 1;
