@@ -214,11 +214,14 @@ def racing_views(port, threads=8, rounds=12):
     status, _, body = request(port, "POST", "/api/view", json.dumps(view).encode())
     seq = json.loads(body)["seq"] if status == 200 else 0
     final = False
+    level = -1  # each poll waits for a level newer than the last one seen (a long poll)
     for _ in range(60):
-        status, hdrs, _ = request(port, "GET", f"/api/frame?session=race&seq={seq}&level=-1")
+        status, hdrs, _ = request(port, "GET", f"/api/frame?session=race&seq={seq}&level={level}")
         if status == 200 and hdrs.get("x-rsv-final") == "1" and hdrs.get("x-rsv-seq") == str(seq):
             final = True
             break
+        if status == 200 and hdrs.get("x-rsv-seq") == str(seq):
+            level = int(hdrs.get("x-rsv-level", level))
     check(final, "the last view's final frame arrives after the race")
 
 
