@@ -488,48 +488,58 @@ static inline void walk_step(const rsv_renderer *r, rsv__scratch *scratch,
     w->k += steps;
 }
 
-void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
-                rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
+#define WALKS 2 /* the rays a thread walks side by side */
+
+/* Marches the rays of the pixels px[0 .. n) (n <= WALKS; n = 1 with a trace), their walks
+ * interleaved point by point: out[m] as rsv__march's out. */
+static inline void march_walks(const rsv_renderer *r, rsv__scratch *scratch, int n,
+                               const int px[][2], double out[][4], rsv__ray_counts *stats,
+                               rsv__trace_fn trace, void *trace_ctx)
 {
     const rsv__compositing comp = r->comp; /* a local copy: the counters' stores cannot alias it */
     const int exact = r->p.skip == RSV_SKIP_EXACT && !trace;
-    ray_walk w;
-    walk_begin(r, i, j, &w, stats);
-    out[0] = out[1] = out[2] = out[3] = 0;
-    if (!w.live)
-        return; /* missed: the caller uses the background */
-    while (w.live)
-        walk_step(r, scratch, &comp, exact, &w, stats, trace, trace_ctx);
-    rsv__ray_result(&comp, &w.acc, out);
-}
-
-#define WALKS 2 /* the rays a thread walks side by side */
-
-/* rsv__march for WALKS pixels at once (no trace), their walks interleaved point by point. */
-static void march_group(const rsv_renderer *r, rsv__scratch *scratch, const int px[WALKS][2],
-                        double out[WALKS][4], rsv__ray_counts *stats)
-{
-    const rsv__compositing comp = r->comp;
-    const int exact = r->p.skip == RSV_SKIP_EXACT;
     ray_walk w[WALKS];
     int hit[WALKS], live = 0;
-    for (int n = 0; n < WALKS; n++) {
-        walk_begin(r, px[n][0], px[n][1], &w[n], stats);
-        hit[n] = w[n].live;
-        live |= hit[n];
-        out[n][0] = out[n][1] = out[n][2] = out[n][3] = 0;
+    for (int m = 0; m < n; m++) {
+        walk_begin(r, px[m][0], px[m][1], &w[m], stats);
+        hit[m] = w[m].live;
+        live |= hit[m];
+        out[m][0] = out[m][1] = out[m][2] = out[m][3] = 0; /* a miss: the caller's background */
     }
     while (live) {
         live = 0;
-        for (int n = 0; n < WALKS; n++)
-            if (w[n].live) {
-                walk_step(r, scratch, &comp, exact, &w[n], stats, NULL, NULL);
-                live |= w[n].live;
+        for (int m = 0; m < n; m++)
+            if (w[m].live) {
+                walk_step(r, scratch, &comp, exact, &w[m], stats, trace, trace_ctx);
+                live |= w[m].live;
             }
     }
-    for (int n = 0; n < WALKS; n++)
-        if (hit[n])
-            rsv__ray_result(&comp, &w[n].acc, out[n]);
+    for (int m = 0; m < n; m++)
+        if (hit[m])
+            rsv__ray_result(&comp, &w[m].acc, out[m]);
+}
+
+void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
+                rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
+{
+    const int px[1][2] = {{i, j}};
+    double res[1][4];
+    march_walks(r, scratch, 1, px, res, stats, trace, trace_ctx);
+    memcpy(out, res[0], sizeof res[0]);
+}
+
+/* Marches the pixels px[0 .. n) together and stores them into the image. */
+static void march_and_store(const rsv_renderer *r, rsv__scratch *scratch, int n, const int px[][2],
+                            uint8_t *rgba, rsv__ray_counts *stats)
+{
+    double res[WALKS][4];
+    if (n == WALKS) /* the usual case, with its loops unrolled */
+        march_walks(r, scratch, WALKS, px, res, stats, NULL, NULL);
+    else
+        march_walks(r, scratch, n, px, res, stats, NULL, NULL);
+    for (int m = 0; m < n; m++)
+        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res[m],
+                         rgba + 4 * ((size_t)px[m][1] * (size_t)r->p.width + (size_t)px[m][0]));
 }
 
 /* ---- images ------------------------------------------------------------------------------ */
@@ -611,21 +621,13 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
                         continue;
                     px[held][0] = i;
                     px[held][1] = j;
-                    if (++held < WALKS)
-                        continue;
-                    held = 0;
-                    double res[WALKS][4];
-                    march_group(r, &scratch, (const int(*)[2])px, res, &mine);
-                    for (int n = 0; n < WALKS; n++)
-                        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res[n],
-                                         rgba + 4 * ((size_t)px[n][1] * (size_t)W + (size_t)px[n][0]));
+                    if (++held == WALKS) {
+                        march_and_store(r, &scratch, WALKS, (const int(*)[2])px, rgba, &mine);
+                        held = 0;
+                    }
                 }
-            for (int n = 0; n < held; n++) { /* the tile's last few */
-                double res[4];
-                rsv__march(r, &scratch, px[n][0], px[n][1], res, &mine, NULL, NULL);
-                rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
-                                 rgba + 4 * ((size_t)px[n][1] * (size_t)W + (size_t)px[n][0]));
-            }
+            if (held) /* the tile's last few */
+                march_and_store(r, &scratch, held, (const int(*)[2])px, rgba, &mine);
             if (progress) { /* one thread at a time, whichever finished the tile */
 #pragma omp critical(rsv_progress)
                 {
