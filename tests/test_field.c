@@ -604,11 +604,42 @@ static void median_filter(void)
     free_samples(&s);
 }
 
+/* rsv_slice_params_check: the plane's checks without a field, each with its reason. */
+static void slice_checks(void)
+{
+    rsv_slice_params p;
+    rsv_slice_params_init(&p);
+    p.u[0] = 1;
+    p.v[1] = 2;
+    char why[128] = "untouched";
+    CHECK(rsv_slice_params_check(&p, why, sizeof why) == RSV_OK && why[0] == 0);
+    CHECK(rsv_slice_params_check(&p, NULL, 0) == RSV_OK);
+    rsv_slice_params q = p;
+    q.v[0] = 3; /* v along u */
+    q.v[1] = 0;
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "parallel"));
+    q = p;
+    q.u[0] = 0; /* u = 0 */
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "non-zero"));
+    q = p;
+    q.origin[2] = NAN;
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "finite"));
+    q = p;
+    q.width = 0;
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "slice size 0x"));
+    q = p;
+    q.colormap = "jet";
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "unknown colormap 'jet'"));
+    CHECK(rsv_slice_params_check(&q, NULL, 0) == RSV_ERR_ARGUMENT);
+}
+
 int main(void)
 {
     neighbour_sets();
     interpolation();
     special_cases();
+    slice_checks();
     leaf_mode();
     median_filter();
     return check_report("test_field");
