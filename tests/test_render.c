@@ -359,12 +359,19 @@ static void camera_math(void)
     const double zero[3] = {0, 0, 0};
     CHECK(!rsv__camera_init(&c, eye, zero, 30, 4, 4));
     const double o[3] = {-1, 0.5, 0.5}, dx[3] = {1, 0, 0}, lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+    const double inv[3] = {1, INFINITY, INFINITY}; /* 1 / dx */
     double t0, t1;
-    CHECK(rsv__slab(o, dx, lo, hi, &t0, &t1) && t0 == 1 && t1 == 2);
+    CHECK(rsv__slab_inv(o, dx, inv, lo, hi, &t0, &t1) && t0 == 1 && t1 == 2);
     const double inside[3] = {0.5, 0.5, 0.5};
-    CHECK(rsv__slab(inside, dx, lo, hi, &t0, &t1) && t0 == 0 && t1 == 0.5);
-    const double behind[3] = {2, 0.5, 0.5};
-    CHECK(!rsv__slab(behind, dx, lo, hi, &t0, &t1));
+    CHECK(rsv__slab_inv(inside, dx, inv, lo, hi, &t0, &t1) && t0 == 0 && t1 == 0.5);
+    const double behind[3] = {2, 0.5, 0.5}, beside[3] = {0.5, 1.5, 0.5};
+    CHECK(!rsv__slab_inv(behind, dx, inv, lo, hi, &t0, &t1));
+    CHECK(!rsv__slab_inv(beside, dx, inv, lo, hi, &t0, &t1)); /* parallel to y, outside it */
+    /* a pixel's ray: t0, t1 as the slab's, k_cap two points past t1 */
+    rsv__ray ray;
+    CHECK(rsv__camera_init(&c, (const double[3]){-1, 0.5, 0.5}, (const double[3]){1, 0, 0}, 30, 1, 1));
+    CHECK(rsv__ray_begin(&c, 0, 0, lo, hi, 0.3, &ray) && ray.t0 == 1 && ray.t1 == 2 &&
+          ray.k_cap == floor(1 / 0.3) + 2 && ray.inv_step == 1 / 0.3);
     CHECK_NEAR(rsv__alpha_for_step(0.5, 2), 0.75, 1e-15);
     CHECK(rsv__normalised(1, 0.1) == 0 && rsv__normalised(0.5, 0.1) == 0);
     CHECK_NEAR(rsv__normalised(100, 1 / log(1e4)), 0.5, 1e-12);

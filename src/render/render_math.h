@@ -120,14 +120,6 @@ RSV_HD static inline int rsv__slab_inv(const double o[3], const double d[3], con
     return 1;
 }
 
-/* rsv__slab_inv for a direction d alone. */
-RSV_HD static inline int rsv__slab(const double o[3], const double d[3], const double lo[3],
-                                   const double hi[3], double *t0, double *t1)
-{
-    const double inv[3] = {1.0 / d[0], 1.0 / d[1], 1.0 / d[2]};
-    return rsv__slab_inv(o, d, inv, lo, hi, t0, t1);
-}
-
 /* A ray's lattice (SPEC §5): points o + t d at t = t0 + k step, t <= t1, and what exact
  * skipping asks of it at every jump, computed once. */
 typedef struct rsv__ray {
