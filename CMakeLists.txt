@@ -102,6 +102,7 @@ set(RSV_SOURCES
   src/render/slice.c
   src/render/tf.c
   src/render/renderer.c
+  src/render/ray_mask.c
   src/render/annotate_render.c
   src/render/camera_path.c
   src/render/movie.c

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "../src/render/render_math.h"
+#include "../src/render/renderer_internal.h"
 #include "check.h"
 #include "film_data.h"
 #include "rsv.h"
@@ -157,6 +158,101 @@ static void live_range(void)
         rsv_tf_free(tf);
     }
     rsv_renderer_free(r);
+    free(a);
+    free(b);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
+/* The ray mask: rays of tiles whose projection meets no cell that is not skippable are
+ * answered without marching. With the mask and without it, the same pixels and counters,
+ * for views where it answers most rays, where the data fill the view, from inside the
+ * data (boxes reaching behind the eye), looking away, in DVR, MIP and sum, progressive. */
+static void ray_mask(void)
+{
+    /* the projection is the inverse of the pixel's ray */
+    rsv__camera c;
+    CHECK(rsv__camera_init(&c, (const double[3]){0.3, -2, 0.7}, (const double[3]){-0.1, 1, -0.2}, 40, 64, 48));
+    double worst = 0;
+    for (int j = 0; j < 48; j += 7)
+        for (int i = 0; i < 64; i += 5)
+            for (double t = 0.25; t < 9; t *= 3) {
+                double d[3], pi = NAN, pj = NAN;
+                rsv__ray_dir(&c, i, j, d);
+                const double p[3] = {c.eye[0] + t * d[0], c.eye[1] + t * d[1], c.eye[2] + t * d[2]};
+                CHECK(rsv__camera_project(&c, p, &pi, &pj));
+                worst = fmax(worst, fmax(fabs(pi - i), fabs(pj - j)));
+            }
+    CHECK_MSG(worst < 1e-9, "projection is off a pixel's ray by %g pixels", worst);
+    double pi, pj;
+    CHECK(!rsv__camera_project(&c, (const double[3]){0.3, -3, 0.7}, &pi, &pj)); /* behind */
+    CHECK(!rsv__camera_project(&c, c.eye, &pi, &pj));
+
+    rsv_dataset *ds = film();
+    rsv_field *f = field_of(ds, RSV_INTERP_IDW);
+    rsv_tf *tf = rsv_tf_create();
+    const double x[3] = {0, 0.3, 1};
+    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    double lo[3], hi[3], mid[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    for (int a = 0; a < 3; a++)
+        mid[a] = 0.5 * (lo[a] + hi[a]);
+    enum { DEFAULT, NEAR, INSIDE, AWAY, VIEWS };
+    const int W = 101, H = 77; /* tiles cut at the right and bottom edges */
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    rsv_renderer *r = rsv_renderer_create();
+    int answered = 0;
+    for (int view = 0; view < VIEWS; view++)
+        for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_SUM; mode++)
+            for (int progressive = 0; progressive < 2; progressive++) {
+                rsv_render_params p;
+                rsv_render_params_init(&p);
+                p.width = W;
+                p.height = H;
+                p.threads = 2;
+                p.mode = (rsv_render_mode)mode;
+                if (view != DEFAULT) {
+                    p.camera_set = 1;
+                    const double out = view == NEAR ? 0.6 : view == INSIDE ? 0 : 1;
+                    for (int k = 0; k < 3; k++) {
+                        p.eye[k] = mid[k] + (view == AWAY ? 2 : -out) * (hi[k] - lo[k]);
+                        p.forward[k] = view == AWAY ? hi[k] - lo[k] : (k == 2 ? 0.1 : 1) * (hi[k] - lo[k]);
+                    }
+                }
+                rsv_render_stats s[2];
+                for (int on = 1; on >= 0; on--) {
+                    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+                    rsv__renderer_use_mask(r, on);
+                    uint8_t *img = on ? a : b;
+                    CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &s[on]) == RSV_OK
+                                      : rsv_renderer_render(r, img, &s[on], NULL, NULL) == RSV_OK);
+                    if (on && !r->mask.all) {
+                        size_t live = 0, tiles = (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y;
+                        for (size_t t = 0; t < tiles; t++)
+                            live += r->mask.live[t];
+                        answered += view == DEFAULT && live > 0 && live * 2 < tiles;
+                    }
+                }
+                CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].rays == s[1].rays &&
+                              s[0].estimates == s[1].estimates && s[0].skipped == s[1].skipped &&
+                              s[0].terminated == s[1].terminated,
+                          "view %d mode %d progressive %d: with the mask, max diff %d, estimates "
+                          "%llu/%llu, skipped %llu/%llu",
+                          view, mode, progressive, max_diff(a, b, bytes),
+                          (unsigned long long)s[1].estimates, (unsigned long long)s[0].estimates,
+                          (unsigned long long)s[1].skipped, (unsigned long long)s[0].skipped);
+                if (view == DEFAULT && mode == RSV_MODE_DVR) {
+                    int lit = 0;
+                    for (size_t k = 0; k < bytes; k += 4)
+                        lit += a[k] + a[k + 1] + a[k + 2] > 30;
+                    CHECK_MSG(lit > 5, "only %d lit pixels: the mask test proves nothing", lit);
+                }
+            }
+    CHECK_MSG(answered == 6, "the default view's mask answered most rays in %d of 6 renders", answered);
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
     free(a);
     free(b);
     rsv_field_free(f);
@@ -583,6 +679,7 @@ int main(int argc, char **argv)
     parsers();
     images();
     live_range();
+    ray_mask();
     setup_again();
     return check_report("test_render");
 }

@@ -88,6 +88,21 @@ RSV_HD static inline void rsv__ray_dir(const rsv__camera *c, int i, int j, doubl
     rsv__normalize(d);
 }
 
+/* The inverse of rsv__ray_dir: the (fractional) pixel coordinates (*pi, *pj) whose ray passes
+ * through p, which lies strictly in front of the eye; returns 0 if it does not. */
+RSV_HD static inline int rsv__camera_project(const rsv__camera *c, const double p[3], double *pi,
+                                             double *pj)
+{
+    const double v[3] = {p[0] - c->eye[0], p[1] - c->eye[1], p[2] - c->eye[2]};
+    const double z = rsv__dot(v, c->f);
+    if (!(z > 0))
+        return 0;
+    const double x = rsv__dot(v, c->r) / (z * c->tan_half), y = rsv__dot(v, c->u) / (z * c->tan_half);
+    *pi = (x / c->aspect + 1.0) * 0.5 * c->width - 0.5;
+    *pj = (1.0 - y) * 0.5 * c->height - 0.5;
+    return 1;
+}
+
 /* Slab test against [lo, hi] of the ray o + t d, with inv[a] = 1 / d[a] (any value where
  * d[a] = 0): on a hit, *t0 = max(entry, 0) and *t1 = exit; returns 0 on a miss (or when the
  * box lies behind the eye). */
@@ -309,13 +324,25 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
     return rsv__block_exit(mc, c, 1, ray);
 }
 
+/* The end of a run of lattice points from k (t = t0 + k step) to before k_next: the first
+ * index past those of them that lie on the ray (t <= t1), looked for from two points past
+ * the ray's end (k_cap, a whole step beyond any rounding) at most. rsv__ray_end(ray, 0,
+ * INFINITY) is the number of the ray's points. */
+RSV_HD static inline double rsv__ray_end(const rsv__ray *ray, double k, double k_next)
+{
+    double k_end = k_next < ray->k_cap ? k_next : ray->k_cap;
+    while (k_end > k && !(ray->t0 + (k_end - 1) * ray->step <= ray->t1))
+        k_end -= 1;
+    return k_end;
+}
+
 /* Exact skipping's jump: from lattice point k (t = t0 + k step), the first lattice point at
  * or beyond texit (the exit of a transparent cell or block). *skipped gets the number of
  * points passed over that lie on the ray (t <= t1). */
 RSV_HD static inline double rsv__skip_to(const rsv__ray *ray, double k, double texit,
                                          uint64_t *skipped)
 {
-    const double t0 = ray->t0, t1 = ray->t1, step = ray->step;
+    const double t0 = ray->t0, t1 = ray->t1;
     /* a rounding off the quotient (texit - t0) / step: at worst a point on the exit face
      * itself is passed over, and the closed cell (dilated by r) holds it */
     const double x = (texit - t0) * ray->inv_step;
@@ -330,12 +357,7 @@ RSV_HD static inline double rsv__skip_to(const rsv__ray *ray, double k, double t
     }
     if (k_next <= k)
         k_next = k + 1;
-    /* points skipped: k .. k_end - 1, all with t <= t1; from two points past the ray's end
-     * (a whole step beyond any rounding) at most */
-    double k_end = k_next < ray->k_cap ? k_next : ray->k_cap;
-    while (k_end > k && !(t0 + (k_end - 1) * step <= t1))
-        k_end -= 1;
-    *skipped = (uint64_t)(k_end - k);
+    *skipped = (uint64_t)(rsv__ray_end(ray, k, k_next) - k);
     return k_next;
 }
 

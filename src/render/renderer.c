@@ -56,6 +56,7 @@ void rsv_renderer_free(rsv_renderer *r)
     if (!r)
         return;
     free_macrocells(&r->mc);
+    rsv__ray_mask_free(&r->mask);
     rsv__gpu_close(r->gpu);
     free(r);
 }
@@ -389,6 +390,7 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     if (!marked_for(r)) /* a new view of the same field, TF and mode keeps the flags */
         mark_skippable(r);
     RSV__TRY(choose_device(r));
+    r->mask_valid = 0;
     r->ready = 1;
     return RSV_OK;
 }
@@ -408,6 +410,7 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
     RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
                  &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
     r->cam = cam;
+    r->mask_valid = 0;
     memcpy(r->eye, eye, sizeof r->eye);
     memcpy(r->forward, cam.f, sizeof r->forward);
     r->p.fov_deg = fov_deg;
@@ -445,14 +448,25 @@ typedef struct ray_walk {
     int live;      /* 0 once the ray has ended */
 } ray_walk;
 
-static inline void walk_begin(const rsv_renderer *r, int i, int j, ray_walk *w,
-                              rsv__ray_counts *stats)
+/* Begins the walk of pixel (i, j); returns 0 if its ray misses the bounds. With exact
+ * skipping, a ray the mask has not live passes skippable cells only: all its points are
+ * skipped at once (the count its jumps would add up to), and it has no step to walk. */
+static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray_walk *w,
+                             rsv__ray_counts *stats)
 {
     stats->rays++;
     rsv__ray_acc_init(&w->acc);
     w->k = 0;
     w->iter = 0;
     w->live = rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &w->ray);
+    if (w->live && exact && !rsv__ray_mask_live(&r->mask, i, j)) {
+        const uint64_t n = (uint64_t)rsv__ray_end(&w->ray, 0, INFINITY);
+        stats->skipped += n;
+        w->acc.points += n;
+        w->live = 0;
+        return 1;
+    }
+    return w->live;
 }
 
 /* The walk's next point: a jump over provably transparent space (exact), or an estimate
@@ -501,8 +515,7 @@ static inline void march_walks(const rsv_renderer *r, rsv__scratch *scratch, int
     ray_walk w[WALKS];
     int hit[WALKS], live = 0;
     for (int m = 0; m < n; m++) {
-        walk_begin(r, px[m][0], px[m][1], &w[m], stats);
-        hit[m] = w[m].live;
+        hit[m] = walk_begin(r, px[m][0], px[m][1], exact, &w[m], stats);
         live |= hit[m];
         out[m][0] = out[m][1] = out[m][2] = out[m][3] = 0; /* a miss: the caller's background */
     }
@@ -591,11 +604,31 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
 
 /* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
  * those of the coarser level (stride * 2) when `skip_coarser`; tiles claimed dynamically. */
+void rsv__renderer_use_mask(rsv_renderer *r, int on)
+{
+    r->mask_off = !on;
+    r->mask_valid = 0;
+}
+
+/* The ray mask of the current camera and skip flags (every tile live when turned off). */
+static rsv_status prepare_mask(rsv_renderer *r)
+{
+    if (r->mask_valid)
+        return RSV_OK;
+    if (r->mask_off)
+        r->mask.all = 1;
+    else
+        RSV__TRY(rsv__ray_mask_build(&r->mask, &r->err, &r->mc, &r->cam));
+    r->mask_valid = 1;
+    return RSV_OK;
+}
+
 static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
                                rsv_render_stats *stats, rsv_progress_fn progress, void *user)
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
+    RSV__TRY(prepare_mask(r));
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     const long tiles = (long)tiles_x * tiles_y;

@@ -5,6 +5,7 @@
 #include <stdatomic.h>
 
 #include "../interp/field_internal.h"
+#include "ray_mask.h"
 #include "render_math.h"
 #include "tf_internal.h"
 
@@ -26,6 +27,9 @@ struct rsv_renderer {
         int valid, skip, mode, tf_n;
         double tf[RSV_TF_MAX_POINTS][2]; /* the TF's x and alpha: its colours do not matter */
     } marked;
+    rsv__ray_mask mask;    /* the pixels whose rays can meet a cell not skippable */
+    int mask_valid;        /* 0 after a new camera or setup: built before the next render */
+    int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
@@ -37,6 +41,10 @@ struct rsv_renderer {
  * NULL) gets every point, and disables skipping. Per-ray counters go to *stats. */
 typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double value, double s,
                               const double C[3], double A);
+/* Tests: on = 0 marches every ray, as if the ray mask had every tile live (the default, 1,
+ * answers the rays that can only meet skippable cells without marching them). */
+void rsv__renderer_use_mask(rsv_renderer *r, int on);
+
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
 

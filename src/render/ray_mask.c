@@ -1,0 +1,137 @@
+/* ray_mask.c — the image tiles whose rays can meet a macrocell that is not skippable. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ray_mask.h"
+
+#define MARGIN 2.0 /* pixels added around each projection: covers the rays' rounding */
+
+void rsv__ray_mask_free(rsv__ray_mask *m)
+{
+    free(m->live);
+    memset(m, 0, sizeof *m);
+}
+
+/* The boxes of one level: blocks of `cells` macrocells a side with their flags in `flags`
+ * (dims `bd`), of which those overlapping the live range and not skippable. */
+typedef struct box_level {
+    const unsigned char *flags;
+    const int *bd;
+    int cells;
+    int lo[3], hi[3]; /* the range of boxes over the live range */
+} box_level;
+
+static box_level level_of(const rsv__macrocells *mc, const unsigned char *flags, const int *bd,
+                          int cells)
+{
+    box_level l = {flags, bd, cells, {0, 0, 0}, {-1, -1, -1}};
+    for (int a = 0; a < 3; a++) {
+        l.lo[a] = mc->live_lo[a] / cells;
+        l.hi[a] = mc->live_hi[a] / cells;
+    }
+    return l;
+}
+
+static size_t live_boxes(const box_level *l, size_t stop)
+{
+    size_t n = 0;
+    for (int z = l->lo[2]; z <= l->hi[2]; z++)
+        for (int y = l->lo[1]; y <= l->hi[1]; y++)
+            for (int x = l->lo[0]; x <= l->hi[0]; x++) {
+                n += !l->flags[((size_t)z * (size_t)l->bd[1] + (size_t)y) * (size_t)l->bd[0] + (size_t)x];
+                if (n > stop)
+                    return n;
+            }
+    return n;
+}
+
+/* Marks the tiles the projection of [lo, hi] touches; 0 if a corner of the box is not in
+ * front of the eye while another is (it could project anywhere). */
+static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, const double lo[3], const double hi[3])
+{
+    double imin = INFINITY, imax = -INFINITY, jmin = INFINITY, jmax = -INFINITY;
+    int front = 0;
+    for (int c = 0; c < 8; c++) {
+        const double p[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
+        double pi, pj;
+        if (!rsv__camera_project(cam, p, &pi, &pj))
+            continue;
+        front++;
+        imin = pi < imin ? pi : imin;
+        imax = pi > imax ? pi : imax;
+        jmin = pj < jmin ? pj : jmin;
+        jmax = pj > jmax ? pj : jmax;
+    }
+    if (front == 0) {
+        /* wholly behind the eye (or on its plane): a ray (t >= 0, d.f > 0) meets it at most
+         * at the eye itself, if the eye lies on the box */
+        for (int a = 0; a < 3; a++)
+            if (cam->eye[a] < lo[a] || cam->eye[a] > hi[a])
+                return 1;
+        return 0;
+    }
+    if (front < 8 || !isfinite(imin) || !isfinite(imax) || !isfinite(jmin) || !isfinite(jmax))
+        return 0;
+    const double W = cam->width, H = cam->height;
+    imin -= MARGIN;
+    jmin -= MARGIN;
+    imax += MARGIN;
+    jmax += MARGIN;
+    if (!(imax >= 0 && jmax >= 0 && imin <= W - 1 && jmin <= H - 1))
+        return 1; /* off the image */
+    const int i0 = imin > 0 ? (int)imin : 0, j0 = jmin > 0 ? (int)jmin : 0;
+    const int i1 = imax < W - 1 ? (int)imax : (int)W - 1, j1 = jmax < H - 1 ? (int)jmax : (int)H - 1;
+    for (int tj = j0 / RSV__MASK_TILE; tj <= j1 / RSV__MASK_TILE; tj++)
+        memset(m->live + (size_t)tj * (size_t)m->tiles_x + (size_t)(i0 / RSV__MASK_TILE), 1,
+               (size_t)(i1 / RSV__MASK_TILE - i0 / RSV__MASK_TILE + 1));
+    return 1;
+}
+
+rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__macrocells *mc,
+                               const rsv__camera *cam)
+{
+    m->all = 1;
+    m->boxes = 0;
+    m->tiles_x = (cam->width + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
+    m->tiles_y = (cam->height + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
+    const size_t need = (size_t)m->tiles_x * (size_t)m->tiles_y;
+    if (need > m->capacity) {
+        unsigned char *p = realloc(m->live, need);
+        RSV__FAIL_IF(!p, err, RSV_ERR_NOMEM, "out of memory for the ray mask of a %dx%d image",
+                     cam->width, cam->height);
+        m->live = p;
+        m->capacity = need;
+    }
+    memset(m->live, 0, need);
+    if (mc->live_lo[0] > mc->live_hi[0]) { /* every cell is skippable: so is every ray */
+        m->all = 0;
+        return RSV_OK;
+    }
+    /* the blocks, or the super-blocks where there are too many blocks */
+    box_level l = level_of(mc, mc->coarse_skip, mc->coarse_dims, RSV__COARSE);
+    if (live_boxes(&l, RSV__MASK_BOXES) > RSV__MASK_BOXES) {
+        l = level_of(mc, mc->coarse_skip + rsv__coarse_blocks(mc), mc->coarser_dims,
+                     RSV__COARSE * RSV__COARSER);
+        if (live_boxes(&l, RSV__MASK_BOXES) > RSV__MASK_BOXES)
+            return RSV_OK; /* all live */
+    }
+    const double side = l.cells * mc->size;
+    for (int z = l.lo[2]; z <= l.hi[2]; z++)
+        for (int y = l.lo[1]; y <= l.hi[1]; y++)
+            for (int x = l.lo[0]; x <= l.hi[0]; x++) {
+                if (l.flags[((size_t)z * (size_t)l.bd[1] + (size_t)y) * (size_t)l.bd[0] + (size_t)x])
+                    continue;
+                const int b[3] = {x, y, z};
+                double lo[3], hi[3];
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = mc->lo[a] + b[a] * side;
+                    hi[a] = lo[a] + side;
+                }
+                m->boxes++;
+                if (!mark_box(m, cam, lo, hi))
+                    return RSV_OK; /* all live */
+            }
+    m->all = 0;
+    return RSV_OK;
+}

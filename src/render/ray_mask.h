@@ -1,0 +1,44 @@
+/* ray_mask.h — which pixels' rays can meet a macrocell that is not skippable (internal).
+ *
+ * Exact skipping jumps over provably transparent cells, but a ray that meets none of the
+ * other cells still jumps from its entry to its exit. The mask answers those rays at once:
+ * the boxes of the blocks (RSV__COARSE^3 cells) that hold a cell not skippable are
+ * projected onto the image, and the tiles of RSV__MASK_TILE^2 pixels their projections
+ * (widened by a margin) touch are live. A ray of a tile that is not live passes only
+ * skippable cells: every lattice point of it is skipped, which rsv__ray_end counts without
+ * the jumps. The mask is conservative: with a box that reaches behind the eye, or too many
+ * blocks to project quickly, every tile is live. */
+#ifndef RSV_RAY_MASK_H
+#define RSV_RAY_MASK_H
+
+#include <stddef.h>
+
+#include "../core/error_internal.h"
+#include "render_math.h"
+
+#define RSV__MASK_TILE 8           /* pixels a side of a tile */
+#define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
+
+typedef struct rsv__ray_mask {
+    int all;             /* 1: every ray is live (no mask) */
+    unsigned char *live; /* else tiles_x * tiles_y flags, row-major */
+    int tiles_x, tiles_y;
+    size_t capacity;     /* bytes allocated for live */
+    size_t boxes;        /* boxes projected */
+} rsv__ray_mask;
+
+/* Builds the mask of the camera's image over the macrocells' current skip flags. With too
+ * many boxes, or one reaching behind the eye, m->all is set: still RSV_OK. */
+rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__macrocells *mc,
+                               const rsv__camera *cam);
+
+void rsv__ray_mask_free(rsv__ray_mask *m);
+
+/* 1 if the ray of pixel (i, j) may meet a cell that is not skippable. */
+static inline int rsv__ray_mask_live(const rsv__ray_mask *m, int i, int j)
+{
+    return m->all ||
+           m->live[(size_t)(j / RSV__MASK_TILE) * (size_t)m->tiles_x + (size_t)(i / RSV__MASK_TILE)];
+}
+
+#endif
