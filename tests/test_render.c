@@ -164,6 +164,42 @@ static void live_range(void)
     rsv_dataset_free(ds);
 }
 
+/* Renders p with the ray mask (into a) and without (into b): the same pixels and counters.
+ * Returns the mask the first render used. */
+typedef struct mask_seen {
+    int all, box_cells;
+    size_t live, tiles; /* live tiles (all of them when it gave up) of tiles */
+} mask_seen;
+
+static mask_seen mask_case(rsv_renderer *r, rsv_field *f, const rsv_tf *tf, const rsv_render_params *p,
+                           int progressive, uint8_t *a, uint8_t *b, const char *what)
+{
+    rsv_render_stats s[2];
+    mask_seen seen = {0, 0, 0, 0};
+    for (int on = 1; on >= 0; on--) {
+        CHECK(rsv_renderer_setup(r, f, tf, p) == RSV_OK);
+        rsv__renderer_use_mask(r, on);
+        uint8_t *img = on ? a : b;
+        CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &s[on]) == RSV_OK
+                          : rsv_renderer_render(r, img, &s[on], NULL, NULL) == RSV_OK);
+        if (on) {
+            seen = (mask_seen){r->mask.all, r->mask.box_cells, 0,
+                               (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y};
+            for (size_t t = 0; t < seen.tiles; t++)
+                seen.live += r->mask.all || r->mask.live[t];
+        }
+    }
+    const size_t bytes = (size_t)p->width * (size_t)p->height * 4;
+    CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].rays == s[1].rays && s[0].estimates == s[1].estimates &&
+                  s[0].skipped == s[1].skipped && s[0].terminated == s[1].terminated,
+              "%s: with the mask, max diff %d, estimates %llu/%llu, skipped %llu/%llu", what,
+              max_diff(a, b, bytes), (unsigned long long)s[1].estimates,
+              (unsigned long long)s[0].estimates, (unsigned long long)s[1].skipped,
+              (unsigned long long)s[0].skipped);
+    rsv__renderer_use_mask(r, 1);
+    return seen;
+}
+
 /* The ray mask: rays of tiles whose projection meets no cell that is not skippable are
  * answered without marching. With the mask and without it, the same pixels and counters,
  * for views where it answers most rays, where the data fill the view, from inside the
@@ -203,7 +239,7 @@ static void ray_mask(void)
     const size_t bytes = (size_t)W * H * 4;
     uint8_t *a = malloc(bytes), *b = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
-    int answered = 0;
+    int answered = 0, gave_up = 0;
     for (int view = 0; view < VIEWS; view++)
         for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_SUM; mode++)
             for (int progressive = 0; progressive < 2; progressive++) {
@@ -221,28 +257,12 @@ static void ray_mask(void)
                         p.forward[k] = view == AWAY ? hi[k] - lo[k] : (k == 2 ? 0.1 : 1) * (hi[k] - lo[k]);
                     }
                 }
-                rsv_render_stats s[2];
-                for (int on = 1; on >= 0; on--) {
-                    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
-                    rsv__renderer_use_mask(r, on);
-                    uint8_t *img = on ? a : b;
-                    CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &s[on]) == RSV_OK
-                                      : rsv_renderer_render(r, img, &s[on], NULL, NULL) == RSV_OK);
-                    if (on && !r->mask.all) {
-                        size_t live = 0, tiles = (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y;
-                        for (size_t t = 0; t < tiles; t++)
-                            live += r->mask.live[t];
-                        answered += view == DEFAULT && live > 0 && live * 2 < tiles;
-                    }
-                }
-                CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].rays == s[1].rays &&
-                              s[0].estimates == s[1].estimates && s[0].skipped == s[1].skipped &&
-                              s[0].terminated == s[1].terminated,
-                          "view %d mode %d progressive %d: with the mask, max diff %d, estimates "
-                          "%llu/%llu, skipped %llu/%llu",
-                          view, mode, progressive, max_diff(a, b, bytes),
-                          (unsigned long long)s[1].estimates, (unsigned long long)s[0].estimates,
-                          (unsigned long long)s[1].skipped, (unsigned long long)s[0].skipped);
+                char what[80];
+                snprintf(what, sizeof what, "view %d mode %d progressive %d", view, mode, progressive);
+                const mask_seen m = mask_case(r, f, tf, &p, progressive, a, b, what);
+                answered += view == DEFAULT && !m.all && m.box_cells == RSV__COARSE && m.live > 0 &&
+                            m.live * 2 < m.tiles;
+                gave_up += view == INSIDE && m.all;
                 if (view == DEFAULT && mode == RSV_MODE_DVR) {
                     int lit = 0;
                     for (size_t k = 0; k < bytes; k += 4)
@@ -251,6 +271,28 @@ static void ray_mask(void)
                 }
             }
     CHECK_MSG(answered == 6, "the default view's mask answered most rays in %d of 6 renders", answered);
+    CHECK_MSG(gave_up == 6, "from inside the data, the mask gave up in %d of 6 renders", gave_up);
+    /* a finer field: in MIP, more live blocks than a small image projects, so super-blocks */
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.0024;
+    rsv_field *fine = rsv_field_create();
+    CHECK(rsv_field_build(fine, ds, &fp) == RSV_OK);
+    int supers = 0;
+    for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_MIP; mode++) {
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        p.mode = (rsv_render_mode)mode;
+        const mask_seen m =
+            mask_case(r, fine, tf, &p, 0, a, b, mode == RSV_MODE_DVR ? "fine field, DVR" : "fine field, MIP");
+        /* DVR's live blocks fit; MIP's (every cell with a sample) need super-blocks */
+        const int want = mode == RSV_MODE_DVR ? RSV__COARSE : RSV__COARSE * RSV__COARSER;
+        supers += !m.all && m.box_cells == want && m.live < m.tiles;
+    }
+    CHECK_MSG(supers == 2, "the fine field's masks used the expected boxes in %d of 2 renders", supers);
+    rsv_field_free(fine);
     rsv_renderer_free(r);
     rsv_tf_free(tf);
     free(a);

@@ -93,6 +93,7 @@ rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__mac
 {
     m->all = 1;
     m->boxes = 0;
+    m->box_cells = 0;
     m->tiles_x = (cam->width + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
     m->tiles_y = (cam->height + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
     const size_t need = (size_t)m->tiles_x * (size_t)m->tiles_y;
@@ -109,13 +110,18 @@ rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__mac
         return RSV_OK;
     }
     /* the blocks, or the super-blocks where there are too many blocks */
+    /* at most a box for every 4 pixels (a preview's mask stays cheap), and RSV__MASK_BOXES */
+    const size_t pixels = (size_t)cam->width * (size_t)cam->height;
+    size_t most = pixels / 4 > 1024 ? pixels / 4 : 1024;
+    most = most < RSV__MASK_BOXES ? most : RSV__MASK_BOXES;
     box_level l = level_of(mc, mc->coarse_skip, mc->coarse_dims, RSV__COARSE);
-    if (live_boxes(&l, RSV__MASK_BOXES) > RSV__MASK_BOXES) {
+    if (live_boxes(&l, most) > most) {
         l = level_of(mc, mc->coarse_skip + rsv__coarse_blocks(mc), mc->coarser_dims,
                      RSV__COARSE * RSV__COARSER);
-        if (live_boxes(&l, RSV__MASK_BOXES) > RSV__MASK_BOXES)
+        if (live_boxes(&l, most) > most)
             return RSV_OK; /* all live */
     }
+    m->box_cells = l.cells;
     const double side = l.cells * mc->size;
     for (int z = l.lo[2]; z <= l.hi[2]; z++)
         for (int y = l.lo[1]; y <= l.hi[1]; y++)

@@ -25,6 +25,7 @@ typedef struct rsv__ray_mask {
     int tiles_x, tiles_y;
     size_t capacity;     /* bytes allocated for live */
     size_t boxes;        /* boxes projected */
+    int box_cells;       /* their side in macrocells (RSV__COARSE or a super-block's; 0: none) */
 } rsv__ray_mask;
 
 /* Builds the mask of the camera's image over the macrocells' current skip flags. With too

@@ -449,8 +449,9 @@ typedef struct ray_walk {
 } ray_walk;
 
 /* Begins the walk of pixel (i, j); returns 0 if its ray misses the bounds. With exact
- * skipping, a ray the mask has not live passes skippable cells only: all its points are
- * skipped at once (the count its jumps would add up to), and it has no step to walk. */
+ * skipping, a ray the mask (built for this camera) has not live passes skippable cells
+ * only: all its points are skipped at once (the count its jumps would add up to), and it
+ * has no step to walk. */
 static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray_walk *w,
                              rsv__ray_counts *stats)
 {
@@ -459,7 +460,7 @@ static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray
     w->k = 0;
     w->iter = 0;
     w->live = rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &w->ray);
-    if (w->live && exact && !rsv__ray_mask_live(&r->mask, i, j)) {
+    if (w->live && exact && r->mask_valid && !rsv__ray_mask_live(&r->mask, i, j)) {
         const uint64_t n = (uint64_t)rsv__ray_end(&w->ray, 0, INFINITY);
         stats->skipped += n;
         w->acc.points += n;
