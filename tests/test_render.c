@@ -164,6 +164,145 @@ static void live_range(void)
     rsv_dataset_free(ds);
 }
 
+/* The macrocells' reach against brute force: the Chebyshev distance to the nearest cell
+ * not skippable, capped, on grids from one cell to a few thousand, from none not skippable
+ * to all. */
+static void skip_reach(void)
+{
+    static const int dims[][3] = {{13, 9, 7}, {1, 1, 1}, {20, 1, 3}, {2, 17, 5}};
+    static const double density[] = {0, 0.004, 0.05, 0.3, 1};
+    static const int caps[] = {1, 2, 5, 8};
+    unsigned seed = 12345;
+    int bad = 0, cases = 0, reached = 0;
+    for (size_t g = 0; g < sizeof dims / sizeof dims[0]; g++)
+        for (size_t dn = 0; dn < sizeof density / sizeof density[0]; dn++)
+            for (size_t cp = 0; cp < sizeof caps / sizeof caps[0]; cp++) {
+                const int *d = dims[g], cap = caps[cp];
+                const size_t n = (size_t)d[0] * d[1] * d[2];
+                unsigned char *skip = malloc(n), *live = malloc(n);
+                for (size_t c = 0; c < n; c++) {
+                    seed = seed * 1103515245u + 12345u;
+                    live[c] = (double)(seed >> 8) / (double)(1u << 24) < density[dn];
+                    skip[c] = !live[c];
+                }
+                CHECK(rsv__skip_reach(skip, d, cap) == 0);
+                for (int z = 0; z < d[2]; z++)
+                    for (int y = 0; y < d[1]; y++)
+                        for (int x = 0; x < d[0]; x++) {
+                            int want = cap;
+                            for (int zz = 0; zz < d[2]; zz++)
+                                for (int yy = 0; yy < d[1]; yy++)
+                                    for (int xx = 0; xx < d[0]; xx++)
+                                        if (live[((size_t)zz * d[1] + yy) * d[0] + xx]) {
+                                            int m = abs(xx - x);
+                                            m = abs(yy - y) > m ? abs(yy - y) : m;
+                                            m = abs(zz - z) > m ? abs(zz - z) : m;
+                                            want = m < want ? m : want;
+                                        }
+                            const int got = skip[((size_t)z * d[1] + y) * d[0] + x];
+                            bad += got != want;
+                            reached += want > 1 && want < cap;
+                        }
+                cases++;
+                free(skip);
+                free(live);
+            }
+    CHECK_MSG(bad == 0, "%d cells' reach differs from brute force (%d grids)", bad, cases);
+    CHECK_MSG(reached > 100, "only %d cells with a reach between 1 and the cap", reached);
+}
+
+/* Exact skipping, ray by ray: over the macrocells of a real set-up, random rays walked as
+ * the renderer walks them (rsv__ray_skip, else an estimate) visit every lattice point whose
+ * cell is not skippable (or lies outside the grid), and count every other one. */
+static void skip_exactness(void)
+{
+    rsv_dataset *ds = film();
+    rsv_field *f = field_of(ds, RSV_INTERP_IDW);
+    rsv_tf *tf = rsv_tf_create();
+    const double x[3] = {0, 0.3, 1};
+    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = p.height = 16;
+    rsv_renderer *r = rsv_renderer_create();
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    const rsv__macrocells *mc = &r->mc;
+    const size_t cells = (size_t)mc->dims[0] * mc->dims[1] * mc->dims[2];
+    size_t far = 0, live = 0;
+    for (size_t c = 0; c < cells; c++) {
+        far += mc->skip[c] >= 3;
+        live += mc->skip[c] == 0;
+    }
+    CHECK_MSG(far > 100 && live > 100, "%zu cells with a reach of 3 or more, %zu not skippable", far, live);
+    unsigned seed = 777;
+#define UNIFORM() ((seed = seed * 1103515245u + 12345u), (double)(seed >> 8) / (double)(1u << 24))
+    uint64_t missed = 0, points = 0, visited = 0, miscounted = 0, live_points = 0;
+    static char seen[1 << 16];
+    for (int n = 0; n < 4000; n++) {
+        rsv__ray ray;
+        double dl = 0;
+        for (int a = 0; a < 3; a++) {
+            const double ext = r->hi[a] - r->lo[a];
+            ray.o[a] = r->lo[a] - 0.3 * ext + 1.6 * ext * UNIFORM();
+            /* rays aimed at a point of the bounds: most of them pass the data */
+            ray.d[a] = r->lo[a] + ext * UNIFORM() - ray.o[a];
+            dl += ray.d[a] * ray.d[a];
+        }
+        for (int a = 0; a < 3; a++) {
+            ray.d[a] /= sqrt(dl);
+            ray.inv[a] = 1 / ray.d[a];
+        }
+        if (!rsv__slab_inv(ray.o, ray.d, ray.inv, r->lo, r->hi, &ray.t0, &ray.t1))
+            continue;
+        ray.step = r->step;
+        ray.inv_step = 1 / r->step;
+        ray.k_cap = floor((ray.t1 - ray.t0) / ray.step) + 2;
+        const double total = rsv__ray_end(&ray, 0, INFINITY);
+        if (total > (double)sizeof seen)
+            continue;
+        memset(seen, 0, (size_t)total);
+        rsv__ray_acc acc;
+        rsv__ray_acc_init(&acc);
+        uint64_t skipped = 0, est = 0;
+        for (double k = 0;;) {
+            const double t = ray.t0 + k * ray.step;
+            if (!(t <= ray.t1))
+                break;
+            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+            if (rsv__ray_skip(mc, q, &ray, &k, &acc, &skipped))
+                continue;
+            seen[(size_t)k] = 1;
+            est++;
+            k += 1;
+        }
+        for (size_t k = 0; k < (size_t)total; k++) {
+            const double t = ray.t0 + (double)k * ray.step;
+            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+            int c3[3];
+            const long cell = rsv__macrocell_of(mc, q, c3);
+            const int must = cell < 0 || mc->skip[cell] == 0;
+            live_points += must;
+            missed += must && !seen[k];
+        }
+        points += (uint64_t)total;
+        visited += est;
+        miscounted += est + skipped != (uint64_t)total;
+    }
+#undef UNIFORM
+    CHECK_MSG(missed == 0, "exact skipping passed over %llu of %llu points in cells not skippable",
+              (unsigned long long)missed, (unsigned long long)live_points);
+    CHECK_MSG(miscounted == 0, "%llu rays' points visited and skipped do not add up",
+              (unsigned long long)miscounted);
+    CHECK_MSG(live_points > 1000 && visited * 5 < points,
+              "%llu points in cells not skippable, %llu of %llu points visited: the test proves little",
+              (unsigned long long)live_points, (unsigned long long)visited, (unsigned long long)points);
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
 /* Renders p with the ray mask (into a) and without (into b): the same pixels and counters.
  * Returns the mask the first render used. */
 typedef struct mask_seen {
@@ -721,6 +860,8 @@ int main(int argc, char **argv)
     parsers();
     images();
     live_range();
+    skip_reach();
+    skip_exactness();
     ray_mask();
     setup_again();
     return check_report("test_render");

@@ -224,7 +224,9 @@ typedef struct rsv__macrocells {
                         difference at a face is covered by the cells' dilation) */
     int dims[3];
     float *vmax;    /* dims[0] * dims[1] * dims[2] */
-    unsigned char *skip; /* per render: 1 if every estimate in the cell is transparent */
+    unsigned char *skip; /* per render: 0 unless every estimate in the cell is transparent;
+                            else the cell's reach h (1 .. RSV__SKIP_REACH): every cell
+                            within h - 1 of it along each axis is skippable too */
     int coarse_dims[3];  /* blocks of RSV__COARSE^3 cells, skippable when all their cells are */
     int coarser_dims[3]; /* super-blocks of RSV__COARSER^3 blocks, likewise */
     unsigned char *coarse_skip; /* the blocks' flags, then the super-blocks' (rsv__coarse_count) */
@@ -232,6 +234,7 @@ typedef struct rsv__macrocells {
                                    skippable (live_lo[0] > live_hi[0]: there is none) */
 } rsv__macrocells;
 
+#define RSV__SKIP_REACH 8 /* the largest reach kept */
 #define RSV__COARSE 4  /* cells a side of a block */
 #define RSV__COARSER 4 /* blocks a side of a super-block */
 
@@ -292,9 +295,9 @@ RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const rsv
 }
 
 /* If q (ray parameter t) lies in provably transparent space, the ray
- * parameter where that space ends (the live range's entry when q is outside it, a
- * super-block or a block when all of it is transparent, else the cell); -INFINITY
- * otherwise. */
+ * parameter where that space ends (the live range's entry when q is outside it, the cube
+ * of the cell's reach when that is more than the cell, a super-block or a block when all
+ * of it is transparent, else the cell); -INFINITY otherwise. */
 RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, const double q[3],
                                                  const rsv__ray *ray, double t)
 {
@@ -305,6 +308,11 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
     for (int a = 0; a < 3; a++)
         if (c[a] < mc->live_lo[a] || c[a] > mc->live_hi[a])
             return rsv__live_entry(mc, ray, t);
+    const int h = mc->skip[cell];
+    if (h >= 2) { /* the cube of side 2h - 1 around the cell is skippable */
+        const int c0[3] = {c[0] - (h - 1), c[1] - (h - 1), c[2] - (h - 1)};
+        return rsv__block_exit(mc, c0, 2 * h - 1, ray);
+    }
     const int b[3] = {c[0] / RSV__COARSE, c[1] / RSV__COARSE, c[2] / RSV__COARSE};
     const int sb[3] = {b[0] / RSV__COARSER, b[1] / RSV__COARSER, b[2] / RSV__COARSER};
     const size_t super = rsv__coarse_blocks(mc) +

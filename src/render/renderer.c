@@ -232,6 +232,9 @@ static void mark_skippable(rsv_renderer *r)
                         mc->live_hi[a] = c[a] > mc->live_hi[a] ? c[a] : mc->live_hi[a];
                     }
                 }
+    /* each skippable cell's reach, so that a jump can leave the whole cube of skippable
+     * cells around it; out of memory, the flags stay 1 (a cell at a time, as reach 1) */
+    (void)rsv__skip_reach(mc->skip, mc->dims, RSV__SKIP_REACH);
 }
 
 /* The largest intensity up to which every estimate is transparent in DVR: TF alpha 0 on
