@@ -100,6 +100,18 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     CHECK_MSG(memcmp(prog, host, bytes) == 0, "%s: progressive levels differ from one pass", c->name);
     CHECK_MSG(pc.rays == cnt.rays, "%s: progressive levels cast %llu rays, one pass %llu", c->name,
               (unsigned long long)pc.rays, (unsigned long long)cnt.rays);
+    /* the ray mask (the renderer's, which the GPU gets too) changes no pixel and no counter */
+    if (c->skip == RSV_SKIP_EXACT) {
+        CHECK_MSG(sc.mask != NULL, "%s: the scene has no ray mask", c->name);
+        rsv__scene open = sc;
+        open.mask = NULL;
+        rsv__ray_counts oc = {0};
+        rsv__scene_render_host(&open, prog, p.width, p.height, 1, 0, 0, &oc);
+        CHECK_MSG(memcmp(prog, host, bytes) == 0 && oc.estimates == cnt.estimates &&
+                      oc.skipped == cnt.skipped && oc.terminated == cnt.terminated,
+                  "%s: the scene without its ray mask differs (skipped %llu/%llu)", c->name,
+                  (unsigned long long)oc.skipped, (unsigned long long)cnt.skipped);
+    }
 
     const double db = psnr(cpu, host, bytes);
     const int worst = max_diff(cpu, host, bytes);

@@ -44,7 +44,7 @@ struct rsv__gpu_samples {
 
 struct rsv__gpu {
     cudaStream_t stream; /* a renderer's own: sessions of the viewer render concurrently */
-    dbuf skip, coarse_skip, tf, image, counters;
+    dbuf skip, coarse_skip, tf, image, counters, mask;
     rsv__scene scene;    /* device pointers */
     cudaEvent_t e0, e1;
 };
@@ -155,7 +155,7 @@ extern "C" void rsv__gpu_close(rsv__gpu *g)
 {
     if (!g)
         return;
-    dbuf *all[] = {&g->skip, &g->coarse_skip, &g->tf, &g->image, &g->counters};
+    dbuf *all[] = {&g->skip, &g->coarse_skip, &g->tf, &g->image, &g->counters, &g->mask};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++)
         dbuf_free(all[i]);
     cudaEventDestroy(g->e0);
@@ -274,6 +274,7 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.ix.grid.slot_cell = grid ? (uint32_t *)smp->slot_cell.p : NULL;
     sc.ix.octree.nodes = grid ? NULL : (rsv__octree_node *)smp->nodes.p;
     sc.in.ix = NULL;
+    sc.mask = NULL; /* rsv__gpu_set_mask gives the device's copy before each level */
     /* the per-render parts: skip flags and the transfer function */
     const rsv__macrocells *mc = &host->mc;
     const size_t cells = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
@@ -319,6 +320,19 @@ extern "C" rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rs
 {
     (void)err;
     g->scene.cam = *cam; /* a kernel parameter: nothing to copy now */
+    return RSV_OK;
+}
+
+extern "C" rsv_status rsv__gpu_set_mask(rsv__gpu *g, rsv__error *err, const unsigned char *live,
+                                         int tiles_x, size_t bytes)
+{
+    g->scene.mask = NULL;
+    if (!live)
+        return RSV_OK;
+    size_t small = 0;
+    RSV__TRY(upload(&g->mask, err, live, bytes, "the ray mask", &small, g->stream));
+    g->scene.mask = (const unsigned char *)g->mask.p;
+    g->scene.mask_tiles_x = tiles_x;
     return RSV_OK;
 }
 

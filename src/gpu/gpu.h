@@ -39,6 +39,11 @@ rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host
 /* Changes the prepared scene's camera (the renderer's camera moves without a new setup). */
 rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *cam);
 
+/* Gives the prepared scene the ray mask's live tiles (tiles_x a row, `bytes` in all; NULL:
+ * every ray is live), copied to the device. */
+rsv_status rsv__gpu_set_mask(rsv__gpu *g, rsv__error *err, const unsigned char *live, int tiles_x,
+                             size_t bytes);
+
 /* Called after each launch with the fraction of the level done; nonzero stops the level
  * (the renderer's cancellation and progress). */
 typedef int (*rsv__gpu_poll)(void *ctx, double fraction);

@@ -50,6 +50,13 @@ rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *
     return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
 }
 
+rsv_status rsv__gpu_set_mask(rsv__gpu *g, rsv__error *err, const unsigned char *live, int tiles_x,
+                             size_t bytes)
+{
+    (void)g, (void)live, (void)tiles_x, (void)bytes;
+    return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
+}
+
 rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsigned char *rgba, int width,
                                  int height, int stride, int skip_coarser, rsv__ray_counts *cnt,
                                  double *kernel_seconds, rsv__gpu_poll poll, void *ctx)

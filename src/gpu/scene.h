@@ -38,6 +38,8 @@ typedef struct rsv__scene {
     rsv__compositing comp; /* its tf_x, tf_rgba: tf_n entries */
     double background[3];
     int transparent;
+    const unsigned char *mask; /* the ray mask's live tiles (rsv__mask_live; NULL: all live) */
+    int mask_tiles_x;
 } rsv__scene;
 
 /* The code paths of a scene, as constants the GPU's kernels are compiled for (so that a
@@ -345,6 +347,14 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
     const int exact = sc->skip == RSV_SKIP_EXACT;
     rsv__ray_acc acc;
     rsv__ray_acc_init(&acc);
+    if (exact && !rsv__mask_live(sc->mask, sc->mask_tiles_x, i, j)) {
+        /* as the CPU's walk_begin: a ray that passes skippable cells only */
+        const uint64_t n = (uint64_t)rsv__ray_end(&ray, 0, INFINITY);
+        cnt->skipped += n;
+        acc.points += n;
+        rsv__ray_result(&sc->comp, &acc, out);
+        return;
+    }
     double k = 0;
     for (;;) {
         const double t = t0 + k * step;

@@ -16,7 +16,6 @@
 #include "../core/error_internal.h"
 #include "render_math.h"
 
-#define RSV__MASK_TILE 8           /* pixels a side of a tile */
 #define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
 
 typedef struct rsv__ray_mask {
@@ -38,8 +37,7 @@ void rsv__ray_mask_free(rsv__ray_mask *m);
 /* 1 if the ray of pixel (i, j) may meet a cell that is not skippable. */
 static inline int rsv__ray_mask_live(const rsv__ray_mask *m, int i, int j)
 {
-    return m->all ||
-           m->live[(size_t)(j / RSV__MASK_TILE) * (size_t)m->tiles_x + (size_t)(i / RSV__MASK_TILE)];
+    return m->all || rsv__mask_live(m->live, m->tiles_x, i, j);
 }
 
 #endif

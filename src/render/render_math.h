@@ -88,6 +88,15 @@ RSV_HD static inline void rsv__ray_dir(const rsv__camera *c, int i, int j, doubl
     rsv__normalize(d);
 }
 
+/* The ray mask's tiles (ray_mask.h): RSV__MASK_TILE pixels a side, live[] row-major with
+ * tiles_x a row. 1 if the ray of pixel (i, j) may meet a cell that is not skippable (every
+ * ray may when live is NULL). */
+#define RSV__MASK_TILE 8
+RSV_HD static inline int rsv__mask_live(const unsigned char *live, int tiles_x, int i, int j)
+{
+    return !live || live[(size_t)(j / RSV__MASK_TILE) * (size_t)tiles_x + (size_t)(i / RSV__MASK_TILE)];
+}
+
 /* The inverse of rsv__ray_dir: the (fractional) pixel coordinates (*pi, *pj) whose ray passes
  * through p, which lies strictly in front of the eye; returns 0 if it does not. */
 RSV_HD static inline int rsv__camera_project(const rsv__camera *c, const double p[3], double *pi,

@@ -589,25 +589,6 @@ static int gpu_poll(void *ctx, double fraction)
     return atomic_load(&c->r->cancel);
 }
 
-static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
-                                   rsv_render_stats *stats, rsv_progress_fn progress, void *user)
-{
-    rsv__ray_counts cnt = {0};
-    gpu_poll_ctx c = {r, progress, user};
-    RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
-    /* with a progress callback, the level stops after each launch to report (and see a
-     * cancel); without, its launches run back to back and a cancel is seen at its end */
-    rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
-                                          skip_coarser, &cnt, &stats->device_seconds,
-                                          progress ? gpu_poll : NULL, &c);
-    add_counts(stats, &cnt);
-    if (st != RSV_OK && st != RSV_ERR_CANCELLED)
-        return st; /* a device error stays one, whether or not a cancel came too */
-    return st == RSV_ERR_CANCELLED || atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
-}
-
-/* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
- * those of the coarser level (stride * 2) when `skip_coarser`; tiles claimed dynamically. */
 void rsv__renderer_use_mask(rsv_renderer *r, int on)
 {
     r->mask_off = !on;
@@ -627,6 +608,28 @@ static rsv_status prepare_mask(rsv_renderer *r)
     return RSV_OK;
 }
 
+static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
+                                   rsv_render_stats *stats, rsv_progress_fn progress, void *user)
+{
+    rsv__ray_counts cnt = {0};
+    gpu_poll_ctx c = {r, progress, user};
+    RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
+    RSV__TRY(prepare_mask(r));
+    RSV__TRY(rsv__gpu_set_mask(r->gpu, &r->err, r->mask.all ? NULL : r->mask.live, r->mask.tiles_x,
+                               (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y));
+    /* with a progress callback, the level stops after each launch to report (and see a
+     * cancel); without, its launches run back to back and a cancel is seen at its end */
+    rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
+                                          skip_coarser, &cnt, &stats->device_seconds,
+                                          progress ? gpu_poll : NULL, &c);
+    add_counts(stats, &cnt);
+    if (st != RSV_OK && st != RSV_ERR_CANCELLED)
+        return st; /* a device error stays one, whether or not a cancel came too */
+    return st == RSV_ERR_CANCELLED || atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
+}
+
+/* Casts the rays of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
+ * those of the coarser level (stride * 2) when `skip_coarser`; tiles claimed dynamically. */
 static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
                                rsv_render_stats *stats, rsv_progress_fn progress, void *user)
 {
