@@ -240,24 +240,19 @@ static void skip_exactness(void)
     uint64_t missed = 0, points = 0, visited = 0, miscounted = 0, live_points = 0;
     static char seen[1 << 16];
     for (int n = 0; n < 4000; n++) {
-        rsv__ray ray;
-        double dl = 0;
+        /* the ray of a one-pixel camera (its direction is the forward vector), aimed at a
+         * point of the bounds: most of them pass the data */
+        double o[3], fwd[3];
         for (int a = 0; a < 3; a++) {
             const double ext = r->hi[a] - r->lo[a];
-            ray.o[a] = r->lo[a] - 0.3 * ext + 1.6 * ext * UNIFORM();
-            /* rays aimed at a point of the bounds: most of them pass the data */
-            ray.d[a] = r->lo[a] + ext * UNIFORM() - ray.o[a];
-            dl += ray.d[a] * ray.d[a];
+            o[a] = r->lo[a] - 0.3 * ext + 1.6 * ext * UNIFORM();
+            fwd[a] = r->lo[a] + ext * UNIFORM() - o[a];
         }
-        for (int a = 0; a < 3; a++) {
-            ray.d[a] /= sqrt(dl);
-            ray.inv[a] = 1 / ray.d[a];
-        }
-        if (!rsv__slab_inv(ray.o, ray.d, ray.inv, r->lo, r->hi, &ray.t0, &ray.t1))
+        rsv__camera cam;
+        rsv__ray ray;
+        if (!rsv__camera_init(&cam, o, fwd, 30, 1, 1) ||
+            !rsv__ray_begin(&cam, 0, 0, r->lo, r->hi, r->step, &ray))
             continue;
-        ray.step = r->step;
-        ray.inv_step = 1 / r->step;
-        ray.k_cap = floor((ray.t1 - ray.t0) / ray.step) + 2;
         const double total = rsv__ray_end(&ray, 0, INFINITY);
         if (total > (double)sizeof seen)
             continue;
@@ -410,7 +405,82 @@ static void ray_mask(void)
                 }
             }
     CHECK_MSG(answered == 6, "the default view's mask answered most rays in %d of 6 renders", answered);
-    CHECK_MSG(gave_up == 6, "from inside the data, the mask gave up in %d of 6 renders", gave_up);
+    CHECK_MSG(gave_up > 0, "from inside the data the mask never gave up: the test of the "
+                           "boxes around the eye is not exercised");
+    /* the eye at the upper face of the block holding the live range's last cells along y,
+     * within a few ulps either way, looking along +y: every box is behind the eye or on its
+     * plane, but the rays' first point is the eye, which the walk may find in a live cell */
+    {
+        int placed = 0;
+        for (int st = 0; st < 40 && placed < 60; st++) {
+            rsv_render_params p;
+            rsv_render_params_init(&p);
+            p.width = 32;
+            p.height = 24;
+            p.step = 0.0036 * (1.02 + 0.013 * st); /* macrocells of 2 steps (> r) */
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            const rsv__macrocells *mc = &r->mc;
+            const int y = mc->live_hi[1];
+            if (y < 0 || y % RSV__COARSE != RSV__COARSE - 1)
+                continue;
+            const double *origin = r->field->origin;
+            const double face = mc->lo[1] + (y + 1) * mc->size;
+            for (int z = 0; z < mc->dims[2]; z++)
+                for (int xc = 0; xc < mc->dims[0]; xc++) {
+                    if (mc->skip[((size_t)z * mc->dims[1] + y) * mc->dims[0] + xc])
+                        continue;
+                    double ey = face + origin[1];
+                    for (int u = 0; u < 3; u++)
+                        ey = nextafter(ey, -INFINITY);
+                    for (int u = 0; u < 7; u++, ey = nextafter(ey, INFINITY)) {
+                        rsv_render_params q = p;
+                        q.camera_set = 1;
+                        q.eye[0] = mc->lo[0] + (xc + 0.5) * mc->size + origin[0];
+                        q.eye[1] = ey;
+                        q.eye[2] = mc->lo[2] + (z + 0.5) * mc->size + origin[2];
+                        q.forward[0] = q.forward[2] = 0;
+                        q.forward[1] = 1;
+                        char what[112];
+                        snprintf(what, sizeof what, "eye at a live block's face (step %g, cell %d,%d,%d, ulp %d)",
+                                 p.step, xc, y, z, u - 3);
+                        mask_case(r, f, tf, &q, 0, a, b, what);
+                        placed++;
+                    }
+                    z = mc->dims[2]; /* one cell a step */
+                    break;
+                }
+        }
+        CHECK_MSG(placed >= 14, "only %d eyes placed at a live block's upper face", placed);
+    }
+    /* a new camera without a new set-up (rsv_renderer_set_camera, as movies do) builds a new
+     * mask: the same image as a set-up at that camera without the mask */
+    {
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        CHECK(rsv_renderer_render(r, a, NULL, NULL, NULL) == RSV_OK);
+        double eye[3], fwd[3], fov;
+        rsv_renderer_camera(r, eye, fwd, &fov);
+        const double turned[3] = {fwd[0] + 0.08, fwd[1] - 0.05, fwd[2] + 0.02};
+        CHECK(rsv_renderer_set_camera(r, eye, turned, fov) == RSV_OK);
+        rsv_render_stats s_moved, s_fresh;
+        CHECK(rsv_renderer_render(r, a, &s_moved, NULL, NULL) == RSV_OK);
+        const int moved_masked = !r->mask.all;
+        p.camera_set = 1;
+        memcpy(p.eye, eye, sizeof eye);
+        memcpy(p.forward, turned, sizeof turned);
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        rsv__renderer_use_mask(r, 0);
+        CHECK(rsv_renderer_render(r, b, &s_fresh, NULL, NULL) == RSV_OK);
+        rsv__renderer_use_mask(r, 1);
+        CHECK_MSG(moved_masked && memcmp(a, b, bytes) == 0 && s_moved.estimates == s_fresh.estimates &&
+                      s_moved.skipped == s_fresh.skipped,
+                  "after rsv_renderer_set_camera: masked %d, max diff %d, estimates %llu/%llu",
+                  moved_masked, max_diff(a, b, bytes), (unsigned long long)s_moved.estimates,
+                  (unsigned long long)s_fresh.estimates);
+    }
     /* a finer field: in MIP, more live blocks than a small image projects, so super-blocks */
     rsv_field_params fp;
     rsv_field_params_init(&fp);

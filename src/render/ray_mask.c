@@ -5,7 +5,17 @@
 
 #include "ray_mask.h"
 
-#define MARGIN 2.0 /* pixels added around each projection: covers the rays' rounding */
+/* Pixels added around each projection: the rays' rounding, and the camera basis' departure
+ * from orthonormal (which the projection assumes), scaled by the image's extent. */
+static double margin_of(const rsv__camera *c)
+{
+    double dev = fabs(rsv__dot(c->f, c->u)) + fabs(rsv__dot(c->f, c->r)) + fabs(rsv__dot(c->u, c->r));
+    const double *axes[3] = {c->f, c->u, c->r};
+    for (int a = 0; a < 3; a++)
+        dev += fabs(rsv__dot(axes[a], axes[a]) - 1);
+    return 2.0 + 4.0 * dev * (1.0 + c->tan_half * (c->aspect > 1 ? c->aspect : 1)) *
+                     (double)(c->width + c->height);
+}
 
 void rsv__ray_mask_free(rsv__ray_mask *m)
 {
@@ -46,9 +56,13 @@ static size_t live_boxes(const box_level *l, size_t stop)
     return n;
 }
 
-/* Marks the tiles the projection of [lo, hi] touches; 0 if a corner of the box is not in
- * front of the eye while another is (it could project anywhere). */
-static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, const double lo[3], const double hi[3])
+/* Marks the tiles the projection of [lo, hi], widened by `margin` pixels, touches. Returns
+ * 0 (the mask must give up) where the box could project anywhere: a corner in front of the
+ * eye and another not, a projection that is not finite, or a box wholly behind the eye
+ * that (widened by a rounding's worth) holds the eye, the first point of the rays that
+ * start there. */
+static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, double margin, const double lo[3],
+                    const double hi[3])
 {
     double imin = INFINITY, imax = -INFINITY, jmin = INFINITY, jmax = -INFINITY;
     int front = 0;
@@ -65,19 +79,21 @@ static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, const double lo[3]
     }
     if (front == 0) {
         /* wholly behind the eye (or on its plane): a ray (t >= 0, d.f > 0) meets it at most
-         * at the eye itself, if the eye lies on the box */
-        for (int a = 0; a < 3; a++)
-            if (cam->eye[a] < lo[a] || cam->eye[a] > hi[a])
+         * near the eye itself, where rounding decides the cell of the ray's first point */
+        for (int a = 0; a < 3; a++) {
+            const double slack = 1e-9 * (fabs(lo[a]) + fabs(hi[a]) + (hi[a] - lo[a]));
+            if (cam->eye[a] < lo[a] - slack || cam->eye[a] > hi[a] + slack)
                 return 1;
+        }
         return 0;
     }
     if (front < 8 || !isfinite(imin) || !isfinite(imax) || !isfinite(jmin) || !isfinite(jmax))
         return 0;
     const double W = cam->width, H = cam->height;
-    imin -= MARGIN;
-    jmin -= MARGIN;
-    imax += MARGIN;
-    jmax += MARGIN;
+    imin -= margin;
+    jmin -= margin;
+    imax += margin;
+    jmax += margin;
     if (!(imax >= 0 && jmax >= 0 && imin <= W - 1 && jmin <= H - 1))
         return 1; /* off the image */
     const int i0 = imin > 0 ? (int)imin : 0, j0 = jmin > 0 ? (int)jmin : 0;
@@ -88,8 +104,7 @@ static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, const double lo[3]
     return 1;
 }
 
-rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__macrocells *mc,
-                               const rsv__camera *cam)
+void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv__camera *cam)
 {
     m->all = 1;
     m->boxes = 0;
@@ -99,15 +114,18 @@ rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__mac
     const size_t need = (size_t)m->tiles_x * (size_t)m->tiles_y;
     if (need > m->capacity) {
         unsigned char *p = realloc(m->live, need);
-        RSV__FAIL_IF(!p, err, RSV_ERR_NOMEM, "out of memory for the ray mask of a %dx%d image",
-                     cam->width, cam->height);
+        if (!p)
+            return; /* no mask: every ray is cast, as without one */
         m->live = p;
         m->capacity = need;
     }
+    const double margin = margin_of(cam);
+    if (!(margin <= 64))
+        return; /* a camera basis too far from orthonormal to project with */
     memset(m->live, 0, need);
     if (mc->live_lo[0] > mc->live_hi[0]) { /* every cell is skippable: so is every ray */
         m->all = 0;
-        return RSV_OK;
+        return;
     }
     /* the blocks, or the super-blocks where there are too many blocks */
     /* at most a box for every 4 pixels (a preview's mask stays cheap), and RSV__MASK_BOXES */
@@ -119,7 +137,7 @@ rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__mac
         l = level_of(mc, mc->coarse_skip + rsv__coarse_blocks(mc), mc->coarser_dims,
                      RSV__COARSE * RSV__COARSER);
         if (live_boxes(&l, most) > most)
-            return RSV_OK; /* all live */
+            return; /* all live */
     }
     m->box_cells = l.cells;
     const double side = l.cells * mc->size;
@@ -135,9 +153,8 @@ rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__mac
                     hi[a] = lo[a] + side;
                 }
                 m->boxes++;
-                if (!mark_box(m, cam, lo, hi))
-                    return RSV_OK; /* all live */
+                if (!mark_box(m, cam, margin, lo, hi))
+                    return; /* all live */
             }
     m->all = 0;
-    return RSV_OK;
 }

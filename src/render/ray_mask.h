@@ -2,18 +2,18 @@
  *
  * Exact skipping jumps over provably transparent cells, but a ray that meets none of the
  * other cells still jumps from its entry to its exit. The mask answers those rays at once:
- * the boxes of the blocks (RSV__COARSE^3 cells) that hold a cell not skippable are
- * projected onto the image, and the tiles of RSV__MASK_TILE^2 pixels their projections
- * (widened by a margin) touch are live. A ray of a tile that is not live passes only
- * skippable cells: every lattice point of it is skipped, which rsv__ray_end counts without
- * the jumps. The mask is conservative: with a box that reaches behind the eye, or too many
- * blocks to project quickly, every tile is live. */
+ * the boxes of the blocks (RSV__COARSE^3 cells; super-blocks where blocks are too many)
+ * that hold a cell not skippable are projected onto the image, and the tiles of
+ * RSV__MASK_TILE^2 pixels their projections (widened by a margin) touch are live. A ray of
+ * a tile that is not live passes only skippable cells: every lattice point of it is
+ * skipped, which rsv__ray_end counts without the jumps. The mask is conservative: with a
+ * box that reaches behind the eye or holds it, too many boxes to project quickly, or no
+ * memory, every tile is live. */
 #ifndef RSV_RAY_MASK_H
 #define RSV_RAY_MASK_H
 
 #include <stddef.h>
 
-#include "../core/error_internal.h"
 #include "render_math.h"
 
 #define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
@@ -27,10 +27,9 @@ typedef struct rsv__ray_mask {
     int box_cells;       /* their side in macrocells (RSV__COARSE or a super-block's; 0: none) */
 } rsv__ray_mask;
 
-/* Builds the mask of the camera's image over the macrocells' current skip flags. With too
- * many boxes, or one reaching behind the eye, m->all is set: still RSV_OK. */
-rsv_status rsv__ray_mask_build(rsv__ray_mask *m, rsv__error *err, const rsv__macrocells *mc,
-                               const rsv__camera *cam);
+/* Builds the mask of the camera's image over the macrocells' current skip flags (or sets
+ * m->all where it cannot: see above). */
+void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv__camera *cam);
 
 void rsv__ray_mask_free(rsv__ray_mask *m);
 

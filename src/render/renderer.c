@@ -595,17 +595,17 @@ void rsv__renderer_use_mask(rsv_renderer *r, int on)
     r->mask_valid = 0;
 }
 
-/* The ray mask of the current camera and skip flags (every tile live when turned off). */
-static rsv_status prepare_mask(rsv_renderer *r)
+/* The ray mask of the current camera and skip flags; every tile live when turned off, and
+ * where exact skipping is not used (the walk would not read it). */
+static void prepare_mask(rsv_renderer *r)
 {
     if (r->mask_valid)
-        return RSV_OK;
-    if (r->mask_off)
+        return;
+    if (r->mask_off || r->p.skip != RSV_SKIP_EXACT || r->field->params.leaf_mode)
         r->mask.all = 1;
     else
-        RSV__TRY(rsv__ray_mask_build(&r->mask, &r->err, &r->mc, &r->cam));
+        rsv__ray_mask_build(&r->mask, &r->mc, &r->cam);
     r->mask_valid = 1;
-    return RSV_OK;
 }
 
 static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
@@ -614,7 +614,7 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
     rsv__ray_counts cnt = {0};
     gpu_poll_ctx c = {r, progress, user};
     RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
-    RSV__TRY(prepare_mask(r));
+    prepare_mask(r);
     RSV__TRY(rsv__gpu_set_mask(r->gpu, &r->err, r->mask.all ? NULL : r->mask.live, r->mask.tiles_x,
                                (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y));
     /* with a progress callback, the level stops after each launch to report (and see a
@@ -635,7 +635,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
-    RSV__TRY(prepare_mask(r));
+    prepare_mask(r);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     const long tiles = (long)tiles_x * tiles_y;
