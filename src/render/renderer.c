@@ -19,7 +19,6 @@
 #include "renderer_internal.h"
 
 #define TILE 16
-#define MACROCELLS_MAX (1 << 22)
 #define RSV__MAX_RAY_POINTS 1e6 /* lattice points along the bounds' diagonal */
 
 void rsv_render_params_init(rsv_render_params *p)
@@ -43,19 +42,11 @@ rsv_renderer *rsv_renderer_create(void)
     return r;
 }
 
-static void free_macrocells(rsv__macrocells *mc)
-{
-    free(mc->vmax);
-    free(mc->skip);
-    free(mc->coarse_skip);
-    memset(mc, 0, sizeof *mc);
-}
-
 void rsv_renderer_free(rsv_renderer *r)
 {
     if (!r)
         return;
-    free_macrocells(&r->mc);
+    rsv__macrocells_free(&r->mc);
     rsv__ray_mask_free(&r->mask);
     rsv__gpu_close(r->gpu);
     free(r);
@@ -121,120 +112,24 @@ static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
     return RSV_OK;
 }
 
-/* The largest intensity of the samples within r of each macrocell (a superset: samples
- * whose r-box overlaps the cell), -1 where there are none. */
+/* The renderer's macrocells for its field and step (macrocells.c). */
 static rsv_status build_macrocells(rsv_renderer *r)
 {
-    rsv_field *f = r->field;
-    rsv__macrocells *mc = &r->mc;
-    free_macrocells(mc);
-    const double rad = f->params.radius;
-    double extent[3], size = 2 * r->step > rad ? 2 * r->step : rad;
-    for (int a = 0; a < 3; a++) {
-        mc->lo[a] = r->lo[a] - rad;
-        extent[a] = r->hi[a] - r->lo[a] + 2 * rad;
-    }
-    for (;;) {
-        double cells = 1;
-        for (int a = 0; a < 3; a++)
-            cells *= floor(extent[a] / size) + 1;
-        if (cells <= MACROCELLS_MAX)
-            break;
-        size *= 1.25;
-    }
-    mc->size = size;
-    mc->inv_size = 1 / size;
-    size_t total = 1;
-    for (int a = 0; a < 3; a++) {
-        mc->dims[a] = (int)floor(extent[a] / size) + 1;
-        total *= (size_t)mc->dims[a];
-    }
-    mc->vmax = malloc(total * sizeof *mc->vmax);
-    mc->skip = malloc(total);
-    for (int a = 0; a < 3; a++) {
-        mc->coarse_dims[a] = (mc->dims[a] + RSV__COARSE - 1) / RSV__COARSE;
-        mc->coarser_dims[a] = (mc->coarse_dims[a] + RSV__COARSER - 1) / RSV__COARSER;
-    }
-    mc->coarse_skip = malloc(rsv__coarse_count(mc));
-    RSV__FAIL_IF(!mc->vmax || !mc->skip || !mc->coarse_skip, &r->err, RSV_ERR_NOMEM,
-                 "out of memory for %zu macrocells", total);
-    for (size_t c = 0; c < total; c++)
-        mc->vmax[c] = -1;
-    const rsv__index *ix = &f->ix;
-    const double pad = rad * (1 + 1e-6);
-    for (size_t i = 0; i < ix->n; i++) {
-        const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        int c0[3], c1[3];
-        for (int a = 0; a < 3; a++) {
-            c0[a] = (int)floor((p[a] - pad - mc->lo[a]) / size);
-            c1[a] = (int)floor((p[a] + pad - mc->lo[a]) / size);
-            c0[a] = c0[a] < 0 ? 0 : c0[a];
-            c1[a] = c1[a] >= mc->dims[a] ? mc->dims[a] - 1 : c1[a];
-        }
-        for (int z = c0[2]; z <= c1[2]; z++)
-            for (int y = c0[1]; y <= c1[1]; y++)
-                for (int x = c0[0]; x <= c1[0]; x++) {
-                    size_t c = ((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x;
-                    if (ix->v[i] > mc->vmax[c])
-                        mc->vmax[c] = ix->v[i];
-                }
-    }
-    return RSV_OK;
+    return rsv__macrocells_build(&r->mc, &r->err, &r->field->ix, r->lo, r->hi,
+                                 r->field->params.radius, r->step);
 }
 
-/* Which macrocells are provably transparent for this transfer function: no estimate in the
- * cell can have TF alpha > 0 (DVR) or s > 0 (MIP, sum). IDW estimates are weighted means of
- * the samples within r (so in [0, vmax]); kriging can overshoot, so only empty cells (value
- * 0) qualify; in leaf mode the neighbours are not bounded by r, so nothing is skipped. */
+/* Which macrocells are provably transparent for this transfer function and mode: no
+ * estimate in the cell can have TF alpha > 0 (DVR) or s > 0 (MIP, sum). */
 static void mark_skippable(rsv_renderer *r)
 {
-    rsv__macrocells *mc = &r->mc;
-    const size_t total = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
-    const int bounded = r->field->params.method == RSV_INTERP_IDW && !r->field->params.leaf_mode;
+    const rsv_field_params *fp = &r->field->params;
     /* The values every estimate up to which is transparent: DVR's v_clear (the setup's, from
      * the TF; -1 when alpha(0) > 0), MIP's and sum's s = 0 (v <= 1, or any v when I_max <= 1) */
     const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
                                                    : (r->inv_log_max > 0 ? 1 : INFINITY);
-    const int exact = r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode;
-    for (size_t c = 0; c < total; c++) {
-        /* an estimate is a weighted mean of intensities <= vmax, but computed, so it may
-         * round a little above: the test takes vmax a little larger */
-        const double v = mc->vmax[c];
-        int skip = 0;
-        if (exact && v < 0) /* no sample within r: every estimate is 0 */
-            skip = clear >= 0;
-        else if (exact && bounded)
-            skip = v * (1 + 1e-12) <= clear;
-        mc->skip[c] = (unsigned char)skip;
-    }
-    /* the live range: the box of the cells that are not skippable */
-    for (int a = 0; a < 3; a++) {
-        mc->live_lo[a] = mc->dims[a];
-        mc->live_hi[a] = -1;
-    }
-    /* a block (super-block) is skippable when every cell in it is */
-    const int *cd = mc->coarse_dims, *sd = mc->coarser_dims;
-    unsigned char *super = mc->coarse_skip + rsv__coarse_blocks(mc);
-    memset(mc->coarse_skip, 1, rsv__coarse_count(mc));
-    for (int z = 0; z < mc->dims[2]; z++)
-        for (int y = 0; y < mc->dims[1]; y++)
-            for (int x = 0; x < mc->dims[0]; x++)
-                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x]) {
-                    const int b[3] = {x / RSV__COARSE, y / RSV__COARSE, z / RSV__COARSE};
-                    mc->coarse_skip[((size_t)b[2] * (size_t)cd[1] + (size_t)b[1]) * (size_t)cd[0] +
-                                    (size_t)b[0]] = 0;
-                    super[((size_t)(b[2] / RSV__COARSER) * (size_t)sd[1] + (size_t)(b[1] / RSV__COARSER)) *
-                              (size_t)sd[0] +
-                          (size_t)(b[0] / RSV__COARSER)] = 0;
-                    const int c[3] = {x, y, z};
-                    for (int a = 0; a < 3; a++) {
-                        mc->live_lo[a] = c[a] < mc->live_lo[a] ? c[a] : mc->live_lo[a];
-                        mc->live_hi[a] = c[a] > mc->live_hi[a] ? c[a] : mc->live_hi[a];
-                    }
-                }
-    /* each skippable cell's reach, so that a jump can leave the whole cube of skippable
-     * cells around it; out of memory, the flags stay 1 (a cell at a time, as reach 1) */
-    (void)rsv__skip_reach(mc->skip, mc->dims, RSV__SKIP_REACH);
+    rsv__macrocells_mark(&r->mc, clear, r->p.skip == RSV_SKIP_EXACT && !fp->leaf_mode,
+                         fp->method == RSV_INTERP_IDW && !fp->leaf_mode);
 }
 
 /* The largest intensity up to which every estimate is transparent in DVR: TF alpha 0 on

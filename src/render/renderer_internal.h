@@ -5,6 +5,7 @@
 #include <stdatomic.h>
 
 #include "../interp/field_internal.h"
+#include "macrocells.h"
 #include "ray_mask.h"
 #include "render_math.h"
 #include "tf_internal.h"
@@ -42,12 +43,6 @@ struct rsv_renderer {
  * NULL) gets every point, and disables skipping. Per-ray counters go to *stats. */
 typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double value, double s,
                               const double C[3], double A);
-/* Turns the macrocells' skip flags (dims cells, x fastest; nonzero: skippable) into reaches:
- * 0 where a cell is not skippable, else h = its Chebyshev distance in cells to the nearest
- * cell that is not, capped at `cap` (<= 255), so every cell within h - 1 of it is skippable
- * (cells outside the grid count as skippable). Returns -1 (flags unchanged) if out of memory. */
-int rsv__skip_reach(unsigned char *skip, const int dims[3], int cap);
-
 /* Tests: on = 0 marches every ray, as if the ray mask had every tile live (the default, 1,
  * answers the rays that can only meet skippable cells without marching them). */
 void rsv__renderer_use_mask(rsv_renderer *r, int on);
