@@ -164,6 +164,17 @@ static void live_range(void)
     rsv_dataset_free(ds);
 }
 
+/* A TF transparent for s up to s0, then rising to opaque white: exact skipping has cells to
+ * skip and cells to estimate. */
+static rsv_tf *clear_below(double s0)
+{
+    rsv_tf *tf = rsv_tf_create();
+    const double x[3] = {0, s0, 1};
+    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    return tf;
+}
+
 /* The macrocells' reach against brute force: the Chebyshev distance to the nearest cell
  * not skippable, capped, on grids from one cell to a few thousand, from none not skippable
  * to all. */
@@ -218,10 +229,7 @@ static void skip_exactness(void)
 {
     rsv_dataset *ds = film();
     rsv_field *f = field_of(ds, RSV_INTERP_IDW);
-    rsv_tf *tf = rsv_tf_create();
-    const double x[3] = {0, 0.3, 1};
-    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
-    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    rsv_tf *tf = clear_below(0.3);
     rsv_render_params p;
     rsv_render_params_init(&p);
     p.width = p.height = 16;
@@ -360,10 +368,7 @@ static void ray_mask(void)
 
     rsv_dataset *ds = film();
     rsv_field *f = field_of(ds, RSV_INTERP_IDW);
-    rsv_tf *tf = rsv_tf_create();
-    const double x[3] = {0, 0.3, 1};
-    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
-    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    rsv_tf *tf = clear_below(0.3);
     double lo[3], hi[3], mid[3];
     rsv_dataset_bounds(ds, lo, hi);
     for (int a = 0; a < 3; a++)
