@@ -127,8 +127,8 @@ void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv_
         m->all = 0;
         return;
     }
-    /* the blocks, or the super-blocks where there are too many blocks */
-    /* at most a box for every 4 pixels (a preview's mask stays cheap), and RSV__MASK_BOXES */
+    /* the blocks, or the super-blocks where blocks are too many: at most a box for every 4
+     * pixels (a preview's mask stays cheap), and RSV__MASK_BOXES */
     const size_t pixels = (size_t)cam->width * (size_t)cam->height;
     size_t most = pixels / 4 > 1024 ? pixels / 4 : 1024;
     most = most < RSV__MASK_BOXES ? most : RSV__MASK_BOXES;
