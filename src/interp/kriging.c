@@ -95,8 +95,15 @@ int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const dou
     }
     A[m * n + m] = 0.0;
     b[m] = 1.0;
-    lapack_int info = LAPACKE_dsysv(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, A, (lapack_int)n,
-                                    (lapack_int *)s->pivots, b, (lapack_int)n);
+    /* the factorisation and the solve called directly (LAPACKE_dsysv would query and
+     * allocate a workspace and scan for NaNs at every point): with a one-element workspace
+     * dsytrf runs unblocked, the size of these systems */
+    double work[1];
+    lapack_int info = LAPACKE_dsytrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, A, (lapack_int)n,
+                                          (lapack_int *)s->pivots, work, 1);
+    if (info == 0)
+        info = LAPACKE_dsytrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, A, (lapack_int)n,
+                                   (const lapack_int *)s->pivots, b, (lapack_int)n);
     if (info != 0)
         return 0;
     double v = 0;
