@@ -26,6 +26,18 @@ static const char *const slice_help_head =
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
     "  -h, --help             this help\n\n";
 
+/* The plane's u and v where not given: along x and along y, across the bounds [lo, hi]. */
+static void default_axes(rsv_slice_params *sp, int have_u, int have_v, const double lo[3],
+                         const double hi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        if (!have_u)
+            sp->u[a] = a == 0 ? hi[0] - lo[0] : 0;
+        if (!have_v)
+            sp->v[a] = a == 1 ? hi[1] - lo[1] : 0;
+    }
+}
+
 int cmd_slice(int argc, char **argv)
 {
     static const struct option own[] = {
@@ -83,14 +95,9 @@ int cmd_slice(int argc, char **argv)
     if (!out)
         return usage_error("slice", "-o slice.png is required");
     /* the plane's parameters checked before the load (u and v not given come from the
-     * bounds: here, stand-ins along x and y) */
+     * bounds: here, a unit box stands in for them) */
     rsv_slice_params early = sp;
-    for (int a = 0; a < 3; a++) {
-        if (!have_u)
-            early.u[a] = a == 0;
-        if (!have_v)
-            early.v[a] = a == 1;
-    }
+    default_axes(&early, have_u, have_v, (const double[3]){0, 0, 0}, (const double[3]){1, 1, 1});
     char why[256];
     if (rsv_slice_params_check(&early, why, sizeof why) != RSV_OK) /* (less its "slice: ") */
         return usage_error("slice", "%s%s", strncmp(why, "slice: ", 7) == 0 ? why + 7 : why,
@@ -108,14 +115,7 @@ int cmd_slice(int argc, char **argv)
     if (!have_origin)
         for (int a = 0; a < 3; a++)
             sp.origin[a] = a < 2 ? lo[a] : 0.5 * (lo[a] + hi[a]);
-    if (!have_u) {
-        sp.u[0] = hi[0] - lo[0];
-        sp.u[1] = sp.u[2] = 0;
-    }
-    if (!have_v) {
-        sp.v[1] = hi[1] - lo[1];
-        sp.v[0] = sp.v[2] = 0;
-    }
+    default_axes(&sp, have_u, have_v, lo, hi);
     const size_t n = (size_t)sp.width * (size_t)sp.height;
     double *values = malloc(n * sizeof *values);
     uint32_t *counts = malloc(n * sizeof *counts);
