@@ -325,10 +325,10 @@ static mask_seen mask_case(rsv_renderer *r, rsv_field *f, const rsv_tf *tf, cons
         CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &s[on]) == RSV_OK
                           : rsv_renderer_render(r, img, &s[on], NULL, NULL) == RSV_OK);
         if (on) {
-            seen = (mask_seen){r->mask.all, r->mask.box_cells, 0,
+            seen = (mask_seen){r->mask.live == NULL, r->mask.box_cells, 0,
                                (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y};
             for (size_t t = 0; t < seen.tiles; t++)
-                seen.live += r->mask.all || r->mask.live[t];
+                seen.live += !r->mask.live || r->mask.live[t];
         }
     }
     const size_t bytes = (size_t)p->width * (size_t)p->height * 4;
@@ -468,11 +468,14 @@ static void ray_mask(void)
         CHECK(rsv_renderer_render(r, a, NULL, NULL, NULL) == RSV_OK);
         double eye[3], fwd[3], fov;
         rsv_renderer_camera(r, eye, fwd, &fov);
-        const double turned[3] = {fwd[0] + 0.08, fwd[1] - 0.05, fwd[2] + 0.02};
+        /* turned right by ~10 degrees (a third of the field of view): the data move across
+         * the image, where a mask kept from the first view would be wrong */
+        const double turned[3] = {fwd[0] + 0.18 * r->cam.r[0], fwd[1] + 0.18 * r->cam.r[1],
+                                  fwd[2] + 0.18 * r->cam.r[2]};
         CHECK(rsv_renderer_set_camera(r, eye, turned, fov) == RSV_OK);
         rsv_render_stats s_moved, s_fresh;
         CHECK(rsv_renderer_render(r, a, &s_moved, NULL, NULL) == RSV_OK);
-        const int moved_masked = !r->mask.all;
+        const int moved_masked = r->mask.live != NULL;
         p.camera_set = 1;
         memcpy(p.eye, eye, sizeof eye);
         memcpy(p.forward, turned, sizeof turned);

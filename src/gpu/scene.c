@@ -27,10 +27,8 @@ void rsv__scene_from_renderer(rsv__scene *sc, const rsv_renderer *r)
     sc->comp = r->comp;
     memcpy(sc->background, r->p.background, sizeof sc->background);
     sc->transparent = r->p.transparent;
-    if (r->mask_valid && !r->mask.all) {
-        sc->mask = r->mask.live;
-        sc->mask_tiles_x = r->mask.tiles_x;
-    }
+    sc->mask = r->mask.live;
+    sc->mask_tiles_x = r->mask.tiles_x;
 }
 
 int rsv__scene_unsupported(const rsv_renderer *r, char *why, size_t size)

@@ -348,10 +348,7 @@ RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int 
     rsv__ray_acc acc;
     rsv__ray_acc_init(&acc);
     if (exact && !rsv__mask_live(sc->mask, sc->mask_tiles_x, i, j)) {
-        /* as the CPU's walk_begin: a ray that passes skippable cells only */
-        const uint64_t n = (uint64_t)rsv__ray_end(&ray, 0, INFINITY);
-        cnt->skipped += n;
-        acc.points += n;
+        rsv__ray_pass_all(&ray, &acc, &cnt->skipped);
         rsv__ray_result(&sc->comp, &acc, out);
         return;
     }

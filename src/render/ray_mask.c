@@ -19,7 +19,7 @@ static double margin_of(const rsv__camera *c)
 
 void rsv__ray_mask_free(rsv__ray_mask *m)
 {
-    free(m->live);
+    free(m->buf);
     memset(m, 0, sizeof *m);
 }
 
@@ -61,8 +61,8 @@ static size_t live_boxes(const box_level *l, size_t stop)
  * eye and another not, a projection that is not finite, or a box wholly behind the eye
  * that (widened by a rounding's worth) holds the eye, the first point of the rays that
  * start there. */
-static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, double margin, const double lo[3],
-                    const double hi[3])
+static int mark_box(unsigned char *live, int tiles_x, const rsv__camera *cam, double margin,
+                    const double lo[3], const double hi[3])
 {
     double imin = INFINITY, imax = -INFINITY, jmin = INFINITY, jmax = -INFINITY;
     int front = 0;
@@ -99,32 +99,31 @@ static int mark_box(rsv__ray_mask *m, const rsv__camera *cam, double margin, con
     const int i0 = imin > 0 ? (int)imin : 0, j0 = jmin > 0 ? (int)jmin : 0;
     const int i1 = imax < W - 1 ? (int)imax : (int)W - 1, j1 = jmax < H - 1 ? (int)jmax : (int)H - 1;
     for (int tj = j0 / RSV__MASK_TILE; tj <= j1 / RSV__MASK_TILE; tj++)
-        memset(m->live + (size_t)tj * (size_t)m->tiles_x + (size_t)(i0 / RSV__MASK_TILE), 1,
+        memset(live + (size_t)tj * (size_t)tiles_x + (size_t)(i0 / RSV__MASK_TILE), 1,
                (size_t)(i1 / RSV__MASK_TILE - i0 / RSV__MASK_TILE + 1));
     return 1;
 }
 
 void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv__camera *cam)
 {
-    m->all = 1;
-    m->boxes = 0;
+    m->live = NULL;
     m->box_cells = 0;
     m->tiles_x = (cam->width + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
     m->tiles_y = (cam->height + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
     const size_t need = (size_t)m->tiles_x * (size_t)m->tiles_y;
     if (need > m->capacity) {
-        unsigned char *p = realloc(m->live, need);
+        unsigned char *p = realloc(m->buf, need);
         if (!p)
             return; /* no mask: every ray is cast, as without one */
-        m->live = p;
+        m->buf = p;
         m->capacity = need;
     }
     const double margin = margin_of(cam);
     if (!(margin <= 64))
         return; /* a camera basis too far from orthonormal to project with */
-    memset(m->live, 0, need);
+    memset(m->buf, 0, need);
     if (mc->live_lo[0] > mc->live_hi[0]) { /* every cell is skippable: so is every ray */
-        m->all = 0;
+        m->live = m->buf;
         return;
     }
     /* the blocks, or the super-blocks where blocks are too many: at most a box for every 4
@@ -152,9 +151,8 @@ void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv_
                     lo[a] = mc->lo[a] + b[a] * side;
                     hi[a] = lo[a] + side;
                 }
-                m->boxes++;
-                if (!mark_box(m, cam, margin, lo, hi))
+                if (!mark_box(m->buf, m->tiles_x, cam, margin, lo, hi))
                     return; /* all live */
             }
-    m->all = 0;
+    m->live = m->buf;
 }

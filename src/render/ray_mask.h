@@ -19,24 +19,19 @@
 #define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
 
 typedef struct rsv__ray_mask {
-    int all;             /* 1: every ray is live (no mask) */
-    unsigned char *live; /* else tiles_x * tiles_y flags, row-major */
+    const unsigned char *live; /* tiles_x * tiles_y flags, row-major (rsv__mask_live), or NULL:
+                                  every ray is live */
     int tiles_x, tiles_y;
-    size_t capacity;     /* bytes allocated for live */
-    size_t boxes;        /* boxes projected */
-    int box_cells;       /* their side in macrocells (RSV__COARSE or a super-block's; 0: none) */
+    unsigned char *buf;  /* live's memory, kept between masks */
+    size_t capacity;
+    int box_cells;       /* the boxes' side in macrocells (RSV__COARSE or a super-block's; 0:
+                            none projected) */
 } rsv__ray_mask;
 
-/* Builds the mask of the camera's image over the macrocells' current skip flags (or sets
- * m->all where it cannot: see above). */
+/* Builds the mask of the camera's image over the macrocells' current skip flags (m->live
+ * left NULL where it cannot: see above). */
 void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv__camera *cam);
 
 void rsv__ray_mask_free(rsv__ray_mask *m);
-
-/* 1 if the ray of pixel (i, j) may meet a cell that is not skippable. */
-static inline int rsv__ray_mask_live(const rsv__ray_mask *m, int i, int j)
-{
-    return m->all || rsv__mask_live(m->live, m->tiles_x, i, j);
-}
 
 #endif

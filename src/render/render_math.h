@@ -494,6 +494,21 @@ RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv_
     out[3] = a->points ? 1 : 0;
 }
 
+/* n lattice points passed over by exact skipping: counted in the ray's points (sum's mean
+ * takes them) and in *skipped. */
+RSV_HD static inline void rsv__ray_pass(rsv__ray_acc *acc, uint64_t *skipped, uint64_t n)
+{
+    *skipped += n;
+    acc->points += n;
+}
+
+/* A ray the ray mask has not live (rsv__mask_live) passes skippable cells only: every one of
+ * its points is passed over, the count its jumps would add up to. */
+RSV_HD static inline void rsv__ray_pass_all(const rsv__ray *ray, rsv__ray_acc *acc, uint64_t *skipped)
+{
+    rsv__ray_pass(acc, skipped, (uint64_t)rsv__ray_end(ray, 0, INFINITY));
+}
+
 /* Exact skipping at the ray's lattice point k (position q): when q lies in provably
  * transparent space, moves k to the first lattice point beyond it, counts the points
  * passed over (they lie in that space, up to rounding, which the cells' dilation by r
@@ -507,8 +522,7 @@ RSV_HD static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q
         return 0;
     uint64_t n;
     *k = rsv__skip_to(ray, *k, texit, &n);
-    *skipped += n;
-    acc->points += n;
+    rsv__ray_pass(acc, skipped, n);
     return 1;
 }
 

@@ -112,6 +112,13 @@ static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
     return RSV_OK;
 }
 
+/* A new camera or set-up: every ray live until the next render builds the mask again. */
+static void invalidate_mask(rsv_renderer *r)
+{
+    r->mask.live = NULL;
+    r->mask_valid = 0;
+}
+
 /* The renderer's macrocells for its field and step (macrocells.c). */
 static rsv_status build_macrocells(rsv_renderer *r)
 {
@@ -288,7 +295,7 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     if (!marked_for(r)) /* a new view of the same field, TF and mode keeps the flags */
         mark_skippable(r);
     RSV__TRY(choose_device(r));
-    r->mask_valid = 0;
+    invalidate_mask(r);
     r->ready = 1;
     return RSV_OK;
 }
@@ -308,7 +315,7 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
     RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
                  &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
     r->cam = cam;
-    r->mask_valid = 0;
+    invalidate_mask(r);
     memcpy(r->eye, eye, sizeof r->eye);
     memcpy(r->forward, cam.f, sizeof r->forward);
     r->p.fov_deg = fov_deg;
@@ -347,9 +354,8 @@ typedef struct ray_walk {
 } ray_walk;
 
 /* Begins the walk of pixel (i, j); returns 0 if its ray misses the bounds. With exact
- * skipping, a ray the mask (built for this camera) has not live passes skippable cells
- * only: all its points are skipped at once (the count its jumps would add up to), and it
- * has no step to walk. */
+ * skipping, a ray the mask has not live passes skippable cells only: all its points are
+ * passed over at once, and it has no step to walk. */
 static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray_walk *w,
                              rsv__ray_counts *stats)
 {
@@ -358,10 +364,8 @@ static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray
     w->k = 0;
     w->iter = 0;
     w->live = rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &w->ray);
-    if (w->live && exact && r->mask_valid && !rsv__ray_mask_live(&r->mask, i, j)) {
-        const uint64_t n = (uint64_t)rsv__ray_end(&w->ray, 0, INFINITY);
-        stats->skipped += n;
-        w->acc.points += n;
+    if (w->live && exact && !rsv__mask_live(r->mask.live, r->mask.tiles_x, i, j)) {
+        rsv__ray_pass_all(&w->ray, &w->acc, &stats->skipped);
         w->live = 0;
         return 1;
     }
@@ -487,20 +491,20 @@ static int gpu_poll(void *ctx, double fraction)
 void rsv__renderer_use_mask(rsv_renderer *r, int on)
 {
     r->mask_off = !on;
-    r->mask_valid = 0;
+    invalidate_mask(r);
 }
 
 /* The ray mask of the current camera and skip flags; every tile live when turned off, and
- * where exact skipping is not used (the walk would not read it). */
-static void prepare_mask(rsv_renderer *r)
+ * where exact skipping is not used (the walk would not read it). Returns 1 if it was built
+ * now, 0 if the one built before still holds. */
+static int prepare_mask(rsv_renderer *r)
 {
     if (r->mask_valid)
-        return;
-    if (r->mask_off || r->p.skip != RSV_SKIP_EXACT || r->field->params.leaf_mode)
-        r->mask.all = 1;
-    else
+        return 0;
+    if (!r->mask_off && r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode)
         rsv__ray_mask_build(&r->mask, &r->mc, &r->cam);
     r->mask_valid = 1;
+    return 1;
 }
 
 static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
@@ -509,9 +513,9 @@ static rsv_status render_level_gpu(rsv_renderer *r, uint8_t *rgba, int stride, i
     rsv__ray_counts cnt = {0};
     gpu_poll_ctx c = {r, progress, user};
     RSV__TRY(rsv__gpu_set_camera(r->gpu, &r->err, &r->cam));
-    prepare_mask(r);
-    RSV__TRY(rsv__gpu_set_mask(r->gpu, &r->err, r->mask.all ? NULL : r->mask.live, r->mask.tiles_x,
-                               (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y));
+    if (prepare_mask(r)) /* a new mask (after a new camera or setup) goes to the device */
+        RSV__TRY(rsv__gpu_set_mask(r->gpu, &r->err, r->mask.live, r->mask.tiles_x,
+                                   (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y));
     /* with a progress callback, the level stops after each launch to report (and see a
      * cancel); without, its launches run back to back and a cancel is seen at its end */
     rsv_status st = rsv__gpu_render_level(r->gpu, &r->err, rgba, r->p.width, r->p.height, stride,
@@ -530,7 +534,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
-    prepare_mask(r);
+    (void)prepare_mask(r);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;
     const long tiles = (long)tiles_x * tiles_y;

@@ -29,8 +29,8 @@ struct rsv_renderer {
         double tf[RSV_TF_MAX_POINTS][2]; /* the TF's x and alpha: its colours do not matter */
     } marked;
     rsv__ray_mask mask;    /* the pixels whose rays can meet a cell not skippable */
-    int mask_valid;        /* 0 after a new camera, setup or rsv__renderer_use_mask: built
-                              before the next render */
+    int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
+                              rsv__renderer_use_mask: built before the next render */
     int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
     atomic_int cancel;
     int ready;
