@@ -47,8 +47,9 @@ typedef struct rsv__index {
 } rsv__index;
 
 /* Builds an index of `kind` for radius r (> 0) over n samples. For the grid, `cell` > 0
- * overrides the cell side (k-NN queries use their own) and `fine` > 1 narrows the cells
- * along x by that factor (rsv__grid_build; k-NN queries need 1). */
+ * overrides the cell side (k-NN queries use their own) and `fine` is rsv__grid_build's: 0
+ * cubic cells found by the hash alone (enough for k-NN queries), 1 cubic cells with the
+ * dense table where it is small, > 1 cells that much narrower along x. */
 rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
                             const float *x, const float *y, const float *z, const float *v,
                             double r, double cell, int fine);
