@@ -129,24 +129,27 @@ static rsv_status push_run(rsv_dataset *ds, int32_t frame, size_t start)
 /* Finite, and small enough that float32 holds it (and its offset from the origin): values
  * beyond RSV_SAMPLE_LIMIT count as non-finite (docs/spec-decisions.md). */
 #define RSV_SAMPLE_LIMIT 1e30
+static int value_is_finite(double v) { return fabs(v) <= RSV_SAMPLE_LIMIT; }
+
 static int sample_is_finite(double x, double y, double z, double v)
 {
-    return fabs(x) <= RSV_SAMPLE_LIMIT && fabs(y) <= RSV_SAMPLE_LIMIT &&
-           fabs(z) <= RSV_SAMPLE_LIMIT && fabs(v) <= RSV_SAMPLE_LIMIT;
+    return value_is_finite(x) && value_is_finite(y) && value_is_finite(z) && value_is_finite(v);
 }
+
+/* A finite intensity below the threshold drops its sample whatever the coordinates (so a
+ * loader need not read the coordinates of a block that keeps nothing: intensity_keeps). */
+static int below_threshold(double v, double threshold) { return value_is_finite(v) && v < threshold; }
 
 size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
                                 const double *qy, const double *qz, const double *in,
                                 double lo[3], double hi[3], size_t *nonfinite)
 {
-    /* A finite intensity below the threshold drops the sample whatever its coordinates (so a
-     * loader need not read the coordinates of a block that keeps nothing: intensity_keeps) */
     size_t kept = 0, bad = 0;
     const double threshold = ds->options.threshold;
     for (size_t i = 0; i < n; i++) {
         const size_t j = i * stride;
         const double v = in[j];
-        if (fabs(v) <= RSV_SAMPLE_LIMIT && v < threshold)
+        if (below_threshold(v, threshold))
             continue;
         if (!sample_is_finite(qx[j], qy[j], qz[j], v)) {
             bad++;
@@ -169,10 +172,10 @@ int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *in, in
     const double threshold = ds->options.threshold;
     size_t bad = 0;
     for (size_t i = 0; i < n; i++) {
-        const int finite = fabs(in[i]) <= RSV_SAMPLE_LIMIT;
-        if (finite && in[i] >= threshold)
+        if (!value_is_finite(in[i]))
+            bad++;
+        else if (!below_threshold(in[i], threshold))
             return 1;
-        bad += (size_t)!finite;
     }
     if (account) {
         ds->report.read += n;
