@@ -9,7 +9,8 @@ full=${3:-}
 mkdir -p "$work"
 
 median3() { printf '%s\n' "$@" | sort -g | sed -n 2p; }
-secs() { local t0 t1; t0=$(date +%s.%N); "$@" >/dev/null 2>&1; t1=$(date +%s.%N); echo "$t1 - $t0" | bc; }
+calc() { awk "BEGIN { print $* }"; } # (awk, not bc: bc is not on every machine)
+secs() { local t0 t1; t0=$(date +%s.%N); "$@" >/dev/null 2>&1; t1=$(date +%s.%N); calc "$t1 - $t0"; }
 rss_mb() { /usr/bin/time -f '%M' "$@" 2>&1 >/dev/null | tail -1 | awk '{printf "%.0f", $1/1024}'; }
 
 simulate() { # name preset args...
@@ -47,7 +48,7 @@ for case in "film:0" "sparse30:10" "sparse30-b1e6:10" ${full:+"sparse:10"}; do
   cm=$(median3 "${c[@]}"); lm=$(median3 "${l[@]}")
   rss=$(rss_mb "$rsv" info --no-spacing --threshold "$thr" "${extra[@]}" "$f")
   printf '%-28s %9s %9.3f %9.3f %8.1f %9.0f %9s\n' "$name thr $thr" "$mb" "$cm" "$lm" \
-    "$(echo "$lm / $cm" | bc -l)" "$(echo "$mb / $lm" | bc -l)" "$rss"
+    "$(calc "$lm / $cm")" "$(calc "$mb / $lm")" "$rss"
 done
 echo
 echo "kept-sample memory (16 B a sample); the read block is at most 2^20 samples (36 MB):"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # bench/gpu-check.sh [OUTDIR] — the GPU backend on a machine with an NVIDIA GPU (issue #7),
 # in about 3 minutes on an H100 (every step under a timeout; give the device tool 420 s):
-#   1. the tool: the carried .gpu-bundle.tar.xz when there is one (scripts/gpu-bundle.sh:
+#   1. the tool: the carried .gpu-bundle.tar.gz when there is one (scripts/gpu-bundle.sh:
 #      a GPU machine may lack this project's Debian packages and cannot fetch them), else
 #      built here with nvcc; nvcc compiles the backend here either way (each kernel's
 #      registers and stack printed); a bundle made from other sources is refused;
@@ -36,7 +36,7 @@ run_log nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --
 
 # ---- 1. the tool ------------------------------------------------------------------------------
 nvcc=$(command -v nvcc || echo /usr/local/cuda/bin/nvcc)
-if [ ! -f "$here/.gpu-bundle.tar.xz" ]; then
+if [ ! -f "$here/.gpu-bundle.tar.gz" ]; then
   log "== building with nvcc here"
   { run_log cmake -S "$here" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DRSV_CUDA=ON >/dev/null &&
     run_log cmake --build "$work/build" -j "$(nproc)" --target rsv png_compare test_render test_gpu_scene \
@@ -45,8 +45,8 @@ if [ ! -f "$here/.gpu-bundle.tar.xz" ]; then
   tests=$work/build/tests
   libs=
 else
-  rm -rf "$work/bundle" && mkdir -p "$work/bundle" && tar -C "$work/bundle" -xJf "$here/.gpu-bundle.tar.xz" ||
-    { bad "unpacking .gpu-bundle.tar.xz"; exit 1; }
+  rm -rf "$work/bundle" && mkdir -p "$work/bundle" && tar -C "$work/bundle" -xzf "$here/.gpu-bundle.tar.gz" ||
+    { bad "unpacking .gpu-bundle.tar.gz"; exit 1; }
   log "== using the carried bundle: built from $(cat "$work/bundle/COMMIT" 2>/dev/null)"
   if [ "$(cat "$work/bundle/SOURCE" 2>/dev/null)" != "$(source_hash)" ]; then
     bad "the bundle was built from other sources than these: run scripts/gpu-bundle.sh again"
@@ -91,7 +91,7 @@ compare() { # NAME exact|psnr ARGS...: 512² on the CPU (all cores) and on the G
   log "$(printf '%-10s %s' "$name" "$res")"
   worst=$(echo "$res" | sed -n 's/.*max difference \([0-9]*\).*/\1/p')
   share=$(echo "$res" | sed -n 's/.*, \([0-9.]*\)% of channels differ.*/\1/p')
-  if [ "$want" = exact ] && { [ "${worst:-999}" -gt 1 ] || [ "$(echo "${share:-100} > 0.1" | bc)" = 1 ]; }; then
+  if [ "$want" = exact ] && { [ "${worst:-999}" -gt 1 ] || awk "BEGIN { exit !(${share:-100} > 0.1) }"; }; then
     bad "$name: the GPU's image is off by up to ${worst:-?} levels in ${share:-?} % of channels"
   fi
 }

@@ -11,6 +11,7 @@ mkdir -p "$work"
 [ -f "$work/film.h5" ] || "$rsv" simulate --preset film -o "$work/film.h5" >/dev/null 2>&1
 common=("$work/film.h5" --threshold 10 --radius 0.0036 --step 0.0018 --tf "$here/docs/examples/film-tf.txt" --size 1024x1024)
 median3() { printf '%s\n' "$@" | sort -g | sed -n 2p; }
+ratio() { awk "BEGIN { printf \"%.3f\", $1 / $2 }"; } # (awk, not bc: bc is not on every machine)
 echo "machine: $(nproc) cores, $(date -u +%F); film 1024x1024"
 printf '%-34s %10s %10s %12s\n' case "render s" "command s" "estimates"
 declare -A R
@@ -23,12 +24,13 @@ for case in "default (grid, exact skip)|" "no skipping|--skip none" "legacy (oct
     line=$("$rsv" render "${common[@]}" $flags -o "$work/bench.png")
     t1=$(date +%s.%N)
     rs+=("$(echo "$line" | sed -n 's/.* in \([0-9.]*\) s .*/\1/p')")
-    cs+=("$(echo "$t1 - $t0" | bc)")
+    cs+=("$(awk "BEGIN { print $t1 - $t0 }")")
     est=$(echo "$line" | sed -n 's/.*rays, \([0-9]*\) estimates.*/\1/p')
   done
   R[$name]=$(median3 "${rs[@]}")
   printf '%-34s %10.3f %10.3f %12s\n' "$name" "${R[$name]}" "$(median3 "${cs[@]}")" "$est"
 done
-echo "ratios (render time): no-skip/default $(echo "${R[no skipping]} / ${R[default (grid, exact skip)]}" | bc -l | cut -c1-5)," \
-     "legacy/default $(echo "${R[legacy (octree, legacy skip)]} / ${R[default (grid, exact skip)]}" | bc -l | cut -c1-5)," \
-     "1 thread/2 threads $(echo "${R[default, 1 thread]} / ${R[default (grid, exact skip)]}" | bc -l | cut -c1-5)"
+d=${R[default (grid, exact skip)]}
+echo "ratios (render time): no-skip/default $(ratio "${R[no skipping]}" "$d")," \
+     "legacy/default $(ratio "${R[legacy (octree, legacy skip)]}" "$d")," \
+     "1 thread/2 threads $(ratio "${R[default, 1 thread]}" "$d")"

@@ -1,9 +1,10 @@
 #!/bin/sh
 # scripts/gpu-bundle.sh [BUILD] — packs the CUDA build's rsv, png_compare and GPU-touching
 # tests with every shared library they load (except the C library's own and the NVIDIA
-# driver) into .gpu-bundle.tar.xz, for a GPU machine that lacks this project's Debian
+# driver) into .gpu-bundle.tar.gz, for a GPU machine that lacks this project's Debian
 # packages and cannot fetch them. bench/gpu-check.sh unpacks and uses it when it is there.
-# The file is git-ignored; the device tool carries it (carry: [".gpu-bundle.tar.xz"]).
+# gzip, not xz: the GPU machine may lack xz. The file is git-ignored; the device tool
+# carries it (carry: [".gpu-bundle.tar.gz"]).
 set -eu
 build=${1:-build}
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,5 +31,5 @@ done
 # what it was built from: bench/gpu-check.sh refuses a bundle of other sources
 echo "$(git rev-parse --short HEAD) $(date -u +%FT%TZ)" >"$stage/COMMIT"
 "$here/bench/gpu-check.sh" --source-hash >"$stage/SOURCE"
-tar -C "$stage" -cJf .gpu-bundle.tar.xz .
-echo "gpu-bundle: .gpu-bundle.tar.xz, $(du -h .gpu-bundle.tar.xz | cut -f1) ($(ls "$stage/lib" | wc -l) libraries)"
+GZIP=-9 tar -C "$stage" -czf .gpu-bundle.tar.gz .
+echo "gpu-bundle: .gpu-bundle.tar.gz, $(du -h .gpu-bundle.tar.gz | cut -f1) ($(ls "$stage/lib" | wc -l) libraries)"
