@@ -128,41 +128,44 @@ add_custom_command(
   DEPENDS ${RSV_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_web.cmake
   COMMENT "Embedding web/")
 
-if(RSV_HAVE_CUDA)
-  list(APPEND RSV_SOURCES src/gpu/cuda.cu)
-else()
-  list(APPEND RSV_SOURCES src/gpu/gpu_none.c)
-  set_source_files_properties(src/gpu/gpu_none.c PROPERTIES
-                              COMPILE_DEFINITIONS "RSV_NO_CUDA_REASON=\"${RSV_NO_CUDA_REASON}\"")
-endif()
-
+# Everything but the GPU backend, which is its own object library: the CUDA one (cuda.cu)
+# or gpu_none.c; the tests also link the objects with a host emulation of the CUDA one
+# (tests/gpu_mock).
 add_library(rsv_objects OBJECT ${RSV_SOURCES})
-set_target_properties(rsv_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden
-                      CUDA_VISIBILITY_PRESET hidden)
 if(RSV_HAVE_CUDA)
+  add_library(rsv_gpu_backend OBJECT src/gpu/cuda.cu)
   # every warning an error, as for the C code; the scene's functions are checked by both
   # -fmad=false: no fused multiply-adds, so that the exact test, the skipping lattice and the
   # compositing round as on the CPU (the GPU's images then match the CPU's to the byte but
   # for libdevice's log/exp/pow, a few ulp apart)
-  target_compile_options(rsv_objects PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-Werror=all-warnings -Xcompiler=-Wall,-Wextra -fmad=false>)
+  target_compile_options(rsv_gpu_backend PRIVATE -Werror=all-warnings -Xcompiler=-Wall,-Wextra -fmad=false)
+else()
+  add_library(rsv_gpu_backend OBJECT src/gpu/gpu_none.c)
+  target_compile_definitions(rsv_gpu_backend PRIVATE "RSV_NO_CUDA_REASON=\"${RSV_NO_CUDA_REASON}\"")
 endif()
-target_compile_definitions(rsv_objects PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
-target_include_directories(rsv_objects PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)
+foreach(t rsv_objects rsv_gpu_backend)
+  set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE ON C_VISIBILITY_PRESET hidden
+                        CUDA_VISIBILITY_PRESET hidden)
+  target_compile_definitions(${t} PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
+  target_include_directories(${t} PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)
+endforeach()
 target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads)
+set(RSV_OBJECT_FILES $<TARGET_OBJECTS:rsv_objects> $<TARGET_OBJECTS:rsv_gpu_backend>)
 
 set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads OpenMP::OpenMP_C m)
+set(RSV_HOST_LINK_LIBS ${RSV_LINK_LIBS}) # (for the tests' emulated GPU: no CUDA runtime)
 if(RSV_HAVE_CUDA)
   # the static runtime: librsv needs no libcudart at run time, and finds the driver itself
   list(APPEND RSV_LINK_LIBS CUDA::cudart_static)
-  target_link_libraries(rsv_objects PUBLIC CUDA::cudart_static)
+  target_link_libraries(rsv_gpu_backend PUBLIC CUDA::cudart_static)
 endif()
 
-add_library(rsv_static STATIC $<TARGET_OBJECTS:rsv_objects>)
+add_library(rsv_static STATIC ${RSV_OBJECT_FILES})
 set_target_properties(rsv_static PROPERTIES OUTPUT_NAME rsv)
 target_include_directories(rsv_static PUBLIC include)
 target_link_libraries(rsv_static PUBLIC ${RSV_LINK_LIBS})
 
-add_library(rsv_shared SHARED $<TARGET_OBJECTS:rsv_objects>)
+add_library(rsv_shared SHARED ${RSV_OBJECT_FILES})
 set_target_properties(rsv_shared PROPERTIES OUTPUT_NAME rsv VERSION ${PROJECT_VERSION} SOVERSION 0)
 target_include_directories(rsv_shared PUBLIC include)
 target_link_libraries(rsv_shared PRIVATE ${RSV_LINK_LIBS})

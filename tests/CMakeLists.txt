@@ -36,6 +36,23 @@ set_tests_properties(test_server PROPERTIES TIMEOUT 180)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 
+# The CUDA backend's host side over an emulation of the CUDA runtime (tests/gpu_mock): the
+# library's objects with cuda.cu compiled as C++ (g++) instead of its backend, with or
+# without nvcc. Not in the TSan and fuzz builds (clang's runtimes, which g++ objects would
+# not match).
+if(NOT RSV_TSAN AND NOT RSV_FUZZ)
+  enable_language(CXX)
+  add_library(rsv_gpu_mock STATIC $<TARGET_OBJECTS:rsv_objects> gpu_mock/cuda_mock.cpp)
+  target_compile_options(rsv_gpu_mock PRIVATE -Wall -Wextra -Werror -ffp-contract=off -fno-exceptions -fno-rtti)
+  target_include_directories(rsv_gpu_mock PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_link_libraries(rsv_gpu_mock PUBLIC ${RSV_HOST_LINK_LIBS} ${CMAKE_DL_LIBS})
+  add_executable(test_gpu_mock test_gpu_mock.c)
+  target_link_libraries(test_gpu_mock PRIVATE rsv_gpu_mock Threads::Threads)
+  target_include_directories(test_gpu_mock PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
+  add_test(NAME test_gpu_mock COMMAND test_gpu_mock)
+  add_test(NAME test_gpu_mock_nodevice COMMAND test_gpu_mock nodevice)
+endif()
+
 # The CUDA backend was compiled into the library for the architectures we promise (issue #7:
 # sm_80 and sm_90), checked from the library's own fat binary.
 if(RSV_HAVE_CUDA)

@@ -1,8 +1,14 @@
 /* cuda.cu — the CUDA backend: the scene's arrays in device memory, one thread a pixel
  * running rsv__scene_pixel (scene.h, the code the CPU tests run), launches in bands so that
  * a cancel or a progress report lands between them, counters reduced a warp at a time.
- * Every CUDA call is checked; a failure names the call and CUDA's reason. */
+ * Every CUDA call is checked; a failure names the call and CUDA's reason.
+ *
+ * The tests also compile this file as plain C++ over a host emulation of the runtime
+ * (tests/gpu_mock/cuda_mock.cpp defines RSV_CUDA_MOCK and the calls used here): the same
+ * code, but for the launch syntax and the warp's shuffles, runs without a GPU there. */
+#ifndef RSV_CUDA_MOCK
 #include <cuda_runtime.h>
+#endif
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,6 +35,16 @@ extern "C" {
 
 #define LEVEL_THREADS 128
 #define COUNTERS 7
+
+/* A launch of level_kernel<PATHS> on the renderer's stream (the emulation runs its threads
+ * one after another). */
+#ifdef RSV_CUDA_MOCK
+#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                         \
+    rsv__mock_launch(blocks, LEVEL_THREADS, g->stream, [&] { level_kernel<PATHS>(__VA_ARGS__); })
+#else
+#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                         \
+    level_kernel<PATHS><<<blocks, LEVEL_THREADS, 0, g->stream>>>(__VA_ARGS__)
+#endif
 
 /* A device buffer that grows. */
 typedef struct dbuf {
@@ -66,12 +82,22 @@ level_kernel(const rsv__scene sc, unsigned char *image, int width, int height, i
     }
     unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
                                       c.candidates, c.neighbours};
+#ifdef RSV_CUDA_MOCK
+    /* one thread at a time: each adds its own (and the emulation checks the scene's memory) */
+    if (n == first)
+        rsv__mock_check_launch(&sc, image, (size_t)width * (size_t)height * 4, counters,
+                               COUNTERS * sizeof *counters);
+    for (int k = 0; k < COUNTERS; k++)
+        if (v[k])
+            atomicAdd(&counters[k], v[k]);
+#else
     for (int k = 0; k < COUNTERS; k++) {
         for (int off = 16; off > 0; off /= 2)
             v[k] += __shfl_down_sync(0xffffffffu, v[k], off);
         if ((threadIdx.x & 31) == 0 && v[k])
             atomicAdd(&counters[k], v[k]);
     }
+#endif
 }
 
 extern "C" int rsv__gpu_probe(char *info, size_t size)
@@ -123,9 +149,17 @@ extern "C" rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err)
     rsv__gpu *g = (rsv__gpu *)calloc(1, sizeof *g);
     RSV__FAIL_IF(!g, err, RSV_ERR_NOMEM, "out of memory for the GPU backend");
     int made = 0; /* stream, e0, e1 */
+    const char *call = "cudaStreamCreateWithFlags";
     cudaError_t e = cudaStreamCreateWithFlags(&g->stream, cudaStreamNonBlocking);
-    if (e == cudaSuccess && ++made && (e = cudaEventCreate(&g->e0)) == cudaSuccess && ++made)
+    if (e == cudaSuccess) {
+        made = 1;
+        call = "cudaEventCreate";
+        e = cudaEventCreate(&g->e0);
+    }
+    if (e == cudaSuccess) {
+        made = 2;
         e = cudaEventCreate(&g->e1);
+    }
     if (e != cudaSuccess) {
         /* teardown of what was made; its own errors have nowhere to go */
         if (made > 1)
@@ -134,7 +168,8 @@ extern "C" rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err)
             cudaStreamDestroy(g->stream);
         free(g);
         cudaGetLastError();
-        return rsv__fail(err, RSV_ERR_DEVICE, "CUDA: cannot open the device: %s",
+        return rsv__fail(err, e == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM : RSV_ERR_DEVICE,
+                         "CUDA: %s failed: %s (opening a stream and its events)", call,
                          cudaGetErrorString(e));
     }
     *out = g;
@@ -360,20 +395,20 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
         unsigned char *image = (unsigned char *)g->image.p;
         switch (rsv__scene_paths(&g->scene)) {
         case 0:
-            level_kernel<0><<<blocks, LEVEL_THREADS, 0, g->stream>>>(g->scene, image, width, height, stride,
-                                                       skip_coarser, first, end, counters);
+            LAUNCH_LEVEL(0, blocks, g->scene, image, width, height, stride, skip_coarser, first, end,
+                         counters);
             break;
         case RSV__SCENE_KRIGING:
-            level_kernel<RSV__SCENE_KRIGING><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
+            LAUNCH_LEVEL(RSV__SCENE_KRIGING, blocks, g->scene, image, width, height, stride,
+                         skip_coarser, first, end, counters);
             break;
         case RSV__SCENE_TREE:
-            level_kernel<RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
+            LAUNCH_LEVEL(RSV__SCENE_TREE, blocks, g->scene, image, width, height, stride,
+                         skip_coarser, first, end, counters);
             break;
         default:
-            level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE><<<blocks, LEVEL_THREADS, 0, g->stream>>>(
-                g->scene, image, width, height, stride, skip_coarser, first, end, counters);
+            LAUNCH_LEVEL(RSV__SCENE_KRIGING | RSV__SCENE_TREE, blocks, g->scene, image, width,
+                         height, stride, skip_coarser, first, end, counters);
             break;
         }
         CUDA_TRY(err, cudaGetLastError());

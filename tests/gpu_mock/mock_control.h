@@ -1,0 +1,30 @@
+/* mock_control.h — what a test can ask of the host emulation of the CUDA runtime
+ * (cuda_mock.cpp), which a test links instead of a GPU. */
+#ifndef RSV_MOCK_CONTROL_H
+#define RSV_MOCK_CONTROL_H
+
+#include <stddef.h>
+
+/* The devices the emulated driver reports (1 unless set; set it before the first probe:
+ * the library probes once a process). */
+void rsv__mock_set_devices(int count);
+
+/* The k-th checked runtime call from now fails (an allocation with "out of memory", a
+ * launch as a failed kernel, any other call as an unspecified failure); 0: none fails. */
+void rsv__mock_fail_call(long k);
+
+/* The checked runtime calls made so far (launches included; teardown not). */
+long rsv__mock_calls(void);
+
+/* Kernel launches so far. */
+long rsv__mock_launches(void);
+
+/* Device allocations, streams and events alive now. */
+size_t rsv__mock_live(void);
+
+/* Misuses found so far: a copy, set or atomic outside the device allocation it addresses,
+ * a scene pointer that is not device memory, a host pointer left in the scene. The last
+ * one's description goes to last (may be NULL). */
+long rsv__mock_violations(char *last, size_t size);
+
+#endif
