@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include "../src/interp/field_internal.h"
+#include "../src/render/renderer_internal.h"
 #include "check.h"
 #include "film_data.h"
 #include "gpu_mock/mock_control.h"
@@ -107,6 +108,17 @@ static void report_counts(const char *name, const rsv_render_stats *cpu, const r
               (unsigned long long)cpu->neighbours, (unsigned long long)gpu->neighbours);
 }
 
+/* The ray mask the device's last launch read is the renderer's own (it is not when a new
+ * one was not sent after a new camera). */
+static void check_mask(const char *name, const rsv_renderer *r)
+{
+    const unsigned char *dev = NULL;
+    const size_t bytes = rsv__mock_last_mask(&dev);
+    const size_t want = r->mask.live ? (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y : 0;
+    CHECK_MSG(bytes == want && (!bytes || memcmp(dev, r->mask.live, bytes) == 0),
+              "%s: the device's ray mask (%zu tiles) is not the renderer's (%zu tiles)", name, bytes, want);
+}
+
 /* The picture is not empty (two blank images would prove nothing). */
 static size_t lit_pixels(const uint8_t *rgba, size_t bytes)
 {
@@ -140,6 +152,9 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c)
     CHECK_MSG(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK, "%s: %s", c->name,
               rsv_renderer_error(rg));
     CHECK(rsv__mock_launches() == launches + 1); /* 6912 pixels: one band */
+    check_mask(c->name, rg);
+    CHECK_MSG((c->skip == RSV_SKIP_EXACT) == (rg->mask.live != NULL), "%s: %s ray mask", c->name,
+              rg->mask.live ? "a" : "no");
     CHECK(sg.device_seconds >= 0 && isfinite(sg.device_seconds));
     report_counts(c->name, &sc, &sg);
     const int worst = max_diff(cpu, gpu, bytes);
@@ -260,6 +275,7 @@ static void levels_and_bands(rsv_dataset *ds, const rsv_tf *tf)
     CHECK_MSG(max_diff(before, cpu, bytes) > 100, "the turn did not move the picture");
     CHECK_MSG(max_diff(cpu, gpu, bytes) == 0, "after a new camera the emulated GPU differs by up to %d",
               max_diff(cpu, gpu, bytes));
+    check_mask("new camera", rg);
     report_counts("new camera", &sc, &sg);
     free(before);
     rsv_renderer_free(rc);
@@ -436,5 +452,6 @@ int main(int argc, char **argv)
     }
     rsv_tf_free(tf);
     rsv_dataset_free(ds);
+    rsv__mock_free();
     return status;
 }

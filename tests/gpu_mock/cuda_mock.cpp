@@ -85,6 +85,8 @@ static int device_count = 1;
 static long calls, fail_at, launches, violations;
 static char last_violation[256];
 static size_t stack_limit = 1024;
+static unsigned char *last_mask; /* the ray mask of the last launch (a copy) */
+static size_t last_mask_bytes;
 static thread_local cudaError_t pending; /* a failed launch, for cudaGetLastError */
 
 static void violation(const char *what, const void *p, size_t bytes)
@@ -420,10 +422,21 @@ static void rsv__mock_check_launch(const rsv__scene *sc, const void *image, size
     check_device("scene macrocell blocks", mc->coarse_skip, rsv__coarse_count(mc));
     check_device("scene TF positions", sc->comp.tf_x, (size_t)sc->comp.tf_n * sizeof(double));
     check_device("scene TF colours", sc->comp.tf_rgba, (size_t)sc->comp.tf_n * 4 * sizeof(double));
+    size_t mask_bytes = 0;
     if (sc->mask) {
         const int tiles_y = (sc->cam.height + RSV__MASK_TILE - 1) / RSV__MASK_TILE;
-        check_device("scene ray mask", sc->mask, (size_t)sc->mask_tiles_x * (size_t)tiles_y);
+        mask_bytes = (size_t)sc->mask_tiles_x * (size_t)tiles_y;
+        check_device("scene ray mask", sc->mask, mask_bytes);
     }
+    pthread_mutex_lock(&mock_lock); /* the mask this launch reads, for rsv__mock_last_mask */
+    unsigned char *copy = mask_bytes ? (unsigned char *)realloc(last_mask, mask_bytes) : last_mask;
+    if (copy) {
+        last_mask = copy;
+        last_mask_bytes = mask_bytes;
+        if (mask_bytes)
+            memcpy(last_mask, sc->mask, mask_bytes);
+    }
+    pthread_mutex_unlock(&mock_lock);
     check_device("the level's image", image, image_bytes);
     check_device("the level's counters", counters, counter_bytes);
 }
@@ -475,4 +488,23 @@ extern "C" long rsv__mock_violations(char *last, size_t size)
         snprintf(last, size, "%s", last_violation);
     pthread_mutex_unlock(&mock_lock);
     return v;
+}
+
+extern "C" size_t rsv__mock_last_mask(const unsigned char **mask)
+{
+    pthread_mutex_lock(&mock_lock);
+    *mask = last_mask;
+    const size_t b = last_mask_bytes;
+    pthread_mutex_unlock(&mock_lock);
+    return b;
+}
+
+extern "C" void rsv__mock_free(void)
+{
+    free(last_mask);
+    last_mask = NULL;
+    last_mask_bytes = 0;
+    free(allocs);
+    allocs = NULL;
+    alloc_count = alloc_capacity = 0;
 }

@@ -27,4 +27,11 @@ size_t rsv__mock_live(void);
  * one's description goes to last (may be NULL). */
 long rsv__mock_violations(char *last, size_t size);
 
+/* The ray mask the last launch read (its tiles, a byte each), or 0 and NULL if it had none
+ * (every ray live). Valid until the next launch. */
+size_t rsv__mock_last_mask(const unsigned char **mask);
+
+/* Frees the emulation's own bookkeeping (at the end of a test). */
+void rsv__mock_free(void);
+
 #endif
