@@ -51,6 +51,13 @@ if(NOT RSV_TSAN AND NOT RSV_FUZZ)
   target_include_directories(test_gpu_mock PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
   add_test(NAME test_gpu_mock COMMAND test_gpu_mock)
   add_test(NAME test_gpu_mock_nodevice COMMAND test_gpu_mock nodevice)
+  # the viewer's handlers and sessions with the emulated GPU present (renders go to it);
+  # the emulation prints each misuse of device memory as "cuda mock: ..."
+  add_executable(test_server_gpu_mock test_server.c)
+  target_link_libraries(test_server_gpu_mock PRIVATE rsv_gpu_mock Threads::Threads)
+  add_test(NAME test_server_gpu_mock COMMAND test_server_gpu_mock)
+  set_tests_properties(test_gpu_mock test_server_gpu_mock PROPERTIES FAIL_REGULAR_EXPRESSION "cuda mock:")
+  set_tests_properties(test_server_gpu_mock PROPERTIES TIMEOUT 180)
 endif()
 
 # The CUDA backend was compiled into the library for the architectures we promise (issue #7:

@@ -142,8 +142,6 @@ rsv_status rsv__view_setup(struct rsv_server *s, rsv_renderer *r, rsv_tf *tf, rs
     p.threads = s->params.threads;
     if (cpu)
         p.device = RSV_DEVICE_CPU;
-    if (cpu)
-        p.device = RSV_DEVICE_CPU;
     rsv_status st = rsv_renderer_setup(r, f, tf, &p);
     if (st != RSV_OK)
         return rsv__fail(err, st, "%s", rsv_renderer_error(r));
