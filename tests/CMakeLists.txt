@@ -51,6 +51,7 @@ if(NOT RSV_TSAN AND NOT RSV_FUZZ)
   target_include_directories(test_gpu_mock PRIVATE ${PROJECT_SOURCE_DIR}/src ${HDF5_C_INCLUDE_DIRS})
   add_test(NAME test_gpu_mock COMMAND test_gpu_mock)
   add_test(NAME test_gpu_mock_nodevice COMMAND test_gpu_mock nodevice)
+  add_test(NAME test_gpu_mock_nodriver COMMAND test_gpu_mock nodriver)
   # the viewer's handlers and sessions with the emulated GPU present (renders go to it);
   # the emulation prints each misuse of device memory as "cuda mock: ..."
   add_executable(test_server_gpu_mock test_server.c)

@@ -6,11 +6,12 @@
  * renderer's (IDW exactly, kriging to PSNR >= 45 dB: another solver) for the grid and the
  * octree, DVR / MIP / sum, exact / legacy / no skipping; progressive levels, a level in
  * several launches with progress after each, a cancel, a new camera (the ray mask sent
- * again), two renderers of one field on two threads; the upload's size; no copy or kernel
- * touches memory outside what was allocated for it, and no host pointer reaches a kernel;
- * each runtime call in turn made to fail gives an error naming the call, or with AUTO the
- * CPU and a note, and leaves nothing allocated. `test_gpu_mock nodevice`: an emulated
- * driver that reports no device. Usage: test_gpu_mock [nodevice] */
+ * again), two renderers of one field on two threads; the upload's size; no copy, atomic or
+ * kernel touches memory outside what was allocated for it, and no host pointer reaches a
+ * kernel; each runtime call in turn made to fail gives an error naming the call, or with
+ * AUTO the CPU and a note, and leaves nothing allocated. `nodevice` / `nodriver`: the
+ * runtime's answers without a device or without a driver. Usage: test_gpu_mock [nodevice |
+ * nodriver] */
 #include <math.h>
 #include <pthread.h>
 #include <stdio.h>
@@ -99,11 +100,12 @@ static void report_counts(const char *name, const rsv_render_stats *cpu, const r
 {
     CHECK_MSG(same_counts(cpu, gpu),
               "%s: counters differ: rays %llu/%llu estimates %llu/%llu skipped %llu/%llu "
-              "terminated %llu/%llu candidates %llu/%llu neighbours %llu/%llu",
+              "terminated %llu/%llu fallbacks %llu/%llu candidates %llu/%llu neighbours %llu/%llu",
               name, (unsigned long long)cpu->rays, (unsigned long long)gpu->rays,
               (unsigned long long)cpu->estimates, (unsigned long long)gpu->estimates,
               (unsigned long long)cpu->skipped, (unsigned long long)gpu->skipped,
               (unsigned long long)cpu->terminated, (unsigned long long)gpu->terminated,
+              (unsigned long long)cpu->fallbacks, (unsigned long long)gpu->fallbacks,
               (unsigned long long)cpu->candidates, (unsigned long long)gpu->candidates,
               (unsigned long long)cpu->neighbours, (unsigned long long)gpu->neighbours);
 }
@@ -155,7 +157,7 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c)
     check_mask(c->name, rg);
     CHECK_MSG((c->skip == RSV_SKIP_EXACT) == (rg->mask.live != NULL), "%s: %s ray mask", c->name,
               rg->mask.live ? "a" : "no");
-    CHECK(sg.device_seconds >= 0 && isfinite(sg.device_seconds));
+    CHECK(sg.device_seconds > 0 && sg.device_seconds < 60); /* events around the launches */
     report_counts(c->name, &sc, &sg);
     const int worst = max_diff(cpu, gpu, bytes);
     const double db = psnr(cpu, gpu, bytes);
@@ -307,8 +309,8 @@ static void *render_thread(void *arg)
     return NULL;
 }
 
-/* Two renderers of one field on two threads (the viewer's sessions): one upload of the
- * samples, shared, and each its own stream and buffers. */
+/* Two renderers of one field on two threads (the viewer's sessions): the field's one copy
+ * of the samples, and each its own stream and buffers. */
 static void two_threads(rsv_dataset *ds, const rsv_tf *tf)
 {
     rsv_field *f = build_field(ds, &plain);
@@ -371,9 +373,11 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c
         const int setup = d.device != RSV_DEVICE_CUDA; /* the set-up failed */
         in_setup += setup;
         in_render += !setup;
+        const char *call = rsv__mock_failed_call();
         CHECK_MSG((st == RSV_ERR_DEVICE || st == RSV_ERR_NOMEM) && strstr(msg, "CUDA: ") &&
-                      strstr(msg, "(emulated)") && strstr(msg, "cuda"),
-                  "%s, call %ld of %ld failing: status %d, '%s'", c->name, k, calls, (int)st, msg);
+                      strstr(msg, "(emulated)") && call[0] && strstr(msg, call),
+                  "%s, call %ld of %ld (%s) failing: status %d, '%s'", c->name, k, calls, call,
+                  (int)st, msg);
         CHECK_MSG(!setup || strstr(msg, "cannot render on the GPU: "), "%s, call %ld: '%s'", c->name, k, msg);
         CHECK_MSG(rsv__mock_live() == live, "%s, call %ld failing: %zu device objects left", c->name,
                   k, rsv__mock_live() - live);
@@ -385,6 +389,9 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c
                           strstr(d.note, "rendering on the CPU") && max_diff(want, img, bytes) == 0,
                       "%s, call %ld failing, AUTO: status %d, device %d, note '%s'", c->name, k,
                       (int)sa, (int)d.device, d.note);
+        else /* a device failure mid-render stays one: the frame is not made up elsewhere */
+            CHECK_MSG(sa == st && strstr(msg, call), "%s, call %ld failing in a render, AUTO: %d, '%s'",
+                      c->name, k, (int)sa, msg);
         CHECK(rsv__mock_live() == live);
     }
     rsv__mock_fail_call(0);
@@ -394,25 +401,29 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c
            c->name, calls, in_setup, in_render);
 }
 
-/* An emulated driver without a device: CUDA says so, AUTO renders on the CPU with a note. */
-static int no_device(rsv_dataset *ds, const rsv_tf *tf)
+/* The runtime's answers without a device (`nodevice`) or without a driver (`nodriver`):
+ * CUDA says so, AUTO renders on the CPU with a note. */
+static int no_device(rsv_dataset *ds, const rsv_tf *tf, int driver)
 {
-    rsv__mock_set_devices(0);
+    rsv__mock_set_devices(driver ? 0 : -1);
     char info[256];
     CHECK(rsv_cuda_available(info, sizeof info) == 0);
-    CHECK_MSG(strcmp(info, "no CUDA device: the driver reports none") == 0, "'%s'", info);
+    /* without a driver the probe looks for libcuda itself: a machine may have one */
+    const int ok = driver ? strcmp(info, "no CUDA device: no CUDA-capable device is detected (emulated)") == 0
+                          : strcmp(info, "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 not found)") == 0 ||
+                                strcmp(info, "no CUDA device: CUDA driver version is insufficient (emulated)") == 0;
+    CHECK_MSG(ok, "'%s'", info);
     uint8_t img[32 * 24 * 4];
-    char msg[512];
+    char msg[512], want[512];
     rsv_device_info d;
     CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CUDA, msg, sizeof msg, &d, img) == RSV_ERR_UNSUPPORTED);
-    CHECK_MSG(strcmp(msg, "cannot render on the GPU: no CUDA device: the driver reports none") == 0,
-              "'%s'", msg);
+    snprintf(want, sizeof want, "cannot render on the GPU: %s", info);
+    CHECK_MSG(strcmp(msg, want) == 0, "'%s'", msg);
     CHECK(run_once(ds, tf, &plain, RSV_DEVICE_AUTO, msg, sizeof msg, &d, img) == RSV_OK);
-    CHECK_MSG(d.device == RSV_DEVICE_CPU &&
-                  strcmp(d.note, "no CUDA device: the driver reports none; rendering on the CPU") == 0,
-              "note '%s'", d.note);
+    snprintf(want, sizeof want, "%s; rendering on the CPU", info);
+    CHECK_MSG(d.device == RSV_DEVICE_CPU && strcmp(d.note, want) == 0, "note '%s'", d.note);
     CHECK(rsv__mock_live() == 0);
-    return check_report("test_gpu_mock nodevice");
+    return check_report(driver ? "test_gpu_mock nodevice" : "test_gpu_mock nodriver");
 }
 
 int main(int argc, char **argv)
@@ -423,8 +434,8 @@ int main(int argc, char **argv)
     const double rgba[4][4] = {{0, 0, 0, 0}, {0.1, 0.2, 0.9, 0.05}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
     CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
     int status;
-    if (argc > 1 && strcmp(argv[1], "nodevice") == 0) {
-        status = no_device(ds, tf);
+    if (argc > 1 && (strcmp(argv[1], "nodevice") == 0 || strcmp(argv[1], "nodriver") == 0)) {
+        status = no_device(ds, tf, strcmp(argv[1], "nodevice") == 0);
     } else {
         char info[256];
         CHECK(rsv_cuda_available(info, sizeof info) == 1);

@@ -65,6 +65,9 @@ struct rsv__gpu {
     cudaEvent_t e0, e1;
 };
 
+/* The scene goes to each launch by value, within CUDA's 4 KB of kernel parameters. */
+static_assert(sizeof(rsv__scene) + 256 <= 4096, "rsv__scene outgrew the kernel parameters");
+
 /* One thread a pixel of the level; counters summed over the warp, then one atomic each.
  * PATHS (RSV__SCENE_*) is a constant: the grid's IDW kernel carries neither kriging's
  * per-thread system nor the octree's stack. */
@@ -411,7 +414,11 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
                          height, stride, skip_coarser, first, end, counters);
             break;
         }
-        CUDA_TRY(err, cudaGetLastError());
+        const cudaError_t launched = cudaGetLastError();
+        if (launched != cudaSuccess)
+            return rsv__fail(err, RSV_ERR_DEVICE,
+                             "CUDA: the launch of the level kernel (%u blocks of %d threads) failed: %s",
+                             blocks, LEVEL_THREADS, cudaGetErrorString(launched));
         if (poll) {
             CUDA_TRY(err, cudaStreamSynchronize(g->stream));
             stopped = poll(ctx, (double)end / (double)total);

@@ -12,8 +12,12 @@
  *   would just work);
  * - a launch runs every thread of every block in turn on the calling thread;
  * - any checked call can be made to fail (rsv__mock_fail_call), to test that each failure
- *   comes back as an error naming the call and leaves nothing allocated;
+ *   comes back as an error naming the call and leaves nothing allocated; a failure is the
+ *   thread's last error too, but never sticky (a card's kernel fault is: every later call
+ *   would fail, and the same checks report them);
  * - streams are synchronous, events read the wall clock.
+ * What it cannot show: host code reading device memory (here it is readable), a copy used
+ * before its stream was synchronised, and the warp's shuffle reduction (compiled out).
  * Only the calls cuda.cu makes exist, with the runtime's signatures. */
 #define RSV_CUDA_MOCK 1
 
@@ -35,8 +39,9 @@ enum cudaError_t {
     cudaErrorMemoryAllocation = 2,
     cudaErrorInsufficientDriver = 35,
     cudaErrorNoDevice = 100,
-    cudaErrorUnknown = 999,
+    cudaErrorLaunchOutOfResources = 701,
     cudaErrorLaunchFailure = 719,
+    cudaErrorUnknown = 999,
 };
 enum cudaMemcpyKind { cudaMemcpyHostToDevice = 1, cudaMemcpyDeviceToHost = 2 };
 enum cudaLimit { cudaLimitStackSize = 0 };
@@ -85,9 +90,11 @@ static int device_count = 1;
 static long calls, fail_at, launches, violations;
 static char last_violation[256];
 static size_t stack_limit = 1024;
+static const char *failed_call = ""; /* the last call made to fail */
 static unsigned char *last_mask; /* the ray mask of the last launch (a copy) */
 static size_t last_mask_bytes;
-static thread_local cudaError_t pending; /* a failed launch, for cudaGetLastError */
+static thread_local cudaError_t pending; /* the last error, for cudaGetLastError (per thread, as
+                                             the runtime keeps it) */
 
 static void violation(const char *what, const void *p, size_t bytes)
 {
@@ -123,13 +130,20 @@ static void check_null(const char *what, const void *p)
         violation(what, p, 0);
 }
 
-/* Counts a checked call; the error it is to fail with, or cudaSuccess. */
-static cudaError_t next_call(cudaError_t failure)
+/* Counts a checked call; the error it is to fail with, or cudaSuccess. A failure is also the
+ * thread's last error, as in the runtime. Unlike a card's, no failure is sticky: the
+ * context stays usable, so that each failing call's own handling and clean-up are seen. */
+static cudaError_t next_call(const char *name, cudaError_t failure)
 {
     pthread_mutex_lock(&mock_lock);
     const int fail = ++calls == fail_at;
+    if (fail)
+        failed_call = name;
     pthread_mutex_unlock(&mock_lock);
-    return fail ? failure : cudaSuccess;
+    if (!fail)
+        return cudaSuccess;
+    pending = failure;
+    return failure;
 }
 
 static double wall(void)
@@ -149,6 +163,7 @@ static const char *cudaGetErrorString(cudaError_t e)
     case cudaErrorInsufficientDriver: return "CUDA driver version is insufficient (emulated)";
     case cudaErrorNoDevice: return "no CUDA-capable device is detected (emulated)";
     case cudaErrorLaunchFailure: return "unspecified launch failure (emulated)";
+    case cudaErrorLaunchOutOfResources: return "too many resources requested for launch (emulated)";
     default: return "unknown error (emulated)";
     }
 }
@@ -162,14 +177,19 @@ static cudaError_t cudaGetLastError(void)
 
 static cudaError_t cudaGetDeviceCount(int *n)
 {
+    *n = 0;
+    if (device_count == 0) /* the runtime's answers without a device, and without a driver */
+        return pending = cudaErrorNoDevice;
+    if (device_count < 0)
+        return pending = cudaErrorInsufficientDriver;
     *n = device_count;
-    return next_call(cudaErrorUnknown);
+    return next_call("cudaGetDeviceCount", cudaErrorUnknown);
 }
 
 static cudaError_t cudaGetDevice(int *dev)
 {
     *dev = 0;
-    return next_call(cudaErrorUnknown);
+    return next_call("cudaGetDevice", cudaErrorUnknown);
 }
 
 static cudaError_t cudaGetDeviceProperties(cudaDeviceProp *p, int dev)
@@ -180,36 +200,40 @@ static cudaError_t cudaGetDeviceProperties(cudaDeviceProp *p, int dev)
     p->major = 9;
     p->minor = 0;
     p->totalGlobalMem = (size_t)80 << 30;
-    return next_call(cudaErrorUnknown);
+    return next_call("cudaGetDeviceProperties", cudaErrorUnknown);
 }
 
 template <typename F> static cudaError_t cudaFuncGetAttributes(cudaFuncAttributes *a, F kernel)
 {
     (void)kernel;
     a->localSizeBytes = 18 * 1024; /* about what the kriging kernels need on sm_90 */
-    return next_call(cudaErrorUnknown);
+    return next_call("cudaFuncGetAttributes", cudaErrorUnknown);
 }
 
 static cudaError_t cudaDeviceGetLimit(size_t *value, cudaLimit limit)
 {
     (void)limit;
+    pthread_mutex_lock(&mock_lock);
     *value = stack_limit;
-    return next_call(cudaErrorUnknown);
+    pthread_mutex_unlock(&mock_lock);
+    return next_call("cudaDeviceGetLimit", cudaErrorUnknown);
 }
 
 static cudaError_t cudaDeviceSetLimit(cudaLimit limit, size_t value)
 {
     (void)limit;
-    const cudaError_t e = next_call(cudaErrorUnknown);
+    const cudaError_t e = next_call("cudaDeviceSetLimit", cudaErrorUnknown);
+    pthread_mutex_lock(&mock_lock);
     if (e == cudaSuccess)
         stack_limit = value;
+    pthread_mutex_unlock(&mock_lock);
     return e;
 }
 
 static cudaError_t cudaStreamCreateWithFlags(cudaStream_t *s, unsigned flags)
 {
     (void)flags;
-    const cudaError_t e = next_call(cudaErrorUnknown);
+    const cudaError_t e = next_call("cudaStreamCreateWithFlags", cudaErrorUnknown);
     if (e != cudaSuccess)
         return e;
     *s = (cudaStream_t)calloc(1, sizeof **s);
@@ -231,12 +255,12 @@ static cudaError_t cudaStreamDestroy(cudaStream_t s)
 static cudaError_t cudaStreamSynchronize(cudaStream_t s)
 {
     (void)s;
-    return next_call(cudaErrorLaunchFailure); /* where a kernel's fault shows */
+    return next_call("cudaStreamSynchronize", cudaErrorLaunchFailure); /* where a kernel's fault shows */
 }
 
 static cudaError_t cudaEventCreate(cudaEvent_t *e)
 {
-    const cudaError_t st = next_call(cudaErrorUnknown);
+    const cudaError_t st = next_call("cudaEventCreate", cudaErrorUnknown);
     if (st != cudaSuccess)
         return st;
     *e = (cudaEvent_t)calloc(1, sizeof **e);
@@ -258,7 +282,7 @@ static cudaError_t cudaEventDestroy(cudaEvent_t e)
 static cudaError_t cudaEventRecord(cudaEvent_t e, cudaStream_t s)
 {
     (void)s;
-    const cudaError_t st = next_call(cudaErrorUnknown);
+    const cudaError_t st = next_call("cudaEventRecord", cudaErrorUnknown);
     if (st == cudaSuccess) {
         e->t = wall();
         e->recorded = 1;
@@ -269,12 +293,12 @@ static cudaError_t cudaEventRecord(cudaEvent_t e, cudaStream_t s)
 static cudaError_t cudaEventSynchronize(cudaEvent_t e)
 {
     (void)e;
-    return next_call(cudaErrorLaunchFailure);
+    return next_call("cudaEventSynchronize", cudaErrorLaunchFailure);
 }
 
 static cudaError_t cudaEventElapsedTime(float *ms, cudaEvent_t a, cudaEvent_t b)
 {
-    const cudaError_t st = next_call(cudaErrorUnknown);
+    const cudaError_t st = next_call("cudaEventElapsedTime", cudaErrorUnknown);
     if (st != cudaSuccess)
         return st;
     if (!a->recorded || !b->recorded)
@@ -286,12 +310,13 @@ static cudaError_t cudaEventElapsedTime(float *ms, cudaEvent_t a, cudaEvent_t b)
 static cudaError_t cudaMalloc(void **p, size_t bytes)
 {
     *p = NULL;
-    const cudaError_t e = next_call(cudaErrorMemoryAllocation);
+    const cudaError_t e = next_call("cudaMalloc", cudaErrorMemoryAllocation);
     if (e != cudaSuccess)
         return e;
-    char *m = (char *)malloc(bytes ? bytes : 1);
-    if (!m)
-        return cudaErrorMemoryAllocation;
+    void *v = NULL; /* aligned as the runtime's (256 bytes) */
+    if (posix_memalign(&v, 256, bytes ? bytes : 1) != 0)
+        return pending = cudaErrorMemoryAllocation;
+    char *m = (char *)v;
     memset(m, 0xa5, bytes); /* device memory starts as garbage: nothing may rely on zeros */
     pthread_mutex_lock(&mock_lock);
     if (alloc_count == alloc_capacity) {
@@ -327,7 +352,7 @@ static cudaError_t cudaFree(void *p)
     pthread_mutex_unlock(&mock_lock);
     if (!found) {
         violation("cudaFree of a pointer cudaMalloc did not give", p, 0);
-        return cudaErrorUnknown;
+        return pending = cudaErrorUnknown;
     }
     free(p);
     return cudaSuccess;
@@ -337,7 +362,7 @@ static cudaError_t cudaMemcpyAsync(void *dst, const void *src, size_t bytes, cud
                                    cudaStream_t s)
 {
     (void)s;
-    const cudaError_t e = next_call(cudaErrorUnknown);
+    const cudaError_t e = next_call("cudaMemcpyAsync", cudaErrorUnknown);
     if (e != cudaSuccess)
         return e;
     if (kind == cudaMemcpyHostToDevice)
@@ -351,7 +376,7 @@ static cudaError_t cudaMemcpyAsync(void *dst, const void *src, size_t bytes, cud
 static cudaError_t cudaMemsetAsync(void *p, int value, size_t bytes, cudaStream_t s)
 {
     (void)s;
-    const cudaError_t e = next_call(cudaErrorUnknown);
+    const cudaError_t e = next_call("cudaMemsetAsync", cudaErrorUnknown);
     if (e != cudaSuccess)
         return e;
     check_device("cudaMemsetAsync", p, bytes);
@@ -361,6 +386,7 @@ static cudaError_t cudaMemsetAsync(void *p, int value, size_t bytes, cudaStream_
 
 static unsigned long long atomicAdd(unsigned long long *p, unsigned long long v)
 {
+    check_device("atomicAdd", p, sizeof *p);
     const unsigned long long old = *p; /* one thread at a time */
     *p = old + v;
     return old;
@@ -372,10 +398,8 @@ template <typename F>
 static void rsv__mock_launch(unsigned blocks, unsigned threads, cudaStream_t s, F body)
 {
     (void)s;
-    if (next_call(cudaErrorLaunchFailure) != cudaSuccess) {
-        pending = cudaErrorLaunchFailure;
-        return;
-    }
+    if (next_call("the launch of the level kernel", cudaErrorLaunchOutOfResources) != cudaSuccess)
+        return; /* (the thread's last error says so) */
     pthread_mutex_lock(&mock_lock);
     launches++;
     pthread_mutex_unlock(&mock_lock);
@@ -462,6 +486,14 @@ extern "C" long rsv__mock_calls(void)
     const long c = calls;
     pthread_mutex_unlock(&mock_lock);
     return c;
+}
+
+extern "C" const char *rsv__mock_failed_call(void)
+{
+    pthread_mutex_lock(&mock_lock);
+    const char *name = failed_call;
+    pthread_mutex_unlock(&mock_lock);
+    return name;
 }
 
 extern "C" long rsv__mock_launches(void)

@@ -5,8 +5,9 @@
 
 #include <stddef.h>
 
-/* The devices the emulated driver reports (1 unless set; set it before the first probe:
- * the library probes once a process). */
+/* The devices the emulated driver reports (1 unless set; 0: the runtime's "no CUDA-capable
+ * device", -1: its "driver version is insufficient"). Set it before the first probe: the
+ * library probes once a process. */
 void rsv__mock_set_devices(int count);
 
 /* The k-th checked runtime call from now fails (an allocation with "out of memory", a
@@ -15,6 +16,9 @@ void rsv__mock_fail_call(long k);
 
 /* The checked runtime calls made so far (launches included; teardown not). */
 long rsv__mock_calls(void);
+
+/* The name of the last call made to fail ("" if none), as the backend's message must give it. */
+const char *rsv__mock_failed_call(void);
 
 /* Kernel launches so far. */
 long rsv__mock_launches(void);
