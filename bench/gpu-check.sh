@@ -18,7 +18,9 @@
 # `bench/gpu-check.sh --source-hash` prints the hash of the sources a bundle must match.
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-source_hash() { (cd "$here" && find src include cli CMakeLists.txt -type f | LC_ALL=C sort | xargs sha1sum | sha1sum | cut -c1-16); }
+# (the sources of everything the bundle holds: the library, the tool, png_compare, the tests)
+source_hash() { (cd "$here" && find src include cli tests/*.c tests/*.h bench/png_compare.c CMakeLists.txt \
+  tests/CMakeLists.txt -type f | LC_ALL=C sort | xargs sha1sum | sha1sum | cut -c1-16); }
 if [ "${1:-}" = --source-hash ]; then source_hash; exit 0; fi
 out=${1:-${OUT:-/tmp/gpu-check}}
 work=/tmp/rsv-gpu-check
@@ -63,7 +65,11 @@ log "== nvcc $("$nvcc" --version | tail -1): the backend compiles here too (sm_9
 "$nvcc" -c -o "$work/cuda.o" -I"$here/include" -arch=sm_90 -fmad=false -Xptxas -v "$here/src/gpu/cuda.cu" 2>&1 |
   grep -E "Compiling entry|stack frame|registers" | sed 's/ptxas info    : //' | tee -a "$report" ||
   bad "nvcc of src/gpu/cuda.cu"
-run_log rsv --version || { bad "rsv does not start"; exit 1; }
+if ! run_log rsv --version; then # e.g. a C library older than the bundle's (built on Debian 12: glibc 2.36)
+  log "$(ldd --version 2>&1 | head -1)"
+  with_libs 10 ldd "$bin/rsv" 2>&1 | grep -Ei "not found|version" | tee -a "$report"
+  bad "rsv does not start"; exit 1
+fi
 rsv --version | grep -q "^GPU: none" && bad "rsv finds no GPU"
 
 # ---- 2. tests that touch the GPU --------------------------------------------------------------

@@ -31,5 +31,5 @@ done
 # what it was built from: bench/gpu-check.sh refuses a bundle of other sources
 echo "$(git rev-parse --short HEAD) $(date -u +%FT%TZ)" >"$stage/COMMIT"
 "$here/bench/gpu-check.sh" --source-hash >"$stage/SOURCE"
-GZIP=-9 tar -C "$stage" -czf .gpu-bundle.tar.gz .
+tar -C "$stage" -cf - . | gzip -9 >.gpu-bundle.tar.gz
 echo "gpu-bundle: .gpu-bundle.tar.gz, $(du -h .gpu-bundle.tar.gz | cut -f1) ($(ls "$stage/lib" | wc -l) libraries)"

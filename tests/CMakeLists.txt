@@ -37,11 +37,15 @@ rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
 
 # The CUDA backend's host side over an emulation of the CUDA runtime (tests/gpu_mock): the
-# library's objects with cuda.cu compiled as C++ (g++) instead of its backend, with or
-# without nvcc. Not in the TSan and fuzz builds (clang's runtimes, which g++ objects would
-# not match).
-if(NOT RSV_TSAN AND NOT RSV_FUZZ)
+# library's objects with cuda.cu compiled as C++ instead of its backend, with or without
+# nvcc. Only where the C++ compiler is the C compiler's kind (their sanitizer runtimes must
+# match: make test-tsan names clang++), and not in the fuzz build.
+include(CheckLanguage)
+check_language(CXX)
+if(CMAKE_CXX_COMPILER AND NOT RSV_FUZZ)
   enable_language(CXX)
+endif()
+if(CMAKE_CXX_COMPILER AND NOT RSV_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL CMAKE_C_COMPILER_ID)
   add_library(rsv_gpu_mock STATIC $<TARGET_OBJECTS:rsv_objects> gpu_mock/cuda_mock.cpp)
   target_compile_options(rsv_gpu_mock PRIVATE -Wall -Wextra -Werror -ffp-contract=off -fno-exceptions -fno-rtti)
   target_include_directories(rsv_gpu_mock PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${HDF5_C_INCLUDE_DIRS})
