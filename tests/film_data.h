@@ -1,9 +1,10 @@
 /* film_data.h — the small simulated data set of the C tests (the film-small preset's first
  * frames, appended above a threshold, each frame `copies` times: duplicate positions), and
- * the largest difference of two images. */
+ * the largest difference and the PSNR of two images. */
 #ifndef RSV_TEST_FILM_DATA_H
 #define RSV_TEST_FILM_DATA_H
 
+#include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 
@@ -45,6 +46,15 @@ static inline int max_diff(const uint8_t *a, const uint8_t *b, size_t n)
         worst = d > worst ? d : worst;
     }
     return worst;
+}
+
+/* The peak signal-to-noise ratio of two byte arrays, in dB (INFINITY when equal). */
+static inline double psnr(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    double se = 0;
+    for (size_t i = 0; i < n; i++)
+        se += ((double)a[i] - b[i]) * ((double)a[i] - b[i]);
+    return se == 0 ? INFINITY : 10 * log10(255.0 * 255.0 / (se / (double)n));
 }
 
 #endif

@@ -38,14 +38,6 @@ typedef struct gpu_case {
 static const gpu_case plain = {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 1, RSV_MODE_DVR,
                                RSV_SKIP_EXACT, 16};
 
-static double psnr(const uint8_t *a, const uint8_t *b, size_t n)
-{
-    double se = 0;
-    for (size_t i = 0; i < n; i++)
-        se += ((double)a[i] - b[i]) * ((double)a[i] - b[i]);
-    return se == 0 ? INFINITY : 10 * log10(255.0 * 255.0 / (se / (double)n));
-}
-
 static rsv_field *build_field(rsv_dataset *ds, const gpu_case *c)
 {
     rsv_field_params fp;

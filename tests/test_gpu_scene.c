@@ -42,14 +42,6 @@ static scene_case idw_case(const char *name)
     return c;
 }
 
-static double psnr(const uint8_t *a, const uint8_t *b, size_t n)
-{
-    double se = 0;
-    for (size_t i = 0; i < n; i++)
-        se += ((double)a[i] - b[i]) * ((double)a[i] - b[i]);
-    return se == 0 ? INFINITY : 10 * log10(255.0 * 255.0 / (se / (double)n));
-}
-
 static rsv_field *build_field(rsv_dataset *ds, const scene_case *c)
 {
     rsv_field_params fp;
