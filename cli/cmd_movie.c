@@ -168,8 +168,9 @@ int cmd_movie(int argc, char **argv)
         rc = 1; /* frames kept, but the MP4 asked for was not made */
     else if (rc == 0 && !quiet)
     {
-        printf("wrote %s: %zu frames of %dx%d at %g fps%s%s\n", out, frames, p->width, p->height,
-               fps, frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
+        printf("wrote %s: %zu frames of %dx%d at %g fps%s%s%s\n", out, frames, p->width, p->height,
+               fps, (p->width | p->height) & 1 ? " (padded to even sides in the MP4: H.264's 4:2:0)" : "",
+               frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
         print_device(r);
     }
     free(rgba);

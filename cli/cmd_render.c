@@ -143,6 +143,9 @@ int cmd_render(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("render", "-o OUT.png is required");
+    if (annotate && fo.s.render.transparent)
+        return usage_error("render", "--annotate draws its axes and colour bar on the background: "
+                                     "it cannot be --transparent");
     rsv_tf *tf = render_tf("render", &fo, &ro, &rc);
     if (!tf)
         return rc;

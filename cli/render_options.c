@@ -88,6 +88,7 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_FORWARD:
         rc = opt_vec(cmd, "--forward", arg, 3, p->forward);
         s->forward_set = 1;
+        ro->forward_flag = 1;
         break;
     case OPT_LOOK_AT:
         rc = opt_vec(cmd, "--look-at", arg, 3, ro->look_at);
@@ -207,6 +208,14 @@ int print_command_help(const char *head, int with_render)
 
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc)
 {
+    /* two flags for one setting: refused, rather than one silently ignored */
+    const char *clash = ro->forward_flag && ro->look_at_set ? "--forward and --look-at both set the view direction"
+                        : ro->tf_path && ro->colormap   ? "--tf and --colormap both set the transfer function"
+                                                         : NULL;
+    if (clash) {
+        *rc = usage_error(cmd, "%s: give one", clash);
+        return NULL;
+    }
     rsv_tf *tf = rsv_tf_create();
     if (!tf) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);

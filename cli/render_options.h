@@ -10,6 +10,7 @@ typedef struct render_options {
     const char *colormap;
     double look_at[3];
     int look_at_set;
+    int forward_flag; /* --forward given (a config's CAMERA forward is not) */
 } render_options;
 
 extern const char *const render_options_help;
@@ -39,7 +40,8 @@ int other_option(const char *cmd, int c, int argc, char **argv, field_options *f
 /* Prints a command's help: its own lines, then the render (ro) and field options. */
 int print_command_help(const char *head, int with_render);
 
-/* The transfer function of --tf / --colormap; NULL with *rc set (message printed). */
+/* The transfer function of --tf / --colormap; NULL with *rc set (message printed), also
+ * when two flags set one thing (--tf and --colormap, --forward and --look-at). */
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
 /* Resolves the camera (eye, forward or look-at; the default of SPEC §5 for what is not

@@ -15,6 +15,7 @@
 #include "../src/index/knn.h"
 #include "../src/interp/field_internal.h"
 #include "../src/io/atomic_file.h"
+#include "../src/render/annotate.h"
 #include "../src/sim/random.h"
 #include "../src/sim/sim_internal.h"
 #include "check.h"
@@ -420,6 +421,27 @@ static void check_simd_idw(void)
     rsv_dataset_free(ds);
 }
 
+/* Axis tick labels: the step's decimals, more where a GRID_BASE puts ticks off its multiples
+ * (they were rounded to the step's decimals: 2.75 read "2.8"). */
+static void check_tick_labels(void)
+{
+    static const struct {
+        double v, step;
+        const char *want;
+    } cases[] = {
+        {2.8, 0.1, "2.8"},       {2.75, 0.1, "2.75"},    {0.15, 0.1, "0.15"},  {-0.7, 0.1, "-0.7"},
+        {3, 0.5, "3.0"},         {2, 1, "2"},            {1.5, 1, "1.5"},      {0.004, 0.002, "0.004"},
+        {0.1 + 0.2, 0.1, "0.3"}, {2.85, 0.1, "2.85"},    {-0.125, 0.05, "-0.125"},
+        {12, 5, "12"},           {0.0036, 0.0012, "0.0036"}, {5, 0, "5"},     {0.25, -1, "0.25"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        char buf[32];
+        rsv__format_tick(cases[i].v, cases[i].step, buf, sizeof buf);
+        CHECK_MSG(strcmp(buf, cases[i].want) == 0, "tick %.17g step %g: '%s', expected '%s'",
+                  cases[i].v, cases[i].step, buf, cases[i].want);
+    }
+}
+
 int main(int argc, char **argv)
 {
     if (argc > 1 && strcmp(argv[1], "no-links") == 0) {
@@ -449,5 +471,6 @@ int main(int argc, char **argv)
     check_atomic_file(1);
     check_stale_temporaries();
     check_simd_idw();
+    check_tick_labels();
     return check_report("test_internal");
 }

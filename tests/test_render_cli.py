@@ -61,6 +61,10 @@ bad = [
     (["--device", "gpu"], 2, "--device: 'gpu' is not auto, cpu or cuda"),
     (["--repeat", "0"], 2, "--repeat"),
     (["--repeat", "x"], 2, "--repeat"),
+    # two flags for one setting are refused, not one silently ignored
+    (["--forward", "1,0,0", "--look-at", "0,0,3"], 2, "--forward and --look-at both set the view direction: give one"),
+    (["--tf", tf_bad, "--colormap", "magma"], 2, "--tf and --colormap both set the transfer function: give one"),
+    (["--transparent", "--annotate"], 2, "--annotate draws its axes and colour bar on the background"),
 ]
 for args, want_rc, part in bad:
     rc, o, err = run("render", film, "-o", out, *base, *args)
@@ -98,6 +102,12 @@ rc, o, err = run("render", film, "-o", cfg_png, "--quiet", "--config")
 check(rc == 2 and "'--config'" in err, f"--config without FILE: {rc} {err!r}")
 rc, o, err = run("render", film, "--threads", "-o", cfg_png, "--quiet")
 check(rc == 2 and "--threads" in err, f"--threads without N: {rc} {err!r}")
+
+# a config's forward and a --look-at flag: the flag wins (no clash: only two flags clash)
+cam_cfg = os.path.join(d, "cam_config.txt")
+open(cam_cfg, "w").write("FORWARD_INITIAL=1 0 0\n")
+rc, o, err = run("render", film, "--config", cam_cfg, "--look-at", "0,0,3", "-o", cfg_png, *base)
+check(rc == 0, f"FORWARD_INITIAL in the config and --look-at: {rc} {err}")
 
 # --config is read by every command that estimates the field (slice and probe too)
 slice_cfg = os.path.join(d, "slice_config.txt")
@@ -203,6 +213,17 @@ rc, o, err = run("movie", film, "--orbit", "8", "-o", orbit, *base)
 check(rc == 0 and os.path.getsize(orbit) > 1000, f"movie --orbit: {rc} {err}")
 rc, o, err = run("movie", film, "-o", orbit, *base)
 check(rc == 2 and "--path" in err, "movie needs a path or an orbit")
+# odd sides: the MP4 is padded by a pixel (H.264's 4:2:0), and the command says so
+odd_mp4 = os.path.join(d, "odd.mp4")
+rc, o, err = run("movie", film, "--orbit", "2", "-o", odd_mp4, "--radius", "0.0072", "--threshold", "5",
+                 "--size", "33x17")
+check(rc == 0 and "2 frames of 33x17" in o and "padded to even sides" in o, f"odd movie: {rc} {o!r} {err!r}")
+if shutil.which("ffprobe"):
+    p = subprocess.run(["ffprobe", "-v", "error", "-show_entries", "stream=width,height", "-of", "csv=p=0",
+                        odd_mp4], capture_output=True, text=True)
+    check(p.stdout.strip() == "34,18", f"odd movie's MP4: {p.stdout!r}")
+rc, o, err = run("movie", film, "--orbit", "2", "-o", odd_mp4, *base_loud)
+check(rc == 0 and "padded" not in o, f"even movie says it padded: {o!r}")
 bad_batch = os.path.join(d, "bad_batch.txt")
 open(bad_batch, "w").write("1 2 3 0 0 0\n")
 rc, o, err = run("movie", film, "--path", bad_batch, "-o", orbit, *base)

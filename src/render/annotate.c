@@ -28,9 +28,19 @@ int rsv__nice_ticks(double lo, double hi, int target, double *ticks, int max)
 
 void rsv__format_tick(double v, double step, char *buf, size_t size)
 {
+    if (!(step > 0) || !isfinite(step))
+        step = fabs(v) > 0 && isfinite(v) ? fabs(v) : 1;
+    /* the step's decimals, and more where the value needs them: ticks from a GRID_BASE off
+     * the step's multiples (2.75, 2.85, ... a step of 0.1 apart) */
     int decimals = step >= 1 ? 0 : (int)ceil(-log10(step) - 1e-9);
     if (decimals > 8)
         decimals = 8;
+    while (decimals < 8 && isfinite(v)) {
+        const double scale = pow(10, decimals);
+        if (fabs(round(v * scale) / scale - v) <= 1e-6 * step)
+            break;
+        decimals++;
+    }
     snprintf(buf, size, "%.*f", decimals, v);
 }
 

@@ -11,7 +11,9 @@
 /* Up to `max` "nice" tick values (1, 2, 5 x 10^k steps) in [lo, hi]; returns the count. */
 int rsv__nice_ticks(double lo, double hi, int target, double *ticks, int max);
 
-/* Formats a tick value compactly ("0.004", "-0.12", "3.25"). */
+/* Formats a tick value compactly ("0.004", "-0.12", "3.25"): the decimals of the step
+ * between ticks, more where the value needs them (ticks from a base off the step's
+ * multiples); a step <= 0 stands for the value's own size. */
 void rsv__format_tick(double v, double step, char *buf, size_t size);
 
 /* Text at (x, y) anchored by ax, ay in [0, 1] (0 left/top, 1 right/bottom). */

@@ -8,8 +8,13 @@
 #include "annotate.h"
 #include "renderer_internal.h"
 
-#define BAR_MARGIN 150
-#define LINE_MARGIN 26
+#define BAR_MARGIN 150 /* the colour bar's column, right of the image's margin */
+#define LINE_MARGIN 26 /* the settings line, below */
+/* Room around the image for the labels of the box's edges: the camera frames the box
+ * tightly, so that an edge's ticks and name often fall outside the image. */
+#define PAD_X 56
+#define PAD_TOP 24
+#define PAD_BOTTOM 48
 
 /* Pixel position of relative point p; 0 if it is behind the eye. */
 static int project(const rsv__camera *c, const double p[3], double *x, double *y)
@@ -140,9 +145,9 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             cairo_text_extents_t e;
             cairo_text_extents(cr, label, &e);
             const double ax = ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5;
-            double lx = x + 34 * ox - ax * e.x_advance; /* keep the label inside the image */
-            lx = lx + e.x_advance > cam->width - 4 ? cam->width - 4 - e.x_advance : lx;
-            lx = lx < 4 ? 4 : lx;
+            double lx = x + 34 * ox - ax * e.x_advance; /* keep the label on the figure */
+            lx = lx + e.x_advance > cam->width + PAD_X - 4 ? cam->width + PAD_X - 4 - e.x_advance : lx;
+            lx = lx < 4 - PAD_X ? 4 - PAD_X : lx;
             rsv__text(cr, lx, y + 34 * oy, 0, oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
         }
     }
@@ -155,8 +160,8 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
     const int W = r->p.width, H = r->p.height;
     cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W, H);
-    cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W + BAR_MARGIN,
-                                                      H + LINE_MARGIN);
+    const int FW = PAD_X + W + PAD_X + BAR_MARGIN, FH = PAD_TOP + H + PAD_BOTTOM + LINE_MARGIN;
+    cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, FW, FH);
     if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS ||
         cairo_surface_status(fig) != CAIRO_STATUS_SUCCESS) {
         cairo_surface_destroy(img);
@@ -178,25 +183,26 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     const double *bg = r->p.background;
     cairo_set_source_rgb(cr, bg[0] * 0.5 + 0.1, bg[1] * 0.5 + 0.1, bg[2] * 0.5 + 0.1);
     cairo_paint(cr);
-    cairo_set_source_surface(cr, img, 0, 0);
+    cairo_set_source_surface(cr, img, PAD_X, PAD_TOP);
     cairo_paint(cr);
     cairo_select_font_face(cr, "DejaVu Sans", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
     cairo_set_font_size(cr, W >= 800 ? 14 : 11);
     cairo_save(cr);
-    cairo_rectangle(cr, 0, 0, W, H); /* the box and its labels stay on the image */
-    cairo_clip(cr);
+    cairo_translate(cr, PAD_X, PAD_TOP); /* the box in the image's pixels */
+    cairo_rectangle(cr, -PAD_X, -PAD_TOP, W + 2 * PAD_X, H + PAD_TOP + PAD_BOTTOM);
+    cairo_clip(cr); /* its labels stay off the colour bar and the settings line */
     draw_box(cr, r, grid_base, grid_spacing);
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 1, 1, 1);
-    rsv__colorbar(cr, W + 30, 20, 18, H - 40, tf_colour, r->tf, r->field->i_max,
-                  "intensity (counts, log)");
+    rsv__colorbar(cr, PAD_X + W + PAD_X + 30, 20, 18, FH - LINE_MARGIN - 40, tf_colour, r->tf,
+                  r->field->i_max, "intensity (counts, log)");
     char settings[256], line[600];
     rsv_field_describe(r->field, settings, sizeof settings);
     static const char *const modes[] = {"DVR", "MIP", "sum"};
     snprintf(line, sizeof line, "%s; step %.3g; %s; fov %.3g°; %dx%d", settings, r->step,
              modes[r->p.mode], r->p.fov_deg, W, H);
     cairo_set_source_rgb(cr, 1, 1, 1);
-    rsv__text(cr, 8, H + 6, 0, 0, line);
+    rsv__text(cr, 8, FH - LINE_MARGIN + 6, 0, 0, line);
     cairo_destroy(cr);
     rsv_status st = rsv__surface_write_png(&r->err, fig, path, 0);
     cairo_surface_destroy(img);
