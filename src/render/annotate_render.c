@@ -112,6 +112,7 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
         double p0[3], p1[3];
         corner(r, best, p0);
         corner(r, best | 1 << a, p1);
+        double reach = 0; /* how far out the tick labels go: the axis name goes beyond */
         for (int k = 0; k < n; k++) {
             double p[3], x, y;
             memcpy(p, p0, sizeof p);
@@ -130,6 +131,10 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             rsv__format_tick(ticks[k], step, buf, sizeof buf);
             rsv__text(cr, x + 10 * ox, y + 10 * oy, ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5,
                       oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, buf);
+            cairo_text_extents_t te;
+            cairo_text_extents(cr, buf, &te);
+            const double out = 10 + fabs(ox) * te.x_advance + fabs(oy) * te.height;
+            reach = out > reach ? out : reach;
         }
         double mid[3], x, y;
         for (int c = 0; c < 3; c++)
@@ -144,11 +149,11 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             cairo_set_source_rgb(cr, 1, 0.9, 0.4);
             cairo_text_extents_t e;
             cairo_text_extents(cr, label, &e);
-            const double ax = ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5;
-            double lx = x + 34 * ox - ax * e.x_advance; /* keep the label on the figure */
+            const double ax = ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5, gap = reach + 8 > 34 ? reach + 8 : 34;
+            double lx = x + gap * ox - ax * e.x_advance; /* keep the label on the figure */
             lx = lx + e.x_advance > cam->width + PAD_X - 4 ? cam->width + PAD_X - 4 - e.x_advance : lx;
             lx = lx < 4 - PAD_X ? 4 - PAD_X : lx;
-            rsv__text(cr, lx, y + 34 * oy, 0, oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
+            rsv__text(cr, lx, y + gap * oy, 0, oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
         }
     }
 }
