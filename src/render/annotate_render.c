@@ -60,6 +60,9 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
     }
     if (n_proj)
         cx /= n_proj, cy /= n_proj;
+    cairo_save(cr);
+    cairo_rectangle(cr, 0, 0, cam->width, cam->height); /* the edges stay on the image */
+    cairo_clip(cr);
     cairo_set_source_rgba(cr, 1, 1, 1, 0.75);
     cairo_set_line_width(cr, 1);
     for (int b = 0; b < 8; b++)
@@ -75,6 +78,7 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             }
         }
     cairo_stroke(cr);
+    cairo_restore(cr);
     const double *origin = r->field->origin;
     for (int a = 0; a < 3; a++) {
         int best = -1;
@@ -117,8 +121,8 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             double p[3], x, y;
             memcpy(p, p0, sizeof p);
             p[a] = ticks[k] - origin[a];
-            if (!project(cam, p, &x, &y))
-                continue;
+            if (!project(cam, p, &x, &y) || x < 0 || y < 0 || x > cam->width || y > cam->height)
+                continue; /* (a tick off the image: its label would name nothing drawn) */
             double ox = x - cx, oy = y - cy, on = sqrt(ox * ox + oy * oy);
             if (on < 1e-9)
                 on = 1, ox = 0, oy = 1;
