@@ -12,7 +12,7 @@
 static const char *const info_help =
     "usage: rsv info INPUT [options]\n"
     "\n"
-    "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.xyz/.dat text file), filters it and\n"
+    "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.tsv/.xyz/.dat text file), filters it and\n"
     "reports samples read, kept and dropped, bounds, intensity statistics, the sample spacing\n"
     "within and between detector layers, and a suggested radius and step.\n"
     "\n"

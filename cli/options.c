@@ -37,12 +37,20 @@ int opt_double(const char *cmd, const char *flag, const char *text, double lo, d
     char *end;
     errno = 0;
     double v = strtod(text, &end);
-    if (end == text || *end != '\0' || errno == ERANGE || !isfinite(v)) {
+    if (end == text || *end != '\0' || (errno == ERANGE && !isinf(v)) || isnan(v)) {
         fprintf(stderr, "rsv %s: %s: '%s' is not a number\n", cmd, flag, text);
         return -1;
     }
+    if (!isfinite(v)) { /* (strtod's overflow: 1e400) */
+        fprintf(stderr, "rsv %s: %s: %s is too large for a double\n", cmd, flag, text);
+        return -1;
+    }
     if (v < lo || v > hi) {
-        fprintf(stderr, "rsv %s: %s: %s is out of range [%g, %g]\n", cmd, flag, text, lo, hi);
+        /* a lower bound of 1e-300 means "positive" */
+        if (lo > 0 && lo <= 1e-300 && v <= 0)
+            fprintf(stderr, "rsv %s: %s: %s must be greater than 0\n", cmd, flag, text);
+        else
+            fprintf(stderr, "rsv %s: %s: %s is out of range [%g, %g]\n", cmd, flag, text, lo, hi);
         return -1;
     }
     *out = v;

@@ -259,9 +259,15 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
         rsv_dataset_bounds(ds, lo, hi);
         if (s->eye_set)
             memcpy(eye, p->eye, sizeof eye);
-        if (ro->look_at_set)
+        if (ro->look_at_set) {
             for (int a = 0; a < 3; a++)
                 fwd[a] = ro->look_at[a] - eye[a];
+            if (fwd[0] == 0 && fwd[1] == 0 && fwd[2] == 0) {
+                fprintf(stderr, "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n",
+                        cmd, ro->look_at[0], ro->look_at[1], ro->look_at[2]);
+                return EXIT_USAGE;
+            }
+        }
         else if (s->forward_set)
             memcpy(fwd, p->forward, sizeof fwd);
         else

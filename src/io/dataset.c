@@ -368,6 +368,17 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
         if (sep) {
             *sep = '\0';
             object = path + (sep - file) + 1;
+        } else if ((sep = strrchr(file, ':')) && sep[1]) {
+            /* "FILE.h5:entry/data": an object path without its leading '/' */
+            *sep = '\0';
+            FILE *whole = fopen(file, "rb");
+            if (whole)
+                fclose(whole);
+            RSV__FAIL_IF(whole, &ds->err, RSV_ERR_ARGUMENT,
+                         "%s: no such file; %s is one: an object in it is named from its root, "
+                         "as %s:/%s",
+                         path, file, file, sep + 1);
+            *sep = ':';
         }
     }
 

@@ -498,8 +498,8 @@ rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
     htri_t is_hdf5 = H5Fis_hdf5(file);
     H5Eclear2(H5E_DEFAULT);
     RSV__FAIL_IF(is_hdf5 <= 0, &ds->err, RSV_ERR_FORMAT,
-                 "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .xyz "
-                 "or .dat name",
+                 "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .tsv, "
+                 ".xyz or .dat name",
                  file);
     hdf5_source src = {.ds = ds, .file = file};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);

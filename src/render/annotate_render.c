@@ -203,8 +203,11 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     draw_box(cr, r, grid_base, grid_spacing);
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 1, 1, 1);
+    /* sum shows the mean of s = log I / log I_max along the ray: in counts, a geometric mean */
     rsv__colorbar(cr, PAD_X + W + PAD_X + 30, 20, 18, FH - LINE_MARGIN - 40, tf_colour, r->tf,
-                  r->field->i_max, "intensity (counts, log)");
+                  r->field->i_max,
+                  r->p.mode == RSV_MODE_SUM ? "geometric mean along the ray (counts, log)"
+                                            : "intensity (counts, log)");
     char settings[256], line[600];
     rsv_field_describe(r->field, settings, sizeof settings);
     static const char *const modes[] = {"DVR", "MIP", "sum"};
