@@ -259,6 +259,16 @@ static void over_http(rsv_dataset *ds)
         got += (size_t)n;
     close(fd);
     CHECK_MSG(strncmp(resp, "HTTP/1.1 400", 12) == 0 && strstr(resp, "malformed JSON"), "%s", resp);
+    /* a second server on the same port: one message, with libmicrohttpd's reason in it */
+    rsv_server_params taken = p;
+    taken.port = port;
+    rsv_server *s2 = rsv_server_create(ds, &set, NULL, &taken, why, sizeof why);
+    CHECK(s2 && rsv_server_start(s2, why, sizeof why) == RSV_ERR_IO);
+    char want[64];
+    snprintf(want, sizeof want, "cannot listen on 127.0.0.1:%d: ", port);
+    CHECK_MSG(strncmp(why, want, strlen(want)) == 0 && strstr(why, "in use") && !strchr(why, '\n'),
+              "'%s'", why);
+    rsv_server_free(s2);
     rsv_server_free(s);
 }
 

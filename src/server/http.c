@@ -6,6 +6,7 @@
 #include <fcntl.h>
 #include <math.h>
 #include <microhttpd.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -256,6 +257,20 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     *con_cls = NULL;
 }
 
+/* libmicrohttpd's own messages: the one of a failed start goes into our error (not to
+ * stderr, where it made a second line); later ones (a client's broken connection) are
+ * dropped, as the server answers or closes those anyway. */
+static void on_mhd_log(void *cls, const char *fmt, va_list ap)
+{
+    rsv_server *s = cls;
+    if (!s->starting)
+        return;
+    vsnprintf(s->start_error, sizeof s->start_error, fmt, ap);
+    size_t n = strlen(s->start_error);
+    while (n && (s->start_error[n - 1] == '\n' || s->start_error[n - 1] == '.'))
+        s->start_error[--n] = '\0';
+}
+
 rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
 {
     struct sockaddr_in addr;
@@ -271,23 +286,33 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         snprintf(error, size, "--port %d: must be 0 to 65535", s->params.port);
         return RSV_ERR_ARGUMENT;
     }
+    s->starting = 1;
+    s->start_error[0] = '\0';
     struct MHD_Daemon *d = MHD_start_daemon(
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
-        (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_SOCK_ADDR, &addr,
+        (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, s,
+        MHD_OPTION_SOCK_ADDR, &addr,
         MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
         (unsigned)s->params.timeout, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
         (size_t)65536, MHD_OPTION_END);
+    const int saved = errno;
+    s->starting = 0; /* (the daemon's threads start logging only now) */
     if (!d) {
-        snprintf(error, size, "cannot listen on %s:%d (in use? %s)", s->params.host, s->params.port,
-                 strerror(errno));
+        snprintf(error, size, "cannot listen on %s:%d: %s", s->params.host, s->params.port,
+                 s->start_error[0] ? s->start_error : strerror(saved));
         return RSV_ERR_IO;
     }
     s->daemon = d;
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
     int port = info ? info->port : s->params.port;
-    snprintf(s->url, sizeof s->url, "http://%s:%d/%s%s", s->params.host, port,
-             s->token[0] ? "?token=" : "", s->token);
+    /* every address: a browser needs one of them (the machine's name) */
+    char name[128] = "";
+    const char *shown = s->params.host;
+    if (addr.sin_addr.s_addr == htonl(INADDR_ANY) && gethostname(name, sizeof name - 1) == 0 && name[0])
+        shown = name;
+    snprintf(s->url, sizeof s->url, "http://%s:%d/%s%s", shown, port, s->token[0] ? "?token=" : "",
+             s->token);
     return RSV_OK;
 }
 

@@ -70,6 +70,8 @@ struct rsv_server {
     char token[40];            /* "" when not required */
     char url[256];
     void *daemon;              /* struct MHD_Daemon * */
+    char start_error[160];     /* libmicrohttpd's message while starting (else not kept) */
+    int starting;
     pthread_mutex_t lock;      /* sessions and the field cache */
     pthread_mutex_t slice_lock; /* slices write the shared field's error and counters */
     rsv__session *sessions[64];
