@@ -674,13 +674,17 @@ static void handle_settings_export(rsv_server *s, const uint8_t *body, size_t le
         return;
     }
     char config[2048], color[256 * 48 + 64];
-    snprintf(config, sizeof config,
+    int used = snprintf(config, sizeof config,
              "# RSV viewer settings (legacy config.txt)\nINTERPOLATION_RADIUS=%.9g\nRESOLUTION=%dx%d\n"
              "INTERPOLATION_MODE=%d\nSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
              "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=0\n",
              v.key.radius, v.width, v.height,
              v.key.method == RSV_INTERP_KRIGING ? 0 : (int)v.key.power, v.step, v.eye[0], v.eye[1],
              v.eye[2], v.forward[0], v.forward[1], v.forward[2], v.key.threshold);
+    if (v.mode != RSV_MODE_DVR && used > 0 && (size_t)used < sizeof config) /* said, not lost */
+        snprintf(config + used, sizeof config - (size_t)used,
+                 "# mode %s: the legacy config has no key for it (rsv render --mode %s)\n",
+                 v.mode == RSV_MODE_MIP ? "mip" : "sum", v.mode == RSV_MODE_MIP ? "mip" : "sum");
     size_t off = (size_t)snprintf(color, sizeof color, "# x r g b a (channels 0-255)\n");
     for (int k = 0; k < v.tf_n && off < sizeof color; k++)
         off += (size_t)snprintf(color + off, sizeof color - off, "%.6f %.3f %.3f %.3f %.3f\n",
