@@ -209,7 +209,7 @@ static void handlers(rsv_dataset *ds)
     rsv_http_response_free(&r);
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "INTERPOLATION_RADIUS=0.0025") && error_has(&r, "RESOLUTION=40x30") &&
-          !error_has(&r, "# mode"));
+          !strstr((const char *)r.body, "# mode"));
     rsv_http_response_free(&r);
     /* a setting the legacy file cannot hold is said in it, not dropped silently */
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
