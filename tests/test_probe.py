@@ -123,7 +123,7 @@ check(w > 400 and h > 300, f"slice figure {w}x{h}")
 bad = [
     (["probe", film, "--points", pts_file, "--radius", "0"], 2, "--radius"),
     (["probe", film, "--points", pts_file, "--radius", "nan"], 2, "not a number"),
-    (["probe", film, "--points", pts_file, "--radius", "-1"], 2, "out of range"),
+    (["probe", film, "--points", pts_file, "--radius", "-1"], 2, "--radius: -1 must be greater than 0"),
     (["probe", film, "--points", pts_file, "--radius", "0.01", "--aniso", "1,2,0,2,1,0,0,0,1"], 2,
      "not positive definite"),
     (["probe", film, "--points", pts_file, "--radius", "0.01", "--aniso", "1,0.5,0,0,1,0,0,0,1"], 2,
