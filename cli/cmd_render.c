@@ -143,6 +143,9 @@ int cmd_render(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("render", "-o OUT.png is required");
+    if (trace && (ti >= fo.s.render.width || tj >= fo.s.render.height)) /* before the data loads */
+        return usage_error("render", "--trace-ray: pixel %d,%d is outside the %dx%d image", ti, tj,
+                           fo.s.render.width, fo.s.render.height);
     if (annotate && fo.s.render.transparent)
         return usage_error("render", "--annotate draws its axes and colour bar on the background: "
                                      "it cannot be --transparent");

@@ -87,6 +87,11 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
         break;
     case OPT_FORWARD:
         rc = opt_vec(cmd, "--forward", arg, 3, p->forward);
+        if (rc == 0 && p->forward[0] == 0 && p->forward[1] == 0 && p->forward[2] == 0) {
+            fprintf(stderr, "rsv %s: --forward %s: the forward vector is zero: the camera looks "
+                            "nowhere\n", cmd, arg);
+            rc = -1;
+        }
         s->forward_set = 1;
         ro->forward_flag = 1;
         break;

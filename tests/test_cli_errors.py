@@ -45,6 +45,11 @@ USAGE_ERRORS = [
     (["info", "--batch-size", "0", "a.h5"], 2, ["--batch-size", "out of range"]),
     (["info", "--batch-size", "1.5", "a.h5"], 2, ["--batch-size", "not a whole number"]),
     (["info", "--threads", "-3", "a.h5"], 2, ["--threads"]),
+    # checked before the input is read (a.h5 does not exist: a late check would say so)
+    (["render", "a.h5", "-o", "x.png", "--forward", "0,0,0"], 2, ["--forward 0,0,0: the forward vector is zero"]),
+    (["render", "a.h5", "-o", "x.png", "--size", "10x10", "--trace-ray", "10,0"], 2,
+     ["--trace-ray: pixel 10,0 is outside the 10x10 image"]),
+    (["serve", "a.h5", "--host", "999.1.1.1"], 2, ["--host 999.1.1.1: not an IPv4 address"]),
     (["simulate", "-o", "x.h5"], 2, ["--preset is required", "film"]),
     (["simulate", "--preset", "film"], 2, ["-o OUT.h5 is required"]),
     (["simulate", "--preset", "nope", "-o", "x.h5"], 2, ["unknown preset 'nope'", "film-small"]),

@@ -35,9 +35,19 @@ static int call(rsv_server *s, const char *method, const char *path, const char 
     return r->status;
 }
 
+/* 1 if the body (not NUL-terminated) holds part. */
+static int body_has(const rsv_http_response *r, const char *part)
+{
+    const size_t n = strlen(part);
+    for (size_t i = 0; r->body && i + n <= r->length; i++)
+        if (memcmp(r->body + i, part, n) == 0)
+            return 1;
+    return 0;
+}
+
 static int error_has(rsv_http_response *r, const char *part)
 {
-    int ok = r->body && strstr((const char *)r->body, part) != NULL;
+    int ok = body_has(r, part);
     if (!ok)
         fprintf(stderr, "  response %d: %.*s\n", r->status, (int)r->length, r->body ? (char *)r->body : "");
     return ok;
@@ -209,7 +219,7 @@ static void handlers(rsv_dataset *ds)
     rsv_http_response_free(&r);
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "INTERPOLATION_RADIUS=0.0025") && error_has(&r, "RESOLUTION=40x30") &&
-          !strstr((const char *)r.body, "# mode"));
+          !body_has(&r, "# mode"));
     rsv_http_response_free(&r);
     /* a setting the legacy file cannot hold is said in it, not dropped silently */
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
