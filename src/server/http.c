@@ -263,7 +263,7 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
 static void on_mhd_log(void *cls, const char *fmt, va_list ap)
 {
     rsv_server *s = cls;
-    if (!s->starting)
+    if (!atomic_load(&s->starting))
         return;
     vsnprintf(s->start_error, sizeof s->start_error, fmt, ap);
     size_t n = strlen(s->start_error);
@@ -286,7 +286,7 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         snprintf(error, size, "--port %d: must be 0 to 65535", s->params.port);
         return RSV_ERR_ARGUMENT;
     }
-    s->starting = 1;
+    atomic_store(&s->starting, 1);
     s->start_error[0] = '\0';
     struct MHD_Daemon *d = MHD_start_daemon(
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
@@ -297,7 +297,7 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
         (size_t)65536, MHD_OPTION_END);
     const int saved = errno;
-    s->starting = 0; /* (the daemon's threads start logging only now) */
+    atomic_store(&s->starting, 0); /* (from here on, the daemon's threads' messages are dropped) */
     if (!d) {
         snprintf(error, size, "cannot listen on %s:%d: %s", s->params.host, s->params.port,
                  s->start_error[0] ? s->start_error : strerror(saved));

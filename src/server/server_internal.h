@@ -4,6 +4,7 @@
 #define RSV_SERVER_INTERNAL_H
 
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdint.h>
 
 #include "../core/error_internal.h"
@@ -71,7 +72,7 @@ struct rsv_server {
     char url[256];
     void *daemon;              /* struct MHD_Daemon * */
     char start_error[160];     /* libmicrohttpd's message while starting (else not kept) */
-    int starting;
+    atomic_int starting;       /* 1 during MHD_start_daemon; its threads log after, and read it */
     pthread_mutex_t lock;      /* sessions and the field cache */
     pthread_mutex_t slice_lock; /* slices write the shared field's error and counters */
     rsv__session *sessions[64];
