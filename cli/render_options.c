@@ -272,12 +272,12 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
                         cmd, ro->look_at[0], ro->look_at[1], ro->look_at[2]);
                 return EXIT_USAGE;
             }
-        }
-        else if (s->forward_set)
+        } else if (s->forward_set) {
             memcpy(fwd, p->forward, sizeof fwd);
-        else
+        } else {
             for (int a = 0; a < 3; a++)
                 fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
+        }
         memcpy(p->eye, eye, sizeof eye);
         memcpy(p->forward, fwd, sizeof fwd);
         p->camera_set = 1;

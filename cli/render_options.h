@@ -10,7 +10,7 @@ typedef struct render_options {
     const char *colormap;
     double look_at[3];
     int look_at_set;
-    int forward_flag; /* --forward given (a config's CAMERA forward is not) */
+    int forward_flag; /* --forward given (a config's FORWARD_INITIAL is not: flags win over it) */
 } render_options;
 
 extern const char *const render_options_help;
