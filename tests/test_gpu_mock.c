@@ -22,37 +22,14 @@
 #include "../src/render/renderer_internal.h"
 #include "check.h"
 #include "film_data.h"
+#include "gpu_cases.h"
 #include "gpu_mock/mock_control.h"
 #include "rsv.h"
 
-typedef struct gpu_case {
-    const char *name;
-    rsv_interp_method method;
-    rsv_index_kind index;
-    double power;
-    rsv_render_mode mode;
-    rsv_skip_method skip;
-    int kriging_max;
-} gpu_case;
+static const scene_case plain = {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0,
+                                 RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
 
-static const gpu_case plain = {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 1, RSV_MODE_DVR,
-                               RSV_SKIP_EXACT, 16};
-
-static rsv_field *build_field(rsv_dataset *ds, const gpu_case *c)
-{
-    rsv_field_params fp;
-    rsv_field_params_init(&fp);
-    fp.radius = 0.0072;
-    fp.method = c->method;
-    fp.index = c->index;
-    fp.power = c->power;
-    fp.kriging_max = c->kriging_max;
-    rsv_field *f = rsv_field_create();
-    CHECK_MSG(rsv_field_build(f, ds, &fp) == RSV_OK, "%s: %s", c->name, rsv_field_error(f));
-    return f;
-}
-
-static rsv_render_params params(const gpu_case *c, int width, int height, rsv_device device)
+static rsv_render_params params(const scene_case *c, int width, int height, rsv_device device)
 {
     rsv_render_params p;
     rsv_render_params_init(&p);
@@ -123,7 +100,7 @@ static size_t lit_pixels(const uint8_t *rgba, size_t bytes)
 }
 
 /* The same image from the CPU and from the emulated GPU, and the same counters. */
-static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c)
+static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
 {
     rsv_field *f = build_field(ds, c);
     const rsv_render_params pc = params(c, 96, 72, RSV_DEVICE_CPU),
@@ -326,7 +303,7 @@ static void two_threads(rsv_dataset *ds, const rsv_tf *tf)
 
 /* Set-up and one render of a fresh field on `device`; returns the status of the first step
  * that failed, with its message. */
-static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c, rsv_device device,
+static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c, rsv_device device,
                            char *msg, size_t size, rsv_device_info *d, uint8_t *img)
 {
     rsv_field *f = build_field(ds, c);
@@ -345,7 +322,7 @@ static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c,
 /* Each runtime call of a set-up and a render made to fail in turn: CUDA gives an error that
  * names the call and the runtime's reason; AUTO renders on the CPU with a note when the
  * set-up failed; nothing stays allocated either way. */
-static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const gpu_case *c)
+static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
 {
     const size_t bytes = 32 * 24 * 4;
     uint8_t want[32 * 24 * 4], img[32 * 24 * 4];
@@ -432,13 +409,13 @@ int main(int argc, char **argv)
         char info[256];
         CHECK(rsv_cuda_available(info, sizeof info) == 1);
         CHECK_MSG(strcmp(info, "RSV host emulation (sm_90, 80.0 GiB)") == 0, "'%s'", info);
-        const gpu_case cases[] = {
+        const scene_case cases[] = {
             plain,
-            {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 2, RSV_MODE_MIP, RSV_SKIP_NONE, 16},
-            {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 1.5, RSV_MODE_SUM, RSV_SKIP_EXACT, 16},
-            {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 1, RSV_MODE_DVR, RSV_SKIP_LEGACY, 16},
-            {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 1, RSV_MODE_DVR, RSV_SKIP_EXACT, 16},
-            {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 1, RSV_MODE_SUM, RSV_SKIP_NONE, 8},
+            {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_NONE, 0, 16},
+            {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM, RSV_SKIP_EXACT, 0, 16},
+            {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_LEGACY, 0, 16},
+            {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
+            {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM, RSV_SKIP_NONE, 0, 8},
         };
         for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
             compare_case(ds, tf, &cases[i]);
