@@ -181,6 +181,14 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
     const char *input = inputs[0];
     *ds_out = NULL;
     *field_out = NULL;
+    /* the field's settings checked before the data is read (the radius, when it is to be
+     * estimated from the data, stands in as 1) */
+    rsv_field_params early = o->s.field;
+    if (!o->s.radius_set)
+        early.radius = 1;
+    char why[400];
+    if (rsv_field_params_check(&early, why, sizeof why) != RSV_OK)
+        return usage_error(cmd, "%s", why);
     rsv_dataset *ds = rsv_dataset_create(&o->s.load);
     rsv_field *f = rsv_field_create();
     if (!ds || !f) {
@@ -213,6 +221,13 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
         double r = o->s.median_radius > 0 ? o->s.median_radius : o->s.field.radius;
         warn_wide_radius(cmd, "the median radius", ds, r);
         st = rsv_dataset_median_filter(ds, r, o->s.median_sigma, o->s.field.threads);
+        if (st == RSV_OK) {
+            rsv_load_report rep;
+            rsv_dataset_report(ds, &rep);
+            fprintf(stderr, "rsv %s: the median filter dropped %llu of %llu samples\n", cmd,
+                    (unsigned long long)rep.dropped_median,
+                    (unsigned long long)(rep.dropped_median + rsv_dataset_count(ds)));
+        }
         if (st == RSV_OK && rsv_dataset_count(ds) == 0) {
             fprintf(stderr, "rsv %s: %s: the median filter removed every sample\n", cmd, input);
             rsv_dataset_free(ds);

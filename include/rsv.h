@@ -239,6 +239,11 @@ RSV_API const char *rsv_field_error(const rsv_field *field);
 RSV_API rsv_status rsv_field_build(rsv_field *field, const rsv_dataset *dataset,
                                    const rsv_field_params *params);
 
+/* Checks `params` as rsv_field_build does, without data, so that a caller can reject them
+ * before loading anything: RSV_OK, or RSV_ERR_ARGUMENT with the reason in error (may be
+ * NULL). */
+RSV_API rsv_status rsv_field_params_check(const rsv_field_params *params, char *error, size_t size);
+
 /* Estimates the field (raw intensity, SPEC §3) at n points (absolute coordinates, xyz
  * interleaved) into values[n]; neighbours[n] (may be NULL) gets the neighbour counts used.
  * Runs on params.threads threads; the result does not depend on the thread count. */

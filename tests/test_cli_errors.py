@@ -50,6 +50,8 @@ USAGE_ERRORS = [
     (["render", "a.h5", "-o", "x.png", "--size", "10x10", "--trace-ray", "10,0"], 2,
      ["--trace-ray: pixel 10,0 is outside the 10x10 image"]),
     (["serve", "a.h5", "--host", "999.1.1.1"], 2, ["--host 999.1.1.1: not an IPv4 address"]),
+    (["render", "a.h5", "-o", "x.png", "--aniso", "1,2,0,2,1,0,0,0,1"], 2, ["ANISO_MATRIX is not positive definite"]),
+    (["slice", "a.h5", "-o", "x.png", "--index", "grid", "--neighbours", "leaf"], 2, ["needs the octree"]),
     (["simulate", "-o", "x.h5"], 2, ["--preset is required", "film"]),
     (["simulate", "--preset", "film"], 2, ["-o OUT.h5 is required"]),
     (["simulate", "--preset", "nope", "-o", "x.h5"], 2, ["unknown preset 'nope'", "film-small"]),

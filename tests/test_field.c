@@ -634,8 +634,45 @@ static void slice_checks(void)
     CHECK(rsv_slice_params_check(&q, NULL, 0) == RSV_ERR_ARGUMENT);
 }
 
+/* rsv_field_params_check: rsv_field_build's checks without data, each with its reason; the
+ * build itself refuses the same. */
+static void field_checks(void)
+{
+    rsv_field_params p;
+    rsv_field_params_init(&p);
+    p.radius = 0.01;
+    char why[256] = "untouched";
+    CHECK(rsv_field_params_check(&p, why, sizeof why) == RSV_OK && why[0] == 0);
+    CHECK(rsv_field_params_check(&p, NULL, 0) == RSV_OK);
+    static const struct {
+        const char *what;
+        int field;
+        double value;
+    } bad[] = {{"INTERPOLATION_RADIUS must be a positive number", 0, -1},
+               {"the IDW power must be in (0, 64]", 1, 0},
+               {"not positive definite (Cholesky pivot 2", 2, 2},
+               {"not symmetric", 3, 0.5},
+               {"the kriging neighbour cap must be", 4, 0}};
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        rsv_field_params q = p;
+        switch (bad[k].field) {
+        case 0: q.radius = bad[k].value; break;
+        case 1: q.power = bad[k].value; break;
+        case 2: q.aniso[1] = q.aniso[3] = bad[k].value; break; /* a12 = a21 = 2 */
+        case 3: q.aniso[1] = bad[k].value; break;              /* a12 != a21 */
+        default: q.kriging_max = (int)bad[k].value; break;
+        }
+        CHECK_MSG(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, bad[k].what),
+                  "case %zu: '%s'", k, why);
+    }
+    rsv_field_params q = p;
+    q.leaf_mode = 1; /* with the grid */
+    CHECK(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "needs the octree"));
+}
+
 int main(void)
 {
+    field_checks();
     neighbour_sets();
     interpolation();
     special_cases();

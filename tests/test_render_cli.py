@@ -193,6 +193,12 @@ else:
     check(rc == 1 and "cannot render on the GPU: " in err and why in err, f"--device cuda: {rc} {err!r}")
     check(open(cuda_png, "rb").read() == keep, "a failed --device cuda touched the output")
 
+# --median: the filter says how many samples it dropped (the preset's hot pixels, at least)
+rc, o, err = run("render", film, "-o", os.path.join(d, "med.png"), "--radius", "0.0072", "--size", "48x32",
+                 "--quiet", "--median")
+m = re.search(r"the median filter dropped (\d+) of (\d+) samples", err)
+check(rc == 0 and m and 0 < int(m.group(1)) < int(m.group(2)), f"--median: {rc} {err!r}")
+
 # --repeat N: N renders after the first, their median and fastest
 rc, o, err = run("render", film, "-o", os.path.join(d, "rep.png"), *base_loud, "--repeat", "3")
 check(rc == 0 and "repeat: 3 renders after a warm-up: median " in o and " ms, fastest " in o,

@@ -70,6 +70,17 @@ rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rs
 
 const char *rsv_field_error(const rsv_field *f) { return f ? f->err.message : "no field"; }
 
+rsv_status rsv_field_params_check(const rsv_field_params *p, char *error, size_t size)
+{
+    rsv__error err;
+    rsv__error_clear(&err);
+    rsv__interp in;
+    const rsv_status st = rsv__interp_init(&in, &err, NULL, p);
+    if (error && size)
+        snprintf(error, size, "%s", st == RSV_OK ? "" : err.message);
+    return st;
+}
+
 rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_params *p)
 {
     rsv__error_clear(&f->err);
