@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 #include "dataset_internal.h"
 
@@ -371,10 +372,8 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
         } else if ((sep = strrchr(file, ':')) && sep[1]) {
             /* "FILE.h5:entry/data": an object path without its leading '/' */
             *sep = '\0';
-            FILE *whole = fopen(file, "rb");
-            if (whole)
-                fclose(whole);
-            RSV__FAIL_IF(whole, &ds->err, RSV_ERR_ARGUMENT,
+            struct stat whole;
+            RSV__FAIL_IF(stat(file, &whole) == 0 && S_ISREG(whole.st_mode), &ds->err, RSV_ERR_ARGUMENT,
                          "%s: no such file; %s is one: an object in it is named from its root, "
                          "as %s:/%s",
                          path, file, file, sep + 1);
