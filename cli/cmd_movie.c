@@ -76,6 +76,16 @@ int cmd_movie(int argc, char **argv)
         return usage_error("movie", "-o OUT.mp4 is required");
     if (!path == !orbit)
         return usage_error("movie", "give one of --path batch.txt or --orbit N");
+    /* camera flags a movie would not use: refused, rather than silently ignored */
+    if (path && (ro.eye_flag || ro.forward_flag || ro.look_at_set))
+        return usage_error("movie", "--path gives every frame's camera: --eye, --forward and "
+                                    "--look-at do not apply");
+    if (orbit && (ro.forward_flag || ro.look_at_set))
+        return usage_error("movie", "an --orbit turns about the data's centre and looks at it: "
+                                    "--forward and --look-at do not apply (--eye does)");
+    rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
+    if (!tf)
+        return rc;
     rsv_camera_key *keys = NULL;
     size_t nkeys = 0;
     char why[1024];
@@ -83,6 +93,7 @@ int cmd_movie(int argc, char **argv)
         rsv_status st = rsv_camera_path_load(path, &keys, &nkeys, why, sizeof why);
         if (st != RSV_OK) {
             fprintf(stderr, "rsv movie: %s\n", why);
+            rsv_tf_free(tf);
             return st == RSV_ERR_IO ? 1 : EXIT_USAGE;
         }
     }
@@ -99,9 +110,9 @@ int cmd_movie(int argc, char **argv)
     if (frames_dir && mkdir(frames_dir, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "rsv movie: --frames-dir %s: %s\n", frames_dir, strerror(errno));
         free(keys);
+        rsv_tf_free(tf);
         return 1;
     }
-    rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
     rsv_dataset *ds = NULL;
     rsv_field *f = NULL;
     if (tf)

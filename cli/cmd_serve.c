@@ -102,8 +102,11 @@ int cmd_serve(int argc, char **argv)
         rsv_tf_free(tf);
         return 1;
     }
-    if (fo.s.eye_set || fo.s.forward_set)
-        fo.s.render.camera_set = fo.s.eye_set && fo.s.forward_set;
+    if ((rc = resolve_camera("serve", ds, &fo, &ro)) != 0) { /* --eye alone, --look-at too */
+        rsv_dataset_free(ds);
+        rsv_tf_free(tf);
+        return rc;
+    }
     char why[512];
     rsv_server *server = rsv_server_create(ds, &fo.s, tf, &sp, why, sizeof why);
     if (!server || rsv_server_start(server, why, sizeof why) != RSV_OK) {

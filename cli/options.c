@@ -37,12 +37,16 @@ int opt_double(const char *cmd, const char *flag, const char *text, double lo, d
     char *end;
     errno = 0;
     double v = strtod(text, &end);
-    if (end == text || *end != '\0' || (errno == ERANGE && !isinf(v)) || isnan(v)) {
+    if (end == text || *end != '\0' || isnan(v)) {
         fprintf(stderr, "rsv %s: %s: '%s' is not a number\n", cmd, flag, text);
         return -1;
     }
-    if (!isfinite(v)) { /* (strtod's overflow: 1e400) */
-        fprintf(stderr, "rsv %s: %s: %s is too large for a double\n", cmd, flag, text);
+    if (!isfinite(v)) { /* inf, or strtod's overflow: 1e400 */
+        fprintf(stderr, "rsv %s: %s: %s is not a finite number\n", cmd, flag, text);
+        return -1;
+    }
+    if (errno == ERANGE) { /* underflow: 1e-400 */
+        fprintf(stderr, "rsv %s: %s: %s is too close to 0 for a double\n", cmd, flag, text);
         return -1;
     }
     if (v < lo || v > hi) {

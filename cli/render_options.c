@@ -84,6 +84,7 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_EYE:
         rc = opt_vec(cmd, "--eye", arg, 3, p->eye);
         s->eye_set = 1;
+        ro->eye_flag = 1;
         break;
     case OPT_FORWARD:
         rc = opt_vec(cmd, "--forward", arg, 3, p->forward);
@@ -241,48 +242,49 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
     return tf;
 }
 
-int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
-                 const rsv_tf *tf, field_options *fo, const render_options *ro)
+int resolve_camera(const char *cmd, const rsv_dataset *ds, field_options *fo, const render_options *ro)
 {
     rsv_settings *s = &fo->s;
     rsv_render_params *p = &s->render;
+    if (!s->eye_set && !s->forward_set && !ro->look_at_set)
+        return 0; /* the renderer's default camera */
+    /* what was not given comes from the default camera of SPEC §5 */
+    double eye[3], fwd[3], lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    rsv_default_camera(lo, hi, p->fov_deg, p->width, p->height, eye, fwd);
+    if (s->eye_set)
+        memcpy(eye, p->eye, sizeof eye);
+    if (ro->look_at_set) {
+        for (int a = 0; a < 3; a++)
+            fwd[a] = ro->look_at[a] - eye[a];
+        if (fwd[0] == 0 && fwd[1] == 0 && fwd[2] == 0) {
+            fprintf(stderr, "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n",
+                    cmd, ro->look_at[0], ro->look_at[1], ro->look_at[2]);
+            return EXIT_USAGE;
+        }
+    } else if (s->forward_set) {
+        memcpy(fwd, p->forward, sizeof fwd);
+    } else {
+        for (int a = 0; a < 3; a++)
+            fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
+    }
+    memcpy(p->eye, eye, sizeof eye);
+    memcpy(p->forward, fwd, sizeof fwd);
+    p->camera_set = 1;
+    return 0;
+}
+
+int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
+                 const rsv_tf *tf, field_options *fo, const render_options *ro)
+{
     if (!r) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);
         return 1;
     }
-    if (s->eye_set || s->forward_set || ro->look_at_set) {
-        /* Fill in what was not given from the default camera. */
-        rsv_render_params d = *p;
-        d.camera_set = 0;
-        d.device = RSV_DEVICE_CPU; /* only the camera is wanted from this setup */
-        if (rsv_renderer_setup(r, f, tf, &d) != RSV_OK) {
-            fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
-            return EXIT_USAGE;
-        }
-        double eye[3], fwd[3], lo[3], hi[3];
-        rsv_renderer_camera(r, eye, fwd, NULL);
-        rsv_dataset_bounds(ds, lo, hi);
-        if (s->eye_set)
-            memcpy(eye, p->eye, sizeof eye);
-        if (ro->look_at_set) {
-            for (int a = 0; a < 3; a++)
-                fwd[a] = ro->look_at[a] - eye[a];
-            if (fwd[0] == 0 && fwd[1] == 0 && fwd[2] == 0) {
-                fprintf(stderr, "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n",
-                        cmd, ro->look_at[0], ro->look_at[1], ro->look_at[2]);
-                return EXIT_USAGE;
-            }
-        } else if (s->forward_set) {
-            memcpy(fwd, p->forward, sizeof fwd);
-        } else {
-            for (int a = 0; a < 3; a++)
-                fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
-        }
-        memcpy(p->eye, eye, sizeof eye);
-        memcpy(p->forward, fwd, sizeof fwd);
-        p->camera_set = 1;
-    }
-    rsv_status st = rsv_renderer_setup(r, f, tf, p);
+    int rc = resolve_camera(cmd, ds, fo, ro);
+    if (rc != 0)
+        return rc;
+    rsv_status st = rsv_renderer_setup(r, f, tf, &fo->s.render);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
         return st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;

@@ -10,7 +10,8 @@ typedef struct render_options {
     const char *colormap;
     double look_at[3];
     int look_at_set;
-    int forward_flag; /* --forward given (a config's FORWARD_INITIAL is not: flags win over it) */
+    int eye_flag, forward_flag; /* --eye, --forward given (a config's EYE_INITIAL and
+                                   FORWARD_INITIAL are not: flags win over them) */
 } render_options;
 
 extern const char *const render_options_help;
@@ -44,8 +45,14 @@ int print_command_help(const char *head, int with_render);
  * when two flags set one thing (--tf and --colormap, --forward and --look-at). */
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
-/* Resolves the camera (eye, forward or look-at; the default of SPEC §5 for what is not
- * given) and sets the renderer up. Returns 0 or the exit status (message printed). */
+/* Resolves the camera of the flags and config (eye, forward or look-at; the default of SPEC
+ * §5 over the data's bounds for what is not given) into the render settings, camera_set;
+ * none given: left to the renderer's default. Returns 0 or the exit status (message
+ * printed). */
+int resolve_camera(const char *cmd, const rsv_dataset *ds, field_options *fo, const render_options *ro);
+
+/* resolve_camera, then sets the renderer up. Returns 0 or the exit status (message
+ * printed). */
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
                  const rsv_tf *tf, field_options *fo, const render_options *ro);
 

@@ -36,7 +36,9 @@ bad = [
     (["--radius", "0"], 2, "--radius"),
     (["--radius", "nan"], 2, "not a number"),
     (["--radius", "-1"], 2, "--radius: -1 must be greater than 0"),
-    (["--radius", "1e400"], 2, "--radius: 1e400 is too large for a double"),
+    (["--radius", "1e400"], 2, "--radius: 1e400 is not a finite number"),
+    (["--radius", "-inf"], 2, "--radius: -inf is not a finite number"),
+    (["--radius", "1e-400"], 2, "--radius: 1e-400 is too close to 0 for a double"),
     (["--step", "0"], 2, "--step"),
     (["--step", "-1"], 2, "--step"),
     (["--fov", "0"], 2, "(0, 180)"),
@@ -122,17 +124,21 @@ import json
 import urllib.request
 
 
-def serve_width(*args):
+def serve_view(*args):
     p = subprocess.Popen([RSV, "serve", film, "--radius", "0.0072", "--port", "0", *args],
                          stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         line = p.stdout.readline()
         url = line.split("open ", 1)[1].strip()
-        info = json.load(urllib.request.urlopen(url + "api/info", timeout=30))
-        return info["view"]["width"], info["view"]["height"]
+        return json.load(urllib.request.urlopen(url + "api/info", timeout=30))["view"]
     finally:
         p.terminate()
         p.wait(timeout=30)
+
+
+def serve_width(*args):
+    v = serve_view(*args)
+    return v["width"], v["height"]
 
 
 serve_cfg = os.path.join(d, "serve_config.txt")
@@ -140,6 +146,19 @@ open(serve_cfg, "w").write("RESOLUTION=256\n")
 check(serve_width() == (1024, 1024), "serve: default 1024x1024")
 check(serve_width("--size", "300x200") == (300, 200), "serve: --size")
 check(serve_width("--config", serve_cfg) == (256, 256), "serve: RESOLUTION from --config")
+# serve's camera flags as render's: --eye with --look-at (both were ignored), --eye alone
+# (it looks at the centre)
+v = serve_view("--eye", "0.5,-0.4,3.5", "--look-at", "0,0,3.1")
+def unit(w):
+    n = sum(c * c for c in w) ** 0.5
+    return [c / n for c in w]
+
+
+check(all(abs(a - b) < 1e-9 for a, b in zip(v["eye"], [0.5, -0.4, 3.5])) and
+      all(abs(a - b) < 1e-9 for a, b in zip(unit(v["forward"]), unit([-0.5, 0.4, -0.4]))),
+      f"serve --eye --look-at: eye {v['eye']}, forward {v['forward']}")
+v2 = serve_view("--eye", "0.5,-0.4,3.5")
+check(v2["eye"] == v["eye"] and v2["forward"] != v["forward"], f"serve --eye alone: {v2}")
 
 # annotate, trace, transparent
 ann = os.path.join(d, "ann.png")
@@ -221,6 +240,11 @@ rc, o, err = run("movie", film, "--orbit", "8", "-o", orbit, *base)
 check(rc == 0 and os.path.getsize(orbit) > 1000, f"movie --orbit: {rc} {err}")
 rc, o, err = run("movie", film, "-o", orbit, *base)
 check(rc == 2 and "--path" in err, "movie needs a path or an orbit")
+# camera flags a movie does not use are refused, before anything is loaded or written
+rc, o, err = run("movie", film, "--path", batch, "--look-at", "0,0,3", "-o", orbit, *base)
+check(rc == 2 and "--path gives every frame's camera" in err, f"movie --path --look-at: {rc} {err}")
+rc, o, err = run("movie", film, "--orbit", "4", "--forward", "1,0,0", "-o", orbit, *base)
+check(rc == 2 and "an --orbit turns about the data's centre" in err, f"movie --orbit --forward: {rc} {err}")
 # odd sides: the MP4 is padded by a pixel (H.264's 4:2:0), and the command says so
 odd_mp4 = os.path.join(d, "odd.mp4")
 rc, o, err = run("movie", film, "--orbit", "2", "-o", odd_mp4, "--radius", "0.0072", "--threshold", "5",

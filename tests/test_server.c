@@ -225,6 +225,9 @@ static void handlers(rsv_dataset *ds)
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "# mode mip: the legacy config has no key for it"));
     rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"sum\"", buf, sizeof buf), &r) == 200 &&
+          error_has(&r, "# mode sum: the legacy config has no key for it (rsv render --mode sum)"));
+    rsv_http_response_free(&r);
     rsv_server_free(s);
 
     /* off loopback: the API needs the token */

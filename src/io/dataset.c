@@ -373,7 +373,8 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
             /* "FILE.h5:entry/data": an object path without its leading '/' */
             *sep = '\0';
             struct stat whole;
-            RSV__FAIL_IF(stat(file, &whole) == 0 && S_ISREG(whole.st_mode), &ds->err, RSV_ERR_ARGUMENT,
+            RSV__FAIL_IF(!has_text_extension(file) && stat(file, &whole) == 0 && S_ISREG(whole.st_mode),
+                         &ds->err, RSV_ERR_ARGUMENT,
                          "%s: no such file; %s is one: an object in it is named from its root, "
                          "as %s:/%s",
                          path, file, file, sep + 1);

@@ -1,4 +1,5 @@
 /* annotate.c — axes, ticks, colour bars and PNG output of Cairo surfaces. */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -30,6 +31,8 @@ void rsv__format_tick(double v, double step, char *buf, size_t size)
 {
     if (!(step > 0) || !isfinite(step))
         step = fabs(v) > 0 && isfinite(v) ? fabs(v) : 1;
+    if (fabs(v) < 1e-9 * step)
+        v = 0; /* (a tick at 0 from a sum of steps: not "-0.0") */
     /* the step's decimals, and more where the value needs them: ticks from a GRID_BASE off
      * the step's multiples (2.75, 2.85, ... a step of 0.1 apart) */
     int decimals = step >= 1 ? 0 : (int)ceil(-log10(step) - 1e-9);
@@ -37,7 +40,7 @@ void rsv__format_tick(double v, double step, char *buf, size_t size)
         decimals = 8;
     while (decimals < 8 && isfinite(v)) {
         const double scale = pow(10, decimals);
-        if (fabs(round(v * scale) / scale - v) <= 1e-6 * step)
+        if (fabs(round(v * scale) / scale - v) <= fmax(1e-6 * step, 8 * DBL_EPSILON * fabs(v)))
             break;
         decimals++;
     }

@@ -13,7 +13,7 @@
 /* Room around the image for the labels of the box's edges: the camera frames the box
  * tightly, so that an edge's ticks and name often fall outside the image. */
 #define PAD_X 56
-#define PAD_TOP 24
+#define PAD_TOP 40
 #define PAD_BOTTOM 48
 
 /* Pixel position of relative point p; 0 if it is behind the eye. */
@@ -104,9 +104,10 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
         int n;
         double step;
         if (spacing > 0) {
-            const double b0 = base ? base[a] : 0;
-            n = 0;
-            for (double t = b0 + ceil((lo - b0) / spacing) * spacing; t <= hi && n < 64; t += spacing)
+            const double b0 = base ? base[a] : 0, k0 = ceil((lo - b0) / spacing);
+            n = 0; /* each tick from its index (a running sum drifts off 0 and off the end) */
+            for (double t = b0 + k0 * spacing; t <= hi * (1 + 1e-12) + 1e-12 * spacing && n < 64;
+                 t = b0 + (k0 + n) * spacing)
                 ticks[n++] = t;
             step = spacing;
         } else {
@@ -157,7 +158,11 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
             double lx = x + gap * ox - ax * e.x_advance; /* keep the label on the figure */
             lx = lx + e.x_advance > cam->width + PAD_X - 4 ? cam->width + PAD_X - 4 - e.x_advance : lx;
             lx = lx < 4 - PAD_X ? 4 - PAD_X : lx;
-            rsv__text(cr, lx, y + gap * oy, 0, oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, label);
+            const double ay = oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5;
+            double ly = y + gap * oy - ay * e.height; /* the label's top, kept on the figure */
+            ly = ly + e.height > cam->height + PAD_BOTTOM - 4 ? cam->height + PAD_BOTTOM - 4 - e.height : ly;
+            ly = ly < 4 - PAD_TOP ? 4 - PAD_TOP : ly;
+            rsv__text(cr, lx, ly, 0, 0, label);
         }
     }
 }

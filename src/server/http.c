@@ -257,14 +257,17 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     *con_cls = NULL;
 }
 
-/* libmicrohttpd's own messages: the one of a failed start goes into our error (not to
- * stderr, where it made a second line); later ones (a client's broken connection) are
- * dropped, as the server answers or closes those anyway. */
+/* libmicrohttpd's own messages: those of the starting thread while it starts go into our
+ * error (a failed start is then one line, not two); any other goes to stderr as
+ * libmicrohttpd would print it, named (a connection limit reached, a thread not made). */
 static void on_mhd_log(void *cls, const char *fmt, va_list ap)
 {
     rsv_server *s = cls;
-    if (!atomic_load(&s->starting))
+    if (!atomic_load(&s->starting) || !pthread_equal(pthread_self(), s->starter)) {
+        fputs("rsv serve: libmicrohttpd: ", stderr);
+        vfprintf(stderr, fmt, ap);
         return;
+    }
     vsnprintf(s->start_error, sizeof s->start_error, fmt, ap);
     size_t n = strlen(s->start_error);
     while (n && (s->start_error[n - 1] == '\n' || s->start_error[n - 1] == '.'))
@@ -286,8 +289,9 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         snprintf(error, size, "--port %d: must be 0 to 65535", s->params.port);
         return RSV_ERR_ARGUMENT;
     }
-    atomic_store(&s->starting, 1);
+    s->starter = pthread_self();
     s->start_error[0] = '\0';
+    atomic_store(&s->starting, 1);
     struct MHD_Daemon *d = MHD_start_daemon(
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
         (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, s,

@@ -73,6 +73,7 @@ struct rsv_server {
     void *daemon;              /* struct MHD_Daemon * */
     char start_error[160];     /* libmicrohttpd's message while starting (else not kept) */
     atomic_int starting;       /* 1 during MHD_start_daemon; its threads log after, and read it */
+    pthread_t starter;         /* the thread in MHD_start_daemon (its messages are the error) */
     pthread_mutex_t lock;      /* sessions and the field cache */
     pthread_mutex_t slice_lock; /* slices write the shared field's error and counters */
     rsv__session *sessions[64];
