@@ -301,6 +301,50 @@ static void two_threads(rsv_dataset *ds, const rsv_tf *tf)
     rsv_field_free(f);
 }
 
+/* The viewer's next view (a new camera, the same field, TF and mode) sends no skip flags:
+ * only the transfer function and the ray mask; a TF with other alphas sends them again.
+ * Each image as the CPU's. */
+static void flags_sent_once(rsv_dataset *ds, const rsv_tf *tf)
+{
+    rsv_field *f = build_field(ds, &plain);
+    rsv_render_params pc = params(&plain, 96, 72, RSV_DEVICE_CPU), pg = params(&plain, 96, 72, RSV_DEVICE_CUDA);
+    const size_t bytes = (size_t)pc.width * pc.height * 4;
+    uint8_t *cpu = malloc(bytes), *gpu = malloc(bytes);
+    rsv_renderer *rc = rsv_renderer_create(), *rg = rsv_renderer_create();
+    CHECK(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK && rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
+    const size_t cells = (size_t)rg->mc.dims[0] * rg->mc.dims[1] * rg->mc.dims[2];
+    rsv_tf *other = rsv_tf_create();
+    const double x[3] = {0, 0.5, 1}, rgba[3][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 1, 1, 1}};
+    CHECK(rsv_tf_set_points(other, 3, x, rgba) == RSV_OK);
+    for (int view = 0; view < 3; view++) {
+        const rsv_tf *t = view == 2 ? other : tf;
+        pc.camera_set = pg.camera_set = 1; /* a view of its own, as the viewer sends */
+        const double eye[3][3] = {{0.3, -0.3, 3.4}, {-0.3, -0.2, 3.6}, {0.2, 0.3, 3.3}};
+        for (int a = 0; a < 3; a++) {
+            pc.eye[a] = pg.eye[a] = eye[view][a];
+            pc.forward[a] = pg.forward[a] = (a == 2 ? 3.1 : 0) - eye[view][a];
+        }
+        const size_t before = rsv__mock_h2d_bytes();
+        CHECK(rsv_renderer_setup(rg, f, t, &pg) == RSV_OK && rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
+        const size_t sent = rsv__mock_h2d_bytes() - before;
+        CHECK(rsv_renderer_setup(rc, f, t, &pc) == RSV_OK && rsv_renderer_render(rc, cpu, NULL, NULL, NULL) == RSV_OK);
+        CHECK_MSG(max_diff(cpu, gpu, bytes) == 0, "view %d: the emulated GPU differs by up to %d", view,
+                  max_diff(cpu, gpu, bytes));
+        if (view < 2)
+            CHECK_MSG(sent < cells, "view %d: %zu bytes sent for a new camera (the skip flags are %zu)",
+                      view, sent, cells);
+        else
+            CHECK_MSG(sent >= cells, "a TF with other alphas: %zu bytes sent, the new skip flags are %zu",
+                      sent, cells);
+    }
+    rsv_tf_free(other);
+    rsv_renderer_free(rc);
+    rsv_renderer_free(rg);
+    free(cpu);
+    free(gpu);
+    rsv_field_free(f);
+}
+
 /* Set-up and one render of a fresh field on `device`; returns the status of the first step
  * that failed, with its message. */
 static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c, rsv_device device,
@@ -421,6 +465,7 @@ int main(int argc, char **argv)
             compare_case(ds, tf, &cases[i]);
         levels_and_bands(ds, tf);
         two_threads(ds, tf);
+        flags_sent_once(ds, tf);
         each_call_fails(ds, tf, &cases[0]); /* the grid */
         each_call_fails(ds, tf, &cases[3]); /* the octree */
         each_call_fails(ds, tf, &cases[4]); /* kriging: the kernels' stack */

@@ -61,6 +61,7 @@ struct rsv__gpu_samples {
 struct rsv__gpu {
     cudaStream_t stream; /* a renderer's own: sessions of the viewer render concurrently */
     dbuf skip, coarse_skip, tf, image, counters, mask;
+    uint64_t flags_gen;  /* the generation of the skip flags in `skip` (0: none valid) */
     rsv__scene scene;    /* device pointers */
     cudaEvent_t e0, e1;
 };
@@ -296,7 +297,7 @@ extern "C" void rsv__gpu_samples_stats(const rsv__gpu_samples *s, size_t *bytes,
 }
 
 extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
-                                       const rsv__gpu_samples *smp)
+                                       const rsv__gpu_samples *smp, uint64_t flags_gen)
 {
     rsv__scene sc = *host;
     const int grid = host->ix.kind == RSV_INDEX_GRID;
@@ -318,8 +319,13 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     const size_t cells = (size_t)mc->dims[0] * (size_t)mc->dims[1] * (size_t)mc->dims[2];
     const size_t coarse = rsv__coarse_count(mc); /* blocks and super-blocks */
     size_t small = 0;
-    RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small, g->stream));
-    RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small, g->stream));
+    if (flags_gen == 0 || g->flags_gen != flags_gen) {
+        g->flags_gen = 0; /* (until both copies are made) */
+        RSV__TRY(upload(&g->skip, err, mc->skip, cells, "macrocells", &small, g->stream));
+        RSV__TRY(upload(&g->coarse_skip, err, mc->coarse_skip, coarse, "macrocell blocks", &small,
+                        g->stream));
+        g->flags_gen = flags_gen;
+    }
     sc.mc.vmax = NULL;
     sc.mc.skip = (unsigned char *)g->skip.p;
     sc.mc.coarse_skip = (unsigned char *)g->coarse_skip.p;

@@ -31,10 +31,12 @@ rsv_status rsv__gpu_open(rsv__gpu **out, rsv__error *err);
 void rsv__gpu_close(rsv__gpu *g);
 
 /* Prepares a frame of `host` (a scene whose pointers address host memory) over the
- * field's uploaded `samples`: copies the macrocells' skip flags and the transfer function
- * (they are small) and makes the device scene. */
+ * field's uploaded `samples`: copies the transfer function, and the macrocells' skip flags
+ * unless the device holds those of generation `flags_gen` already (the renderer's marking
+ * count: the viewer's next view of the same field, TF and mode keeps them), and makes the
+ * device scene. */
 rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
-                            const rsv__gpu_samples *samples);
+                            const rsv__gpu_samples *samples, uint64_t flags_gen);
 
 /* Changes the prepared scene's camera (the renderer's camera moves without a new setup). */
 rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rsv__camera *cam);

@@ -38,9 +38,9 @@ void rsv__gpu_samples_stats(const rsv__gpu_samples *s, size_t *bytes, double *se
 }
 
 rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__scene *host,
-                            const rsv__gpu_samples *samples)
+                            const rsv__gpu_samples *samples, uint64_t flags_gen)
 {
-    (void)g, (void)host, (void)samples;
+    (void)g, (void)host, (void)samples, (void)flags_gen;
     return rsv__fail(err, RSV_ERR_UNSUPPORTED, "this build of RSV has no CUDA backend");
 }
 

@@ -137,6 +137,7 @@ static void mark_skippable(rsv_renderer *r)
                                                    : (r->inv_log_max > 0 ? 1 : INFINITY);
     rsv__macrocells_mark(&r->mc, clear, r->p.skip == RSV_SKIP_EXACT && !fp->leaf_mode,
                          fp->method == RSV_INTERP_IDW && !fp->leaf_mode);
+    r->marking++;
 }
 
 /* The largest intensity up to which every estimate is transparent in DVR: TF alpha 0 on
@@ -225,7 +226,7 @@ static rsv_status choose_device(rsv_renderer *r)
         if (st == RSV_OK && !r->gpu)
             st = rsv__gpu_open(&r->gpu, &r->err);
         if (st == RSV_OK)
-            st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples);
+            st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples, r->marking);
         if (st == RSV_OK) {
             d->device = RSV_DEVICE_CUDA;
             rsv_cuda_available(d->name, sizeof d->name);

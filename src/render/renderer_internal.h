@@ -28,6 +28,8 @@ struct rsv_renderer {
         int valid, skip, mode, tf_n;
         double tf[RSV_TF_MAX_POINTS][2]; /* the TF's x and alpha: its colours do not matter */
     } marked;
+    uint64_t marking;      /* the skip flags' generation: + 1 at each marking (the GPU's copy
+                              is of one; a new view that keeps the flags sends none) */
     rsv__ray_mask mask;    /* the pixels whose rays can meet a cell not skippable */
     int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
                               rsv__renderer_use_mask: built before the next render */

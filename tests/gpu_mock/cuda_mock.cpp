@@ -88,6 +88,7 @@ static size_t alloc_count, alloc_capacity;
 static size_t streams_events;
 static int device_count = 1;
 static long calls, fail_at, launches, violations;
+static size_t h2d_bytes; /* copied to the device so far */
 static char last_violation[256];
 static size_t stack_limit = 1024;
 static const char *failed_call = ""; /* the last call made to fail */
@@ -365,10 +366,14 @@ static cudaError_t cudaMemcpyAsync(void *dst, const void *src, size_t bytes, cud
     const cudaError_t e = next_call("cudaMemcpyAsync", cudaErrorUnknown);
     if (e != cudaSuccess)
         return e;
-    if (kind == cudaMemcpyHostToDevice)
+    if (kind == cudaMemcpyHostToDevice) {
         check_device("cudaMemcpyAsync to the device", dst, bytes);
-    else
+        pthread_mutex_lock(&mock_lock);
+        h2d_bytes += bytes;
+        pthread_mutex_unlock(&mock_lock);
+    } else {
         check_device("cudaMemcpyAsync from the device", src, bytes);
+    }
     memcpy(dst, src, bytes);
     return cudaSuccess;
 }
@@ -494,6 +499,14 @@ extern "C" const char *rsv__mock_failed_call(void)
     const char *name = failed_call;
     pthread_mutex_unlock(&mock_lock);
     return name;
+}
+
+extern "C" size_t rsv__mock_h2d_bytes(void)
+{
+    pthread_mutex_lock(&mock_lock);
+    const size_t b = h2d_bytes;
+    pthread_mutex_unlock(&mock_lock);
+    return b;
 }
 
 extern "C" long rsv__mock_launches(void)

@@ -20,6 +20,9 @@ long rsv__mock_calls(void);
 /* The name of the last call made to fail ("" if none), as the backend's message must give it. */
 const char *rsv__mock_failed_call(void);
 
+/* Bytes copied from the host to the device so far. */
+size_t rsv__mock_h2d_bytes(void);
+
 /* Kernel launches so far. */
 long rsv__mock_launches(void);
 
