@@ -115,10 +115,9 @@ int cmd_movie(int argc, char **argv)
     }
     rsv_dataset *ds = NULL;
     rsv_field *f = NULL;
-    if (tf)
-        rc = field_open_input("movie", input, &fo, &ds, &f);
+    rc = field_open_input("movie", input, &fo, &ds, &f);
     rsv_renderer *r = NULL;
-    if (tf && rc == 0) {
+    if (rc == 0) {
         r = rsv_renderer_create();
         rc = render_setup("movie", r, ds, f, tf, &fo, &ro);
     }

@@ -1,5 +1,4 @@
 /* cmd_serve.c — rsv serve INPUT [--host 127.0.0.1] [--port 8080]: the browser viewer. */
-#include <arpa/inet.h>
 #include <getopt.h>
 #include <signal.h>
 #include <stdio.h>
@@ -53,14 +52,7 @@ int cmd_serve(int argc, char **argv)
         return rc;
     while ((c = getopt_long(argc, argv, shortopts, longopts, NULL)) != -1) {
         switch (c) {
-        case 'H': {
-            /* checked now, not after loading the data (the server checks it again) */
-            struct in_addr a;
-            if (strcmp(optarg, "localhost") != 0 && inet_pton(AF_INET, optarg, &a) != 1)
-                return usage_error("serve", "--host %s: not an IPv4 address", optarg);
-            sp.host = optarg;
-            break;
-        }
+        case 'H': sp.host = optarg; break;
         case 'p':
             if (opt_int("serve", "--port", optarg, 0, 65535, &sp.port))
                 return EXIT_USAGE;
@@ -77,6 +69,9 @@ int cmd_serve(int argc, char **argv)
         }
         }
     }
+    char bad[160]; /* the address checked now, not after loading the data */
+    if (rsv_server_params_check(&sp, bad, sizeof bad) != RSV_OK)
+        return usage_error("serve", "%s", bad);
     const char *input;
     if ((rc = command_input("serve", argc, argv, 0, &input)) != 0)
         return rc;

@@ -588,6 +588,11 @@ typedef struct rsv_server_params {
 
 RSV_API void rsv_server_params_init(rsv_server_params *params);
 
+/* Checks the address and port as rsv_server_start does, so that a caller can refuse them
+ * before loading anything: RSV_OK, or RSV_ERR_ARGUMENT with the reason in error (may be
+ * NULL). */
+RSV_API rsv_status rsv_server_params_check(const rsv_server_params *params, char *error, size_t size);
+
 /* A server for `dataset` (borrowed: it must outlive the server) with `defaults` (the
  * initial view: settings.field / settings.render) and the initial transfer function `tf`
  * (copied). NULL with the reason in error. */

@@ -277,6 +277,16 @@ static void over_http(rsv_dataset *ds)
         got += (size_t)n;
     close(fd);
     CHECK_MSG(strncmp(resp, "HTTP/1.1 400", 12) == 0 && strstr(resp, "malformed JSON"), "%s", resp);
+    /* the address checked without a server, as rsv_server_start checks it */
+    rsv_server_params bad_host = p, bad_port = p;
+    bad_host.host = "999.1.1.1";
+    bad_port.port = 70000;
+    CHECK(rsv_server_params_check(&p, why, sizeof why) == RSV_OK && why[0] == 0);
+    CHECK(rsv_server_params_check(&bad_host, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strcmp(why, "--host 999.1.1.1: not an IPv4 address") == 0);
+    CHECK(rsv_server_params_check(&bad_port, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strcmp(why, "--port 70000: must be 0 to 65535") == 0);
+    CHECK(rsv_server_params_check(&bad_port, NULL, 0) == RSV_ERR_ARGUMENT);
     /* a second server on the same port: one message, with libmicrohttpd's reason in it */
     rsv_server_params taken = p;
     taken.port = port;

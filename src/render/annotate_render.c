@@ -106,7 +106,7 @@ static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, dou
         if (spacing > 0) {
             const double b0 = base ? base[a] : 0, k0 = ceil((lo - b0) / spacing);
             n = 0; /* each tick from its index (a running sum drifts off 0 and off the end) */
-            for (double t = b0 + k0 * spacing; t <= hi * (1 + 1e-12) + 1e-12 * spacing && n < 64;
+            for (double t = b0 + k0 * spacing; t <= hi + 1e-9 * spacing && n < 64;
                  t = b0 + (k0 + n) * spacing)
                 ticks[n++] = t;
             step = spacing;

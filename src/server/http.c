@@ -274,21 +274,39 @@ static void on_mhd_log(void *cls, const char *fmt, va_list ap)
         s->start_error[--n] = '\0';
 }
 
+/* The socket address of params; RSV_ERR_ARGUMENT with the reason if it is not one. */
+static rsv_status server_address(const rsv_server_params *p, struct sockaddr_in *addr, char *error,
+                                 size_t size)
+{
+    memset(addr, 0, sizeof *addr);
+    addr->sin_family = AF_INET;
+    const char *host = p->host && strcmp(p->host, "localhost") == 0 ? "127.0.0.1" : p->host;
+    if (!host || inet_pton(AF_INET, host, &addr->sin_addr) != 1) {
+        if (error && size)
+            snprintf(error, size, "--host %s: not an IPv4 address", p->host ? p->host : "(none)");
+        return RSV_ERR_ARGUMENT;
+    }
+    if (p->port < 0 || p->port > 65535) {
+        if (error && size)
+            snprintf(error, size, "--port %d: must be 0 to 65535", p->port);
+        return RSV_ERR_ARGUMENT;
+    }
+    addr->sin_port = htons((uint16_t)p->port);
+    if (error && size)
+        error[0] = '\0';
+    return RSV_OK;
+}
+
+rsv_status rsv_server_params_check(const rsv_server_params *p, char *error, size_t size)
+{
+    struct sockaddr_in addr;
+    return server_address(p, &addr, error, size);
+}
+
 rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
 {
     struct sockaddr_in addr;
-    memset(&addr, 0, sizeof addr);
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons((uint16_t)s->params.port);
-    const char *host = strcmp(s->params.host, "localhost") == 0 ? "127.0.0.1" : s->params.host;
-    if (inet_pton(AF_INET, host, &addr.sin_addr) != 1) {
-        snprintf(error, size, "--host %s: not an IPv4 address", s->params.host);
-        return RSV_ERR_ARGUMENT;
-    }
-    if (s->params.port < 0 || s->params.port > 65535) {
-        snprintf(error, size, "--port %d: must be 0 to 65535", s->params.port);
-        return RSV_ERR_ARGUMENT;
-    }
+    RSV__TRY(server_address(&s->params, &addr, error, size));
     s->starter = pthread_self();
     s->start_error[0] = '\0';
     atomic_store(&s->starting, 1);
@@ -301,7 +319,7 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
         (size_t)65536, MHD_OPTION_END);
     const int saved = errno;
-    atomic_store(&s->starting, 0); /* (from here on, the daemon's threads' messages are dropped) */
+    atomic_store(&s->starting, 0); /* (from here on, every message goes to stderr) */
     if (!d) {
         snprintf(error, size, "cannot listen on %s:%d: %s", s->params.host, s->params.port,
                  s->start_error[0] ? s->start_error : strerror(saved));
