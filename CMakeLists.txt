@@ -103,6 +103,7 @@ set(RSV_SOURCES
   src/render/tf.c
   src/render/renderer.c
   src/render/ray_mask.c
+  src/render/ray_lists.c
   src/render/macrocells.c
   src/render/annotate_render.c
   src/render/camera_path.c

@@ -152,13 +152,14 @@ typedef struct rsv__ray {
     double k_cap; /* two points past the ray's end: floor((t1 - t0) / step) + 2 */
 } rsv__ray;
 
-/* The ray of pixel (i, j) through the bounds [lo, hi]; 0 if it misses them. */
-RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, const double lo[3],
-                                        const double hi[3], double step, rsv__ray *ray)
+/* The ray from the eye along the unit direction d through the bounds [lo, hi]; 0 if it misses
+ * them. */
+RSV_HD static inline int rsv__ray_begin_dir(const double d[3], const double eye[3], const double lo[3],
+                                            const double hi[3], double step, rsv__ray *ray)
 {
-    rsv__ray_dir(cam, i, j, ray->d);
     for (int a = 0; a < 3; a++) {
-        ray->o[a] = cam->eye[a];
+        ray->d[a] = d[a];
+        ray->o[a] = eye[a];
         ray->inv[a] = 1.0 / ray->d[a];
     }
     if (!rsv__slab_inv(ray->o, ray->d, ray->inv, lo, hi, &ray->t0, &ray->t1))
@@ -167,6 +168,15 @@ RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, co
     ray->inv_step = 1.0 / step;
     ray->k_cap = floor((ray->t1 - ray->t0) / step) + 2;
     return 1;
+}
+
+/* The same for pixel (i, j) of the camera. */
+RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, const double lo[3],
+                                        const double hi[3], double step, rsv__ray *ray)
+{
+    double d[3];
+    rsv__ray_dir(cam, i, j, d);
+    return rsv__ray_begin_dir(d, cam->eye, lo, hi, step, ray);
 }
 
 /* SPEC §4: s = log(v) / log(I_max) for v > 1, else 0, clamped to [0, 1]. `inv_log_max` is

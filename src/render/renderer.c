@@ -16,6 +16,7 @@
 #include "../gpu/scene_internal.h"
 #include "../io/atomic_file.h"
 #include "png.h"
+#include "ray_lists.h"
 #include "renderer_internal.h"
 
 #define TILE 16
@@ -535,6 +536,12 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
+    if (stride == 1 && getenv("RSV_LISTS") && rsv__lists_usable(r)) {
+        int lr = rsv__lists_render(r, rgba, skip_coarser, stats, progress, user);
+        if (lr == 0)
+            return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
+        RSV__FAIL_IF(lr < 0, &r->err, RSV_ERR_NOMEM, "out of memory for the rays' lists");
+    }
     (void)prepare_mask(r);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
     const int tiles_x = (W + tile - 1) / tile, tiles_y = (H + tile - 1) / tile;

@@ -34,6 +34,7 @@ struct rsv_renderer {
     int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
                               rsv__renderer_use_mask: built before the next render */
     int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
+    int lists_off;         /* tests: no image-order lists (rsv__renderer_use_lists) */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */

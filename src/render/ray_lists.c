@@ -1,0 +1,713 @@
+/* ray_lists.c — the CPU's image-order path for IDW renders (ray_lists.h). */
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "ray_lists.h"
+
+#if RSV__HAVE_AVX512
+#include <immintrin.h>
+#endif
+
+#define LT 16    /* pixels a side of a tile: its lists are built and used by one thread */
+#define LANES 8  /* the estimate's sums, kept per lane (the same on every CPU) */
+#define MAX_BUCKETS ((size_t)1 << 26)
+
+/* The samples a render can need, relative to the eye, in order of their distance from it
+ * (by buckets of `bucket`), with the pixel disc (centre pi, pj, radius rp) that holds every
+ * pixel whose ray passes within r of them. */
+typedef struct lists_samples {
+    size_t n;
+    double *x, *y, *z;
+    float *v;
+    double *pi, *pj, *rp;
+    double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
+} lists_samples;
+
+/* A row of a sample's disc within a tile: pixels a .. b of row j. */
+typedef struct disc_span {
+    uint32_t k;
+    int16_t j, a, b;
+} disc_span;
+
+/* One tile's lists: pixel p's entries are start[p] .. fill[p] of t (the sample's parameter
+ * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
+typedef struct lists_tile {
+    double dir[LT * LT][3];
+    uint32_t start[LT * LT + 1], fill[LT * LT];
+    uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
+    size_t bcap;
+    double *bt, *bh2;
+    size_t cap;
+    double *t, *h2;
+    float *v;
+    size_t span_cap;
+    disc_span *span;
+    size_t diff_cap;
+    int32_t *diff; /* per lattice point of the pixel's ray: where runs of points to estimate
+                      begin and end (mark_needed); zero between pixels */
+} lists_tile;
+
+int rsv__lists_usable(const rsv_renderer *r)
+{
+    const rsv__interp *in = &r->field->in;
+    return !r->lists_off && in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
+           r->p.skip != RSV_SKIP_LEGACY;
+}
+
+/* ---- the samples ------------------------------------------------------------------------- */
+
+/* The disc of pixels whose rays pass within r of the point w (relative to the eye, at least
+ * 4 r in front of it). A ray within r of w makes an angle below a = asin(r / |w|) with it;
+ * the image plane stretches arcs by at most 1 + |T|^2 at a point T of it, so the pixel
+ * centres lie within R of w's projection P wherever tan(a) (1 + (|P| + R)^2) <= R. Returns
+ * 0 where no such R < 1 is found (a very wide view: the caller marches instead). */
+static int footprint(const rsv__camera *c, const double w[3], double r, double *pi, double *pj,
+                     double *rp)
+{
+    const double z = rsv__dot(w, c->f), n2 = rsv__dot(w, w);
+    if (!(z > 0) || !(n2 > r * r))
+        return 0;
+    const double x = rsv__dot(w, c->r) / z, y = rsv__dot(w, c->u) / z;
+    const double ta = r / sqrt(n2 - r * r), p = sqrt(x * x + y * y);
+    double R = ta * (1 + p * p);
+    for (int it = 0; it < 6; it++)
+        R = ta * (1 + (p + R) * (p + R));
+    R *= 1.001;
+    if (!(R < 1) || !(ta * (1 + (p + R) * (p + R)) <= R))
+        return 0;
+    const double scale = 0.5 * c->height / c->tan_half; /* pixels a unit of the image plane */
+    *pi = (x / (c->aspect * c->tan_half) + 1.0) * 0.5 * c->width - 0.5;
+    *pj = (1.0 - y / c->tan_half) * 0.5 * c->height - 0.5;
+    *rp = R * scale + 0.01 + 1e-9 * (c->width + c->height);
+    return 1;
+}
+
+static void free_samples(lists_samples *s)
+{
+    free(s->x);
+    free(s->y);
+    free(s->z);
+    free(s->v);
+    free(s->pi);
+    free(s->pj);
+    free(s->rp);
+}
+
+/* The samples that can be a neighbour of a point the render estimates: with exact skipping,
+ * those in a macrocell next to one that is not skippable (an estimated point's cell is not:
+ * its neighbours lie within r, so in that cell or the next); else all. Sorted by their
+ * distance from the eye into buckets of r / 4. Returns -1 out of memory, 1 where the lists
+ * cannot be used (a sample within 4 r of the eye's plane, or a view too wide: the caller
+ * marches), 0 on success. */
+static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *s)
+{
+    const rsv__index *ix = &r->field->ix;
+    const rsv__macrocells *mc = &r->mc;
+    const double *e = r->cam.eye, rad = r->field->in.r;
+    const size_t n = ix->n;
+    memset(s, 0, sizeof *s);
+    double *rho = malloc((n ? n : 1) * sizeof *rho); /* -1: not chosen */
+    if (!rho)
+        return -1;
+    double lo = INFINITY, hi = 0;
+    size_t count = 0;
+    int close = 0;
+#pragma omp parallel for num_threads(threads) reduction(min : lo) reduction(max : hi) \
+    reduction(+ : count) reduction(| : close) schedule(static)
+    for (size_t i = 0; i < n; i++) {
+        const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+        int c[3];
+        const long cell = exact ? rsv__macrocell_of(mc, p, c) : -1;
+        if (cell >= 0 && mc->skip[cell] > 1) {
+            rho[i] = -1;
+            continue;
+        }
+        const double w[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
+        rho[i] = sqrt(rsv__dot(w, w));
+        close |= !(rsv__dot(w, r->cam.f) >= 4 * rad);
+        lo = rho[i] < lo ? rho[i] : lo;
+        hi = rho[i] > hi ? rho[i] : hi;
+        count++;
+    }
+    const double bucket = 0.25 * rad;
+    const size_t buckets = count ? (size_t)((hi - lo) / bucket) + 2 : 1;
+    if (close || buckets > MAX_BUCKETS) {
+        free(rho);
+        return 1;
+    }
+    s->margin = bucket + (count ? rad * rad / lo : 0);
+    uint32_t *first = calloc(buckets + 1, sizeof *first);
+    const size_t m = count ? count : 1;
+    s->x = malloc(m * sizeof *s->x);
+    s->y = malloc(m * sizeof *s->y);
+    s->z = malloc(m * sizeof *s->z);
+    s->v = malloc(m * sizeof *s->v);
+    s->pi = malloc(m * sizeof *s->pi);
+    s->pj = malloc(m * sizeof *s->pj);
+    s->rp = malloc(m * sizeof *s->rp);
+    if (!first || !s->x || !s->y || !s->z || !s->v || !s->pi || !s->pj || !s->rp) {
+        free(first);
+        free(rho);
+        free_samples(s);
+        return -1;
+    }
+    /* a counting sort by bucket, stable (the index order within one) */
+    for (size_t i = 0; i < n; i++)
+        if (rho[i] >= 0)
+            first[(size_t)((rho[i] - lo) / bucket) + 1]++;
+    for (size_t b = 0; b < buckets; b++)
+        first[b + 1] += first[b];
+    for (size_t i = 0; i < n; i++) {
+        if (!(rho[i] >= 0))
+            continue;
+        const size_t at = first[(size_t)((rho[i] - lo) / bucket)]++;
+        s->x[at] = ix->x[i] - e[0];
+        s->y[at] = ix->y[i] - e[1];
+        s->z[at] = ix->z[i] - e[2];
+        s->v[at] = ix->v[i];
+    }
+    free(first);
+    free(rho);
+    s->n = count;
+    int wide = 0;
+#pragma omp parallel for num_threads(threads) reduction(| : wide) schedule(static)
+    for (size_t k = 0; k < count; k++) {
+        const double w[3] = {s->x[k], s->y[k], s->z[k]};
+        wide |= !footprint(&r->cam, w, rad, &s->pi[k], &s->pj[k], &s->rp[k]);
+    }
+    if (wide) {
+        free_samples(s);
+        return 1;
+    }
+    return 0;
+}
+
+/* The tiles each sample's disc touches: tile t's samples are items[first[t] .. first[t + 1]),
+ * in the samples' order. Returns -1 out of memory. */
+static int bin(const lists_samples *s, int W, int H, int tiles_x, int tiles_y, uint32_t **first_out,
+               uint32_t **items_out)
+{
+    const size_t tiles = (size_t)tiles_x * (size_t)tiles_y;
+    uint32_t *first = calloc(tiles + 1, sizeof *first);
+    uint32_t *fill = malloc((tiles ? tiles : 1) * sizeof *fill);
+    int (*box)[4] = malloc((s->n ? s->n : 1) * sizeof *box);
+    if (!first || !fill || !box) {
+        free(first);
+        free(fill);
+        free(box);
+        return -1;
+    }
+    for (size_t k = 0; k < s->n; k++) {
+        const double i0 = s->pi[k] - s->rp[k], i1 = s->pi[k] + s->rp[k];
+        const double j0 = s->pj[k] - s->rp[k], j1 = s->pj[k] + s->rp[k];
+        if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
+            box[k][0] = 1, box[k][1] = 0;
+            continue;
+        }
+        box[k][0] = i0 <= 0 ? 0 : (int)i0 / LT;
+        box[k][1] = i1 >= W - 1 ? tiles_x - 1 : (int)i1 / LT;
+        box[k][2] = j0 <= 0 ? 0 : (int)j0 / LT;
+        box[k][3] = j1 >= H - 1 ? tiles_y - 1 : (int)j1 / LT;
+        for (int ty = box[k][2]; ty <= box[k][3]; ty++)
+            for (int tx = box[k][0]; tx <= box[k][1]; tx++)
+                first[(size_t)ty * (size_t)tiles_x + (size_t)tx + 1]++;
+    }
+    for (size_t t = 0; t < tiles; t++)
+        first[t + 1] += first[t];
+    uint32_t *items = malloc((first[tiles] ? first[tiles] : 1) * sizeof *items);
+    if (!items) {
+        free(first);
+        free(fill);
+        free(box);
+        return -1;
+    }
+    memcpy(fill, first, tiles * sizeof *fill);
+    for (size_t k = 0; k < s->n; k++)
+        for (int ty = box[k][2]; box[k][0] <= box[k][1] && ty <= box[k][3]; ty++)
+            for (int tx = box[k][0]; tx <= box[k][1]; tx++)
+                items[fill[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
+    free(fill);
+    free(box);
+    *first_out = first;
+    *items_out = items;
+    return 0;
+}
+
+/* ---- one tile ---------------------------------------------------------------------------- */
+
+/* floor and ceil of |x| < 2^31 by truncation (no SSE4.1 in the baseline, and no call) */
+static inline int ifloor(double x)
+{
+    const int i = (int)x;
+    return i - (x < i);
+}
+static inline int iceil(double x)
+{
+    const int i = (int)x;
+    return i + (x > i);
+}
+
+/* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
+ * memory. */
+static int build_tile(const rsv_renderer *r, const lists_samples *s, const uint32_t *items,
+                      size_t count, int tx, int ty, double clear, lists_tile *tb)
+{
+    const int x0 = tx * LT, y0 = ty * LT;
+    const int x1 = x0 + LT < r->p.width ? x0 + LT : r->p.width;
+    const int y1 = y0 + LT < r->p.height ? y0 + LT : r->p.height;
+    const double r2 = r->field->in.r2;
+    const double *restrict pi = s->pi, *restrict pj = s->pj, *restrict rp = s->rp;
+    uint32_t *restrict start = tb->start, *restrict bstart = tb->bstart;
+    memset(tb->start, 0, sizeof tb->start);
+    memset(tb->bstart, 0, sizeof tb->bstart);
+    /* the discs' rows within the tile, and the slots each pixel's list may need */
+    size_t spans = 0;
+    for (size_t q = 0; q < count; q++) {
+        const uint32_t k = items[q];
+        const double c = pj[k], rad = rp[k], rr = rad * rad;
+        int j0 = iceil(c - rad), j1 = ifloor(c + rad);
+        j0 = j0 < y0 ? y0 : j0;
+        j1 = j1 > y1 - 1 ? y1 - 1 : j1;
+        if (j0 > j1)
+            continue;
+        if (spans + (size_t)(j1 - j0 + 1) > tb->span_cap) {
+            size_t cap = tb->span_cap ? 2 * tb->span_cap : 4096;
+            while (cap < spans + (size_t)(j1 - j0 + 1))
+                cap *= 2;
+            disc_span *p = realloc(tb->span, cap * sizeof *p);
+            if (!p)
+                return -1;
+            tb->span = p;
+            tb->span_cap = cap;
+        }
+        for (int j = j0; j <= j1; j++) {
+            const double dy = j - c, h = rr - dy * dy;
+            if (!(h >= 0))
+                continue;
+            const double hw = sqrt(h);
+            int a = iceil(pi[k] - hw), b = ifloor(pi[k] + hw);
+            a = a < x0 ? x0 : a;
+            b = b > x1 - 1 ? x1 - 1 : b;
+            if (a > b)
+                continue;
+            tb->span[spans++] = (disc_span){k, (int16_t)(j - y0), (int16_t)(a - x0), (int16_t)(b - x0)};
+            uint32_t *row = start + (j - y0) * LT + 1;
+            for (int i = a - x0; i <= b - x0; i++)
+                row[i]++;
+            if (s->v[k] > clear) {
+                row = bstart + (j - y0) * LT + 1;
+                for (int i = a - x0; i <= b - x0; i++)
+                    row[i]++;
+            }
+        }
+    }
+    for (int p = 0; p < LT * LT; p++) {
+        start[p + 1] += start[p];
+        bstart[p + 1] += bstart[p];
+    }
+    const size_t bneed = bstart[LT * LT];
+    if (bneed > tb->bcap) {
+        size_t cap = tb->bcap ? tb->bcap : 4096;
+        while (cap < bneed)
+            cap *= 2;
+        double *t = realloc(tb->bt, cap * sizeof *t);
+        if (t)
+            tb->bt = t;
+        double *h2 = realloc(tb->bh2, cap * sizeof *h2);
+        if (h2)
+            tb->bh2 = h2;
+        if (!t || !h2)
+            return -1;
+        tb->bcap = cap;
+    }
+    const size_t need = start[LT * LT];
+    if (need > tb->cap) {
+        size_t cap = tb->cap ? tb->cap : 4096;
+        while (cap < need)
+            cap *= 2;
+        double *t = realloc(tb->t, cap * sizeof *t);
+        if (t)
+            tb->t = t;
+        double *h2 = realloc(tb->h2, cap * sizeof *h2);
+        if (h2)
+            tb->h2 = h2;
+        float *v = realloc(tb->v, cap * sizeof *v);
+        if (v)
+            tb->v = v;
+        if (!t || !h2 || !v)
+            return -1;
+        tb->cap = cap;
+    }
+    memcpy(tb->fill, start, sizeof tb->fill);
+    memcpy(tb->bfill, bstart, sizeof tb->bfill);
+    for (int j = y0; j < y1; j++)
+        for (int i = x0; i < x1; i++)
+            rsv__ray_dir(&r->cam, i, j, tb->dir[(j - y0) * LT + (i - x0)]);
+    const double *restrict sx = s->x, *restrict sy = s->y, *restrict sz = s->z;
+    const float *restrict sv = s->v;
+    double *restrict ot = tb->t, *restrict oh2 = tb->h2;
+    float *restrict ov = tb->v;
+    double *restrict bt = tb->bt, *restrict bh2 = tb->bh2;
+    uint32_t *restrict fill = tb->fill, *restrict bfill = tb->bfill;
+    const double (*restrict dir)[3] = (const double (*)[3])tb->dir;
+    for (size_t q = 0; q < spans; q++) {
+        const disc_span sp = tb->span[q];
+        const double w0 = sx[sp.k], w1 = sy[sp.k], w2 = sz[sp.k];
+        const float v = sv[sp.k];
+        const int bright = v > clear;
+        for (int i = sp.a; i <= sp.b; i++) {
+            const int p = sp.j * LT + i;
+            const double *d = dir[p];
+            const double t = w0 * d[0] + w1 * d[1] + w2 * d[2];
+            const double ex = w0 - t * d[0], ey = w1 - t * d[1], ez = w2 - t * d[2];
+            const double h2 = ex * ex + ey * ey + ez * ez;
+            if (!(h2 < r2) || !(t > 0)) /* t <= 0: farther than |w| >= 4 r from the ray's points */
+                continue;
+            const uint32_t at = fill[p]++;
+            ot[at] = t;
+            oh2[at] = h2;
+            ov[at] = v;
+            if (bright) {
+                const uint32_t b = bfill[p]++;
+                bt[b] = t;
+                bh2[b] = h2;
+            }
+        }
+    }
+    return 0;
+}
+
+/* ---- one pixel --------------------------------------------------------------------------- */
+
+/* The IDW weight of a neighbour at squared distance d2 > 0 (single precision: IEEE square
+ * root and division, the same on every CPU; the sums are in double). */
+static inline float lists_weight(int power_kind, float power, double d2)
+{
+    float f = (float)d2;
+    f = f < FLT_MIN ? FLT_MIN : f;
+    switch (power_kind) {
+    case 1: return 1.0f / sqrtf(f);
+    case 2: return 1.0f / f;
+    default: return powf(f, -0.5f * power);
+    }
+}
+
+/* What one estimate needs of the pixel's list and the field. */
+typedef struct window {
+    const double *t, *h2;
+    const float *v;
+    size_t lo, end; /* the list's entries not yet passed by: [lo, end) */
+    double r, r2, margin;
+    int power_kind;
+    float power;
+} window;
+
+typedef struct idw_sums {
+    double sw[LANES], swv[LANES], sz;
+    uint32_t count, zeros;
+} idw_sums;
+
+static double sums_result(const idw_sums *a)
+{
+    if (a->zeros)
+        return a->sz / a->zeros;
+    if (!a->count)
+        return 0.0;
+    double sw = 0, swv = 0;
+    for (int l = 0; l < LANES; l++) {
+        sw += a->sw[l];
+        swv += a->swv[l];
+    }
+    return swv / sw;
+}
+
+/* The first entry to test for the point at t: entries at or below t - r are neighbours of
+ * no point from here on. The scan ends before the first vector of LANES entries whose first
+ * lies at or beyond t + r + margin: no entry after it lies within r. */
+static inline size_t window_start(window *wn, double t)
+{
+    size_t k = wn->lo;
+    while (k < wn->end && wn->t[k] <= t - wn->r)
+        k++;
+    wn->lo = k;
+    return k;
+}
+
+/* The estimate at ray parameter t, portable C. */
+static double estimate_c(window *wn, double t, uint32_t *nb, uint64_t *tested)
+{
+    const size_t k0 = window_start(wn, t);
+    const double stop = t + wn->r + wn->margin;
+    idw_sums a = {{0}, {0}, 0, 0, 0};
+    size_t base = k0;
+    for (; base < wn->end && wn->t[base] < stop; base += LANES)
+        for (int l = 0; l < LANES && base + (size_t)l < wn->end; l++) {
+            const size_t i = base + (size_t)l;
+            const double dt = wn->t[i] - t, d2 = wn->h2[i] + dt * dt;
+            if (!(d2 < wn->r2))
+                continue;
+            a.count++;
+            if (d2 == 0) {
+                a.zeros++;
+                a.sz += wn->v[i];
+                continue;
+            }
+            const double w = lists_weight(wn->power_kind, wn->power, d2);
+            a.sw[l] += w;
+            a.swv[l] += w * (double)wn->v[i];
+        }
+    *tested += (base < wn->end ? base : wn->end) - k0;
+    *nb = a.count;
+    return sums_result(&a);
+}
+
+#if RSV__HAVE_AVX512
+/* estimate_c, LANES entries a vector (AVX-512F): the same operations lane by lane, so the
+ * same sums bit for bit. Powers 1 and 2 only (the others use estimate_c). */
+__attribute__((target("avx512f"))) static double estimate_avx512(window *wn, double t, uint32_t *nb,
+                                                                 uint64_t *tested)
+{
+    const size_t k0 = window_start(wn, t);
+    const double stop = t + wn->r + wn->margin;
+    const __m512d T = _mm512_set1_pd(t), R2 = _mm512_set1_pd(wn->r2), Z = _mm512_setzero_pd();
+    const __m256 ONE = _mm256_set1_ps(1.0f), TINY = _mm256_set1_ps(FLT_MIN);
+    __m512d sw = Z, swv = Z;
+    idw_sums a = {{0}, {0}, 0, 0, 0};
+    size_t base = k0;
+    for (; base < wn->end && wn->t[base] < stop; base += LANES) {
+        const size_t left = wn->end - base;
+        const __mmask8 live = left >= LANES ? (__mmask8)0xFF : (__mmask8)((1u << left) - 1);
+        const __m512d dt = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, wn->t + base), T);
+        const __m512d d2 = _mm512_add_pd(_mm512_maskz_loadu_pd(live, wn->h2 + base), _mm512_mul_pd(dt, dt));
+        const __mmask8 in = _mm512_mask_cmp_pd_mask(live, d2, R2, _CMP_LT_OQ);
+        if (!in)
+            continue;
+        const __mmask8 zero = _mm512_mask_cmp_pd_mask(in, d2, Z, _CMP_EQ_OQ);
+        a.count += (uint32_t)__builtin_popcount(in);
+        if (zero) /* a neighbour at distance 0 (rare): in order, as estimate_c */
+            for (int l = 0; l < LANES; l++)
+                if (zero >> l & 1) {
+                    a.zeros++;
+                    a.sz += wn->v[base + (size_t)l];
+                }
+        const __m256 f = _mm256_max_ps(_mm512_cvtpd_ps(d2), TINY);
+        const __m256 w = wn->power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f)) : _mm256_div_ps(ONE, f);
+        const __m512d wd = _mm512_cvtps_pd(w);
+        const __m512d v = _mm512_cvtps_pd(_mm512_castps512_ps256(
+            _mm512_maskz_loadu_ps((__mmask16)live, wn->v + base)));
+        const __mmask8 add = in & (__mmask8)~zero;
+        sw = _mm512_mask_add_pd(sw, add, sw, wd);
+        swv = _mm512_mask_add_pd(swv, add, swv, _mm512_mul_pd(wd, v));
+    }
+    _mm512_storeu_pd(a.sw, sw);
+    _mm512_storeu_pd(a.swv, swv);
+    *tested += (base < wn->end ? base : wn->end) - k0;
+    *nb = a.count;
+    return sums_result(&a);
+}
+#endif
+
+/* Counts in diff[] where the runs of lattice points within r of a sample brighter than
+ * `clear` begin (+1) and end (-1 after the last): the only points whose estimate can be above
+ * it, as an IDW estimate is a weighted mean. A point k is within r of the sample (t_s, h2) if
+ * |t_s - t_k| < sqrt(r^2 - h2); the run is widened by a margin far beyond that and the
+ * estimate's own test's rounding, so it holds every point the estimate finds the sample
+ * near (and, but for a rounding's chance, no more). Branch-free: a dim sample, or an empty
+ * run, counts at diff[npts + 1], which nothing reads. [*lo, *hi] gets the points counted
+ * (empty: lo > hi). */
+static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
+                        int32_t *diff, int *lo, int *hi)
+{
+    const double r2 = r * r, t0 = ray->t0, inv = ray->inv_step, top = npts - 1;
+    const double *restrict ts = tb->bt, *restrict h2 = tb->bh2;
+    int l = npts, h = -1;
+    for (uint32_t q = tb->bstart[p]; q < tb->bfill[p]; q++) {
+        const double hw = sqrt(r2 - h2[q]) + 1e-9 * r + 1e-14 * (fabs(ts[q]) + fabs(t0));
+        double x0 = (ts[q] - hw - t0) * inv, x1 = (ts[q] + hw - t0) * inv;
+        x0 = x0 < 0 ? 0 : x0;
+        x1 = x1 > top ? top : x1;
+        x1 = x1 < -1 ? -1 : x1; /* (a sample behind the ray's start) */
+        x0 = x0 > npts ? npts : x0;
+        const int ka = iceil(x0), kb = ifloor(x1);
+        const int use = ka <= kb;
+        diff[use ? ka : npts + 1]++;
+        diff[use ? kb + 1 : npts + 1]--;
+        l = use && ka < l ? ka : l;
+        h = use && kb > h ? kb : h;
+    }
+    *lo = l;
+    *hi = h;
+}
+
+/* Marches the ray of the tile's pixel p over its list: out as rsv__march's. Returns -1 out of
+ * memory. */
+static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double margin, int simd, double out[4], rsv__ray_counts *st)
+{
+    const rsv__interp *in = &r->field->in;
+    const rsv__compositing *comp = &r->comp;
+    rsv__ray ray;
+    rsv__ray_acc acc;
+    st->rays++;
+    out[0] = out[1] = out[2] = out[3] = 0;
+    if (!rsv__ray_begin_dir(tb->dir[p], r->cam.eye, r->lo, r->hi, r->step, &ray))
+        return 0;
+    rsv__ray_acc_init(&acc);
+    const int npts = (int)rsv__ray_end(&ray, 0, INFINITY);
+    window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->fill[p], in->r, in->r2, margin,
+                 in->power_kind, (float)in->power};
+    int lo = 0, hi = npts - 1;
+    if (!all) {
+        if (tb->bstart[p] == tb->bfill[p]) { /* no bright sample near: every point is transparent */
+            rsv__ray_pass(&acc, &st->skipped, (uint64_t)npts);
+            rsv__ray_result(comp, &acc, out);
+            return 0;
+        }
+        if ((size_t)npts + 2 > tb->diff_cap) {
+            size_t cap = tb->diff_cap ? tb->diff_cap : 1024;
+            while (cap < (size_t)npts + 2)
+                cap *= 2;
+            int32_t *d = realloc(tb->diff, cap * sizeof *d);
+            if (!d)
+                return -1;
+            memset(d + tb->diff_cap, 0, (cap - tb->diff_cap) * sizeof *d);
+            tb->diff = d;
+            tb->diff_cap = cap;
+        }
+        mark_needed(tb, p, &ray, npts, in->r, tb->diff, &lo, &hi);
+    }
+    int k = 0; /* the first point not yet passed */
+    int ended = 0, depth = 0;
+    for (int a = lo; a <= hi && !ended; a++) {
+        if (!all && (depth += tb->diff[a]) <= 0)
+            continue;
+        if (a > k)
+            rsv__ray_pass(&acc, &st->skipped, (uint64_t)(a - k));
+        uint32_t nb;
+        const double v =
+#if RSV__HAVE_AVX512
+            simd ? estimate_avx512(&wn, ray.t0 + a * ray.step, &nb, &st->candidates) :
+#endif
+                 estimate_c(&wn, ray.t0 + a * ray.step, &nb, &st->candidates);
+        st->estimates++;
+        st->neighbours += nb;
+        k = a + 1;
+        if (rsv__ray_add_value(comp, &acc, v, nb) == 0) {
+            st->terminated++;
+            ended = 1;
+        }
+    }
+    (void)simd;
+    if (!all && lo <= hi) {
+        memset(tb->diff + lo, 0, (size_t)(hi - lo + 2) * sizeof *tb->diff);
+        tb->diff[npts + 1] = 0;
+    } else if (!all) {
+        tb->diff[npts + 1] = 0;
+    }
+    if (!ended && npts > k)
+        rsv__ray_pass(&acc, &st->skipped, (uint64_t)(npts - k));
+    rsv__ray_result(comp, &acc, out);
+    return 0;
+}
+
+/* ---- the image --------------------------------------------------------------------------- */
+
+int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_render_stats *stats,
+                      rsv_progress_fn progress, void *user)
+{
+    const int exact = r->p.skip == RSV_SKIP_EXACT;
+    const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
+                                                   : (r->inv_log_max > 0 ? 1 : INFINITY);
+    /* every point is estimated without skipping, and where an estimate of 0 is visible */
+    const int all = !exact || !(clear >= 0);
+    const rsv__interp *in = &r->field->in;
+    const int simd = in->simd == RSV__SIMD_AVX512 && in->power_kind != 0;
+    const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
+    lists_samples s;
+    int c = choose(r, exact, threads, &s);
+    if (c != 0)
+        return c;
+    const int W = r->p.width, H = r->p.height;
+    const int tiles_x = (W + LT - 1) / LT, tiles_y = (H + LT - 1) / LT;
+    uint32_t *first, *items;
+    if (bin(&s, W, H, tiles_x, tiles_y, &first, &items)) {
+        free_samples(&s);
+        return -1;
+    }
+    const long tiles = (long)tiles_x * tiles_y;
+    rsv__ray_counts *all_counts = calloc((size_t)threads, sizeof *all_counts);
+    atomic_int failed;
+    atomic_init(&failed, all_counts == NULL);
+    long done = 0;
+#pragma omp parallel num_threads(threads) if (all_counts)
+    {
+        lists_tile *tb = calloc(1, sizeof *tb);
+        rsv__ray_counts mine = {0};
+        if (!tb)
+            atomic_store(&failed, 1);
+#pragma omp for schedule(dynamic, 1)
+        for (long t = 0; t < tiles; t++) {
+            if (atomic_load_explicit(&failed, memory_order_relaxed) ||
+                atomic_load_explicit(&r->cancel, memory_order_relaxed))
+                continue;
+            const int tx = (int)(t % tiles_x), ty = (int)(t / tiles_x);
+            if (build_tile(r, &s, items + first[t], first[t + 1] - first[t], tx, ty, all ? INFINITY : clear, tb)) {
+                atomic_store(&failed, 1);
+                continue;
+            }
+            const int x0 = tx * LT, y0 = ty * LT;
+            for (int j = y0; j < y0 + LT && j < H; j++)
+                for (int i = x0; i < x0 + LT && i < W; i++) {
+                    if (skip_coarser && i % 2 == 0 && j % 2 == 0)
+                        continue;
+                    double res[4];
+                    if (march_pixel(r, tb, (j - y0) * LT + (i - x0), all, s.margin,
+                                    simd, res, &mine)) {
+                        atomic_store(&failed, 1);
+                        break;
+                    }
+                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
+                                     rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
+                }
+            if (progress) {
+#pragma omp critical(rsv_progress)
+                {
+                    done++;
+                    if (progress(user, (double)done / (double)tiles))
+                        atomic_store(&r->cancel, 1);
+                }
+            }
+        }
+        if (tb) {
+            free(tb->t);
+            free(tb->h2);
+            free(tb->v);
+            free(tb->diff);
+            free(tb->bt);
+            free(tb->bh2);
+            free(tb->span);
+            free(tb);
+        }
+        if (all_counts)
+            all_counts[omp_get_thread_num()] = mine;
+    }
+    for (int t = 0; all_counts && t < threads; t++) {
+        rsv__ray_counts *m = &all_counts[t];
+        stats->rays += m->rays;
+        stats->estimates += m->estimates;
+        stats->skipped += m->skipped;
+        stats->terminated += m->terminated;
+        stats->candidates += m->candidates;
+        stats->neighbours += m->neighbours;
+    }
+    free(all_counts);
+    free(first);
+    free(items);
+    free_samples(&s);
+    return atomic_load(&failed) ? -1 : 0;
+}
