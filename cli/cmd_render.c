@@ -23,8 +23,9 @@ static const char *const render_help_head =
     "                         counts and the settings (GRID_SPACING, GRID_BASE from --config)\n"
     "  --trace-ray I,J        write the ray dump of pixel I,J (t,x,y,z,value,s,r,g,b,a)\n"
     "  --trace-file FILE      where the ray dump goes (default OUT.png.ray-I-J.csv)\n"
-    "  --repeat N             benchmark: after one warm-up render, render N more times and\n"
-    "                         print the median and fastest (and on a GPU the kernels' time)\n"
+    "  --repeat N             benchmark: after one warm-up render, render N more times, each\n"
+    "                         as a new view (the camera set again), and print the median and\n"
+    "                         fastest (and on a GPU the kernels' time)\n"
     "  --quiet                no progress bar\n"
     "  -h, --help             this help\n\n";
 
@@ -60,8 +61,10 @@ static int compare_double(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* --repeat: n more renders of the same image (the first render was the warm-up); prints
- * the median and the fastest of the wall time and, on a GPU, of the kernels' time. */
+/* --repeat: n more renders of the same image (the first render was the warm-up), each as a
+ * new view: the camera is set again, so what a view computes once (the ray mask, the
+ * lists' samples) is timed too. Prints the median and the fastest of the wall time and, on
+ * a GPU, of the kernels' time. */
 static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quiet)
 {
     double *wall_s = malloc(2 * (size_t)n * sizeof *wall_s);
@@ -69,9 +72,13 @@ static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quie
         return RSV_ERR_NOMEM;
     double *kernel_s = wall_s + n;
     rsv_status s = RSV_OK;
+    double eye[3], forward[3], fov;
+    rsv_renderer_camera(r, eye, forward, &fov);
     for (int k = 0; k < n && s == RSV_OK; k++) {
         rsv_render_stats st;
-        s = rsv_renderer_render(r, rgba, &st, NULL, NULL);
+        s = rsv_renderer_set_camera(r, eye, forward, fov);
+        if (s == RSV_OK)
+            s = rsv_renderer_render(r, rgba, &st, NULL, NULL);
         wall_s[k] = st.seconds;
         kernel_s[k] = st.device_seconds;
     }

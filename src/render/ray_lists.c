@@ -19,15 +19,26 @@
 #define MAX_BUCKETS ((size_t)1 << 26)
 
 /* The samples a render can need, relative to the eye, in order of their distance from it
- * (by buckets of `bucket`), with the pixel disc (centre pi, pj, radius rp) that holds every
- * pixel whose ray passes within r of them. */
-typedef struct lists_samples {
+ * (by buckets of r / 4), with the disc (centre pi, pj, radius rp, in pixels) that holds every
+ * pixel whose ray passes within r of them: the cache of one camera and marking. */
+struct rsv__lists {
+    int valid;   /* for the renderer's current camera, set-up and marking */
+    int usable;  /* 0: this view needs the march (see choose) */
     size_t n;
     double *x, *y, *z;
     float *v;
     double *pi, *pj, *rp;
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
-} lists_samples;
+};
+typedef struct rsv__lists lists_samples;
+
+/* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
+ * them, in tiles of LT x LT; with skip_coarser, those of the coarser level (a and b even)
+ * are not rendered. */
+typedef struct lists_level {
+    int stride, W, H, tiles_x, tiles_y, skip_coarser;
+    double inv; /* 1 / stride */
+} lists_level;
 
 /* A row of a sample's disc within a tile: pixels a .. b of row j. */
 typedef struct disc_span {
@@ -38,7 +49,7 @@ typedef struct disc_span {
 /* One tile's lists: pixel p's entries are start[p] .. fill[p] of t (the sample's parameter
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
 typedef struct lists_tile {
-    double dir[LT * LT][3];
+    double dx[LT * LT], dy[LT * LT], dz[LT * LT]; /* the pixels' ray directions */
     uint32_t start[LT * LT + 1], fill[LT * LT];
     uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
     size_t bcap;
@@ -56,7 +67,7 @@ typedef struct lists_tile {
 int rsv__lists_usable(const rsv_renderer *r)
 {
     const rsv__interp *in = &r->field->in;
-    return !r->lists_off && in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
+    return !r->lists_off && !getenv("RSV_NO_LISTS") && in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
            r->p.skip != RSV_SKIP_LEGACY;
 }
 
@@ -67,8 +78,8 @@ int rsv__lists_usable(const rsv_renderer *r)
  * the image plane stretches arcs by at most 1 + |T|^2 at a point T of it, so the pixel
  * centres lie within R of w's projection P wherever tan(a) (1 + (|P| + R)^2) <= R. Returns
  * 0 where no such R < 1 is found (a very wide view: the caller marches instead). */
-static int footprint(const rsv__camera *c, const double w[3], double r, double *pi, double *pj,
-                     double *rp)
+int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, double *pi, double *pj,
+                         double *rp)
 {
     const double z = rsv__dot(w, c->f), n2 = rsv__dot(w, w);
     if (!(z > 0) || !(n2 > r * r))
@@ -97,21 +108,60 @@ static void free_samples(lists_samples *s)
     free(s->pi);
     free(s->pj);
     free(s->rp);
+    memset(s, 0, sizeof *s);
 }
 
-/* The samples that can be a neighbour of a point the render estimates: with exact skipping,
- * those in a macrocell next to one that is not skippable (an estimated point's cell is not:
- * its neighbours lie within r, so in that cell or the next); else all. Sorted by their
- * distance from the eye into buckets of r / 4. Returns -1 out of memory, 1 where the lists
- * cannot be used (a sample within 4 r of the eye's plane, or a view too wide: the caller
- * marches), 0 on success. */
+void rsv__lists_free(struct rsv__lists *l)
+{
+    if (l)
+        free_samples(l);
+    free(l);
+}
+
+void rsv__lists_invalidate(struct rsv__lists *l)
+{
+    if (l)
+        l->valid = 0;
+}
+
+/* 1 if the sample at p may lie in a macrocell next to one that is not skippable (an
+ * estimated point's cell is not: its neighbours lie within r of it, so in that cell or the
+ * next). The cells of p widened by a rounding's worth are looked at: the macrocells' own
+ * look-ups round their way. */
+static int near_live(const rsv__macrocells *mc, const double p[3])
+{
+    int c0[3], c1[3];
+    const double pad = 1e-9 * mc->size;
+    for (int a = 0; a < 3; a++) {
+        const double v0 = (p[a] - pad - mc->lo[a]) * mc->inv_size, v1 = (p[a] + pad - mc->lo[a]) * mc->inv_size;
+        if (!(v0 >= 0) || !(v1 < mc->dims[a]))
+            return 1; /* at the grid's edge (or beyond): kept */
+        c0[a] = (int)v0;
+        c1[a] = (int)v1;
+    }
+    for (int z = c0[2]; z <= c1[2]; z++)
+        for (int y = c0[1]; y <= c1[1]; y++)
+            for (int x = c0[0]; x <= c1[0]; x++)
+                if (mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x] <= 1)
+                    return 1;
+    return 0;
+}
+
+/* Chooses the samples of the current view (exact skipping: those near_live, else all),
+ * sorted by their distance from the eye into buckets of r / 4, with their discs. Returns -1
+ * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
+ * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin), a view
+ * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
+ * (the eye close to the data: the march is cheaper). */
+#define LISTS_PAIRS 64
 static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *s)
 {
     const rsv__index *ix = &r->field->ix;
     const rsv__macrocells *mc = &r->mc;
     const double *e = r->cam.eye, rad = r->field->in.r;
     const size_t n = ix->n;
-    memset(s, 0, sizeof *s);
+    free_samples(s);
+    s->valid = 1;
     double *rho = malloc((n ? n : 1) * sizeof *rho); /* -1: not chosen */
     if (!rho)
         return -1;
@@ -122,9 +172,7 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     reduction(+ : count) reduction(| : close) schedule(static)
     for (size_t i = 0; i < n; i++) {
         const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        int c[3];
-        const long cell = exact ? rsv__macrocell_of(mc, p, c) : -1;
-        if (cell >= 0 && mc->skip[cell] > 1) {
+        if (exact && !near_live(mc, p)) {
             rho[i] = -1;
             continue;
         }
@@ -137,9 +185,9 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     }
     const double bucket = 0.25 * rad;
     const size_t buckets = count ? (size_t)((hi - lo) / bucket) + 2 : 1;
-    if (close || buckets > MAX_BUCKETS) {
+    if (close || buckets > MAX_BUCKETS || count > UINT32_MAX) {
         free(rho);
-        return 1;
+        return 0; /* usable = 0 */
     }
     s->margin = bucket + (count ? rad * rad / lo : 0);
     uint32_t *first = calloc(buckets + 1, sizeof *first);
@@ -176,24 +224,26 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     free(rho);
     s->n = count;
     int wide = 0;
-#pragma omp parallel for num_threads(threads) reduction(| : wide) schedule(static)
+    double pairs = 0;
+#pragma omp parallel for num_threads(threads) reduction(| : wide) reduction(+ : pairs) schedule(static)
     for (size_t k = 0; k < count; k++) {
         const double w[3] = {s->x[k], s->y[k], s->z[k]};
-        wide |= !footprint(&r->cam, w, rad, &s->pi[k], &s->pj[k], &s->rp[k]);
+        wide |= !rsv__lists_footprint(&r->cam, w, rad, &s->pi[k], &s->pj[k], &s->rp[k]);
+        pairs += s->rp[k] * s->rp[k];
     }
-    if (wide) {
-        free_samples(s);
-        return 1;
-    }
+    s->usable = !wide && M_PI * pairs <= LISTS_PAIRS * (double)r->p.width * (double)r->p.height + 1e6;
     return 0;
 }
 
-/* The tiles each sample's disc touches: tile t's samples are items[first[t] .. first[t + 1]),
- * in the samples' order. Returns -1 out of memory. */
-static int bin(const lists_samples *s, int W, int H, int tiles_x, int tiles_y, uint32_t **first_out,
-               uint32_t **items_out)
+/* The tiles of the level's pixels (every stride-th of each row and column: level pixel (a,
+ * b) is image pixel (a stride, b stride)) each sample's disc touches: tile t's samples are
+ * items[first[t] .. first[t + 1]), in the samples' order. Returns -1 out of memory, 1 if
+ * they are too many to count in 32 bits. */
+static int bin(const lists_samples *s, int stride, int W, int H, int tiles_x, int tiles_y,
+               uint32_t **first_out, uint32_t **items_out)
 {
     const size_t tiles = (size_t)tiles_x * (size_t)tiles_y;
+    const double inv = 1.0 / stride;
     uint32_t *first = calloc(tiles + 1, sizeof *first);
     uint32_t *fill = malloc((tiles ? tiles : 1) * sizeof *fill);
     int (*box)[4] = malloc((s->n ? s->n : 1) * sizeof *box);
@@ -203,9 +253,10 @@ static int bin(const lists_samples *s, int W, int H, int tiles_x, int tiles_y, u
         free(box);
         return -1;
     }
+    size_t total = 0;
     for (size_t k = 0; k < s->n; k++) {
-        const double i0 = s->pi[k] - s->rp[k], i1 = s->pi[k] + s->rp[k];
-        const double j0 = s->pj[k] - s->rp[k], j1 = s->pj[k] + s->rp[k];
+        const double i0 = (s->pi[k] - s->rp[k]) * inv, i1 = (s->pi[k] + s->rp[k]) * inv;
+        const double j0 = (s->pj[k] - s->rp[k]) * inv, j1 = (s->pj[k] + s->rp[k]) * inv;
         if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
             box[k][0] = 1, box[k][1] = 0;
             continue;
@@ -214,19 +265,20 @@ static int bin(const lists_samples *s, int W, int H, int tiles_x, int tiles_y, u
         box[k][1] = i1 >= W - 1 ? tiles_x - 1 : (int)i1 / LT;
         box[k][2] = j0 <= 0 ? 0 : (int)j0 / LT;
         box[k][3] = j1 >= H - 1 ? tiles_y - 1 : (int)j1 / LT;
+        total += (size_t)(box[k][1] - box[k][0] + 1) * (size_t)(box[k][3] - box[k][2] + 1);
         for (int ty = box[k][2]; ty <= box[k][3]; ty++)
             for (int tx = box[k][0]; tx <= box[k][1]; tx++)
                 first[(size_t)ty * (size_t)tiles_x + (size_t)tx + 1]++;
     }
-    for (size_t t = 0; t < tiles; t++)
-        first[t + 1] += first[t];
-    uint32_t *items = malloc((first[tiles] ? first[tiles] : 1) * sizeof *items);
+    uint32_t *items = total < UINT32_MAX ? malloc((total ? total : 1) * sizeof *items) : NULL;
     if (!items) {
         free(first);
         free(fill);
         free(box);
-        return -1;
+        return total < UINT32_MAX ? -1 : 1;
     }
+    for (size_t t = 0; t < tiles; t++)
+        first[t + 1] += first[t];
     memcpy(fill, first, tiles * sizeof *fill);
     for (size_t k = 0; k < s->n; k++)
         for (int ty = box[k][2]; box[k][0] <= box[k][1] && ty <= box[k][3]; ty++)
@@ -253,15 +305,52 @@ static inline int iceil(double x)
     return i + (x > i);
 }
 
+/* The second pass of build_tile: each span's pixels get the sample in their lists when its
+ * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
+ * ray's points), the bright lists too when v > clear. */
+static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double r2, double clear)
+{
+    const double *restrict sx = s->x, *restrict sy = s->y, *restrict sz = s->z;
+    const float *restrict sv = s->v;
+    double *restrict ot = tb->t, *restrict oh2 = tb->h2, *restrict bt = tb->bt, *restrict bh2 = tb->bh2;
+    float *restrict ov = tb->v;
+    uint32_t *restrict fill = tb->fill, *restrict bfill = tb->bfill;
+    for (size_t q = 0; q < spans; q++) {
+        const disc_span sp = tb->span[q];
+        const double w0 = sx[sp.k], w1 = sy[sp.k], w2 = sz[sp.k];
+        const float v = sv[sp.k];
+        const int bright = v > clear;
+        for (int i = sp.a; i <= sp.b; i++) {
+            const int p = sp.j * LT + i;
+            const double d0 = tb->dx[p], d1 = tb->dy[p], d2 = tb->dz[p];
+            const double t = w0 * d0 + w1 * d1 + w2 * d2;
+            const double ex = w0 - t * d0, ey = w1 - t * d1, ez = w2 - t * d2;
+            const double h2 = ex * ex + ey * ey + ez * ez;
+            if (!(h2 < r2) || !(t > 0))
+                continue;
+            const uint32_t at = fill[p]++;
+            ot[at] = t;
+            oh2[at] = h2;
+            ov[at] = v;
+            if (bright) {
+                const uint32_t b = bfill[p]++;
+                bt[b] = t;
+                bh2[b] = h2;
+            }
+        }
+    }
+}
+
+
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
  * memory. */
-static int build_tile(const rsv_renderer *r, const lists_samples *s, const uint32_t *items,
-                      size_t count, int tx, int ty, double clear, lists_tile *tb)
+static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
+                      const uint32_t *items, size_t count, int tx, int ty, double clear, lists_tile *tb)
 {
     const int x0 = tx * LT, y0 = ty * LT;
-    const int x1 = x0 + LT < r->p.width ? x0 + LT : r->p.width;
-    const int y1 = y0 + LT < r->p.height ? y0 + LT : r->p.height;
-    const double r2 = r->field->in.r2;
+    const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
+    const int y1 = y0 + LT < lv->H ? y0 + LT : lv->H;
+    const double r2 = r->field->in.r2, inv = lv->inv;
     const double *restrict pi = s->pi, *restrict pj = s->pj, *restrict rp = s->rp;
     uint32_t *restrict start = tb->start, *restrict bstart = tb->bstart;
     memset(tb->start, 0, sizeof tb->start);
@@ -270,7 +359,7 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const uint3
     size_t spans = 0;
     for (size_t q = 0; q < count; q++) {
         const uint32_t k = items[q];
-        const double c = pj[k], rad = rp[k], rr = rad * rad;
+        const double c = pj[k] * inv, rad = rp[k] * inv, rr = rad * rad, ci = pi[k] * inv;
         int j0 = iceil(c - rad), j1 = ifloor(c + rad);
         j0 = j0 < y0 ? y0 : j0;
         j1 = j1 > y1 - 1 ? y1 - 1 : j1;
@@ -291,7 +380,7 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const uint3
             if (!(h >= 0))
                 continue;
             const double hw = sqrt(h);
-            int a = iceil(pi[k] - hw), b = ifloor(pi[k] + hw);
+            int a = iceil(ci - hw), b = ifloor(ci + hw);
             a = a < x0 ? x0 : a;
             b = b > x1 - 1 ? x1 - 1 : b;
             if (a > b)
@@ -347,39 +436,15 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const uint3
     memcpy(tb->fill, start, sizeof tb->fill);
     memcpy(tb->bfill, bstart, sizeof tb->bfill);
     for (int j = y0; j < y1; j++)
-        for (int i = x0; i < x1; i++)
-            rsv__ray_dir(&r->cam, i, j, tb->dir[(j - y0) * LT + (i - x0)]);
-    const double *restrict sx = s->x, *restrict sy = s->y, *restrict sz = s->z;
-    const float *restrict sv = s->v;
-    double *restrict ot = tb->t, *restrict oh2 = tb->h2;
-    float *restrict ov = tb->v;
-    double *restrict bt = tb->bt, *restrict bh2 = tb->bh2;
-    uint32_t *restrict fill = tb->fill, *restrict bfill = tb->bfill;
-    const double (*restrict dir)[3] = (const double (*)[3])tb->dir;
-    for (size_t q = 0; q < spans; q++) {
-        const disc_span sp = tb->span[q];
-        const double w0 = sx[sp.k], w1 = sy[sp.k], w2 = sz[sp.k];
-        const float v = sv[sp.k];
-        const int bright = v > clear;
-        for (int i = sp.a; i <= sp.b; i++) {
-            const int p = sp.j * LT + i;
-            const double *d = dir[p];
-            const double t = w0 * d[0] + w1 * d[1] + w2 * d[2];
-            const double ex = w0 - t * d[0], ey = w1 - t * d[1], ez = w2 - t * d[2];
-            const double h2 = ex * ex + ey * ey + ez * ez;
-            if (!(h2 < r2) || !(t > 0)) /* t <= 0: farther than |w| >= 4 r from the ray's points */
-                continue;
-            const uint32_t at = fill[p]++;
-            ot[at] = t;
-            oh2[at] = h2;
-            ov[at] = v;
-            if (bright) {
-                const uint32_t b = bfill[p]++;
-                bt[b] = t;
-                bh2[b] = h2;
-            }
+        for (int i = x0; i < x1; i++) {
+            double d[3];
+            const int p = (j - y0) * LT + (i - x0);
+            rsv__ray_dir(&r->cam, i * lv->stride, j * lv->stride, d);
+            tb->dx[p] = d[0];
+            tb->dy[p] = d[1];
+            tb->dz[p] = d[2];
         }
-    }
+    fill_c(s, tb, spans, r2, clear);
     return 0;
 }
 
@@ -402,7 +467,7 @@ static inline float lists_weight(int power_kind, float power, double d2)
 typedef struct window {
     const double *t, *h2;
     const float *v;
-    size_t lo, end; /* the list's entries not yet passed by: [lo, end) */
+    size_t first, lo, end; /* the list, and its entries not yet passed by: [lo, end) */
     double r, r2, margin;
     int power_kind;
     float power;
@@ -419,16 +484,17 @@ static double sums_result(const idw_sums *a)
         return a->sz / a->zeros;
     if (!a->count)
         return 0.0;
-    double sw = 0, swv = 0;
-    for (int l = 0; l < LANES; l++) {
-        sw += a->sw[l];
-        swv += a->swv[l];
-    }
+    const double *w = a->sw, *wv = a->swv; /* pairwise, in one order on every CPU */
+    const double sw = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]));
+    const double swv = ((wv[0] + wv[1]) + (wv[2] + wv[3])) + ((wv[4] + wv[5]) + (wv[6] + wv[7]));
     return swv / sw;
 }
 
-/* The first entry to test for the point at t: entries at or below t - r are neighbours of
- * no point from here on. The scan ends before the first vector of LANES entries whose first
+/* The first entry to test for the point at t, in whole vectors of LANES from the list's
+ * first entry, so that entry i always sums in lane (i - first) % LANES and the estimate does
+ * not depend on which points came before. The entries before lo (or at or below t - r: lo
+ * moves past them) are neighbours of no point from here on; those the first vector holds
+ * below lo are tested and fail. The scan ends before the first vector whose first entry
  * lies at or beyond t + r + margin: no entry after it lies within r. */
 static inline size_t window_start(window *wn, double t)
 {
@@ -436,7 +502,7 @@ static inline size_t window_start(window *wn, double t)
     while (k < wn->end && wn->t[k] <= t - wn->r)
         k++;
     wn->lo = k;
-    return k;
+    return wn->first + ((k - wn->first) & ~(size_t)(LANES - 1));
 }
 
 /* The estimate at ray parameter t, portable C. */
@@ -446,22 +512,31 @@ static double estimate_c(window *wn, double t, uint32_t *nb, uint64_t *tested)
     const double stop = t + wn->r + wn->margin;
     idw_sums a = {{0}, {0}, 0, 0, 0};
     size_t base = k0;
-    for (; base < wn->end && wn->t[base] < stop; base += LANES)
-        for (int l = 0; l < LANES && base + (size_t)l < wn->end; l++) {
-            const size_t i = base + (size_t)l;
-            const double dt = wn->t[i] - t, d2 = wn->h2[i] + dt * dt;
-            if (!(d2 < wn->r2))
-                continue;
-            a.count++;
-            if (d2 == 0) {
+    for (; base < wn->end && wn->t[base] < stop; base += LANES) {
+        /* the lanes within r gathered without a branch (about half are), then weighted */
+        double d2s[LANES];
+        int near[LANES], m = 0;
+        const int lanes = wn->end - base < LANES ? (int)(wn->end - base) : LANES;
+        for (int l = 0; l < lanes; l++) {
+            const double dt = wn->t[base + (size_t)l] - t;
+            d2s[l] = wn->h2[base + (size_t)l] + dt * dt;
+            near[m] = l;
+            m += d2s[l] < wn->r2;
+        }
+        a.count += (uint32_t)m;
+        for (int n = 0; n < m; n++) {
+            const int l = near[n];
+            const float v = wn->v[base + (size_t)l];
+            if (d2s[l] == 0) { /* rare */
                 a.zeros++;
-                a.sz += wn->v[i];
+                a.sz += v;
                 continue;
             }
-            const double w = lists_weight(wn->power_kind, wn->power, d2);
+            const double w = lists_weight(wn->power_kind, wn->power, d2s[l]);
             a.sw[l] += w;
-            a.swv[l] += w * (double)wn->v[i];
+            a.swv[l] += w * (double)v;
         }
+    }
     *tested += (base < wn->end ? base : wn->end) - k0;
     *nb = a.count;
     return sums_result(&a);
@@ -555,11 +630,11 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
     rsv__ray_acc acc;
     st->rays++;
     out[0] = out[1] = out[2] = out[3] = 0;
-    if (!rsv__ray_begin_dir(tb->dir[p], r->cam.eye, r->lo, r->hi, r->step, &ray))
+    if (!rsv__ray_begin_dir((const double[3]){tb->dx[p], tb->dy[p], tb->dz[p]}, r->cam.eye, r->lo, r->hi, r->step, &ray))
         return 0;
     rsv__ray_acc_init(&acc);
     const int npts = (int)rsv__ray_end(&ray, 0, INFINITY);
-    window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->fill[p], in->r, in->r2, margin,
+    window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->start[p], tb->fill[p], in->r, in->r2, margin,
                  in->power_kind, (float)in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
@@ -617,8 +692,24 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
 
 /* ---- the image --------------------------------------------------------------------------- */
 
-int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_render_stats *stats,
-                      rsv_progress_fn progress, void *user)
+/* The lists of the current view, chosen anew when the cache is not valid. */
+static int current_samples(rsv_renderer *r, int exact, int threads, lists_samples **out)
+{
+    if (!r->lists) {
+        r->lists = calloc(1, sizeof *r->lists);
+        if (!r->lists)
+            return -1;
+    }
+    if (!r->lists->valid && choose(r, exact, threads, r->lists) != 0) {
+        r->lists->valid = 0;
+        return -1;
+    }
+    *out = r->lists;
+    return 0;
+}
+
+int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
+                      rsv__ray_counts *cnt, rsv_progress_fn progress, void *user)
 {
     const int exact = r->p.skip == RSV_SKIP_EXACT;
     const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
@@ -628,23 +719,25 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_rend
     const rsv__interp *in = &r->field->in;
     const int simd = in->simd == RSV__SIMD_AVX512 && in->power_kind != 0;
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
-    lists_samples s;
-    int c = choose(r, exact, threads, &s);
-    if (c != 0)
-        return c;
-    const int W = r->p.width, H = r->p.height;
-    const int tiles_x = (W + LT - 1) / LT, tiles_y = (H + LT - 1) / LT;
-    uint32_t *first, *items;
-    if (bin(&s, W, H, tiles_x, tiles_y, &first, &items)) {
-        free_samples(&s);
+    lists_samples *s;
+    if (current_samples(r, exact, threads, &s))
         return -1;
-    }
-    const long tiles = (long)tiles_x * tiles_y;
-    rsv__ray_counts *all_counts = calloc((size_t)threads, sizeof *all_counts);
+    if (!s->usable)
+        return 1;
+    lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
+                      0, 0, skip_coarser, 1.0 / stride};
+    lv.tiles_x = (lv.W + LT - 1) / LT;
+    lv.tiles_y = (lv.H + LT - 1) / LT;
+    uint32_t *first, *items;
+    const int b = bin(s, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y, &first, &items);
+    if (b)
+        return b;
+    const long tiles = (long)lv.tiles_x * lv.tiles_y;
+    rsv__ray_counts *counts = calloc((size_t)threads, sizeof *counts);
     atomic_int failed;
-    atomic_init(&failed, all_counts == NULL);
+    atomic_init(&failed, counts == NULL);
     long done = 0;
-#pragma omp parallel num_threads(threads) if (all_counts)
+#pragma omp parallel num_threads(threads) if (counts)
     {
         lists_tile *tb = calloc(1, sizeof *tb);
         rsv__ray_counts mine = {0};
@@ -655,24 +748,25 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_rend
             if (atomic_load_explicit(&failed, memory_order_relaxed) ||
                 atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
-            const int tx = (int)(t % tiles_x), ty = (int)(t / tiles_x);
-            if (build_tile(r, &s, items + first[t], first[t + 1] - first[t], tx, ty, all ? INFINITY : clear, tb)) {
+            const int tx = (int)(t % lv.tiles_x), ty = (int)(t / lv.tiles_x);
+            if (build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
+                           all ? INFINITY : clear, tb)) {
                 atomic_store(&failed, 1);
                 continue;
             }
             const int x0 = tx * LT, y0 = ty * LT;
-            for (int j = y0; j < y0 + LT && j < H; j++)
-                for (int i = x0; i < x0 + LT && i < W; i++) {
+            for (int j = y0; j < y0 + LT && j < lv.H; j++)
+                for (int i = x0; i < x0 + LT && i < lv.W; i++) {
                     if (skip_coarser && i % 2 == 0 && j % 2 == 0)
                         continue;
                     double res[4];
-                    if (march_pixel(r, tb, (j - y0) * LT + (i - x0), all, s.margin,
-                                    simd, res, &mine)) {
+                    if (march_pixel(r, tb, (j - y0) * LT + (i - x0), all, s->margin, simd, res, &mine)) {
                         atomic_store(&failed, 1);
                         break;
                     }
                     rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
-                                     rgba + 4 * ((size_t)j * (size_t)W + (size_t)i));
+                                     rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width +
+                                                 (size_t)(i * stride)));
                 }
             if (progress) {
 #pragma omp critical(rsv_progress)
@@ -687,27 +781,19 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_rend
             free(tb->t);
             free(tb->h2);
             free(tb->v);
-            free(tb->diff);
             free(tb->bt);
             free(tb->bh2);
             free(tb->span);
+            free(tb->diff);
             free(tb);
         }
-        if (all_counts)
-            all_counts[omp_get_thread_num()] = mine;
+        if (counts)
+            counts[omp_get_thread_num()] = mine;
     }
-    for (int t = 0; all_counts && t < threads; t++) {
-        rsv__ray_counts *m = &all_counts[t];
-        stats->rays += m->rays;
-        stats->estimates += m->estimates;
-        stats->skipped += m->skipped;
-        stats->terminated += m->terminated;
-        stats->candidates += m->candidates;
-        stats->neighbours += m->neighbours;
-    }
-    free(all_counts);
+    for (int t = 0; counts && t < threads; t++)
+        rsv__ray_counts_sum(cnt, &counts[t]);
+    free(counts);
     free(first);
     free(items);
-    free_samples(&s);
     return atomic_load(&failed) ? -1 : 0;
 }

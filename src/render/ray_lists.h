@@ -1,11 +1,46 @@
-/* ray_lists.h — the CPU's image-order path for IDW renders (internal). */
+/* ray_lists.h — the CPU's image-order path for IDW renders (internal).
+ *
+ * The march (renderer.c) asks the index for the candidates of every point it estimates.
+ * For IDW this path turns the work around: each sample a view can need is projected onto
+ * the image once, and every pixel whose ray passes within r of it gets the sample in its
+ * list, with t (its parameter along the ray) and h2 (the square of its distance from the
+ * ray), so that its distance from the ray's point at t_k is sqrt(h2 + (t - t_k)^2). The
+ * samples are taken in order of their distance from the eye, so each list is ordered by t
+ * up to a small margin, and an estimate tests only the window of the list within r of its
+ * point along the ray. The lists also skip exactly: a point is estimated only if a sample
+ * within r of it is brighter than the largest value the transfer function (or the mode)
+ * shows as nothing, since an IDW estimate is a weighted mean. The images are those of the
+ * march up to the weights' rounding (single precision here, double there).
+ *
+ * Used for IDW with the isotropic metric, without leaf mode or legacy skipping, on the CPU.
+ * A view with a sample within 4 r of the eye's plane, a view too wide for the bound of a
+ * sample's disc of pixels, or one whose lists would hold more than 64 entries a pixel (the
+ * eye close to the data) is marched instead. */
 #ifndef RSV_RAY_LISTS_H
 #define RSV_RAY_LISTS_H
 
 #include "renderer_internal.h"
 
+/* The chosen samples of one view, cached by the renderer until its camera or set-up
+ * changes (rsv__lists_invalidate). */
+struct rsv__lists;
+void rsv__lists_free(struct rsv__lists *l);
+void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
+
+/* 1 if the renderer's set-up can use the lists (and they are not turned off). */
 int rsv__lists_usable(const rsv_renderer *r);
-int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int skip_coarser, rsv_render_stats *stats,
-                      rsv_progress_fn progress, void *user);
+
+/* Renders the level of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
+ * those of the coarser level (stride * 2) when `skip_coarser`, into rgba, adding the rays'
+ * counters to *cnt. Returns 0 when done (or cancelled: r->cancel), 1 where this view must
+ * be marched instead (nothing rendered), -1 out of memory. */
+int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
+                      rsv__ray_counts *cnt, rsv_progress_fn progress, void *user);
+
+/* The disc of pixels (centre *pi, *pj, radius *rp) that holds every pixel whose ray passes
+ * within r of the point w (relative to the eye, in front of it and farther than r); 0 where
+ * it cannot be bounded (a view too wide). */
+int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, double *pi, double *pj,
+                         double *rp);
 
 #endif

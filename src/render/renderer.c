@@ -49,6 +49,7 @@ void rsv_renderer_free(rsv_renderer *r)
         return;
     rsv__macrocells_free(&r->mc);
     rsv__ray_mask_free(&r->mask);
+    rsv__lists_free(r->lists);
     rsv__gpu_close(r->gpu);
     free(r);
 }
@@ -113,11 +114,13 @@ static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
     return RSV_OK;
 }
 
-/* A new camera or set-up: every ray live until the next render builds the mask again. */
+/* A new camera or set-up: every ray live until the next render builds the mask again, and
+ * the lists' samples chosen again. */
 static void invalidate_mask(rsv_renderer *r)
 {
     r->mask.live = NULL;
     r->mask_valid = 0;
+    rsv__lists_invalidate(r->lists);
 }
 
 /* The renderer's macrocells for its field and step (macrocells.c). */
@@ -496,6 +499,8 @@ void rsv__renderer_use_mask(rsv_renderer *r, int on)
     invalidate_mask(r);
 }
 
+void rsv__renderer_use_lists(rsv_renderer *r, int on) { r->lists_off = !on; }
+
 /* The ray mask of the current camera and skip flags; every tile live when turned off, and
  * where exact skipping is not used (the walk would not read it). Returns 1 if it was built
  * now, 0 if the one built before still holds. */
@@ -536,11 +541,15 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
-    if (stride == 1 && getenv("RSV_LISTS") && rsv__lists_usable(r)) {
-        int lr = rsv__lists_render(r, rgba, skip_coarser, stats, progress, user);
-        if (lr == 0)
+    if (rsv__lists_usable(r)) {
+        rsv__ray_counts cnt = {0};
+        const int lr = rsv__lists_render(r, rgba, stride, skip_coarser, &cnt, progress, user);
+        RSV__FAIL_IF(lr < 0, &r->err, RSV_ERR_NOMEM, "out of memory for the rays' neighbour lists");
+        if (lr == 0) {
+            add_counts(stats, &cnt);
             return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
-        RSV__FAIL_IF(lr < 0, &r->err, RSV_ERR_NOMEM, "out of memory for the rays' lists");
+        }
+        /* 1: this view is marched */
     }
     (void)prepare_mask(r);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
