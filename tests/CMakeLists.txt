@@ -30,6 +30,7 @@ set_tests_properties(test_internal_no_links PROPERTIES
   ENVIRONMENT_MODIFICATION "ASAN_OPTIONS=string_append::verify_asan_link_order=0")
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
+rsv_c_test(test_ray_lists)
 rsv_c_test(test_gpu_scene)
 rsv_c_test(test_server)
 set_tests_properties(test_server PROPERTIES TIMEOUT 180)

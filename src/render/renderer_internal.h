@@ -36,6 +36,7 @@ struct rsv_renderer {
     int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
     int lists_off;         /* tests: march every level (rsv__renderer_use_lists) */
     struct rsv__lists *lists; /* ray_lists.c's samples of the current view (NULL until used) */
+    int lists_used;        /* tests: 1 if the last level rendered came from the lists */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */

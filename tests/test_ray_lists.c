@@ -1,0 +1,426 @@
+/* test_ray_lists.c — the CPU's image-order path for IDW (src/render/ray_lists.c) against
+ * the march it stands in for, and its parts against brute force:
+ *  - images and counters against the march: several views, DVR / MIP / sum, exact and no
+ *    skipping, IDW powers 1, 2 and 1.5, one pass and progressive;
+ *  - exact skipping: the points estimated are exactly those with a sample brighter than the
+ *    transfer function's clear value within r (counted by brute force over the index);
+ *  - the pixel disc of a sample holds every pixel whose ray passes within r of it (brute
+ *    force over whole images, views up to 150 degrees);
+ *  - the AVX-512 and portable loops give the same image and counters bit for bit;
+ *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched;
+ *  - a cancel, a new camera, a new transfer function. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/interp/field_internal.h"
+#include "../src/render/ray_lists.h"
+#include "../src/render/renderer_internal.h"
+#include "check.h"
+#include "film_data.h"
+
+static rsv_field *field_with(rsv_dataset *ds, double power)
+{
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.0072;
+    fp.power = power;
+    rsv_field *f = rsv_field_create();
+    CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+    return f;
+}
+
+/* Transparent for s up to s0, then rising to opaque white. */
+static rsv_tf *clear_below(double s0)
+{
+    rsv_tf *tf = rsv_tf_create();
+    const double x[3] = {0, s0, 1};
+    const double rgba[3][4] = {{0, 0, 1, 0}, {0, 1, 0, 0}, {1, 1, 1, 0.9}};
+    CHECK(rsv_tf_set_points(tf, 3, x, rgba) == RSV_OK);
+    return tf;
+}
+
+/* One render (progressive from stride 8, or one pass), with the lists or the march. */
+static rsv_render_stats render_one(rsv_renderer *r, rsv_field *f, const rsv_tf *tf,
+                                   const rsv_render_params *p, int lists, int progressive,
+                                   uint8_t *img, int *used)
+{
+    rsv_render_stats st;
+    memset(&st, 0, sizeof st);
+    CHECK(rsv_renderer_setup(r, f, tf, p) == RSV_OK);
+    rsv__renderer_use_lists(r, lists);
+    CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &st) == RSV_OK
+                      : rsv_renderer_render(r, img, &st, NULL, NULL) == RSV_OK);
+    if (used)
+        *used = r->lists_used;
+    rsv__renderer_use_lists(r, 1);
+    return st;
+}
+
+/* The channels of a and b that differ. */
+static size_t differing(const uint8_t *a, const uint8_t *b, size_t n)
+{
+    size_t d = 0;
+    for (size_t i = 0; i < n; i++)
+        d += a[i] != b[i];
+    return d;
+}
+
+enum { DEFAULT, NEAR, SIDE, VIEWS };
+
+static void view_of(rsv_render_params *p, int view, const double lo[3], const double hi[3])
+{
+    if (view == DEFAULT)
+        return;
+    p->camera_set = 1;
+    for (int k = 0; k < 3; k++) {
+        const double mid = 0.5 * (lo[k] + hi[k]), ext = hi[k] - lo[k];
+        p->eye[k] = mid + (view == NEAR ? (k == 2 ? 0.1 : -0.7) : (k == 0 ? 3 : k == 1 ? 0.2 : -0.5)) * ext;
+        p->forward[k] = mid - p->eye[k];
+    }
+    if (view == SIDE)
+        p->fov_deg = 70;
+}
+
+/* Images within the stated tolerance of the march's (the weights are rounded to single
+ * precision here: at most 1 in 255, in at most 0.2 % of the channels), the same points, and
+ * with exact skipping no more points estimated than the march's cells allow. */
+static void against_march(void)
+{
+    rsv_dataset *ds = film_data(6, 5, 1);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    rsv_tf *tf = clear_below(0.3);
+    const int W = 83, H = 61;
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes), *c = malloc(bytes), *e = malloc(bytes);
+    rsv_renderer *r = rsv_renderer_create();
+    const double powers[3] = {1, 2, 1.5};
+    int cases = 0, lit_cases = 0;
+    size_t worst_channels = 0;
+    for (int pw = 0; pw < 3; pw++) {
+        rsv_field *f = field_with(ds, powers[pw]);
+        for (int view = 0; view < VIEWS; view++)
+            for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_SUM; mode++)
+                for (int progressive = 0; progressive < 2; progressive++) {
+                    rsv_render_params p;
+                    rsv_render_params_init(&p);
+                    p.width = W;
+                    p.height = H;
+                    p.threads = 2;
+                    p.mode = (rsv_render_mode)mode;
+                    view_of(&p, view, lo, hi);
+                    int used = 0;
+                    const rsv_render_stats le = render_one(r, f, tf, &p, 1, progressive, a, &used);
+                    const rsv_render_stats me = render_one(r, f, tf, &p, 0, progressive, b, NULL);
+                    p.skip = RSV_SKIP_NONE;
+                    const rsv_render_stats ln = render_one(r, f, tf, &p, 1, progressive, c, NULL);
+                    const rsv_render_stats mn = render_one(r, f, tf, &p, 0, progressive, e, NULL);
+                    char what[96];
+                    snprintf(what, sizeof what, "u=%g view %d mode %d progressive %d", powers[pw], view,
+                             mode, progressive);
+                    CHECK_MSG(used, "%s: the lists were not used", what);
+                    const size_t d = differing(a, b, bytes);
+                    worst_channels = d > worst_channels ? d : worst_channels;
+                    CHECK_MSG(max_diff(a, b, bytes) <= 1 && d * 500 <= bytes,
+                              "%s: lists and march differ by up to %d in %zu of %zu channels", what,
+                              max_diff(a, b, bytes), d, bytes);
+                    /* no skipping: every lattice point of every ray, either way */
+                    CHECK_MSG(ln.estimates == mn.estimates && ln.skipped == 0 && ln.rays == mn.rays,
+                              "%s: %llu points estimated without skipping, the march %llu", what,
+                              (unsigned long long)ln.estimates, (unsigned long long)mn.estimates);
+                    /* exact skipping: each point estimated or skipped, and never more estimated
+                     * than where the march's cells are not skippable */
+                    CHECK_MSG(le.estimates + le.skipped == ln.estimates && le.estimates <= me.estimates,
+                              "%s: %llu estimated + %llu skipped of %llu points (march: %llu estimated)",
+                              what, (unsigned long long)le.estimates, (unsigned long long)le.skipped,
+                              (unsigned long long)ln.estimates, (unsigned long long)me.estimates);
+                    CHECK_MSG(le.terminated == me.terminated || mode != RSV_MODE_DVR,
+                              "%s: %llu rays ended early, the march %llu", what,
+                              (unsigned long long)le.terminated, (unsigned long long)me.terminated);
+                    /* the lists' own exact skipping equals theirs without it, bit for bit */
+                    CHECK_MSG(memcmp(a, c, bytes) == 0, "%s: exact skipping differs by %d", what,
+                              max_diff(a, c, bytes));
+                    int lit = 0;
+                    for (size_t k = 0; k < bytes; k += 4)
+                        lit += a[k] + a[k + 1] + a[k + 2] > 30;
+                    lit_cases += lit > 20;
+                    cases++;
+                }
+        rsv_field_free(f);
+    }
+    CHECK_MSG(lit_cases * 4 >= cases * 3, "only %d of %d images show anything", lit_cases, cases);
+    printf("lists against the march: %d cases, at most %zu of %zu channels differ\n", cases,
+           worst_channels, bytes);
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
+    free(a);
+    free(b);
+    free(c);
+    free(e);
+    rsv_dataset_free(ds);
+}
+
+/* ---- exact skipping against brute force --------------------------------------------------- */
+
+typedef struct bright_probe {
+    const rsv__index *ix;
+    const double *q;
+    double r2, clear;
+    int found;
+} bright_probe;
+
+static void bright_visit(void *ctx, size_t start, size_t count)
+{
+    bright_probe *b = ctx;
+    for (size_t i = start; i < start + count && !b->found; i++) {
+        const double dx = (double)b->ix->x[i] - b->q[0], dy = (double)b->ix->y[i] - b->q[1],
+                     dz = (double)b->ix->z[i] - b->q[2];
+        b->found = b->ix->v[i] > b->clear && dx * dx + dy * dy + dz * dz < b->r2;
+    }
+}
+
+/* The lattice points of the image's rays with a sample brighter than `clear` within r: the
+ * points whose estimate can be above it (up to the early ends of DVR rays, which the
+ * caller's TF makes rare). */
+static uint64_t points_near_bright(const rsv_renderer *r, double clear)
+{
+    const rsv__index *ix = &r->field->ix;
+    uint64_t n = 0;
+    for (int j = 0; j < r->p.height; j++)
+        for (int i = 0; i < r->p.width; i++) {
+            rsv__ray ray;
+            if (!rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &ray))
+                continue;
+            const double npts = rsv__ray_end(&ray, 0, INFINITY);
+            for (double k = 0; k < npts; k++) {
+                const double t = ray.t0 + k * ray.step;
+                const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+                bright_probe b = {ix, q, r->field->in.r2, clear, 0};
+                rsv__index_candidates(ix, q, r->field->in.r, bright_visit, &b);
+                n += (uint64_t)b.found;
+            }
+        }
+    return n;
+}
+
+static void estimated_points(void)
+{
+    rsv_dataset *ds = film_data(6, 5, 1);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    rsv_field *f = field_with(ds, 1);
+    const double s0[2] = {0.2, 0.35};
+    const int W = 64, H = 48;
+    uint8_t *img = malloc((size_t)W * H * 4);
+    rsv_renderer *r = rsv_renderer_create();
+    for (int t = 0; t < 2; t++)
+        for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_MIP; mode++)
+            for (int view = 0; view < VIEWS; view++) {
+                rsv_tf *tf = clear_below(s0[t]);
+                rsv_render_params p;
+                rsv_render_params_init(&p);
+                p.width = W;
+                p.height = H;
+                p.mode = (rsv_render_mode)mode;
+                p.opacity_threshold = 1; /* no early ends: every point the rule asks for */
+                view_of(&p, view, lo, hi);
+                int used = 0;
+                const rsv_render_stats st = render_one(r, f, tf, &p, 1, 0, img, &used);
+                CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+                const double clear = mode == RSV_MODE_DVR ? r->comp.v_clear : 1;
+                const uint64_t want = points_near_bright(r, clear);
+                CHECK_MSG(used && st.estimates == want && want > 100,
+                          "s0 %g mode %d view %d: %llu points estimated, %llu have a sample above %g "
+                          "within r", s0[t], mode, view, (unsigned long long)st.estimates,
+                          (unsigned long long)want, clear);
+                rsv_tf_free(tf);
+            }
+    rsv_renderer_free(r);
+    free(img);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
+/* ---- the disc of pixels ------------------------------------------------------------------- */
+
+static double urand(unsigned *s)
+{
+    *s = *s * 1103515245u + 12345u;
+    return (double)(*s >> 8) / (double)(1u << 24);
+}
+
+static void footprints(void)
+{
+    unsigned seed = 12345;
+    long missed = 0, inside = 0, disc_pixels = 0, points = 0;
+    for (int cam_k = 0; cam_k < 60; cam_k++) {
+        const double fov = 10 + 140 * urand(&seed);
+        const int W = 40 + (int)(120 * urand(&seed)), H = 30 + (int)(90 * urand(&seed));
+        const double eye[3] = {urand(&seed), urand(&seed), urand(&seed)};
+        const double fwd[3] = {urand(&seed) - 0.5, urand(&seed) - 0.5, urand(&seed) - 0.5};
+        rsv__camera c;
+        if (!rsv__camera_init(&c, eye, fwd, fov, W, H))
+            continue;
+        for (int s = 0; s < 40; s++) {
+            const double r = 0.002 + 0.05 * urand(&seed);
+            /* a point in front of the eye, at 4 r or more from its plane, often off the image */
+            const double z = 4 * r + 2 * urand(&seed), x = (urand(&seed) - 0.5) * 3 * z,
+                         y = (urand(&seed) - 0.5) * 3 * z;
+            const double w[3] = {z * c.f[0] + x * c.r[0] + y * c.u[0], z * c.f[1] + x * c.r[1] + y * c.u[1],
+                                 z * c.f[2] + x * c.r[2] + y * c.u[2]};
+            double pi, pj, rp;
+            if (!rsv__lists_footprint(&c, w, r, &pi, &pj, &rp))
+                continue;
+            points++;
+            for (int j = 0; j < H; j++)
+                for (int i = 0; i < W; i++) {
+                    double d[3];
+                    rsv__ray_dir(&c, i, j, d);
+                    const double t = rsv__dot(w, d);
+                    const double e[3] = {w[0] - t * d[0], w[1] - t * d[1], w[2] - t * d[2]};
+                    const int in_disc = (i - pi) * (i - pi) + (j - pj) * (j - pj) <= rp * rp;
+                    disc_pixels += in_disc;
+                    if (t > 0 && rsv__dot(e, e) < r * r) {
+                        inside++;
+                        missed += !in_disc;
+                    }
+                }
+        }
+    }
+    CHECK_MSG(missed == 0, "%ld of %ld pixels within r of a point lie outside its disc", missed, inside);
+    CHECK_MSG(points > 1000 && inside > 10000, "%ld points, %ld pixels within r: the test proves little",
+              points, inside);
+    /* and the discs are not wasteful: at most twice the pixels they must hold */
+    CHECK_MSG(disc_pixels < 2 * inside, "the discs hold %ld pixels for %ld within r", disc_pixels, inside);
+    printf("footprints: %ld points, %ld pixels within r, all in their discs (%ld disc pixels)\n", points,
+           inside, disc_pixels);
+}
+
+/* ---- the vector loops, declined views, cancel and the cache -------------------------------- */
+
+static void simd_same(void)
+{
+    if (rsv__simd_best() != RSV__SIMD_AVX512) {
+        printf("simd_same: this CPU has no AVX-512F; the portable loops alone were tested\n");
+        return;
+    }
+    rsv_dataset *ds = film_data(6, 5, 1);
+    const double powers[2] = {1, 2};
+    const int W = 83, H = 61;
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    rsv_tf *tf = clear_below(0.3);
+    rsv_renderer *r = rsv_renderer_create();
+    for (int pw = 0; pw < 2; pw++) {
+        rsv_field *f = field_with(ds, powers[pw]);
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        rsv_render_stats s[2];
+        for (int v = 0; v < 2; v++) {
+            f->in.simd = v ? RSV__SIMD_AVX512 : RSV__SIMD_NONE;
+            s[v] = render_one(r, f, tf, &p, 1, 0, v ? a : b, NULL);
+        }
+        CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].estimates == s[1].estimates &&
+                      s[0].neighbours == s[1].neighbours && s[0].candidates == s[1].candidates,
+                  "u=%g: AVX-512 and portable differ by %d, neighbours %llu/%llu", powers[pw],
+                  max_diff(a, b, bytes), (unsigned long long)s[1].neighbours,
+                  (unsigned long long)s[0].neighbours);
+        rsv_field_free(f);
+    }
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
+    free(a);
+    free(b);
+    rsv_dataset_free(ds);
+}
+
+static int cancel_at_half(void *user, double fraction)
+{
+    int *calls = user;
+    (*calls)++;
+    return fraction >= 0.5;
+}
+
+static void declined_and_cache(void)
+{
+    rsv_dataset *ds = film_data(6, 5, 1);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    rsv_field *f = field_with(ds, 1);
+    rsv_tf *tf = clear_below(0.3), *tf2 = clear_below(0.5);
+    const int W = 70, H = 50;
+    const size_t bytes = (size_t)W * H * 4;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    rsv_renderer *r = rsv_renderer_create();
+    /* the eye inside the data: marched, the march's image; a view of 179.9 degrees: within
+     * the tolerance of the march's (the lists take it where the data lie near its centre) */
+    for (int v = 0; v < 2; v++) {
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        p.camera_set = 1;
+        for (int k = 0; k < 3; k++) {
+            p.eye[k] = v == 0 ? 0.5 * (lo[k] + hi[k]) : lo[k] - 0.05 * (hi[k] - lo[k]);
+            p.forward[k] = hi[k] - lo[k];
+        }
+        p.fov_deg = v == 0 ? 60 : 179.9;
+        int used = 1;
+        render_one(r, f, tf, &p, 1, 0, a, &used);
+        render_one(r, f, tf, &p, 0, 0, b, NULL);
+        CHECK_MSG(v ? max_diff(a, b, bytes) <= 1 : !used && memcmp(a, b, bytes) == 0,
+                  "view %d: lists used %d, differs by %d", v, used, max_diff(a, b, bytes));
+    }
+    /* a cancel half way, then the whole image again */
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = W;
+    p.height = H;
+    p.threads = 1;
+    render_one(r, f, tf, &p, 1, 0, a, NULL);
+    int calls = 0;
+    memset(b, 0, bytes);
+    CHECK(rsv_renderer_render(r, b, NULL, cancel_at_half, &calls) == RSV_ERR_CANCELLED);
+    CHECK(calls > 1 && r->lists_used);
+    CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK && memcmp(a, b, bytes) == 0);
+    /* a new camera and a new TF on the same renderer equal a fresh renderer's */
+    rsv_renderer *fresh = rsv_renderer_create();
+    double eye[3], fwd[3], fov;
+    rsv_renderer_camera(r, eye, fwd, &fov);
+    for (int k = 0; k < 3; k++)
+        eye[k] += 0.2 * (hi[k] - lo[k]) * (k == 1 ? -1 : 1);
+    CHECK(rsv_renderer_set_camera(r, eye, fwd, fov) == RSV_OK);
+    CHECK(rsv_renderer_render(r, a, NULL, NULL, NULL) == RSV_OK);
+    rsv_render_params q = p;
+    q.camera_set = 1;
+    memcpy(q.eye, eye, sizeof eye);
+    memcpy(q.forward, fwd, sizeof fwd);
+    render_one(fresh, f, tf, &q, 1, 0, b, NULL);
+    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new camera the image differs by %d", max_diff(a, b, bytes));
+    CHECK(rsv_renderer_setup(r, f, tf2, &q) == RSV_OK);
+    CHECK(rsv_renderer_render(r, a, NULL, NULL, NULL) == RSV_OK);
+    render_one(fresh, f, tf2, &q, 1, 0, b, NULL);
+    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new TF the image differs by %d", max_diff(a, b, bytes));
+    rsv_renderer_free(fresh);
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
+    rsv_tf_free(tf2);
+    free(a);
+    free(b);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
+int main(void)
+{
+    footprints();
+    against_march();
+    estimated_points();
+    simd_same();
+    declined_and_cache();
+    return check_report("test_ray_lists");
+}
