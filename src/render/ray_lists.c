@@ -21,13 +21,17 @@
 /* The samples a render can need, relative to the eye, in order of their distance from it
  * (by buckets of r / 4), with the disc (centre pi, pj, radius rp, in pixels) that holds every
  * pixel whose ray passes within r of them: the cache of one camera and marking. */
+typedef struct lists_sample {
+    double x, y, z;    /* relative to the eye */
+    double pi, pj, rp; /* the disc */
+    float v;
+} lists_sample;
+
 struct rsv__lists {
     int valid;   /* for the renderer's current camera, set-up and marking */
     int usable;  /* 0: this view needs the march (see choose) */
     size_t n;
-    double *x, *y, *z;
-    float *v;
-    double *pi, *pj, *rp;
+    lists_sample *sm;
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
 };
 typedef struct rsv__lists lists_samples;
@@ -51,6 +55,7 @@ typedef struct disc_span {
 typedef struct lists_tile {
     double dx[LT * LT], dy[LT * LT], dz[LT * LT]; /* the pixels' ray directions */
     uint32_t start[LT * LT + 1], fill[LT * LT];
+    int32_t rows[LT][LT + 1], brows[LT][LT + 1]; /* build_tile's counts, as differences */
     uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
     size_t bcap;
     double *bt, *bh2;
@@ -101,13 +106,7 @@ int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, doub
 
 static void free_samples(lists_samples *s)
 {
-    free(s->x);
-    free(s->y);
-    free(s->z);
-    free(s->v);
-    free(s->pi);
-    free(s->pj);
-    free(s->rp);
+    free(s->sm);
     memset(s, 0, sizeof *s);
 }
 
@@ -192,14 +191,8 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     s->margin = bucket + (count ? rad * rad / lo : 0);
     uint32_t *first = calloc(buckets + 1, sizeof *first);
     const size_t m = count ? count : 1;
-    s->x = malloc(m * sizeof *s->x);
-    s->y = malloc(m * sizeof *s->y);
-    s->z = malloc(m * sizeof *s->z);
-    s->v = malloc(m * sizeof *s->v);
-    s->pi = malloc(m * sizeof *s->pi);
-    s->pj = malloc(m * sizeof *s->pj);
-    s->rp = malloc(m * sizeof *s->rp);
-    if (!first || !s->x || !s->y || !s->z || !s->v || !s->pi || !s->pj || !s->rp) {
+    s->sm = malloc(m * sizeof *s->sm);
+    if (!first || !s->sm) {
         free(first);
         free(rho);
         free_samples(s);
@@ -215,10 +208,10 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
         if (!(rho[i] >= 0))
             continue;
         const size_t at = first[(size_t)((rho[i] - lo) / bucket)]++;
-        s->x[at] = ix->x[i] - e[0];
-        s->y[at] = ix->y[i] - e[1];
-        s->z[at] = ix->z[i] - e[2];
-        s->v[at] = ix->v[i];
+        s->sm[at].x = ix->x[i] - e[0];
+        s->sm[at].y = ix->y[i] - e[1];
+        s->sm[at].z = ix->z[i] - e[2];
+        s->sm[at].v = ix->v[i];
     }
     free(first);
     free(rho);
@@ -227,9 +220,10 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     double pairs = 0;
 #pragma omp parallel for num_threads(threads) reduction(| : wide) reduction(+ : pairs) schedule(static)
     for (size_t k = 0; k < count; k++) {
-        const double w[3] = {s->x[k], s->y[k], s->z[k]};
-        wide |= !rsv__lists_footprint(&r->cam, w, rad, &s->pi[k], &s->pj[k], &s->rp[k]);
-        pairs += s->rp[k] * s->rp[k];
+        lists_sample *c = &s->sm[k];
+        const double w[3] = {c->x, c->y, c->z};
+        wide |= !rsv__lists_footprint(&r->cam, w, rad, &c->pi, &c->pj, &c->rp);
+        pairs += c->rp * c->rp;
     }
     s->usable = !wide && M_PI * pairs <= LISTS_PAIRS * (double)r->p.width * (double)r->p.height + 1e6;
     return 0;
@@ -255,8 +249,9 @@ static int bin(const lists_samples *s, int stride, int W, int H, int tiles_x, in
     }
     size_t total = 0;
     for (size_t k = 0; k < s->n; k++) {
-        const double i0 = (s->pi[k] - s->rp[k]) * inv, i1 = (s->pi[k] + s->rp[k]) * inv;
-        const double j0 = (s->pj[k] - s->rp[k]) * inv, j1 = (s->pj[k] + s->rp[k]) * inv;
+        const lists_sample *c = &s->sm[k];
+        const double i0 = (c->pi - c->rp) * inv, i1 = (c->pi + c->rp) * inv;
+        const double j0 = (c->pj - c->rp) * inv, j1 = (c->pj + c->rp) * inv;
         if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
             box[k][0] = 1, box[k][1] = 0;
             continue;
@@ -310,15 +305,14 @@ static inline int iceil(double x)
  * ray's points), the bright lists too when v > clear. */
 static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double r2, double clear)
 {
-    const double *restrict sx = s->x, *restrict sy = s->y, *restrict sz = s->z;
-    const float *restrict sv = s->v;
+    const lists_sample *restrict sm = s->sm;
     double *restrict ot = tb->t, *restrict oh2 = tb->h2, *restrict bt = tb->bt, *restrict bh2 = tb->bh2;
     float *restrict ov = tb->v;
     uint32_t *restrict fill = tb->fill, *restrict bfill = tb->bfill;
     for (size_t q = 0; q < spans; q++) {
         const disc_span sp = tb->span[q];
-        const double w0 = sx[sp.k], w1 = sy[sp.k], w2 = sz[sp.k];
-        const float v = sv[sp.k];
+        const double w0 = sm[sp.k].x, w1 = sm[sp.k].y, w2 = sm[sp.k].z;
+        const float v = sm[sp.k].v;
         const int bright = v > clear;
         for (int i = sp.a; i <= sp.b; i++) {
             const int p = sp.j * LT + i;
@@ -351,15 +345,17 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
     const int y1 = y0 + LT < lv->H ? y0 + LT : lv->H;
     const double r2 = r->field->in.r2, inv = lv->inv;
-    const double *restrict pi = s->pi, *restrict pj = s->pj, *restrict rp = s->rp;
+    const lists_sample *restrict sm = s->sm;
     uint32_t *restrict start = tb->start, *restrict bstart = tb->bstart;
-    memset(tb->start, 0, sizeof tb->start);
-    memset(tb->bstart, 0, sizeof tb->bstart);
+    memset(tb->rows, 0, sizeof tb->rows);
+    memset(tb->brows, 0, sizeof tb->brows);
+    start[0] = bstart[0] = 0;
     /* the discs' rows within the tile, and the slots each pixel's list may need */
     size_t spans = 0;
     for (size_t q = 0; q < count; q++) {
         const uint32_t k = items[q];
-        const double c = pj[k] * inv, rad = rp[k] * inv, rr = rad * rad, ci = pi[k] * inv;
+        const double c = sm[k].pj * inv, rad = sm[k].rp * inv, rr = rad * rad, ci = sm[k].pi * inv;
+        const int bright = sm[k].v > clear;
         int j0 = iceil(c - rad), j1 = ifloor(c + rad);
         j0 = j0 < y0 ? y0 : j0;
         j1 = j1 > y1 - 1 ? y1 - 1 : j1;
@@ -386,14 +382,25 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
             if (a > b)
                 continue;
             tb->span[spans++] = (disc_span){k, (int16_t)(j - y0), (int16_t)(a - x0), (int16_t)(b - x0)};
-            uint32_t *row = start + (j - y0) * LT + 1;
-            for (int i = a - x0; i <= b - x0; i++)
-                row[i]++;
-            if (s->v[k] > clear) {
-                row = bstart + (j - y0) * LT + 1;
-                for (int i = a - x0; i <= b - x0; i++)
-                    row[i]++;
+            /* counted as differences along the row: + 1 at a, - 1 after b */
+            int32_t *row = tb->rows[j - y0];
+            row[a - x0]++;
+            row[b - x0 + 1]--;
+            if (bright) {
+                row = tb->brows[j - y0];
+                row[a - x0]++;
+                row[b - x0 + 1]--;
             }
+        }
+    }
+    /* the rows' differences into counts (start[p + 1]: pixel p's), then into offsets */
+    for (int j = 0; j < LT; j++) {
+        int32_t c = 0, bc = 0;
+        for (int i = 0; i < LT; i++) {
+            c += tb->rows[j][i];
+            bc += tb->brows[j][i];
+            start[j * LT + i + 1] = (uint32_t)c;
+            bstart[j * LT + i + 1] = (uint32_t)bc;
         }
     }
     for (int p = 0; p < LT * LT; p++) {
