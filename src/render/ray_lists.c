@@ -600,15 +600,15 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
  * it, as an IDW estimate is a weighted mean. A point k is within r of the sample (t_s, h2) if
  * |t_s - t_k| < sqrt(r^2 - h2); the run is widened by a margin far beyond that and the
  * estimate's own test's rounding, so it holds every point the estimate finds the sample
- * near (and, but for a rounding's chance, no more). Branch-free: a dim sample, or an empty
- * run, counts at diff[npts + 1], which nothing reads. [*lo, *hi] gets the points counted
- * (empty: lo > hi). */
+ * near (and, but for a rounding's chance, no more). The samples' runs are merged while they
+ * overlap or touch (they come nearly in order along the ray), and each merged run counted
+ * once. [*lo, *hi] gets the points counted (empty: lo > hi). */
 static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
                         int32_t *diff, int *lo, int *hi)
 {
     const double r2 = r * r, t0 = ray->t0, inv = ray->inv_step, top = npts - 1;
     const double *restrict ts = tb->bt, *restrict h2 = tb->bh2;
-    int l = npts, h = -1;
+    int l = npts, h = -1, A = 1, B = 0; /* the run being merged: [A, B] (none while A > B) */
     for (uint32_t q = tb->bstart[p]; q < tb->bfill[p]; q++) {
         const double hw = sqrt(r2 - h2[q]) + 1e-9 * r + 1e-14 * (fabs(ts[q]) + fabs(t0));
         double x0 = (ts[q] - hw - t0) * inv, x1 = (ts[q] + hw - t0) * inv;
@@ -617,11 +617,27 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
         x1 = x1 < -1 ? -1 : x1; /* (a sample behind the ray's start) */
         x0 = x0 > npts ? npts : x0;
         const int ka = iceil(x0), kb = ifloor(x1);
-        const int use = ka <= kb;
-        diff[use ? ka : npts + 1]++;
-        diff[use ? kb + 1 : npts + 1]--;
-        l = use && ka < l ? ka : l;
-        h = use && kb > h ? kb : h;
+        if (ka > kb)
+            continue;
+        if (ka <= B + 1 && kb >= A - 1) { /* the usual case: the entries come nearly in order */
+            A = ka < A ? ka : A;
+            B = kb > B ? kb : B;
+            continue;
+        }
+        if (A <= B) {
+            diff[A]++;
+            diff[B + 1]--;
+            l = A < l ? A : l;
+            h = B > h ? B : h;
+        }
+        A = ka;
+        B = kb;
+    }
+    if (A <= B) {
+        diff[A]++;
+        diff[B + 1]--;
+        l = A < l ? A : l;
+        h = B > h ? B : h;
     }
     *lo = l;
     *hi = h;
@@ -685,12 +701,8 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
         }
     }
     (void)simd;
-    if (!all && lo <= hi) {
+    if (!all && lo <= hi) /* the counts end at hi + 1: zero again for the next pixel */
         memset(tb->diff + lo, 0, (size_t)(hi - lo + 2) * sizeof *tb->diff);
-        tb->diff[npts + 1] = 0;
-    } else if (!all) {
-        tb->diff[npts + 1] = 0;
-    }
     if (!ended && npts > k)
         rsv__ray_pass(&acc, &st->skipped, (uint64_t)(npts - k));
     rsv__ray_result(comp, &acc, out);
