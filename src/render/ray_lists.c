@@ -19,7 +19,7 @@
 #define MAX_BUCKETS ((size_t)1 << 26)
 
 /* The samples a render can need, relative to the eye, in order of their distance from it
- * (by buckets of r / 4), with the disc (centre pi, pj, radius rp, in pixels) that holds every
+ * (by buckets of r / 8), with the disc (centre pi, pj, radius rp, in pixels) that holds every
  * pixel whose ray passes within r of them: the cache of one camera and marking. */
 typedef struct lists_sample {
     double x, y, z;    /* relative to the eye */
@@ -147,7 +147,7 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
 }
 
 /* Chooses the samples of the current view (exact skipping: those near_live, else all),
- * sorted by their distance from the eye into buckets of r / 4, with their discs. Returns -1
+ * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
  * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin), a view
  * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
@@ -182,7 +182,7 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
         hi = rho[i] > hi ? rho[i] : hi;
         count++;
     }
-    const double bucket = 0.25 * rad;
+    const double bucket = 0.125 * rad;
     const size_t buckets = count ? (size_t)((hi - lo) / bucket) + 2 : 1;
     if (close || buckets > MAX_BUCKETS || count > UINT32_MAX) {
         free(rho);
