@@ -152,7 +152,7 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
  * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin), a view
  * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
  * (the eye close to the data: the march is cheaper). */
-#define LISTS_PAIRS 64
+#define LISTS_PAIRS 1024
 static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *s)
 {
     const rsv__index *ix = &r->field->ix;

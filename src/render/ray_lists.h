@@ -14,7 +14,7 @@
  *
  * Used for IDW with the isotropic metric, without leaf mode or legacy skipping, on the CPU.
  * A view with a sample within 4 r of the eye's plane, a view too wide for the bound of a
- * sample's disc of pixels, or one whose lists would hold more than 64 entries a pixel (the
+ * sample's disc of pixels, or one whose lists would hold more than 1024 entries a pixel (the
  * eye close to the data) is marched instead. */
 #ifndef RSV_RAY_LISTS_H
 #define RSV_RAY_LISTS_H
