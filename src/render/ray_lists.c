@@ -230,57 +230,82 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
 }
 
 /* The tiles of the level's pixels (every stride-th of each row and column: level pixel (a,
- * b) is image pixel (a stride, b stride)) each sample's disc touches: tile t's samples are
- * items[first[t] .. first[t + 1]), in the samples' order. Returns -1 out of memory, 1 if
- * they are too many to count in 32 bits. */
-static int bin(const lists_samples *s, int stride, int W, int H, int tiles_x, int tiles_y,
-               uint32_t **first_out, uint32_t **items_out)
+ * b) is image pixel (a stride, b stride)) that sample k's disc touches: [box[0], box[1]] x
+ * [box[2], box[3]] (box[0] > box[1]: none). */
+static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_x, int tiles_y, int box[4])
 {
-    const size_t tiles = (size_t)tiles_x * (size_t)tiles_y;
+    const double i0 = (c->pi - c->rp) * inv, i1 = (c->pi + c->rp) * inv;
+    const double j0 = (c->pj - c->rp) * inv, j1 = (c->pj + c->rp) * inv;
+    if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
+        box[0] = 1, box[1] = 0, box[2] = 1, box[3] = 0;
+        return;
+    }
+    box[0] = i0 <= 0 ? 0 : (int)i0 / LT;
+    box[1] = i1 >= W - 1 ? tiles_x - 1 : (int)i1 / LT;
+    box[2] = j0 <= 0 ? 0 : (int)j0 / LT;
+    box[3] = j1 >= H - 1 ? tiles_y - 1 : (int)j1 / LT;
+}
+
+/* The tiles each sample's disc touches: tile t's samples are items[first[t] .. first[t +
+ * 1]), in the samples' order. The threads take contiguous runs of samples and count into
+ * their own rows of `per`, whose prefix over (tile, thread) places each thread's items of a
+ * tile after those of the threads before it: the order is the samples'. Returns -1 out of
+ * memory, 1 if the items are too many to count in 32 bits. */
+static int bin(const lists_samples *s, int threads, int stride, int W, int H, int tiles_x,
+               int tiles_y, uint32_t **first_out, uint32_t **items_out)
+{
+    const size_t tiles = (size_t)tiles_x * (size_t)tiles_y, n = s->n;
     const double inv = 1.0 / stride;
-    uint32_t *first = calloc(tiles + 1, sizeof *first);
-    uint32_t *fill = malloc((tiles ? tiles : 1) * sizeof *fill);
-    int (*box)[4] = malloc((s->n ? s->n : 1) * sizeof *box);
-    if (!first || !fill || !box) {
+    uint32_t *first = malloc((tiles + 1) * sizeof *first);
+    uint64_t *per = calloc((size_t)threads * tiles, sizeof *per);
+    if (!first || !per) {
         free(first);
-        free(fill);
-        free(box);
+        free(per);
         return -1;
     }
-    size_t total = 0;
-    for (size_t k = 0; k < s->n; k++) {
-        const lists_sample *c = &s->sm[k];
-        const double i0 = (c->pi - c->rp) * inv, i1 = (c->pi + c->rp) * inv;
-        const double j0 = (c->pj - c->rp) * inv, j1 = (c->pj + c->rp) * inv;
-        if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
-            box[k][0] = 1, box[k][1] = 0;
-            continue;
+#pragma omp parallel num_threads(threads)
+    {
+        uint64_t *mine = per + (size_t)omp_get_thread_num() * tiles;
+#pragma omp for schedule(static)
+        for (size_t k = 0; k < n; k++) {
+            int box[4];
+            tiles_of(&s->sm[k], inv, W, H, tiles_x, tiles_y, box);
+            for (int ty = box[2]; ty <= box[3]; ty++)
+                for (int tx = box[0]; tx <= box[1]; tx++)
+                    mine[(size_t)ty * (size_t)tiles_x + (size_t)tx]++;
         }
-        box[k][0] = i0 <= 0 ? 0 : (int)i0 / LT;
-        box[k][1] = i1 >= W - 1 ? tiles_x - 1 : (int)i1 / LT;
-        box[k][2] = j0 <= 0 ? 0 : (int)j0 / LT;
-        box[k][3] = j1 >= H - 1 ? tiles_y - 1 : (int)j1 / LT;
-        total += (size_t)(box[k][1] - box[k][0] + 1) * (size_t)(box[k][3] - box[k][2] + 1);
-        for (int ty = box[k][2]; ty <= box[k][3]; ty++)
-            for (int tx = box[k][0]; tx <= box[k][1]; tx++)
-                first[(size_t)ty * (size_t)tiles_x + (size_t)tx + 1]++;
+    }
+    uint64_t total = 0;
+    for (size_t t = 0; t < tiles; t++) {
+        first[t] = (uint32_t)total;
+        for (int th = 0; th < threads; th++) {
+            const uint64_t c = per[(size_t)th * tiles + t];
+            per[(size_t)th * tiles + t] = total; /* where the thread's items of tile t go */
+            total += c;
+        }
+        if (total >= UINT32_MAX)
+            break;
     }
     uint32_t *items = total < UINT32_MAX ? malloc((total ? total : 1) * sizeof *items) : NULL;
     if (!items) {
         free(first);
-        free(fill);
-        free(box);
+        free(per);
         return total < UINT32_MAX ? -1 : 1;
     }
-    for (size_t t = 0; t < tiles; t++)
-        first[t + 1] += first[t];
-    memcpy(fill, first, tiles * sizeof *fill);
-    for (size_t k = 0; k < s->n; k++)
-        for (int ty = box[k][2]; box[k][0] <= box[k][1] && ty <= box[k][3]; ty++)
-            for (int tx = box[k][0]; tx <= box[k][1]; tx++)
-                items[fill[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
-    free(fill);
-    free(box);
+    first[tiles] = (uint32_t)total;
+#pragma omp parallel num_threads(threads)
+    {
+        uint64_t *at = per + (size_t)omp_get_thread_num() * tiles;
+#pragma omp for schedule(static) /* the same runs of samples as the count's */
+        for (size_t k = 0; k < n; k++) {
+            int box[4];
+            tiles_of(&s->sm[k], inv, W, H, tiles_x, tiles_y, box);
+            for (int ty = box[2]; ty <= box[3]; ty++)
+                for (int tx = box[0]; tx <= box[1]; tx++)
+                    items[at[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
+        }
+    }
+    free(per);
     *first_out = first;
     *items_out = items;
     return 0;
@@ -748,7 +773,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     lv.tiles_x = (lv.W + LT - 1) / LT;
     lv.tiles_y = (lv.H + LT - 1) / LT;
     uint32_t *first, *items;
-    const int b = bin(s, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y, &first, &items);
+    const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y, &first, &items);
     if (b)
         return b;
     const long tiles = (long)lv.tiles_x * lv.tiles_y;
