@@ -205,6 +205,11 @@ RSV_HD static inline void rsv__tf_eval(const double *x, const double (*rgba)[4],
         return;
     }
     int lo = 0, hi = n - 1; /* x[lo] <= s < x[hi] */
+    if (n <= 16) { /* the usual few points: counted without a branch on s (x increases) */
+        for (int k = 1; k < n - 1; k++)
+            lo += x[k] <= s;
+        hi = lo + 1;
+    }
     while (hi - lo > 1) {
         int mid = (lo + hi) / 2;
         if (x[mid] <= s)
