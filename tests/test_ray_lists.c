@@ -325,7 +325,8 @@ static void simd_same(void)
             s[v] = render_one(r, f, tf, &p, 1, 0, v ? a : b, NULL);
         }
         CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].estimates == s[1].estimates &&
-                      s[0].neighbours == s[1].neighbours && s[0].candidates == s[1].candidates,
+                      s[0].neighbours == s[1].neighbours && s[0].candidates == s[1].candidates &&
+                      s[0].skipped == s[1].skipped && s[0].rays == s[1].rays,
                   "u=%g: AVX-512 and portable differ by %d, neighbours %llu/%llu", powers[pw],
                   max_diff(a, b, bytes), (unsigned long long)s[1].neighbours,
                   (unsigned long long)s[0].neighbours);

@@ -54,6 +54,8 @@ typedef struct disc_span {
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
 typedef struct lists_tile {
     double dx[LT * LT], dy[LT * LT], dz[LT * LT]; /* the pixels' ray directions */
+    double t0[LT * LT];   /* where each pixel's ray enters the bounds (rsv__ray_begin) */
+    int32_t npts[LT * LT]; /* its lattice points (rsv__ray_end), -1 if it misses them */
     uint32_t start[LT * LT + 1], fill[LT * LT];
     int32_t rows[LT][LT + 1], brows[LT][LT + 1]; /* build_tile's counts, as differences */
     uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
@@ -361,10 +363,112 @@ static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double 
 }
 
 
+/* The ray of level pixel (i, j) (image pixel (i stride, j stride)) into the tile's slot p:
+ * its direction, entry and lattice points, as rsv__ray_begin and rsv__ray_end give them. */
+static void ray_c(const rsv_renderer *r, int stride, int i, int j, lists_tile *tb, int p)
+{
+    double d[3];
+    rsv__ray ray;
+    rsv__ray_dir(&r->cam, i * stride, j * stride, d);
+    tb->dx[p] = d[0];
+    tb->dy[p] = d[1];
+    tb->dz[p] = d[2];
+    if (!rsv__ray_begin_dir(d, r->cam.eye, r->lo, r->hi, r->step, &ray)) {
+        tb->npts[p] = -1;
+        return;
+    }
+    tb->t0[p] = ray.t0;
+    tb->npts[p] = (int32_t)rsv__ray_end(&ray, 0, INFINITY);
+}
+
+#if RSV__HAVE_AVX512
+/* ray_c for the 8 pixels (i .. i + 7, j), AVX-512F: the same operations lane by lane (the
+ * ternaries of rsv__normalize and rsv__slab_inv as masked blends), so the same values; a
+ * lane with a direction not finite or an axis it runs along (d = 0), or whose point count
+ * needs more than 4 steps back, is done by ray_c. */
+__attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r, int stride, int i,
+                                                          int j, lists_tile *tb, int p)
+{
+    const rsv__camera *c = &r->cam;
+    const __m512d ONE = _mm512_set1_pd(1.0), TWO = _mm512_set1_pd(2.0), ZERO = _mm512_setzero_pd();
+    double cols[8];
+    for (int l = 0; l < 8; l++)
+        cols[l] = (i + l) * stride;
+    const __m512d I = _mm512_loadu_pd(cols);
+    /* x = (2 (i + 0.5) / W - 1) a, y = 1 - 2 (j + 0.5) / H */
+    const __m512d x = _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(_mm512_mul_pd(TWO, _mm512_add_pd(I, _mm512_set1_pd(0.5))),
+                                                                _mm512_set1_pd(c->width)), ONE),
+                                    _mm512_set1_pd(c->aspect));
+    const double y = 1.0 - 2.0 * (j * stride + 0.5) / c->height;
+    const __m512d Y = _mm512_set1_pd(y), TH = _mm512_set1_pd(c->tan_half);
+    __m512d d[3];
+    for (int a = 0; a < 3; a++)
+        d[a] = _mm512_add_pd(_mm512_set1_pd(c->f[a]),
+                             _mm512_mul_pd(TH, _mm512_add_pd(_mm512_mul_pd(x, _mm512_set1_pd(c->r[a])),
+                                                             _mm512_mul_pd(Y, _mm512_set1_pd(c->u[a])))));
+    /* rsv__normalize: by the largest component, then by the length */
+    const __m512d a0 = _mm512_abs_pd(d[0]), a1 = _mm512_abs_pd(d[1]), a2 = _mm512_abs_pd(d[2]);
+    __mmask8 odd = (__mmask8)~(_mm512_cmp_pd_mask(a0, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
+                              _mm512_cmp_pd_mask(a1, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
+                              _mm512_cmp_pd_mask(a2, _mm512_set1_pd(INFINITY), _CMP_LT_OQ));
+    __m512d m = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a0, a1, _CMP_GT_OQ), a1, a0);
+    m = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a2, m, _CMP_GT_OQ), m, a2);
+    odd |= (__mmask8)~_mm512_cmp_pd_mask(m, ZERO, _CMP_GT_OQ);
+    for (int a = 0; a < 3; a++)
+        d[a] = _mm512_div_pd(d[a], m);
+    const __m512d n = _mm512_sqrt_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
+                                                   _mm512_mul_pd(d[2], d[2])));
+    for (int a = 0; a < 3; a++)
+        d[a] = _mm512_div_pd(d[a], n);
+    _mm512_storeu_pd(tb->dx + p, d[0]);
+    _mm512_storeu_pd(tb->dy + p, d[1]);
+    _mm512_storeu_pd(tb->dz + p, d[2]);
+    /* rsv__slab_inv against the bounds, from the eye */
+    __m512d tn = _mm512_set1_pd(-INFINITY), tf = _mm512_set1_pd(INFINITY);
+    for (int a = 0; a < 3; a++) {
+        odd |= _mm512_cmp_pd_mask(d[a], ZERO, _CMP_EQ_OQ);
+        const __m512d inv = _mm512_div_pd(ONE, d[a]), o = _mm512_set1_pd(c->eye[a]);
+        __m512d ta = _mm512_mul_pd(_mm512_sub_pd(_mm512_set1_pd(r->lo[a]), o), inv);
+        __m512d tb2 = _mm512_mul_pd(_mm512_sub_pd(_mm512_set1_pd(r->hi[a]), o), inv);
+        const __mmask8 swap = _mm512_cmp_pd_mask(ta, tb2, _CMP_GT_OQ);
+        const __m512d lo = _mm512_mask_blend_pd(swap, ta, tb2), hi = _mm512_mask_blend_pd(swap, tb2, ta);
+        tn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(lo, tn, _CMP_GT_OQ), tn, lo);
+        tf = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(hi, tf, _CMP_LT_OQ), tf, hi);
+    }
+    tn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(tn, ZERO, _CMP_LT_OQ), tn, ZERO);
+    const __mmask8 hit = _mm512_cmp_pd_mask(tn, tf, _CMP_LE_OQ);
+    /* rsv__ray_end(ray, 0, INFINITY): from floor((t1 - t0) / step) + 2 back to the last point
+     * with t0 + (k - 1) step <= t1 */
+    const __m512d step = _mm512_set1_pd(r->step);
+    __m512d k = _mm512_add_pd(_mm512_roundscale_pd(_mm512_div_pd(_mm512_sub_pd(tf, tn), step),
+                                                   _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC),
+                              TWO);
+    __mmask8 back = hit;
+    for (int it = 0; it < 4 && back; it++) {
+        const __m512d last = _mm512_add_pd(tn, _mm512_mul_pd(_mm512_sub_pd(k, ONE), step));
+        back &= _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) & (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
+        k = _mm512_mask_sub_pd(k, back, k, ONE);
+    }
+    if (back) { /* one more step back would be needed: recomputed below */
+        const __m512d last = _mm512_add_pd(tn, _mm512_mul_pd(_mm512_sub_pd(k, ONE), step));
+        odd |= hit & _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) & (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
+    }
+    _mm512_storeu_pd(tb->t0 + p, tn);
+    int32_t kk[8];
+    _mm256_storeu_si256((__m256i *)kk, _mm512_cvttpd_epi32(k));
+    for (int l = 0; l < 8; l++)
+        tb->npts[p + l] = hit >> l & 1 ? kk[l] : -1;
+    for (int l = 0; l < 8; l++)
+        if (odd >> l & 1)
+            ray_c(r, stride, i + l, j, tb, p + l);
+}
+#endif
+
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
  * memory. */
 static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
-                      const uint32_t *items, size_t count, int tx, int ty, double clear, lists_tile *tb)
+                      const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
+                      lists_tile *tb)
 {
     const int x0 = tx * LT, y0 = ty * LT;
     const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
@@ -467,15 +571,17 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     }
     memcpy(tb->fill, start, sizeof tb->fill);
     memcpy(tb->bfill, bstart, sizeof tb->bfill);
-    for (int j = y0; j < y1; j++)
-        for (int i = x0; i < x1; i++) {
-            double d[3];
-            const int p = (j - y0) * LT + (i - x0);
-            rsv__ray_dir(&r->cam, i * lv->stride, j * lv->stride, d);
-            tb->dx[p] = d[0];
-            tb->dy[p] = d[1];
-            tb->dz[p] = d[2];
-        }
+    for (int j = y0; j < y1; j++) {
+        int i = x0;
+#if RSV__HAVE_AVX512
+        if (simd)
+            for (; i + 8 <= x1; i += 8)
+                rays_avx512(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
+#endif
+        for (; i < x1; i++)
+            ray_c(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
+    }
+    (void)simd;
     fill_c(s, tb, spans, r2, clear);
     return 0;
 }
@@ -668,29 +774,23 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
     *hi = h;
 }
 
-/* Marches the ray of the tile's pixel p over its list: out as rsv__march's. Returns -1 out of
- * memory. */
+/* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
+ * rsv__march's. Returns -1 out of memory. */
 static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double margin, int simd, double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
     const rsv__compositing *comp = &r->comp;
-    rsv__ray ray;
+    rsv__ray ray; /* what mark_needed and the points need of it */
     rsv__ray_acc acc;
-    st->rays++;
-    out[0] = out[1] = out[2] = out[3] = 0;
-    if (!rsv__ray_begin_dir((const double[3]){tb->dx[p], tb->dy[p], tb->dz[p]}, r->cam.eye, r->lo, r->hi, r->step, &ray))
-        return 0;
+    ray.t0 = tb->t0[p];
+    ray.step = r->step;
+    ray.inv_step = 1.0 / r->step;
     rsv__ray_acc_init(&acc);
-    const int npts = (int)rsv__ray_end(&ray, 0, INFINITY);
+    const int npts = tb->npts[p];
     window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->start[p], tb->fill[p], in->r, in->r2, margin,
                  in->power_kind, (float)in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
-        if (tb->bstart[p] == tb->bfill[p]) { /* no bright sample near: every point is transparent */
-            rsv__ray_pass(&acc, &st->skipped, (uint64_t)npts);
-            rsv__ray_result(comp, &acc, out);
-            return 0;
-        }
         if ((size_t)npts + 2 > tb->diff_cap) {
             size_t cap = tb->diff_cap ? tb->diff_cap : 1024;
             while (cap < (size_t)npts + 2)
@@ -777,6 +877,19 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     if (b)
         return b;
     const long tiles = (long)lv.tiles_x * lv.tiles_y;
+    /* the pixels of a ray that misses the bounds, and of one whose every point is skipped */
+    uint8_t missed[4], dark[4];
+    {
+        const double none[4] = {0, 0, 0, 0};
+        double res[4];
+        rsv__ray_acc acc;
+        rsv__ray_acc_init(&acc);
+        uint64_t ignored = 0;
+        rsv__ray_pass(&acc, &ignored, 1);
+        rsv__ray_result(&r->comp, &acc, res);
+        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, none, missed);
+        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, dark);
+    }
     rsv__ray_counts *counts = calloc((size_t)threads, sizeof *counts);
     atomic_int failed;
     atomic_init(&failed, counts == NULL);
@@ -794,7 +907,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                 continue;
             const int tx = (int)(t % lv.tiles_x), ty = (int)(t / lv.tiles_x);
             if (build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
-                           all ? INFINITY : clear, tb)) {
+                           all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb)) {
                 atomic_store(&failed, 1);
                 continue;
             }
@@ -803,14 +916,25 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                 for (int i = x0; i < x0 + LT && i < lv.W; i++) {
                     if (skip_coarser && i % 2 == 0 && j % 2 == 0)
                         continue;
+                    const int p = (j - y0) * LT + (i - x0);
+                    uint8_t *px = rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
+                    mine.rays++;
+                    if (tb->npts[p] < 0) { /* the ray misses the bounds */
+                        memcpy(px, missed, 4);
+                        continue;
+                    }
+                    if (!all && tb->bstart[p] == tb->bfill[p]) {
+                        /* no bright sample near the ray: every point is transparent */
+                        mine.skipped += (uint64_t)tb->npts[p];
+                        memcpy(px, dark, 4);
+                        continue;
+                    }
                     double res[4];
-                    if (march_pixel(r, tb, (j - y0) * LT + (i - x0), all, s->margin, simd, res, &mine)) {
+                    if (march_pixel(r, tb, p, all, s->margin, simd, res, &mine)) {
                         atomic_store(&failed, 1);
                         break;
                     }
-                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res,
-                                     rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width +
-                                                 (size_t)(i * stride)));
+                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, px);
                 }
             if (progress) {
 #pragma omp critical(rsv_progress)
