@@ -313,12 +313,22 @@ static void simd_same(void)
     uint8_t *a = malloc(bytes), *b = malloc(bytes);
     rsv_tf *tf = clear_below(0.3);
     rsv_renderer *r = rsv_renderer_create();
-    for (int pw = 0; pw < 2; pw++) {
-        rsv_field *f = field_with(ds, powers[pw]);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    for (int pw = 0; pw < 3; pw++) {
+        rsv_field *f = field_with(ds, powers[pw % 2]);
         rsv_render_params p;
         rsv_render_params_init(&p);
         p.width = W;
         p.height = H;
+        if (pw == 2) { /* along +y from the middle of the near face: the middle row's rays have
+                          d_z = 0 and the middle one d_x = 0 too (slabs along an axis) */
+            p.camera_set = 1;
+            p.eye[0] = 0.5 * (lo[0] + hi[0]);
+            p.eye[1] = lo[1] - 2 * (hi[1] - lo[1]);
+            p.eye[2] = 0.5 * (lo[2] + hi[2]);
+            p.forward[1] = 1;
+        }
         rsv_render_stats s[2];
         for (int v = 0; v < 2; v++) {
             f->in.simd = v ? RSV__SIMD_AVX512 : RSV__SIMD_NONE;
@@ -327,7 +337,7 @@ static void simd_same(void)
         CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].estimates == s[1].estimates &&
                       s[0].neighbours == s[1].neighbours && s[0].candidates == s[1].candidates &&
                       s[0].skipped == s[1].skipped && s[0].rays == s[1].rays,
-                  "u=%g: AVX-512 and portable differ by %d, neighbours %llu/%llu", powers[pw],
+                  "case %d: AVX-512 and portable differ by %d, neighbours %llu/%llu", pw,
                   max_diff(a, b, bytes), (unsigned long long)s[1].neighbours,
                   (unsigned long long)s[0].neighbours);
         rsv_field_free(f);
