@@ -11,9 +11,10 @@ SHARED = sys.argv[3]
 failures = []
 
 
-def run(*args, check_rc=None):
-    """Runs rsv with args; returns (rc, stdout, stderr)."""
-    p = subprocess.run([RSV, *map(str, args)], capture_output=True, text=True, timeout=600)
+def run(*args, check_rc=None, env=None):
+    """Runs rsv with args (and env added to the environment); returns (rc, stdout, stderr)."""
+    p = subprocess.run([RSV, *map(str, args)], capture_output=True, text=True, timeout=600,
+                       env={**os.environ, **env} if env else None)
     if check_rc is not None and p.returncode != check_rc:
         fail(f"rsv {' '.join(map(str, args))}: exit {p.returncode}, expected {check_rc}\n"
              f"stderr: {p.stderr.strip()}")

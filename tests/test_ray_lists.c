@@ -49,12 +49,11 @@ static rsv_render_stats render_one(rsv_renderer *r, rsv_field *f, const rsv_tf *
     rsv_render_stats st;
     memset(&st, 0, sizeof st);
     CHECK(rsv_renderer_setup(r, f, tf, p) == RSV_OK);
-    rsv__renderer_use_lists(r, lists);
+    rsv__renderer_use_lists(r, lists ? 2 : 0); /* these images are small: the lists always */
     CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &st) == RSV_OK
                       : rsv_renderer_render(r, img, &st, NULL, NULL) == RSV_OK);
     if (used)
         *used = r->lists_used;
-    rsv__renderer_use_lists(r, 1);
     return st;
 }
 
@@ -385,6 +384,23 @@ static void declined_and_cache(void)
         render_one(r, f, tf, &p, 0, 0, b, NULL);
         CHECK_MSG(v ? max_diff(a, b, bytes) <= 1 : !used && memcmp(a, b, bytes) == 0,
                   "view %d: lists used %d, differs by %d", v, used, max_diff(a, b, bytes));
+    }
+    /* by default the lists only for images of at least half as many pixels as samples */
+    {
+        const double n = (double)f->ix.n;
+        const int side[2] = {(int)floor(sqrt(n / 2)) - 2, (int)ceil(sqrt(n / 2)) + 2};
+        for (int big = 0; big < 2; big++) {
+            rsv_render_params p;
+            rsv_render_params_init(&p);
+            p.width = p.height = side[big];
+            uint8_t *img = malloc((size_t)side[big] * (size_t)side[big] * 4);
+            CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+            rsv__renderer_use_lists(r, 1);
+            CHECK(rsv_renderer_render(r, img, NULL, NULL, NULL) == RSV_OK);
+            CHECK_MSG(r->lists_used == big, "%dx%d image of %.0f samples: lists used %d", side[big],
+                      side[big], n, r->lists_used);
+            free(img);
+        }
     }
     /* a cancel half way, then the whole image again */
     rsv_render_params p;

@@ -203,4 +203,18 @@ for name, args, est in cases:
             png2 = os.path.join(d, f"{name}-{mode}-none.png")
             run("render", film, "-o", png2, "--mode", mode, "--skip", "none", *common, *args, check_rc=0)
             check(np.array_equal(read_png(png2), got), f"{mode}: --skip none differs from exact")
+        if name in ("idw1", "idw2"):
+            # the image-order lists (which a 64x64 image does not take by default) and the
+            # march: both against the reference, and within 1 of each other
+            for lists in ("0", "1"):
+                png3 = os.path.join(d, f"{name}-{mode}-lists{lists}.png")
+                run("render", film, "-o", png3, "--mode", mode, *common, *args, check_rc=0,
+                    env={"RSV_LISTS": lists})
+                other = read_png(png3)
+                p3 = psnr(other, want)
+                print(f"{name} {mode} RSV_LISTS={lists}: PSNR {p3:.1f} dB, "
+                      f"max difference from the default {np.abs(other - got).max()}")
+                check(p3 >= 40, f"{name} {mode} RSV_LISTS={lists}: PSNR {p3:.1f} dB < 40")
+                check(np.abs(other - got).max() <= 1,
+                      f"{name} {mode} RSV_LISTS={lists}: differs from the default by more than 1")
 finish("test_render_reference")

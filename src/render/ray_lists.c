@@ -27,14 +27,42 @@ typedef struct lists_sample {
     float v;
 } lists_sample;
 
+struct lists_tile;
+
+/* The renderer's cache: the samples of the current view, and the memory of its renders,
+ * kept from one to the next (grow only: a view's first touch of megabytes costs page
+ * faults, and the viewer renders views one after another). */
 struct rsv__lists {
     int valid;   /* for the renderer's current camera, set-up and marking */
     int usable;  /* 0: this view needs the march (see choose) */
     size_t n;
     lists_sample *sm;
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
+    size_t sm_cap, rho_cap, bucket_cap, first_cap, per_cap, items_cap;
+    double *rho;            /* choose: each index sample's eye distance */
+    uint32_t *bucket_first; /* choose: the counting sort's offsets */
+    uint32_t *first, *items; /* bin: the tiles' samples */
+    uint64_t *per;          /* bin: the threads' counts */
+    struct lists_tile **tiles; /* a tile's lists, one a thread */
+    int tiles_n;
 };
 typedef struct rsv__lists lists_samples;
+
+/* Makes *p hold at least `need` elements of `size` bytes (contents kept); -1 out of memory. */
+static int grow(void *p, size_t *cap, size_t need, size_t size)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? *cap : 1024;
+    while (c < need)
+        c *= 2;
+    void *q = realloc(*(void **)p, c * size);
+    if (!q)
+        return -1;
+    *(void **)p = q;
+    *cap = c;
+    return 0;
+}
 
 /* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
  * them, in tiles of LT x LT; with skip_coarser, those of the coarser level (a and b even)
@@ -52,16 +80,15 @@ typedef struct disc_span {
 
 /* One tile's lists: pixel p's entries are start[p] .. fill[p] of t (the sample's parameter
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
-typedef struct lists_tile {
+struct lists_tile {
     double dx[LT * LT], dy[LT * LT], dz[LT * LT]; /* the pixels' ray directions */
     double t0[LT * LT];   /* where each pixel's ray enters the bounds (rsv__ray_begin) */
     int32_t npts[LT * LT]; /* its lattice points (rsv__ray_end), -1 if it misses them */
     uint32_t start[LT * LT + 1], fill[LT * LT];
     int32_t rows[LT][LT + 1], brows[LT][LT + 1]; /* build_tile's counts, as differences */
     uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
-    size_t bcap;
+    size_t bcap, bh2_cap, cap, h2_cap, v_cap;
     double *bt, *bh2;
-    size_t cap;
     double *t, *h2;
     float *v;
     size_t span_cap;
@@ -69,13 +96,38 @@ typedef struct lists_tile {
     size_t diff_cap;
     int32_t *diff; /* per lattice point of the pixel's ray: where runs of points to estimate
                       begin and end (mark_needed); zero between pixels */
-} lists_tile;
+};
+typedef struct lists_tile lists_tile;
+
+static void free_tile(lists_tile *tb)
+{
+    if (!tb)
+        return;
+    free(tb->t);
+    free(tb->h2);
+    free(tb->v);
+    free(tb->bt);
+    free(tb->bh2);
+    free(tb->span);
+    free(tb->diff);
+    free(tb);
+}
 
 int rsv__lists_usable(const rsv_renderer *r)
 {
     const rsv__interp *in = &r->field->in;
-    return !r->lists_off && !getenv("RSV_NO_LISTS") && in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
-           r->p.skip != RSV_SKIP_LEGACY;
+    if (r->lists_mode == 0 || !(in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
+                                r->p.skip != RSV_SKIP_LEGACY))
+        return 0;
+    const char *env = getenv("RSV_LISTS"); /* comparisons: 0 marches always, 1 lists always */
+    if (r->lists_mode == 2 || (env && env[0] == '1'))
+        return 1;
+    if (env && env[0] == '0')
+        return 0;
+    /* a small image marches: the lists' cost grows with the samples (each is chosen, sorted
+     * and binned per view), the march's with the pixels (film, 244 k samples: the lists
+     * take 15 ms at 128^2, the march 5; at 512^2 50 and 61) */
+    return 2 * (double)r->p.width * (double)r->p.height >= (double)r->field->ix.n;
 }
 
 /* ---- the samples ------------------------------------------------------------------------- */
@@ -106,16 +158,21 @@ int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, doub
     return 1;
 }
 
-static void free_samples(lists_samples *s)
-{
-    free(s->sm);
-    memset(s, 0, sizeof *s);
-}
+static void free_tile(struct lists_tile *tb);
 
 void rsv__lists_free(struct rsv__lists *l)
 {
-    if (l)
-        free_samples(l);
+    if (!l)
+        return;
+    free(l->sm);
+    free(l->rho);
+    free(l->bucket_first);
+    free(l->first);
+    free(l->items);
+    free(l->per);
+    for (int t = 0; t < l->tiles_n; t++)
+        free_tile(l->tiles[t]);
+    free(l->tiles);
     free(l);
 }
 
@@ -161,11 +218,12 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     const rsv__macrocells *mc = &r->mc;
     const double *e = r->cam.eye, rad = r->field->in.r;
     const size_t n = ix->n;
-    free_samples(s);
     s->valid = 1;
-    double *rho = malloc((n ? n : 1) * sizeof *rho); /* -1: not chosen */
-    if (!rho)
+    s->usable = 0;
+    s->n = 0;
+    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho))
         return -1;
+    double *rho = s->rho; /* -1: not chosen */
     double lo = INFINITY, hi = 0;
     size_t count = 0;
     int close = 0;
@@ -186,20 +244,14 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     }
     const double bucket = 0.125 * rad;
     const size_t buckets = count ? (size_t)((hi - lo) / bucket) + 2 : 1;
-    if (close || buckets > MAX_BUCKETS || count > UINT32_MAX) {
-        free(rho);
+    if (close || buckets > MAX_BUCKETS || count > UINT32_MAX)
         return 0; /* usable = 0 */
-    }
     s->margin = bucket + (count ? rad * rad / lo : 0);
-    uint32_t *first = calloc(buckets + 1, sizeof *first);
-    const size_t m = count ? count : 1;
-    s->sm = malloc(m * sizeof *s->sm);
-    if (!first || !s->sm) {
-        free(first);
-        free(rho);
-        free_samples(s);
+    if (grow(&s->bucket_first, &s->bucket_cap, buckets + 1, sizeof *s->bucket_first) ||
+        grow(&s->sm, &s->sm_cap, count ? count : 1, sizeof *s->sm))
         return -1;
-    }
+    uint32_t *first = s->bucket_first;
+    memset(first, 0, (buckets + 1) * sizeof *first);
     /* a counting sort by bucket, stable (the index order within one) */
     for (size_t i = 0; i < n; i++)
         if (rho[i] >= 0)
@@ -215,8 +267,6 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
         s->sm[at].z = ix->z[i] - e[2];
         s->sm[at].v = ix->v[i];
     }
-    free(first);
-    free(rho);
     s->n = count;
     int wide = 0;
     double pairs = 0;
@@ -253,18 +303,16 @@ static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_
  * their own rows of `per`, whose prefix over (tile, thread) places each thread's items of a
  * tile after those of the threads before it: the order is the samples'. Returns -1 out of
  * memory, 1 if the items are too many to count in 32 bits. */
-static int bin(const lists_samples *s, int threads, int stride, int W, int H, int tiles_x,
-               int tiles_y, uint32_t **first_out, uint32_t **items_out)
+static int bin(lists_samples *s, int threads, int stride, int W, int H, int tiles_x, int tiles_y)
 {
     const size_t tiles = (size_t)tiles_x * (size_t)tiles_y, n = s->n;
     const double inv = 1.0 / stride;
-    uint32_t *first = malloc((tiles + 1) * sizeof *first);
-    uint64_t *per = calloc((size_t)threads * tiles, sizeof *per);
-    if (!first || !per) {
-        free(first);
-        free(per);
+    if (grow(&s->first, &s->first_cap, tiles + 1, sizeof *s->first) ||
+        grow(&s->per, &s->per_cap, (size_t)threads * tiles, sizeof *s->per))
         return -1;
-    }
+    uint32_t *first = s->first;
+    uint64_t *per = s->per;
+    memset(per, 0, (size_t)threads * tiles * sizeof *per);
 #pragma omp parallel num_threads(threads)
     {
         uint64_t *mine = per + (size_t)omp_get_thread_num() * tiles;
@@ -288,12 +336,11 @@ static int bin(const lists_samples *s, int threads, int stride, int W, int H, in
         if (total >= UINT32_MAX)
             break;
     }
-    uint32_t *items = total < UINT32_MAX ? malloc((total ? total : 1) * sizeof *items) : NULL;
-    if (!items) {
-        free(first);
-        free(per);
-        return total < UINT32_MAX ? -1 : 1;
-    }
+    if (total >= UINT32_MAX)
+        return 1;
+    if (grow(&s->items, &s->items_cap, total ? total : 1, sizeof *s->items))
+        return -1;
+    uint32_t *items = s->items;
     first[tiles] = (uint32_t)total;
 #pragma omp parallel num_threads(threads)
     {
@@ -307,9 +354,6 @@ static int bin(const lists_samples *s, int threads, int stride, int W, int H, in
                     items[at[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
         }
     }
-    free(per);
-    *first_out = first;
-    *items_out = items;
     return 0;
 }
 
@@ -490,16 +534,8 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
         j1 = j1 > y1 - 1 ? y1 - 1 : j1;
         if (j0 > j1)
             continue;
-        if (spans + (size_t)(j1 - j0 + 1) > tb->span_cap) {
-            size_t cap = tb->span_cap ? 2 * tb->span_cap : 4096;
-            while (cap < spans + (size_t)(j1 - j0 + 1))
-                cap *= 2;
-            disc_span *p = realloc(tb->span, cap * sizeof *p);
-            if (!p)
-                return -1;
-            tb->span = p;
-            tb->span_cap = cap;
-        }
+        if (grow(&tb->span, &tb->span_cap, spans + (size_t)(j1 - j0 + 1), sizeof *tb->span))
+            return -1;
         for (int j = j0; j <= j1; j++) {
             const double dy = j - c, h = rr - dy * dy;
             if (!(h >= 0))
@@ -536,39 +572,12 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
         start[p + 1] += start[p];
         bstart[p + 1] += bstart[p];
     }
-    const size_t bneed = bstart[LT * LT];
-    if (bneed > tb->bcap) {
-        size_t cap = tb->bcap ? tb->bcap : 4096;
-        while (cap < bneed)
-            cap *= 2;
-        double *t = realloc(tb->bt, cap * sizeof *t);
-        if (t)
-            tb->bt = t;
-        double *h2 = realloc(tb->bh2, cap * sizeof *h2);
-        if (h2)
-            tb->bh2 = h2;
-        if (!t || !h2)
-            return -1;
-        tb->bcap = cap;
-    }
-    const size_t need = start[LT * LT];
-    if (need > tb->cap) {
-        size_t cap = tb->cap ? tb->cap : 4096;
-        while (cap < need)
-            cap *= 2;
-        double *t = realloc(tb->t, cap * sizeof *t);
-        if (t)
-            tb->t = t;
-        double *h2 = realloc(tb->h2, cap * sizeof *h2);
-        if (h2)
-            tb->h2 = h2;
-        float *v = realloc(tb->v, cap * sizeof *v);
-        if (v)
-            tb->v = v;
-        if (!t || !h2 || !v)
-            return -1;
-        tb->cap = cap;
-    }
+    const size_t bneed = bstart[LT * LT], need = start[LT * LT];
+    if (grow(&tb->bt, &tb->bcap, bneed, sizeof *tb->bt) ||
+        grow(&tb->bh2, &tb->bh2_cap, bneed, sizeof *tb->bh2) ||
+        grow(&tb->t, &tb->cap, need, sizeof *tb->t) || grow(&tb->h2, &tb->h2_cap, need, sizeof *tb->h2) ||
+        grow(&tb->v, &tb->v_cap, need, sizeof *tb->v))
+        return -1;
     memcpy(tb->fill, start, sizeof tb->fill);
     memcpy(tb->bfill, bstart, sizeof tb->bfill);
     for (int j = y0; j < y1; j++) {
@@ -791,16 +800,11 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
                  in->power_kind, (float)in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
-        if ((size_t)npts + 2 > tb->diff_cap) {
-            size_t cap = tb->diff_cap ? tb->diff_cap : 1024;
-            while (cap < (size_t)npts + 2)
-                cap *= 2;
-            int32_t *d = realloc(tb->diff, cap * sizeof *d);
-            if (!d)
+        if (tb->diff_cap < (size_t)npts + 2) { /* new counts start at zero */
+            const size_t had = tb->diff_cap;
+            if (grow(&tb->diff, &tb->diff_cap, (size_t)npts + 2, sizeof *tb->diff))
                 return -1;
-            memset(d + tb->diff_cap, 0, (cap - tb->diff_cap) * sizeof *d);
-            tb->diff = d;
-            tb->diff_cap = cap;
+            memset(tb->diff + had, 0, (tb->diff_cap - had) * sizeof *tb->diff);
         }
         mark_needed(tb, p, &ray, npts, in->r, tb->diff, &lo, &hi);
     }
@@ -872,10 +876,22 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                       0, 0, skip_coarser, 1.0 / stride};
     lv.tiles_x = (lv.W + LT - 1) / LT;
     lv.tiles_y = (lv.H + LT - 1) / LT;
-    uint32_t *first, *items;
-    const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y, &first, &items);
+    const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y);
     if (b)
         return b;
+    const uint32_t *first = s->first, *items = s->items;
+    if (s->tiles_n < threads) { /* a tile's buffers for each thread, kept */
+        lists_tile **t = realloc(s->tiles, (size_t)threads * sizeof *t);
+        if (!t)
+            return -1;
+        for (int k = s->tiles_n; k < threads; k++)
+            t[k] = NULL;
+        s->tiles = t;
+        s->tiles_n = threads;
+    }
+    for (int k = 0; k < threads; k++)
+        if (!s->tiles[k] && !(s->tiles[k] = calloc(1, sizeof *s->tiles[k])))
+            return -1;
     const long tiles = (long)lv.tiles_x * lv.tiles_y;
     /* the pixels of a ray that misses the bounds, and of one whose every point is skipped */
     uint8_t missed[4], dark[4];
@@ -896,10 +912,8 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     long done = 0;
 #pragma omp parallel num_threads(threads) if (counts)
     {
-        lists_tile *tb = calloc(1, sizeof *tb);
+        lists_tile *tb = s->tiles[omp_get_thread_num()];
         rsv__ray_counts mine = {0};
-        if (!tb)
-            atomic_store(&failed, 1);
 #pragma omp for schedule(dynamic, 1)
         for (long t = 0; t < tiles; t++) {
             if (atomic_load_explicit(&failed, memory_order_relaxed) ||
@@ -945,23 +959,11 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                 }
             }
         }
-        if (tb) {
-            free(tb->t);
-            free(tb->h2);
-            free(tb->v);
-            free(tb->bt);
-            free(tb->bh2);
-            free(tb->span);
-            free(tb->diff);
-            free(tb);
-        }
         if (counts)
             counts[omp_get_thread_num()] = mine;
     }
     for (int t = 0; counts && t < threads; t++)
         rsv__ray_counts_sum(cnt, &counts[t]);
     free(counts);
-    free(first);
-    free(items);
     return atomic_load(&failed) ? -1 : 0;
 }

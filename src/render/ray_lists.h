@@ -12,7 +12,9 @@
  * shows as nothing, since an IDW estimate is a weighted mean. The images are those of the
  * march up to the weights' rounding (single precision here, double there).
  *
- * Used for IDW with the isotropic metric, without leaf mode or legacy skipping, on the CPU.
+ * Used for IDW with the isotropic metric, without leaf mode or legacy skipping, on the CPU,
+ * for images of at least half as many pixels as the field has samples (smaller ones are
+ * marched: the lists' cost per view grows with the samples).
  * A view with a sample within 4 r of the eye's plane, a view too wide for the bound of a
  * sample's disc of pixels, or one whose lists would hold more than 1024 entries a pixel (the
  * eye close to the data) is marched instead. */

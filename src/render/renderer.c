@@ -38,8 +38,10 @@ void rsv_render_params_init(rsv_render_params *p)
 rsv_renderer *rsv_renderer_create(void)
 {
     rsv_renderer *r = calloc(1, sizeof *r);
-    if (r)
+    if (r) {
         atomic_init(&r->cancel, 0);
+        r->lists_mode = 1;
+    }
     return r;
 }
 
@@ -499,7 +501,7 @@ void rsv__renderer_use_mask(rsv_renderer *r, int on)
     invalidate_mask(r);
 }
 
-void rsv__renderer_use_lists(rsv_renderer *r, int on) { r->lists_off = !on; }
+void rsv__renderer_use_lists(rsv_renderer *r, int mode) { r->lists_mode = mode; }
 
 /* The ray mask of the current camera and skip flags; every tile live when turned off, and
  * where exact skipping is not used (the walk would not read it). Returns 1 if it was built

@@ -34,7 +34,8 @@ struct rsv_renderer {
     int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
                               rsv__renderer_use_mask: built before the next render */
     int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
-    int lists_off;         /* tests: march every level (rsv__renderer_use_lists) */
+    int lists_mode;        /* 1 (the default, set at creation): the lists where they pay;
+                              0 march always, 2 lists always (rsv__renderer_use_lists) */
     struct rsv__lists *lists; /* ray_lists.c's samples of the current view (NULL until used) */
     int lists_used;        /* tests: 1 if the last level rendered came from the lists */
     atomic_int cancel;
@@ -51,9 +52,9 @@ typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double val
 /* Tests: on = 0 marches every ray, as if the ray mask had every tile live (the default, 1,
  * answers the rays that can only meet skippable cells without marching them). */
 void rsv__renderer_use_mask(rsv_renderer *r, int on);
-/* Tests: on = 0 marches where the image-order lists (ray_lists.h) would be used (the
- * default, 1). */
-void rsv__renderer_use_lists(rsv_renderer *r, int on);
+/* Tests: mode 0 marches where the image-order lists (ray_lists.h) would be used, 2 uses them
+ * for any image size (the default, 1, only for images large enough to pay). */
+void rsv__renderer_use_lists(rsv_renderer *r, int mode);
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
