@@ -113,7 +113,7 @@ static void free_tile(lists_tile *tb)
     free(tb);
 }
 
-int rsv__lists_usable(const rsv_renderer *r)
+int rsv__lists_usable(const rsv_renderer *r, int stride)
 {
     const rsv__interp *in = &r->field->in;
     if (r->lists_mode == 0 || !(in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
@@ -124,10 +124,11 @@ int rsv__lists_usable(const rsv_renderer *r)
         return 1;
     if (env && env[0] == '0')
         return 0;
-    /* a small image marches: the lists' cost grows with the samples (each is chosen, sorted
-     * and binned per view), the march's with the pixels (film, 244 k samples: the lists
-     * take 15 ms at 128^2, the march 5; at 512^2 50 and 61) */
-    return 2 * (double)r->p.width * (double)r->p.height >= (double)r->field->ix.n;
+    /* a small image, or a coarse level, marches: the lists' cost grows with the samples (each
+     * is chosen, sorted and binned), the march's with the pixels (film, 244 k samples: the
+     * lists take 15 ms at 128^2, the march 5; at 512^2 50 and 61) */
+    const double w = (r->p.width + stride - 1) / stride, h = (r->p.height + stride - 1) / stride;
+    return 2 * w * h >= (double)r->field->ix.n;
 }
 
 /* ---- the samples ------------------------------------------------------------------------- */

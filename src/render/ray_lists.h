@@ -13,8 +13,10 @@
  * march up to the weights' rounding (single precision here, double there).
  *
  * Used for IDW with the isotropic metric, without leaf mode or legacy skipping, on the CPU,
- * for images of at least half as many pixels as the field has samples (smaller ones are
- * marched: the lists' cost per view grows with the samples).
+ * for images (and progressive levels) of at least half as many pixels as the field has
+ * samples: smaller ones are marched, as the lists' cost per view grows with the samples. So
+ * the first levels of a large progressive image may be marched and the last ones not; the
+ * final image then equals a one-pass render within the lists' tolerance (below).
  * A view with a sample within 4 r of the eye's plane, a view too wide for the bound of a
  * sample's disc of pixels, or one whose lists would hold more than 1024 entries a pixel (the
  * eye close to the data) is marched instead. */
@@ -29,8 +31,10 @@ struct rsv__lists;
 void rsv__lists_free(struct rsv__lists *l);
 void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
 
-/* 1 if the renderer's set-up can use the lists (and they are not turned off). */
-int rsv__lists_usable(const rsv_renderer *r);
+/* 1 if the renderer's set-up takes the lists for its level of pixels every stride-th
+ * (see above; RSV_LISTS=0 or 1 in the environment, or rsv__renderer_use_lists, decide
+ * otherwise). */
+int rsv__lists_usable(const rsv_renderer *r, int stride);
 
 /* Renders the level of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
  * those of the coarser level (stride * 2) when `skip_coarser`, into rgba, adding the rays'
