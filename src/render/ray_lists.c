@@ -736,52 +736,99 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
 }
 #endif
 
+/* The t-interval within r of each of the bright entries [q, q + n) along the ray (t0 its
+ * start): [lo[i], hi[i]] = t_s -+ (sqrt(r^2 - h2) + a margin far beyond the estimate's own
+ * test's rounding). */
+#define MARK_CHUNK 64
+static void bright_intervals_c(const double *ts, const double *h2, size_t n, double r, double t0,
+                               double *lo, double *hi)
+{
+    const double r2 = r * r, m = 1e-9 * r;
+    for (size_t i = 0; i < n; i++) {
+        const double hw = sqrt(r2 - h2[i]) + m + 1e-14 * (fabs(ts[i]) + fabs(t0));
+        lo[i] = ts[i] - hw;
+        hi[i] = ts[i] + hw;
+    }
+}
+
+#if RSV__HAVE_AVX512
+/* bright_intervals_c, 8 entries a vector: the same operations. */
+__attribute__((target("avx512f"))) static void bright_intervals_avx512(const double *ts, const double *h2,
+                                                                      size_t n, double r, double t0,
+                                                                      double *lo, double *hi)
+{
+    const __m512d R2 = _mm512_set1_pd(r * r), M = _mm512_set1_pd(1e-9 * r), E = _mm512_set1_pd(1e-14),
+                  T0 = _mm512_set1_pd(fabs(t0));
+    for (size_t i = 0; i < n; i += 8) {
+        const __mmask8 live = n - i >= 8 ? (__mmask8)0xFF : (__mmask8)((1u << (n - i)) - 1);
+        const __m512d t = _mm512_maskz_loadu_pd(live, ts + i);
+        const __m512d hw = _mm512_add_pd(
+            _mm512_add_pd(_mm512_sqrt_pd(_mm512_sub_pd(R2, _mm512_maskz_loadu_pd(live, h2 + i))), M),
+            _mm512_mul_pd(E, _mm512_add_pd(_mm512_abs_pd(t), T0)));
+        _mm512_mask_storeu_pd(lo + i, live, _mm512_sub_pd(t, hw));
+        _mm512_mask_storeu_pd(hi + i, live, _mm512_add_pd(t, hw));
+    }
+}
+#endif
+
+/* Counts the lattice points of [a, b] (a t-interval) in diff[]: + 1 at the first, - 1 after
+ * the last, and widens [*lo, *hi] to them. */
+static inline void count_run(double a, double b, const rsv__ray *ray, int npts, int32_t *diff, int *lo,
+                             int *hi)
+{
+    double x0 = (a - ray->t0) * ray->inv_step, x1 = (b - ray->t0) * ray->inv_step;
+    x0 = x0 < 0 ? 0 : x0;
+    x1 = x1 > npts - 1 ? npts - 1 : x1;
+    x1 = x1 < -1 ? -1 : x1; /* (a sample behind the ray's start) */
+    x0 = x0 > npts ? npts : x0;
+    const int ka = iceil(x0), kb = ifloor(x1);
+    if (ka > kb)
+        return;
+    diff[ka]++;
+    diff[kb + 1]--;
+    *lo = ka < *lo ? ka : *lo;
+    *hi = kb > *hi ? kb : *hi;
+}
+
 /* Counts in diff[] where the runs of lattice points within r of a sample brighter than
  * `clear` begin (+1) and end (-1 after the last): the only points whose estimate can be above
  * it, as an IDW estimate is a weighted mean. A point k is within r of the sample (t_s, h2) if
- * |t_s - t_k| < sqrt(r^2 - h2); the run is widened by a margin far beyond that and the
+ * |t_s - t_k| < sqrt(r^2 - h2); the interval is widened by a margin far beyond that and the
  * estimate's own test's rounding, so it holds every point the estimate finds the sample
- * near (and, but for a rounding's chance, no more). The samples' runs are merged while they
- * overlap or touch (they come nearly in order along the ray), and each merged run counted
- * once. [*lo, *hi] gets the points counted (empty: lo > hi). */
+ * near (and, but for a rounding's chance, no more). Overlapping intervals are merged (the
+ * entries come nearly in order along the ray) and each union's points counted once: the
+ * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
+ * lo > hi). */
 static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
-                        int32_t *diff, int *lo, int *hi)
+                        int simd, int32_t *diff, int *lo, int *hi)
 {
-    const double r2 = r * r, t0 = ray->t0, inv = ray->inv_step, top = npts - 1;
-    const double *restrict ts = tb->bt, *restrict h2 = tb->bh2;
-    int l = npts, h = -1, A = 1, B = 0; /* the run being merged: [A, B] (none while A > B) */
-    for (uint32_t q = tb->bstart[p]; q < tb->bfill[p]; q++) {
-        const double hw = sqrt(r2 - h2[q]) + 1e-9 * r + 1e-14 * (fabs(ts[q]) + fabs(t0));
-        double x0 = (ts[q] - hw - t0) * inv, x1 = (ts[q] + hw - t0) * inv;
-        x0 = x0 < 0 ? 0 : x0;
-        x1 = x1 > top ? top : x1;
-        x1 = x1 < -1 ? -1 : x1; /* (a sample behind the ray's start) */
-        x0 = x0 > npts ? npts : x0;
-        const int ka = iceil(x0), kb = ifloor(x1);
-        if (ka > kb)
-            continue;
-        if (ka <= B + 1 && kb >= A - 1) { /* the usual case: the entries come nearly in order */
-            A = ka < A ? ka : A;
-            B = kb > B ? kb : B;
-            continue;
+    double a = 1, b = 0; /* the union being merged (none while a > b) */
+    double ilo[MARK_CHUNK], ihi[MARK_CHUNK];
+    *lo = npts;
+    *hi = -1;
+    for (uint32_t q = tb->bstart[p]; q < tb->bfill[p]; q += MARK_CHUNK) {
+        const size_t n = tb->bfill[p] - q < MARK_CHUNK ? tb->bfill[p] - q : MARK_CHUNK;
+#if RSV__HAVE_AVX512
+        if (simd)
+            bright_intervals_avx512(tb->bt + q, tb->bh2 + q, n, r, ray->t0, ilo, ihi);
+        else
+#endif
+            bright_intervals_c(tb->bt + q, tb->bh2 + q, n, r, ray->t0, ilo, ihi);
+        for (size_t i = 0; i < n; i++) {
+            if (ilo[i] <= b && ihi[i] >= a) { /* overlaps: the usual case */
+                a = ilo[i] < a ? ilo[i] : a;
+                b = ihi[i] > b ? ihi[i] : b;
+                continue;
+            }
+            if (a <= b)
+                count_run(a, b, ray, npts, diff, lo, hi);
+            a = ilo[i];
+            b = ihi[i];
         }
-        if (A <= B) {
-            diff[A]++;
-            diff[B + 1]--;
-            l = A < l ? A : l;
-            h = B > h ? B : h;
-        }
-        A = ka;
-        B = kb;
     }
-    if (A <= B) {
-        diff[A]++;
-        diff[B + 1]--;
-        l = A < l ? A : l;
-        h = B > h ? B : h;
-    }
-    *lo = l;
-    *hi = h;
+    (void)simd;
+    if (a <= b)
+        count_run(a, b, ray, npts, diff, lo, hi);
 }
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
@@ -807,7 +854,7 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
                 return -1;
             memset(tb->diff + had, 0, (tb->diff_cap - had) * sizeof *tb->diff);
         }
-        mark_needed(tb, p, &ray, npts, in->r, tb->diff, &lo, &hi);
+        mark_needed(tb, p, &ray, npts, in->r, in->simd == RSV__SIMD_AVX512, tb->diff, &lo, &hi);
     }
     int k = 0; /* the first point not yet passed */
     int ended = 0, depth = 0;
