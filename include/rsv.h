@@ -426,7 +426,8 @@ RSV_API rsv_status rsv_renderer_setup(rsv_renderer *renderer, rsv_field *field, 
 RSV_API void rsv_default_camera(const double lo[3], const double hi[3], double fov_deg, int width,
                                 int height, double eye[3], double forward[3]);
 
-/* Changes the camera (eye, forward, fov) without rebuilding anything. */
+/* Changes the camera (eye, forward, fov) without rebuilding anything. Setting the camera
+ * rsv_renderer_camera reports keeps the view exactly as it is. */
 RSV_API rsv_status rsv_renderer_set_camera(rsv_renderer *renderer, const double eye[3],
                                            const double forward[3], double fov_deg);
 /* The camera in use (the default one resolved). */

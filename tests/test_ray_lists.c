@@ -1,7 +1,7 @@
 /* test_ray_lists.c — the CPU's image-order path for IDW (src/render/ray_lists.c) against
  * the march it stands in for, and its parts against brute force:
  *  - images and counters against the march: several views, DVR / MIP / sum, exact and no
- *    skipping, IDW powers 1, 2 and 1.5, one pass and progressive;
+ *    skipping, IDW powers 1, 2, 1.5 and 16, one pass and progressive;
  *  - exact skipping: the points estimated are exactly those with a sample brighter than the
  *    transfer function's clear value within r (counted by brute force over the index);
  *  - the pixel disc of a sample holds every pixel whose ray passes within r of it (brute
@@ -95,10 +95,10 @@ static void against_march(void)
     const size_t bytes = (size_t)W * H * 4;
     uint8_t *a = malloc(bytes), *b = malloc(bytes), *c = malloc(bytes), *e = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
-    const double powers[3] = {1, 2, 1.5};
+    const double powers[4] = {1, 2, 1.5, 16}; /* (16: weights beyond single precision) */
     int cases = 0, lit_cases = 0;
     size_t worst_channels = 0;
-    for (int pw = 0; pw < 3; pw++) {
+    for (int pw = 0; pw < 4; pw++) {
         rsv_field *f = field_with(ds, powers[pw]);
         for (int view = 0; view < VIEWS; view++)
             for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_SUM; mode++)
@@ -414,6 +414,32 @@ static void declined_and_cache(void)
     CHECK(rsv_renderer_render(r, b, NULL, cancel_at_half, &calls) == RSV_ERR_CANCELLED);
     CHECK(calls > 1 && r->lists_used);
     CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK && memcmp(a, b, bytes) == 0);
+    /* the camera the renderer reports, set again, is the same view to the bit, also where
+     * normalising its forward vector once more would move it by an ulp */
+    {
+        unsigned seed = 99;
+        double fwd0[3] = {0, 0, 0};
+        for (int tries = 0; tries < 10000; tries++) { /* fwd0: the camera gets f = n(fwd0), and */
+            double v[3] = {urand(&seed) - 0.5, urand(&seed) - 0.5, urand(&seed) - 1.5}, f[3], g[3];
+            memcpy(f, v, sizeof v);                   /* n(f) != f: setting f would move it */
+            rsv__normalize(f);
+            memcpy(g, f, sizeof f);
+            rsv__normalize(g);
+            if (memcmp(f, g, sizeof f) != 0) {
+                memcpy(fwd0, v, sizeof v);
+                break;
+            }
+        }
+        CHECK_MSG(fwd0[2] != 0, "no unit vector found whose normalisation moves it");
+        double eye0[3], unused[3], fov0;
+        rsv_renderer_camera(r, eye0, unused, &fov0);
+        CHECK(rsv_renderer_set_camera(r, eye0, fwd0, fov0) == RSV_OK);
+        const rsv__camera before = r->cam;
+        double eye1[3], fwd1[3], fov1;
+        rsv_renderer_camera(r, eye1, fwd1, &fov1);
+        CHECK(rsv_renderer_set_camera(r, eye1, fwd1, fov1) == RSV_OK);
+        CHECK_MSG(memcmp(&before, &r->cam, sizeof before) == 0, "setting the reported camera moved the view");
+    }
     /* a new camera and a new TF on the same renderer equal a fresh renderer's */
     rsv_renderer *fresh = rsv_renderer_create();
     double eye[3], fwd[3], fov;

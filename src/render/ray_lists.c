@@ -17,6 +17,7 @@
 #define LT 16    /* pixels a side of a tile: its lists are built and used by one thread */
 #define LANES 8  /* the estimate's sums, kept per lane (the same on every CPU) */
 #define MAX_BUCKETS ((size_t)1 << 26)
+#define LISTS_KEEP_BYTES ((size_t)64 << 20) /* a thread's tile buffers kept between views */
 
 /* The samples a render can need, relative to the eye, in order of their distance from it
  * (by buckets of r / 8), with the disc (centre pi, pj, radius rp, in pixels) that holds every
@@ -42,7 +43,7 @@ struct rsv__lists {
     double *rho;            /* choose: each index sample's eye distance */
     uint32_t *bucket_first; /* choose: the counting sort's offsets */
     uint32_t *first, *items; /* bin: the tiles' samples */
-    uint64_t *per;          /* bin: the threads' counts */
+    uint32_t *per;          /* bin: the threads' counts, then offsets */
     struct lists_tile **tiles; /* a tile's lists, one a thread */
     int tiles_n;
 };
@@ -209,7 +210,8 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
 /* Chooses the samples of the current view (exact skipping: those near_live, else all),
  * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
- * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin), a view
+ * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin; those
+ * farther behind it are left out), a view
  * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
  * (the eye close to the data: the march is cheaper). */
 #define LISTS_PAIRS 1024
@@ -236,9 +238,13 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
             rho[i] = -1;
             continue;
         }
-        const double w[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
+        const double w[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]}, z = rsv__dot(w, r->cam.f);
+        if (z < -rad) { /* behind the eye, farther than r from every ray's points (z >= 0) */
+            rho[i] = -1;
+            continue;
+        }
         rho[i] = sqrt(rsv__dot(w, w));
-        close |= !(rsv__dot(w, r->cam.f) >= 4 * rad);
+        close |= !(z >= 4 * rad);
         lo = rho[i] < lo ? rho[i] : lo;
         hi = rho[i] > hi ? rho[i] : hi;
         count++;
@@ -311,12 +317,13 @@ static int bin(lists_samples *s, int threads, int stride, int W, int H, int tile
     if (grow(&s->first, &s->first_cap, tiles + 1, sizeof *s->first) ||
         grow(&s->per, &s->per_cap, (size_t)threads * tiles, sizeof *s->per))
         return -1;
-    uint32_t *first = s->first;
-    uint64_t *per = s->per;
+    uint32_t *first = s->first, *per = s->per;
     memset(per, 0, (size_t)threads * tiles * sizeof *per);
+    int status = 0;
+    /* one region: its two loops' static schedules give each thread the same samples */
 #pragma omp parallel num_threads(threads)
     {
-        uint64_t *mine = per + (size_t)omp_get_thread_num() * tiles;
+        uint32_t *mine = per + (size_t)omp_get_thread_num() * tiles;
 #pragma omp for schedule(static)
         for (size_t k = 0; k < n; k++) {
             int box[4];
@@ -325,37 +332,37 @@ static int bin(lists_samples *s, int threads, int stride, int W, int H, int tile
                 for (int tx = box[0]; tx <= box[1]; tx++)
                     mine[(size_t)ty * (size_t)tiles_x + (size_t)tx]++;
         }
-    }
-    uint64_t total = 0;
-    for (size_t t = 0; t < tiles; t++) {
-        first[t] = (uint32_t)total;
-        for (int th = 0; th < threads; th++) {
-            const uint64_t c = per[(size_t)th * tiles + t];
-            per[(size_t)th * tiles + t] = total; /* where the thread's items of tile t go */
-            total += c;
+#pragma omp single
+        {
+            uint64_t total = 0;
+            for (size_t t = 0; t < tiles && total < UINT32_MAX; t++) {
+                first[t] = (uint32_t)total;
+                for (int th = 0; th < threads; th++) {
+                    const uint64_t c = per[(size_t)th * tiles + t];
+                    per[(size_t)th * tiles + t] = (uint32_t)total; /* where its items of tile t go */
+                    total += c;
+                }
+            }
+            if (total >= UINT32_MAX)
+                status = 1; /* too many to count in 32 bits */
+            else if (grow(&s->items, &s->items_cap, total ? total : 1, sizeof *s->items))
+                status = -1;
+            else
+                first[tiles] = (uint32_t)total;
+        } /* (a barrier: every thread sees status and the offsets) */
+        if (status == 0) {
+            uint32_t *items = s->items;
+#pragma omp for schedule(static)
+            for (size_t k = 0; k < n; k++) {
+                int box[4];
+                tiles_of(&s->sm[k], inv, W, H, tiles_x, tiles_y, box);
+                for (int ty = box[2]; ty <= box[3]; ty++)
+                    for (int tx = box[0]; tx <= box[1]; tx++)
+                        items[mine[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
+            }
         }
-        if (total >= UINT32_MAX)
-            break;
     }
-    if (total >= UINT32_MAX)
-        return 1;
-    if (grow(&s->items, &s->items_cap, total ? total : 1, sizeof *s->items))
-        return -1;
-    uint32_t *items = s->items;
-    first[tiles] = (uint32_t)total;
-#pragma omp parallel num_threads(threads)
-    {
-        uint64_t *at = per + (size_t)omp_get_thread_num() * tiles;
-#pragma omp for schedule(static) /* the same runs of samples as the count's */
-        for (size_t k = 0; k < n; k++) {
-            int box[4];
-            tiles_of(&s->sm[k], inv, W, H, tiles_x, tiles_y, box);
-            for (int ty = box[2]; ty <= box[3]; ty++)
-                for (int tx = box[0]; tx <= box[1]; tx++)
-                    items[at[(size_t)ty * (size_t)tiles_x + (size_t)tx]++] = (uint32_t)k;
-        }
-    }
-    return 0;
+    return status;
 }
 
 /* ---- one tile ---------------------------------------------------------------------------- */
@@ -510,7 +517,8 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
 #endif
 
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
- * memory. */
+ * memory, 1 if they would hold more than LISTS_TILE_MAX entries (the view is marched). */
+#define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
 static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
                       const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
                       lists_tile *tb)
@@ -569,10 +577,15 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
             bstart[j * LT + i + 1] = (uint32_t)bc;
         }
     }
+    uint64_t sum = 0, bsum = 0; /* (in 64 bits: a tile's lists are capped below) */
     for (int p = 0; p < LT * LT; p++) {
-        start[p + 1] += start[p];
-        bstart[p + 1] += bstart[p];
+        sum += start[p + 1];
+        bsum += bstart[p + 1];
+        start[p + 1] = (uint32_t)sum;
+        bstart[p + 1] = (uint32_t)bsum;
     }
+    if (sum > LISTS_TILE_MAX)
+        return 1;
     const size_t bneed = bstart[LT * LT], need = start[LT * LT];
     if (grow(&tb->bt, &tb->bcap, bneed, sizeof *tb->bt) ||
         grow(&tb->bh2, &tb->bh2_cap, bneed, sizeof *tb->bh2) ||
@@ -598,17 +611,24 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
 
 /* ---- one pixel --------------------------------------------------------------------------- */
 
-/* The IDW weight of a neighbour at squared distance d2 > 0 (single precision: IEEE square
- * root and division, the same on every CPU; the sums are in double). */
-static inline float lists_weight(int power_kind, float power, double d2)
+/* The IDW weight of a neighbour at squared distance d2 > 0: for the powers 1 and 2 in single
+ * precision (IEEE square root and division, the same on every CPU; the sums are in double),
+ * kind 0 (any other power, or a radius too far from 1 for single precision: see
+ * lists_power_kind) in double, as the march computes it. */
+static inline double lists_weight(int power_kind, double power, double d2)
 {
+    if (power_kind == 0)
+        return pow(d2, -0.5 * power);
     float f = (float)d2;
     f = f < FLT_MIN ? FLT_MIN : f;
-    switch (power_kind) {
-    case 1: return 1.0f / sqrtf(f);
-    case 2: return 1.0f / f;
-    default: return powf(f, -0.5f * power);
-    }
+    return power_kind == 1 ? 1.0f / sqrtf(f) : 1.0f / f;
+}
+
+/* The interpolator's power kind for lists_weight: single precision holds 1/d and 1/d^2 of
+ * every neighbour well only while r^2 lies in [1e-20, 1e20]. */
+static int lists_power_kind(const rsv__interp *in)
+{
+    return in->r2 >= 1e-20 && in->r2 <= 1e20 ? in->power_kind : 0;
 }
 
 /* What one estimate needs of the pixel's list and the field. */
@@ -617,8 +637,8 @@ typedef struct window {
     const float *v;
     size_t first, lo, end; /* the list, and its entries not yet passed by: [lo, end) */
     double r, r2, margin;
-    int power_kind;
-    float power;
+    int power_kind; /* lists_power_kind */
+    double power;
 } window;
 
 typedef struct idw_sums {
@@ -845,7 +865,7 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
     rsv__ray_acc_init(&acc);
     const int npts = tb->npts[p];
     window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->start[p], tb->fill[p], in->r, in->r2, margin,
-                 in->power_kind, (float)in->power};
+                 lists_power_kind(in), in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
         if (tb->diff_cap < (size_t)npts + 2) { /* new counts start at zero */
@@ -913,7 +933,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     /* every point is estimated without skipping, and where an estimate of 0 is visible */
     const int all = !exact || !(clear >= 0);
     const rsv__interp *in = &r->field->in;
-    const int simd = in->simd == RSV__SIMD_AVX512 && in->power_kind != 0;
+    const int simd = in->simd == RSV__SIMD_AVX512 && lists_power_kind(in) != 0;
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
     lists_samples *s;
     if (current_samples(r, exact, threads, &s))
@@ -968,9 +988,10 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                 atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
             const int tx = (int)(t % lv.tiles_x), ty = (int)(t / lv.tiles_x);
-            if (build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
-                           all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb)) {
-                atomic_store(&failed, 1);
+            const int built = build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
+                                         all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb);
+            if (built) {
+                atomic_store(&failed, built < 0 ? 1 : 2);
                 continue;
             }
             const int x0 = tx * LT, y0 = ty * LT;
@@ -1010,8 +1031,17 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
         if (counts)
             counts[omp_get_thread_num()] = mine;
     }
-    for (int t = 0; counts && t < threads; t++)
+    const int f = atomic_load(&failed);
+    for (int t = 0; !f && t < threads; t++)
         rsv__ray_counts_sum(cnt, &counts[t]);
     free(counts);
-    return atomic_load(&failed) ? -1 : 0;
+    /* a thread's tile buffers are kept for the next view, unless one hot tile made them big */
+    for (int t = 0; t < s->tiles_n; t++) {
+        const lists_tile *tb = s->tiles[t];
+        if (tb && (tb->cap + tb->bcap) * 16 + tb->span_cap * sizeof *tb->span > LISTS_KEEP_BYTES) {
+            free_tile(s->tiles[t]);
+            s->tiles[t] = NULL;
+        }
+    }
+    return f == 1 ? -1 : f == 2 ? 1 : 0;
 }

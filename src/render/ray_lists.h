@@ -39,7 +39,8 @@ int rsv__lists_usable(const rsv_renderer *r, int stride);
 /* Renders the level of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
  * those of the coarser level (stride * 2) when `skip_coarser`, into rgba, adding the rays'
  * counters to *cnt. Returns 0 when done (or cancelled: r->cancel), 1 where this view must
- * be marched instead (nothing rendered), -1 out of memory. */
+ * be marched instead, -1 out of memory (the march may still manage); on either, the pixels
+ * and counters are to be rendered again. */
 int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coarser,
                       rsv__ray_counts *cnt, rsv_progress_fn progress, void *user);
 

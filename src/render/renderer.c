@@ -318,6 +318,13 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
                      "the eye and forward vectors must be finite");
         rel[a] = eye[a] - r->field->origin[a];
     }
+    if (r->cam.width == r->p.width && r->cam.height == r->p.height && fov_deg == r->p.fov_deg &&
+        memcmp(rel, r->cam.eye, sizeof rel) == 0 && memcmp(forward, r->forward, sizeof r->forward) == 0) {
+        /* the view rsv_renderer_camera reports: kept as it is (normalising its unit forward
+         * vector again could move it by an ulp), and computed anew at the next render */
+        invalidate_mask(r);
+        return RSV_OK;
+    }
     rsv__camera cam;
     RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
                  &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
@@ -547,13 +554,16 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
     if (rsv__lists_usable(r, stride)) {
         rsv__ray_counts cnt = {0};
         const int lr = rsv__lists_render(r, rgba, stride, skip_coarser, &cnt, progress, user);
-        RSV__FAIL_IF(lr < 0, &r->err, RSV_ERR_NOMEM, "out of memory for the rays' neighbour lists");
+        if (lr < 0) { /* out of memory for the lists: their memory back, and the march */
+            rsv__lists_free(r->lists);
+            r->lists = NULL;
+        }
         if (lr == 0) {
             r->lists_used = 1;
             add_counts(stats, &cnt);
             return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
         }
-        /* 1: this view is marched */
+        /* 1 or -1: this level is marched */
     }
     (void)prepare_mask(r);
     const int W = r->p.width, H = r->p.height, tile = TILE * stride;
