@@ -66,7 +66,7 @@ static size_t differing(const uint8_t *a, const uint8_t *b, size_t n)
     return d;
 }
 
-enum { DEFAULT, NEAR, SIDE, VIEWS };
+enum { DEFAULT, NEAR, SIDE, ZOOM, VIEWS }; /* ZOOM: 8 degrees, most samples outside the view */
 
 static void view_of(rsv_render_params *p, int view, const double lo[3], const double hi[3])
 {
@@ -75,11 +75,15 @@ static void view_of(rsv_render_params *p, int view, const double lo[3], const do
     p->camera_set = 1;
     for (int k = 0; k < 3; k++) {
         const double mid = 0.5 * (lo[k] + hi[k]), ext = hi[k] - lo[k];
-        p->eye[k] = mid + (view == NEAR ? (k == 2 ? 0.1 : -0.7) : (k == 0 ? 3 : k == 1 ? 0.2 : -0.5)) * ext;
+        p->eye[k] = mid + (view == NEAR ? (k == 2 ? 0.1 : -0.7)
+                           : view == ZOOM ? (k == 0 ? 1.5 : k == 1 ? -1.2 : 0.75)
+                                          : (k == 0 ? 3 : k == 1 ? 0.2 : -0.5)) * ext;
         p->forward[k] = mid - p->eye[k];
     }
     if (view == SIDE)
         p->fov_deg = 70;
+    if (view == ZOOM)
+        p->fov_deg = 8;
 }
 
 /* Images within the stated tolerance of the march's (the weights are rounded to single

@@ -210,8 +210,8 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
 /* Chooses the samples of the current view (exact skipping: those near_live, else all),
  * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
- * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin; those
- * farther behind it are left out), a view
+ * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin; samples
+ * that no ray passes within r of, outside the view, are left out), a view
  * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
  * (the eye close to the data: the march is cheaper). */
 #define LISTS_PAIRS 1024
@@ -230,6 +230,9 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     double lo = INFINITY, hi = 0;
     size_t count = 0;
     int close = 0;
+    /* the half angle of a cone around f that holds every pixel's ray (the image's corners) */
+    const double th = atan(r->cam.tan_half * sqrt(r->cam.aspect * r->cam.aspect + 1)) + 1e-9;
+    const double cos_th = cos(th), sin_th = sin(th);
 #pragma omp parallel for num_threads(threads) reduction(min : lo) reduction(max : hi) \
     reduction(+ : count) reduction(| : close) schedule(static)
     for (size_t i = 0; i < n; i++) {
@@ -239,11 +242,15 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
             continue;
         }
         const double w[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]}, z = rsv__dot(w, r->cam.f);
-        if (z < -rad) { /* behind the eye, farther than r from every ray's points (z >= 0) */
+        const double w2 = rsv__dot(w, w);
+        /* outside the cone around f that holds every ray (half angle th) widened by the angle
+         * a = asin(r / |w|) under which the sample's r-ball is seen: farther than r from
+         * every ray (angle(w, f) > th + a, as cosines; behind the eye included) */
+        if (w2 > rad * rad && z < cos_th * sqrt(w2 - rad * rad) - sin_th * rad - 1e-9 * sqrt(w2)) {
             rho[i] = -1;
             continue;
         }
-        rho[i] = sqrt(rsv__dot(w, w));
+        rho[i] = sqrt(w2);
         close |= !(z >= 4 * rad);
         lo = rho[i] < lo ? rho[i] : lo;
         hi = rho[i] > hi ? rho[i] : hi;
