@@ -66,10 +66,9 @@ static int grow(void *p, size_t *cap, size_t need, size_t size)
 }
 
 /* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
- * them, in tiles of LT x LT; with skip_coarser, those of the coarser level (a and b even)
- * are not rendered. */
+ * them, in tiles of LT x LT. */
 typedef struct lists_level {
-    int stride, W, H, tiles_x, tiles_y, skip_coarser;
+    int stride, W, H, tiles_x, tiles_y;
     double inv; /* 1 / stride */
 } lists_level;
 
@@ -160,8 +159,6 @@ int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, doub
     return 1;
 }
 
-static void free_tile(struct lists_tile *tb);
-
 void rsv__lists_free(struct rsv__lists *l)
 {
     if (!l)
@@ -193,7 +190,8 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
     int c0[3], c1[3];
     const double pad = 1e-9 * mc->size;
     for (int a = 0; a < 3; a++) {
-        const double v0 = (p[a] - pad - mc->lo[a]) * mc->inv_size, v1 = (p[a] + pad - mc->lo[a]) * mc->inv_size;
+        const double v0 = (p[a] - pad - mc->lo[a]) * mc->inv_size,
+                     v1 = (p[a] + pad - mc->lo[a]) * mc->inv_size;
         if (!(v0 >= 0) || !(v1 < mc->dims[a]))
             return 1; /* at the grid's edge (or beyond): kept */
         c0[a] = (int)v0;
@@ -202,7 +200,8 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
     for (int z = c0[2]; z <= c1[2]; z++)
         for (int y = c0[1]; y <= c1[1]; y++)
             for (int x = c0[0]; x <= c1[0]; x++)
-                if (mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x] <= 1)
+                if (mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] +
+                             (size_t)x] <= 1)
                     return 1;
     return 0;
 }
@@ -455,8 +454,8 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
         cols[l] = (i + l) * stride;
     const __m512d I = _mm512_loadu_pd(cols);
     /* x = (2 (i + 0.5) / W - 1) a, y = 1 - 2 (j + 0.5) / H */
-    const __m512d x = _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(_mm512_mul_pd(TWO, _mm512_add_pd(I, _mm512_set1_pd(0.5))),
-                                                                _mm512_set1_pd(c->width)), ONE),
+    const __m512d twice = _mm512_mul_pd(TWO, _mm512_add_pd(I, _mm512_set1_pd(0.5)));
+    const __m512d x = _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(twice, _mm512_set1_pd(c->width)), ONE),
                                     _mm512_set1_pd(c->aspect));
     const double y = 1.0 - 2.0 * (j * stride + 0.5) / c->height;
     const __m512d Y = _mm512_set1_pd(y), TH = _mm512_set1_pd(c->tan_half);
@@ -475,8 +474,9 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
     odd |= (__mmask8)~_mm512_cmp_pd_mask(m, ZERO, _CMP_GT_OQ);
     for (int a = 0; a < 3; a++)
         d[a] = _mm512_div_pd(d[a], m);
-    const __m512d n = _mm512_sqrt_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
-                                                   _mm512_mul_pd(d[2], d[2])));
+    const __m512d n = _mm512_sqrt_pd(
+        _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(d[0], d[0]), _mm512_mul_pd(d[1], d[1])),
+                      _mm512_mul_pd(d[2], d[2])));
     for (int a = 0; a < 3; a++)
         d[a] = _mm512_div_pd(d[a], n);
     _mm512_storeu_pd(tb->dx + p, d[0]);
@@ -860,7 +860,8 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
-static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double margin, int simd, double out[4], rsv__ray_counts *st)
+static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double margin, int simd,
+                       double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
     const rsv__compositing *comp = &r->comp;
@@ -948,7 +949,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     if (!s->usable)
         return 1;
     lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
-                      0, 0, skip_coarser, 1.0 / stride};
+                      0, 0, 1.0 / stride};
     lv.tiles_x = (lv.W + LT - 1) / LT;
     lv.tiles_y = (lv.H + LT - 1) / LT;
     const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y);
@@ -1007,7 +1008,8 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                     if (skip_coarser && i % 2 == 0 && j % 2 == 0)
                         continue;
                     const int p = (j - y0) * LT + (i - x0);
-                    uint8_t *px = rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
+                    uint8_t *px =
+                        rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
                     mine.rays++;
                     if (tb->npts[p] < 0) { /* the ray misses the bounds */
                         memcpy(px, missed, 4);
