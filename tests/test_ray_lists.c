@@ -7,7 +7,8 @@
  *  - the pixel disc of a sample holds every pixel whose ray passes within r of it (brute
  *    force over whole images, views up to 150 degrees);
  *  - the AVX-512 and portable loops give the same image and counters bit for bit;
- *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched;
+ *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched, and
+ *    so is a level whose lists fail part way (out of memory, a tile too big);
  *  - a cancel, a new camera, a new transfer function. */
 #include <math.h>
 #include <stdio.h>
@@ -405,6 +406,30 @@ static void declined_and_cache(void)
                       side[big], n, r->lists_used);
             free(img);
         }
+    }
+    /* the lists failing after their first tile (out of memory, or a tile too big): the level
+     * is marched, every pixel and counter as the march's alone */
+    for (int fault = 1; fault <= 2; fault++) {
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = W;
+        p.height = H;
+        p.threads = 1;
+        const rsv_render_stats want = render_one(r, f, tf, &p, 0, 0, b, NULL);
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        rsv__renderer_use_lists(r, 2);
+        r->lists_fault = fault;
+        rsv_render_stats got;
+        memset(a, 0x55, bytes);
+        CHECK(rsv_renderer_render(r, a, &got, NULL, NULL) == RSV_OK);
+        r->lists_fault = 0;
+        CHECK_MSG(!r->lists_used && memcmp(a, b, bytes) == 0 && got.estimates == want.estimates &&
+                      got.skipped == want.skipped && got.rays == want.rays,
+                  "fault %d: lists used %d, differs by %d, estimates %llu/%llu, rays %llu/%llu", fault,
+                  r->lists_used, max_diff(a, b, bytes), (unsigned long long)got.estimates,
+                  (unsigned long long)want.estimates, (unsigned long long)got.rays,
+                  (unsigned long long)want.rays);
+        CHECK_MSG(fault == 2 || r->lists == NULL, "out of memory: the lists' memory is kept");
     }
     /* a cancel half way, then the whole image again */
     rsv_render_params p;

@@ -536,6 +536,8 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     const double r2 = r->field->in.r2, inv = lv->inv;
     const lists_sample *restrict sm = s->sm;
     uint32_t *restrict start = tb->start, *restrict bstart = tb->bstart;
+    if (count > LISTS_TILE_MAX) /* (so that no pixel's count below can overflow either) */
+        return 1;
     memset(tb->rows, 0, sizeof tb->rows);
     memset(tb->brows, 0, sizeof tb->brows);
     start[0] = bstart[0] = 0;
@@ -996,8 +998,9 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                 atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
             const int tx = (int)(t % lv.tiles_x), ty = (int)(t / lv.tiles_x);
-            const int built = build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
-                                         all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb);
+            const int built = t == 1 && r->lists_fault ? (r->lists_fault == 1 ? -1 : 1) /* (tests) */
+                              : build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
+                                           all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb);
             if (built) {
                 atomic_store(&failed, built < 0 ? 1 : 2);
                 continue;
