@@ -118,7 +118,7 @@ static rsv_status check_params(rsv__error *err, const rsv_render_params *p)
 
 /* A new camera or set-up: every ray live until the next render builds the mask again, and
  * the lists' samples chosen again. */
-static void invalidate_mask(rsv_renderer *r)
+static void invalidate_view(rsv_renderer *r)
 {
     r->mask.live = NULL;
     r->mask_valid = 0;
@@ -302,7 +302,7 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     if (!marked_for(r)) /* a new view of the same field, TF and mode keeps the flags */
         mark_skippable(r);
     RSV__TRY(choose_device(r));
-    invalidate_mask(r);
+    invalidate_view(r);
     r->ready = 1;
     return RSV_OK;
 }
@@ -322,14 +322,14 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
         memcmp(rel, r->cam.eye, sizeof rel) == 0 && memcmp(forward, r->forward, sizeof r->forward) == 0) {
         /* the view rsv_renderer_camera reports: kept as it is (normalising its unit forward
          * vector again could move it by an ulp), and computed anew at the next render */
-        invalidate_mask(r);
+        invalidate_view(r);
         return RSV_OK;
     }
     rsv__camera cam;
     RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
                  &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
     r->cam = cam;
-    invalidate_mask(r);
+    invalidate_view(r);
     memcpy(r->eye, eye, sizeof r->eye);
     memcpy(r->forward, cam.f, sizeof r->forward);
     r->p.fov_deg = fov_deg;
@@ -505,7 +505,7 @@ static int gpu_poll(void *ctx, double fraction)
 void rsv__renderer_use_mask(rsv_renderer *r, int on)
 {
     r->mask_off = !on;
-    invalidate_mask(r);
+    invalidate_view(r);
 }
 
 void rsv__renderer_use_lists(rsv_renderer *r, int mode) { r->lists_mode = mode; }
