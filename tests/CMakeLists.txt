@@ -91,6 +91,14 @@ function(rsv_py_test name)
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 ${ARGN})
 endfunction()
 
+# A shim that fills the disk for test_output_safety (LD_PRELOAD; a sanitizer's runtime must
+# come first in a sanitized process, so only in plain builds)
+if(NOT RSV_BUILD_FLAVOUR STREQUAL sanitized)
+  add_library(fault_write SHARED fault_write.c)
+  target_link_libraries(fault_write PRIVATE ${CMAKE_DL_LIBS})
+  set(RSV_FAULT_ENV ENVIRONMENT RSV_FAULT_LIB=$<TARGET_FILE:fault_write>)
+endif()
+
 rsv_py_test(test_cli_errors FIXTURES_REQUIRED loader_files)
 rsv_py_test(test_simulate)
 rsv_py_test(test_info FIXTURES_REQUIRED loader_files)
@@ -108,7 +116,7 @@ set_tests_properties(test_viewer_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 # views racing with render cancellation), writers killed mid-file, and resource limits.
 # Memory bounds and ulimit cases run in the plain build only (the 4th argument).
 rsv_py_test(test_server_abuse TIMEOUT 300 RUN_SERIAL TRUE)
-rsv_py_test(test_output_safety TIMEOUT 300)
+rsv_py_test(test_output_safety TIMEOUT 300 ${RSV_FAULT_ENV})
 rsv_py_test(test_resource_limits TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Fuzz targets (tests/fuzz/, docs/reliability.md): every build replays each target's corpus

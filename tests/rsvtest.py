@@ -1,6 +1,7 @@
 """Helpers for the Python tests: run the rsv tool, collect failures, report."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -39,13 +40,21 @@ def check(cond, msg):
         fail(msg)
 
 
+made = []
+
+
 def tmpdir():
-    return tempfile.mkdtemp(prefix="rsv-test-")
+    """A fresh directory, removed by finish() when the test passes (kept to look at if not)."""
+    d = tempfile.mkdtemp(prefix="rsv-test-")
+    made.append(d)
+    return d
 
 
 def finish(name):
     if failures:
-        print(f"{name}: {len(failures)} failures", file=sys.stderr)
+        print(f"{name}: {len(failures)} failures (files kept in {' '.join(made)})", file=sys.stderr)
         sys.exit(1)
+    for d in made:
+        shutil.rmtree(d, ignore_errors=True)
     print(f"{name}: ok")
     sys.exit(0)

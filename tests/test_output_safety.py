@@ -162,6 +162,23 @@ def main():
     check(r.returncode == 0 and read(h5)[:8] == b"\x89HDF\r\n\x1a\n", f"HDF5 rewrite: {r.stderr.decode()[-300:]}")
     check(not named_temps() and listing(WORK) == files, f"HDF5: the stale temporary is gone: {listing(WORK)}")
 
+    # ---- HDF5, the disk filling up (tests/fault_write.c: writes to the temporary fail with
+    # ENOSPC after 2 MB): a clear error on one line, exit 1, no crash (HDF5 1.10 crashed at
+    # exit after a close that failed), no temporary left, the previous file intact ----
+    lib = os.environ.get("RSV_FAULT_LIB")
+    if lib:
+        prev = read(h5)
+        r = subprocess.run(sim, capture_output=True,
+                           env={**os.environ, "LD_PRELOAD": lib, "RSV_FAULT_WRITE_BYTES": str(2 << 20)})
+        err = r.stderr.decode()
+        last = err.strip().splitlines()[-1] if err.strip() else ""
+        check(r.returncode == 1 and "writing frame" in last and h5 in last and "No space left" in last,
+              f"HDF5 disk full: exit {r.returncode}: {err[-400:]}")
+        check(read(h5) == prev, "HDF5 disk full: the previous file is intact")
+        check(not named_temps() and listing(WORK) == files, f"HDF5 disk full: no temporary left: {listing(WORK)}")
+    else:
+        print("disk full case: no fault shim in a sanitized build (its runtime must load first)")
+
     shutil.rmtree(WORK, ignore_errors=True)
     finish("output_safety")
 

@@ -16,8 +16,11 @@ typedef struct detail_walk {
 static herr_t keep_innermost(unsigned n, const H5E_error2_t *e, void *data)
 {
     detail_walk *w = data;
-    if (n == 0 && e->desc)
+    if (n == 0 && e->desc) {
         snprintf(w->buf, w->size, "%s", e->desc);
+        for (char *c = w->buf; *c; c++) /* (a write failure's carries ctime()'s newline) */
+            *c = *c == '\n' ? ' ' : *c;
+    }
     return 0;
 }
 

@@ -1,11 +1,14 @@
 /* write_nexus.c — writes a simulated scan as NeXus HDF5: /entry/data (NXdata) with 1-D
  * qx, qy, qz, intensity and frame columns, and the geometry under /entry/instrument and
  * /entry/sample so the file describes its own experiment. */
+#define _GNU_SOURCE /* memfd_create */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -198,6 +201,19 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
     if (report)
         *report = rep;
 done:
+    if (st != RSV_OK && file >= 0) {
+        /* the file is discarded. Closing it writes its metadata and sets its length, and a
+         * close that fails (the disk still full) leaves the file open in the HDF5 1.10
+         * library, whose clean-up at exit then crashes (h5py#914): so its descriptor (the
+         * default sec2 driver's handle) is pointed at an anonymous file in memory first, where
+         * the writes succeed (sparse: only what is written takes memory) */
+        void *fd = NULL;
+        const int sink = memfd_create("rsv-discarded", MFD_CLOEXEC);
+        if (sink >= 0 && H5Fget_vfd_handle(file, H5P_DEFAULT, &fd) >= 0 && fd)
+            (void)dup2(sink, *(int *)fd);
+        if (sink >= 0)
+            close(sink);
+    }
     for (int c = 0; c < 5; c++)
         if (cols[c].id >= 0)
             H5Dclose(cols[c].id);
