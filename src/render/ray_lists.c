@@ -545,6 +545,8 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     size_t spans = 0;
     for (size_t q = 0; q < count; q++) {
         const uint32_t k = items[q];
+        if (q + 16 < count) /* the items are scattered over the samples: fetched ahead */
+            __builtin_prefetch(&sm[items[q + 16]]);
         const double c = sm[k].pj * inv, rad = sm[k].rp * inv, rr = rad * rad, ci = sm[k].pi * inv;
         const int bright = sm[k].v > clear;
         int j0 = iceil(c - rad), j1 = ifloor(c + rad);
