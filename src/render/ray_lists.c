@@ -85,10 +85,9 @@ struct lists_tile {
     double t0[LT * LT];   /* where each pixel's ray enters the bounds (rsv__ray_begin) */
     int32_t npts[LT * LT]; /* its lattice points (rsv__ray_end), -1 if it misses them */
     uint32_t start[LT * LT + 1], fill[LT * LT];
-    int32_t rows[LT][LT + 1], brows[LT][LT + 1]; /* build_tile's counts, as differences */
-    uint32_t bstart[LT * LT + 1], bfill[LT * LT]; /* the same of the samples above `clear` */
-    size_t bcap, bh2_cap, cap, h2_cap, v_cap;
-    double *bt, *bh2;
+    int32_t rows[LT][LT + 1]; /* build_tile's counts, as differences */
+    uint32_t nbright[LT * LT]; /* the entries of each list above `clear` */
+    size_t cap, h2_cap, v_cap;
     double *t, *h2;
     float *v;
     size_t span_cap;
@@ -106,8 +105,6 @@ static void free_tile(lists_tile *tb)
     free(tb->t);
     free(tb->h2);
     free(tb->v);
-    free(tb->bt);
-    free(tb->bh2);
     free(tb->span);
     free(tb->diff);
     free(tb);
@@ -387,18 +384,18 @@ static inline int iceil(double x)
 
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
- * ray's points), the bright lists too when v > clear. */
+ * ray's points), counted in nbright too when v > clear. */
 static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double r2, double clear)
 {
     const lists_sample *restrict sm = s->sm;
-    double *restrict ot = tb->t, *restrict oh2 = tb->h2, *restrict bt = tb->bt, *restrict bh2 = tb->bh2;
+    double *restrict ot = tb->t, *restrict oh2 = tb->h2;
     float *restrict ov = tb->v;
-    uint32_t *restrict fill = tb->fill, *restrict bfill = tb->bfill;
+    uint32_t *restrict fill = tb->fill, *restrict nbright = tb->nbright;
     for (size_t q = 0; q < spans; q++) {
         const disc_span sp = tb->span[q];
         const double w0 = sm[sp.k].x, w1 = sm[sp.k].y, w2 = sm[sp.k].z;
         const float v = sm[sp.k].v;
-        const int bright = v > clear;
+        const uint32_t bright = v > clear;
         for (int i = sp.a; i <= sp.b; i++) {
             const int p = sp.j * LT + i;
             const double d0 = tb->dx[p], d1 = tb->dy[p], d2 = tb->dz[p];
@@ -411,11 +408,7 @@ static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double 
             ot[at] = t;
             oh2[at] = h2;
             ov[at] = v;
-            if (bright) {
-                const uint32_t b = bfill[p]++;
-                bt[b] = t;
-                bh2[b] = h2;
-            }
+            nbright[p] += bright;
         }
     }
 }
@@ -535,12 +528,12 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     const int y1 = y0 + LT < lv->H ? y0 + LT : lv->H;
     const double r2 = r->field->in.r2, inv = lv->inv;
     const lists_sample *restrict sm = s->sm;
-    uint32_t *restrict start = tb->start, *restrict bstart = tb->bstart;
+    uint32_t *restrict start = tb->start;
     if (count > LISTS_TILE_MAX) /* (so that no pixel's count below can overflow either) */
         return 1;
     memset(tb->rows, 0, sizeof tb->rows);
-    memset(tb->brows, 0, sizeof tb->brows);
-    start[0] = bstart[0] = 0;
+    memset(tb->nbright, 0, sizeof tb->nbright);
+    start[0] = 0;
     /* the discs' rows within the tile, and the slots each pixel's list may need */
     size_t spans = 0;
     for (size_t q = 0; q < count; q++) {
@@ -548,7 +541,6 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
         if (q + 16 < count) /* the items are scattered over the samples: fetched ahead */
             __builtin_prefetch(&sm[items[q + 16]]);
         const double c = sm[k].pj * inv, rad = sm[k].rp * inv, rr = rad * rad, ci = sm[k].pi * inv;
-        const int bright = sm[k].v > clear;
         int j0 = iceil(c - rad), j1 = ifloor(c + rad);
         j0 = j0 < y0 ? y0 : j0;
         j1 = j1 > y1 - 1 ? y1 - 1 : j1;
@@ -571,40 +563,28 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
             int32_t *row = tb->rows[j - y0];
             row[a - x0]++;
             row[b - x0 + 1]--;
-            if (bright) {
-                row = tb->brows[j - y0];
-                row[a - x0]++;
-                row[b - x0 + 1]--;
-            }
         }
     }
     /* the rows' differences into counts (start[p + 1]: pixel p's), then into offsets */
     for (int j = 0; j < LT; j++) {
-        int32_t c = 0, bc = 0;
+        int32_t c = 0;
         for (int i = 0; i < LT; i++) {
             c += tb->rows[j][i];
-            bc += tb->brows[j][i];
             start[j * LT + i + 1] = (uint32_t)c;
-            bstart[j * LT + i + 1] = (uint32_t)bc;
         }
     }
-    uint64_t sum = 0, bsum = 0; /* (in 64 bits: a tile's lists are capped below) */
+    uint64_t sum = 0; /* (in 64 bits: a tile's lists are capped below) */
     for (int p = 0; p < LT * LT; p++) {
         sum += start[p + 1];
-        bsum += bstart[p + 1];
         start[p + 1] = (uint32_t)sum;
-        bstart[p + 1] = (uint32_t)bsum;
     }
     if (sum > LISTS_TILE_MAX)
         return 1;
-    const size_t bneed = bstart[LT * LT], need = start[LT * LT];
-    if (grow(&tb->bt, &tb->bcap, bneed, sizeof *tb->bt) ||
-        grow(&tb->bh2, &tb->bh2_cap, bneed, sizeof *tb->bh2) ||
-        grow(&tb->t, &tb->cap, need, sizeof *tb->t) || grow(&tb->h2, &tb->h2_cap, need, sizeof *tb->h2) ||
+    const size_t need = start[LT * LT];
+    if (grow(&tb->t, &tb->cap, need, sizeof *tb->t) || grow(&tb->h2, &tb->h2_cap, need, sizeof *tb->h2) ||
         grow(&tb->v, &tb->v_cap, need, sizeof *tb->v))
         return -1;
     memcpy(tb->fill, start, sizeof tb->fill);
-    memcpy(tb->bfill, bstart, sizeof tb->bfill);
     for (int j = y0; j < y1; j++) {
         int i = x0;
 #if RSV__HAVE_AVX512
@@ -767,38 +747,52 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
 }
 #endif
 
-/* The t-interval within r of each of the bright entries [q, q + n) along the ray (t0 its
- * start): [lo[i], hi[i]] = t_s -+ (sqrt(r^2 - h2) + a margin far beyond the estimate's own
- * test's rounding). */
+/* The t-intervals within r of the entries [0, n) of a list (t0 the ray's start) brighter
+ * than `clear`, in their order: [lo[m], hi[m]] = t_s -+ (sqrt(r^2 - h2) + a margin far
+ * beyond the estimate's own test's rounding). Returns m, their number; lo and hi have room
+ * for n rounded up to a vector. */
 #define MARK_CHUNK 64
-static void bright_intervals_c(const double *ts, const double *h2, size_t n, double r, double t0,
-                               double *lo, double *hi)
+static size_t bright_intervals_c(const double *ts, const double *h2, const float *v, size_t n, double clear,
+                                 double r, double t0, double *lo, double *hi)
 {
     const double r2 = r * r, m = 1e-9 * r;
-    for (size_t i = 0; i < n; i++) {
+    size_t k = 0;
+    for (size_t i = 0; i < n; i++) { /* every one written, those above clear kept */
         const double hw = sqrt(r2 - h2[i]) + m + 1e-14 * (fabs(ts[i]) + fabs(t0));
-        lo[i] = ts[i] - hw;
-        hi[i] = ts[i] + hw;
+        lo[k] = ts[i] - hw;
+        hi[k] = ts[i] + hw;
+        k += v[i] > clear;
     }
+    return k;
 }
 
 #if RSV__HAVE_AVX512
 /* bright_intervals_c, 8 entries a vector: the same operations. */
-__attribute__((target("avx512f"))) static void bright_intervals_avx512(const double *ts, const double *h2,
-                                                                      size_t n, double r, double t0,
-                                                                      double *lo, double *hi)
+__attribute__((target("avx512f"))) static size_t bright_intervals_avx512(const double *ts, const double *h2,
+                                                                        const float *v, size_t n,
+                                                                        double clear, double r,
+                                                                        double t0, double *lo,
+                                                                        double *hi)
 {
     const __m512d R2 = _mm512_set1_pd(r * r), M = _mm512_set1_pd(1e-9 * r), E = _mm512_set1_pd(1e-14),
-                  T0 = _mm512_set1_pd(fabs(t0));
+                  T0 = _mm512_set1_pd(fabs(t0)), C = _mm512_set1_pd(clear);
+    size_t k = 0;
     for (size_t i = 0; i < n; i += 8) {
         const __mmask8 live = n - i >= 8 ? (__mmask8)0xFF : (__mmask8)((1u << (n - i)) - 1);
-        const __m512d t = _mm512_maskz_loadu_pd(live, ts + i);
+        const __m512d val = _mm512_cvtps_pd(_mm512_castps512_ps256(
+            _mm512_maskz_loadu_ps((__mmask16)live, v + i)));
+        const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, val, C, _CMP_GT_OQ);
+        if (!keep)
+            continue;
+        const __m512d t = _mm512_maskz_loadu_pd(keep, ts + i);
         const __m512d hw = _mm512_add_pd(
-            _mm512_add_pd(_mm512_sqrt_pd(_mm512_sub_pd(R2, _mm512_maskz_loadu_pd(live, h2 + i))), M),
+            _mm512_add_pd(_mm512_sqrt_pd(_mm512_sub_pd(R2, _mm512_maskz_loadu_pd(keep, h2 + i))), M),
             _mm512_mul_pd(E, _mm512_add_pd(_mm512_abs_pd(t), T0)));
-        _mm512_mask_storeu_pd(lo + i, live, _mm512_sub_pd(t, hw));
-        _mm512_mask_storeu_pd(hi + i, live, _mm512_add_pd(t, hw));
+        _mm512_storeu_pd(lo + k, _mm512_maskz_compress_pd(keep, _mm512_sub_pd(t, hw)));
+        _mm512_storeu_pd(hi + k, _mm512_maskz_compress_pd(keep, _mm512_add_pd(t, hw)));
+        k += (size_t)__builtin_popcount(keep);
     }
+    return k;
 }
 #endif
 
@@ -831,21 +825,20 @@ static inline void count_run(double a, double b, const rsv__ray *ray, int npts, 
  * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
  * lo > hi). */
 static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
-                        int simd, int32_t *diff, int *lo, int *hi)
+                        double clear, int simd, int32_t *diff, int *lo, int *hi)
 {
     double a = 1, b = 0; /* the union being merged (none while a > b) */
-    double ilo[MARK_CHUNK], ihi[MARK_CHUNK];
+    double ilo[MARK_CHUNK + 8], ihi[MARK_CHUNK + 8]; /* (a vector's slack) */
     *lo = npts;
     *hi = -1;
-    for (uint32_t q = tb->bstart[p]; q < tb->bfill[p]; q += MARK_CHUNK) {
-        const size_t n = tb->bfill[p] - q < MARK_CHUNK ? tb->bfill[p] - q : MARK_CHUNK;
+    for (uint32_t q = tb->start[p]; q < tb->fill[p]; q += MARK_CHUNK) {
+        const size_t n = tb->fill[p] - q < MARK_CHUNK ? tb->fill[p] - q : MARK_CHUNK;
+        const size_t m =
 #if RSV__HAVE_AVX512
-        if (simd)
-            bright_intervals_avx512(tb->bt + q, tb->bh2 + q, n, r, ray->t0, ilo, ihi);
-        else
+            simd ? bright_intervals_avx512(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo, ihi) :
 #endif
-            bright_intervals_c(tb->bt + q, tb->bh2 + q, n, r, ray->t0, ilo, ihi);
-        for (size_t i = 0; i < n; i++) {
+                 bright_intervals_c(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo, ihi);
+        for (size_t i = 0; i < m; i++) {
             if (ilo[i] <= b && ihi[i] >= a) { /* overlaps: the usual case */
                 a = ilo[i] < a ? ilo[i] : a;
                 b = ihi[i] > b ? ihi[i] : b;
@@ -864,7 +857,8 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
-static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double margin, int simd,
+static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
+                       int simd,
                        double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
@@ -886,7 +880,7 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
                 return -1;
             memset(tb->diff + had, 0, (tb->diff_cap - had) * sizeof *tb->diff);
         }
-        mark_needed(tb, p, &ray, npts, in->r, in->simd == RSV__SIMD_AVX512, tb->diff, &lo, &hi);
+        mark_needed(tb, p, &ray, npts, in->r, clear, in->simd == RSV__SIMD_AVX512, tb->diff, &lo, &hi);
     }
     int k = 0; /* the first point not yet passed */
     int ended = 0, depth = 0;
@@ -1020,14 +1014,14 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                         memcpy(px, missed, 4);
                         continue;
                     }
-                    if (!all && tb->bstart[p] == tb->bfill[p]) {
+                    if (!all && tb->nbright[p] == 0) {
                         /* no bright sample near the ray: every point is transparent */
                         mine.skipped += (uint64_t)tb->npts[p];
                         memcpy(px, dark, 4);
                         continue;
                     }
                     double res[4];
-                    if (march_pixel(r, tb, p, all, s->margin, simd, res, &mine)) {
+                    if (march_pixel(r, tb, p, all, clear, s->margin, simd, res, &mine)) {
                         atomic_store(&failed, 1);
                         break;
                     }
@@ -1052,7 +1046,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     /* a thread's tile buffers are kept for the next view, unless one hot tile made them big */
     for (int t = 0; t < s->tiles_n; t++) {
         const lists_tile *tb = s->tiles[t];
-        if (tb && (tb->cap + tb->bcap) * 16 + tb->span_cap * sizeof *tb->span > LISTS_KEEP_BYTES) {
+        if (tb && tb->cap * 20 + tb->span_cap * sizeof *tb->span > LISTS_KEEP_BYTES) {
             free_tile(s->tiles[t]);
             s->tiles[t] = NULL;
         }
