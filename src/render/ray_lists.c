@@ -143,11 +143,20 @@ int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, doub
         return 0;
     const double x = rsv__dot(w, c->r) / z, y = rsv__dot(w, c->u) / z;
     const double ta = r / sqrt(n2 - r * r), p = sqrt(x * x + y * y);
-    double R = ta * (1 + p * p);
-    for (int it = 0; it < 6; it++)
+    /* from below towards the least fixed point; R (1.001) holds once it bounds itself (a
+     * super-solution lies at or above the fixed point), after 1 or 2 steps but in very wide
+     * views */
+    double R = ta * (1 + p * p), bound = INFINITY;
+    for (int it = 0; it < 8; it++) {
         R = ta * (1 + (p + R) * (p + R));
-    R *= 1.001;
-    if (!(R < 1) || !(ta * (1 + (p + R) * (p + R)) <= R))
+        const double Rs = 1.001 * R;
+        if (ta * (1 + (p + Rs) * (p + Rs)) <= Rs) {
+            bound = Rs;
+            break;
+        }
+    }
+    R = bound;
+    if (!(R < 1))
         return 0;
     const double scale = 0.5 * c->height / c->tan_half; /* pixels a unit of the image plane */
     *pi = (x / (c->aspect * c->tan_half) + 1.0) * 0.5 * c->width - 0.5;
@@ -257,25 +266,43 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     if (close || buckets > MAX_BUCKETS || count > UINT32_MAX)
         return 0; /* usable = 0 */
     s->margin = bucket + (count ? rad * rad / lo : 0);
-    if (grow(&s->bucket_first, &s->bucket_cap, buckets + 1, sizeof *s->bucket_first) ||
+    /* a counting sort by bucket, stable (the index order within one): the threads count
+     * their runs of samples into their own rows, whose prefix over (bucket, thread) places
+     * each thread's samples of a bucket after those of the threads before it (one region:
+     * the two loops' static schedules give each thread the same samples) */
+    const int sorters = (double)buckets * threads <= (double)(1u << 22) ? threads : 1;
+    if (grow(&s->bucket_first, &s->bucket_cap, (size_t)sorters * buckets, sizeof *s->bucket_first) ||
         grow(&s->sm, &s->sm_cap, count ? count : 1, sizeof *s->sm))
         return -1;
-    uint32_t *first = s->bucket_first;
-    memset(first, 0, (buckets + 1) * sizeof *first);
-    /* a counting sort by bucket, stable (the index order within one) */
-    for (size_t i = 0; i < n; i++)
-        if (rho[i] >= 0)
-            first[(size_t)((rho[i] - lo) / bucket) + 1]++;
-    for (size_t b = 0; b < buckets; b++)
-        first[b + 1] += first[b];
-    for (size_t i = 0; i < n; i++) {
-        if (!(rho[i] >= 0))
-            continue;
-        const size_t at = first[(size_t)((rho[i] - lo) / bucket)]++;
-        s->sm[at].x = ix->x[i] - e[0];
-        s->sm[at].y = ix->y[i] - e[1];
-        s->sm[at].z = ix->z[i] - e[2];
-        s->sm[at].v = ix->v[i];
+    uint32_t *per = s->bucket_first;
+    memset(per, 0, (size_t)sorters * buckets * sizeof *per);
+#pragma omp parallel num_threads(sorters)
+    {
+        uint32_t *mine = per + (size_t)omp_get_thread_num() * buckets;
+#pragma omp for schedule(static)
+        for (size_t i = 0; i < n; i++)
+            if (rho[i] >= 0)
+                mine[(size_t)((rho[i] - lo) / bucket)]++;
+#pragma omp single
+        {
+            uint32_t at = 0;
+            for (size_t b = 0; b < buckets; b++)
+                for (int th = 0; th < sorters; th++) {
+                    const uint32_t c = per[(size_t)th * buckets + b];
+                    per[(size_t)th * buckets + b] = at;
+                    at += c;
+                }
+        }
+#pragma omp for schedule(static)
+        for (size_t i = 0; i < n; i++) {
+            if (!(rho[i] >= 0))
+                continue;
+            lists_sample *c = &s->sm[mine[(size_t)((rho[i] - lo) / bucket)]++];
+            c->x = ix->x[i] - e[0];
+            c->y = ix->y[i] - e[1];
+            c->z = ix->z[i] - e[2];
+            c->v = ix->v[i];
+        }
     }
     s->n = count;
     int wide = 0;
