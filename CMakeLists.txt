@@ -104,6 +104,7 @@ set(RSV_SOURCES
   src/render/renderer.c
   src/render/ray_mask.c
   src/render/ray_lists.c
+  src/render/tf_lut.c
   src/render/macrocells.c
   src/render/annotate_render.c
   src/render/camera_path.c

@@ -31,6 +31,7 @@ set_tests_properties(test_internal_no_links PROPERTIES
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
 rsv_c_test(test_ray_lists)
+rsv_c_test(test_tf_lut)
 rsv_c_test(test_gpu_scene)
 rsv_c_test(test_server)
 set_tests_properties(test_server PROPERTIES TIMEOUT 180)

@@ -89,7 +89,12 @@ static void view_of(rsv_render_params *p, int view, const double lo[3], const do
 
 /* Images within the stated tolerance of the march's (the weights are rounded to single
  * precision here: at most 1 in 255, in at most 0.2 % of the channels), the same points, and
- * with exact skipping no more points estimated than the march's cells allow. */
+ * with exact skipping no more points estimated than the march's cells allow; all with DVR's
+ * colours from log and the TF as the march computes them (RSV_TF_LUT=0). With the table of
+ * colours (the default, tf_lut.h: each point's colour within 1/4096), DVR images within 1 in
+ * 255 but where a ray's opacity crosses the termination threshold a point earlier or later
+ * (that point's colour, at most (1 - 0.99) of full scale: 4 in 255), in at most 0.1 % of the
+ * channels. */
 static void against_march(void)
 {
     rsv_dataset *ds = film_data(6, 5, 1);
@@ -101,8 +106,9 @@ static void against_march(void)
     uint8_t *a = malloc(bytes), *b = malloc(bytes), *c = malloc(bytes), *e = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
     const double powers[4] = {1, 2, 1.5, 16}; /* (16: weights beyond single precision) */
-    int cases = 0, lit_cases = 0;
-    size_t worst_channels = 0;
+    int cases = 0, lit_cases = 0, lut_worst = 0;
+    size_t worst_channels = 0, lut_channels = 0;
+    setenv("RSV_TF_LUT", "0", 1);
     for (int pw = 0; pw < 4; pw++) {
         rsv_field *f = field_with(ds, powers[pw]);
         for (int view = 0; view < VIEWS; view++)
@@ -121,6 +127,25 @@ static void against_march(void)
                     p.skip = RSV_SKIP_NONE;
                     const rsv_render_stats ln = render_one(r, f, tf, &p, 1, progressive, c, NULL);
                     const rsv_render_stats mn = render_one(r, f, tf, &p, 0, progressive, e, NULL);
+                    if (mode == RSV_MODE_DVR) { /* the table's colours, against the march */
+                        rsv_render_params q = p;
+                        q.skip = RSV_SKIP_EXACT;
+                        unsetenv("RSV_TF_LUT");
+                        uint8_t *g = malloc(bytes);
+                        render_one(r, f, tf, &q, 1, progressive, g, NULL);
+                        setenv("RSV_TF_LUT", "0", 1);
+                        size_t over1 = 0;
+                        for (size_t k = 0; k < bytes; k++)
+                            over1 += abs(g[k] - b[k]) > 1;
+                        const int md = max_diff(g, b, bytes);
+                        lut_worst = md > lut_worst ? md : lut_worst;
+                        lut_channels = differing(g, b, bytes) > lut_channels ? differing(g, b, bytes) : lut_channels;
+                        CHECK_MSG(md <= 4 && over1 * 1000 <= bytes,
+                                  "u=%g view %d progressive %d: with the table, lists and march differ by up to %d "
+                                  "(%zu channels by more than 1)",
+                                  powers[pw], view, progressive, md, over1);
+                        free(g);
+                    }
                     char what[96];
                     snprintf(what, sizeof what, "u=%g view %d mode %d progressive %d", powers[pw], view,
                              mode, progressive);
@@ -157,6 +182,9 @@ static void against_march(void)
     CHECK_MSG(lit_cases * 4 >= cases * 3, "only %d of %d images show anything", lit_cases, cases);
     printf("lists against the march: %d cases, at most %zu of %zu channels differ\n", cases,
            worst_channels, bytes);
+    printf("with the table of DVR colours: at most %zu of %zu channels differ, by up to %d\n", lut_channels,
+           bytes, lut_worst);
+    unsetenv("RSV_TF_LUT");
     rsv_renderer_free(r);
     rsv_tf_free(tf);
     free(a);

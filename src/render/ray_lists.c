@@ -9,6 +9,7 @@
 #endif
 
 #include "ray_lists.h"
+#include "tf_lut.h"
 
 #if RSV__HAVE_AVX512
 #include <immintrin.h>
@@ -46,6 +47,7 @@ struct rsv__lists {
     uint32_t *per;          /* bin: the threads' counts, then offsets */
     struct lists_tile **tiles; /* a tile's lists, one a thread */
     int tiles_n;
+    rsv__tf_lut lut; /* DVR's colours of estimates (kept while the TF and I_max are) */
 };
 typedef struct rsv__lists lists_samples;
 
@@ -178,6 +180,7 @@ void rsv__lists_free(struct rsv__lists *l)
     for (int t = 0; t < l->tiles_n; t++)
         free_tile(l->tiles[t]);
     free(l->tiles);
+    rsv__tf_lut_free(&l->lut);
     free(l);
 }
 
@@ -885,8 +888,7 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
 static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
-                       int simd,
-                       double out[4], rsv__ray_counts *st)
+                       int simd, const rsv__tf_lut *lut, double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
     const rsv__compositing *comp = &r->comp;
@@ -925,7 +927,7 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
         st->estimates++;
         st->neighbours += nb;
         k = a + 1;
-        if (rsv__ray_add_value(comp, &acc, v, nb) == 0) {
+        if ((lut ? rsv__ray_add_value_lut(comp, lut, &acc, v) : rsv__ray_add_value(comp, &acc, v, nb)) == 0) {
             st->terminated++;
             ended = 1;
         }
@@ -973,6 +975,13 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
         return -1;
     if (!s->usable)
         return 1;
+    /* DVR's colours from a table within SPEC §4's bound (RSV_TF_LUT=0: log and the TF, for
+     * comparisons); out of memory for it, the same */
+    const char *lut_env = getenv("RSV_TF_LUT");
+    const rsv__tf_lut *lut = NULL;
+    if (r->p.mode == RSV_MODE_DVR && !(lut_env && lut_env[0] == '0') && rsv__tf_lut_prepare(&s->lut, &r->comp) == 0 &&
+        s->lut.ready)
+        lut = &s->lut;
     lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
                       0, 0, 1.0 / stride};
     lv.tiles_x = (lv.W + LT - 1) / LT;
@@ -1048,7 +1057,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                         continue;
                     }
                     double res[4];
-                    if (march_pixel(r, tb, p, all, clear, s->margin, simd, res, &mine)) {
+                    if (march_pixel(r, tb, p, all, clear, s->margin, simd, lut, res, &mine)) {
                         atomic_store(&failed, 1);
                         break;
                     }
