@@ -72,7 +72,35 @@ static int grow(void *p, size_t *cap, size_t need, size_t size)
 typedef struct lists_level {
     int stride, W, H, tiles_x, tiles_y;
     double inv; /* 1 / stride */
+    int hit[4]; /* [hit[0], hit[1]] x [hit[2], hit[3]]: the level's pixels whose rays may meet
+                   the bounds (those outside miss them) */
 } lists_level;
+
+/* The level's pixels whose rays may meet the bounds: those within 2 pixels of the rectangle
+ * that holds the projections of the bounds' corners, when all of them lie in front of the
+ * eye (then the bounds' projection is their corners' convex hull, and a pixel whose ray
+ * meets the bounds lies in it; 2 pixels are far beyond a rounding); else every pixel. */
+static void level_hits(const rsv_renderer *r, lists_level *lv)
+{
+    lv->hit[0] = 0, lv->hit[1] = lv->W - 1, lv->hit[2] = 0, lv->hit[3] = lv->H - 1;
+    double i0 = INFINITY, i1 = -INFINITY, j0 = INFINITY, j1 = -INFINITY;
+    for (int c = 0; c < 8; c++) {
+        const double p[3] = {c & 1 ? r->hi[0] : r->lo[0], c & 2 ? r->hi[1] : r->lo[1], c & 4 ? r->hi[2] : r->lo[2]};
+        double pi, pj;
+        if (!rsv__camera_project(&r->cam, p, &pi, &pj) || !isfinite(pi) || !isfinite(pj))
+            return;
+        i0 = pi < i0 ? pi : i0;
+        i1 = pi > i1 ? pi : i1;
+        j0 = pj < j0 ? pj : j0;
+        j1 = pj > j1 ? pj : j1;
+    }
+    const double a0 = floor((i0 - 2) * lv->inv), a1 = ceil((i1 + 2) * lv->inv);
+    const double b0 = floor((j0 - 2) * lv->inv), b1 = ceil((j1 + 2) * lv->inv);
+    lv->hit[0] = a0 > 0 ? (a0 < lv->W ? (int)a0 : lv->W) : 0;
+    lv->hit[1] = a1 < lv->W - 1 ? (a1 >= -1 ? (int)a1 : -1) : lv->W - 1;
+    lv->hit[2] = b0 > 0 ? (b0 < lv->H ? (int)b0 : lv->H) : 0;
+    lv->hit[3] = b1 < lv->H - 1 ? (b1 >= -1 ? (int)b1 : -1) : lv->H - 1;
+}
 
 /* A row of a sample's disc within a tile: pixels a .. b of row j. */
 typedef struct disc_span {
@@ -561,6 +589,12 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     uint32_t *restrict start = tb->start;
     if (count > LISTS_TILE_MAX) /* (so that no pixel's count below can overflow either) */
         return 1;
+    if (count == 0 && (x1 - 1 < lv->hit[0] || x0 > lv->hit[1] || y1 - 1 < lv->hit[2] || y0 > lv->hit[3])) {
+        /* no sample, and every ray misses the bounds (level_hits): no list, no ray */
+        for (int p = 0; p < LT * LT; p++)
+            tb->npts[p] = -1;
+        return 0;
+    }
     memset(tb->rows, 0, sizeof tb->rows);
     memset(tb->nbright, 0, sizeof tb->nbright);
     start[0] = 0;
@@ -983,9 +1017,10 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
         s->lut.ready)
         lut = &s->lut;
     lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
-                      0, 0, 1.0 / stride};
+                      0, 0, 1.0 / stride, {0, 0, 0, 0}};
     lv.tiles_x = (lv.W + LT - 1) / LT;
     lv.tiles_y = (lv.H + LT - 1) / LT;
+    level_hits(r, &lv);
     const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y);
     if (b)
         return b;
