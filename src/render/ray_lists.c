@@ -307,7 +307,9 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
         return -1;
     uint32_t *per = s->bucket_first;
     memset(per, 0, (size_t)sorters * buckets * sizeof *per);
-#pragma omp parallel num_threads(sorters)
+    int wide = 0;
+    double pairs = 0;
+#pragma omp parallel num_threads(sorters) reduction(| : wide) reduction(+ : pairs)
     {
         uint32_t *mine = per + (size_t)omp_get_thread_num() * buckets;
 #pragma omp for schedule(static)
@@ -329,22 +331,16 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
             if (!(rho[i] >= 0))
                 continue;
             lists_sample *c = &s->sm[mine[(size_t)((rho[i] - lo) / bucket)]++];
-            c->x = ix->x[i] - e[0];
-            c->y = ix->y[i] - e[1];
-            c->z = ix->z[i] - e[2];
+            const double w[3] = {ix->x[i] - e[0], ix->y[i] - e[1], ix->z[i] - e[2]};
+            c->x = w[0];
+            c->y = w[1];
+            c->z = w[2];
             c->v = ix->v[i];
+            wide |= !rsv__lists_footprint(&r->cam, w, rad, &c->pi, &c->pj, &c->rp);
+            pairs += c->rp * c->rp;
         }
     }
     s->n = count;
-    int wide = 0;
-    double pairs = 0;
-#pragma omp parallel for num_threads(threads) reduction(| : wide) reduction(+ : pairs) schedule(static)
-    for (size_t k = 0; k < count; k++) {
-        lists_sample *c = &s->sm[k];
-        const double w[3] = {c->x, c->y, c->z};
-        wide |= !rsv__lists_footprint(&r->cam, w, rad, &c->pi, &c->pj, &c->rp);
-        pairs += c->rp * c->rp;
-    }
     s->usable = !wide && M_PI * pairs <= LISTS_PAIRS * (double)r->p.width * (double)r->p.height + 1e6;
     return 0;
 }
