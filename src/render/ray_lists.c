@@ -767,41 +767,44 @@ static double estimate_c(window *wn, double t, uint32_t *nb, uint64_t *tested)
 __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, double t, uint32_t *nb,
                                                                  uint64_t *tested)
 {
-    const size_t k0 = window_start(wn, t);
+    const size_t k0 = window_start(wn, t), end = wn->end;
+    const double *restrict ts = wn->t, *restrict h2s = wn->h2;
+    const float *restrict vs = wn->v;
+    const int power_kind = wn->power_kind;
     const double stop = t + wn->r + wn->margin;
     const __m512d T = _mm512_set1_pd(t), R2 = _mm512_set1_pd(wn->r2), Z = _mm512_setzero_pd();
     const __m256 ONE = _mm256_set1_ps(1.0f), TINY = _mm256_set1_ps(FLT_MIN);
     __m512d sw = Z, swv = Z;
     idw_sums a = {{0}, {0}, 0, 0, 0};
     size_t base = k0;
-    for (; base < wn->end && wn->t[base] < stop; base += LANES) {
-        const size_t left = wn->end - base;
+    /* (no branch on a vector with no lane within r: a mispredicted one costs more than its
+     * weights) */
+    for (; base < end && ts[base] < stop; base += LANES) {
+        const size_t left = end - base;
         const __mmask8 live = left >= LANES ? (__mmask8)0xFF : (__mmask8)((1u << left) - 1);
-        const __m512d dt = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, wn->t + base), T);
-        const __m512d d2 = _mm512_add_pd(_mm512_maskz_loadu_pd(live, wn->h2 + base), _mm512_mul_pd(dt, dt));
+        const __m512d dt = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, ts + base), T);
+        const __m512d d2 = _mm512_add_pd(_mm512_maskz_loadu_pd(live, h2s + base), _mm512_mul_pd(dt, dt));
         const __mmask8 in = _mm512_mask_cmp_pd_mask(live, d2, R2, _CMP_LT_OQ);
-        if (!in)
-            continue;
         const __mmask8 zero = _mm512_mask_cmp_pd_mask(in, d2, Z, _CMP_EQ_OQ);
         a.count += (uint32_t)__builtin_popcount(in);
-        if (zero) /* a neighbour at distance 0 (rare): in order, as estimate_c */
+        if (__builtin_expect(zero != 0, 0)) /* a neighbour at distance 0: in order, as estimate_c */
             for (int l = 0; l < LANES; l++)
                 if (zero >> l & 1) {
                     a.zeros++;
-                    a.sz += wn->v[base + (size_t)l];
+                    a.sz += vs[base + (size_t)l];
                 }
         const __m256 f = _mm256_max_ps(_mm512_cvtpd_ps(d2), TINY);
-        const __m256 w = wn->power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f)) : _mm256_div_ps(ONE, f);
+        const __m256 w = power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f)) : _mm256_div_ps(ONE, f);
         const __m512d wd = _mm512_cvtps_pd(w);
-        const __m512d v = _mm512_cvtps_pd(_mm512_castps512_ps256(
-            _mm512_maskz_loadu_ps((__mmask16)live, wn->v + base)));
+        const __m512d v =
+            _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_maskz_loadu_ps((__mmask16)live, vs + base)));
         const __mmask8 add = in & (__mmask8)~zero;
         sw = _mm512_mask_add_pd(sw, add, sw, wd);
         swv = _mm512_mask_add_pd(swv, add, swv, _mm512_mul_pd(wd, v));
     }
     _mm512_storeu_pd(a.sw, sw);
     _mm512_storeu_pd(a.swv, swv);
-    *tested += (base < wn->end ? base : wn->end) - k0;
+    *tested += (base < end ? base : end) - k0;
     *nb = a.count;
     return sums_result(&a);
 }
