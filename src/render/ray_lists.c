@@ -67,6 +67,26 @@ static int grow(void *p, size_t *cap, size_t need, size_t size)
     return 0;
 }
 
+/* Makes *p hold at least `need` elements of `size` bytes at a 64-byte boundary (contents
+ * not kept: a tile's lists are built anew); -1 out of memory. */
+static int grow_aligned(void *p, size_t *cap, size_t need, size_t size)
+{
+    if (need <= *cap)
+        return 0;
+    size_t c = *cap ? *cap : 1024;
+    while (c < need)
+        c *= 2;
+    free(*(void **)p);
+    *(void **)p = NULL;
+    *cap = 0;
+    void *q = aligned_alloc(64, (c * size + 63) & ~(size_t)63);
+    if (!q)
+        return -1;
+    *(void **)p = q;
+    *cap = c;
+    return 0;
+}
+
 /* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
  * them, in tiles of LT x LT. */
 typedef struct lists_level {
@@ -634,15 +654,16 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
         }
     }
     uint64_t sum = 0; /* (in 64 bits: a tile's lists are capped below) */
-    for (int p = 0; p < LT * LT; p++) {
-        sum += start[p + 1];
+    for (int p = 0; p < LT * LT; p++) { /* each list starts at a whole vector (LANES) */
+        sum += ((uint64_t)start[p + 1] + LANES - 1) & ~(uint64_t)(LANES - 1);
         start[p + 1] = (uint32_t)sum;
     }
     if (sum > LISTS_TILE_MAX)
         return 1;
     const size_t need = start[LT * LT];
-    if (grow(&tb->t, &tb->cap, need, sizeof *tb->t) || grow(&tb->h2, &tb->h2_cap, need, sizeof *tb->h2) ||
-        grow(&tb->v, &tb->v_cap, need, sizeof *tb->v))
+    if (grow_aligned(&tb->t, &tb->cap, need, sizeof *tb->t) ||
+        grow_aligned(&tb->h2, &tb->h2_cap, need, sizeof *tb->h2) ||
+        grow_aligned(&tb->v, &tb->v_cap, need, sizeof *tb->v))
         return -1;
     memcpy(tb->fill, start, sizeof tb->fill);
     for (int j = y0; j < y1; j++) {
