@@ -678,6 +678,14 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     }
     (void)simd;
     fill_c(s, tb, spans, r2, clear);
+    /* each list's last vector completed with entries no point is near (t = +inf), so that
+     * the windows load whole vectors */
+    for (int p = 0; p < LT * LT; p++)
+        for (uint32_t q = tb->fill[p]; q & (LANES - 1); q++) {
+            tb->t[q] = INFINITY;
+            tb->h2[q] = 0;
+            tb->v[q] = 0;
+        }
     return 0;
 }
 
@@ -800,12 +808,12 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
     size_t base = k0;
     /* (no branch on a vector with no lane within r: a mispredicted one costs more than its
      * weights) */
-    for (; base < end && ts[base] < stop; base += LANES) {
-        const size_t left = end - base;
-        const __mmask8 live = left >= LANES ? (__mmask8)0xFF : (__mmask8)((1u << left) - 1);
-        const __m512d dt = _mm512_sub_pd(_mm512_maskz_loadu_pd(live, ts + base), T);
-        const __m512d d2 = _mm512_add_pd(_mm512_maskz_loadu_pd(live, h2s + base), _mm512_mul_pd(dt, dt));
-        const __mmask8 in = _mm512_mask_cmp_pd_mask(live, d2, R2, _CMP_LT_OQ);
+    /* whole vectors, aligned (build_tile): the list's last one completed with t = +inf */
+    const size_t end8 = (end + LANES - 1) & ~(size_t)(LANES - 1);
+    for (; base < end8 && ts[base] < stop; base += LANES) {
+        const __m512d dt = _mm512_sub_pd(_mm512_load_pd(ts + base), T);
+        const __m512d d2 = _mm512_add_pd(_mm512_load_pd(h2s + base), _mm512_mul_pd(dt, dt));
+        const __mmask8 in = _mm512_cmp_pd_mask(d2, R2, _CMP_LT_OQ);
         const __mmask8 zero = _mm512_mask_cmp_pd_mask(in, d2, Z, _CMP_EQ_OQ);
         a.count += (uint32_t)__builtin_popcount(in);
         if (__builtin_expect(zero != 0, 0)) /* a neighbour at distance 0: in order, as estimate_c */
@@ -817,8 +825,7 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
         const __m256 f = _mm256_max_ps(_mm512_cvtpd_ps(d2), TINY);
         const __m256 w = power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f)) : _mm256_div_ps(ONE, f);
         const __m512d wd = _mm512_cvtps_pd(w);
-        const __m512d v =
-            _mm512_cvtps_pd(_mm512_castps512_ps256(_mm512_maskz_loadu_ps((__mmask16)live, vs + base)));
+        const __m512d v = _mm512_cvtps_pd(_mm256_load_ps(vs + base));
         const __mmask8 add = in & (__mmask8)~zero;
         sw = _mm512_mask_add_pd(sw, add, sw, wd);
         swv = _mm512_mask_add_pd(swv, add, swv, _mm512_mul_pd(wd, v));
