@@ -127,12 +127,27 @@ static void against_march(void)
                     p.skip = RSV_SKIP_NONE;
                     const rsv_render_stats ln = render_one(r, f, tf, &p, 1, progressive, c, NULL);
                     const rsv_render_stats mn = render_one(r, f, tf, &p, 0, progressive, e, NULL);
+                    CHECK_MSG(!r->lists_lut_used, "u=%g view %d: the table was used with RSV_TF_LUT=0",
+                              powers[pw], view);
                     if (mode == RSV_MODE_DVR) { /* the table's colours, against the march */
                         rsv_render_params q = p;
                         q.skip = RSV_SKIP_EXACT;
                         unsetenv("RSV_TF_LUT");
-                        uint8_t *g = malloc(bytes);
+                        uint8_t *g = malloc(bytes), *gn = malloc(bytes);
                         render_one(r, f, tf, &q, 1, progressive, g, NULL);
+                        CHECK_MSG(r->lists_lut_used, "u=%g view %d progressive %d: the table was not used",
+                                  powers[pw], view, progressive);
+                        q.skip = RSV_SKIP_NONE; /* its exact skipping equals none, bit for bit */
+                        render_one(r, f, tf, &q, 1, progressive, gn, NULL);
+                        CHECK_MSG(memcmp(g, gn, bytes) == 0, "u=%g view %d progressive %d: with the table, "
+                                  "exact skipping differs from none by %d", powers[pw], view, progressive,
+                                  max_diff(g, gn, bytes));
+                        q.skip = RSV_SKIP_EXACT; /* an earlier termination threshold: no table */
+                        q.opacity_threshold = 0.9;
+                        render_one(r, f, tf, &q, 1, progressive, gn, NULL);
+                        CHECK_MSG(!r->lists_lut_used, "u=%g view %d: the table was used at threshold 0.9",
+                                  powers[pw], view);
+                        free(gn);
                         setenv("RSV_TF_LUT", "0", 1);
                         size_t over1 = 0;
                         for (size_t k = 0; k < bytes; k++)

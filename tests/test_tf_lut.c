@@ -144,8 +144,10 @@ static void kept_and_rebuilt(void)
 }
 
 /* A ray of values composited with the table and exactly: each point's colour within the
- * bound, so C and A within the bound times the points (front to back, each step's weight
- * below 1), and the same points and termination. */
+ * bound, so C and A within twice the bound times the points composited (front to back: a
+ * step's colour error, and its opacity's through 1 - A), the same points, the same
+ * termination but where the exact A lies within that error of the threshold. The values
+ * include the special ones (NaN, infinities, v <= 1, v at the clear value and I_max). */
 static void compositing(void)
 {
     const double x[4] = {0, 0.3, 0.6, 1};
@@ -159,18 +161,28 @@ static void compositing(void)
         rsv__ray_acc a, b;
         rsv__ray_acc_init(&a);
         rsv__ray_acc_init(&b);
-        int n = 0, ea = 0, eb = 0;
+        int n = 0, shown = 0, ea = 0, eb = 0;
+        const double special[8] = {NAN, INFINITY, -INFINITY, 0.5, 1, cm.v_clear, nextafter(cm.v_clear, 2e5), 1e5};
         for (; n < 400 && !ea && !eb; n++) {
-            const double v = exp(rnd(&seed) * log(2e5));
+            const double v = n % 9 == 8 ? special[(n / 9) % 8] : exp(rnd(&seed) * log(2e5));
+            double c1[4], c2[4];
+            rsv__tf_lut_eval(&L, v, c1);
+            rsv__tf_eval(cm.tf_x, cm.tf_rgba, cm.tf_n, rsv__normalised(v, cm.inv_log_max), c2);
+            for (int c = 0; c < 4; c++)
+                CHECK_MSG(fabs(c1[c] - c2[c]) <= L.bound, "v %g: channel %d %g, exactly %g", v, c, c1[c], c2[c]);
+            shown += !(v <= cm.v_clear);
+            const double before = a.A;
             ea = rsv__ray_add_value_lut(&cm, &L, &a, v) == 0;
             eb = rsv__ray_add_value(&cm, &b, v, 1) == 0;
+            if (v <= cm.v_clear) /* exactly transparent: nothing composited */
+                CHECK(a.A == before);
         }
-        CHECK(a.points == b.points);
-        /* termination may differ only where A lies within the error of the threshold */
-        CHECK(ea == eb || fabs(b.A - cm.opacity_threshold) <= n * L.bound);
+        const double tol = 2 * shown * L.bound;
+        CHECK(a.points == b.points && a.points == (uint64_t)n);
+        CHECK_MSG(ea == eb || fabs(b.A - cm.opacity_threshold) <= tol, "ended %d, exactly %d (A %g)", ea, eb, b.A);
         for (int c = 0; c < 3; c++)
-            CHECK_NEAR(a.C[c], b.C[c], 2 * n * L.bound);
-        CHECK_NEAR(a.A, b.A, 2 * n * L.bound);
+            CHECK_NEAR(a.C[c], b.C[c], tol);
+        CHECK_NEAR(a.A, b.A, tol);
     }
     rsv__tf_lut_free(&L);
 }

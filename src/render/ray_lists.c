@@ -1037,11 +1037,14 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     if (!s->usable)
         return 1;
     /* DVR's colours from a table within SPEC §4's bound (RSV_TF_LUT=0: log and the TF, for
-     * comparisons); out of memory for it, the same */
+     * comparisons; out of memory for it, the same). Only with early termination at 0.99 or
+     * later: where a ray's opacity lies within the table's error of the threshold it may end
+     * a point earlier or later than with the exact colours, which changes its pixel by that
+     * point's colour, at most 1 - threshold of full scale. */
     const char *lut_env = getenv("RSV_TF_LUT");
     const rsv__tf_lut *lut = NULL;
-    if (r->p.mode == RSV_MODE_DVR && !(lut_env && lut_env[0] == '0') && rsv__tf_lut_prepare(&s->lut, &r->comp) == 0 &&
-        s->lut.ready)
+    if (r->p.mode == RSV_MODE_DVR && r->comp.opacity_threshold >= 0.99 && !(lut_env && lut_env[0] == '0') &&
+        rsv__tf_lut_prepare(&s->lut, &r->comp) == 0 && s->lut.ready)
         lut = &s->lut;
     lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
                       0, 0, 1.0 / stride, {0, 0, 0, 0}};
@@ -1149,5 +1152,6 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
             s->tiles[t] = NULL;
         }
     }
+    r->lists_lut_used = f == 0 && lut != NULL;
     return f == 1 ? -1 : f == 2 ? 1 : 0;
 }

@@ -550,7 +550,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
-    r->lists_used = 0;
+    r->lists_used = r->lists_lut_used = 0;
     if (rsv__lists_usable(r, stride)) {
         rsv__ray_counts cnt = {0};
         const int lr = rsv__lists_render(r, rgba, stride, skip_coarser, &cnt, progress, user);

@@ -38,6 +38,7 @@ struct rsv_renderer {
                               0 march always, 2 lists always (rsv__renderer_use_lists) */
     struct rsv__lists *lists; /* ray_lists.c's samples of the current view (NULL until used) */
     int lists_used;        /* tests: 1 if the last level rendered came from the lists */
+    int lists_lut_used;    /* tests: 1 if its DVR colours came from the table (tf_lut.h) */
     int lists_fault;       /* tests: the lists' second tile fails (1 out of memory, 2 too big) */
     atomic_int cancel;
     int ready;

@@ -123,8 +123,10 @@ int rsv__tf_lut_prepare(rsv__tf_lut *L, const rsv__compositing *cm)
         return 0;
     if (L->cap < cells + 1) {
         float(*t)[4] = realloc(L->rgba, (cells + 1) * sizeof *t);
-        if (!t)
+        if (!t) {
+            L->tf_n = 0; /* (not built: tried again at the next render) */
             return -1;
+        }
         L->rgba = t;
         L->cap = cells + 1;
     }

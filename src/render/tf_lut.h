@@ -55,7 +55,8 @@ static inline void rsv__tf_lut_eval(const rsv__tf_lut *L, double v, double out[4
     memcpy(&u, &f, sizeof u);
     const int shift = 23 - L->bits;
     uint32_t c = (u >> shift) - L->key_one;
-    c = c < L->cells ? c : L->cells - 1; /* (v just below I_max rounding up to it) */
+    c = c < L->cells ? c : L->cells - 1; /* (never taken: v < I_max rounds to at most
+                                            float(I_max), in the last cell; kept as a guard) */
     const float w = (float)(u & ((1u << shift) - 1)) * L->inv_cell;
     const float *a = L->rgba[c], *b = L->rgba[c + 1];
     for (int k = 0; k < 4; k++)
