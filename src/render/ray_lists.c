@@ -51,15 +51,25 @@ struct rsv__lists {
 };
 typedef struct rsv__lists lists_samples;
 
-/* Makes *p hold at least `need` elements of `size` bytes (contents kept); -1 out of memory. */
-static int grow(void *p, size_t *cap, size_t need, size_t size)
+/* Makes *p hold at least `need` elements of `size` bytes, its capacity doubled from 1024 as
+ * needed: the contents kept (realloc), or, `aligned`, not kept and at a 64-byte boundary (a
+ * tile's lists, built anew each tile). Returns -1 out of memory. */
+static int grow_as(void *p, size_t *cap, size_t need, size_t size, int aligned)
 {
     if (need <= *cap)
         return 0;
     size_t c = *cap ? *cap : 1024;
     while (c < need)
         c *= 2;
-    void *q = realloc(*(void **)p, c * size);
+    void *q;
+    if (aligned) {
+        free(*(void **)p);
+        *(void **)p = NULL;
+        *cap = 0;
+        q = aligned_alloc(64, (c * size + 63) & ~(size_t)63);
+    } else {
+        q = realloc(*(void **)p, c * size);
+    }
     if (!q)
         return -1;
     *(void **)p = q;
@@ -67,25 +77,8 @@ static int grow(void *p, size_t *cap, size_t need, size_t size)
     return 0;
 }
 
-/* Makes *p hold at least `need` elements of `size` bytes at a 64-byte boundary (contents
- * not kept: a tile's lists are built anew); -1 out of memory. */
-static int grow_aligned(void *p, size_t *cap, size_t need, size_t size)
-{
-    if (need <= *cap)
-        return 0;
-    size_t c = *cap ? *cap : 1024;
-    while (c < need)
-        c *= 2;
-    free(*(void **)p);
-    *(void **)p = NULL;
-    *cap = 0;
-    void *q = aligned_alloc(64, (c * size + 63) & ~(size_t)63);
-    if (!q)
-        return -1;
-    *(void **)p = q;
-    *cap = c;
-    return 0;
-}
+static int grow(void *p, size_t *cap, size_t need, size_t size) { return grow_as(p, cap, need, size, 0); }
+static int grow_aligned(void *p, size_t *cap, size_t need, size_t size) { return grow_as(p, cap, need, size, 1); }
 
 /* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
  * them, in tiles of LT x LT. */
