@@ -37,8 +37,9 @@ static void print_help(FILE *out)
     fprintf(out, "\n  --version  print the version\n");
 }
 
-/* Ctrl-C or a kill while an output is written: its named temporary goes too (unnamed ones
- * vanish by themselves), then the default action (rsv serve installs its own handler). */
+/* Ctrl-C, a kill or a file-size limit (ulimit -f: SIGXFSZ) while an output is written: its
+ * named temporary goes too (unnamed ones vanish by themselves), then the default action
+ * (rsv serve installs its own handler). */
 static void on_fatal_signal(int sig)
 {
     rsv_discard_temporaries();
@@ -93,8 +94,8 @@ static void blas_single_threaded_under_limit(char **argv)
 int main(int argc, char **argv)
 {
     blas_single_threaded_under_limit(argv);
-    const int fatal[] = {SIGINT, SIGTERM, SIGHUP};
-    for (int k = 0; k < 3; k++) { /* signals ignored by whoever started us stay ignored */
+    const int fatal[] = {SIGINT, SIGTERM, SIGHUP, SIGXFSZ};
+    for (int k = 0; k < 4; k++) { /* signals ignored by whoever started us stay ignored */
         struct sigaction old;
         if (sigaction(fatal[k], NULL, &old) == 0 && old.sa_handler != SIG_IGN)
             signal(fatal[k], on_fatal_signal);

@@ -12,6 +12,7 @@ after a SIGKILL the next write of the same file removes what the dead process le
 import glob
 import os
 import random
+import resource
 import shutil
 import signal
 import subprocess
@@ -161,6 +162,15 @@ def main():
     r = subprocess.run(sim[:-2] + ["--frames", "2", "-o", h5], capture_output=True)
     check(r.returncode == 0 and read(h5)[:8] == b"\x89HDF\r\n\x1a\n", f"HDF5 rewrite: {r.stderr.decode()[-300:]}")
     check(not named_temps() and listing(WORK) == files, f"HDF5: the stale temporary is gone: {listing(WORK)}")
+
+    # ---- HDF5 under a file-size limit (ulimit -f 1 MB): SIGXFSZ ends rsv as before, and its
+    # temporary goes with it; the previous file intact ----
+    prev = read(h5)
+    r = subprocess.run(sim, capture_output=True, preexec_fn=lambda: resource.setrlimit(
+        resource.RLIMIT_FSIZE, (1 << 20, resource.getrlimit(resource.RLIMIT_FSIZE)[1])))
+    check(r.returncode == -signal.SIGXFSZ, f"HDF5 file-size limit: exit {r.returncode}: {r.stderr.decode()[-300:]}")
+    check(read(h5) == prev, "HDF5 file-size limit: the previous file is intact")
+    check(not named_temps() and listing(WORK) == files, f"HDF5 file-size limit: no temporary left: {listing(WORK)}")
 
     # ---- HDF5, the disk filling up (tests/fault_write.c: writes to the temporary fail with
     # ENOSPC after 2 MB): a clear error on one line, exit 1, no crash (HDF5 1.10 crashed at
