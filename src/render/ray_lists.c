@@ -799,9 +799,9 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
     __m512d sw = Z, swv = Z;
     idw_sums a = {{0}, {0}, 0, 0, 0};
     size_t base = k0;
-    /* (no branch on a vector with no lane within r: a mispredicted one costs more than its
+    /* whole vectors, aligned (build_tile completes the list's last one with t = +inf); no
+     * branch on a vector with no lane within r (a mispredicted one costs more than its
      * weights) */
-    /* whole vectors, aligned (build_tile): the list's last one completed with t = +inf */
     const size_t end8 = (end + LANES - 1) & ~(size_t)(LANES - 1);
     for (; base < end8 && ts[base] < stop; base += LANES) {
         const __m512d dt = _mm512_sub_pd(_mm512_load_pd(ts + base), T);
@@ -1140,7 +1140,8 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     /* a thread's tile buffers are kept for the next view, unless one hot tile made them big */
     for (int t = 0; t < s->tiles_n; t++) {
         const lists_tile *tb = s->tiles[t];
-        if (tb && tb->cap * 20 + tb->span_cap * sizeof *tb->span > LISTS_KEEP_BYTES) {
+        if (tb && tb->cap * (sizeof *tb->t + sizeof *tb->h2 + sizeof *tb->v) + tb->span_cap * sizeof *tb->span >
+                      LISTS_KEEP_BYTES) {
             free_tile(s->tiles[t]);
             s->tiles[t] = NULL;
         }

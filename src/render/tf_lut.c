@@ -21,9 +21,6 @@ static float bits_float(uint32_t u)
     return f;
 }
 
-/* SPEC §4's s of v, exactly as rsv__normalised. */
-static double s_of(double v, double inv_log_max) { return rsv__normalised(v, inv_log_max); }
-
 /* The bound on the table's error with cells of `bits` mantissa bits, for the TF of cm over
  * s in [0, 1] (L = log I_max). In a cell the table interpolates linearly in v between exact
  * ends, so per channel it errs by at most
@@ -131,7 +128,7 @@ int rsv__tf_lut_prepare(rsv__tf_lut *L, const rsv__compositing *cm)
         L->cap = cells + 1;
     }
     for (size_t i = 0; i <= cells; i++) {
-        const double v = bits_float((one + (uint32_t)i) << shift), s = s_of(v, cm->inv_log_max);
+        const double v = bits_float((one + (uint32_t)i) << shift), s = rsv__normalised(v, cm->inv_log_max);
         double rgba[4];
         rsv__tf_eval(cm->tf_x, cm->tf_rgba, cm->tf_n, s, rgba);
         for (int c = 0; c < 4; c++)
