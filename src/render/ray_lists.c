@@ -20,13 +20,14 @@
 #define MAX_BUCKETS ((size_t)1 << 26)
 #define LISTS_KEEP_BYTES ((size_t)64 << 20) /* a thread's tile buffers kept between views */
 
-/* The samples a render can need, relative to the eye, in order of their distance from it
- * (by buckets of r / 8), with the disc (centre pi, pj, radius rp, in pixels) that holds every
- * pixel whose ray passes within r of them: the cache of one camera and marking. */
+/* The samples a render can need, in order of their distance from the eye (by buckets of
+ * r / 8), with the disc (centre pi, pj, radius rp, in pixels) that holds every pixel whose
+ * ray passes within r of them: the cache of one camera and marking. 32 bytes: the sort
+ * scatters them, and the tiles read them in no order. */
 typedef struct lists_sample {
-    double x, y, z;    /* relative to the eye */
-    double pi, pj, rp; /* the disc */
-    float v;
+    float x, y, z, v; /* the index's (the fill takes x - eye in double, as choose does) */
+    float pi, pj, rp; /* the disc, rp widened past the roundings to float (disc_to_float) */
+    float pad;
 } lists_sample;
 
 struct lists_tile;
@@ -256,6 +257,16 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
     return 0;
 }
 
+/* The disc's radius rp in single precision, widened to hold every pixel of the disc of
+ * (pi, pj) about the rounded centre too: rp and the centre's coordinates round by at most
+ * 2^-24 of themselves; 2^-20 of each is added. (Pixels the wider disc adds lie beyond the
+ * bound's own margin: their rays pass farther than r from the sample, and the fill tests
+ * every pixel.) Infinite where rp is out of float's range. */
+static inline float disc_to_float(double pi, double pj, double rp)
+{
+    return (float)(rp + 0x1p-20 * (rp + fabs(pi) + fabs(pj)));
+}
+
 /* Chooses the samples of the current view (exact skipping: those near_live, else all),
  * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
@@ -345,12 +356,11 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
                 continue;
             lists_sample *c = &s->sm[mine[(size_t)((rho[i] - lo) / bucket)]++];
             const double w[3] = {ix->x[i] - e[0], ix->y[i] - e[1], ix->z[i] - e[2]};
-            c->x = w[0];
-            c->y = w[1];
-            c->z = w[2];
-            c->v = ix->v[i];
-            wide |= !rsv__lists_footprint(&r->cam, w, rad, &c->pi, &c->pj, &c->rp);
-            pairs += c->rp * c->rp;
+            double pi, pj, rp;
+            wide |= !rsv__lists_footprint(&r->cam, w, rad, &pi, &pj, &rp);
+            *c = (lists_sample){ix->x[i], ix->y[i], ix->z[i], ix->v[i], (float)pi, (float)pj,
+                                disc_to_float(pi, pj, rp), 0};
+            pairs += rp * rp;
         }
     }
     s->n = count;
@@ -452,7 +462,8 @@ static inline int iceil(double x)
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
  * ray's points), counted in nbright too when v > clear. */
-static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double r2, double clear)
+static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
+                   double clear)
 {
     const lists_sample *restrict sm = s->sm;
     double *restrict ot = tb->t, *restrict oh2 = tb->h2;
@@ -460,7 +471,7 @@ static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, double 
     uint32_t *restrict fill = tb->fill, *restrict nbright = tb->nbright;
     for (size_t q = 0; q < spans; q++) {
         const disc_span sp = tb->span[q];
-        const double w0 = sm[sp.k].x, w1 = sm[sp.k].y, w2 = sm[sp.k].z;
+        const double w0 = sm[sp.k].x - e[0], w1 = sm[sp.k].y - e[1], w2 = sm[sp.k].z - e[2];
         const float v = sm[sp.k].v;
         const uint32_t bright = v > clear;
         for (int i = sp.a; i <= sp.b; i++) {
@@ -670,7 +681,7 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
             ray_c(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
     }
     (void)simd;
-    fill_c(s, tb, spans, r2, clear);
+    fill_c(s, tb, spans, r->cam.eye, r2, clear);
     /* each list's last vector completed with entries no point is near (t = +inf), so that
      * the windows load whole vectors */
     for (int p = 0; p < LT * LT; p++)
