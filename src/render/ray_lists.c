@@ -462,8 +462,8 @@ static inline int iceil(double x)
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
  * ray's points), counted in nbright too when v > clear. */
-static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
-                   double clear)
+static inline __attribute__((always_inline)) void fill_body(const lists_samples *s, lists_tile *tb, size_t spans,
+                                                             const double e[3], double r2, double clear)
 {
     const lists_sample *restrict sm = s->sm;
     double *restrict ot = tb->t, *restrict oh2 = tb->h2;
@@ -491,6 +491,21 @@ static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, const d
     }
 }
 
+
+static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
+                   double clear)
+{
+    fill_body(s, tb, spans, e, r2, clear);
+}
+
+#if RSV__HAVE_AVX512
+/* fill_c compiled for AVX-512F (VEX-encoded scalar code, no contraction: the same values) */
+__attribute__((target("avx512f"))) static void fill_avx512(const lists_samples *s, lists_tile *tb, size_t spans,
+                                                          const double e[3], double r2, double clear)
+{
+    fill_body(s, tb, spans, e, r2, clear);
+}
+#endif
 
 /* The ray of level pixel (i, j) (image pixel (i stride, j stride)) into the tile's slot p:
  * its direction, entry and lattice points, as rsv__ray_begin and rsv__ray_end give them. */
@@ -594,10 +609,71 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
 }
 #endif
 
+/* The first pass of build_tile: the rows of each item's disc within the tile (x0 .. x1 - 1,
+ * y0 .. y1 - 1) as spans, and the slots each pixel's list may need, counted as differences
+ * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. `round`: floor and
+ * ceil as instructions (SSE4.1), else by truncation: the same integers. */
+static inline __attribute__((always_inline)) size_t count_body(const lists_sample *restrict sm,
+                                                               const uint32_t *items, size_t count,
+                                                               double inv, int x0, int x1, int y0, int y1,
+                                                               lists_tile *tb, int round)
+{
+#define FLOOR(x) (round ? (int)floor(x) : ifloor(x))
+#define CEIL(x) (round ? (int)ceil(x) : iceil(x))
+    size_t spans = 0;
+    for (size_t q = 0; q < count; q++) {
+        const uint32_t k = items[q];
+        if (q + 16 < count) /* the items are scattered over the samples: fetched ahead */
+            __builtin_prefetch(&sm[items[q + 16]]);
+        const double c = sm[k].pj * inv, rad = sm[k].rp * inv, rr = rad * rad, ci = sm[k].pi * inv;
+        int j0 = CEIL(c - rad), j1 = FLOOR(c + rad);
+        j0 = j0 < y0 ? y0 : j0;
+        j1 = j1 > y1 - 1 ? y1 - 1 : j1;
+        if (j0 > j1)
+            continue;
+        if (grow(&tb->span, &tb->span_cap, spans + (size_t)(j1 - j0 + 1), sizeof *tb->span))
+            return SIZE_MAX;
+        for (int j = j0; j <= j1; j++) {
+            const double dy = j - c, h = rr - dy * dy;
+            if (!(h >= 0))
+                continue;
+            const double hw = sqrt(h);
+            int a = CEIL(ci - hw), b = FLOOR(ci + hw);
+            a = a < x0 ? x0 : a;
+            b = b > x1 - 1 ? x1 - 1 : b;
+            if (a > b)
+                continue;
+            tb->span[spans++] = (disc_span){k, (int16_t)(j - y0), (int16_t)(a - x0), (int16_t)(b - x0)};
+            /* counted as differences along the row: + 1 at a, - 1 after b */
+            int32_t *row = tb->rows[j - y0];
+            row[a - x0]++;
+            row[b - x0 + 1]--;
+        }
+    }
+    return spans;
+#undef FLOOR
+#undef CEIL
+}
+
+static size_t count_c(const lists_sample *sm, const uint32_t *items, size_t count, double inv, int x0, int x1,
+                      int y0, int y1, lists_tile *tb)
+{
+    return count_body(sm, items, count, inv, x0, x1, y0, y1, tb, 0);
+}
+
+#if RSV__HAVE_AVX512
+__attribute__((target("avx512f"))) static size_t count_avx512(const lists_sample *sm, const uint32_t *items,
+                                                              size_t count, double inv, int x0, int x1,
+                                                              int y0, int y1, lists_tile *tb)
+{
+    return count_body(sm, items, count, inv, x0, x1, y0, y1, tb, 1);
+}
+#endif
+
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
  * memory, 1 if they would hold more than LISTS_TILE_MAX entries (the view is marched). */
 #define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
-static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
+static inline __attribute__((always_inline)) int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
                       const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
                       lists_tile *tb)
 {
@@ -619,36 +695,13 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
     memset(tb->nbright, 0, sizeof tb->nbright);
     start[0] = 0;
     /* the discs' rows within the tile, and the slots each pixel's list may need */
-    size_t spans = 0;
-    for (size_t q = 0; q < count; q++) {
-        const uint32_t k = items[q];
-        if (q + 16 < count) /* the items are scattered over the samples: fetched ahead */
-            __builtin_prefetch(&sm[items[q + 16]]);
-        const double c = sm[k].pj * inv, rad = sm[k].rp * inv, rr = rad * rad, ci = sm[k].pi * inv;
-        int j0 = iceil(c - rad), j1 = ifloor(c + rad);
-        j0 = j0 < y0 ? y0 : j0;
-        j1 = j1 > y1 - 1 ? y1 - 1 : j1;
-        if (j0 > j1)
-            continue;
-        if (grow(&tb->span, &tb->span_cap, spans + (size_t)(j1 - j0 + 1), sizeof *tb->span))
-            return -1;
-        for (int j = j0; j <= j1; j++) {
-            const double dy = j - c, h = rr - dy * dy;
-            if (!(h >= 0))
-                continue;
-            const double hw = sqrt(h);
-            int a = iceil(ci - hw), b = ifloor(ci + hw);
-            a = a < x0 ? x0 : a;
-            b = b > x1 - 1 ? x1 - 1 : b;
-            if (a > b)
-                continue;
-            tb->span[spans++] = (disc_span){k, (int16_t)(j - y0), (int16_t)(a - x0), (int16_t)(b - x0)};
-            /* counted as differences along the row: + 1 at a, - 1 after b */
-            int32_t *row = tb->rows[j - y0];
-            row[a - x0]++;
-            row[b - x0 + 1]--;
-        }
-    }
+    const size_t spans =
+#if RSV__HAVE_AVX512
+        simd ? count_avx512(sm, items, count, inv, x0, x1, y0, y1, tb) :
+#endif
+             count_c(sm, items, count, inv, x0, x1, y0, y1, tb);
+    if (spans == SIZE_MAX)
+        return -1;
     /* the rows' differences into counts (start[p + 1]: pixel p's), then into offsets */
     for (int j = 0; j < LT; j++) {
         int32_t c = 0;
@@ -681,7 +734,12 @@ static int build_tile(const rsv_renderer *r, const lists_samples *s, const lists
             ray_c(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
     }
     (void)simd;
-    fill_c(s, tb, spans, r->cam.eye, r2, clear);
+#if RSV__HAVE_AVX512
+    if (simd)
+        fill_avx512(s, tb, spans, r->cam.eye, r2, clear);
+    else
+#endif
+        fill_c(s, tb, spans, r->cam.eye, r2, clear);
     /* each list's last vector completed with entries no point is near (t = +inf), so that
      * the windows load whole vectors */
     for (int p = 0; p < LT * LT; p++)
@@ -919,7 +977,7 @@ static inline void count_run(double a, double b, const rsv__ray *ray, int npts, 
  * entries come nearly in order along the ray) and each union's points counted once: the
  * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
  * lo > hi). */
-static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
+static inline __attribute__((always_inline)) void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
                         double clear, int simd, int32_t *diff, int *lo, int *hi)
 {
     double a = 1, b = 0; /* the union being merged (none while a > b) */
@@ -952,7 +1010,7 @@ static void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int np
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
-static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
+static inline __attribute__((always_inline)) int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
                        int simd, const rsv__tf_lut *lut, double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
@@ -1006,6 +1064,74 @@ static int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, do
     return 0;
 }
 
+/* What every tile of a level's render shares. */
+typedef struct tile_job {
+    const lists_level *lv;
+    const uint32_t *first, *items; /* bin's */
+    uint8_t *rgba;
+    int skip_coarser, all, simd; /* simd: the estimates' (estimate_avx512) */
+    double clear;
+    const rsv__tf_lut *lut;
+    uint8_t missed[4], dark[4]; /* the pixels of a ray that misses the bounds, and of one whose
+                                   every point is skipped */
+} tile_job;
+
+/* Builds tile t's lists and renders its pixels. Returns build_tile's status, or -1 out of
+ * memory for a pixel's marks. `build_simd`: the lists built with AVX-512F. */
+static inline __attribute__((always_inline)) int tile_body(const rsv_renderer *r, const lists_samples *s,
+                                                           const tile_job *job, long t, lists_tile *tb,
+                                                           rsv__ray_counts *mine, int build_simd)
+{
+    const lists_level *lv = job->lv;
+    const int all = job->all, stride = lv->stride;
+    const int tx = (int)(t % lv->tiles_x), ty = (int)(t / lv->tiles_x);
+    const int built = build_tile(r, s, lv, job->items + job->first[t], job->first[t + 1] - job->first[t], tx, ty,
+                                 all ? INFINITY : job->clear, build_simd, tb);
+    if (built)
+        return built;
+    const int x0 = tx * LT, y0 = ty * LT;
+    for (int j = y0; j < y0 + LT && j < lv->H; j++)
+        for (int i = x0; i < x0 + LT && i < lv->W; i++) {
+            if (job->skip_coarser && i % 2 == 0 && j % 2 == 0)
+                continue;
+            const int p = (j - y0) * LT + (i - x0);
+            uint8_t *px = job->rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
+            mine->rays++;
+            if (tb->npts[p] < 0) { /* the ray misses the bounds */
+                memcpy(px, job->missed, 4);
+                continue;
+            }
+            if (!all && tb->nbright[p] == 0) {
+                /* no bright sample near the ray: every point is transparent */
+                mine->skipped += (uint64_t)tb->npts[p];
+                memcpy(px, job->dark, 4);
+                continue;
+            }
+            double res[4];
+            if (march_pixel(r, tb, p, all, job->clear, s->margin, job->simd, job->lut, res, mine))
+                return -1;
+            rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, px);
+        }
+    return 0;
+}
+
+static int tile_c(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t, lists_tile *tb,
+                  rsv__ray_counts *mine)
+{
+    return tile_body(r, s, job, t, tb, mine, 0);
+}
+
+#if RSV__HAVE_AVX512
+/* tile_c compiled for AVX-512F: the scalar code VEX-encoded (no contraction: the same
+ * values), the vector kernels inlined */
+__attribute__((target("avx512f"))) static int tile_avx512(const rsv_renderer *r, const lists_samples *s,
+                                                         const tile_job *job, long t, lists_tile *tb,
+                                                         rsv__ray_counts *mine)
+{
+    return tile_body(r, s, job, t, tb, mine, 1);
+}
+#endif
+
 /* ---- the image --------------------------------------------------------------------------- */
 
 /* The lists of the current view, chosen anew when the cache is not valid. */
@@ -1058,7 +1184,6 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     const int b = bin(s, threads, stride, lv.W, lv.H, lv.tiles_x, lv.tiles_y);
     if (b)
         return b;
-    const uint32_t *first = s->first, *items = s->items;
     if (s->tiles_n < threads) { /* a tile's buffers for each thread, kept */
         lists_tile **t = realloc(s->tiles, (size_t)threads * sizeof *t);
         if (!t)
@@ -1073,7 +1198,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
             return -1;
     const long tiles = (long)lv.tiles_x * lv.tiles_y;
     /* the pixels of a ray that misses the bounds, and of one whose every point is skipped */
-    uint8_t missed[4], dark[4];
+    tile_job job = {&lv, s->first, s->items, rgba, skip_coarser, all, simd, clear, lut, {0}, {0}};
     {
         const double none[4] = {0, 0, 0, 0};
         double res[4];
@@ -1082,8 +1207,8 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
         uint64_t ignored = 0;
         rsv__ray_pass(&acc, &ignored, 1);
         rsv__ray_result(&r->comp, &acc, res);
-        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, none, missed);
-        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, dark);
+        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, none, job.missed);
+        rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, job.dark);
     }
     rsv__ray_counts *counts = calloc((size_t)threads, sizeof *counts);
     atomic_int failed;
@@ -1098,40 +1223,16 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
             if (atomic_load_explicit(&failed, memory_order_relaxed) ||
                 atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
-            const int tx = (int)(t % lv.tiles_x), ty = (int)(t / lv.tiles_x);
             const int built = t == 1 && r->lists_fault ? (r->lists_fault == 1 ? -1 : 1) /* (tests) */
-                              : build_tile(r, s, &lv, items + first[t], first[t + 1] - first[t], tx, ty,
-                                           all ? INFINITY : clear, in->simd == RSV__SIMD_AVX512, tb);
+                              :
+#if RSV__HAVE_AVX512
+                              in->simd == RSV__SIMD_AVX512 ? tile_avx512(r, s, &job, t, tb, &mine) :
+#endif
+                                                           tile_c(r, s, &job, t, tb, &mine);
             if (built) {
                 atomic_store(&failed, built < 0 ? 1 : 2);
                 continue;
             }
-            const int x0 = tx * LT, y0 = ty * LT;
-            for (int j = y0; j < y0 + LT && j < lv.H; j++)
-                for (int i = x0; i < x0 + LT && i < lv.W; i++) {
-                    if (skip_coarser && i % 2 == 0 && j % 2 == 0)
-                        continue;
-                    const int p = (j - y0) * LT + (i - x0);
-                    uint8_t *px =
-                        rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
-                    mine.rays++;
-                    if (tb->npts[p] < 0) { /* the ray misses the bounds */
-                        memcpy(px, missed, 4);
-                        continue;
-                    }
-                    if (!all && tb->nbright[p] == 0) {
-                        /* no bright sample near the ray: every point is transparent */
-                        mine.skipped += (uint64_t)tb->npts[p];
-                        memcpy(px, dark, 4);
-                        continue;
-                    }
-                    double res[4];
-                    if (march_pixel(r, tb, p, all, clear, s->margin, simd, lut, res, &mine)) {
-                        atomic_store(&failed, 1);
-                        break;
-                    }
-                    rsv__store_pixel(r->p.mode, r->p.transparent, r->p.background, res, px);
-                }
             if (progress) {
 #pragma omp critical(rsv_progress)
                 {
