@@ -1008,6 +1008,8 @@ static inline __attribute__((always_inline)) void mark_needed(const lists_tile *
         count_run(a, b, ray, npts, diff, lo, hi);
 }
 
+#define BATCH 8 /* march_pixel's estimates before their compositing */
+
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
 static inline __attribute__((always_inline)) int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
@@ -1036,23 +1038,37 @@ static inline __attribute__((always_inline)) int march_pixel(const rsv_renderer 
     }
     int k = 0; /* the first point not yet passed */
     int ended = 0, depth = 0;
-    for (int a = lo; a <= hi && !ended; a++) {
-        if (!all && (depth += tb->diff[a]) <= 0)
-            continue;
-        if (a > k)
-            rsv__ray_pass(&acc, &st->skipped, (uint64_t)(a - k));
-        uint32_t nb;
-        const double v =
+    /* the points to estimate, BATCH at a time, then composited in order: the estimates of a
+     * batch overlap in the processor (each one's sums, division and colour no longer wait for
+     * the one before); those after a ray's end are dropped uncounted */
+    for (int a = lo; a <= hi && !ended;) {
+        int at[BATCH], m = 0;
+        double val[BATCH];
+        uint32_t nb[BATCH];
+        uint64_t tested[BATCH];
+        for (; a <= hi && m < BATCH; a++) {
+            if (!all && (depth += tb->diff[a]) <= 0)
+                continue;
+            tested[m] = 0;
+            val[m] =
 #if RSV__HAVE_AVX512
-            simd ? estimate_avx512(&wn, ray.t0 + a * ray.step, &nb, &st->candidates) :
+                simd ? estimate_avx512(&wn, ray.t0 + a * ray.step, &nb[m], &tested[m]) :
 #endif
-                 estimate_c(&wn, ray.t0 + a * ray.step, &nb, &st->candidates);
-        st->estimates++;
-        st->neighbours += nb;
-        k = a + 1;
-        if ((lut ? rsv__ray_add_value_lut(comp, lut, &acc, v) : rsv__ray_add_value(comp, &acc, v, nb)) == 0) {
-            st->terminated++;
-            ended = 1;
+                     estimate_c(&wn, ray.t0 + a * ray.step, &nb[m], &tested[m]);
+            at[m++] = a;
+        }
+        for (int q = 0; q < m && !ended; q++) {
+            if (at[q] > k)
+                rsv__ray_pass(&acc, &st->skipped, (uint64_t)(at[q] - k));
+            st->estimates++;
+            st->neighbours += nb[q];
+            st->candidates += tested[q];
+            k = at[q] + 1;
+            if ((lut ? rsv__ray_add_value_lut(comp, lut, &acc, val[q])
+                     : rsv__ray_add_value(comp, &acc, val[q], nb[q])) == 0) {
+                st->terminated++;
+                ended = 1;
+            }
         }
     }
     (void)simd;
