@@ -116,11 +116,15 @@ static void level_hits(const rsv_renderer *r, lists_level *lv)
     lv->hit[3] = b1 < lv->H - 1 ? (b1 >= -1 ? (int)b1 : -1) : lv->H - 1;
 }
 
-/* A row of a sample's disc within a tile: pixels a .. b of row j. */
-typedef struct disc_span {
-    uint32_t k;
-    int16_t j, a, b;
-} disc_span;
+/* A row of a sample's disc within a tile: pixels a .. b of row j (from the tile's corner),
+ * and the sample k, in one word (one store in the counting pass): k | j << 32 | a << 40 | b
+ * << 48. */
+typedef uint64_t disc_span;
+#define SPAN(k, j, a, b) ((uint64_t)(k) | (uint64_t)(j) << 32 | (uint64_t)(a) << 40 | (uint64_t)(b) << 48)
+#define SPAN_K(s) ((uint32_t)(s))
+#define SPAN_J(s) ((int)((s) >> 32 & 0xFF))
+#define SPAN_A(s) ((int)((s) >> 40 & 0xFF))
+#define SPAN_B(s) ((int)((s) >> 48 & 0xFF))
 
 /* One tile's lists: pixel p's entries are start[p] .. fill[p] of t (the sample's parameter
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
@@ -471,11 +475,13 @@ static inline __attribute__((always_inline)) void fill_body(const lists_samples 
     uint32_t *restrict fill = tb->fill, *restrict nbright = tb->nbright;
     for (size_t q = 0; q < spans; q++) {
         const disc_span sp = tb->span[q];
-        const double w0 = sm[sp.k].x - e[0], w1 = sm[sp.k].y - e[1], w2 = sm[sp.k].z - e[2];
-        const float v = sm[sp.k].v;
+        const lists_sample *c = &sm[SPAN_K(sp)];
+        const double w0 = c->x - e[0], w1 = c->y - e[1], w2 = c->z - e[2];
+        const float v = c->v;
+        const int row = SPAN_J(sp) * LT, b = SPAN_B(sp);
         const uint32_t bright = v > clear;
-        for (int i = sp.a; i <= sp.b; i++) {
-            const int p = sp.j * LT + i;
+        for (int i = SPAN_A(sp); i <= b; i++) {
+            const int p = row + i;
             const double d0 = tb->dx[p], d1 = tb->dy[p], d2 = tb->dz[p];
             const double t = w0 * d0 + w1 * d1 + w2 * d2;
             const double ex = w0 - t * d0, ey = w1 - t * d1, ez = w2 - t * d2;
@@ -643,7 +649,7 @@ static inline __attribute__((always_inline)) size_t count_body(const lists_sampl
             b = b > x1 - 1 ? x1 - 1 : b;
             if (a > b)
                 continue;
-            tb->span[spans++] = (disc_span){k, (int16_t)(j - y0), (int16_t)(a - x0), (int16_t)(b - x0)};
+            tb->span[spans++] = SPAN(k, j - y0, a - x0, b - x0);
             /* counted as differences along the row: + 1 at a, - 1 after b */
             int32_t *row = tb->rows[j - y0];
             row[a - x0]++;
