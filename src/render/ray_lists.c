@@ -43,6 +43,10 @@ struct rsv__lists {
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
     size_t sm_cap, rho_cap, bucket_cap, first_cap, per_cap, items_cap;
     double *rho;            /* choose: each index sample's eye distance */
+    unsigned char *needed;  /* exact skipping: the index samples an estimate may need (needed_samples) */
+    size_t needed_cap;
+    uint64_t needed_marking; /* the renderer's marking they are for (0: none yet) */
+    double needed_clear;
     uint32_t *bucket_first; /* choose: the counting sort's offsets */
     uint32_t *first, *items; /* bin: the tiles' samples */
     uint32_t *per;          /* bin: the threads' counts, then offsets */
@@ -219,6 +223,7 @@ void rsv__lists_free(struct rsv__lists *l)
         return;
     free(l->sm);
     free(l->rho);
+    free(l->needed);
     free(l->bucket_first);
     free(l->first);
     free(l->items);
@@ -271,6 +276,53 @@ static inline float disc_to_float(double pi, double pj, double rp)
     return (float)(rp + 0x1p-20 * (rp + fabs(pi) + fabs(pj)));
 }
 
+/* needed_samples' probe: is a sample brighter than `clear` within r of q? */
+typedef struct bright_probe {
+    const rsv__index *ix;
+    double q[3], r2, clear;
+    int found;
+} bright_probe;
+
+static void bright_visit(void *ctx, size_t start, size_t count)
+{
+    bright_probe *b = ctx;
+    const rsv__index *ix = b->ix;
+    for (size_t i = start; i < start + count && !b->found; i++) {
+        const double dx = (double)ix->x[i] - b->q[0], dy = (double)ix->y[i] - b->q[1], dz = (double)ix->z[i] - b->q[2];
+        b->found = ix->v[i] > b->clear && dx * dx + dy * dy + dz * dz < b->r2;
+    }
+}
+
+/* Which index samples an estimate of exact skipping may need, for the renderer's marking:
+ * those near_live, and brighter than `clear` or within 2 r of one that is. (A point is
+ * estimated only within r of a sample brighter than clear, and its neighbours lie within r of
+ * it; 2 r is widened by far more than the roundings of both tests.) The others are chosen by
+ * no view of this marking. Returns -1 out of memory. */
+static int needed_samples(const rsv_renderer *r, double clear, int threads, lists_samples *s)
+{
+    if (s->needed_marking == r->marking && s->needed_clear == clear)
+        return 0;
+    const rsv__index *ix = &r->field->ix;
+    const size_t n = ix->n;
+    if (grow(&s->needed, &s->needed_cap, n ? n : 1, sizeof *s->needed))
+        return -1;
+    const double reach = 2 * r->field->in.r * (1 + 1e-6);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+    for (size_t i = 0; i < n; i++) {
+        const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+        int need = near_live(&r->mc, p);
+        if (need && !(ix->v[i] > clear)) {
+            bright_probe b = {ix, {p[0], p[1], p[2]}, reach * reach, clear, 0};
+            rsv__index_candidates(ix, b.q, reach, bright_visit, &b);
+            need = b.found;
+        }
+        s->needed[i] = (unsigned char)need;
+    }
+    s->needed_marking = r->marking;
+    s->needed_clear = clear;
+    return 0;
+}
+
 /* Chooses the samples of the current view (exact skipping: those near_live, else all),
  * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
@@ -279,16 +331,15 @@ static inline float disc_to_float(double pi, double pj, double rp)
  * too wide for the disc's bound, or discs holding more than LISTS_PAIRS entries a pixel
  * (the eye close to the data: the march is cheaper). */
 #define LISTS_PAIRS 1024
-static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *s)
+static int choose(const rsv_renderer *r, int exact, double clear, int threads, lists_samples *s)
 {
     const rsv__index *ix = &r->field->ix;
-    const rsv__macrocells *mc = &r->mc;
     const double *e = r->cam.eye, rad = r->field->in.r;
     const size_t n = ix->n;
     s->valid = 1;
     s->usable = 0;
     s->n = 0;
-    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho))
+    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) || (exact && needed_samples(r, clear, threads, s)))
         return -1;
     double *rho = s->rho; /* -1: not chosen */
     double lo = INFINITY, hi = 0;
@@ -301,7 +352,7 @@ static int choose(const rsv_renderer *r, int exact, int threads, lists_samples *
     reduction(+ : count) reduction(| : close) schedule(static)
     for (size_t i = 0; i < n; i++) {
         const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        if (exact && !near_live(mc, p)) {
+        if (exact && !s->needed[i]) {
             rho[i] = -1;
             continue;
         }
@@ -1157,14 +1208,14 @@ __attribute__((target("avx512f"))) static int tile_avx512(const rsv_renderer *r,
 /* ---- the image --------------------------------------------------------------------------- */
 
 /* The lists of the current view, chosen anew when the cache is not valid. */
-static int current_samples(rsv_renderer *r, int exact, int threads, lists_samples **out)
+static int current_samples(rsv_renderer *r, int exact, double clear, int threads, lists_samples **out)
 {
     if (!r->lists) {
         r->lists = calloc(1, sizeof *r->lists);
         if (!r->lists)
             return -1;
     }
-    if (!r->lists->valid && choose(r, exact, threads, r->lists) != 0) {
+    if (!r->lists->valid && choose(r, exact, clear, threads, r->lists) != 0) {
         r->lists->valid = 0;
         return -1;
     }
@@ -1184,7 +1235,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     const int simd = in->simd == RSV__SIMD_AVX512 && lists_power_kind(in) != 0;
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
     lists_samples *s;
-    if (current_samples(r, exact, threads, &s))
+    if (current_samples(r, exact, clear, threads, &s))
         return -1;
     if (!s->usable)
         return 1;
