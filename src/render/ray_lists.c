@@ -15,7 +15,8 @@
 #include <immintrin.h>
 #endif
 
-#define LT 16    /* pixels a side of a tile: its lists are built and used by one thread */
+#define LT 24 /* pixels a side of a tile: its lists are built and used by one thread (bench/RESULTS:
+               24 against 16 and 32, film and the Au(111) close-up) */
 #define LANES 8  /* the estimate's sums, kept per lane (the same on every CPU) */
 #define MAX_BUCKETS ((size_t)1 << 26)
 #define LISTS_KEEP_BYTES ((size_t)64 << 20) /* a thread's tile buffers kept between views */
