@@ -5,7 +5,7 @@
  *  - exact skipping: the points estimated are exactly those with a sample brighter than the
  *    transfer function's clear value within r (counted by brute force over the index);
  *  - the pixel disc of a sample holds every pixel whose ray passes within r of it (brute
- *    force over whole images, views up to 150 degrees);
+ *    force over whole images, views up to 150 degrees), and its single-precision copy holds it;
  *  - the AVX-512 and portable loops give the same image and counters bit for bit;
  *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched, and
  *    so is a level whose lists fail part way (out of memory, a tile too big);
@@ -345,6 +345,30 @@ static void footprints(void)
            inside, disc_pixels);
 }
 
+/* The lists keep each disc in single precision: the disc about the rounded centre, of the
+ * widened radius, holds the disc itself (its farthest point from the rounded centre lies at
+ * the centres' distance + rp, computed here in long double). Centres from the image to far
+ * outside it, radii from a hundredth of a pixel to hundreds. */
+static void discs_in_float(void)
+{
+    unsigned seed = 777;
+    long bad = 0, tight = 0;
+    const int n = 200000;
+    for (int k = 0; k < n; k++) {
+        const double scale = pow(10, 6 * urand(&seed) - 1); /* 0.1 .. 1e5 pixels */
+        const double pi = (urand(&seed) - 0.3) * scale, pj = (urand(&seed) - 0.3) * scale;
+        const double rp = 0.01 + pow(10, 4 * urand(&seed) - 1.5) * urand(&seed);
+        const float rf = rsv__lists_disc_float(pi, pj, rp);
+        const long double di = (long double)(float)pi - pi, dj = (long double)(float)pj - pj;
+        const long double need = sqrtl(di * di + dj * dj) + rp;
+        bad += !((long double)rf >= need);
+        tight += (long double)rf <= need + 1e-5L * (rp + fabs(pi) + fabs(pj));
+    }
+    CHECK_MSG(bad == 0, "%ld of %d discs in single precision do not hold their disc", bad, n);
+    CHECK_MSG(tight == n, "%ld of %d discs in single precision are widened by more than 1e-5", n - tight, n);
+    printf("discs in single precision: %d discs, each held\n", n);
+}
+
 /* ---- the vector loops, declined views, cancel and the cache -------------------------------- */
 
 static void simd_same(void)
@@ -543,6 +567,7 @@ static void declined_and_cache(void)
 int main(void)
 {
     footprints();
+    discs_in_float();
     against_march();
     estimated_points();
     simd_same();

@@ -27,7 +27,7 @@
  * scatters them, and the tiles read them in no order. */
 typedef struct lists_sample {
     float x, y, z, v; /* the index's (the fill takes x - eye in double, as choose does) */
-    float pi, pj, rp; /* the disc, rp widened past the roundings to float (disc_to_float) */
+    float pi, pj, rp; /* the disc, rp widened past the roundings to float (rsv__lists_disc_float) */
     float pad;
 } lists_sample;
 
@@ -267,12 +267,8 @@ static int near_live(const rsv__macrocells *mc, const double p[3])
     return 0;
 }
 
-/* The disc's radius rp in single precision, widened to hold every pixel of the disc of
- * (pi, pj) about the rounded centre too: rp and the centre's coordinates round by at most
- * 2^-24 of themselves; 2^-20 of each is added. (Pixels the wider disc adds lie beyond the
- * bound's own margin: their rays pass farther than r from the sample, and the fill tests
- * every pixel.) Infinite where rp is out of float's range. */
-static inline float disc_to_float(double pi, double pj, double rp)
+/* (ray_lists.h) */
+float rsv__lists_disc_float(double pi, double pj, double rp)
 {
     return (float)(rp + 0x1p-20 * (rp + fabs(pi) + fabs(pj)));
 }
@@ -415,7 +411,7 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
             double pi, pj, rp;
             wide |= !rsv__lists_footprint(&r->cam, w, rad, &pi, &pj, &rp);
             *c = (lists_sample){ix->x[i], ix->y[i], ix->z[i], ix->v[i], (float)pi, (float)pj,
-                                disc_to_float(pi, pj, rp), 0};
+                                rsv__lists_disc_float(pi, pj, rp), 0};
             pairs += rp * rp;
         }
     }

@@ -50,4 +50,10 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
 int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, double *pi, double *pj,
                          double *rp);
 
+/* The disc's radius in single precision, widened so that the disc about the centre rounded
+ * to float, ((float)pi, (float)pj), holds the disc of (pi, pj, rp): rp and the centre round
+ * by at most 2^-24 of themselves, and 2^-20 of each is added (the pixels this adds lie
+ * beyond the footprint's own margin, and the fill tests every pixel). */
+float rsv__lists_disc_float(double pi, double pj, double rp);
+
 #endif
