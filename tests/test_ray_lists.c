@@ -1,9 +1,11 @@
 /* test_ray_lists.c — the CPU's image-order path for IDW (src/render/ray_lists.c) against
  * the march it stands in for, and its parts against brute force:
  *  - images and counters against the march: several views, DVR / MIP / sum, exact and no
- *    skipping, IDW powers 1, 2, 1.5 and 16, one pass and progressive;
+ *    skipping, IDW powers 1, 2, 1.5 and 16, one pass and progressive, rays ended early;
  *  - exact skipping: the points estimated are exactly those with a sample brighter than the
  *    transfer function's clear value within r (counted by brute force over the index);
+ *  - the samples exact skipping keeps (within 2 r of one above the clear value) against
+ *    brute force, and none dropped when alpha(0) > 0;
  *  - the pixel disc of a sample holds every pixel whose ray passes within r of it (brute
  *    force over whole images, views up to 150 degrees), and its single-precision copy holds it;
  *  - the AVX-512 and portable loops give the same image and counters bit for bit;
@@ -106,7 +108,7 @@ static void against_march(void)
     uint8_t *a = malloc(bytes), *b = malloc(bytes), *c = malloc(bytes), *e = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
     const double powers[4] = {1, 2, 1.5, 16}; /* (16: weights beyond single precision) */
-    int cases = 0, lit_cases = 0, lut_worst = 0;
+    int cases = 0, lit_cases = 0, lut_worst = 0, ended_cases = 0;
     size_t worst_channels = 0, lut_channels = 0;
     setenv("RSV_TF_LUT", "0", 1);
     for (int pw = 0; pw < 4; pw++) {
@@ -180,6 +182,7 @@ static void against_march(void)
                               "%s: %llu estimated + %llu skipped of %llu points (march: %llu estimated)",
                               what, (unsigned long long)le.estimates, (unsigned long long)le.skipped,
                               (unsigned long long)ln.estimates, (unsigned long long)me.estimates);
+                    ended_cases += mode == RSV_MODE_DVR && le.terminated > 0;
                     CHECK_MSG(le.terminated == me.terminated || mode != RSV_MODE_DVR,
                               "%s: %llu rays ended early, the march %llu", what,
                               (unsigned long long)le.terminated, (unsigned long long)me.terminated);
@@ -195,6 +198,8 @@ static void against_march(void)
         rsv_field_free(f);
     }
     CHECK_MSG(lit_cases * 4 >= cases * 3, "only %d of %d images show anything", lit_cases, cases);
+    /* (the estimates a pixel batches past its ray's end are dropped uncounted: seen to be) */
+    CHECK_MSG(ended_cases > 0, "no DVR case ends a ray early");
     printf("lists against the march: %d cases, at most %zu of %zu channels differ\n", cases,
            worst_channels, bytes);
     printf("with the table of DVR colours: at most %zu of %zu channels differ, by up to %d\n", lut_channels,
@@ -286,6 +291,65 @@ static void estimated_points(void)
             }
     rsv_renderer_free(r);
     free(img);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+}
+
+/* The samples exact skipping keeps (the lists' needed_samples) against brute force over the
+ * index: near_live, and above the clear value or within 2 r (widened by 1e-6) of a sample
+ * that is; some near_live samples are dropped, and most are kept. With alpha(0) > 0 (clear
+ * < 0: every point is estimated) none are dropped, and the lists match the march. */
+static void needed_against_brute_force(void)
+{
+    rsv_dataset *ds = film_data(6, 5, 1);
+    rsv_field *f = field_with(ds, 1);
+    const int W = 64, H = 48;
+    uint8_t *a = malloc((size_t)W * H * 4), *b = malloc((size_t)W * H * 4);
+    rsv_renderer *r = rsv_renderer_create();
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = W;
+    p.height = H;
+    rsv_tf *tf = clear_below(0.35);
+    int used = 0;
+    render_one(r, f, tf, &p, 1, 0, a, &used);
+    const unsigned char *needed = rsv__lists_needed(r);
+    CHECK_MSG(used && needed, "the lists rendered (%d) without the samples they need", used);
+    const rsv__index *ix = &f->ix;
+    const double clear = r->comp.v_clear, reach = 2 * f->in.r * (1 + 1e-6);
+    long wrong = 0, dropped = 0, kept = 0;
+    for (size_t i = 0; needed && i < ix->n; i++) {
+        const double q[3] = {ix->x[i], ix->y[i], ix->z[i]};
+        const int live = rsv__lists_near_live(&r->mc, q);
+        int want = live && ix->v[i] > clear;
+        for (size_t j = 0; live && !want && j < ix->n; j++) {
+            const double dx = (double)ix->x[j] - q[0], dy = (double)ix->y[j] - q[1], dz = (double)ix->z[j] - q[2];
+            want = ix->v[j] > clear && dx * dx + dy * dy + dz * dz < reach * reach;
+        }
+        wrong += needed[i] != want;
+        dropped += live && !want;
+        kept += want;
+    }
+    CHECK_MSG(wrong == 0, "%ld of %zu samples kept or dropped against brute force", wrong, ix->n);
+    CHECK_MSG(dropped > 20 && kept > 2 * dropped, "%ld samples dropped, %ld kept: the test proves little", dropped,
+              kept);
+    printf("needed samples: %ld kept, %ld near_live dropped, as brute force\n", kept, dropped);
+    rsv_tf_free(tf);
+    /* alpha(0) > 0: no sample is transparent, none is dropped, the image is the march's */
+    rsv_tf *opaque = rsv_tf_create();
+    const double x[2] = {0, 1};
+    const double rgba[2][4] = {{0, 0, 1, 0.02}, {1, 1, 1, 0.9}};
+    CHECK(rsv_tf_set_points(opaque, 2, x, rgba) == RSV_OK);
+    render_one(r, f, opaque, &p, 1, 0, a, &used);
+    CHECK_MSG(used && rsv__lists_needed(r) == NULL && r->comp.v_clear < 0,
+              "alpha(0) > 0: the lists dropped samples (used %d)", used);
+    render_one(r, f, opaque, &p, 0, 0, b, NULL);
+    CHECK_MSG(max_diff(a, b, (size_t)W * H * 4) <= 1, "alpha(0) > 0: lists and march differ by %d",
+              max_diff(a, b, (size_t)W * H * 4));
+    rsv_tf_free(opaque);
+    rsv_renderer_free(r);
+    free(a);
+    free(b);
     rsv_field_free(f);
     rsv_dataset_free(ds);
 }
@@ -570,6 +634,7 @@ int main(void)
     discs_in_float();
     against_march();
     estimated_points();
+    needed_against_brute_force();
     simd_same();
     declined_and_cache();
     return check_report("test_ray_lists");

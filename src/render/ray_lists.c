@@ -30,6 +30,7 @@ typedef struct lists_sample {
     float pi, pj, rp; /* the disc, rp widened past the roundings to float (rsv__lists_disc_float) */
     float pad;
 } lists_sample;
+_Static_assert(sizeof(lists_sample) == 32, "a sample of the lists is 32 bytes");
 
 struct lists_tile;
 
@@ -130,6 +131,7 @@ typedef uint64_t disc_span;
 #define SPAN_J(s) ((int)((s) >> 32 & 0xFF))
 #define SPAN_A(s) ((int)((s) >> 40 & 0xFF))
 #define SPAN_B(s) ((int)((s) >> 48 & 0xFF))
+_Static_assert(LT <= 255, "a disc span's row and columns take 8 bits");
 
 /* One tile's lists: pixel p's entries are start[p] .. fill[p] of t (the sample's parameter
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
@@ -273,6 +275,9 @@ float rsv__lists_disc_float(double pi, double pj, double rp)
     return (float)(rp + 0x1p-20 * (rp + fabs(pi) + fabs(pj)));
 }
 
+/* (ray_lists.h) */
+int rsv__lists_near_live(const rsv__macrocells *mc, const double p[3]) { return near_live(mc, p); }
+
 /* needed_samples' probe: is a sample brighter than `clear` within r of q? */
 typedef struct bright_probe {
     const rsv__index *ix;
@@ -290,11 +295,15 @@ static void bright_visit(void *ctx, size_t start, size_t count)
     }
 }
 
-/* Which index samples an estimate of exact skipping may need, for the renderer's marking:
- * those near_live, and brighter than `clear` or within 2 r of one that is. (A point is
- * estimated only within r of a sample brighter than clear, and its neighbours lie within r of
- * it; 2 r is widened by far more than the roundings of both tests.) The others are chosen by
- * no view of this marking. Returns -1 out of memory. */
+/* Which index samples an estimate of exact skipping may need, for the renderer's marking and
+ * clear >= 0: those near_live, and brighter than `clear` or within 2 r of one that is. (A
+ * point is estimated only within r of a sample brighter than clear, give or take the marks'
+ * margin, and its neighbours lie within r of it; 2 r is widened by 2e-6 r, far more than
+ * that margin and the roundings while the eye lies within NEEDED_FAR r of the data: see
+ * choose.) The others are chosen by no view of this marking. Kept across views (the cache's
+ * `valid` is the view's): the marking's counter and clear say when to find them again.
+ * Returns -1 out of memory. */
+#define NEEDED_FAR 1e6
 static int needed_samples(const rsv_renderer *r, double clear, int threads, lists_samples *s)
 {
     if (s->needed_marking == r->marking && s->needed_clear == clear)
@@ -320,7 +329,17 @@ static int needed_samples(const rsv_renderer *r, double clear, int threads, list
     return 0;
 }
 
-/* Chooses the samples of the current view (exact skipping: those near_live, else all),
+/* (ray_lists.h) */
+const unsigned char *rsv__lists_needed(const rsv_renderer *r)
+{
+    const lists_samples *s = r->lists;
+    return s && s->needed && s->needed_marking == r->marking && s->needed_clear == rsv__renderer_clear(r) ? s->needed
+                                                                                                          : NULL;
+}
+
+/* Chooses the samples of the current view (exact skipping: those needed_samples marks, or
+ * near_live when clear < 0 or the eye is farther than NEEDED_FAR r from a corner of the
+ * bounds; else all),
  * sorted by their distance from the eye into buckets of r / 8, with their discs. Returns -1
  * out of memory; else 0, with s->usable 0 where the march must render this view instead: a
  * sample within 4 r of the eye's plane (the lists assume t > 0 and a small margin; samples
@@ -336,7 +355,15 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
     s->valid = 1;
     s->usable = 0;
     s->n = 0;
-    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) || (exact && needed_samples(r, clear, threads, s)))
+    /* the marks' margin grows with the distance along a ray (1e-14 of it): needed_samples'
+     * reach spares 2e-6 r, so its samples are used while the data lie within NEEDED_FAR r */
+    int needed = exact && clear >= 0;
+    for (int c = 0; needed && c < 8; c++) {
+        const double p[3] = {c & 1 ? r->hi[0] : r->lo[0], c & 2 ? r->hi[1] : r->lo[1], c & 4 ? r->hi[2] : r->lo[2]};
+        const double d[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
+        needed = rsv__dot(d, d) <= NEEDED_FAR * NEEDED_FAR * rad * rad;
+    }
+    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) || (needed && needed_samples(r, clear, threads, s)))
         return -1;
     double *rho = s->rho; /* -1: not chosen */
     double lo = INFINITY, hi = 0;
@@ -349,7 +376,7 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
     reduction(+ : count) reduction(| : close) schedule(static)
     for (size_t i = 0; i < n; i++) {
         const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        if (exact && !s->needed[i]) {
+        if (exact && !(needed ? s->needed[i] : near_live(&r->mc, p))) {
             rho[i] = -1;
             continue;
         }
@@ -425,8 +452,9 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
  * [box[2], box[3]] (box[0] > box[1]: none). */
 static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_x, int tiles_y, int box[4])
 {
-    const double i0 = (c->pi - c->rp) * inv, i1 = (c->pi + c->rp) * inv;
-    const double j0 = (c->pj - c->rp) * inv, j1 = (c->pj + c->rp) * inv;
+    const double pi = c->pi, pj = c->pj, rp = c->rp; /* (in double, as build_tile) */
+    const double i0 = (pi - rp) * inv, i1 = (pi + rp) * inv;
+    const double j0 = (pj - rp) * inv, j1 = (pj + rp) * inv;
     if (!(i1 >= 0 && j1 >= 0 && i0 <= W - 1 && j0 <= H - 1)) {
         box[0] = 1, box[1] = 0, box[2] = 1, box[3] = 0;
         return;
@@ -514,7 +542,7 @@ static inline int iceil(double x)
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
  * ray's points), counted in nbright too when v > clear. */
-static inline __attribute__((always_inline)) void fill_body(const lists_samples *s, lists_tile *tb, size_t spans,
+static inline __attribute__((always_inline)) void fill_pass(const lists_samples *s, lists_tile *tb, size_t spans,
                                                              const double e[3], double r2, double clear)
 {
     const lists_sample *restrict sm = s->sm;
@@ -545,21 +573,6 @@ static inline __attribute__((always_inline)) void fill_body(const lists_samples 
     }
 }
 
-
-static void fill_c(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
-                   double clear)
-{
-    fill_body(s, tb, spans, e, r2, clear);
-}
-
-#if RSV__HAVE_AVX512
-/* fill_c compiled for AVX-512F (VEX-encoded scalar code, no contraction: the same values) */
-__attribute__((target("avx512f"))) static void fill_avx512(const lists_samples *s, lists_tile *tb, size_t spans,
-                                                          const double e[3], double r2, double clear)
-{
-    fill_body(s, tb, spans, e, r2, clear);
-}
-#endif
 
 /* The ray of level pixel (i, j) (image pixel (i stride, j stride)) into the tile's slot p:
  * its direction, entry and lattice points, as rsv__ray_begin and rsv__ray_end give them. */
@@ -667,7 +680,7 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
  * y0 .. y1 - 1) as spans, and the slots each pixel's list may need, counted as differences
  * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. `round`: floor and
  * ceil as instructions (SSE4.1), else by truncation: the same integers. */
-static inline __attribute__((always_inline)) size_t count_body(const lists_sample *restrict sm,
+static inline __attribute__((always_inline)) size_t count_pass(const lists_sample *restrict sm,
                                                                const uint32_t *items, size_t count,
                                                                double inv, int x0, int x1, int y0, int y1,
                                                                lists_tile *tb, int round)
@@ -709,21 +722,6 @@ static inline __attribute__((always_inline)) size_t count_body(const lists_sampl
 #undef CEIL
 }
 
-static size_t count_c(const lists_sample *sm, const uint32_t *items, size_t count, double inv, int x0, int x1,
-                      int y0, int y1, lists_tile *tb)
-{
-    return count_body(sm, items, count, inv, x0, x1, y0, y1, tb, 0);
-}
-
-#if RSV__HAVE_AVX512
-__attribute__((target("avx512f"))) static size_t count_avx512(const lists_sample *sm, const uint32_t *items,
-                                                              size_t count, double inv, int x0, int x1,
-                                                              int y0, int y1, lists_tile *tb)
-{
-    return count_body(sm, items, count, inv, x0, x1, y0, y1, tb, 1);
-}
-#endif
-
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
  * memory, 1 if they would hold more than LISTS_TILE_MAX entries (the view is marched). */
 #define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
@@ -748,12 +746,9 @@ static inline __attribute__((always_inline)) int build_tile(const rsv_renderer *
     memset(tb->rows, 0, sizeof tb->rows);
     memset(tb->nbright, 0, sizeof tb->nbright);
     start[0] = 0;
-    /* the discs' rows within the tile, and the slots each pixel's list may need */
-    const size_t spans =
-#if RSV__HAVE_AVX512
-        simd ? count_avx512(sm, items, count, inv, x0, x1, y0, y1, tb) :
-#endif
-             count_c(sm, items, count, inv, x0, x1, y0, y1, tb);
+    /* the discs' rows within the tile, and the slots each pixel's list may need (floor and
+     * ceil as instructions in tile_avx512) */
+    const size_t spans = count_pass(sm, items, count, inv, x0, x1, y0, y1, tb, simd);
     if (spans == SIZE_MAX)
         return -1;
     /* the rows' differences into counts (start[p + 1]: pixel p's), then into offsets */
@@ -787,13 +782,7 @@ static inline __attribute__((always_inline)) int build_tile(const rsv_renderer *
         for (; i < x1; i++)
             ray_c(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
     }
-    (void)simd;
-#if RSV__HAVE_AVX512
-    if (simd)
-        fill_avx512(s, tb, spans, r->cam.eye, r2, clear);
-    else
-#endif
-        fill_c(s, tb, spans, r->cam.eye, r2, clear);
+    fill_pass(s, tb, spans, r->cam.eye, r2, clear);
     /* each list's last vector completed with entries no point is near (t = +inf), so that
      * the windows load whole vectors */
     for (int p = 0; p < LT * LT; p++)
@@ -1192,8 +1181,9 @@ static int tile_c(const rsv_renderer *r, const lists_samples *s, const tile_job 
 }
 
 #if RSV__HAVE_AVX512
-/* tile_c compiled for AVX-512F: the scalar code VEX-encoded (no contraction: the same
- * values), the vector kernels inlined */
+/* tile_c compiled for AVX-512F: its scalar code VEX-encoded, floor and ceil instructions
+ * (no contraction: the same values), and the AVX-512 kernels (rays, estimates, bright
+ * intervals) called from it */
 __attribute__((target("avx512f"))) static int tile_avx512(const rsv_renderer *r, const lists_samples *s,
                                                          const tile_job *job, long t, lists_tile *tb,
                                                          rsv__ray_counts *mine)
@@ -1224,8 +1214,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
                       rsv__ray_counts *cnt, rsv_progress_fn progress, void *user)
 {
     const int exact = r->p.skip == RSV_SKIP_EXACT;
-    const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
-                                                   : (r->inv_log_max > 0 ? 1 : INFINITY);
+    const double clear = rsv__renderer_clear(r);
     /* every point is estimated without skipping, and where an estimate of 0 is visible */
     const int all = !exact || !(clear >= 0);
     const rsv__interp *in = &r->field->in;

@@ -26,7 +26,9 @@
 #include "renderer_internal.h"
 
 /* The chosen samples of one view, cached by the renderer until its camera or set-up
- * changes (rsv__lists_invalidate). */
+ * changes (rsv__lists_invalidate); and, for exact skipping, which samples any view can need,
+ * kept across views until the renderer marks its macrocells again (a new TF, mode, skipping,
+ * field or step) or the clear value changes. */
 struct rsv__lists;
 void rsv__lists_free(struct rsv__lists *l);
 void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
@@ -55,5 +57,11 @@ int rsv__lists_footprint(const rsv__camera *c, const double w[3], double r, doub
  * by at most 2^-24 of themselves, and 2^-20 of each is added (the pixels this adds lie
  * beyond the footprint's own margin, and the fill tests every pixel). */
 float rsv__lists_disc_float(double pi, double pj, double rp);
+
+/* Tests: the samples exact skipping keeps for the renderer's current marking (1 a sample,
+ * in index order), or NULL when they are not found for it (no lists yet, clear < 0, or the
+ * eye far from the data: see choose); and the macrocells' test behind them. */
+const unsigned char *rsv__lists_needed(const rsv_renderer *r);
+int rsv__lists_near_live(const rsv__macrocells *mc, const double p[3]);
 
 #endif

@@ -137,10 +137,7 @@ static rsv_status build_macrocells(rsv_renderer *r)
 static void mark_skippable(rsv_renderer *r)
 {
     const rsv_field_params *fp = &r->field->params;
-    /* The values every estimate up to which is transparent: DVR's v_clear (the setup's, from
-     * the TF; -1 when alpha(0) > 0), MIP's and sum's s = 0 (v <= 1, or any v when I_max <= 1) */
-    const double clear = r->p.mode == RSV_MODE_DVR ? r->comp.v_clear
-                                                   : (r->inv_log_max > 0 ? 1 : INFINITY);
+    const double clear = rsv__renderer_clear(r);
     rsv__macrocells_mark(&r->mc, clear, r->p.skip == RSV_SKIP_EXACT && !fp->leaf_mode,
                          fp->method == RSV_INTERP_IDW && !fp->leaf_mode);
     r->marking++;

@@ -61,4 +61,12 @@ void rsv__renderer_use_lists(rsv_renderer *r, int mode);
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
 
+/* The values every estimate up to which is transparent, for the current mode: DVR's v_clear
+ * (the setup's, from the TF; -1 when alpha(0) > 0), MIP's and sum's s = 0 (v <= 1, or any v
+ * when I_max <= 1). The macrocells are marked for it, and the lists skip by it. */
+static inline double rsv__renderer_clear(const rsv_renderer *r)
+{
+    return r->p.mode == RSV_MODE_DVR ? r->comp.v_clear : (r->inv_log_max > 0 ? 1 : INFINITY);
+}
+
 #endif
