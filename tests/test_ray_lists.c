@@ -323,7 +323,8 @@ static void needed_against_brute_force(void)
         const int live = rsv__lists_near_live(&r->mc, q);
         int want = live && ix->v[i] > clear;
         for (size_t j = 0; live && !want && j < ix->n; j++) {
-            const double dx = (double)ix->x[j] - q[0], dy = (double)ix->y[j] - q[1], dz = (double)ix->z[j] - q[2];
+            const double dx = (double)ix->x[j] - q[0], dy = (double)ix->y[j] - q[1],
+                         dz = (double)ix->z[j] - q[2];
             want = ix->v[j] > clear && dx * dx + dy * dy + dz * dz < reach * reach;
         }
         wrong += needed[i] != want;
@@ -331,8 +332,8 @@ static void needed_against_brute_force(void)
         kept += want;
     }
     CHECK_MSG(wrong == 0, "%ld of %zu samples kept or dropped against brute force", wrong, ix->n);
-    CHECK_MSG(dropped > 20 && kept > 2 * dropped, "%ld samples dropped, %ld kept: the test proves little", dropped,
-              kept);
+    CHECK_MSG(dropped > 20 && kept > 2 * dropped, "%ld samples dropped, %ld kept: the test proves little",
+              dropped, kept);
     printf("needed samples: %ld kept, %ld near_live dropped, as brute force\n", kept, dropped);
     rsv_tf_free(tf);
     /* alpha(0) > 0: no sample is transparent, none is dropped, the image is the march's */

@@ -19,6 +19,8 @@
                24 against 16 and 32, film and the Au(111) close-up) */
 #define LANES 8  /* the estimate's sums, kept per lane (the same on every CPU) */
 #define MAX_BUCKETS ((size_t)1 << 26)
+/* the parts of a tile's work, inlined into tile_c and tile_avx512 (compiled twice) */
+#define TILE_PART static inline __attribute__((always_inline))
 #define LISTS_KEEP_BYTES ((size_t)64 << 20) /* a thread's tile buffers kept between views */
 
 /* The samples a render can need, in order of their distance from the eye (by buckets of
@@ -290,7 +292,8 @@ static void bright_visit(void *ctx, size_t start, size_t count)
     bright_probe *b = ctx;
     const rsv__index *ix = b->ix;
     for (size_t i = start; i < start + count && !b->found; i++) {
-        const double dx = (double)ix->x[i] - b->q[0], dy = (double)ix->y[i] - b->q[1], dz = (double)ix->z[i] - b->q[2];
+        const double dx = (double)ix->x[i] - b->q[0], dy = (double)ix->y[i] - b->q[1],
+                     dz = (double)ix->z[i] - b->q[2];
         b->found = ix->v[i] > b->clear && dx * dx + dy * dy + dz * dz < b->r2;
     }
 }
@@ -333,8 +336,9 @@ static int needed_samples(const rsv_renderer *r, double clear, int threads, list
 const unsigned char *rsv__lists_needed(const rsv_renderer *r)
 {
     const lists_samples *s = r->lists;
-    return s && s->needed && s->needed_marking == r->marking && s->needed_clear == rsv__renderer_clear(r) ? s->needed
-                                                                                                          : NULL;
+    const int current =
+        s && s->needed && s->needed_marking == r->marking && s->needed_clear == rsv__renderer_clear(r);
+    return current ? s->needed : NULL;
 }
 
 /* Chooses the samples of the current view (exact skipping: those needed_samples marks, or
@@ -359,11 +363,12 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
      * reach spares 2e-6 r, so its samples are used while the data lie within NEEDED_FAR r */
     int needed = exact && clear >= 0;
     for (int c = 0; needed && c < 8; c++) {
-        const double p[3] = {c & 1 ? r->hi[0] : r->lo[0], c & 2 ? r->hi[1] : r->lo[1], c & 4 ? r->hi[2] : r->lo[2]};
-        const double d[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
+        const double d[3] = {(c & 1 ? r->hi[0] : r->lo[0]) - e[0], (c & 2 ? r->hi[1] : r->lo[1]) - e[1],
+                             (c & 4 ? r->hi[2] : r->lo[2]) - e[2]};
         needed = rsv__dot(d, d) <= NEEDED_FAR * NEEDED_FAR * rad * rad;
     }
-    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) || (needed && needed_samples(r, clear, threads, s)))
+    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) ||
+        (needed && needed_samples(r, clear, threads, s)))
         return -1;
     double *rho = s->rho; /* -1: not chosen */
     double lo = INFINITY, hi = 0;
@@ -542,8 +547,8 @@ static inline int iceil(double x)
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
  * ray's points), counted in nbright too when v > clear. */
-static inline __attribute__((always_inline)) void fill_pass(const lists_samples *s, lists_tile *tb, size_t spans,
-                                                             const double e[3], double r2, double clear)
+TILE_PART void fill_pass(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
+                         double clear)
 {
     const lists_sample *restrict sm = s->sm;
     double *restrict ot = tb->t, *restrict oh2 = tb->h2;
@@ -680,10 +685,8 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
  * y0 .. y1 - 1) as spans, and the slots each pixel's list may need, counted as differences
  * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. `round`: floor and
  * ceil as instructions (SSE4.1), else by truncation: the same integers. */
-static inline __attribute__((always_inline)) size_t count_pass(const lists_sample *restrict sm,
-                                                               const uint32_t *items, size_t count,
-                                                               double inv, int x0, int x1, int y0, int y1,
-                                                               lists_tile *tb, int round)
+TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *items, size_t count, double inv,
+                            int x0, int x1, int y0, int y1, lists_tile *tb, int round)
 {
 #define FLOOR(x) (round ? (int)floor(x) : ifloor(x))
 #define CEIL(x) (round ? (int)ceil(x) : iceil(x))
@@ -725,9 +728,9 @@ static inline __attribute__((always_inline)) size_t count_pass(const lists_sampl
 /* Builds the lists of tile (tx, ty) from its samples items[0 .. count). Returns -1 out of
  * memory, 1 if they would hold more than LISTS_TILE_MAX entries (the view is marched). */
 #define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
-static inline __attribute__((always_inline)) int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
-                      const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
-                      lists_tile *tb)
+TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
+                         const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
+                         lists_tile *tb)
 {
     const int x0 = tx * LT, y0 = ty * LT;
     const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
@@ -1020,8 +1023,8 @@ static inline void count_run(double a, double b, const rsv__ray *ray, int npts, 
  * entries come nearly in order along the ray) and each union's points counted once: the
  * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
  * lo > hi). */
-static inline __attribute__((always_inline)) void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
-                        double clear, int simd, int32_t *diff, int *lo, int *hi)
+TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r, double clear,
+                          int simd, int32_t *diff, int *lo, int *hi)
 {
     double a = 1, b = 0; /* the union being merged (none while a > b) */
     double ilo[MARK_CHUNK + 8], ihi[MARK_CHUNK + 8]; /* (a vector's slack) */
@@ -1055,8 +1058,8 @@ static inline __attribute__((always_inline)) void mark_needed(const lists_tile *
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
-static inline __attribute__((always_inline)) int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
-                       int simd, const rsv__tf_lut *lut, double out[4], rsv__ray_counts *st)
+TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
+                          int simd, const rsv__tf_lut *lut, double out[4], rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
     const rsv__compositing *comp = &r->comp;
@@ -1137,14 +1140,14 @@ typedef struct tile_job {
 
 /* Builds tile t's lists and renders its pixels. Returns build_tile's status, or -1 out of
  * memory for a pixel's marks. `build_simd`: the lists built with AVX-512F. */
-static inline __attribute__((always_inline)) int tile_body(const rsv_renderer *r, const lists_samples *s,
-                                                           const tile_job *job, long t, lists_tile *tb,
-                                                           rsv__ray_counts *mine, int build_simd)
+TILE_PART int tile_body(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t, lists_tile *tb,
+                        rsv__ray_counts *mine, int build_simd)
 {
     const lists_level *lv = job->lv;
     const int all = job->all, stride = lv->stride;
     const int tx = (int)(t % lv->tiles_x), ty = (int)(t / lv->tiles_x);
-    const int built = build_tile(r, s, lv, job->items + job->first[t], job->first[t + 1] - job->first[t], tx, ty,
+    const uint32_t *items = job->items + job->first[t];
+    const int built = build_tile(r, s, lv, items, job->first[t + 1] - job->first[t], tx, ty,
                                  all ? INFINITY : job->clear, build_simd, tb);
     if (built)
         return built;
