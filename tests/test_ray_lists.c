@@ -10,7 +10,7 @@
  *    force over whole images, views up to 150 degrees), and its single-precision copy holds it;
  *  - the AVX-512 and portable loops give the same image and counters bit for bit;
  *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched, and
- *    so is a level whose lists fail part way (out of memory, a tile too big);
+ *    so is a level whose lists fail part way (out of memory, a tile too big), or whose kept samples run out of memory;
  *  - a cancel, a new camera, a new transfer function. */
 #include <math.h>
 #include <stdio.h>
@@ -431,7 +431,7 @@ static void discs_in_float(void)
     }
     CHECK_MSG(bad == 0, "%ld of %d discs in single precision do not hold their disc", bad, n);
     CHECK_MSG(tight == n, "%ld of %d discs in single precision are widened by more than 1e-5", n - tight, n);
-    printf("discs in single precision: %d discs, each held\n", n);
+    printf("discs in single precision: %d discs, %ld not held\n", n, bad);
 }
 
 /* ---- the vector loops, declined views, cancel and the cache -------------------------------- */
@@ -541,7 +541,7 @@ static void declined_and_cache(void)
     }
     /* the lists failing after their first tile (out of memory, or a tile too big): the level
      * is marched, every pixel and counter as the march's alone */
-    for (int fault = 1; fault <= 2; fault++) {
+    for (int fault = 1; fault <= 3; fault++) {
         rsv_render_params p;
         rsv_render_params_init(&p);
         p.width = W;

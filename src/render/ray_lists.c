@@ -50,7 +50,6 @@ struct rsv__lists {
     unsigned char *needed;  /* exact skipping: the index samples an estimate may need (needed_samples) */
     size_t needed_cap;
     uint64_t needed_marking; /* the renderer's marking they are for (0: none yet) */
-    double needed_clear;
     uint32_t *bucket_first; /* choose: the counting sort's offsets */
     uint32_t *first, *items; /* bin: the tiles' samples */
     uint32_t *per;          /* bin: the threads' counts, then offsets */
@@ -304,12 +303,15 @@ static void bright_visit(void *ctx, size_t start, size_t count)
  * margin, and its neighbours lie within r of it; 2 r is widened by 2e-6 r, far more than
  * that margin and the roundings while the eye lies within NEEDED_FAR r of the data: see
  * choose.) The others are chosen by no view of this marking. Kept across views (the cache's
- * `valid` is the view's): the marking's counter and clear say when to find them again.
- * Returns -1 out of memory. */
+ * `valid` is the view's) until the renderer's marking counter moves: the macrocells are
+ * marked again whenever clear (rsv__renderer_clear: the mode, the TF's alphas, the field's
+ * I_max) may have changed. Returns -1 out of memory. */
 #define NEEDED_FAR 1e6
 static int needed_samples(const rsv_renderer *r, double clear, int threads, lists_samples *s)
 {
-    if (s->needed_marking == r->marking && s->needed_clear == clear)
+    if (r->lists_fault == 3) /* (tests: out of memory here) */
+        return -1;
+    if (s->needed_marking == r->marking)
         return 0;
     const rsv__index *ix = &r->field->ix;
     const size_t n = ix->n;
@@ -328,7 +330,6 @@ static int needed_samples(const rsv_renderer *r, double clear, int threads, list
         s->needed[i] = (unsigned char)need;
     }
     s->needed_marking = r->marking;
-    s->needed_clear = clear;
     return 0;
 }
 
@@ -336,9 +337,7 @@ static int needed_samples(const rsv_renderer *r, double clear, int threads, list
 const unsigned char *rsv__lists_needed(const rsv_renderer *r)
 {
     const lists_samples *s = r->lists;
-    const int current =
-        s && s->needed && s->needed_marking == r->marking && s->needed_clear == rsv__renderer_clear(r);
-    return current ? s->needed : NULL;
+    return s && s->needed && s->needed_marking == r->marking ? s->needed : NULL;
 }
 
 /* Chooses the samples of the current view (exact skipping: those needed_samples marks, or

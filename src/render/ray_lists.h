@@ -28,7 +28,7 @@
 /* The chosen samples of one view, cached by the renderer until its camera or set-up
  * changes (rsv__lists_invalidate); and, for exact skipping, which samples any view can need,
  * kept across views until the renderer marks its macrocells again (a new TF, mode, skipping,
- * field or step) or the clear value changes. */
+ * field or step: whatever may change the clear value). */
 struct rsv__lists;
 void rsv__lists_free(struct rsv__lists *l);
 void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */

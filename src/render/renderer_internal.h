@@ -39,7 +39,8 @@ struct rsv_renderer {
     struct rsv__lists *lists; /* ray_lists.c's samples of the current view (NULL until used) */
     int lists_used;        /* tests: 1 if the last level rendered came from the lists */
     int lists_lut_used;    /* tests: 1 if its DVR colours came from the table (tf_lut.h) */
-    int lists_fault;       /* tests: the lists' second tile fails (1 out of memory, 2 too big) */
+    int lists_fault;       /* tests: the lists' second tile fails (1 out of memory, 2 too big), or
+                              3: finding the samples exact skipping keeps runs out of memory */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
