@@ -10,7 +10,8 @@
  *    force over whole images, views up to 150 degrees), and its single-precision copy holds it;
  *  - the AVX-512 and portable loops give the same image and counters bit for bit;
  *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched, and
- *    so is a level whose lists fail part way (out of memory, a tile too big), or whose kept samples run out of memory;
+ *    so is a level whose lists fail part way (out of memory, a tile too big, out of memory for
+ *    the samples exact skipping keeps);
  *  - a cancel, a new camera, a new transfer function. */
 #include <math.h>
 #include <stdio.h>
