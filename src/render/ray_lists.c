@@ -97,6 +97,13 @@ typedef struct lists_level {
                    the bounds (those outside miss them) */
 } lists_level;
 
+/* Corner c (0 .. 7: bit a set, the upper bound along axis a) of the renderer's bounds. */
+static inline void bounds_corner(const rsv_renderer *r, int c, double p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = c >> a & 1 ? r->hi[a] : r->lo[a];
+}
+
 /* The level's pixels whose rays may meet the bounds: those within 2 pixels of the rectangle
  * that holds the projections of the bounds' corners, when all of them lie in front of the
  * eye (then the bounds' projection is their corners' convex hull, and a pixel whose ray
@@ -106,7 +113,8 @@ static void level_hits(const rsv_renderer *r, lists_level *lv)
     lv->hit[0] = 0, lv->hit[1] = lv->W - 1, lv->hit[2] = 0, lv->hit[3] = lv->H - 1;
     double i0 = INFINITY, i1 = -INFINITY, j0 = INFINITY, j1 = -INFINITY;
     for (int c = 0; c < 8; c++) {
-        const double p[3] = {c & 1 ? r->hi[0] : r->lo[0], c & 2 ? r->hi[1] : r->lo[1], c & 4 ? r->hi[2] : r->lo[2]};
+        double p[3];
+        bounds_corner(r, c, p);
         double pi, pj;
         if (!rsv__camera_project(&r->cam, p, &pi, &pj) || !isfinite(pi) || !isfinite(pj))
             return;
@@ -362,8 +370,9 @@ static int choose(const rsv_renderer *r, int exact, double clear, int threads, l
      * reach spares 2e-6 r, so its samples are used while the data lie within NEEDED_FAR r */
     int needed = exact && clear >= 0;
     for (int c = 0; needed && c < 8; c++) {
-        const double d[3] = {(c & 1 ? r->hi[0] : r->lo[0]) - e[0], (c & 2 ? r->hi[1] : r->lo[1]) - e[1],
-                             (c & 4 ? r->hi[2] : r->lo[2]) - e[2]};
+        double p[3];
+        bounds_corner(r, c, p);
+        const double d[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
         needed = rsv__dot(d, d) <= NEEDED_FAR * NEEDED_FAR * rad * rad;
     }
     if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) ||
