@@ -116,6 +116,7 @@ set(RSV_SOURCES
   ${CMAKE_BINARY_DIR}/static_files.c
   src/analysis/stats.c
   src/analysis/spacing.c
+  src/analysis/suggest.c
   src/sim/presets.c
   src/sim/models.c
   src/sim/simulator.c

@@ -97,7 +97,7 @@ int cmd_serve(int argc, char **argv)
         rsv_tf_free(tf);
         return 1;
     }
-    if ((rc = resolve_camera("serve", ds, &fo, &ro)) != 0) { /* --eye alone, --look-at too */
+    if ((rc = resolve_camera("serve", ds, tf, &fo, &ro)) != 0) { /* --eye alone, --look-at too */
         rsv_dataset_free(ds);
         rsv_tf_free(tf);
         return rc;

@@ -1,5 +1,6 @@
 /* field_options.c — shared options of probe, slice (and render). */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <dirent.h>
@@ -51,7 +52,63 @@ const char *const field_options_help =
     "  --batch-size N         BATCH_SIZE (default 10000000)\n"
     "  --config FILE          a legacy config.txt, read first: flags override it\n";
 
-void field_options_init(field_options *o) { rsv_settings_init(&o->s); }
+void field_options_init(field_options *o)
+{
+    memset(o, 0, sizeof *o);
+    rsv_settings_init(&o->s);
+}
+
+void chosen_add(field_options *o, const char *fmt, ...)
+{
+    const size_t used = strlen(o->chosen);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(o->chosen + used, sizeof o->chosen - used, fmt, ap);
+    va_end(ap);
+}
+
+void chosen_print(const char *cmd, const field_options *o)
+{
+    if (!o->chosen[0])
+        return;
+    fprintf(stderr, "rsv %s: chose%s", cmd, o->chosen);
+    if (o->have_sug) {
+        const rsv_suggestion *g = &o->sug;
+        fprintf(stderr, " (background %.4g +- %.3g counts; %zu samples above it; spacing %.3g "
+                        "in-layer, %.3g between layers where the signal is; %.2f s)",
+                g->background, g->background_sigma, g->signal, g->spacing.in_layer,
+                g->spacing.between_layer, g->seconds);
+    }
+    fputc('\n', stderr);
+}
+
+/* The settings not given, chosen from the data: the analysis, then the threshold (applied
+ * to the loaded samples) and the radius. Returns 0 or 1 after printing why. */
+static int choose_from_data(const char *cmd, const char *input, field_options *o, rsv_dataset *ds)
+{
+    if (rsv_dataset_count(ds) >= 2 &&
+        rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
+        o->have_sug = 1;
+    const rsv_suggestion *g = &o->sug;
+    if (o->have_sug && !o->s.threshold_set && g->threshold > o->s.load.threshold) {
+        if (rsv_dataset_threshold(ds, g->threshold) != RSV_OK) {
+            fprintf(stderr, "rsv %s: %s\n", cmd, rsv_dataset_error(ds));
+            return 1;
+        }
+        o->s.load.threshold = g->threshold;
+        chosen_add(o, " --threshold %.4g", g->threshold);
+    }
+    if (o->s.radius_set)
+        return 0;
+    if (o->have_sug && g->radius > 0 && isfinite(g->radius)) {
+        o->s.field.radius = g->radius;
+        chosen_add(o, " --radius %.4g", g->radius);
+        return 0;
+    }
+    fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give --radius\n",
+            cmd, input, rsv_dataset_count(ds));
+    return 1;
+}
 
 static int parse_interp(const char *cmd, const char *arg, rsv_field_params *p)
 {
@@ -110,6 +167,7 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
         break;
     case OPT_THRESHOLD:
         rc = opt_double(cmd, "--threshold", arg, -INFINITY, INFINITY, &o->s.load.threshold);
+        o->s.threshold_set = 1;
         break;
     case OPT_MEDIAN: o->s.median = 1; break;
     case OPT_MEDIAN_RADIUS:
@@ -200,22 +258,10 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
     rsv_status st = RSV_OK;
     for (size_t i = 0; i < count && st == RSV_OK; i++)
         st = cli_load(ds, inputs[i]);
-    if (st == RSV_OK && !o->s.radius_set) {
-        rsv_spacing sp;
-        if (rsv_dataset_count(ds) >= 2 &&
-            rsv_dataset_spacing(ds, 0, o->s.field.threads, &sp) == RSV_OK && sp.suggested_radius > 0) {
-            o->s.field.radius = sp.suggested_radius;
-            fprintf(stderr, "rsv %s: no --radius given: using %.4g (in-layer spacing %.3g, "
-                            "between layers %.3g)\n",
-                    cmd, o->s.field.radius, sp.in_layer, sp.between_layer);
-        } else {
-            fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give "
-                            "--radius\n",
-                    cmd, input, rsv_dataset_count(ds));
-            rsv_dataset_free(ds);
-            rsv_field_free(f);
-            return 1;
-        }
+    if (st == RSV_OK && choose_from_data(cmd, input, o, ds) != 0) {
+        rsv_dataset_free(ds);
+        rsv_field_free(f);
+        return 1;
     }
     if (st == RSV_OK && o->s.median) {
         double r = o->s.median_radius > 0 ? o->s.median_radius : o->s.field.radius;
@@ -250,6 +296,8 @@ int field_open_many(const char *cmd, const char *const *inputs, size_t count, fi
         rsv_field_free(f);
         return st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
     }
+    if (!o->defer_chosen)
+        chosen_print(cmd, o);
     *ds_out = ds;
     *field_out = f;
     return 0;

@@ -8,7 +8,11 @@
 #include "rsv.h"
 
 typedef struct field_options {
-    rsv_settings s; /* config.txt first, then the flags */
+    rsv_settings s;     /* config.txt first, then the flags */
+    rsv_suggestion sug; /* the settings chosen from the data (have_sug) */
+    int have_sug;
+    char chosen[768];   /* what was chosen from the data, as the flags that set it */
+    int defer_chosen;   /* 1: render commands print `chosen` once the view is resolved */
 } field_options;
 
 /* The getopt_long entries, terminated by a zero entry; codes from 1000. */
@@ -23,7 +27,14 @@ void field_options_init(field_options *o);
  * value (message printed). */
 int field_option(const char *cmd, int c, const char *arg, field_options *o);
 
-/* Loads INPUT, applies the median filter and builds the field. On failure prints one line
+/* Appends " --flag value" (printf-style) to o->chosen. */
+void chosen_add(field_options *o, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Prints "rsv CMD: chose ..." (what was chosen from the data), if anything was. */
+void chosen_print(const char *cmd, const field_options *o);
+
+/* Loads INPUT, applies the median filter and builds the field. Settings not given are chosen
+ * from the data (rsv_dataset_suggest): the threshold (applied), the radius. On failure prints one line
  * and returns 1 (the exit status); *ds and *field are NULL then. */
 int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset **ds,
                rsv_field **field);

@@ -10,7 +10,7 @@
 enum {
     OPT_SIZE = 2000, OPT_EYE, OPT_FORWARD, OPT_LOOK_AT, OPT_FOV, OPT_STEP, OPT_MODE,
     OPT_OPACITY, OPT_SKIP, OPT_STEP_FACTOR, OPT_STEP_LIMIT, OPT_BACKGROUND, OPT_TRANSPARENT,
-    OPT_TF, OPT_COLORMAP, OPT_DEVICE
+    OPT_TF, OPT_COLORMAP, OPT_DEVICE, OPT_TF_RANGE
 };
 
 static const struct option render_longopts[] = {
@@ -30,6 +30,7 @@ static const struct option render_longopts[] = {
     {"tf", required_argument, 0, OPT_TF},
     {"colormap", required_argument, 0, OPT_COLORMAP},
     {"device", required_argument, 0, OPT_DEVICE},
+    {"tf-range", required_argument, 0, OPT_TF_RANGE},
     {0, 0, 0, 0}};
 
 const char *const render_options_help =
@@ -49,8 +50,13 @@ const char *const render_options_help =
     "  --background R,G,B     in [0, 1] (or 0-255) (default black)\n"
     "  --transparent          RGBA with alpha = accumulated opacity\n"
     "  --tf FILE              color.txt: 'x r g b a' lines, or legacy 'r g b a' lines\n"
-    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray, with an\n"
-    "                         opacity ramp alpha = ((s - 0.15) / 0.85)^2\n"
+    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
+    "  --tf-range LO,HI[,STEPS]  the colormap spans intensities LO to HI (counts, log scale);\n"
+    "                         u from 0 at LO to 1 at HI, a step's opacity 1 - (1 - u)^(1/STEPS):\n"
+    "                         STEPS steps of value u gather opacity u (default STEPS 1; all\n"
+    "                         three chosen from the data when neither --tf nor --tf-range is\n"
+    "                         given: from the top of the background to the maximum, STEPS the\n"
+    "                         signal's mean feature depth in steps)\n"
     "  --device auto|cpu|cuda where rays are cast: auto (default) uses an NVIDIA GPU when one\n"
     "                         is found and says so, else the CPU; cuda fails without one\n";
 
@@ -160,6 +166,19 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_TRANSPARENT: p->transparent = 1; break;
     case OPT_TF: ro->tf_path = arg; break;
     case OPT_COLORMAP: ro->colormap = arg; break;
+    case OPT_TF_RANGE: {
+        const char *c1 = strchr(arg, ',');
+        ro->tf_range[2] = 1;
+        rc = opt_vec(cmd, "--tf-range", arg, c1 && strchr(c1 + 1, ',') ? 3 : 2, ro->tf_range);
+        if (rc == 0 && !(ro->tf_range[0] >= 0 && ro->tf_range[0] < ro->tf_range[1] &&
+                         ro->tf_range[2] >= 1 && ro->tf_range[2] <= 1e6)) {
+            fprintf(stderr, "rsv %s: --tf-range %s: needs 0 <= LO < HI (counts) and 1 <= STEPS "
+                            "<= 1e6\n", cmd, arg);
+            rc = -1;
+        }
+        ro->tf_range_set = 1;
+        break;
+    }
     case OPT_DEVICE:
         if (strcmp(arg, "auto") == 0)
             p->device = RSV_DEVICE_AUTO;
@@ -186,6 +205,7 @@ int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
     else
         merge_longopts(own, longopts, max);
     field_options_init(fo);
+    fo->defer_chosen = ro != NULL;
     if (ro)
         render_options_init(ro);
     opterr = 0;
@@ -217,6 +237,7 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
     /* two flags for one setting: refused, rather than one silently ignored */
     const char *clash = ro->forward_flag && ro->look_at_set ? "--forward and --look-at both set the view direction"
                         : ro->tf_path && ro->colormap   ? "--tf and --colormap both set the transfer function"
+                        : ro->tf_path && ro->tf_range_set ? "--tf and --tf-range both set the transfer function"
                                                          : NULL;
     if (clash) {
         *rc = usage_error(cmd, "%s: give one", clash);
@@ -242,15 +263,66 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
     return tf;
 }
 
-int resolve_camera(const char *cmd, const rsv_dataset *ds, field_options *fo, const render_options *ro)
+/* Without --tf, the colormap over the range of --tf-range or of the analysis (the user's
+ * threshold, when given, is where the range starts). */
+static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_options *fo,
+                      const render_options *ro)
 {
+    if (ro->tf_path || (!ro->tf_range_set && !fo->have_sug))
+        return 0;
+    double imin, imax, lo, hi, steps;
+    rsv_dataset_intensity_range(ds, &imin, &imax);
+    if (ro->tf_range_set) {
+        lo = ro->tf_range[0];
+        hi = ro->tf_range[1];
+        steps = ro->tf_range[2];
+    } else {
+        lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold : fo->sug.tf_low;
+        hi = fo->sug.tf_high;
+        steps = fo->sug.feature_steps;
+        const double step = fo->s.render.step > 0 ? fo->s.render.step : fo->s.field.radius / 2;
+        if (step > 0 && fo->sug.feature_size > 0) /* the step in use, if the user chose it */
+            steps = fmin(64, fmax(1, fo->sug.feature_size / step));
+    }
+    const double s_lo = rsv_normalised_intensity(lo, imax), s_hi = rsv_normalised_intensity(hi, imax);
+    if (!(s_lo < s_hi)) {
+        if (ro->tf_range_set) {
+            fprintf(stderr, "rsv %s: --tf-range %g,%g: on the log scale of SPEC §4 (I_max %g) "
+                            "the range is empty\n", cmd, lo, hi, imax);
+            return EXIT_USAGE;
+        }
+        return 0; /* nothing stands above the background: the colormap as it is */
+    }
+    const char *name = ro->colormap ? ro->colormap : "viridis";
+    if (rsv_tf_set_colormap_range(tf, name, s_lo, s_hi, steps) != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
+        return EXIT_USAGE;
+    }
+    if (!ro->tf_range_set)
+        chosen_add(fo, " --tf-range %.4g,%.4g,%.3g", lo, hi, steps);
+    return 0;
+}
+
+int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_options *fo,
+                   const render_options *ro)
+{
+    int rc = tf ? resolve_tf(cmd, ds, tf, fo, ro) : 0;
+    if (rc != 0)
+        return rc;
     rsv_settings *s = &fo->s;
     rsv_render_params *p = &s->render;
-    if (!s->eye_set && !s->forward_set && !ro->look_at_set)
+    if (!s->eye_set && !s->forward_set && !ro->look_at_set && !fo->have_sug) {
+        chosen_print(cmd, fo);
         return 0; /* the renderer's default camera */
-    /* what was not given comes from the default camera of SPEC §5 */
+    }
+    /* what was not given comes from the default camera of SPEC §5 over the signal */
     double eye[3], fwd[3], lo[3], hi[3];
-    rsv_dataset_bounds(ds, lo, hi);
+    if (fo->have_sug) {
+        memcpy(lo, fo->sug.lo, sizeof lo);
+        memcpy(hi, fo->sug.hi, sizeof hi);
+    } else {
+        rsv_dataset_bounds(ds, lo, hi);
+    }
     rsv_default_camera(lo, hi, p->fov_deg, p->width, p->height, eye, fwd);
     if (s->eye_set)
         memcpy(eye, p->eye, sizeof eye);
@@ -268,20 +340,24 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, field_options *fo, co
         for (int a = 0; a < 3; a++)
             fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
     }
+    if (!s->eye_set && !s->forward_set && !ro->look_at_set)
+        chosen_add(fo, " --eye %.5g,%.5g,%.5g --look-at %.5g,%.5g,%.5g", eye[0], eye[1], eye[2],
+                   0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
     memcpy(p->eye, eye, sizeof eye);
     memcpy(p->forward, fwd, sizeof fwd);
     p->camera_set = 1;
+    chosen_print(cmd, fo);
     return 0;
 }
 
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
-                 const rsv_tf *tf, field_options *fo, const render_options *ro)
+                 rsv_tf *tf, field_options *fo, const render_options *ro)
 {
     if (!r) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);
         return 1;
     }
-    int rc = resolve_camera(cmd, ds, fo, ro);
+    int rc = resolve_camera(cmd, ds, tf, fo, ro);
     if (rc != 0)
         return rc;
     rsv_status st = rsv_renderer_setup(r, f, tf, &fo->s.render);

@@ -10,6 +10,9 @@ typedef struct render_options {
     const char *colormap;
     double look_at[3];
     int look_at_set;
+    double tf_range[3];         /* --tf-range LO,HI[,STEPS] in counts (tf_range_set; STEPS 1
+                                   when not given) */
+    int tf_range_set;
     int eye_flag, forward_flag; /* --eye, --forward given (a config's EYE_INITIAL and
                                    FORWARD_INITIAL are not: flags win over them) */
 } render_options;
@@ -45,16 +48,18 @@ int print_command_help(const char *head, int with_render);
  * when two flags set one thing (--tf and --colormap, --forward and --look-at). */
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
-/* Resolves the camera of the flags and config (eye, forward or look-at; the default of SPEC
- * §5 over the data's bounds for what is not given) into the render settings, camera_set;
- * none given: left to the renderer's default. Returns 0 or the exit status (message
- * printed). */
-int resolve_camera(const char *cmd, const rsv_dataset *ds, field_options *fo, const render_options *ro);
+/* Resolves the view: the camera of the flags and config (eye, forward or look-at; for what
+ * is not given the default of SPEC §5 over the signal's bounds of the analysis, or over the
+ * data's bounds without one) into the render settings, camera_set; and, without --tf, the
+ * colormap's range (--tf-range, else the analysis's) into tf. Prints what was chosen from
+ * the data. Returns 0 or the exit status (message printed). */
+int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_options *fo,
+                   const render_options *ro);
 
 /* resolve_camera, then sets the renderer up. Returns 0 or the exit status (message
  * printed). */
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
-                 const rsv_tf *tf, field_options *fo, const render_options *ro);
+                 rsv_tf *tf, field_options *fo, const render_options *ro);
 
 /* Prints the "device: ..." line of a set-up renderer: the GPU, or the CPU and why. */
 void print_device(const rsv_renderer *r);

@@ -186,6 +186,42 @@ typedef struct rsv_spacing {
 RSV_API rsv_status rsv_dataset_spacing(rsv_dataset *dataset, size_t probes, int threads,
                                        rsv_spacing *spacing);
 
+/* The settings a careful user would pick, chosen from the data (docs/suggest.md says which
+ * rule picks what, and why). Intensities in counts, lengths in the data's units. */
+typedef struct rsv_suggestion {
+    double background;          /* the background level: the median intensity */
+    double background_sigma;    /* its spread: the larger of 1.4826 MAD and, for integer
+                                   counts, Poisson's sqrt(max(level, 1)) */
+    double frame_background[2]; /* the lowest and highest per-frame median (frames known) */
+    double threshold;           /* background + 3 sigma: removes the background, keeps the
+                                   signal (the smallest intensity if nothing stands above) */
+    size_t signal;              /* samples at or above the threshold */
+    double bright;              /* the spacing is probed at the samples at or above this:
+                                   the brightest 10 % of the signal */
+    rsv_spacing spacing;        /* measured there, against every sample */
+    double radius, step;        /* spacing.suggested_radius and suggested_step */
+    double tf_low, tf_high;     /* the transfer function's range in counts: opacity 0 up to
+                                   tf_low (the top of the background), rising to tf_high (I_max) */
+    double feature_size;        /* the signal's mean chord (4 V / S of the space within cells
+                                   of side r that hold a signal sample) */
+    double feature_steps;       /* feature_size / step, in [1, 64]: the TF's opacity is that
+                                   of a ray crossing a typical feature */
+    double lo[3], hi[3];        /* the signal's robust bounds (0.5 % cut at each end of each
+                                   axis, widened by the radius): what the camera frames */
+    size_t examined;            /* intensities the background was measured on (<= 2^20) */
+    double seconds;             /* what the analysis took */
+} rsv_suggestion;
+
+/* Analyses the kept samples and fills *out (nothing in the dataset changes): the
+ * background and a threshold above it, the spacing where the signal is, the radius, the
+ * transfer function's range and the signal's bounds. `threads`: 0 for all. */
+RSV_API rsv_status rsv_dataset_suggest(rsv_dataset *dataset, int threads, rsv_suggestion *out);
+
+/* Drops the kept samples with I < threshold, as FILTERING_THRESHOLD does while loading
+ * (counted in the report's dropped_threshold; later loads filter with the higher of the two
+ * thresholds). */
+RSV_API rsv_status rsv_dataset_threshold(rsv_dataset *dataset, double threshold);
+
 /* ---------------------------------------------------------------------------------------
  * Field estimates (SPEC §3): neighbours within r, IDW or kriging, anisotropic metric
  * ------------------------------------------------------------------------------------- */
@@ -327,6 +363,19 @@ RSV_API rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands);
 /* A named colormap (rsv_colormap_names()) with the opacity ramp
  * alpha(s) = ((s - 0.15) / 0.85)^2 for s > 0.15, else 0 (low intensities transparent). */
 RSV_API rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name);
+
+/* A named colormap spread over s in [s_low, s_high] (0 <= s_low < s_high <= 1), the first
+ * colour below and the last above, with the opacity of a step alpha = 1 - (1 - u)^(1/steps),
+ * u = (s - s_low) / (s_high - s_low) in [0, 1]: a ray that crosses `steps` steps (>= 1) of
+ * value s gathers opacity u, so every decade above the background stays visible, and a
+ * feature many steps deep does not hide what lies behind it. rsv_normalised_intensity()
+ * gives the s of an intensity. */
+RSV_API rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, double s_low,
+                                             double s_high, double steps);
+
+/* SPEC §4's normalised value of intensity v for a dataset whose largest intensity is i_max:
+ * log(v) / log(i_max) for v > 1, else 0, clamped to [0, 1]. */
+RSV_API double rsv_normalised_intensity(double v, double i_max);
 
 /* Sets n control points: x[k] strictly increasing in [0, 1], rgba[k] channels in [0, 1]. */
 RSV_API rsv_status rsv_tf_set_points(rsv_tf *tf, int n, const double *x, const double (*rgba)[4]);
@@ -548,6 +597,7 @@ typedef struct rsv_settings {
     double median_sigma;       /* THRESHOLD_MEDIAN_FILTER (15) */
     rsv_field_params field;    /* INTERPOLATION_RADIUS, INTERPOLATION_MODE, ANISO_MATRIX, ... */
     int radius_set;            /* INTERPOLATION_RADIUS was given */
+    int threshold_set;         /* FILTERING_THRESHOLD was given */
     rsv_render_params render;  /* RESOLUTION, STEP_SIZE, EYE_INITIAL, FORWARD_INITIAL, ... */
     int eye_set, forward_set;  /* EYE_INITIAL / FORWARD_INITIAL given (both: camera_set) */
     int resolution_set;        /* RESOLUTION given */

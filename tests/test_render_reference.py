@@ -115,8 +115,9 @@ def reference(estimate, mode):
         ts = ts[ts <= t1[n]]
         v = estimate(eye + ts[:, None] * dirs[n])
         s = np.where(v > 1, np.log(np.maximum(v, 1)) / np.log(imax), 0).clip(0, 1)
-        if mode == "mip":
-            img[n] = tf(s.max())[:3]
+        if mode == "mip":  # the background where no point has s > 0 or the TF hides the top
+            c = tf(s.max())
+            img[n] = c[:3] if s.max() > 0 and c[3] > 0 else 0
             continue
         C, A = np.zeros(3), 0.0
         for c in tf(s):

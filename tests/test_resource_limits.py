@@ -106,7 +106,8 @@ def main():
     check(rc == 0, f"--kriging-max 512 works: {rc} {err[-300:]}")
 
     # a radius so wide that every query returns every sample: works, with a warning
-    rc, err, _ = run(["render", wide, "-o", out, "--radius", "100", "--size", "12x12", "--quiet"])
+    rc, err, _ = run(["render", wide, "-o", out, "--radius", "100", "--threshold", "0", "--size", "12x12",
+                      "--quiet"])
     check(rc == 0 and "warning: the radius 100 holds" in err, f"huge radius: works and warns: {rc} {err[-300:]}")
     rc, err, _ = run(["render", wide, "-o", out, "--radius", "0.0015", "--size", "12x12", "--quiet"])
     check(rc == 0 and "warning" not in err, f"a fitting radius gives no warning: {err[-300:]}")

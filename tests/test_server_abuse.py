@@ -45,7 +45,7 @@ def make_data():
 
 def start(data, host="127.0.0.1"):
     p = subprocess.Popen([RSV, "serve", data, "--host", host, "--port", "0", "--timeout", str(TIMEOUT),
-                          "--radius", "0.0015", "--size", "48x48", "--threads", "2"],
+                          "--threshold", "0", "--radius", "0.0015", "--size", "48x48", "--threads", "2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = p.stdout.readline()
     m = re.search(r"http://[^:]+:(\d+)/(\?token=(\w+))?", line)

@@ -9,6 +9,7 @@
 
 #include "../index/knn.h"
 #include "../io/dataset_internal.h"
+#include "analysis.h"
 
 #define LATTICE_NEIGHBOURS 16
 #define SEARCH_CELLS 24        /* neighbours farther than this many cells do not count */
@@ -159,14 +160,28 @@ static double initial_cell(const rsv_dataset *ds)
     return pow(volume / (double)ds->count, 1.0 / dim);
 }
 
-rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_spacing *out)
+/* The radius and step of a measured spacing: every point between two layers should see a
+ * sample (the farthest point is half a layer away and half an in-layer diagonal aside);
+ * 20 % margin and at least 2 in-layer spacings. */
+static void suggest_radius(rsv_spacing *out)
 {
-    rsv__error_clear(&ds->err);
+    const double a = out->in_layer;
+    if (!isfinite(out->between_layer))
+        out->between_layer = a;
+    const double b = out->between_layer;
+    const double cover = 1.2 * sqrt(0.25 * b * b + 0.5 * a * a);
+    out->suggested_radius = 2 * a > cover ? 2 * a : cover;
+    out->suggested_step = out->suggested_radius / 2;
+}
+
+rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, int threads,
+                           rsv_spacing *out)
+{
     RSV__FAIL_IF(ds->count < 2, &ds->err, RSV_ERR_EMPTY,
                  "spacing needs at least 2 samples (the dataset has %zu)", ds->count);
     if (probes == 0)
-        probes = 4000;
-    if (probes > ds->count)
+        probes = chosen ? 1 : 4000;
+    if (!chosen && probes > ds->count)
         probes = ds->count;
 #ifdef _OPENMP
     if (threads > 0)
@@ -201,7 +216,8 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
 #pragma omp parallel for schedule(dynamic, 16)
         for (long i = 0; i < n_probe; i++) {
-            size_t s = probe_index((size_t)i, (size_t)n_probe, ds->count);
+            size_t s = chosen ? chosen[(size_t)i * probes / (size_t)n_probe]
+                              : probe_index((size_t)i, (size_t)n_probe, ds->count);
             probe_spacing(&g, ds, frame_of, s, &in_layer[i], &between[i]);
         }
         rsv__index_free(&g);
@@ -221,14 +237,12 @@ rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_
     RSV__TRY(st);
     out->method = by_frames ? RSV_SPACING_FRAMES : RSV_SPACING_KNN;
     out->probes = probes;
-    const double a = out->in_layer;
-    const double b = isfinite(out->between_layer) ? out->between_layer : a;
-    if (!isfinite(out->between_layer))
-        out->between_layer = a;
-    /* Every point between two layers should see a sample: the farthest point is half a layer
-     * away and half an in-layer diagonal aside; take 20 % margin and at least 2 spacings. */
-    double cover = 1.2 * sqrt(0.25 * b * b + 0.5 * a * a);
-    out->suggested_radius = 2 * a > cover ? 2 * a : cover;
-    out->suggested_step = out->suggested_radius / 2;
+    suggest_radius(out);
     return RSV_OK;
+}
+
+rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_spacing *out)
+{
+    rsv__error_clear(&ds->err);
+    return rsv__spacing_at(ds, NULL, probes, threads, out);
 }

@@ -56,55 +56,6 @@ static double median_of(float *v, size_t n)
     return 0.5 * (upper + lower);
 }
 
-/* Rebuilds bounds, intensity range and frame runs after samples were removed. */
-static rsv_status compact(rsv_dataset *ds, const unsigned char *drop)
-{
-    int32_t *frames = NULL;
-    if (ds->frames_known) {
-        frames = malloc(ds->count * sizeof *frames);
-        RSV__FAIL_IF(!frames, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
-        for (size_t i = 0; i < ds->count; i++)
-            frames[i] = rsv_dataset_frame(ds, i);
-    }
-    size_t k = 0;
-    ds->run_count = 0;
-    for (size_t i = 0; i < ds->count; i++) {
-        if (drop[i])
-            continue;
-        ds->x[k] = ds->x[i];
-        ds->y[k] = ds->y[i];
-        ds->z[k] = ds->z[i];
-        ds->intensity[k] = ds->intensity[i];
-        if (frames) {
-            frames[k] = frames[i];
-            if (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frames[k]) {
-                ds->run_frame[ds->run_count] = frames[k]; /* never more runs than before */
-                ds->run_start[ds->run_count++] = k;
-            }
-        }
-        k++;
-    }
-    free(frames);
-    ds->count = k;
-    ds->i_min = INFINITY;
-    ds->i_max = -INFINITY;
-    for (int a = 0; a < 3; a++) {
-        ds->lo[a] = INFINITY;
-        ds->hi[a] = -INFINITY;
-    }
-    const float *c3[3] = {ds->x, ds->y, ds->z};
-    for (size_t i = 0; i < k; i++) {
-        for (int a = 0; a < 3; a++) {
-            double v = ds->origin[a] + c3[a][i];
-            ds->lo[a] = v < ds->lo[a] ? v : ds->lo[a];
-            ds->hi[a] = v > ds->hi[a] ? v : ds->hi[a];
-        }
-        ds->i_min = ds->intensity[i] < ds->i_min ? ds->intensity[i] : ds->i_min;
-        ds->i_max = ds->intensity[i] > ds->i_max ? ds->intensity[i] : ds->i_max;
-    }
-    return RSV_OK;
-}
-
 rsv_status rsv_dataset_median_filter(rsv_dataset *ds, double radius, double sigma, int threads)
 {
     rsv__error_clear(&ds->err);
@@ -152,7 +103,7 @@ rsv_status rsv_dataset_median_filter(rsv_dataset *ds, double radius, double sigm
     for (size_t i = 0; st == RSV_OK && i < ds->count; i++)
         removed += drop[i];
     if (st == RSV_OK && removed)
-        st = compact(ds, drop);
+        st = rsv__dataset_compact(ds, drop);
     free(drop);
     if (st == RSV_OK) {
         ds->report.dropped_median += removed;

@@ -203,9 +203,10 @@ static const char *apply(rsv_settings *s, const config_key *k, const char *value
             s->median_radius = x;
         return NULL;
     case K_DOUBLE:
-        if (strcmp(name, "FILTERING_THRESHOLD") == 0)
+        if (strcmp(name, "FILTERING_THRESHOLD") == 0) {
             s->load.threshold = x;
-        else if (strcmp(name, "STEP_FACTOR") == 0) {
+            s->threshold_set = 1;
+        } else if (strcmp(name, "STEP_FACTOR") == 0) {
             if (x < 1)
                 return "must be at least 1";
             s->render.step_factor = x;

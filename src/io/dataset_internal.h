@@ -85,6 +85,10 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
  * 1 if the batch needs rsv__dataset_append_batch. */
 int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *intensity, int account);
 
+/* Keeps the samples with drop[i] == 0, in order, and rebuilds the bounds, the intensity
+ * range and the frame runs. */
+rsv_status rsv__dataset_compact(rsv_dataset *ds, const unsigned char *drop);
+
 /* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);
 rsv_status rsv__load_text(rsv_dataset *ds, const char *file);

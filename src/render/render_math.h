@@ -492,8 +492,10 @@ RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__
     return rsv__ray_next(cm, a, nb);
 }
 
-/* A ray's result: DVR's C and A; MIP's / sum's TF colour of the ray's s and 1 (0 when the
- * ray passed no point). */
+/* A ray's result: DVR's C and A; MIP's / sum's TF colour of the ray's s and 1, or 0 (the
+ * background shows) when no point of the ray had s > 0 (no sample within r, or none above
+ * I = 1: what exact skipping passes over has s = 0, so skipping cannot change this) and, for
+ * MIP, when the TF's opacity at the largest s is 0 (below the TF's visible range). */
 RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv__ray_acc *a,
                                           double out[4])
 {
@@ -506,7 +508,8 @@ RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv_
     }
     const double s = cm->mode == 1 ? a->s_max : (a->points ? a->s_sum / (double)a->points : 0);
     rsv__tf_eval(cm->tf_x, cm->tf_rgba, cm->tf_n, s, out);
-    out[3] = a->points ? 1 : 0;
+    const int seen = cm->mode == 1 ? a->s_max > 0 && out[3] > 0 : a->s_sum > 0;
+    out[3] = seen ? 1 : 0;
 }
 
 /* n lattice points passed over by exact skipping: counted in the ray's points (sum's mean

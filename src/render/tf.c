@@ -57,6 +57,38 @@ rsv_status rsv_tf_set_points(rsv_tf *tf, int n, const double *x, const double (*
     return RSV_OK;
 }
 
+rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, double s_low, double s_high,
+                                     double steps)
+{
+    rsv__error_clear(&tf->err);
+    const unsigned char(*table)[3] = rsv__colormap_find(name);
+    RSV__FAIL_IF(!table, &tf->err, RSV_ERR_ARGUMENT, "unknown colormap '%s' (choose %s)",
+                 name ? name : "", rsv_colormap_names());
+    RSV__FAIL_IF(!(s_low >= 0 && s_low < s_high && s_high <= 1), &tf->err, RSV_ERR_ARGUMENT,
+                 "colormap range [%g, %g]: needs 0 <= low < high <= 1", s_low, s_high);
+    RSV__FAIL_IF(!(steps >= 1 && steps <= 1e6), &tf->err, RSV_ERR_ARGUMENT,
+                 "colormap depth %g steps: needs 1 to 1e6", steps);
+    double x[COLORMAP_POINTS + 2], rgba[COLORMAP_POINTS + 2][4];
+    int n = 0;
+    if (s_low > 0) { /* the first colour, transparent, below the range */
+        x[n] = 0;
+        rsv__colormap_at(table, 0, rgba[n]);
+        rgba[n++][3] = 0;
+    }
+    for (int k = 0; k < COLORMAP_POINTS; k++, n++) {
+        const double u = (double)k / (COLORMAP_POINTS - 1);
+        x[n] = s_low + u * (s_high - s_low);
+        rsv__colormap_at(table, u, rgba[n]);
+        rgba[n][3] = 1 - pow(1 - u, 1 / steps);
+    }
+    if (s_high < 1) { /* the last colour above it */
+        x[n] = 1;
+        memcpy(rgba[n], rgba[n - 1], sizeof rgba[n]);
+        n++;
+    }
+    return rsv_tf_set_points(tf, n, x, (const double(*)[4])rgba);
+}
+
 rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name)
 {
     rsv__error_clear(&tf->err);
@@ -71,6 +103,11 @@ rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name)
         rgba[k][3] = ramp * ramp;
     }
     return rsv_tf_set_points(tf, COLORMAP_POINTS, x, (const double(*)[4])rgba);
+}
+
+double rsv_normalised_intensity(double v, double i_max)
+{
+    return rsv__normalised(v, i_max > 1 ? 1 / log(i_max) : 0);
 }
 
 void rsv_tf_eval(const rsv_tf *tf, double s, double rgba[4])
