@@ -14,14 +14,17 @@ static const char *const info_help =
     "\n"
     "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.tsv/.xyz/.dat text file), filters it and\n"
     "reports samples read, kept and dropped, bounds, intensity statistics, the sample spacing\n"
-    "within and between detector layers, and a suggested radius and step.\n"
+    "within and between detector layers, a suggested radius and step, and the settings that\n"
+    "render, slice, movie and serve choose from the data when they are not given (the\n"
+    "background and a threshold above it, the spacing where the signal is, the radius, the\n"
+    "transfer function's range and the signal's box: docs/suggest.md).\n"
     "\n"
     "  --json             print one JSON object instead of text\n"
     "  --threshold T      FILTERING_THRESHOLD: drop samples with I < T (default 0)\n"
     "  --batch-size N     BATCH_SIZE: samples read at a time (default 10000000)\n"
     "  --threads N        threads for the spacing estimate (default: all cores)\n"
     "  --probes N         samples the spacing medians are taken over (default 4000)\n"
-    "  --no-spacing       skip the spacing estimate\n"
+    "  --no-spacing       skip the spacing estimate and the chosen settings\n"
     "  -h, --help         this help\n";
 
 typedef struct info_result {
@@ -30,6 +33,8 @@ typedef struct info_result {
     rsv_intensity_stats stats;
     rsv_spacing spacing;
     int have_spacing;
+    rsv_suggestion sug; /* the settings chosen from the data (have_sug) */
+    int have_sug;
     size_t memory;
 } info_result;
 
@@ -63,7 +68,27 @@ static void print_text(const rsv_dataset *ds, const info_result *r)
                s->in_layer, s->between_layer, units,
                s->method == RSV_SPACING_FRAMES ? "from frames" : "from the k-NN lattice",
                s->probes);
-        printf("suggested    --radius %.3g --step %.3g\n", s->suggested_radius, s->suggested_step);
+        printf("suggested    --radius %.3g --step %.3g (from samples spread over all; `chosen` "
+               "measures where the signal is)\n", s->suggested_radius, s->suggested_step);
+    }
+    if (r->have_sug) {
+        const rsv_suggestion *g = &r->sug;
+        printf("background   %.4g +- %.3g counts (median and spread of %zu intensities", g->background,
+               g->background_sigma, g->examined);
+        if (g->frame_background[0] != g->frame_background[1])
+            printf("; per frame %.4g to %.4g", g->frame_background[0], g->frame_background[1]);
+        printf(")\n");
+        printf("signal       %zu samples at or above %.4g (background + 3 sigma); spacing where it "
+               "is brightest (I >= %.4g): in-layer %.3g, between layers %.3g %s\n",
+               g->signal, g->threshold, g->bright, g->spacing.in_layer, g->spacing.between_layer,
+               units);
+        printf("signal box   [%.6g, %.6g] x [%.6g, %.6g] x [%.6g, %.6g] %s; features %.3g %s deep "
+               "(%.3g steps)\n",
+               g->lo[0], g->hi[0], g->lo[1], g->hi[1], g->lo[2], g->hi[2], units, g->feature_size,
+               units, g->feature_steps);
+        printf("chosen       --threshold %.4g --radius %.4g --step %.4g --tf-range %.4g,%.4g,%.3g "
+               "(what render, slice, movie and serve use when not given; %.2f s)\n",
+               g->threshold, g->radius, g->step, g->tf_low, g->tf_high, g->feature_steps, g->seconds);
     }
 }
 
@@ -114,6 +139,28 @@ static int print_json(const rsv_dataset *ds, const info_result *r)
         cJSON_AddNumberToObject(sp, "probes", (double)r->spacing.probes);
         cJSON_AddNumberToObject(sp, "suggested_radius", r->spacing.suggested_radius);
         cJSON_AddNumberToObject(sp, "suggested_step", r->spacing.suggested_step);
+    }
+    if (r->have_sug) {
+        const rsv_suggestion *g = &r->sug;
+        cJSON *c = cJSON_AddObjectToObject(root, "chosen");
+        cJSON_AddNumberToObject(c, "background", g->background);
+        cJSON_AddNumberToObject(c, "background_sigma", g->background_sigma);
+        cJSON_AddItemToObject(c, "frame_background", cJSON_CreateDoubleArray(g->frame_background, 2));
+        cJSON_AddNumberToObject(c, "threshold", g->threshold);
+        cJSON_AddNumberToObject(c, "signal", (double)g->signal);
+        cJSON_AddNumberToObject(c, "bright", g->bright);
+        cJSON_AddNumberToObject(c, "in_layer", g->spacing.in_layer);
+        cJSON_AddNumberToObject(c, "between_layer", g->spacing.between_layer);
+        cJSON_AddNumberToObject(c, "radius", g->radius);
+        cJSON_AddNumberToObject(c, "step", g->step);
+        cJSON_AddNumberToObject(c, "tf_low", g->tf_low);
+        cJSON_AddNumberToObject(c, "tf_high", g->tf_high);
+        cJSON_AddNumberToObject(c, "feature_size", g->feature_size);
+        cJSON_AddNumberToObject(c, "feature_steps", g->feature_steps);
+        cJSON *b = cJSON_AddObjectToObject(c, "signal_bounds");
+        cJSON_AddItemToObject(b, "lo", vec3(g->lo));
+        cJSON_AddItemToObject(b, "hi", vec3(g->hi));
+        cJSON_AddNumberToObject(c, "seconds", g->seconds);
     }
     char *text = cJSON_Print(root);
     cJSON_Delete(root);
@@ -181,6 +228,10 @@ int cmd_info(int argc, char **argv)
     if (st == RSV_OK && spacing && rsv_dataset_count(ds) >= 2) {
         st = rsv_dataset_spacing(ds, probes, threads, &r.spacing);
         r.have_spacing = st == RSV_OK;
+        if (st == RSV_OK) {
+            st = rsv_dataset_suggest(ds, threads, &r.sug);
+            r.have_sug = st == RSV_OK;
+        }
     }
     int rc = 0;
     if (st != RSV_OK) {
