@@ -105,6 +105,7 @@ set(RSV_SOURCES
   src/render/ray_mask.c
   src/render/ray_lists.c
   src/render/tf_lut.c
+  src/render/view_json.c
   src/render/macrocells.c
   src/render/annotate_render.c
   src/render/camera_path.c
@@ -183,6 +184,7 @@ add_executable(rsv
   cli/cmd_slice.c
   cli/field_options.c
   cli/render_options.c
+  cli/view_file.c
   cli/cmd_render.c
   cli/cmd_movie.c
   cli/cmd_serve.c

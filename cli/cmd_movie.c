@@ -24,6 +24,7 @@ static const char *const movie_help_head =
     "  --path FILE            camera keys (batch.txt)\n"
     "  --orbit N              N frames of a 360-degree orbit about z, from the camera options\n"
     "  -o, --output FILE      the MP4 to write\n"
+    "  (each frame's view, as JSON, a line a frame in OUT.mp4.views.jsonl: --view reads one)\n"
     "  --frames-dir DIR       also keep every frame as DIR/frame-00000.png (without ffmpeg the\n"
     "                         frames go to OUT.mp4.frames/ and the command fails)\n"
     "  --fps F                frames per second (default 25)\n"
@@ -139,11 +140,17 @@ int cmd_movie(int argc, char **argv)
     if (rc == 0) {
         double lo[3], hi[3];
         rsv_dataset_bounds(ds, lo, hi);
+        if (fo.have_sug) { /* the camera chosen from the data looks at the signal's centre */
+            memcpy(lo, fo.sug.lo, sizeof lo);
+            memcpy(hi, fo.sug.hi, sizeof hi);
+        }
         for (int a = 0; a < 3; a++)
             centre[a] = 0.5 * (lo[a] + hi[a]);
         rsv_renderer_camera(r, eye0, fwd0, NULL);
     }
     const size_t frames = path ? rsv_camera_path_frames(keys, nkeys) : (size_t)orbit;
+    char *views = NULL; /* every frame's view, a line each (OUT.mp4.views.jsonl) */
+    size_t views_len = 0, views_cap = 0;
     for (size_t fr = 0; rc == 0 && fr < frames; fr++) {
         double eye[3], fwd[3];
         if (path)
@@ -153,6 +160,26 @@ int cmd_movie(int argc, char **argv)
         rsv_status st = rsv_renderer_set_camera(r, eye, fwd, p->fov_deg);
         if (st == RSV_OK)
             st = rsv_renderer_render(r, rgba, NULL, NULL, NULL);
+        if (st == RSV_OK) {
+            char *view = rsv_renderer_view(r);
+            const size_t n = view ? strlen(view) + 1 : 0;
+            if (view && views_len + n > views_cap) {
+                const size_t cap = 2 * (views_len + n) + 4096;
+                char *grown = realloc(views, cap);
+                if (grown) {
+                    views = grown;
+                    views_cap = cap;
+                }
+            }
+            if (!view || views_len + n > views_cap) {
+                st = RSV_ERR_NOMEM;
+            } else {
+                memcpy(views + views_len, view, n - 1);
+                views[views_len + n - 1] = '\n';
+                views_len += n;
+            }
+            free(view);
+        }
         if (st == RSV_OK && frames_dir) {
             char name[4300];
             snprintf(name, sizeof name, "%s/frame-%05zu.png", frames_dir, fr);
@@ -174,6 +201,15 @@ int cmd_movie(int argc, char **argv)
         fprintf(stderr, "rsv movie: %s\n", why);
         rc = 1;
     }
+    if (rc == 0) { /* once the movie is in place */
+        char views_name[4300];
+        snprintf(views_name, sizeof views_name, "%s.views.jsonl", out);
+        if (rsv_write_file(views_name, views, views_len, why, sizeof why) != RSV_OK) {
+            fprintf(stderr, "rsv movie: %s\n", why);
+            rc = 1;
+        }
+    }
+    free(views);
     if (rc == 0 && !have_ffmpeg)
         rc = 1; /* frames kept, but the MP4 asked for was not made */
     else if (rc == 0 && !quiet)

@@ -13,6 +13,8 @@ typedef struct field_options {
     int have_sug;
     char chosen[768];   /* what was chosen from the data, as the flags that set it */
     int defer_chosen;   /* 1: render commands print `chosen` once the view is resolved */
+    char colormap[32];  /* the colormap spread over tf_range (LO, HI, STEPS), when one is */
+    double tf_range[3];
 } field_options;
 
 /* The getopt_long entries, terminated by a zero entry; codes from 1000. */

@@ -1,16 +1,19 @@
 /* render_options.c — camera, step, mode, skipping and transfer-function flags. */
+#include <cjson/cJSON.h>
 #include <getopt.h>
+#include <stdlib.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "options.h"
 #include "render_options.h"
+#include "view_file.h"
 
 enum {
     OPT_SIZE = 2000, OPT_EYE, OPT_FORWARD, OPT_LOOK_AT, OPT_FOV, OPT_STEP, OPT_MODE,
     OPT_OPACITY, OPT_SKIP, OPT_STEP_FACTOR, OPT_STEP_LIMIT, OPT_BACKGROUND, OPT_TRANSPARENT,
-    OPT_TF, OPT_COLORMAP, OPT_DEVICE, OPT_TF_RANGE
+    OPT_TF, OPT_COLORMAP, OPT_DEVICE, OPT_TF_RANGE, OPT_VIEW
 };
 
 static const struct option render_longopts[] = {
@@ -31,6 +34,7 @@ static const struct option render_longopts[] = {
     {"colormap", required_argument, 0, OPT_COLORMAP},
     {"device", required_argument, 0, OPT_DEVICE},
     {"tf-range", required_argument, 0, OPT_TF_RANGE},
+    {"view", required_argument, 0, OPT_VIEW},
     {0, 0, 0, 0}};
 
 const char *const render_options_help =
@@ -57,6 +61,8 @@ const char *const render_options_help =
     "                         three chosen from the data when neither --tf nor --tf-range is\n"
     "                         given: from the top of the background to the maximum, STEPS the\n"
     "                         signal's mean feature depth in steps)\n"
+    "  --view FILE            the view of a PNG that rsv wrote (its rsv:view chunk) or of the\n"
+    "                         viewer's saved JSON: camera, size, field and TF; flags override it\n"
     "  --device auto|cpu|cuda where rays are cast: auto (default) uses an NVIDIA GPU when one\n"
     "                         is found and says so, else the CPU; cuda fails without one\n";
 
@@ -166,6 +172,7 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_TRANSPARENT: p->transparent = 1; break;
     case OPT_TF: ro->tf_path = arg; break;
     case OPT_COLORMAP: ro->colormap = arg; break;
+    case OPT_VIEW: break; /* read before the flags by command_begin() */
     case OPT_TF_RANGE: {
         const char *c1 = strchr(arg, ',');
         ro->tf_range[2] = 1;
@@ -196,6 +203,27 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     return rc == 0 ? 1 : -1;
 }
 
+/* --view FILE, read over the config and before the flags (getopt's own scan, as for
+ * --config). */
+static int view_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
+                          const struct option *longopts, field_options *fo, render_options *ro)
+{
+    char **copy = malloc(((size_t)argc + 1) * sizeof *copy);
+    if (!copy) {
+        fprintf(stderr, "rsv %s: out of memory\n", cmd);
+        return 1;
+    }
+    memcpy(copy, argv, ((size_t)argc + 1) * sizeof *copy);
+    optind = 0;
+    int c, rc = 0;
+    while (rc == 0 && (c = getopt_long(argc, copy, shortopts, longopts, NULL)) != -1)
+        if (c == OPT_VIEW)
+            rc = view_file_apply(cmd, optarg, fo, ro);
+    optind = 0;
+    free(copy);
+    return rc;
+}
+
 int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
                   const struct option *own, struct option *longopts, int max, field_options *fo,
                   render_options *ro)
@@ -209,7 +237,10 @@ int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
     if (ro)
         render_options_init(ro);
     opterr = 0;
-    return field_config_from_argv(cmd, argc, argv, shortopts, longopts, fo); /* leaves optind = 0 */
+    int rc = field_config_from_argv(cmd, argc, argv, shortopts, longopts, fo);
+    if (rc == 0 && ro)
+        rc = view_from_argv(cmd, argc, argv, shortopts, longopts, fo, ro);
+    return rc; /* leaves optind = 0 */
 }
 
 int other_option(const char *cmd, int c, int argc, char **argv, field_options *fo,
@@ -254,6 +285,8 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
         st = rsv_tf_load(tf, ro->tf_path, fo->s.color_bands);
     else if (ro->colormap)
         st = rsv_tf_set_colormap(tf, ro->colormap);
+    else if (ro->view_tf_n)
+        st = rsv_tf_set_points(tf, ro->view_tf_n, ro->view_tf_x, (const double(*)[4])ro->view_tf_rgba);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
         *rc = st == RSV_ERR_IO ? 1 : EXIT_USAGE;
@@ -268,38 +301,54 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
 static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_options *fo,
                       const render_options *ro)
 {
-    if (ro->tf_path || (!ro->tf_range_set && !fo->have_sug))
-        return 0;
     double imin, imax, lo, hi, steps;
     rsv_dataset_intensity_range(ds, &imin, &imax);
+    if (ro->view_i_max > 0 && fabs(ro->view_i_max - imax) > 1e-6 * imax)
+        fprintf(stderr, "rsv %s: warning: the --view was made on data with I_max %g, this data's "
+                        "is %g: the same TF shows other colours\n", cmd, ro->view_i_max, imax);
+    const int flags = ro->tf_range_set || ro->colormap; /* a colormap asked for on this line */
+    if (ro->tf_path || (!flags && ro->view_tf_n && !ro->view_tf_range_set))
+        return 0; /* a TF file, or the --view's points */
     if (ro->tf_range_set) {
         lo = ro->tf_range[0];
         hi = ro->tf_range[1];
         steps = ro->tf_range[2];
-    } else {
+    } else if (ro->view_tf_range_set) {
+        lo = ro->view_tf_range[0];
+        hi = ro->view_tf_range[1];
+        steps = ro->view_tf_range[2];
+    } else if (fo->have_sug) {
         lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold : fo->sug.tf_low;
         hi = fo->sug.tf_high;
         steps = fo->sug.feature_steps;
         const double step = fo->s.render.step > 0 ? fo->s.render.step : fo->s.field.radius / 2;
         if (step > 0 && fo->sug.feature_size > 0) /* the step in use, if the user chose it */
             steps = fmin(64, fmax(1, fo->sug.feature_size / step));
+    } else {
+        return 0;
     }
-    const double s_lo = rsv_normalised_intensity(lo, imax), s_hi = rsv_normalised_intensity(hi, imax);
+    const double s_lo = rsv_normalised_intensity(lo, imax);
+    const double s_hi = hi >= imax ? 1 : rsv_normalised_intensity(hi, imax); /* 1, not 1 - 1e-16 */
     if (!(s_lo < s_hi)) {
-        if (ro->tf_range_set) {
-            fprintf(stderr, "rsv %s: --tf-range %g,%g: on the log scale of SPEC §4 (I_max %g) "
-                            "the range is empty\n", cmd, lo, hi, imax);
+        if (ro->tf_range_set || ro->view_tf_range_set) {
+            fprintf(stderr, "rsv %s: %s %g,%g: on the log scale of SPEC §4 (I_max %g) the range "
+                            "is empty\n", cmd, ro->tf_range_set ? "--tf-range" : "--view's tf_range",
+                    lo, hi, imax);
             return EXIT_USAGE;
         }
         return 0; /* nothing stands above the background: the colormap as it is */
     }
-    const char *name = ro->colormap ? ro->colormap : "viridis";
+    const char *name = ro->colormap ? ro->colormap : ro->view_colormap[0] ? ro->view_colormap : "viridis";
     if (rsv_tf_set_colormap_range(tf, name, s_lo, s_hi, steps) != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
         return EXIT_USAGE;
     }
-    if (!ro->tf_range_set)
+    if (!ro->tf_range_set && !ro->view_tf_range_set)
         chosen_add(fo, " --tf-range %.4g,%.4g,%.3g", lo, hi, steps);
+    fo->tf_range[0] = lo;
+    fo->tf_range[1] = hi;
+    fo->tf_range[2] = steps;
+    snprintf(fo->colormap, sizeof fo->colormap, "%s", name);
     return 0;
 }
 
@@ -350,6 +399,39 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
     return 0;
 }
 
+/* What the PNGs' view holds beyond the renderer's settings: the load's filtering, the
+ * colormap's range, the input. */
+static rsv_status set_view_note(rsv_renderer *r, const rsv_dataset *ds, const field_options *fo)
+{
+    cJSON *o = cJSON_CreateObject();
+    if (!o)
+        return RSV_ERR_NOMEM;
+    char num[3][40]; /* numbers printed to read back exactly */
+    snprintf(num[0], sizeof num[0], "%.17g", fo->s.load.threshold);
+    cJSON_AddRawToObject(o, "threshold", num[0]);
+    if (fo->s.median) {
+        cJSON *m = cJSON_AddObjectToObject(o, "median");
+        snprintf(num[0], sizeof num[0], "%.17g", fo->s.median_radius);
+        snprintf(num[1], sizeof num[1], "%.17g", fo->s.median_sigma);
+        cJSON_AddRawToObject(m, "radius", num[0]);
+        cJSON_AddRawToObject(m, "sigma", num[1]);
+    }
+    if (fo->colormap[0]) {
+        cJSON_AddStringToObject(o, "colormap", fo->colormap);
+        cJSON *range = cJSON_AddArrayToObject(o, "tf_range");
+        for (int k = 0; k < 3; k++) {
+            snprintf(num[k], sizeof num[k], "%.17g", fo->tf_range[k]);
+            cJSON_AddItemToArray(range, cJSON_CreateRaw(num[k]));
+        }
+    }
+    cJSON_AddStringToObject(o, "input", rsv_dataset_source(ds));
+    char *text = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    rsv_status st = text ? rsv_renderer_set_view_note(r, text) : RSV_ERR_NOMEM;
+    cJSON_free(text);
+    return st;
+}
+
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
                  rsv_tf *tf, field_options *fo, const render_options *ro)
 {
@@ -361,6 +443,8 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
     if (rc != 0)
         return rc;
     rsv_status st = rsv_renderer_setup(r, f, tf, &fo->s.render);
+    if (st == RSV_OK)
+        st = set_view_note(r, ds, fo);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
         return st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;

@@ -13,6 +13,14 @@ typedef struct render_options {
     double tf_range[3];         /* --tf-range LO,HI[,STEPS] in counts (tf_range_set; STEPS 1
                                    when not given) */
     int tf_range_set;
+    /* --view FILE: its transfer function (points, or a colormap over a range) and the I_max
+       of the data it was made on */
+    int view_tf_n;
+    double view_tf_x[RSV_TF_MAX_POINTS], view_tf_rgba[RSV_TF_MAX_POINTS][4];
+    double view_tf_range[3];
+    int view_tf_range_set;
+    char view_colormap[32];
+    double view_i_max;
     int eye_flag, forward_flag; /* --eye, --forward given (a config's EYE_INITIAL and
                                    FORWARD_INITIAL are not: flags win over them) */
 } render_options;

@@ -535,6 +535,26 @@ RSV_API rsv_status rsv_renderer_write_annotated_png(rsv_renderer *renderer, cons
                                                     const char *path, const double *grid_base,
                                                     double grid_spacing);
 
+/* The view of a set-up renderer as one line of JSON: the viewer's view object
+ * (docs/api.md: eye, forward, fov, width, height, radius, step, interp, mode, background,
+ * tf) with every other setting that shapes the image (aniso, index, skip, opacity
+ * threshold, ...) and the members of rsv_renderer_set_view_note(). Every PNG the renderer
+ * writes carries it in an iTXt chunk with keyword "rsv:view" (an annotated figure adds
+ * "offset", the view's top-left pixel in it, and "figure", its size). malloc'ed (free());
+ * NULL if not set up or out of memory. */
+RSV_API char *rsv_renderer_view(const rsv_renderer *renderer);
+
+/* Members the caller adds to the view's JSON (a JSON object, e.g. {"threshold": 3}: what
+ * the renderer cannot know, such as the load's filtering), replacing the renderer's own of
+ * the same name; NULL removes them. */
+RSV_API rsv_status rsv_renderer_set_view_note(rsv_renderer *renderer, const char *json);
+
+/* Reads the text of the PNG chunk (tEXt, zTXt or iTXt) with keyword `key` from the PNG at
+ * path into *text (malloc'ed; free()). RSV_ERR_IO if the file cannot be read,
+ * RSV_ERR_FORMAT if it is not a PNG or has no such chunk, with the reason in error. */
+RSV_API rsv_status rsv_png_read_text(const char *path, const char *key, char **text, char *error,
+                                     size_t size);
+
 /* ---------------------------------------------------------------------------------------
  * Camera paths and movies (SPEC §7 batch.txt)
  * ------------------------------------------------------------------------------------- */
@@ -576,6 +596,12 @@ RSV_API rsv_movie *rsv_movie_open(const char *path, int width, int height, doubl
 RSV_API rsv_status rsv_movie_add(rsv_movie *movie, const uint8_t *rgba);
 /* Finishes the file (commit = 1) or discards it (commit = 0); frees the movie. */
 RSV_API rsv_status rsv_movie_finish(rsv_movie *movie, int commit, char *error, size_t size);
+
+/* Writes len bytes to path as every RSV output is written: through a temporary file (one
+ * without a name where the file system allows it) renamed into place, so that a failure or
+ * a kill leaves the previous file intact. RSV_ERR_IO with the reason in error. */
+RSV_API rsv_status rsv_write_file(const char *path, const void *data, size_t len, char *error,
+                                  size_t size);
 
 /* Outputs are written to a temporary file and renamed into place. Most temporaries have no
  * name (a killed process leaves nothing); HDF5 outputs need a named one beside the target

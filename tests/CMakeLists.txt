@@ -124,7 +124,7 @@ rsv_py_test(test_resource_limits TIMEOUT 600 RUN_SERIAL TRUE)
 # through a plain main(); with -DRSV_FUZZ=ON (clang) the libFuzzer binaries are built too.
 set(RSV_FUZZ_TARGETS text_samples config color batch server_json cli_options hdf5)
 set(RSV_CLI_PARSERS ${PROJECT_SOURCE_DIR}/cli/options.c ${PROJECT_SOURCE_DIR}/cli/field_options.c
-    ${PROJECT_SOURCE_DIR}/cli/render_options.c)
+    ${PROJECT_SOURCE_DIR}/cli/render_options.c ${PROJECT_SOURCE_DIR}/cli/view_file.c)
 foreach(t ${RSV_FUZZ_TARGETS})
   set(sources fuzz/fuzz_${t}.c)
   if(t STREQUAL "cli_options")

@@ -285,3 +285,27 @@ void rsv__temp_discard(const char *tmp)
         forget(tmp);
     }
 }
+
+rsv_status rsv_write_file(const char *path, const void *data, size_t len, char *error, size_t size)
+{
+    rsv__error err = {""};
+    char tmp[4200];
+    rsv_status st = rsv__temp_create(&err, path, tmp, sizeof tmp);
+    FILE *f = st == RSV_OK ? fopen(tmp, "wb") : NULL;
+    if (st == RSV_OK && !f) {
+        rsv__temp_discard(tmp);
+        st = rsv__fail(&err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
+    }
+    if (f) {
+        const int bad = (len && fwrite(data, 1, len, f) != len) | ferror(f) | (fclose(f) != 0);
+        if (bad) {
+            rsv__temp_discard(tmp);
+            st = rsv__fail(&err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
+        } else {
+            st = rsv__temp_commit(&err, tmp, path);
+        }
+    }
+    if (st != RSV_OK && error && size)
+        snprintf(error, size, "%s", err.message);
+    return st;
+}

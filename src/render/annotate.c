@@ -124,13 +124,13 @@ uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha)
 }
 
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
-                                  int alpha)
+                                  int alpha, const rsv__png_text *text)
 {
     const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
     const int channels = alpha ? 4 : 3;
     uint8_t *rgb = rsv__surface_pixels(surface, alpha);
     RSV__FAIL_IF(!rgb, err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", w, h);
-    rsv_status st = rsv__png_write(err, path, w, h, channels, rgb, (size_t)w * (size_t)channels);
+    rsv_status st = rsv__png_write(err, path, w, h, channels, rgb, (size_t)w * (size_t)channels, text);
     free(rgb);
     return st;
 }

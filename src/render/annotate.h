@@ -3,6 +3,8 @@
 #define RSV_ANNOTATE_H
 
 #include <cairo.h>
+
+#include "png.h"
 #include <stddef.h>
 #include <stdint.h>
 
@@ -30,9 +32,9 @@ void rsv__table_colour(const void *table, double s, double rgb[3]);
 void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__colour_fn colour,
                    const void *ctx, double i_max, const char *label);
 
-/* Writes a Cairo ARGB32 surface as an RGB(A) PNG. */
+/* Writes a Cairo ARGB32 surface as an RGB(A) PNG with the chunk `text` (may be NULL). */
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
-                                  int alpha);
+                                  int alpha, const rsv__png_text *text);
 
 /* The RGB(A) bytes of a Cairo ARGB32 surface (malloc'ed), colour un-premultiplied. */
 uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha);

@@ -1,11 +1,13 @@
 /* annotate_render.c — the figure of a rendered image: the bounding box with ticks and
  * labels, a colour bar of the transfer function, a line with the settings. */
 #include <cairo.h>
+#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "annotate.h"
+#include "view_json.h"
 #include "renderer_internal.h"
 
 #define BAR_MARGIN 150 /* the colour bar's column, right of the image's margin */
@@ -221,7 +223,12 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     cairo_set_source_rgb(cr, 1, 1, 1);
     rsv__text(cr, 8, FH - LINE_MARGIN + 6, 0, 0, line);
     cairo_destroy(cr);
-    rsv_status st = rsv__surface_write_png(&r->err, fig, path, 0);
+    const int offset[2] = {PAD_X, PAD_TOP}, figure[2] = {FW, FH};
+    char *view = rsv__view_json(r, offset, figure);
+    const rsv__png_text text = {RSV__VIEW_KEY, view};
+    rsv_status st = view ? rsv__surface_write_png(&r->err, fig, path, 0, &text)
+                         : rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for the view's JSON");
+    cJSON_free(view);
     cairo_surface_destroy(img);
     cairo_surface_destroy(fig);
     return st;

@@ -58,7 +58,8 @@ static void memory_flush(png_structp png) { (void)png; }
 /* Writes the image to an open file (or, with out NULL, to *memory) at zlib `level`;
  * returns 0 or -1 with failure->message set. */
 static int write_stream(FILE *out, png_memory *memory, int level, int width, int height,
-                        int channels, const uint8_t *pixels, size_t stride, png_failure *failure)
+                        int channels, const uint8_t *pixels, size_t stride,
+                        const rsv__png_text *text, png_failure *failure)
 {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, failure, on_png_error,
                                               on_png_warning);
@@ -81,6 +82,14 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
                  channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_compression_level(png, level);
+    if (text && text->key && text->text) {
+        png_text t = {0};
+        t.compression = PNG_ITXT_COMPRESSION_NONE;
+        t.key = (png_charp)text->key;
+        t.text = (png_charp)text->text;
+        t.itxt_length = strlen(text->text);
+        png_set_text(png, info, &t, 1);
+    }
     if (level <= 1)
         png_set_filter(png, 0, PNG_FILTER_SUB); /* fast: for frames sent to the viewer */
     png_write_info(png, info);
@@ -94,7 +103,7 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
 }
 
 rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
-                          const uint8_t *pixels, size_t stride)
+                          const uint8_t *pixels, size_t stride, const rsv__png_text *text)
 {
     RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err,
                  RSV_ERR_ARGUMENT, "%s: image size %dx%d is not 1 to 65535 a side", path, width,
@@ -110,7 +119,7 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
         return rsv__fail(err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
     }
     png_failure failure = {""};
-    int rc = write_stream(out, NULL, 6, width, height, channels, pixels, stride, &failure);
+    int rc = write_stream(out, NULL, 6, width, height, channels, pixels, stride, text, &failure);
     int close_rc = fclose(out);
     if (rc != 0 || close_rc != 0) {
         rsv__temp_discard(tmp);
@@ -121,12 +130,12 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
 }
 
 rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
-                           const uint8_t *pixels, size_t stride, int level, uint8_t **out,
-                           size_t *len)
+                           const uint8_t *pixels, size_t stride, int level,
+                           const rsv__png_text *text, uint8_t **out, size_t *len)
 {
     png_memory m = {0};
     png_failure failure = {""};
-    int rc = write_stream(NULL, &m, level, width, height, channels, pixels, stride, &failure);
+    int rc = write_stream(NULL, &m, level, width, height, channels, pixels, stride, text, &failure);
     if (rc != 0 || m.failed) {
         free(m.data);
         return rsv__fail(err, RSV_ERR_NOMEM, "PNG encoding failed: %s",
@@ -134,5 +143,91 @@ rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
     }
     *out = m.data;
     *len = m.len;
+    return RSV_OK;
+}
+
+/* The text of chunk `key` among n, malloc'ed into *out; 1 if found. */
+static int find_text(const png_text *t, int n, const char *key, char **out)
+{
+    for (int i = 0; i < n; i++) {
+        if (strcmp(t[i].key, key) != 0)
+            continue;
+        const size_t len = t[i].compression >= PNG_ITXT_COMPRESSION_NONE ? t[i].itxt_length
+                                                                          : t[i].text_length;
+        *out = malloc(len + 1);
+        if (*out) {
+            memcpy(*out, t[i].text, len);
+            (*out)[len] = '\0';
+        }
+        return 1;
+    }
+    return 0;
+}
+
+rsv_status rsv_png_read_text(const char *path, const char *key, char **text, char *error,
+                             size_t size)
+{
+    *text = NULL;
+    FILE *in = fopen(path, "rb");
+    if (!in) {
+        snprintf(error, size, "%s: cannot read: %s", path, strerror(errno));
+        return RSV_ERR_IO;
+    }
+    unsigned char sig[8];
+    if (fread(sig, 1, 8, in) != 8 || png_sig_cmp(sig, 0, 8) != 0) {
+        fclose(in);
+        snprintf(error, size, "%s: not a PNG file", path);
+        return RSV_ERR_FORMAT;
+    }
+    png_failure failure = {""};
+    png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &failure, on_png_error,
+                                             on_png_warning);
+    png_infop info = png ? png_create_info_struct(png) : NULL;
+    png_infop end = png ? png_create_info_struct(png) : NULL;
+    uint8_t *row = NULL;
+    if (!png || !info || !end) {
+        png_destroy_read_struct(png ? &png : NULL, info ? &info : NULL, end ? &end : NULL);
+        fclose(in);
+        snprintf(error, size, "%s: out of memory reading the PNG", path);
+        return RSV_ERR_NOMEM;
+    }
+    if (setjmp(png_jmpbuf(png))) {
+        png_destroy_read_struct(&png, &info, &end);
+        free(row);
+        free(*text);
+        *text = NULL;
+        fclose(in);
+        snprintf(error, size, "%s: a damaged PNG: %s", path, failure.message);
+        return RSV_ERR_FORMAT;
+    }
+    png_init_io(png, in);
+    png_set_sig_bytes(png, 8);
+    png_set_user_limits(png, 1u << 20, 1u << 20);
+    png_set_chunk_malloc_max(png, (png_alloc_size_t)64 << 20);
+    png_read_info(png, info);
+    png_textp t;
+    int n = 0, found = png_get_text(png, info, &t, &n) > 0 && find_text(t, n, key, text);
+    if (!found) { /* a chunk after the image data: read the rows through, one at a time */
+        row = malloc(png_get_rowbytes(png, info));
+        const int passes = png_set_interlace_handling(png);
+        const png_uint_32 h = png_get_image_height(png, info);
+        for (int pass = 0; row && pass < passes; pass++)
+            for (png_uint_32 y = 0; y < h; y++)
+                png_read_row(png, row, NULL);
+        if (row)
+            png_read_end(png, end);
+        found = row && png_get_text(png, end, &t, &n) > 0 && find_text(t, n, key, text);
+    }
+    png_destroy_read_struct(&png, &info, &end);
+    free(row);
+    fclose(in);
+    if (found && !*text) {
+        snprintf(error, size, "%s: out of memory for its %s chunk", path, key);
+        return RSV_ERR_NOMEM;
+    }
+    if (!found) {
+        snprintf(error, size, "%s: the PNG has no '%s' chunk", path, key);
+        return RSV_ERR_FORMAT;
+    }
     return RSV_OK;
 }

@@ -2,6 +2,7 @@
  * empty-space skipping, DVR / MIP / sum, legacy skipping, parallel tiles, progressive
  * levels, cancellation. */
 #include <errno.h>
+#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -18,6 +19,7 @@
 #include "png.h"
 #include "ray_lists.h"
 #include "renderer_internal.h"
+#include "view_json.h"
 
 #define TILE 16
 #define RSV__MAX_RAY_POINTS 1e6 /* lattice points along the bounds' diagonal */
@@ -53,6 +55,7 @@ void rsv_renderer_free(rsv_renderer *r)
     rsv__ray_mask_free(&r->mask);
     rsv__lists_free(r->lists);
     rsv__gpu_close(r->gpu);
+    free(r->view_note);
     free(r);
 }
 
@@ -732,7 +735,13 @@ rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
 rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const char *path)
 {
     rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
     const int W = r->p.width, H = r->p.height;
-    return rsv__png_write(&r->err, path, W, H, r->p.transparent ? 4 : RSV__PNG_RGBX, rgba,
-                          (size_t)W * 4);
+    char *view = rsv__view_json(r, NULL, NULL);
+    RSV__FAIL_IF(!view, &r->err, RSV_ERR_NOMEM, "out of memory for the view's JSON");
+    const rsv__png_text text = {RSV__VIEW_KEY, view};
+    rsv_status st = rsv__png_write(&r->err, path, W, H, r->p.transparent ? 4 : RSV__PNG_RGBX, rgba,
+                                   (size_t)W * 4, &text);
+    cJSON_free(view);
+    return st;
 }

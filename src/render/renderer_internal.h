@@ -41,6 +41,7 @@ struct rsv_renderer {
     int lists_lut_used;    /* tests: 1 if its DVR colours came from the table (tf_lut.h) */
     int lists_fault;       /* tests: the lists' second tile fails (1 out of memory, 2 too big), or
                               3: finding the samples exact skipping keeps runs out of memory */
+    char *view_note;       /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */

@@ -221,7 +221,7 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
     cairo_surface_t *fig = rsv__slice_figure(f, p, values, neighbours);
     RSV__FAIL_IF(!fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
                  p->height);
-    rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0);
+    rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0, NULL);
     cairo_surface_destroy(fig);
     return st;
 }

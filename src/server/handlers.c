@@ -579,7 +579,7 @@ static void handle_slice(rsv_server *s, const uint8_t *body, size_t len, rsv_htt
         uint8_t *rgb = rsv__surface_pixels(fig, 0), *png = NULL;
         size_t png_len = 0;
         const int fw = cairo_image_surface_get_width(fig), fh = cairo_image_surface_get_height(fig);
-        if (rgb && rsv__png_encode(&err, fw, fh, 3, rgb, (size_t)fw * 3, 3, &png, &png_len) == RSV_OK) {
+        if (rgb && rsv__png_encode(&err, fw, fh, 3, rgb, (size_t)fw * 3, 3, NULL, &png, &png_len) == RSV_OK) {
             r->status = 200;
             r->content_type = "image/png";
             r->body = png;

@@ -1,6 +1,7 @@
 /* sessions.c — one render thread per browser session: a new view cancels the render in
  * flight at once; the thread renders progressive levels and keeps only the latest one as a
  * PNG for the page to fetch. Never a queue of stale frames. */
+#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,6 +10,7 @@
 
 #include "../io/dataset_internal.h"
 #include "../render/png.h"
+#include "../render/view_json.h"
 #include "rsv.h"
 #include "server_internal.h"
 
@@ -180,7 +182,13 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
     uint8_t *png = NULL;
     size_t len = 0;
     rsv__error err;
-    if (rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1, &png, &len) != RSV_OK) {
+    char *view = stride == 1 ? rsv__view_json(c->r, NULL, NULL) : NULL; /* the final image */
+    const rsv__png_text text = {RSV__VIEW_KEY, view};
+    rsv_status st = stride != 1 || view ? rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1,
+                                                          view ? &text : NULL, &png, &len)
+                                        : RSV_ERR_NOMEM;
+    cJSON_free(view);
+    if (st != RSV_OK) {
         c->encode_failed = 1;
         return 1;
     }
@@ -236,6 +244,9 @@ static void *session_main(void *arg)
             pthread_mutex_lock(&ss->lock);
             ss->device = di.device;
             pthread_mutex_unlock(&ss->lock);
+            char note[64]; /* what the saved PNG's view needs beyond the renderer's settings */
+            snprintf(note, sizeof note, "{\"threshold\":%.17g}", v.key.threshold);
+            rsv_renderer_set_view_note(ss->renderer, note);
             level_ctx c = {ss, seq, v.width, v.height, small, now(), ss->renderer, 0};
             status = rsv_renderer_render_progressive(ss->renderer, rgba, 16, on_level, &c, &st);
             if (c.encode_failed) {
