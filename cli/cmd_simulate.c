@@ -20,6 +20,10 @@ static const char *const simulate_help =
     "              Bragg peaks, truncation rod with thickness fringes, domain satellites\n"
     "  film-small  the same physics, 2x2-binned pixels and 16 frames (383 k samples)\n"
     "  sparse      a crystal on a Pilatus 2M, 53 frames (121 M samples, nearly all I < 10)\n"
+    "  crystal     a small-molecule crystal (a = 3 A) turned 360 deg in 1-deg frames on a\n"
+    "              Pilatus 2M: a sparse lattice of spots in a +-10 1/A box over a background\n"
+    "              of 0.004 counts a pixel, only pixels with counts >= 1 written (~3.5 M);\n"
+    "              /entry/sample/ub_matrix says where every spot is\n"
     "  powder      gold powder rings on a Pilatus 300K: spherical shells (5.7 M samples)\n"
     "\n"
     "  --preset NAME      one of the presets above (required)\n"
@@ -30,6 +34,8 @@ static const char *const simulate_help =
     "  --float32          write Q as float32 (default float64, as xrayutilities does)\n"
     "  --compress         chunked, gzip + shuffle compressed datasets\n"
     "  --no-noise         expected counts instead of Poisson deviates\n"
+    "  --min-counts C     write only the pixels with counts >= C, as photon-counting detectors'\n"
+    "                     sparse files hold them (crystal: 1; others: 0, every pixel)\n"
     "  --threads N        threads (default: all cores)\n"
     "  -h, --help         this help\n";
 
@@ -41,11 +47,12 @@ int cmd_simulate(int argc, char **argv)
         {"seed", required_argument, 0, 's'},   {"float32", no_argument, 0, '4'},
         {"compress", no_argument, 0, 'z'},     {"no-noise", no_argument, 0, 'N'},
         {"threads", required_argument, 0, 'n'}, {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+        {"min-counts", required_argument, 0, 'm'}, {0, 0, 0, 0}};
     const char *preset = NULL, *out = NULL;
     int frames = 0, cols = 0, rows = 0, threads = 0, float32 = 0, compress = 0, no_noise = 0;
     uint64_t seed = 0;
-    int seed_set = 0;
+    int seed_set = 0, min_set = 0;
+    double min_counts = 0;
     int c;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "o:h", longopts, NULL)) != -1) {
@@ -68,6 +75,11 @@ int cmd_simulate(int argc, char **argv)
         case '4': float32 = 1; break;
         case 'z': compress = 1; break;
         case 'N': no_noise = 1; break;
+        case 'm':
+            if (opt_double("simulate", "--min-counts", optarg, 0, 1e9, &min_counts))
+                return EXIT_USAGE;
+            min_set = 1;
+            break;
         case 'n':
             if (opt_int("simulate", "--threads", optarg, 1, 4096, &threads))
                 return EXIT_USAGE;
@@ -104,6 +116,8 @@ int cmd_simulate(int argc, char **argv)
         p.compress = 1;
     if (no_noise)
         p.noise = 0;
+    if (min_set)
+        p.min_counts = min_counts;
 
     char why[512];
     rsv_simulator *sim = rsv_simulator_create(&p, why, sizeof why);

@@ -197,7 +197,7 @@ typedef struct rsv_suggestion {
                                    signal (the smallest intensity if nothing stands above) */
     size_t signal;              /* samples at or above the threshold */
     double bright;              /* the spacing is probed at the samples at or above this:
-                                   the brightest 10 % of the signal */
+                                   the 40,000 brightest (half of a smaller data set) */
     rsv_spacing spacing;        /* measured there, against every sample */
     double radius, step;        /* spacing.suggested_radius and suggested_step */
     double tf_low, tf_high;     /* the transfer function's range in counts: opacity 0 up to
@@ -736,12 +736,14 @@ typedef struct rsv_sim_params {
     uint64_t seed;
     int float64;            /* 1: write Q as float64 (as xrayutilities does), 0: float32 */
     int compress;           /* 1: gzip + shuffle, chunked */
+    double min_counts;      /* > 0: only the pixels with at least these counts are written, as
+                               photon-counting detectors' sparse files hold them (0: all) */
 } rsv_sim_params;
 
-/* Fills *params with a preset: "film", "film-small", "sparse" or "powder".
+/* Fills *params with a preset: "film", "film-small", "sparse", "powder" or "crystal".
  * RSV_ERR_ARGUMENT for an unknown name (params untouched). */
 RSV_API rsv_status rsv_sim_params_init(rsv_sim_params *params, const char *preset);
-/* "film, film-small, sparse, powder". */
+/* "film, film-small, sparse, powder, crystal". */
 RSV_API const char *rsv_sim_preset_names(void);
 
 typedef struct rsv_simulator rsv_simulator;

@@ -2,9 +2,11 @@
 import json
 import os
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
+import zlib
 
 RSV = sys.argv[1]
 FIXTURES = sys.argv[2]
@@ -58,3 +60,58 @@ def finish(name):
         shutil.rmtree(d, ignore_errors=True)
     print(f"{name}: ok")
     sys.exit(0)
+
+
+def read_png(path):
+    """A minimal PNG reader (8-bit RGB/RGBA, filters 0-4), independent of RSV's writer:
+    the pixels (H x W x channels, int32) and the text chunks (tEXt, iTXt uncompressed)."""
+    import numpy as np
+    data = open(path, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path}: not a PNG"
+    pos, idat, text, w = 8, b"", {}, 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
+            ch = 4 if ctype == 6 else 3
+        elif kind == b"IDAT":
+            idat += body
+        elif kind == b"tEXt":
+            key, value = body.split(b"\0", 1)
+            text[key.decode("latin-1")] = value.decode("latin-1")
+        elif kind == b"iTXt":
+            key, rest = body.split(b"\0", 1)
+            if rest[0] == 0:  # uncompressed
+                _lang, rest = rest[2:].split(b"\0", 1)
+                _translated, value = rest.split(b"\0", 1)
+                text[key.decode("latin-1")] = value.decode("utf-8")
+        pos += 12 + n
+    raw = zlib.decompress(idat)
+    stride = w * ch
+    out = np.zeros((h, stride), dtype=np.int32)
+    prev = np.zeros(stride, dtype=np.int32)
+    for y in range(h):
+        f = raw[y * (stride + 1)]
+        line = np.frombuffer(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)], dtype=np.uint8).astype(np.int32)
+        if f == 0:
+            cur = line
+        elif f == 1:  # Sub: a running sum along each channel
+            cur = np.cumsum(line.reshape(w, ch), axis=0).reshape(-1) & 255
+        elif f == 2:
+            cur = (line + prev) & 255
+        else:
+            cur = np.zeros(stride, dtype=np.int32)
+            for x in range(stride):
+                a = cur[x - ch] if x >= ch else 0
+                b = prev[x]
+                c = prev[x - ch] if x >= ch else 0
+                if f == 3:
+                    p = (a + b) // 2
+                else:
+                    pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                    p = a if pa <= pb and pa <= pc else (b if pb <= pc else c)
+                cur[x] = (line[x] + p) & 255
+        out[y] = cur
+        prev = cur
+    return out.reshape(h, w, ch), text

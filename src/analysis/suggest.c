@@ -13,7 +13,7 @@
 #define EXAMINED_MAX ((size_t)1 << 20) /* intensities the background is measured on */
 #define BACKGROUND_SIGMAS 3.0          /* the threshold: background + 3 sigma */
 #define MAD_TO_SIGMA 1.4826            /* sigma of a normal distribution from its MAD */
-#define BRIGHT_FRACTION 0.10           /* the spacing is probed at the brightest 10 % of the signal */
+#define BRIGHT_SAMPLES 40000           /* the spacing is probed among the brightest 40,000 */
 #define SPACING_PROBES 4000
 #define BOUNDS_TAIL 0.005              /* robust bounds: 0.5 % of the signal cut at each end */
 #define CHORD_SAMPLES ((size_t)1 << 22) /* signal samples the feature size is measured on */
@@ -160,7 +160,14 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
             v[s++] = ds->intensity[i];
     }
     out->threshold = threshold;
-    out->bright = kth(v, s, (size_t)((1 - BRIGHT_FRACTION) * (double)(s - 1)));
+    /* the bright part: the BRIGHT_SAMPLES brightest samples (half of them in a small data
+     * set), a level that a threshold below it does not move */
+    const double top = fmin((double)BRIGHT_SAMPLES, 0.5 * (double)n) / (double)n;
+    for (size_t i = 0, k = 0; k < m; i += stride, k++)
+        v[k] = ds->intensity[i];
+    out->bright = kth(v, m, (size_t)((1 - top) * (double)(m - 1)));
+    if (!(out->bright >= ds->options.threshold))
+        out->bright = ds->options.threshold;
     free(v);
 
     /* 3. the spacing where the signal is brightest (inside spots, rods and fringes, where

@@ -100,11 +100,43 @@ static void powder(rsv_sim_params *p)
     p->hot_pixels = 4;
 }
 
+/* A small-molecule crystal (a = 3 A, ~460 reflections within 10 1/A) turned through 360 deg
+ * in 1-deg frames on a Pilatus 2M 200 mm away at 0.6 A: a sparse lattice of spots in a
+ * +-10 1/A box over a flat background of 0.004 counts a pixel, written as the pixels with
+ * counts >= 1 only (~3.4 M isolated 1-2 count noise pixels, as a photon-counting detector's
+ * sparse file holds them). */
+static void crystal(rsv_sim_params *p)
+{
+    base_params(p);
+    p->model = RSV_MODEL_CRYSTAL;
+    p->detector_cols = 1475;
+    p->detector_rows = 1679;
+    p->module_gaps = 1;
+    p->pixel_mm = 0.172;
+    p->distance_mm = 200;
+    p->centre_col = (1475 - 1) / 2.0;
+    p->centre_row = (1679 - 1) / 2.0;
+    p->two_theta_deg = 40;
+    p->wavelength_A = 0.6;
+    p->frames = 360;
+    p->omega_start_deg = 0;
+    p->omega_step_deg = 1;
+    p->lattice_a_A = 3.0;
+    p->peak_width = 0.03;
+    p->peak_counts = 5000;
+    p->background = 0.004;
+    p->hot_pixels = 0;
+    p->float64 = 0;
+    p->compress = 1;
+    p->min_counts = 1;
+}
+
 static const struct {
     const char *name;
     void (*fill)(rsv_sim_params *);
 } presets[] = {
-    {"film", film}, {"film-small", film_small}, {"sparse", sparse}, {"powder", powder}};
+    {"film", film}, {"film-small", film_small}, {"sparse", sparse}, {"powder", powder},
+    {"crystal", crystal}};
 
 rsv_status rsv_sim_params_init(rsv_sim_params *params, const char *preset)
 {
@@ -116,4 +148,4 @@ rsv_status rsv_sim_params_init(rsv_sim_params *params, const char *preset)
     return RSV_ERR_ARGUMENT;
 }
 
-const char *rsv_sim_preset_names(void) { return "film, film-small, sparse, powder"; }
+const char *rsv_sim_preset_names(void) { return "film, film-small, sparse, powder, crystal"; }

@@ -71,6 +71,7 @@ static int params_valid(const rsv_sim_params *p, char *buf, size_t size)
     CHECK(isfinite(p->peak_counts) && p->peak_counts >= 0, "peak counts must be >= 0");
     CHECK(isfinite(p->background) && p->background >= 0, "background must be >= 0");
     CHECK(p->hot_pixels >= 0 && p->hot_pixels <= 1000, "hot pixels must be 0 to 1000");
+    CHECK(isfinite(p->min_counts) && p->min_counts >= 0, "the smallest counts written must be >= 0");
     if (p->model == RSV_MODEL_THIN_FILM) {
         CHECK(p->substrate_a_A > 0 && p->film_c_A > 0, "lattice spacings must be positive");
         CHECK(p->film_cells >= 1 && p->film_cells <= 1e5, "film thickness: 1 to 1e5 cells");

@@ -81,6 +81,27 @@ static herr_t write_metadata(hid_t entry, const rsv_simulator *sim)
     st = st < 0 ? st : write_scalar(smp, "frames", p->frames, NULL);
     st = st < 0 ? st : write_scalar(smp, "seed", (double)p->seed, NULL);
     st = st < 0 ? st : rsv__hdf5_write_string_attr(smp, "model", model_name(p->model));
+    st = st < 0 ? st : write_scalar(det, "min_counts", p->min_counts, "counts");
+    if (st >= 0 && p->model == RSV_MODEL_CRYSTAL) { /* where every spot is: Q = UB (h, k, l) */
+        double ub[3][3];
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                ub[i][j] = 2 * M_PI / p->lattice_a_A * sim->orientation[i][j];
+        const hsize_t dims[2] = {3, 3};
+        hid_t space = H5Screate_simple(2, dims, NULL);
+        hid_t d = space >= 0 ? H5Dcreate2(smp, "ub_matrix", H5T_IEEE_F64LE, space, H5P_DEFAULT,
+                                          H5P_DEFAULT, H5P_DEFAULT) : -1;
+        st = d >= 0 ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, ub) : -1;
+        st = st < 0 ? st : rsv__hdf5_write_string_attr(d, "units", "1/angstrom");
+        st = st < 0 ? st : rsv__hdf5_write_string_attr(
+                               d, "description", "sample-frame Q of reflection (h, k, l) = UB (h, k, l)");
+        st = st < 0 ? st : write_scalar(smp, "peak_width", p->peak_width, "1/angstrom");
+        st = st < 0 ? st : write_scalar(smp, "background", p->background, "counts");
+        if (d >= 0)
+            H5Dclose(d);
+        if (space >= 0)
+            H5Sclose(space);
+    }
     if (smp >= 0)
         H5Gclose(smp);
     if (det >= 0)
@@ -114,7 +135,10 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
     (void)threads;
 #endif
     const rsv_sim_params *p = &sim->p;
-    const hsize_t per_frame = sim->pixels, total = per_frame * (hsize_t)p->frames;
+    const hsize_t per_frame = sim->pixels;
+    const int sparse = p->min_counts > 0; /* only the pixels with counts >= min_counts */
+    hsize_t total = sparse ? 0 : per_frame * (hsize_t)p->frames;
+    const hsize_t unlimited = H5S_UNLIMITED;
     rsv_status st = RSV_OK;
     double *q = NULL;
     float *in = NULL;
@@ -141,11 +165,13 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
         st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: cannot write the NeXus groups", path);
         goto done;
     }
-    fspace = H5Screate_simple(1, &total, NULL);
+    fspace = H5Screate_simple(1, &total, sparse ? &unlimited : NULL);
     dcpl = H5Pcreate(H5P_DATASET_CREATE);
-    if (p->compress) {
+    if (p->compress || sparse) { /* a dataset that grows must be chunked */
         hsize_t chunk = per_frame < (1u << 18) ? per_frame : (1u << 18);
         H5Pset_chunk(dcpl, 1, &chunk);
+    }
+    if (p->compress) {
         H5Pset_shuffle(dcpl);
         H5Pset_deflate(dcpl, 4);
     }
@@ -172,18 +198,35 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
         rep.q_lo[a] = INFINITY;
         rep.q_hi[a] = -INFINITY;
     }
+    hsize_t written = 0;
     for (int f = 0; f < p->frames && st == RSV_OK; f++) {
         rsv_simulator_frame(sim, f, q, q + per_frame, q + 2 * per_frame, in);
+        hsize_t count = 0;
         for (hsize_t i = 0; i < per_frame; i++) {
-            fr[i] = f;
-            for (int a = 0; a < 3; a++) {
+            if (sparse && !(in[i] >= p->min_counts))
+                continue;
+            for (int a = 0; a < 3; a++) { /* kept pixels packed to the front (count <= i) */
                 double v = q[a * per_frame + i];
+                q[a * per_frame + count] = v;
                 rep.q_lo[a] = v < rep.q_lo[a] ? v : rep.q_lo[a];
                 rep.q_hi[a] = v > rep.q_hi[a] ? v : rep.q_hi[a];
             }
+            in[count] = in[i];
+            fr[count] = f;
             rep.intensity_max = in[i] > rep.intensity_max ? in[i] : rep.intensity_max;
+            count++;
         }
-        hsize_t start = (hsize_t)f * per_frame, count = per_frame;
+        hsize_t start = written;
+        written += count;
+        if (count == 0)
+            continue;
+        if (sparse) {
+            for (int c = 0; c < 5 && st == RSV_OK; c++)
+                if (H5Dset_extent(cols[c].id, &written) < 0)
+                    st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: growing %s failed", path, cols[c].name);
+            H5Sclose(fspace);
+            fspace = H5Screate_simple(1, &written, &unlimited);
+        }
         hid_t mspace = H5Screate_simple(1, &count, NULL);
         H5Sselect_hyperslab(fspace, H5S_SELECT_SET, &start, NULL, &count, NULL);
         const void *bufs[5] = {q, q + per_frame, q + 2 * per_frame, in, fr};
@@ -196,7 +239,7 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
             }
         H5Sclose(mspace);
     }
-    rep.samples = st == RSV_OK ? total : 0;
+    rep.samples = st == RSV_OK ? written : 0;
     rep.frames = p->frames;
     if (report)
         *report = rep;
