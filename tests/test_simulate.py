@@ -36,7 +36,7 @@ def read(path):
         meta = {k: float(det[k][()]) for k in det}
         meta["wavelength"] = float(f["/entry/instrument/source/wavelength"][()])
         s = f["/entry/sample"]
-        meta.update({k: float(s[k][()]) for k in s})
+        meta.update({k: float(s[k][()]) for k in s if s[k].shape == ()})
     return data, meta
 
 

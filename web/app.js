@@ -89,6 +89,11 @@ async function pollFrames() {
       Object.assign(st.stats, { level, final, seq, seconds: +res.headers.get('X-RSV-Seconds'),
                                 device: res.headers.get('X-RSV-Device') || '',
                                 rays: +res.headers.get('X-RSV-Rays') });
+      // the samples this view kept (a new threshold re-filters): the box and the HUD follow
+      const b = (res.headers.get('X-RSV-Bounds') || '').split(',').map(Number);
+      if (b.length === 6 && b.every(Number.isFinite)) st.bounds = { lo: b.slice(0, 3), hi: b.slice(3) };
+      const n = +res.headers.get('X-RSV-Samples');
+      if (Number.isFinite(n) && n > 0) st.samples = n;
       if (final) { st.stats.finalMs = ms; st.finalBlob = blob; }
       drawHud();
     } catch (e) { showError(e); await new Promise((r) => setTimeout(r, 500)); }
@@ -110,7 +115,7 @@ function drawOverlay() {
   const c = $('overlay'), ctx = c.getContext('2d');
   ctx.clearRect(0, 0, c.width, c.height);
   if (!st.showGrid || !st.info) return;
-  const lo = st.info.lo, hi = st.info.hi;
+  const { lo, hi } = st.bounds || st.info;
   const corner = (k) => [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a]));
   ctx.strokeStyle = 'rgba(255,255,255,0.6)';
   ctx.fillStyle = '#fff';
@@ -140,7 +145,7 @@ function drawHud() {
     `level ${s.level}${s.final ? ' (final)' : ''}  ${v.size}x${v.size}\n` +
     `render ${(s.seconds * 1000).toFixed(0)} ms${s.device ? ' on the ' + s.device.toUpperCase() : ''}` + (s.final && s.seconds > 0 ? `  ${(s.rays / s.seconds / 1e6).toFixed(2)} Mrays/s` : '') + '\n' +
     `first preview ${s.firstMs === null ? '-' : s.firstMs.toFixed(0) + ' ms'}  final ${s.finalMs === null ? '-' : s.finalMs.toFixed(0) + ' ms'}\n` +
-    `${st.info.samples.toLocaleString()} samples  ${v.interp}  r ${v.radius.toPrecision(3)}  ${v.mode}` +
+    `${(st.samples || st.info.samples).toLocaleString()} samples  ${v.interp}  r ${v.radius.toPrecision(3)}  ${v.mode}` +
     (st.trace ? '\nTRACE: click a pixel' : '');
 }
 

@@ -448,10 +448,13 @@ static void handle_frame(rsv_server *s, const char *query, rsv_http_response *r)
         respond(r, 200, "image/png", ss->png, ss->png_len);
         snprintf(r->headers, sizeof r->headers,
                  "X-RSV-Seq: %llu\nX-RSV-Level: %d\nX-RSV-Stride: %d\nX-RSV-Final: %d\n"
-                 "X-RSV-Seconds: %.4f\nX-RSV-Rays: %llu\nX-RSV-Device: %s\nCache-Control: no-store\n",
+                 "X-RSV-Seconds: %.4f\nX-RSV-Rays: %llu\nX-RSV-Device: %s\n"
+                 "X-RSV-Samples: %zu\nX-RSV-Bounds: %.9g,%.9g,%.9g,%.9g,%.9g,%.9g\n"
+                 "Cache-Control: no-store\n",
                  (unsigned long long)ss->result_seq, ss->result_level, ss->result_stride,
                  ss->result_final, ss->seconds, (unsigned long long)ss->rays,
-                 ss->device == RSV_DEVICE_CUDA ? "gpu" : "cpu");
+                 ss->device == RSV_DEVICE_CUDA ? "gpu" : "cpu", ss->samples, ss->lo[0], ss->lo[1],
+                 ss->lo[2], ss->hi[0], ss->hi[1], ss->hi[2]);
     }
     pthread_mutex_unlock(&ss->lock);
     rsv__session_release(s, ss);

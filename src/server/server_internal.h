@@ -57,6 +57,8 @@ typedef struct rsv__session {
     double seconds;
     uint64_t rays, estimates;
     rsv_device device;          /* where the last view was rendered */
+    double lo[3], hi[3];       /* the bounds and count of the samples the last view kept */
+    size_t samples;
     int users;                 /* requests holding the session (under the server's lock) */
     uint64_t error_seq;        /* the view that failed, and why */
     char error[256];

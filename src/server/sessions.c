@@ -241,8 +241,11 @@ static void *session_main(void *arg)
             (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, 0, &err)) == RSV_OK) {
             rsv_device_info di;
             rsv_renderer_device_info(ss->renderer, &di);
+            const rsv_dataset *kept = cf->filtered ? cf->filtered : ss->server->dataset;
             pthread_mutex_lock(&ss->lock);
             ss->device = di.device;
+            rsv_dataset_bounds(kept, ss->lo, ss->hi); /* the box the viewer draws */
+            ss->samples = rsv_dataset_count(kept);
             pthread_mutex_unlock(&ss->lock);
             char note[64]; /* what the saved PNG's view needs beyond the renderer's settings */
             snprintf(note, sizeof note, "{\"threshold\":%.17g}", v.key.threshold);
