@@ -108,6 +108,7 @@ rsv_py_test(test_real_data)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
 rsv_py_test(test_first_image)
+rsv_py_test(test_view)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """rsv render against an independent double-precision reference renderer written from SPEC
 §3-§6 alone (numpy + scipy cKDTree): the film-small preset at 64x64 with an explicit camera
-and transfer function, for IDW1, IDW2, kriging and an anisotropic metric, in DVR and MIP.
+and transfer function, for IDW1, IDW2, kriging and an anisotropic metric, in DVR and MIP (and sum for IDW1), MIP and sum showing the
+background where no point of a ray has s > 0.
 PSNR >= 40 dB each. Also checks that --skip exact and --skip none give the same image."""
 import os
 import struct
@@ -120,6 +121,9 @@ def reference(estimate, mode):
             c = tf(s.max())
             img[n] = c[:3] if s.max() > 0 and c[3] > 0 else 0
             continue
+        if mode == "sum":  # the mean of s over the ray's points; the background if all are 0
+            img[n] = tf(s.mean())[:3] if s.sum() > 0 else 0
+            continue
         C, A = np.zeros(3), 0.0
         for c in tf(s):
             C += (1 - A) * c[3] * c[:3]
@@ -150,7 +154,7 @@ common = ["--threshold", THRESHOLD, "--radius", R, "--step", STEP, "--size", f"{
           "--eye", ",".join(map(repr, eye)), "--look-at", ",".join(map(repr, look)), "--fov", FOV,
           "--tf", tf_file, "--quiet"]
 for name, args, est in cases:
-    for mode in ("dvr", "mip"):
+    for mode in ("dvr", "mip", "sum") if name == "idw1" else ("dvr", "mip"):
         png = os.path.join(d, f"{name}-{mode}.png")
         rc, out, err = run("render", film, "-o", png, "--mode", mode, *common, *args)
         check(rc == 0, f"{name} {mode}: exit {rc}: {err}")
@@ -161,7 +165,7 @@ for name, args, est in cases:
         p = psnr(got, want)
         print(f"{name} {mode}: PSNR {p:.1f} dB, max difference {np.abs(got - want).max()}")
         check(p >= 40, f"{name} {mode}: PSNR {p:.1f} dB < 40")
-        check(want.max() > 50, f"{name} {mode}: the reference image is nearly black")
+        check(want.max() > (20 if mode == "sum" else 50), f"{name} {mode}: the reference image is nearly black")
         if name == "idw1":
             png2 = os.path.join(d, f"{name}-{mode}-none.png")
             run("render", film, "-o", png2, "--mode", mode, "--skip", "none", *common, *args, check_rc=0)

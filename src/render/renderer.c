@@ -332,6 +332,7 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
     invalidate_view(r);
     memcpy(r->eye, eye, sizeof r->eye);
     memcpy(r->forward, cam.f, sizeof r->forward);
+    memcpy(r->forward_given, forward, sizeof r->forward_given);
     r->p.fov_deg = fov_deg;
     return RSV_OK;
 }

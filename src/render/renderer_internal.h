@@ -17,6 +17,8 @@ struct rsv_renderer {
     rsv_render_params p;
     rsv__camera cam;
     double eye[3], forward[3]; /* absolute, as resolved */
+    double forward_given[3];   /* the forward vector as set (the view's JSON: normalising
+                                  it again gives forward to the bit, unlike forward itself) */
     double lo[3], hi[3];       /* bounds, relative to the field's origin */
     double step;
     double inv_log_max;

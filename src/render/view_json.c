@@ -79,7 +79,7 @@ char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figur
         return NULL;
     cJSON_AddStringToObject(o, "rsv_version", RSV_VERSION_STRING);
     add_vec(o, "eye", r->eye, 3);
-    add_vec(o, "forward", r->forward, 3);
+    add_vec(o, "forward", r->forward_given, 3);
     add_num(o, "fov", r->p.fov_deg);
     cJSON_AddNumberToObject(o, "width", r->p.width);
     cJSON_AddNumberToObject(o, "height", r->p.height);
