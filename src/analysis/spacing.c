@@ -13,6 +13,8 @@
 
 #define LATTICE_NEIGHBOURS 16
 #define SEARCH_CELLS 24        /* neighbours farther than this many cells do not count */
+#define PILOT_CELLS 8          /* over chosen probes: in the pilot pass, this many */
+#define CHOSEN_CELLS 12        /* and then this many (a layer spacing up to 24 in-layer ones) */
 #define OFF_LINE_COS 0.8     /* |cos| to the first lattice vector below this: off its line */
 #define OUT_OF_LAYER_COS 0.6 /* |cos| to the layer normal at least this: off the layer */
 
@@ -78,11 +80,11 @@ static double dot3(const double a[3], const double b[3])
  * neighbour gives the first lattice vector, the nearest one off its line the second, the
  * nearest one off their plane the third. Detector pixels are square, so two of the three
  * spacings (the in-layer ones) are alike; the odd one out is the spacing between layers. */
-static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
+static void lattice_spacing(const rsv__index *g, const double q[3], size_t self, double reach,
                             double *in_layer, double *between)
 {
     rsv__knn_result nb[LATTICE_NEIGHBOURS];
-    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, g->grid.cell * SEARCH_CELLS, NULL, NULL, nb);
+    int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, reach, NULL, NULL, nb);
     *in_layer = *between = NAN;
     if (found < 1)
         return;
@@ -107,7 +109,7 @@ static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
     for (int a = 0; a < 3; a++)
         f.normal[a] /= nn;
     rsv__knn_result third;
-    if (rsv__knn_query(g, q, self, 1, g->grid.cell * SEARCH_CELLS, accept_out_of_layer, &f, &third) != 1) {
+    if (rsv__knn_query(g, q, self, 1, reach, accept_out_of_layer, &f, &third) != 1) {
         *in_layer = *between = s1; /* a single layer */
         return;
     }
@@ -121,24 +123,124 @@ static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
     }
 }
 
-/* Nearest-neighbour distances of one probe: within its layer and to the next layer. */
-static void probe_spacing(const rsv__index *g, const rsv_dataset *ds, const int32_t *frame_of,
-                          size_t s, double *in_layer, double *between)
+/* The samples the index is built over: the dataset's, or (for probes chosen in one part of
+ * it) those near the probes, numbered anew (frame_of in that numbering). */
+typedef struct spacing_set {
+    const float *x, *y, *z;
+    const int32_t *frame_of; /* NULL: frames unknown */
+    size_t n;
+    double reach; /* neighbours farther than this do not count */
+} spacing_set;
+
+/* Nearest-neighbour distances of probe s (in the set's numbering): within its layer and to
+ * the next layer. */
+static void probe_spacing(const rsv__index *g, const spacing_set *set, size_t s, double *in_layer,
+                          double *between)
 {
-    const double q[3] = {ds->x[s], ds->y[s], ds->z[s]};
-    if (!frame_of) {
-        lattice_spacing(g, q, s, in_layer, between);
+    const double q[3] = {set->x[s], set->y[s], set->z[s]};
+    if (!set->frame_of) {
+        lattice_spacing(g, q, s, set->reach, in_layer, between);
         return;
     }
-    probe_filter f = {.frame_of = frame_of, .frame = frame_of[s]};
+    probe_filter f = {.frame_of = set->frame_of, .frame = set->frame_of[s]};
     rsv__knn_result nb;
     *in_layer = *between = NAN;
     f.same_frame = 1;
-    if (rsv__knn_query(g, q, s, 1, g->grid.cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, set->reach, accept_frame, &f, &nb) == 1)
         *in_layer = sqrt(nb.dist2);
     f.same_frame = 0;
-    if (rsv__knn_query(g, q, s, 1, g->grid.cell * SEARCH_CELLS, accept_frame, &f, &nb) == 1)
+    if (rsv__knn_query(g, q, s, 1, set->reach, accept_frame, &f, &nb) == 1)
         *between = sqrt(nb.dist2);
+}
+
+/* An open-addressing set of coarse cells (keys never 0). */
+typedef struct cell_set {
+    uint64_t *key;
+    size_t mask;
+} cell_set;
+
+static uint64_t cell_key(const float *x, const float *y, const float *z, size_t i, double side)
+{
+    const double c[3] = {floor(x[i] / side), floor(y[i] / side), floor(z[i] / side)};
+    uint64_t k = 1;
+    for (int a = 0; a < 3; a++) /* 21 bits an axis, offset to stay positive */
+        k = k << 21 | ((uint64_t)(int64_t)(c[a] + (1 << 20)) & 0x1FFFFF);
+    return k;
+}
+
+static size_t cell_slot(const cell_set *h, uint64_t k)
+{
+    uint64_t x = k * 0x9E3779B97F4A7C15ull;
+    size_t i = (size_t)(x >> 17) & h->mask;
+    while (h->key[i] && h->key[i] != k)
+        i = (i + 1) & h->mask;
+    return i;
+}
+
+/* The samples within `reach` (per axis) of a probe: those in a coarse cell of side reach
+ * next to a probe's. Fills *set (owning x, y, z, frame_of) and moves probes[] into the new
+ * numbering. */
+static rsv_status near_probes(const rsv_dataset *ds, const int32_t *frame_of, size_t *probes,
+                              size_t n_probes, double reach, spacing_set *set, rsv__error *err)
+{
+    cell_set h = {0};
+    size_t slots = 64;
+    while (slots < 4 * 27 * n_probes)
+        slots *= 2;
+    h.key = calloc(slots, sizeof *h.key);
+    RSV__FAIL_IF(!h.key, err, RSV_ERR_NOMEM, "out of memory for %zu cells", slots);
+    h.mask = slots - 1;
+    for (size_t p = 0; p < n_probes; p++) {
+        const uint64_t k = cell_key(ds->x, ds->y, ds->z, probes[p], reach);
+        for (int dx = -1; dx <= 1; dx++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dz = -1; dz <= 1; dz++) {
+                    const uint64_t nk = k + ((uint64_t)(int64_t)dx << 42) + ((uint64_t)(int64_t)dy << 21) +
+                                        (uint64_t)(int64_t)dz;
+                    h.key[cell_slot(&h, nk)] = nk;
+                }
+    }
+    size_t m = 0;
+    unsigned char *in = malloc(ds->count ? ds->count : 1);
+    if (!in) {
+        free(h.key);
+        return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for %zu samples", ds->count);
+    }
+    for (size_t i = 0; i < ds->count; i++) {
+        const uint64_t k = cell_key(ds->x, ds->y, ds->z, i, reach);
+        in[i] = h.key[cell_slot(&h, k)] == k;
+        m += in[i];
+    }
+    free(h.key);
+    float *x = malloc(m * sizeof *x), *y = malloc(m * sizeof *y), *z = malloc(m * sizeof *z);
+    int32_t *fr = frame_of ? malloc(m * sizeof *fr) : NULL;
+    if (!x || !y || !z || (frame_of && !fr)) {
+        free(x), free(y), free(z), free(fr), free(in);
+        return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for %zu samples", m);
+    }
+    for (size_t i = 0, k = 0, p = 0; i < ds->count; i++) {
+        if (!in[i])
+            continue;
+        x[k] = ds->x[i], y[k] = ds->y[i], z[k] = ds->z[i];
+        if (fr)
+            fr[k] = frame_of[i];
+        while (p < n_probes && probes[p] == i) /* probes are ascending */
+            probes[p++] = k;
+        k++;
+    }
+    free(in);
+    *set = (spacing_set){x, y, z, fr, m, reach};
+    return RSV_OK;
+}
+
+static void set_free(spacing_set *set, const rsv_dataset *ds)
+{
+    if (set->x != ds->x) {
+        free((void *)set->x);
+        free((void *)set->y);
+        free((void *)set->z);
+        free((void *)set->frame_of);
+    }
 }
 
 /* A first guess of the cell side: the mean spacing if the samples filled the box. */
@@ -201,26 +303,39 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
     }
     double *in_layer = malloc(probes * sizeof *in_layer);
     double *between = malloc(probes * sizeof *between);
+    size_t *at = chosen ? malloc(probes * sizeof *at) : NULL; /* the probes in the set's numbering */
     rsv__index g;
     rsv_status st = RSV_OK;
-    if (!in_layer || !between)
+    if (!in_layer || !between || (chosen && !at))
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
     /* Two passes: a pilot on a coarse grid measures the spacing, then the grid is rebuilt
-     * with cells of about twice that, so a query visits few samples. */
+     * with cells of about twice that, so a query visits few samples. Probes chosen in a part
+     * of the data need only the samples within a query's reach of them. */
     double cell = initial_cell(ds);
     for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
-        st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, ds->count, ds->x, ds->y, ds->z, NULL,
-                               cell, cell, 0);
-        if (st != RSV_OK)
-            break;
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
+        spacing_set set = {ds->x, ds->y, ds->z, frame_of, ds->count, cell * SEARCH_CELLS};
+        if (chosen) { /* the pilot needs the nearest neighbours only: a shorter reach */
+            for (long i = 0; i < n_probe; i++)
+                at[i] = chosen[(size_t)i * probes / (size_t)n_probe];
+            st = near_probes(ds, frame_of, at, (size_t)n_probe,
+                             cell * (pass == 0 ? PILOT_CELLS : CHOSEN_CELLS), &set, &ds->err);
+            if (st != RSV_OK)
+                break;
+        }
+        st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, set.n, set.x, set.y, set.z, NULL,
+                               cell, cell, 0);
+        if (st != RSV_OK) {
+            set_free(&set, ds);
+            break;
+        }
 #pragma omp parallel for schedule(dynamic, 16)
         for (long i = 0; i < n_probe; i++) {
-            size_t s = chosen ? chosen[(size_t)i * probes / (size_t)n_probe]
-                              : probe_index((size_t)i, (size_t)n_probe, ds->count);
-            probe_spacing(&g, ds, frame_of, s, &in_layer[i], &between[i]);
+            size_t s = chosen ? at[i] : probe_index((size_t)i, (size_t)n_probe, ds->count);
+            probe_spacing(&g, &set, s, &in_layer[i], &between[i]);
         }
         rsv__index_free(&g);
+        set_free(&set, ds);
         if (pass == 0) {
             double pilot = median_finite(in_layer, (size_t)n_probe);
             if (isfinite(pilot) && pilot > 0)
@@ -230,6 +345,7 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
             out->between_layer = median_finite(between, probes);
         }
     }
+    free(at);
     const int by_frames = frame_of != NULL;
     free(in_layer);
     free(between);

@@ -15,6 +15,7 @@
 #define MAD_TO_SIGMA 1.4826            /* sigma of a normal distribution from its MAD */
 #define BRIGHT_SAMPLES 40000           /* the spacing is probed among the brightest 40,000 */
 #define SPACING_PROBES 4000
+#define LARGE_SET ((size_t)1 << 24)    /* samples above which 1000 probes are enough */
 #define BOUNDS_TAIL 0.005              /* robust bounds: 0.5 % of the signal cut at each end */
 #define CHORD_SAMPLES ((size_t)1 << 22) /* signal samples the feature size is measured on */
 #define FEATURE_STEPS_MAX 64.0
@@ -179,7 +180,9 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
         signal += ds->intensity[i] >= threshold;
     }
     out->signal = signal;
-    const size_t probes = bright < SPACING_PROBES ? bright : SPACING_PROBES;
+    /* probes spread over a large data set need most of it near them: fewer there */
+    const size_t want = n > LARGE_SET ? SPACING_PROBES / 4 : SPACING_PROBES;
+    const size_t probes = bright < want ? bright : want;
     size_t *chosen = malloc((probes ? probes : 1) * sizeof *chosen);
     RSV__FAIL_IF(!chosen, &ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
     for (size_t i = 0, seen = 0, k = 0; i < n && k < probes; i++)
