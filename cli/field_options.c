@@ -37,14 +37,16 @@ const struct option field_longopts[] = {
 
 const char *const field_options_help =
     "Field estimate (SPEC §2-3):\n"
-    "  --radius R             INTERPOLATION_RADIUS (default: the suggestion of rsv info)\n"
+    "  --radius R             INTERPOLATION_RADIUS (default: chosen from the data, from the\n"
+    "                         spacing where the signal is: rsv info's 'chosen')\n"
     "  --interp M             idw1 (default), idw2, idw:U (any power U > 0), kriging\n"
     "  --variogram-radius R   VARIOGRAM_RADIUS of kriging's 1 - exp(-h/R) (default: radius)\n"
     "  --kriging-max K        kriging uses the K nearest neighbours within r (default 64, <= 512)\n"
     "  --aniso a11,...,a33    ANISO_MATRIX, 9 numbers, symmetric positive definite\n"
     "  --index grid|octree    DATA_STRUCTURE (default grid)\n"
     "  --neighbours radius|leaf  NEIGHBOUR_MODE: within r (1, default) or the octree leaf (0)\n"
-    "  --threshold T          FILTERING_THRESHOLD: drop samples with I < T (default 0)\n"
+    "  --threshold T          FILTERING_THRESHOLD: drop samples with I < T (default: chosen\n"
+    "                         from the data, 3 sigma above the background; 0 keeps all)\n"
     "  --median               MEDIAN_FILTERING on\n"
     "  --median-radius R      MEDIAN_RADIUS (default: the interpolation radius)\n"
     "  --median-sigma S       THRESHOLD_MEDIAN_FILTER (default 15)\n"
