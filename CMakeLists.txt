@@ -200,5 +200,7 @@ add_subdirectory(tests)
 # ---- benchmarks (not tests: they print numbers, see bench/RESULTS.md) -------------------------
 add_executable(bench_neighbours bench/bench_neighbours.c)
 target_link_libraries(bench_neighbours PRIVATE rsv_shared m)
+add_executable(bench_suggest bench/bench_suggest.c)
+target_link_libraries(bench_suggest PRIVATE rsv_shared m)
 add_executable(png_compare bench/png_compare.c)
 target_link_libraries(png_compare PRIVATE PNG::PNG m)

@@ -19,12 +19,22 @@ echo
 echo "== rsv render: the whole map, annotated"
 "$rsv" render "$out/film-small.h5" --threshold 10 --tf "$here/docs/examples/film-tf.txt" \
   --size 800x800 --annotate -o "$out/film-small.png"
+echo
+echo "== rsv render with no settings: each one chosen from the data, and printed as flags"
+"$rsv" render "$out/film-small.h5" -o "$out/film-small-default.png"
+if [ -f "$here/../shared/data/zr-dac-1idc.h5" ]; then
+  echo
+  echo "== the same on a real far-field HEDM rotation (alpha-Zr and diamond anvils, APS 1-ID-C)"
+  "$rsv" render "$here/../shared/data/zr-dac-1idc.h5" -o "$out/zr-default.png"
+fi
 if [ -f "$here/../shared/data/au111-34idc.h5" ]; then
   echo
   echo "== rsv info: a real measurement, the Au(111) Bragg peak from APS 34-ID-C"
   "$rsv" info "$here/../shared/data/au111-34idc.h5"
 fi
 echo
-echo "Open $out/film-small.png and $out/film-small-slice.png to see the results."
+echo "Open $out/film-small.png, $out/film-small-default.png and $out/film-small-slice.png"
+echo "(and $out/zr-default.png) to see the results; 'rsv render FILE --view IMAGE.png' renders"
+echo "any of them again from the view it carries."
 echo "For the interactive viewer run:  $rsv serve $out/film-small.h5 --threshold 10"
 echo "and open the address it prints (http://127.0.0.1:8080/) in a browser."

@@ -88,6 +88,24 @@ try {
   const png = readFileSync(saved);
   check(png.subarray(1, 4).toString() === 'PNG', 'the saved file is not a PNG');
   check(png.readUInt32BE(16) === 1024 && png.readUInt32BE(20) === 1024, 'the saved PNG is not 1024x1024');
+  const chunk = png.indexOf('iTXtrsv:view');
+  check(chunk > 0, 'the saved PNG carries no rsv:view chunk');
+  if (chunk > 0) {
+    const len = png.readUInt32BE(chunk - 4), body = png.subarray(chunk + 4, chunk + 4 + len).toString();
+    const view = JSON.parse(body.slice(body.indexOf('{')));
+    check(view.width === 1024 && Array.isArray(view.eye) && Array.isArray(view.tf) && view.threshold === 10,
+          `the saved PNG's view: ${JSON.stringify(view).slice(0, 200)}`);
+  }
+
+  // a new threshold re-filters: the box drawn and the sample count follow it
+  const before = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples }));
+  await page.locator('#threshold').fill('300');
+  await page.locator('#threshold').dispatchEvent('change');
+  await waitFinal('threshold 300');
+  const after = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples }));
+  check(before.n > 0 && after.n > 0 && after.n < before.n, `the sample count did not follow the threshold: ${before.n} -> ${after.n}`);
+  check(after.b && before.b && JSON.stringify(after.b) !== JSON.stringify(before.b),
+        `the box did not follow the threshold: ${JSON.stringify(before.b)} -> ${JSON.stringify(after.b)}`);
 
   // trace mode: 't', then a click on the image plots the ray's profile
   await page.locator('#image').focus();
