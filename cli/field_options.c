@@ -88,6 +88,8 @@ void chosen_print(const char *cmd, const field_options *o)
  * to the loaded samples) and the radius. Returns 0 or 1 after printing why. */
 static int choose_from_data(const char *cmd, const char *input, field_options *o, rsv_dataset *ds)
 {
+    if (o->s.threshold_set && o->s.radius_set && !o->defer_chosen)
+        return 0; /* probe, slice: nothing left to choose */
     if (rsv_dataset_count(ds) >= 2 &&
         rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
         o->have_sug = 1;

@@ -163,8 +163,12 @@ static uint64_t cell_key(const float *x, const float *y, const float *z, size_t 
 {
     const double c[3] = {floor(x[i] / side), floor(y[i] / side), floor(z[i] / side)};
     uint64_t k = 1;
-    for (int a = 0; a < 3; a++) /* 21 bits an axis, offset to stay positive */
-        k = k << 21 | ((uint64_t)(int64_t)(c[a] + (1 << 20)) & 0x1FFFFF);
+    for (int a = 0; a < 3; a++) { /* 21 bits an axis, offset to stay positive; cells beyond
+                                     2^20 from the origin share the edge cell (more samples
+                                     kept, never fewer) */
+        const double u = c[a] < -(1 << 20) + 1 ? 1 : c[a] > (1 << 20) - 2 ? (1 << 21) - 2 : c[a] + (1 << 20);
+        k = k << 21 | (uint64_t)u;
+    }
     return k;
 }
 
