@@ -203,7 +203,7 @@ typedef struct rsv_suggestion {
     double tf_low, tf_high;     /* the transfer function's range in counts: opacity 0 up to
                                    tf_low (the top of the background), rising to tf_high (I_max) */
     double feature_size;        /* the signal's mean chord (4 V / S of the space within cells
-                                   of side r that hold a signal sample) */
+                                   of side 2r that hold a signal sample) */
     double feature_steps;       /* feature_size / step, in [1, 64]: the TF's opacity is that
                                    of a ray crossing a typical feature */
     double lo[3], hi[3];        /* the signal's robust bounds (0.5 % cut at each end of each
@@ -365,10 +365,11 @@ RSV_API rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands);
 RSV_API rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name);
 
 /* A named colormap spread over s in [s_low, s_high] (0 <= s_low < s_high <= 1), the first
- * colour below and the last above, with the opacity of a step alpha = 1 - (1 - u)^(1/steps),
- * u = (s - s_low) / (s_high - s_low) in [0, 1]: a ray that crosses `steps` steps (>= 1) of
- * value s gathers opacity u, so every decade above the background stays visible, and a
- * feature many steps deep does not hide what lies behind it. rsv_normalised_intensity()
+ * colour below and the last above, with the opacity of a step
+ * alpha = 1 - (1 - sqrt(u))^(1/steps), u = (s - s_low) / (s_high - s_low) in [0, 1]: a ray
+ * that crosses `steps` steps (>= 1) of value s gathers opacity sqrt(u), so every decade
+ * above the background stays visible, and a feature many steps deep does not hide what
+ * lies behind it. rsv_normalised_intensity()
  * gives the s of an intensity. */
 RSV_API rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, double s_low,
                                              double s_high, double steps);

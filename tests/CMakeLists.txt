@@ -19,6 +19,7 @@ endfunction()
 
 rsv_c_test(test_dataset)
 rsv_c_test(test_stats)
+rsv_c_test(test_suggest)
 rsv_c_test(test_internal)
 # ... and again on a file system without hard links or O_TMPFILE (tests/no_links.c); under
 # ASan the shim is preloaded ahead of its runtime, which it tolerates when told

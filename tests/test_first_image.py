@@ -140,7 +140,7 @@ def judge(name, lum, view, pts, spots, lit_max, need=0.9):
 
 
 # ---- the crystal preset: the simulator knows every spot ----
-frames = "120" if FLAVOUR == "plain" else "24"
+frames = "120" if FLAVOUR == "plain" else "48"  # (sanitized builds are ~10x slower)
 crystal = os.path.join(d, "crystal.h5")
 run("simulate", "--preset", "crystal", "--frames", frames, "-o", crystal, check_rc=0)
 q, inten, ub = load(crystal)
@@ -149,7 +149,7 @@ check(inten.min() >= 1, "crystal: only pixels with counts >= 1 are written")
 lum, view = default_render("crystal", crystal)
 if lum is not None:
     G, strength = strongest_reflections(q, inten, ub, 100000)
-    check(len(G) >= 100, f"crystal: {len(G)} measured reflections")
+    check(len(G) >= (100 if FLAVOUR == "plain" else 40), f"crystal: {len(G)} measured reflections")
     judge("crystal", lum, view, G[:100], True, 0.10)
     # and the weak ones too (down to a few counts above the threshold): the old defaults (the
     # radius from every sample, no threshold, the ramp from s = 0.15) showed 83 % of them

@@ -4,10 +4,12 @@
 
 #include "rsv.h"
 
-/* rsv_dataset_spacing over the probes chosen[0..probes) (dataset indices; NULL: `probes`
- * spread over the whole dataset, 0 meaning 4000). The neighbours are every sample of the
- * dataset. */
-rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, int threads,
-                           rsv_spacing *out);
+/* rsv_dataset_spacing over the probes chosen[0..probes) (dataset indices, ascending; NULL:
+ * `probes` spread over the whole dataset, 0 meaning 4000). The neighbours within a layer are
+ * every sample of the dataset; those of the next layer only the samples with I >= signal
+ * (-INFINITY: all): a spot's continuation in the next frame, not an isolated noise pixel
+ * that a sparse file keeps there. */
+rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, double signal,
+                           int threads, rsv_spacing *out);
 
 #endif

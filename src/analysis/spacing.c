@@ -49,6 +49,8 @@ static size_t probe_index(size_t i, size_t probes, size_t n)
 
 typedef struct probe_filter {
     const int32_t *frame_of; /* frame of each sample (frames method) */
+    const float *v;          /* intensities, and the least a sample of the next layer needs */
+    double signal;
     int32_t frame;           /* the probe's frame */
     int same_frame;          /* 1: accept the probe's frame; 0: accept frame +-1 */
     double normal[3];        /* k-NN method: accept offsets along the layer normal */
@@ -59,13 +61,15 @@ static int accept_frame(const void *ctx, size_t index, const double off[3])
     (void)off;
     const probe_filter *f = ctx;
     int32_t fr = f->frame_of[index];
-    return f->same_frame ? fr == f->frame : (fr == f->frame - 1 || fr == f->frame + 1);
+    return f->same_frame ? fr == f->frame
+                         : (fr == f->frame - 1 || fr == f->frame + 1) && f->v[index] >= f->signal;
 }
 
 static int accept_out_of_layer(const void *ctx, size_t index, const double off[3])
 {
-    (void)index;
     const probe_filter *f = ctx;
+    if (!(f->v[index] >= f->signal))
+        return 0;
     double d = sqrt(off[0] * off[0] + off[1] * off[1] + off[2] * off[2]);
     double c = off[0] * f->normal[0] + off[1] * f->normal[1] + off[2] * f->normal[2];
     return d > 0 && fabs(c) >= OUT_OF_LAYER_COS * d;
@@ -81,7 +85,7 @@ static double dot3(const double a[3], const double b[3])
  * nearest one off their plane the third. Detector pixels are square, so two of the three
  * spacings (the in-layer ones) are alike; the odd one out is the spacing between layers. */
 static void lattice_spacing(const rsv__index *g, const double q[3], size_t self, double reach,
-                            double *in_layer, double *between)
+                            const float *v, double signal, double *in_layer, double *between)
 {
     rsv__knn_result nb[LATTICE_NEIGHBOURS];
     int found = rsv__knn_query(g, q, self, LATTICE_NEIGHBOURS, reach, NULL, NULL, nb);
@@ -101,7 +105,7 @@ static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
         return; /* a line of samples: no layer structure to read */
     const double s2 = sqrt(nb[second].dist2);
     const double *v2 = nb[second].off;
-    probe_filter f = {0};
+    probe_filter f = {.v = v, .signal = signal};
     f.normal[0] = v1[1] * v2[2] - v1[2] * v2[1];
     f.normal[1] = v1[2] * v2[0] - v1[0] * v2[2];
     f.normal[2] = v1[0] * v2[1] - v1[1] * v2[0];
@@ -126,10 +130,11 @@ static void lattice_spacing(const rsv__index *g, const double q[3], size_t self,
 /* The samples the index is built over: the dataset's, or (for probes chosen in one part of
  * it) those near the probes, numbered anew (frame_of in that numbering). */
 typedef struct spacing_set {
-    const float *x, *y, *z;
+    const float *x, *y, *z, *v;
     const int32_t *frame_of; /* NULL: frames unknown */
     size_t n;
-    double reach; /* neighbours farther than this do not count */
+    double reach;  /* neighbours farther than this do not count */
+    double signal; /* the next layer's samples count from this intensity (-inf: all) */
 } spacing_set;
 
 /* Nearest-neighbour distances of probe s (in the set's numbering): within its layer and to
@@ -139,10 +144,11 @@ static void probe_spacing(const rsv__index *g, const spacing_set *set, size_t s,
 {
     const double q[3] = {set->x[s], set->y[s], set->z[s]};
     if (!set->frame_of) {
-        lattice_spacing(g, q, s, set->reach, in_layer, between);
+        lattice_spacing(g, q, s, set->reach, set->v, set->signal, in_layer, between);
         return;
     }
-    probe_filter f = {.frame_of = set->frame_of, .frame = set->frame_of[s]};
+    probe_filter f = {.frame_of = set->frame_of, .v = set->v, .signal = set->signal,
+                      .frame = set->frame_of[s]};
     rsv__knn_result nb;
     *in_layer = *between = NAN;
     f.same_frame = 1;
@@ -217,15 +223,16 @@ static rsv_status near_probes(const rsv_dataset *ds, const int32_t *frame_of, si
     }
     free(h.key);
     float *x = malloc(m * sizeof *x), *y = malloc(m * sizeof *y), *z = malloc(m * sizeof *z);
+    float *v = malloc(m * sizeof *v);
     int32_t *fr = frame_of ? malloc(m * sizeof *fr) : NULL;
-    if (!x || !y || !z || (frame_of && !fr)) {
-        free(x), free(y), free(z), free(fr), free(in);
+    if (!x || !y || !z || !v || (frame_of && !fr)) {
+        free(x), free(y), free(z), free(v), free(fr), free(in);
         return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for %zu samples", m);
     }
     for (size_t i = 0, k = 0, p = 0; i < ds->count; i++) {
         if (!in[i])
             continue;
-        x[k] = ds->x[i], y[k] = ds->y[i], z[k] = ds->z[i];
+        x[k] = ds->x[i], y[k] = ds->y[i], z[k] = ds->z[i], v[k] = ds->intensity[i];
         if (fr)
             fr[k] = frame_of[i];
         while (p < n_probes && probes[p] == i) /* probes are ascending */
@@ -233,7 +240,7 @@ static rsv_status near_probes(const rsv_dataset *ds, const int32_t *frame_of, si
         k++;
     }
     free(in);
-    *set = (spacing_set){x, y, z, fr, m, reach};
+    *set = (spacing_set){x, y, z, v, fr, m, reach, set->signal};
     return RSV_OK;
 }
 
@@ -243,6 +250,7 @@ static void set_free(spacing_set *set, const rsv_dataset *ds)
         free((void *)set->x);
         free((void *)set->y);
         free((void *)set->z);
+        free((void *)set->v);
         free((void *)set->frame_of);
     }
 }
@@ -280,8 +288,8 @@ static void suggest_radius(rsv_spacing *out)
     out->suggested_step = out->suggested_radius / 2;
 }
 
-rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, int threads,
-                           rsv_spacing *out)
+rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, double signal,
+                           int threads, rsv_spacing *out)
 {
     RSV__FAIL_IF(ds->count < 2, &ds->err, RSV_ERR_EMPTY,
                  "spacing needs at least 2 samples (the dataset has %zu)", ds->count);
@@ -318,7 +326,8 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
     double cell = initial_cell(ds);
     for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
-        spacing_set set = {ds->x, ds->y, ds->z, frame_of, ds->count, cell * SEARCH_CELLS};
+        spacing_set set = {ds->x, ds->y, ds->z, ds->intensity, frame_of, ds->count,
+                           cell * SEARCH_CELLS, signal};
         if (chosen) { /* the pilot needs the nearest neighbours only: a shorter reach */
             for (long i = 0; i < n_probe; i++)
                 at[i] = chosen[(size_t)i * probes / (size_t)n_probe];
@@ -364,5 +373,5 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
 rsv_status rsv_dataset_spacing(rsv_dataset *ds, size_t probes, int threads, rsv_spacing *out)
 {
     rsv__error_clear(&ds->err);
-    return rsv__spacing_at(ds, NULL, probes, threads, out);
+    return rsv__spacing_at(ds, NULL, probes, -INFINITY, threads, out);
 }

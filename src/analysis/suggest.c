@@ -167,8 +167,12 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
     for (size_t i = 0, k = 0; k < m; i += stride, k++)
         v[k] = ds->intensity[i];
     out->bright = kth(v, m, (size_t)((1 - top) * (double)(m - 1)));
-    if (!(out->bright >= ds->options.threshold))
-        out->bright = ds->options.threshold;
+    /* ... and never below the signal: the load's threshold if it cut the data (the
+     * background's estimate is then biased, and its threshold would move with the user's),
+     * else the one chosen here */
+    const double floor_level = ds->options.threshold > 0 ? ds->options.threshold : threshold;
+    if (!(out->bright >= floor_level))
+        out->bright = floor_level;
     free(v);
 
     /* 3. the spacing where the signal is brightest (inside spots, rods and fringes, where
@@ -191,7 +195,7 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
                 chosen[k++] = i;
             seen++;
         }
-    rsv_status st = rsv__spacing_at(ds, chosen, probes, threads, &out->spacing);
+    rsv_status st = rsv__spacing_at(ds, chosen, probes, floor_level, threads, &out->spacing);
     free(chosen);
     RSV__TRY(st);
     out->radius = out->spacing.suggested_radius;
@@ -203,9 +207,9 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
     if (!(out->tf_low < out->tf_high))
         out->tf_low = 1;
 
-    /* the opacity: a ray through a typical feature of the signal at value u gathers u,
+    /* the opacity: a ray through a typical feature of the signal at value u gathers sqrt(u),
      * whether features are a few steps across (sparse spots) or hundreds (a dense peak) */
-    RSV__TRY(mean_chord(ds, threshold, signal, out->radius, &out->feature_size));
+    RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
     out->feature_steps = out->step > 0 ? out->feature_size / out->step : 1;
     out->feature_steps = out->feature_steps < 1 ? 1
                          : out->feature_steps > FEATURE_STEPS_MAX ? FEATURE_STEPS_MAX

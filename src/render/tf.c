@@ -79,7 +79,7 @@ rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, double s_low,
         const double u = (double)k / (COLORMAP_POINTS - 1);
         x[n] = k == COLORMAP_POINTS - 1 ? s_high : s_low + u * (s_high - s_low);
         rsv__colormap_at(table, u, rgba[n]);
-        rgba[n][3] = 1 - pow(1 - u, 1 / steps);
+        rgba[n][3] = 1 - pow(1 - sqrt(u), 1 / steps);
     }
     if (s_high < 1) { /* the last colour above it */
         x[n] = 1;
