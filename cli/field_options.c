@@ -90,9 +90,14 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
 {
     if (o->s.threshold_set && o->s.radius_set && !o->defer_chosen)
         return 0; /* probe, slice: nothing left to choose */
-    if (rsv_dataset_count(ds) >= 2 &&
-        rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
+    const size_t n = rsv_dataset_count(ds);
+    if (n >= 2 && rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
         o->have_sug = 1;
+    else if (n >= 2 && !o->s.radius_set) {
+        fprintf(stderr, "rsv %s: %s: choosing the settings from the data failed: %s; give "
+                        "--radius (and --threshold)\n", cmd, input, rsv_dataset_error(ds));
+        return 1;
+    }
     const rsv_suggestion *g = &o->sug;
     if (o->have_sug && !o->s.threshold_set && g->threshold > o->s.load.threshold) {
         if (rsv_dataset_threshold(ds, g->threshold) != RSV_OK) {

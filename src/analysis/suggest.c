@@ -52,7 +52,7 @@ static void background_of(float *v, size_t n, double *level, double *sigma)
 
 /* The frames' background levels: the lowest and highest per-frame median (over at most
  * EXAMINED_MAX intensities a frame). */
-static rsv_status frame_levels(const rsv_dataset *ds, float *scratch, double range[2])
+static void frame_levels(const rsv_dataset *ds, float *scratch, double range[2])
 {
     range[0] = INFINITY;
     range[1] = -INFINITY;
@@ -68,9 +68,7 @@ static rsv_status frame_levels(const rsv_dataset *ds, float *scratch, double ran
         range[0] = m < range[0] ? m : range[0];
         range[1] = m > range[1] ? m : range[1];
     }
-    return RSV_OK;
 }
-
 
 static int compare_u64(const void *a, const void *b)
 {
