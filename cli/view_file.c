@@ -228,8 +228,12 @@ static void read_render(view_reader *v, field_options *fo, render_options *ro)
     rsv_settings *s = &fo->s;
     rsv_render_params *p = &s->render;
     double w = 0, h = 0, f[3];
-    const int hw = get_number(v, "width", 1, RSV_MAX_IMAGE_SIDE, &w);
-    const int hh = get_number(v, "height", 1, RSV_MAX_IMAGE_SIDE, &h);
+    int hw = get_number(v, "width", 1, RSV_MAX_IMAGE_SIDE, &w);
+    int hh = get_number(v, "height", 1, RSV_MAX_IMAGE_SIDE, &h);
+    if (!hw && !hh && get_number(v, "size", 1, RSV_MAX_IMAGE_SIDE, &w)) { /* an older viewer's */
+        h = w;
+        hw = hh = 1;
+    }
     if (hw || hh) {
         if (w != floor(w) || h != floor(h))
             fail(v, hw ? "width" : "height", "is not a whole number of pixels");

@@ -91,6 +91,14 @@ if rc == 0:
     a, b = read_png(from_json)[0], read_png(first)[0]
     check(abs(a.astype(float) - b).max() <= 1, "the viewer's JSON (TF as 0-255 points) gives the image within 1/255")
 
+# an older viewer's saved view (a square "size" instead of width and height)
+older = os.path.join(d, "older-view.json")
+with open(older, "w") as f:
+    json.dump({"eye": v["eye"], "forward": v["forward"], "size": 64}, f)
+from_older = os.path.join(d, "from-older.png")
+rc, _, err = run("render", data, "-o", from_older, "--quiet", "--view", older)
+check(rc == 0 and read_png(from_older)[0].shape[:2] == (64, 64), f"--view with 'size': a 64x64 image ({err[-200:]})")
+
 # a movie: every frame's view, a line each; its PNG frames carry theirs
 mp4 = os.path.join(d, "orbit.mp4")
 frames = os.path.join(d, "frames")

@@ -382,7 +382,9 @@ function bindControls() {
   $('preset').addEventListener('change', () => { recolour(); drawTf(); requestView(); });
   $('tf-reset').addEventListener('click', () => { st.view.tf = thin(st.info.view.tf); drawTf(); requestView(); });
   $('save-png').addEventListener('click', savePng);
-  $('save-json').addEventListener('click', () => download('rsv-view.json', new Blob([JSON.stringify(st.view, null, 1)], { type: 'application/json' })));
+  // the view object of docs/api.md (what `rsv render --view rsv-view.json` reads)
+  $('save-json').addEventListener('click', () => { const { session: _s, ...v } = viewBody();
+    download('rsv-view.json', new Blob([JSON.stringify(v, null, 1)], { type: 'application/json' })); });
   $('save-legacy').addEventListener('click', saveLegacy);
   $('load').addEventListener('change', (e) => load([...e.target.files]));
   $('slice-show').addEventListener('click', showSlice);
