@@ -75,6 +75,8 @@ int cmd_movie(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("movie", "-o OUT.mp4 is required");
+    if (check_output("movie", "-o", out) || (frames_dir && check_output("movie", "--frames-dir", frames_dir)))
+        return 1;
     if (!path == !orbit)
         return usage_error("movie", "give one of --path batch.txt or --orbit N");
     /* camera flags a movie would not use: refused, rather than silently ignored */

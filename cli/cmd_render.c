@@ -150,6 +150,8 @@ int cmd_render(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("render", "-o OUT.png is required");
+    if (check_output("render", "-o", out) || (trace_file && check_output("render", "--trace-file", trace_file)))
+        return 1;
     if (trace && (ti >= fo.s.render.width || tj >= fo.s.render.height)) /* before the data loads */
         return usage_error("render", "--trace-ray: pixel %d,%d is outside the %dx%d image", ti, tj,
                            fo.s.render.width, fo.s.render.height);

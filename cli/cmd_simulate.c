@@ -96,6 +96,8 @@ int cmd_simulate(int argc, char **argv)
         return usage_error("simulate", "--preset is required (%s)", rsv_sim_preset_names());
     if (!out)
         return usage_error("simulate", "-o OUT.h5 is required");
+    if (check_output("simulate", "-o", out))
+        return 1;
     rsv_sim_params p;
     if (rsv_sim_params_init(&p, preset) != RSV_OK)
         return usage_error("simulate", "unknown preset '%s' (presets: %s)", preset,

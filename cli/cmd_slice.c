@@ -20,7 +20,7 @@ static const char *const slice_help_head =
     "  --origin X,Y,Z         a corner of the patch (default: the lower corner of the\n"
     "                         bounds' mid-plane in z)\n"
     "  --u X,Y,Z, --v X,Y,Z   its edges (default: the bounds' x and y extents)\n"
-    "  --size WxH             points along u and v (default 512x512, at most 16384)\n"
+    "  --size WxH|N           points along u and v (N: N x N; default 512x512, at most 16384)\n"
     "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
     "  -o, --output FILE      the PNG to write (written atomically)\n"
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
@@ -94,6 +94,8 @@ int cmd_slice(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("slice", "-o slice.png is required");
+    if (check_output("slice", "-o", out) || (csv && check_output("slice", "--csv", csv)))
+        return 1;
     /* the plane's parameters checked before the load (u and v not given come from the
      * bounds: here, a unit box stands in for them) */
     rsv_slice_params early = sp;

@@ -6,6 +6,8 @@
 #include <string.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <unistd.h>
+#include <sys/stat.h>
 #include <stdlib.h>
 
 #include "options.h"
@@ -124,16 +126,21 @@ int opt_wxh(const char *cmd, const char *flag, const char *text, int lo, int hi,
 {
     char *end;
     errno = 0;
-    long a = strtol(text, &end, 10);
-    if (end == text || (*end != 'x' && *end != 'X')) {
-        fprintf(stderr, "rsv %s: %s: '%s' is not WIDTHxHEIGHT (e.g. 1024x768)\n", cmd, flag, text);
+    long a = strtol(text, &end, 10), b;
+    if (end != text && *end == '\0' && errno != ERANGE) { /* N: N x N, as RESOLUTION=N */
+        b = a;
+    } else if (end == text || (*end != 'x' && *end != 'X')) {
+        fprintf(stderr, "rsv %s: %s: '%s' is not N or WIDTHxHEIGHT (e.g. 512 or 1024x768)\n", cmd,
+                flag, text);
         return -1;
-    }
-    const char *rest = end + 1;
-    long b = strtol(rest, &end, 10);
-    if (end == rest || *end != '\0' || errno == ERANGE) {
-        fprintf(stderr, "rsv %s: %s: '%s' is not WIDTHxHEIGHT (e.g. 1024x768)\n", cmd, flag, text);
-        return -1;
+    } else {
+        const char *rest = end + 1;
+        b = strtol(rest, &end, 10);
+        if (end == rest || *end != '\0' || errno == ERANGE) {
+            fprintf(stderr, "rsv %s: %s: '%s' is not N or WIDTHxHEIGHT (e.g. 512 or 1024x768)\n",
+                    cmd, flag, text);
+            return -1;
+        }
     }
     if (a < lo || a > hi || b < lo || b > hi) {
         fprintf(stderr, "rsv %s: %s: %s: each side must be %d to %d\n", cmd, flag, text, lo, hi);
@@ -193,4 +200,33 @@ int command_input(const char *cmd, int argc, char **argv, int required, const ch
     if (required && !*input)
         return usage_error(cmd, "no INPUT named");
     return 0;
+}
+
+int check_output(const char *cmd, const char *flag, const char *path)
+{
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == path)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    struct stat st;
+    const char *why = NULL;
+    if (!path[0] || path[strlen(path) - 1] == '/')
+        why = "names a directory, not a file";
+    else if (stat(dir, &st) != 0)
+        why = errno == ENOENT ? "its directory does not exist" : strerror(errno);
+    else if (!S_ISDIR(st.st_mode))
+        why = "its directory is not a directory";
+    else if (access(dir, W_OK | X_OK) != 0)
+        why = errno == EROFS ? "its directory is on a read-only file system"
+                             : "its directory is not writable";
+    if (!why)
+        return 0;
+    fprintf(stderr, "rsv %s: %s %s: %s%s%s (nothing was read)\n", cmd, flag, path, why,
+            strcmp(why, "names a directory, not a file") ? ": " : "",
+            strcmp(why, "names a directory, not a file") ? dir : "");
+    return 1;
 }

@@ -38,5 +38,9 @@ extern const char *volatile cli_input_in_progress;
 /* rsv_dataset_load, with cli_input_in_progress set while it runs. */
 rsv_status cli_load(rsv_dataset *ds, const char *input);
 
+/* Before any work: 0 if a file can be made at `path` (its directory exists, is a directory
+ * and is writable), else prints "rsv CMD: FLAG PATH: ..." and returns 1. */
+int check_output(const char *cmd, const char *flag, const char *path);
+
 /* "X,Y,Z" (commas or spaces). */
 int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out);

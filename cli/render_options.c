@@ -39,7 +39,7 @@ static const struct option render_longopts[] = {
 
 const char *const render_options_help =
     "Image and camera (SPEC §4-§6):\n"
-    "  --size WxH             RESOLUTION, 1 to 16384 a side (default 512x512)\n"
+    "  --size WxH|N           RESOLUTION, 1 to 16384 a side (N: N x N; default 512x512)\n"
     "  --eye X,Y,Z            EYE_INITIAL (default: outside the bounds along (1,-0.8,0.5))\n"
     "  --forward X,Y,Z        FORWARD_INITIAL (default: towards the centre of the bounds)\n"
     "  --look-at X,Y,Z        forward = look-at - eye\n"

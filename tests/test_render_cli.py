@@ -269,4 +269,23 @@ check(p.returncode == 1 and "ffmpeg not found" in p.stderr, f"no ffmpeg: {p.retu
 check(not os.path.exists(noff), "an MP4 appeared without ffmpeg")
 check(sorted(os.listdir(noff + ".frames")) == [f"frame-{i:05d}.png" for i in range(3)], "frames kept")
 check(not any(".rsv-tmp-" in n for n in os.listdir(d)), "temporary files left behind")
+# --size N is N x N (as RESOLUTION=N in a config)
+square = os.path.join(d, "square.png")
+rc, _, err = run("render", film, "-o", square, "--radius", "0.0072", "--threshold", "5", "--size", "40", "--quiet")
+check(rc == 0 and png_size(square)[:2] == (40, 40), f"--size 40 renders 40x40: {rc} {err[-200:]}")
+
+# an output that cannot be written is an error before anything is read (the input named here
+# does not exist either: the message must be about the output)
+missing_input = os.path.join(d, "no-such-input.h5")
+for cmd, args in (("render", ["-o", "/no/such/dir/out.png"]), ("render", ["-o", d + "/"]),
+                  ("render", ["-o", out, "--trace-ray", "1,1", "--trace-file", "/no/such/dir/t.csv"]),
+                  ("slice", ["-o", "/no/such/dir/s.png"]), ("slice", ["-o", out, "--csv", "/no/such/dir/s.csv"]),
+                  ("movie", ["--orbit", "2", "-o", "/no/such/dir/m.mp4"]),
+                  ("movie", ["--orbit", "2", "-o", os.path.join(d, "m.mp4"), "--frames-dir", "/no/such/dir/frames"])):
+    rc, _, err = run(cmd, missing_input, *args)
+    check(rc == 1 and "nothing was read" in err and "no-such-input" not in err and err.count("\n") == 1,
+          f"rsv {cmd} {' '.join(args)}: the output's error before any reading: {rc} {err!r}")
+rc, _, err = run("simulate", "--preset", "film-small", "-o", "/no/such/dir/sim.h5")
+check(rc == 1 and "/no/such/dir" in err and "does not exist" in err, f"simulate to a missing directory: {rc} {err!r}")
+
 finish("test_render_cli")
