@@ -38,6 +38,31 @@ static void default_axes(rsv_slice_params *sp, int have_u, int have_v, const dou
     }
 }
 
+/* No point of the slice has a sample within r: with a radius below the samples' spacing
+ * that is the radius (an error, with the radius that would connect them), else the plane
+ * misses the samples (a warning). Returns the exit status. */
+static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
+{
+    rsv_spacing sp;
+    const int have = fo->have_sug ? (sp = fo->sug.spacing, 1)
+                                  : rsv_dataset_count(ds) >= 2 &&
+                                        rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK;
+    const double r = fo->s.field.radius;
+    if (have && r < sp.in_layer) {
+        fprintf(stderr, "rsv slice: no sample lies within r = %g of any point of the slice (the "
+                        "samples' spacing is %.3g in-layer, %.3g between layers): try --radius "
+                        "%.4g; %s not written\n",
+                r, sp.in_layer, sp.between_layer, fo->have_sug ? fo->sug.radius : sp.suggested_radius, out);
+        return 1;
+    }
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    fprintf(stderr, "rsv slice: warning: no sample lies within r = %g of any point of the slice: "
+                    "does the plane miss the samples' box [%g, %g] x [%g, %g] x [%g, %g]?\n",
+            r, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+    return 0;
+}
+
 int cmd_slice(int argc, char **argv)
 {
     static const struct option own[] = {
@@ -122,11 +147,16 @@ int cmd_slice(int argc, char **argv)
     double *values = malloc(n * sizeof *values);
     uint32_t *counts = malloc(n * sizeof *counts);
     rsv_status st = RSV_ERR_NOMEM;
+    size_t empty = 0;
     if (values && counts) {
         st = rsv_field_slice(f, &sp, values, counts);
-        if (st == RSV_OK)
+        for (size_t i = 0; st == RSV_OK && i < n; i++)
+            empty += counts[i] == 0;
+        if (st == RSV_OK && empty == n) /* a grey image: say why, and what would fill it */
+            rc = explain_empty(&fo, ds, out);
+        if (st == RSV_OK && rc == 0)
             st = rsv_field_slice_png(f, &sp, values, counts, out);
-        if (st == RSV_OK && csv)
+        if (st == RSV_OK && rc == 0 && csv)
             st = rsv_field_slice_csv(f, &sp, values, counts, csv);
     }
     if (st != RSV_OK) {
@@ -134,10 +164,7 @@ int cmd_slice(int argc, char **argv)
                                                 ? "out of memory for the slice"
                                                 : rsv_field_error(f));
         rc = st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
-    } else {
-        size_t empty = 0;
-        for (size_t i = 0; i < n; i++)
-            empty += counts[i] == 0;
+    } else if (rc == 0) {
         printf("wrote %s (%dx%d points, %.1f%% without a sample within r)%s%s\n", out, sp.width,
                sp.height, 100.0 * (double)empty / (double)n, csv ? " and " : "", csv ? csv : "");
     }

@@ -107,8 +107,14 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
         o->s.load.threshold = g->threshold;
         chosen_add(o, " --threshold %.4g", g->threshold);
     }
-    if (o->s.radius_set)
+    if (o->s.radius_set) {
+        if (o->have_sug && o->s.field.radius < 0.5 * g->spacing.in_layer)
+            fprintf(stderr, "rsv %s: warning: the radius %g is below half the samples' spacing "
+                            "(%.3g in-layer, %.3g between layers where the signal is): most points "
+                            "have no sample within r; --radius %.4g connects them\n",
+                    cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer, g->radius);
         return 0;
+    }
     if (o->have_sug && g->radius > 0 && isfinite(g->radius)) {
         o->s.field.radius = g->radius;
         chosen_add(o, " --radius %.4g", g->radius);

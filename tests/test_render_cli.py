@@ -288,4 +288,20 @@ for cmd, args in (("render", ["-o", "/no/such/dir/out.png"]), ("render", ["-o", 
 rc, _, err = run("simulate", "--preset", "film-small", "-o", "/no/such/dir/sim.h5")
 check(rc == 1 and "/no/such/dir" in err and "does not exist" in err, f"simulate to a missing directory: {rc} {err!r}")
 
+# a radius far below the samples' spacing: the error names the radius (not the STEP_SIZE the
+# user never set) and suggests one; a slice that would be all grey is not written
+rc, _, err = run("render", film, "-o", os.path.join(d, "tiny.png"), "--radius", "1e-7", "--quiet")
+check(rc == 2 and "the radius 1e-07 is too small" in err and "STEP_SIZE" not in err and "a radius of at least" in err,
+      f"render --radius 1e-7: {rc} {err!r}")
+rc, _, err = run("render", film, "-o", os.path.join(d, "tiny.png"), "--radius", "0.01", "--step", "1e-9", "--quiet")
+check(rc == 2 and "STEP_SIZE 1e-09 is too small" in err, f"render --step 1e-9 names the step: {rc} {err!r}")
+tiny = os.path.join(d, "tiny-slice.png")
+for extra in ([], ["--threshold", "5"]):  # with the analysis, and with nothing left to choose
+    rc, _, err = run("slice", film, "-o", tiny, "--radius", "1e-7", *extra)
+    check(rc == 1 and "no sample lies within r = 1e-07" in err and "spacing is" in err and "try --radius" in err
+          and not os.path.exists(tiny), f"slice --radius 1e-7 {extra}: {rc} {err!r}")
+rc, _, err = run("render", film, "-o", os.path.join(d, "small-r.png"), "--radius", "0.0005", "--size", "16", "--quiet")
+check(rc == 0 and "warning: the radius 0.0005 is below half the samples' spacing" in err and "--radius" in err,
+      f"a radius below the spacing warns: {rc} {err!r}")
+
 finish("test_render_cli")

@@ -268,10 +268,15 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     for (int a = 0; a < 3; a++)
         diagonal += (field->hi[a] - field->lo[a]) * (field->hi[a] - field->lo[a]);
     diagonal = sqrt(diagonal);
-    RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS, &r->err, RSV_ERR_ARGUMENT,
+    RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS && params->step > 0, &r->err,
+                 RSV_ERR_ARGUMENT,
                  "STEP_SIZE %g is too small for the data: %.3g points along the bounds' diagonal "
-                 "(at most %g)",
-                 r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
+                 "(at most %.3g)", r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
+    RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS, &r->err, RSV_ERR_ARGUMENT,
+                 "the radius %g is too small for the data: its step (radius / 2 = %g) puts %.3g "
+                 "points along the bounds' diagonal (at most %.3g; a radius of at least %.3g)",
+                 field->params.radius, r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS,
+                 2 * diagonal / RSV__MAX_RAY_POINTS);
     r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
     r->comp = (rsv__compositing){(int)params->mode, params->skip == RSV_SKIP_LEGACY,
                                  params->opacity_threshold, params->step_factor,
