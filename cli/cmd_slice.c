@@ -1,5 +1,6 @@
 /* cmd_slice.c — rsv slice INPUT --origin --u --v --size WxH -o slice.png [--csv slice.csv]. */
 #include <getopt.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -20,7 +21,9 @@ static const char *const slice_help_head =
     "  --origin X,Y,Z         a corner of the patch (default: the lower corner of the\n"
     "                         bounds' mid-plane in z)\n"
     "  --u X,Y,Z, --v X,Y,Z   its edges (default: the bounds' x and y extents)\n"
-    "  --size WxH|N           points along u and v (N: N x N; default 512x512, at most 16384)\n"
+    "  --size WxH|N           points along u and v (at most 16384); N or none (512): the longer\n"
+    "                         of u and v gets N points, the other as many as keep the pixels\n"
+    "                         square\n"
     "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
     "  -o, --output FILE      the PNG to write (written atomically)\n"
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
@@ -36,6 +39,19 @@ static void default_axes(rsv_slice_params *sp, int have_u, int have_v, const dou
         if (!have_v)
             sp->v[a] = a == 1 ? hi[1] - lo[1] : 0;
     }
+}
+
+/* Points along u and v in the ratio of their lengths, the longer side keeping its count. */
+static void square_pixels(rsv_slice_params *sp)
+{
+    const double lu = sqrt(sp->u[0] * sp->u[0] + sp->u[1] * sp->u[1] + sp->u[2] * sp->u[2]);
+    const double lv = sqrt(sp->v[0] * sp->v[0] + sp->v[1] * sp->v[1] + sp->v[2] * sp->v[2]);
+    const int side = sp->width > sp->height ? sp->width : sp->height;
+    if (!(lu > 0 && lv > 0))
+        return;
+    const long w = lround(side * fmin(1, lu / lv)), h = lround(side * fmin(1, lv / lu));
+    sp->width = w < 1 ? 1 : (int)w;
+    sp->height = h < 1 ? 1 : (int)h;
 }
 
 /* No point of the slice has a sample within r: with a radius below the samples' spacing
@@ -78,7 +94,7 @@ int cmd_slice(int argc, char **argv)
     rsv_slice_params_init(&sp);
     sp.width = sp.height = 512;
     const char *out = NULL, *csv = NULL;
-    int have_origin = 0, have_u = 0, have_v = 0, c;
+    int have_origin = 0, have_u = 0, have_v = 0, both_sides = 0, c;
     int rc = command_begin("slice", shortopts, argc, argv, own, longopts, 96, &fo, NULL);
     if (rc != 0)
         return rc;
@@ -102,6 +118,7 @@ int cmd_slice(int argc, char **argv)
         case 's':
             if (opt_wxh("slice", "--size", optarg, 1, 16384, &sp.width, &sp.height))
                 return EXIT_USAGE;
+            both_sides = strchr(optarg, 'x') || strchr(optarg, 'X');
             break;
         case 'c': sp.colormap = optarg; break;
         case 'o': out = optarg; break;
@@ -143,6 +160,8 @@ int cmd_slice(int argc, char **argv)
         for (int a = 0; a < 3; a++)
             sp.origin[a] = a < 2 ? lo[a] : 0.5 * (lo[a] + hi[a]);
     default_axes(&sp, have_u, have_v, lo, hi);
+    if (!both_sides) /* square pixels: the longer side keeps the size, the other follows */
+        square_pixels(&sp);
     const size_t n = (size_t)sp.width * (size_t)sp.height;
     double *values = malloc(n * sizeof *values);
     uint32_t *counts = malloc(n * sizeof *counts);

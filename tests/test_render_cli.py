@@ -304,4 +304,19 @@ rc, _, err = run("render", film, "-o", os.path.join(d, "small-r.png"), "--radius
 check(rc == 0 and "warning: the radius 0.0005 is below half the samples' spacing" in err and "--radius" in err,
       f"a radius below the spacing warns: {rc} {err!r}")
 
+# slices keep square pixels unless both sides are given
+import json
+sq = os.path.join(d, "slice-square.png")
+info = json.loads(run("info", film, "--json", "--no-spacing", "--threshold", "5")[1])
+ex, ey = (info["bounds"]["hi"][a] - info["bounds"]["lo"][a] for a in (0, 1))
+rc, o, err = run("slice", film, "-o", sq, "--radius", "0.0072", "--threshold", "5")
+m = re.search(r"\((\d+)x(\d+) points", o)
+w, h = (int(m.group(1)), int(m.group(2))) if m else (1, 1)
+check(rc == 0 and max(w, h) == 512 and abs(w / h - ex / ey) < 2 / min(w, h),
+      f"default slice {w}x{h} for u:v = {ex:.4g}:{ey:.4g} ({err[-200:]})")
+rc, o, err = run("slice", film, "-o", sq, "--radius", "0.0072", "--threshold", "5", "--size", "64x64")
+check(rc == 0 and "(64x64 points" in o, f"--size 64x64 keeps both sides: {o} {err[-200:]}")
+rc, o, err = run("slice", film, "-o", sq, "--radius", "0.0072", "--threshold", "5", "--size", "100")
+check(rc == 0 and re.search(r"\((100x\d+|\d+x100) points", o), f"--size 100: the longer side 100: {o}")
+
 finish("test_render_cli")
