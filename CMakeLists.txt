@@ -21,6 +21,10 @@ endif()
 # No fused multiply-adds behind the code's back: the AVX-512 candidate loop (run-time
 # dispatch, src/interp) must give the very sums of the portable one, as the GPU's -fmad=false does.
 add_compile_options($<$<COMPILE_LANGUAGE:C>:-ffp-contract=off>)
+# __FILE__ (in error messages) relative to the project, whatever the checkout's path (gcc and
+# clang; the CUDA emulation's C++ build too)
+add_compile_options($<$<OR:$<COMPILE_LANGUAGE:C>,$<COMPILE_LANGUAGE:CXX>>:-fmacro-prefix-map=${PROJECT_SOURCE_DIR}/=>)
+add_compile_options($<$<COMPILE_LANGUAGE:CUDA>:-Xcompiler=-fmacro-prefix-map=${PROJECT_SOURCE_DIR}/=>)
 if(RSV_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "RSV_FUZZ needs clang: cmake -DCMAKE_C_COMPILER=clang")

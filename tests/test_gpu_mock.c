@@ -400,7 +400,8 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const scene_case 
         in_render += !setup;
         const char *call = rsv__mock_failed_call();
         CHECK_MSG((st == RSV_ERR_DEVICE || st == RSV_ERR_NOMEM) && strstr(msg, "CUDA: ") &&
-                      strstr(msg, "(emulated)") && call[0] && strstr(msg, call),
+                      strstr(msg, "(emulated)") && call[0] && strstr(msg, call) &&
+                      !strstr(msg, "(/"), /* a place relative to the project, whatever its path */
                   "%s, call %ld of %ld (%s) failing: status %d, '%s'", c->name, k, calls, call,
                   (int)st, msg);
         CHECK_MSG(!setup || strstr(msg, "cannot render on the GPU: "), "%s, call %ld: '%s'", c->name, k, msg);

@@ -245,7 +245,12 @@ static rsv_status choose_device(rsv_renderer *r)
         return rsv__fail(&r->err, st == RSV_ERR_NOMEM || st == RSV_ERR_DEVICE ? st : RSV_ERR_UNSUPPORTED,
                          "cannot render on the GPU: %s", why);
     rsv__error_clear(&r->err);
-    snprintf(d->note, sizeof d->note, "%s; rendering on the CPU", why);
+    static const char tail[] = "; rendering on the CPU"; /* kept whatever the reason's length */
+    const int room = (int)(sizeof d->note - sizeof tail) - 3;
+    if ((int)strlen(why) <= room + 3)
+        snprintf(d->note, sizeof d->note, "%s%s", why, tail);
+    else
+        snprintf(d->note, sizeof d->note, "%.*s...%s", room, why, tail);
     return RSV_OK;
 }
 
