@@ -3,6 +3,7 @@
  * loopback, static files come only from the embedded set, and two sessions never mix their
  * images. Also one real HTTP round trip on a free loopback port. */
 #include <arpa/inet.h>
+#include <cjson/cJSON.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -220,6 +221,55 @@ static void handlers(rsv_dataset *ds)
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "INTERPOLATION_RADIUS=0.0025") && error_has(&r, "RESOLUTION=40x30") &&
           !body_has(&r, "# mode"));
+    /* what the 2012 tool reads: COLOR_BANDS bands of 'r g b a'; the field of view said */
+    CHECK(error_has(&r, "COLOR_BANDS=64") && error_has(&r, "# field of view 30 deg: the legacy config has no key"));
+    {
+        cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
+        const char *color = cJSON_GetStringValue(cJSON_GetObjectItem(j, "color"));
+        int bands = 0, comments = 0, fields_ok = 1;
+        for (const char *line = color; line && *line;) {
+            const char *end = strchr(line, '\n');
+            if (line[0] == '#')
+                comments++;
+            else {
+                int c[4], used = 0;
+                fields_ok &= sscanf(line, "%d %d %d %d%n", &c[0], &c[1], &c[2], &c[3], &used) == 4 &&
+                             (line[used] == '\n' || line[used] == '\0');
+                bands++;
+            }
+            line = end ? end + 1 : NULL;
+        }
+        CHECK_MSG(bands == 64 && fields_ok && comments > 4, "%d bands, %d comment lines", bands, comments);
+        /* and RSV reads the bands back (the '#' lines left out: the test server takes 4 KB
+         * bodies): a legacy TF of 64 points */
+        char parse[16384], bands_only[4096];
+        size_t kept = 0;
+        for (const char *line = color; line && *line;) {
+            const char *end = strchr(line, '\n');
+            const size_t len = end ? (size_t)(end - line) + 1 : strlen(line);
+            if (line[0] != '#' && kept + len < sizeof bands_only) {
+                memcpy(bands_only + kept, line, len);
+                kept += len;
+            }
+            line = end ? end + 1 : NULL;
+        }
+        bands_only[kept] = '\0';
+        cJSON *req = cJSON_CreateObject();
+        cJSON_AddStringToObject(req, "config", cJSON_GetStringValue(cJSON_GetObjectItem(j, "config")));
+        cJSON_AddStringToObject(req, "color", bands_only);
+        char *text = cJSON_PrintUnformatted(req);
+        snprintf(parse, sizeof parse, "%s", text);
+        free(text);
+        cJSON_Delete(req);
+        cJSON_Delete(j);
+        rsv_http_response_free(&r);
+        CHECK_MSG(call(s, "POST", "/api/settings/parse", NULL, NULL, parse, &r) == 200, "%.*s",
+                  (int)r.length, (const char *)r.body);
+        j = cJSON_ParseWithLength((const char *)r.body, r.length);
+        const cJSON *tf = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf");
+        CHECK_MSG(cJSON_GetArraySize(tf) == 64, "the parsed legacy TF has %d points", cJSON_GetArraySize(tf));
+        cJSON_Delete(j);
+    }
     rsv_http_response_free(&r);
     /* a setting the legacy file cannot hold is said in it, not dropped silently */
     CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&

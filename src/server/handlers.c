@@ -661,6 +661,8 @@ static void handle_settings_parse(rsv_server *s, const uint8_t *body, size_t len
     respond_json(r, 200, out);
 }
 
+#define LEGACY_BANDS 64 /* the bands of an exported legacy color.txt */
+
 /* View fields -> config.txt + color.txt text. */
 static void handle_settings_export(rsv_server *s, const uint8_t *body, size_t len,
                                    rsv_http_response *r)
@@ -676,21 +678,38 @@ static void handle_settings_export(rsv_server *s, const uint8_t *body, size_t le
         respond_error(r, 400, "%s", msg);
         return;
     }
-    char config[2048], color[256 * 48 + 64];
+    char config[2048], color[256 * 48 + LEGACY_BANDS * 24 + 512];
     int used = snprintf(config, sizeof config,
              "# RSV viewer settings (legacy config.txt)\nINTERPOLATION_RADIUS=%.9g\nRESOLUTION=%dx%d\n"
              "INTERPOLATION_MODE=%d\nSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
-             "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=0\n",
+             "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=%d\n"
+             "# field of view %.6g deg: the legacy config has no key for it (rsv render --fov %.6g)\n",
              v.key.radius, v.width, v.height,
              v.key.method == RSV_INTERP_KRIGING ? 0 : (int)v.key.power, v.step, v.eye[0], v.eye[1],
-             v.eye[2], v.forward[0], v.forward[1], v.forward[2], v.key.threshold);
+             v.eye[2], v.forward[0], v.forward[1], v.forward[2], v.key.threshold, LEGACY_BANDS,
+             v.fov, v.fov);
     if (v.mode != RSV_MODE_DVR && used > 0 && (size_t)used < sizeof config) /* said, not lost */
         snprintf(config + used, sizeof config - (size_t)used,
                  "# mode %s: the legacy config has no key for it (rsv render --mode %s)\n",
                  v.mode == RSV_MODE_MIP ? "mip" : "sum", v.mode == RSV_MODE_MIP ? "mip" : "sum");
-    size_t off = (size_t)snprintf(color, sizeof color, "# x r g b a (channels 0-255)\n");
+    /* the form the 2012 tool reads: COLOR_BANDS lines 'r g b a' (0-255) at s = k / (n - 1),
+     * the TF sampled there; its exact control points follow as comments (RSV reads both) */
+    size_t off = (size_t)snprintf(color, sizeof color,
+                                  "# legacy RSV color.txt: %d bands 'r g b a' (0-255) at evenly spaced "
+                                  "s = k/%d (COLOR_BANDS=%d):\n# the viewer's transfer function sampled "
+                                  "there. The bands cannot hold control points between them;\n# the exact "
+                                  "points are the '#' lines 'x r g b a' at the end (rsv render --tf takes\n"
+                                  "# them without the '# ').\n",
+                                  LEGACY_BANDS, LEGACY_BANDS - 1, LEGACY_BANDS);
+    for (int k = 0; k < LEGACY_BANDS && off < sizeof color; k++) {
+        double c[4];
+        rsv__tf_eval(v.tf_x, (const double(*)[4])v.tf_rgba, v.tf_n, (double)k / (LEGACY_BANDS - 1), c);
+        off += (size_t)snprintf(color + off, sizeof color - off, "%d %d %d %d\n",
+                                (int)lround(255 * c[0]), (int)lround(255 * c[1]),
+                                (int)lround(255 * c[2]), (int)lround(255 * c[3]));
+    }
     for (int k = 0; k < v.tf_n && off < sizeof color; k++)
-        off += (size_t)snprintf(color + off, sizeof color - off, "%.6f %.3f %.3f %.3f %.3f\n",
+        off += (size_t)snprintf(color + off, sizeof color - off, "# %.6f %.3f %.3f %.3f %.3f\n",
                                 v.tf_x[k], 255 * v.tf_rgba[k][0], 255 * v.tf_rgba[k][1],
                                 255 * v.tf_rgba[k][2], 255 * v.tf_rgba[k][3]);
     cJSON *out = cJSON_CreateObject();
