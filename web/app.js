@@ -317,11 +317,27 @@ async function trace(e) {
     ctx.clearRect(0, 0, W, H);
     if (!pts.length) { ctx.fillStyle = '#aaa'; ctx.fillText(`pixel ${i},${j}: the ray misses the data`, 8, 20); return; }
     const t0 = pts[0][0], t1 = pts[pts.length - 1][0] || t0 + 1;
-    const line = (col, f) => { ctx.strokeStyle = col; ctx.beginPath(); pts.forEach((p, k) => { const x = ((p[0] - t0) / (t1 - t0 || 1)) * W, y = H - f(p) * (H - 12); k ? ctx.lineTo(x, y) : ctx.moveTo(x, y); }); ctx.stroke(); };
-    const vmax = Math.log1p(Math.max(...pts.map((p) => p[1])));
+    // the plot between margins: t along the bottom (1/A from the eye), 0-1 (s, opacity) on the
+    // left, the value's log scale (counts) on the right
+    const L = 22, R = W - 40, T = 14, B = H - 14;
+    const X = (t) => L + ((t - t0) / (t1 - t0 || 1)) * (R - L), Y = (f) => B - f * (B - T);
+    const line = (col, f) => { ctx.strokeStyle = col; ctx.beginPath(); pts.forEach((p, k) => { const x = X(p[0]), y = Y(f(p)); k ? ctx.lineTo(x, y) : ctx.moveTo(x, y); }); ctx.stroke(); };
+    const top = Math.max(...pts.map((p) => p[1])), vmax = Math.log1p(top);
     line('#6cf', (p) => Math.log1p(p[1]) / (vmax || 1)); line('#fc6', (p) => p[2]); line('#f66', (p) => p[3]);
+    ctx.strokeStyle = '#888'; ctx.strokeRect(L, T, R - L, B - T);
     ctx.fillStyle = '#ddd';
-    ctx.fillText(`pixel ${i},${j}: value (log, blue), s (yellow), opacity (red) along t`, 4, 10);
+    ctx.fillText(`pixel ${i},${j}: value (log, blue), s (yellow), opacity (red)`, 4, 10);
+    const num = (x) => (Math.abs(x) >= 1e4 || (Math.abs(x) < 1e-2 && x !== 0) ? x.toExponential(1) : +x.toPrecision(3)).toString();
+    ctx.textAlign = 'center';
+    for (const t of [t0, (t0 + t1) / 2, t1]) ctx.fillText(num(t), X(t), H - 2);
+    ctx.textAlign = 'right';
+    ctx.fillText('1', L - 3, T + 8); ctx.fillText('0', L - 3, B);
+    ctx.textAlign = 'left';
+    ctx.fillStyle = '#6cf';
+    ctx.fillText(num(top), R + 3, T + 8); ctx.fillText('0', R + 3, B);
+    ctx.fillStyle = '#ddd';
+    ctx.fillText('t, 1/Å', R + 3, H - 2);
+    st.traceAxes = { t: [t0, (t0 + t1) / 2, t1].map(num), value: num(top) }; // what the axes say
   } catch (err) { showError(err); }
 }
 async function showSlice() {

@@ -116,6 +116,9 @@ try {
     for (let i = 3; i < d.length; i += 4) if (d[i] > 0) return true;
     return false;
   }, null, { timeout: 30000 });
+  const axes = await page.evaluate(() => window.rsv.traceAxes);
+  check(axes && axes.t.length === 3 && axes.t.every((x) => Number.isFinite(+x)) && Number.isFinite(+axes.value),
+        `the trace plot's axes have no numbers: ${JSON.stringify(axes)}`);
   await page.keyboard.press('t');
   // the slice view beside the 3D view
   await page.locator('#slice-show').click();
