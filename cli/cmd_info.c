@@ -22,6 +22,9 @@ static const char *const info_help =
     "  --json             print one JSON object instead of text\n"
     "  --threshold T      FILTERING_THRESHOLD: drop samples with I < T (default 0)\n"
     "  --batch-size N     BATCH_SIZE: samples read at a time (default 10000000)\n"
+    "  --units U          the units of Q: 1/angstrom or 1/nm, whatever the file says (default:\n"
+    "                     its NeXus 'units' attribute, 1/angstrom without one; 1/nm is\n"
+    "                     converted to 1/angstrom)\n"
     "  --threads N        threads for the spacing estimate (default: all cores)\n"
     "  --probes N         samples the spacing medians are taken over (default 4000)\n"
     "  --no-spacing       skip the spacing estimate and the chosen settings\n"
@@ -179,7 +182,8 @@ int cmd_info(int argc, char **argv)
         {"json", no_argument, 0, 'j'},       {"threshold", required_argument, 0, 't'},
         {"batch-size", required_argument, 0, 'b'}, {"threads", required_argument, 0, 'n'},
         {"probes", required_argument, 0, 'p'}, {"no-spacing", no_argument, 0, 's'},
-        {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
+        {"help", no_argument, 0, 'h'},       {"units", required_argument, 0, 'u'},
+        {0, 0, 0, 0}};
     rsv_load_options lo;
     rsv_load_options_init(&lo);
     int json = 0, threads = 0, spacing = 1;
@@ -206,6 +210,10 @@ int cmd_info(int argc, char **argv)
                 return EXIT_USAGE;
             break;
         case 's': spacing = 0; break;
+        case 'u':
+            if (opt_units("info", optarg, &lo.units))
+                return EXIT_USAGE;
+            break;
         case 'h': fputs(info_help, stdout); return 0;
         default:
             return usage_error("info", "unknown or incomplete option '%s'", opt_rejected(argc, argv));

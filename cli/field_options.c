@@ -15,7 +15,7 @@
 enum {
     OPT_RADIUS = 1000, OPT_INTERP, OPT_VARIOGRAM, OPT_KMAX, OPT_ANISO, OPT_INDEX,
     OPT_NEIGHBOURS, OPT_THRESHOLD, OPT_MEDIAN, OPT_MEDIAN_RADIUS, OPT_MEDIAN_SIGMA,
-    OPT_THREADS, OPT_BATCH, OPT_CONFIG
+    OPT_THREADS, OPT_BATCH, OPT_CONFIG, OPT_UNITS
 };
 
 const struct option field_longopts[] = {
@@ -33,6 +33,7 @@ const struct option field_longopts[] = {
     {"threads", required_argument, 0, OPT_THREADS},
     {"batch-size", required_argument, 0, OPT_BATCH},
     {"config", required_argument, 0, OPT_CONFIG},
+    {"units", required_argument, 0, OPT_UNITS},
     {0, 0, 0, 0}};
 
 const char *const field_options_help =
@@ -52,6 +53,8 @@ const char *const field_options_help =
     "  --median-sigma S       THRESHOLD_MEDIAN_FILTER (default 15)\n"
     "  --threads N            NUM_THREADS (default: all cores)\n"
     "  --batch-size N         BATCH_SIZE (default 10000000)\n"
+    "  --units U              Q in 1/angstrom or 1/nm whatever the file says (default: its\n"
+    "                         NeXus 'units', 1/angstrom without; 1/nm becomes 1/angstrom)\n"
     "  --config FILE          a legacy config.txt, read first: flags override it\n";
 
 void field_options_init(field_options *o)
@@ -201,6 +204,7 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
         rc = opt_size(cmd, "--batch-size", arg, 1, (size_t)1 << 34, &o->s.load.batch_size);
         break;
     case OPT_CONFIG: break; /* read before the flags by field_config_from_argv() */
+    case OPT_UNITS: rc = opt_units(cmd, arg, &o->s.load.units); break;
     default: return 0;
     }
     return rc == 0 ? 1 : -1;

@@ -230,3 +230,14 @@ int check_output(const char *cmd, const char *flag, const char *path)
             strcmp(why, "names a directory, not a file") ? dir : "");
     return 1;
 }
+
+int opt_units(const char *cmd, const char *text, rsv_q_units *out)
+{
+    const rsv_q_units u = rsv_q_units_parse(text);
+    if (u == RSV_UNITS_FILE) {
+        fprintf(stderr, "rsv %s: --units: '%s' is not 1/angstrom or 1/nm\n", cmd, text);
+        return -1;
+    }
+    *out = u;
+    return 0;
+}

@@ -42,5 +42,8 @@ rsv_status cli_load(rsv_dataset *ds, const char *input);
  * and is writable), else prints "rsv CMD: FLAG PATH: ..." and returns 1. */
 int check_output(const char *cmd, const char *flag, const char *path);
 
+/* --units NAME: 1/angstrom or 1/nm (any spelling rsv_q_units_parse knows) into *out. */
+int opt_units(const char *cmd, const char *text, rsv_q_units *out);
+
 /* "X,Y,Z" (commas or spaces). */
 int opt_vec(const char *cmd, const char *flag, const char *text, int count, double *out);

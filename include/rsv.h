@@ -70,10 +70,24 @@ RSV_API unsigned rsv_version_number(void);
 
 typedef struct rsv_dataset rsv_dataset;
 
+typedef enum rsv_q_units {
+    RSV_UNITS_FILE = 0,     /* as the input says (1/angstrom when it says nothing) */
+    RSV_UNITS_ANGSTROM = 1, /* 1/angstrom */
+    RSV_UNITS_NM = 2        /* 1/nm: converted to 1/angstrom while loading */
+} rsv_q_units;
+
+/* The units a name means ("1/angstrom", "angstrom^-1", "1/A", "Å⁻¹", "1/nm", "nm^-1", ...,
+ * case and spaces aside), or RSV_UNITS_FILE if it is none of them. */
+RSV_API rsv_q_units rsv_q_units_parse(const char *name);
+
 typedef struct rsv_load_options {
     double threshold;  /* FILTERING_THRESHOLD: samples with I < threshold are dropped (0) */
     size_t batch_size; /* BATCH_SIZE: samples read and filtered at a time (10,000,000) */
     int keep_frames;   /* keep frame indices when the input has them (1) */
+    rsv_q_units units; /* the units of Q in the input: RSV_UNITS_FILE (the default: a NeXus
+                          'units' attribute of the Q datasets says, 1/angstrom without one;
+                          units it does not know are an error), or 1/angstrom or 1/nm whatever
+                          the file says. Samples are kept in 1/angstrom (1/nm: x 0.1). */
 } rsv_load_options;
 
 /* Fills *options with the defaults above. */

@@ -110,6 +110,7 @@ rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
 rsv_py_test(test_first_image)
 rsv_py_test(test_view)
+rsv_py_test(test_units)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).

@@ -36,6 +36,8 @@ typedef struct hdf5_source {
     rsv_dataset *ds;
     const char *file;
     hid_t fid;
+    double q_scale;    /* the file's Q units to 1/angstrom (1, or 0.1 from 1/nm) */
+    char q_note[96];   /* what the conversion was, for the source line */
 } hdf5_source;
 
 static rsv_status fail_hdf5(hdf5_source *src, rsv_status status, const char *what)
@@ -288,7 +290,7 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
     }
     if (kept) {
         for (int a = 0; a < 3; a++)
-            ds->origin[a] = 0.5 * (lo[a] + hi[a]);
+            ds->origin[a] = 0.5 * (lo[a] + hi[a]) * src->q_scale;
         ds->origin_set = 1;
     }
     return RSV_OK;
@@ -297,11 +299,40 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
 /* Storage bytes of a dataset (compressed size on disk). */
 static double storage_bytes(hid_t d) { return (double)H5Dget_storage_size(d); }
 
-static void read_units(rsv_dataset *ds, hid_t d)
+/* The units of Q: the option, else the 'units' attribute of the Q dataset at `path` (none:
+ * 1/angstrom); sets src->q_scale. Units it does not know are an error. */
+static rsv_status read_units(hdf5_source *src, hid_t d, const char *path)
 {
-    char units[64];
-    if (rsv__hdf5_read_string_attr(d, "units", units, sizeof units) && units[0])
-        snprintf(ds->units, sizeof ds->units, "%s", units);
+    rsv_dataset *ds = src->ds;
+    char units[64] = "";
+    const int have = rsv__hdf5_read_string_attr(d, "units", units, sizeof units) && units[0];
+    rsv_q_units u = ds->options.units;
+    if (u == RSV_UNITS_FILE && have) {
+        u = rsv_q_units_parse(units);
+        RSV__FAIL_IF(u == RSV_UNITS_FILE, &ds->err, RSV_ERR_FORMAT,
+                     "%s:%s: the units of Q '%s' are neither 1/angstrom nor 1/nm: say which they "
+                     "are with --units 1/angstrom or --units 1/nm",
+                     src->file, path, units);
+    }
+    src->q_scale = u == RSV_UNITS_NM ? 0.1 : 1;
+    src->q_note[0] = '\0';
+    if (u == RSV_UNITS_NM)
+        snprintf(src->q_note, sizeof src->q_note, "; Q in 1/nm%s, converted to 1/angstrom",
+                 ds->options.units == RSV_UNITS_NM ? " (--units)" : "");
+    else if (ds->options.units == RSV_UNITS_ANGSTROM && have && rsv_q_units_parse(units) != RSV_UNITS_ANGSTROM)
+        snprintf(src->q_note, sizeof src->q_note, "; Q taken as 1/angstrom (--units; the file says '%.30s')", units);
+    snprintf(ds->units, sizeof ds->units, "1/angstrom");
+    return RSV_OK;
+}
+
+/* Scales n coordinate triples (x, y, z at buf[i*stride + c*cstride]) into 1/angstrom. */
+static void scale_q(const hdf5_source *src, double *buf, size_t n, size_t stride, size_t cstride)
+{
+    if (src->q_scale == 1)
+        return;
+    for (size_t i = 0; i < n; i++)
+        for (size_t c = 0; c < 3; c++)
+            buf[i * stride + c * cstride] *= src->q_scale;
 }
 
 static rsv_status read_column_group(hdf5_source *src, const char *group, const column_names *cn)
@@ -325,11 +356,12 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
                            (unsigned long long)rows[c]);
     double *buf = NULL;
     int32_t *frames = NULL;
+    if (st == RSV_OK)
+        st = read_units(src, d[0], paths[0]);
     if (st == RSV_OK) {
-        read_units(ds, d[0]);
-        snprintf(ds->source, sizeof ds->source, "%s:%s (columns %s, %s, %s, %s%s%s)", src->file,
+        snprintf(ds->source, sizeof ds->source, "%s:%s (columns %s, %s, %s, %s%s%s%s)", src->file,
                  group, labels[0], labels[1], labels[2], labels[3], ncols == 5 ? "; frames " : "",
-                 ncols == 5 ? labels[4] : "");
+                 ncols == 5 ? labels[4] : "", src->q_note);
         const hsize_t total = rows[0];
         const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
         const hsize_t batch = total < block ? total : block;
@@ -352,6 +384,8 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
             const int keeps = st == RSV_OK && rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 1);
             for (int c = 0; c < 3 && keeps && st == RSV_OK; c++)
                 st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
+            if (st == RSV_OK && keeps)
+                scale_q(src, buf, n, 1, n);
             if (st == RSV_OK && !keeps) {
                 ds->report.bytes_read += (uint64_t)(intensity_per_row * (double)n);
                 ds->report.batches++;
@@ -380,8 +414,12 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     hid_t d;
     hsize_t total, cols;
     RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
-    read_units(ds, d);
-    snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I)", src->file, path);
+    if (read_units(src, d, path) != RSV_OK) {
+        H5Dclose(d);
+        return RSV_ERR_FORMAT;
+    }
+    snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I%s)", src->file, path,
+             src->q_note);
     const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
     const hsize_t batch = total < block ? total : block;
     const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
@@ -395,8 +433,10 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
         hsize_t n = total - start < batch ? total - start : batch;
         st = read_rows(src, d, path, start, n, 4, H5T_NATIVE_DOUBLE, buf);
-        if (st == RSV_OK)
+        if (st == RSV_OK) {
+            scale_q(src, buf, n, 4, 1);
             st = rsv__dataset_append_batch(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
+        }
         ds->report.bytes_read += (uint64_t)(bytes_per_row * (double)n);
         ds->report.batches++;
     }
@@ -407,13 +447,35 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
 
 /* ---- choosing what to read ------------------------------------------------------------- */
 
+/* A named object that is not there: what the file holds (as h5ls would list it, the first
+ * few), the one whose path begins with the name given if any, and the form to use. */
+static rsv_status fail_missing(hdf5_source *src, const char *object)
+{
+    object_list list = {0};
+    H5Lvisit(src->fid, H5_INDEX_NAME, H5_ITER_NATIVE, list_object, &list);
+    H5Eclear2(H5E_DEFAULT);
+    char held[1024] = "", near[NAME_SIZE + 32] = "";
+    const size_t want = strlen(object);
+    for (size_t i = 0; i < list.count; i++) {
+        char desc[NAME_SIZE + 64];
+        describe_object(&list.items[i], desc, sizeof desc);
+        list_append(held, sizeof held, desc);
+        if (!near[0] && strncmp(list.items[i].path, object, want) == 0)
+            snprintf(near, sizeof near, " (did you mean %s?)", list.items[i].path);
+    }
+    free(list.items);
+    return rsv__fail(&src->ds->err, RSV_ERR_FORMAT,
+                     "%s: no object %s in the file%s; it holds %s: name a group of qx, qy, qz, "
+                     "intensity columns or an (N, 4) dataset as %s:/path",
+                     src->file, object, near, held[0] ? held : "nothing", src->file);
+}
+
 static rsv_status load_named(hdf5_source *src, const char *object)
 {
     rsv_dataset *ds = src->ds;
     if (H5Lexists(src->fid, object, H5P_DEFAULT) <= 0 && strcmp(object, "/") != 0) {
         H5Eclear2(H5E_DEFAULT);
-        return rsv__fail(&ds->err, RSV_ERR_FORMAT, "%s: no object %s in the file", src->file,
-                         object);
+        return fail_missing(src, object);
     }
     hid_t obj = H5Oopen(src->fid, object, H5P_DEFAULT);
     if (obj < 0)
@@ -501,7 +563,7 @@ rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
                  "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .tsv, "
                  ".xyz or .dat name",
                  file);
-    hdf5_source src = {.ds = ds, .file = file};
+    hdf5_source src = {.ds = ds, .file = file, .q_scale = 1};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (src.fid < 0)
         return fail_hdf5(&src, RSV_ERR_FORMAT, "cannot open as HDF5 (truncated or damaged?)");

@@ -110,7 +110,8 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory", file);
     else
         *reader = (line_reader){.f = f};
-    snprintf(ds->source, sizeof ds->source, "%s (text: Qx Qy Qz I)", file);
+    snprintf(ds->source, sizeof ds->source, "%s (text: Qx Qy Qz I%s)", file,
+             ds->options.units == RSV_UNITS_NM ? "; Q in 1/nm (--units), converted to 1/angstrom" : "");
 
     size_t line_no = 0, pending = 0, data_lines = 0, consumed;
     while (st == RSV_OK) {
@@ -175,6 +176,9 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
                                    file, line_no, n);
             break;
         }
+        if (ds->options.units == RSV_UNITS_NM) /* text says nothing of units: --units does */
+            for (int a = 0; a < 3; a++)
+                v[a] *= 0.1;
         memcpy(buf + 4 * pending, v, sizeof v);
         if (++pending == limit) {
             st = rsv__dataset_append_batch(ds, pending, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
