@@ -104,6 +104,15 @@ static void handlers(rsv_dataset *ds)
     char gpu[256];
     CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU " : "\"device\":\"CPU ("));
     rsv_http_response_free(&r);
+    /* the TF editor's histogram of what a threshold keeps */
+    CHECK(call(s, "GET", "/api/histogram", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/api/histogram", "threshold=1e30", NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":0"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "GET", "/api/histogram", "threshold=abc", NULL, NULL, &r) == 400 && error_has(&r, "not a number"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/histogram", NULL, NULL, "{}", &r) == 405);
+    rsv_http_response_free(&r);
     static const struct {
         const char *method, *path, *body;
         int status;

@@ -170,7 +170,7 @@ function thin(tf, n = 17) {
 }
 function recolour() { st.view.tf = st.view.tf.map((p) => [p[0], ...colourAt(p[0]), p[4]]); }
 function drawTf() {
-  const c = $('tf'), ctx = c.getContext('2d'), W = c.width, H = c.height, h = st.info.histogram;
+  const c = $('tf'), ctx = c.getContext('2d'), W = c.width, H = c.height, h = st.histogram || st.info.histogram;
   ctx.clearRect(0, 0, W, H);
   const top = Math.log1p(Math.max(...h));
   ctx.fillStyle = '#444';
@@ -340,6 +340,13 @@ async function trace(e) {
     st.traceAxes = { t: [t0, (t0 + t1) / 2, t1].map(num), value: num(top) }; // what the axes say
   } catch (err) { showError(err); }
 }
+// the TF editor's histogram of the samples the threshold keeps
+async function updateHistogram(threshold) {
+  try {
+    const j = await (await api(`/api/histogram?threshold=${encodeURIComponent(threshold)}`)).json();
+    st.histogram = j.histogram; st.histogramSamples = j.samples; drawTf();
+  } catch (e) { showError(e); }
+}
 async function showSlice() {
   const lo = st.info.lo, hi = st.info.hi, plane = $('slice-plane').value, at = +$('slice-at').value;
   const axes = { xy: [0, 1, 2], xz: [0, 2, 1], yz: [1, 2, 0] }[plane], [a, b, n] = axes;
@@ -393,6 +400,7 @@ function bindControls() {
   for (const k of ['radius', 'step', 'threshold']) $(k).addEventListener('change', () => {
     const x = +$(k).value;
     if (Number.isFinite(x) && (k === 'threshold' || x > 0)) { st.view[k] = x; requestView(); } else showError(`${k}: not a valid number`);
+    if (k === 'threshold' && Number.isFinite(x)) updateHistogram(x);
   });
   $('size').addEventListener('change', () => { st.view.size = +$('size').value; for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; } drawOverlay(); requestView(); });
   $('preset').addEventListener('change', () => { recolour(); drawTf(); requestView(); });

@@ -718,6 +718,44 @@ static void handle_settings_export(rsv_server *s, const uint8_t *body, size_t le
     respond_json(r, 200, out);
 }
 
+size_t rsv__server_histogram(const rsv_dataset *ds, double threshold, double out[64])
+{
+    const double inv = ds->i_max > 1 ? 1 / log(ds->i_max) : 0;
+    size_t n = 0;
+    memset(out, 0, 64 * sizeof *out);
+    for (size_t i = 0; i < ds->count; i++) {
+        const double v = ds->intensity[i], sv = v > 1 ? log(v) * inv : 0;
+        if (!(v >= threshold))
+            continue;
+        const int b = (int)(sv * 64);
+        out[b < 0 ? 0 : b > 63 ? 63 : b] += 1;
+        n++;
+    }
+    return n;
+}
+
+/* GET /api/histogram?threshold=T: the TF editor's histogram of the samples a view's
+ * threshold keeps. */
+static void handle_histogram(rsv_server *s, const char *query, rsv_http_response *r)
+{
+    char buf[64];
+    double t = -INFINITY;
+    if (query_value(query, "threshold", buf, sizeof buf)) {
+        char *end;
+        t = strtod(buf, &end);
+        if (end == buf || *end || !isfinite(t)) {
+            respond_error(r, 400, "threshold '%.40s' is not a number", buf);
+            return;
+        }
+    }
+    double h[64];
+    const size_t n = rsv__server_histogram(s->dataset, t, h);
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddItemToObject(j, "histogram", cJSON_CreateDoubleArray(h, 64));
+    cJSON_AddNumberToObject(j, "samples", (double)n);
+    respond_json(r, 200, j);
+}
+
 static void handle_static(const char *path, rsv_http_response *r)
 {
     if (strcmp(path, "/") == 0)
@@ -756,7 +794,8 @@ void rsv_server_handle(rsv_server *s, const char *method, const char *path, cons
         const char *path;
         int post;
     } routes[] = {{"/api/info", 0}, {"/api/view", 1}, {"/api/frame", 0}, {"/api/trace", 1},
-                  {"/api/slice", 1}, {"/api/settings/parse", 1}, {"/api/settings/export", 1}};
+                  {"/api/slice", 1}, {"/api/settings/parse", 1}, {"/api/settings/export", 1},
+                  {"/api/histogram", 0}};
     int route = -1;
     for (int i = 0; i < (int)(sizeof routes / sizeof *routes); i++)
         if (strcmp(path, routes[i].path) == 0)
@@ -776,6 +815,7 @@ void rsv_server_handle(rsv_server *s, const char *method, const char *path, cons
     case 3: handle_trace(s, body, length, r); break;
     case 4: handle_slice(s, body, length, r); break;
     case 5: handle_settings_parse(s, body, length, r); break;
-    default: handle_settings_export(s, body, length, r); break;
+    case 6: handle_settings_export(s, body, length, r); break;
+    default: handle_histogram(s, query, r); break;
     }
 }

@@ -98,13 +98,7 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         rsv_server_free(s);
         return NULL;
     }
-    /* the histogram of s = log I / log I_max the transfer-function editor draws */
-    const double inv = ds->i_max > 1 ? 1 / log(ds->i_max) : 0;
-    for (size_t i = 0; i < ds->count; i++) {
-        double v = ds->intensity[i], sv = v > 1 ? log(v) * inv : 0;
-        int b = (int)(sv * 64);
-        s->histogram[b < 0 ? 0 : b > 63 ? 63 : b] += 1;
-    }
+    rsv__server_histogram(ds, -INFINITY, s->histogram); /* what the TF editor draws */
     /* the initial camera: the default one of SPEC §5 unless the settings give one */
     if (!s->defaults.render.camera_set) {
         double lo[3], hi[3];

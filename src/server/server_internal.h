@@ -82,7 +82,7 @@ struct rsv_server {
     int session_count;
     rsv__cached_field cache[RSV__FIELD_CACHE];
     uint64_t clock;
-    double histogram[64];
+    double histogram[64];      /* rsv__server_histogram of every sample */
 };
 
 /* Sessions (sessions.c). */
@@ -110,5 +110,9 @@ typedef struct rsv__static_file {
     size_t length;
 } rsv__static_file;
 extern const rsv__static_file rsv__static_files[];
+
+/* The histogram the transfer-function editor draws: the samples with I >= threshold in 64
+ * bins of SPEC §4's s = log I / log I_max (I_max of the whole dataset); returns their count. */
+size_t rsv__server_histogram(const rsv_dataset *ds, double threshold, double out[64]);
 
 #endif

@@ -98,11 +98,13 @@ try {
   }
 
   // a new threshold re-filters: the box drawn and the sample count follow it
-  const before = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples }));
+  const before = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples, h: (window.rsv.histogram || window.rsv.info.histogram).reduce((a, x) => a + x, 0) }));
   await page.locator('#threshold').fill('300');
   await page.locator('#threshold').dispatchEvent('change');
   await waitFinal('threshold 300');
-  const after = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples }));
+  await page.waitForFunction(() => window.rsv.histogram, null, { timeout: 30000 });
+  const after = await page.evaluate(() => ({ b: window.rsv.bounds, n: window.rsv.samples, h: window.rsv.histogram.reduce((a, x) => a + x, 0) }));
+  check(after.h === after.n && after.h < before.h, `the histogram did not follow the threshold: ${before.h} -> ${after.h} (${after.n} samples)`);
   check(before.n > 0 && after.n > 0 && after.n < before.n, `the sample count did not follow the threshold: ${before.n} -> ${after.n}`);
   check(after.b && before.b && JSON.stringify(after.b) !== JSON.stringify(before.b),
         `the box did not follow the threshold: ${JSON.stringify(before.b)} -> ${JSON.stringify(after.b)}`);
