@@ -22,7 +22,11 @@ static const char *const movie_help_head =
     "counts 'n' (SPEC §7). --orbit N turns the camera evenly once around the data in N frames.\n"
     "\n"
     "  --path FILE            camera keys (batch.txt)\n"
-    "  --orbit N              N frames of a 360-degree orbit about z, from the camera options\n"
+    "  --orbit N              N frames of a 360-degree orbit, from the camera options (--eye),\n"
+    "                         about the axis through the centre, looking at it\n"
+    "  --orbit-centre X,Y,Z   the orbit's centre (default: --look-at, else the centre of the\n"
+    "                         signal's box chosen from the data)\n"
+    "  --orbit-axis X,Y,Z     the orbit's axis (default 0,0,1)\n"
     "  -o, --output FILE      the MP4 to write\n"
     "  (each frame's view, as JSON, a line a frame in OUT.mp4.views.jsonl: --view reads one)\n"
     "  --frames-dir DIR       also keep every frame as DIR/frame-00000.png (without ffmpeg the\n"
@@ -37,13 +41,15 @@ int cmd_movie(int argc, char **argv)
         {"path", required_argument, 0, 'P'},  {"orbit", required_argument, 0, 'O'},
         {"output", required_argument, 0, 'o'}, {"frames-dir", required_argument, 0, 'D'},
         {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
+        {"help", no_argument, 0, 'h'},        {"orbit-centre", required_argument, 0, 'C'},
+        {"orbit-axis", required_argument, 0, 'X'}, {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *path = NULL, *frames_dir = NULL;
-    int orbit = 0, quiet = 0, c;
+    int orbit = 0, quiet = 0, centre_set = 0, c;
+    double orbit_centre[3] = {0, 0, 0}, orbit_axis[3] = {0, 0, 1};
     double fps = 25;
     int rc = command_begin("movie", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
@@ -56,6 +62,17 @@ int cmd_movie(int argc, char **argv)
                 return EXIT_USAGE;
             break;
         case 'o': out = optarg; break;
+        case 'C':
+            if (opt_vec("movie", "--orbit-centre", optarg, 3, orbit_centre))
+                return EXIT_USAGE;
+            centre_set = 1;
+            break;
+        case 'X':
+            if (opt_vec("movie", "--orbit-axis", optarg, 3, orbit_axis))
+                return EXIT_USAGE;
+            if (orbit_axis[0] == 0 && orbit_axis[1] == 0 && orbit_axis[2] == 0)
+                return usage_error("movie", "--orbit-axis %s: the axis is zero", optarg);
+            break;
         case 'D': frames_dir = optarg; break;
         case 'f':
             if (opt_double("movie", "--fps", optarg, 0.1, 240, &fps))
@@ -83,9 +100,13 @@ int cmd_movie(int argc, char **argv)
     if (path && (ro.eye_flag || ro.forward_flag || ro.look_at_set))
         return usage_error("movie", "--path gives every frame's camera: --eye, --forward and "
                                     "--look-at do not apply");
-    if (orbit && (ro.forward_flag || ro.look_at_set))
-        return usage_error("movie", "an --orbit turns about the data's centre and looks at it: "
-                                    "--forward and --look-at do not apply (--eye does)");
+    if (orbit && ro.forward_flag)
+        return usage_error("movie", "an --orbit looks at its centre: --forward does not apply "
+                                    "(--eye does; --look-at or --orbit-centre sets the centre)");
+    if (orbit && ro.look_at_set && centre_set)
+        return usage_error("movie", "--look-at and --orbit-centre both set the orbit's centre: give one");
+    if (!orbit && (centre_set || orbit_axis[0] != 0 || orbit_axis[1] != 0 || orbit_axis[2] != 1))
+        return usage_error("movie", "--orbit-centre and --orbit-axis go with --orbit N");
     rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
     if (!tf)
         return rc;
@@ -147,7 +168,7 @@ int cmd_movie(int argc, char **argv)
             memcpy(hi, fo.sug.hi, sizeof hi);
         }
         for (int a = 0; a < 3; a++)
-            centre[a] = 0.5 * (lo[a] + hi[a]);
+            centre[a] = centre_set ? orbit_centre[a] : ro.look_at_set ? ro.look_at[a] : 0.5 * (lo[a] + hi[a]);
         rsv_renderer_camera(r, eye0, fwd0, NULL);
     }
     const size_t frames = path ? rsv_camera_path_frames(keys, nkeys) : (size_t)orbit;
@@ -158,7 +179,7 @@ int cmd_movie(int argc, char **argv)
         if (path)
             rsv_camera_path_at(keys, nkeys, fr, eye, fwd);
         else
-            rsv_camera_orbit(centre, eye0, orbit, (int)fr, eye, fwd);
+            rsv_camera_orbit_about(centre, orbit_axis, eye0, orbit, (int)fr, eye, fwd);
         rsv_status st = rsv_renderer_set_camera(r, eye, fwd, p->fov_deg);
         if (st == RSV_OK)
             st = rsv_renderer_render(r, rgba, NULL, NULL, NULL);

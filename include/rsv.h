@@ -598,6 +598,12 @@ RSV_API void rsv_camera_path_at(const rsv_camera_key *keys, size_t count, size_t
 RSV_API void rsv_camera_orbit(const double centre[3], const double eye0[3], int frames, int frame,
                               double eye[3], double forward[3]);
 
+/* The same about any axis through `centre` (normalised here; a zero axis is +z): the eye
+ * turns by 2 pi frame / frames about it, looking at the centre. */
+RSV_API void rsv_camera_orbit_about(const double centre[3], const double axis[3],
+                                    const double eye0[3], int frames, int frame, double eye[3],
+                                    double forward[3]);
+
 typedef struct rsv_movie rsv_movie;
 
 /* 1 if an `ffmpeg` executable is on the PATH. */

@@ -244,7 +244,31 @@ check(rc == 2 and "--path" in err, "movie needs a path or an orbit")
 rc, o, err = run("movie", film, "--path", batch, "--look-at", "0,0,3", "-o", orbit, *base)
 check(rc == 2 and "--path gives every frame's camera" in err, f"movie --path --look-at: {rc} {err}")
 rc, o, err = run("movie", film, "--orbit", "4", "--forward", "1,0,0", "-o", orbit, *base)
-check(rc == 2 and "an --orbit turns about the data's centre" in err, f"movie --orbit --forward: {rc} {err}")
+check(rc == 2 and "an --orbit looks at its centre: --forward does not apply" in err, f"movie --orbit --forward: {rc} {err}")
+rc, o, err = run("movie", film, "--orbit", "4", "--look-at", "0,0,3", "--orbit-centre", "0,0,3", "-o", orbit, *base)
+check(rc == 2 and "both set the orbit's centre" in err, f"movie --look-at --orbit-centre: {rc} {err}")
+rc, o, err = run("movie", film, "--path", batch, "--orbit-axis", "1,0,0", "-o", orbit, *base)
+check(rc == 2 and "go with --orbit N" in err, f"movie --path --orbit-axis: {rc} {err}")
+rc, o, err = run("movie", film, "--orbit", "4", "--orbit-axis", "0,0,0", "-o", orbit, *base)
+check(rc == 2 and "the axis is zero" in err, f"movie --orbit-axis 0,0,0: {rc} {err}")
+# an orbit about a chosen centre and axis: every frame looks at the centre from the same
+# distance, and turning about x keeps the eye's x (the views in OUT.mp4.views.jsonl say)
+import json
+import numpy as np
+for extra, centre, axis in ((["--look-at", "0.01,0,3.05"], [0.01, 0, 3.05], [0, 0, 1]),
+                            (["--orbit-centre", "0,0.01,3", "--orbit-axis", "1,0,0"], [0, 0.01, 3], [1, 0, 0])):
+    orb = os.path.join(d, "orb.mp4")
+    rc, o, err = run("movie", film, "--orbit", "6", "-o", orb, *base, *extra)
+    views = [json.loads(x) for x in open(orb + ".views.jsonl")] if rc == 0 or os.path.exists(orb + ".views.jsonl") else []
+    c = np.array(centre)
+    ok = len(views) == 6
+    dist = [np.linalg.norm(np.array(v["eye"]) - c) for v in views]
+    for v in views:
+        e, f = np.array(v["eye"]), np.array(v["forward"])
+        ok &= np.linalg.norm(np.cross(f / np.linalg.norm(f), c - e)) < 1e-6 * np.linalg.norm(c - e)  # looks at c
+        ok &= abs(np.dot(e - c, axis) - np.dot(np.array(views[0]["eye"]) - c, axis)) < 1e-9  # turns about axis
+    ok &= bool(dist) and max(dist) - min(dist) < 1e-9 * max(dist)
+    check(ok, f"movie --orbit {extra}: frames about the centre and axis ({rc} {err[-200:]})")
 # odd sides: the MP4 is padded by a pixel (H.264's 4:2:0), and the command says so
 odd_mp4 = os.path.join(d, "odd.mp4")
 rc, o, err = run("movie", film, "--orbit", "2", "-o", odd_mp4, "--radius", "0.0072", "--threshold", "5",

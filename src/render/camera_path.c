@@ -167,3 +167,25 @@ void rsv_camera_orbit(const double centre[3], const double eye0[3], int frames, 
     for (int a = 0; a < 3; a++)
         forward[a] = centre[a] - eye[a];
 }
+
+void rsv_camera_orbit_about(const double centre[3], const double axis[3], const double eye0[3],
+                            int frames, int frame, double eye[3], double forward[3])
+{
+    double k[3] = {axis[0], axis[1], axis[2]};
+    const double n = sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2]);
+    if (!(n > 0) || !isfinite(n)) {
+        k[0] = k[1] = 0;
+        k[2] = 1;
+    } else {
+        for (int a = 0; a < 3; a++)
+            k[a] /= n;
+    }
+    const double angle = 2 * M_PI * frame / (frames > 0 ? frames : 1), c = cos(angle), s = sin(angle);
+    const double v[3] = {eye0[0] - centre[0], eye0[1] - centre[1], eye0[2] - centre[2]};
+    const double kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+    const double kxv[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]};
+    for (int a = 0; a < 3; a++) { /* Rodrigues' rotation */
+        eye[a] = centre[a] + v[a] * c + kxv[a] * s + k[a] * kv * (1 - c);
+        forward[a] = centre[a] - eye[a];
+    }
+}
