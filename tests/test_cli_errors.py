@@ -16,7 +16,7 @@ DATA_ERRORS = [
     (["info", f"{F}/matrix_n3.h5"], 1, ["matrix_n3.h5", "/m (10 x 3)"]),
     (["info", f"{F}/two_matrices.h5"], 1, ["two_matrices.h5", "/a", "/b", ":/path"]),
     (["info", f"{F}/two_groups.h5"], 1, ["two_groups.h5", "/e1/data", "/e2/data", ":/path"]),
-    (["info", f"{F}/wrong_rank.h5"], 1, ["wrong_rank.h5", "/g/qx", "(10 x 2)", "1-D"]),
+    (["info", f"{F}/wrong_rank.h5"], 1, ["wrong_rank.h5", "/g/qx (10 x 2) has 20 samples", "/g/qy (10) has 10", "raveled"]),
     (["info", f"{F}/wrong_type.h5"], 1, ["wrong_type.h5", "/g/intensity", "string"]),
     (["info", f"{F}/mismatch.h5"], 1, ["mismatch.h5", "/g/qx", "10", "/g/qy", "9"]),
     (["info", f"{F}/empty_columns.h5"], 1, ["empty_columns.h5", "no samples"]),

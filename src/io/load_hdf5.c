@@ -37,6 +37,8 @@ typedef struct hdf5_source {
     const char *file;
     hid_t fid;
     double q_scale;    /* the file's Q units to 1/angstrom (1, or 0.1 from 1/nm) */
+    hsize_t align;     /* reads take multiples of this many rows (the columns' slices) */
+    hsize_t matrix_cols; /* 4: an (N, 4) dataset; 0: a (4, N) one */
     char q_note[96];   /* what the conversion was, for the source line */
 } hdf5_source;
 
@@ -214,7 +216,9 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
                          "%s: dataset %s has %s values; expected numbers (float or integer)",
                          src->file, path, cname);
     }
-    if (rank != want_rank || (want_rank == 2 && dims[1] != 4)) {
+    const int column_ok = want_rank == 1 && rank >= 1;
+    const int matrix_ok = want_rank == 2 && rank == 2 && (dims[1] == 4 || dims[0] == 4);
+    if (!column_ok && !matrix_ok) {
         H5Dclose(d);
         char shape[128] = "";
         for (int i = 0; i < rank && i < 4; i++) {
@@ -226,28 +230,111 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
             strcpy(shape, "scalar");
         return rsv__fail(&ds->err, RSV_ERR_FORMAT,
                          "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
-                         want_rank == 1 ? "a 1-D column" : "(N, 4) with columns Qx, Qy, Qz, I");
+                         want_rank == 1 ? "a column (any shape)" : "(N, 4) or (4, N) with Qx, Qy, Qz, I");
     }
     *out = d;
-    *rows = dims[0];
+    if (want_rank == 1) { /* raveled in C order */
+        hsize_t total = 1;
+        for (int i = 0; i < rank; i++)
+            total *= dims[i];
+        *rows = total;
+    } else {
+        *rows = dims[1] == 4 ? dims[0] : dims[1];
+    }
     if (cols)
-        *cols = rank > 1 ? dims[1] : 1;
+        *cols = want_rank == 2 && dims[1] != 4 ? 0 : 4; /* 0: stored as (4, N) */
     return RSV_OK;
 }
 
-/* Reads rows [start, start+n) of a 1-D or (N,4) dataset into `buf` as `mem_type`. */
+/* The samples of a column's slices along its first axis (1 for a 1-D column): a read must
+ * take whole slices. */
+static hsize_t slice_size(hid_t d)
+{
+    hid_t space = H5Dget_space(d);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[H5S_MAX_RANK] = {0}, inner = 1;
+    if (rank > 1)
+        H5Sget_simple_extent_dims(space, dims, NULL);
+    for (int i = 1; i < rank; i++)
+        inner *= dims[i];
+    H5Sclose(space);
+    return inner ? inner : 1;
+}
+
+/* "(10 x 2)": a dataset's shape. */
+static void shape_text(hid_t d, char *buf, size_t size)
+{
+    hid_t space = H5Dget_space(d);
+    const int rank = H5Sget_simple_extent_ndims(space);
+    hsize_t dims[H5S_MAX_RANK] = {0};
+    if (rank > 0)
+        H5Sget_simple_extent_dims(space, dims, NULL);
+    H5Sclose(space);
+    snprintf(buf, size, "(");
+    for (int i = 0; i < rank; i++) {
+        const size_t len = strlen(buf);
+        snprintf(buf + len, size - len, "%s%llu", i ? " x " : "", (unsigned long long)dims[i]);
+    }
+    const size_t len = strlen(buf);
+    snprintf(buf + len, size - len, ")");
+}
+
+static hsize_t gcd(hsize_t a, hsize_t b)
+{
+    while (b) {
+        const hsize_t t = a % b;
+        a = b;
+        b = t;
+    }
+    return a;
+}
+
+/* Reads rows [start, start+n) of a column (raveled in C order: for one of rank > 1, start
+ * and n are whole slices along its first axis), an (N, 4) dataset (cols 4) or a (4, N) one
+ * (cols 0: transposed into rows of 4) into `buf` as `mem_type`. */
 static rsv_status read_rows(hdf5_source *src, hid_t d, const char *path, hsize_t start,
                             hsize_t n, hsize_t cols, hid_t mem_type, void *buf)
 {
     hid_t fspace = H5Dget_space(d);
-    hsize_t off[2] = {start, 0}, cnt[2] = {n, cols};
-    int rank = cols > 1 ? 2 : 1;
-    hid_t mspace = H5Screate_simple(rank, cnt, NULL);
+    const int frank = H5Sget_simple_extent_ndims(fspace);
+    hsize_t off[H5S_MAX_RANK] = {start, 0}, cnt[H5S_MAX_RANK] = {n, cols}, dims[H5S_MAX_RANK] = {0};
+    H5Sget_simple_extent_dims(fspace, dims, NULL);
+    double *transposed = NULL;
+    if (cols == 1 && frank > 1) { /* whole slices along the first axis */
+        hsize_t slice = 1;
+        for (int i = 1; i < frank; i++) {
+            slice *= dims[i];
+            off[i] = 0;
+            cnt[i] = dims[i];
+        }
+        off[0] = start / slice;
+        cnt[0] = n / slice;
+    } else if (cols == 0) { /* (4, N): the four rows' columns [start, start + n) */
+        off[0] = 0;
+        off[1] = start;
+        cnt[0] = 4;
+        cnt[1] = n;
+        transposed = malloc((n ? n : 1) * 4 * sizeof *transposed);
+        if (!transposed) {
+            H5Sclose(fspace);
+            return rsv__fail(&src->ds->err, RSV_ERR_NOMEM, "%s: out of memory for %llu rows",
+                             src->file, (unsigned long long)n);
+        }
+    }
+    const hsize_t mcnt[2] = {n, 4};
+    hid_t mspace = H5Screate_simple(cols == 1 ? 1 : 2, mcnt, NULL);
     herr_t st = H5Sselect_hyperslab(fspace, H5S_SELECT_SET, off, NULL, cnt, NULL);
     if (st >= 0)
-        st = H5Dread(d, mem_type, mspace, fspace, H5P_DEFAULT, buf);
+        st = H5Dread(d, mem_type, mspace, fspace, H5P_DEFAULT, transposed ? (void *)transposed : buf);
     H5Sclose(mspace);
     H5Sclose(fspace);
+    if (transposed && st >= 0) {
+        double *out = buf;
+        for (hsize_t i = 0; i < n; i++)
+            for (int c = 0; c < 4; c++)
+                out[4 * i + (hsize_t)c] = transposed[(hsize_t)c * n + i];
+    }
+    free(transposed);
     if (st < 0) {
         char what[NAME_SIZE + 96];
         snprintf(what, sizeof what, "reading %s rows %llu..%llu failed (truncated or damaged?)",
@@ -269,7 +356,8 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
     rsv_dataset *ds = src->ds;
     if (ds->origin_set || ds->count > 0)
         return RSV_OK;
-    const hsize_t upto = total < RSV__FIRST_READ_BLOCK ? total : RSV__FIRST_READ_BLOCK;
+    hsize_t upto = total < RSV__FIRST_READ_BLOCK ? total : RSV__FIRST_READ_BLOCK;
+    upto -= upto % src->align; /* whole slices of every column */
     if (upto <= batch)
         return RSV_OK; /* the first block is all of it: nothing to gain */
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
@@ -284,7 +372,7 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
                 RSV__TRY(read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n));
             kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi, NULL);
         } else {
-            RSV__TRY(read_rows(src, d[0], paths[0], start, n, 4, H5T_NATIVE_DOUBLE, buf));
+            RSV__TRY(read_rows(src, d[0], paths[0], start, n, src->matrix_cols, H5T_NATIVE_DOUBLE, buf));
             kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi, NULL);
         }
     }
@@ -349,28 +437,53 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
         st = open_numeric(src, paths[c], 1, &d[c], &rows[c], NULL);
     }
     for (int c = 1; c < ncols && st == RSV_OK; c++)
-        if (rows[c] != rows[0])
+        if (rows[c] != rows[0]) {
+            char s0[96], sc[96];
+            shape_text(d[0], s0, sizeof s0);
+            shape_text(d[c], sc, sizeof sc);
             st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                           "%s: columns differ in length: %s has %llu samples, %s has %llu",
-                           src->file, paths[0], (unsigned long long)rows[0], paths[c],
+                           "%s: columns differ in size: %s %s has %llu samples, %s %s has %llu "
+                           "(columns of any shape are raveled, but must hold as many)",
+                           src->file, paths[0], s0, (unsigned long long)rows[0], paths[c], sc,
                            (unsigned long long)rows[c]);
+        }
     double *buf = NULL;
     int32_t *frames = NULL;
+    /* columns of any shape, raveled: reads take whole slices of each along its first axis;
+     * 3-D columns without a frame column give the frame from their first axis */
+    hsize_t align = 1, islice = 1;
+    int axis_frames = 0;
+    for (int c = 0; c < ncols && st == RSV_OK; c++) {
+        const hsize_t sl = slice_size(d[c]);
+        const hsize_t g = gcd(align, sl);
+        RSV__FAIL_IF(align / g > ((hsize_t)1 << 40) / sl, &ds->err, RSV_ERR_FORMAT,
+                     "%s: the columns' shapes have no common read size", src->file);
+        align = align / g * sl;
+        if (c == 3) {
+            islice = sl;
+            hid_t sp = H5Dget_space(d[3]);
+            axis_frames = ncols == 4 && ds->options.keep_frames && H5Sget_simple_extent_ndims(sp) >= 3;
+            H5Sclose(sp);
+        }
+    }
+    src->align = align;
     if (st == RSV_OK)
         st = read_units(src, d[0], paths[0]);
     if (st == RSV_OK) {
-        snprintf(ds->source, sizeof ds->source, "%s:%s (columns %s, %s, %s, %s%s%s%s)", src->file,
+        snprintf(ds->source, sizeof ds->source, "%s:%s (columns %s, %s, %s, %s%s%s%s%s)", src->file,
                  group, labels[0], labels[1], labels[2], labels[3], ncols == 5 ? "; frames " : "",
-                 ncols == 5 ? labels[4] : "", src->q_note);
+                 ncols == 5 ? labels[4] : "", axis_frames ? "; frames from the first axis" : "",
+                 src->q_note);
         const hsize_t total = rows[0];
         const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
-        const hsize_t batch = total < block ? total : block;
+        hsize_t batch = block >= align ? block - block % align : align;
+        batch = total < batch ? total : batch;
         double bytes_per_row = 0, intensity_per_row = total ? storage_bytes(d[3]) / (double)total : 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
         buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
-        frames = ncols == 5 ? malloc((batch ? batch : 1) * sizeof(int32_t)) : NULL;
-        if (!buf || (ncols == 5 && !frames))
+        frames = ncols == 5 || axis_frames ? malloc((batch ? batch : 1) * sizeof(int32_t)) : NULL;
+        if (!buf || ((ncols == 5 || axis_frames) && !frames))
             st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                            src->file, (unsigned long long)batch);
         const char *const names[4] = {paths[0], paths[1], paths[2], paths[3]};
@@ -393,6 +506,8 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
             }
             if (st == RSV_OK && ncols == 5)
                 st = read_rows(src, d[4], paths[4], start, n, 1, H5T_NATIVE_INT32, frames);
+            for (hsize_t i = 0; st == RSV_OK && axis_frames && i < n; i++)
+                frames[i] = (int32_t)((start + i) / islice);
             if (st == RSV_OK)
                 st = rsv__dataset_append_batch(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n,
                                                frames);
@@ -414,12 +529,13 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
     hid_t d;
     hsize_t total, cols;
     RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
+    src->matrix_cols = cols;
     if (read_units(src, d, path) != RSV_OK) {
         H5Dclose(d);
         return RSV_ERR_FORMAT;
     }
-    snprintf(ds->source, sizeof ds->source, "%s:%s (N x 4: Qx, Qy, Qz, I%s)", src->file, path,
-             src->q_note);
+    snprintf(ds->source, sizeof ds->source, "%s:%s (%s: Qx, Qy, Qz, I%s)", src->file, path,
+             cols ? "N x 4" : "4 x N", src->q_note);
     const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
     const hsize_t batch = total < block ? total : block;
     const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
@@ -432,7 +548,7 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
         st = prescan_origin(src, &d, &path, 4, total, batch, buf);
     for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
         hsize_t n = total - start < batch ? total - start : batch;
-        st = read_rows(src, d, path, start, n, 4, H5T_NATIVE_DOUBLE, buf);
+        st = read_rows(src, d, path, start, n, cols, H5T_NATIVE_DOUBLE, buf);
         if (st == RSV_OK) {
             scale_q(src, buf, n, 4, 1);
             st = rsv__dataset_append_batch(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
@@ -520,7 +636,7 @@ static rsv_status load_detected(hdf5_source *src)
                 cn = cn_try;
             }
             list_append(groups, sizeof groups, e->path);
-        } else if (!e->is_group && e->rank == 2 && e->dims[1] == 4) {
+        } else if (!e->is_group && e->rank == 2 && (e->dims[1] == 4 || e->dims[0] == 4)) {
             if (n_matrices++ == 0)
                 matrix_path = e->path;
             list_append(matrices, sizeof matrices, e->path);
@@ -563,7 +679,7 @@ rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
                  "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .tsv, "
                  ".xyz or .dat name",
                  file);
-    hdf5_source src = {.ds = ds, .file = file, .q_scale = 1};
+    hdf5_source src = {.ds = ds, .file = file, .q_scale = 1, .align = 1};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (src.fid < 0)
         return fail_hdf5(&src, RSV_ERR_FORMAT, "cannot open as HDF5 (truncated or damaged?)");
