@@ -107,16 +107,8 @@ static void powder(rsv_sim_params *p)
  * sparse file holds them). */
 static void crystal(rsv_sim_params *p)
 {
-    base_params(p);
-    p->model = RSV_MODEL_CRYSTAL;
-    p->detector_cols = 1475;
-    p->detector_rows = 1679;
-    p->module_gaps = 1;
-    p->pixel_mm = 0.172;
+    sparse(p); /* the same crystal model and Pilatus 2M, elsewhere and turned all the way */
     p->distance_mm = 200;
-    p->centre_col = (1475 - 1) / 2.0;
-    p->centre_row = (1679 - 1) / 2.0;
-    p->two_theta_deg = 40;
     p->wavelength_A = 0.6;
     p->frames = 360;
     p->omega_start_deg = 0;
