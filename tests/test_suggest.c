@@ -2,8 +2,10 @@
  * docs/suggest.md), rsv_dataset_threshold and rsv_tf_set_colormap_range, against values
  * worked out by hand on synthetic data whose answers are known. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "check.h"
 #include "rsv.h"
@@ -202,11 +204,69 @@ static void test_colormap_range(void)
     rsv_tf_free(tf);
 }
 
+
+static void test_view_json(void)
+{
+    /* the view a renderer writes into its PNGs, and the caller's members */
+    const double spot[3] = {0.30, 0.30, 0.30};
+    size_t inside;
+    rsv_dataset *ds = lattice(1, 1000, spot, 0.055, 1, &inside);
+    rsv_field_params fp;
+    rsv_field_params_init(&fp);
+    fp.radius = 0.02;
+    rsv_field *f = rsv_field_create();
+    CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
+    rsv_tf *tf = rsv_tf_create();
+    rsv_renderer *r = rsv_renderer_create();
+    CHECK(rsv_renderer_view(r) == NULL); /* not set up */
+    rsv_render_params p;
+    rsv_render_params_init(&p);
+    p.width = 16;
+    p.height = 12;
+    CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+    char *v = rsv_renderer_view(r);
+    CHECK(v && strstr(v, "\"eye\":[") && strstr(v, "\"width\":16") && strstr(v, "\"height\":12") &&
+          strstr(v, "\"tf\":[[") && strstr(v, "\"radius\":0.02") && !strstr(v, "\"threshold\""));
+    free(v);
+    CHECK(rsv_renderer_set_view_note(r, "[1, 2]") == RSV_ERR_ARGUMENT);
+    CHECK(rsv_renderer_set_view_note(r, "{not json") == RSV_ERR_ARGUMENT);
+    CHECK(rsv_renderer_set_view_note(r, "{\"threshold\": 3.5, \"radius\": 7}") == RSV_OK);
+    v = rsv_renderer_view(r);
+    CHECK(v && strstr(v, "\"threshold\":3.5") && strstr(v, "\"radius\":7") && !strstr(v, "0.02"));
+    free(v);
+    CHECK(rsv_renderer_set_view_note(r, NULL) == RSV_OK);
+    v = rsv_renderer_view(r);
+    CHECK(v && !strstr(v, "\"threshold\""));
+    free(v);
+    rsv_renderer_free(r);
+    rsv_tf_free(tf);
+    rsv_field_free(f);
+    rsv_dataset_free(ds);
+
+    /* rsv_write_file: atomically, or a clear error */
+    char why[256] = "";
+    CHECK(rsv_write_file("/no/such/dir/view.json", "{}", 2, why, sizeof why) == RSV_ERR_IO &&
+          strstr(why, "/no/such/dir"));
+    char path[] = "/tmp/rsv-test-write-XXXXXX";
+    const int fd = mkstemp(path);
+    CHECK(fd >= 0);
+    CHECK(rsv_write_file(path, "hello", 5, why, sizeof why) == RSV_OK);
+    char back[16] = "";
+    FILE *in = fopen(path, "rb");
+    CHECK(in && fread(back, 1, sizeof back, in) == 5 && memcmp(back, "hello", 5) == 0);
+    if (in)
+        fclose(in);
+    if (fd >= 0)
+        close(fd);
+    unlink(path);
+}
+
 int main(void)
 {
     test_counts();
     test_continuous();
     test_stable();
     test_colormap_range();
+    test_view_json();
     return check_report("test_suggest");
 }

@@ -1,6 +1,7 @@
 /* view_json.c — a render's view as JSON (the `rsv:view` chunk of the PNGs RSV writes): the
  * viewer's view object of docs/api.md, with every setting that shapes the image. */
 #include <cjson/cJSON.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,7 +14,13 @@
 static cJSON *exact(double v)
 {
     char text[40];
-    snprintf(text, sizeof text, "%.17g", v);
+    if (!isfinite(v))
+        return cJSON_CreateNull(); /* JSON has no NaN or infinity */
+    for (int digits = 15; digits <= 17; digits++) { /* the shortest that reads back the same */
+        snprintf(text, sizeof text, "%.*g", digits, v);
+        if (strtod(text, NULL) == v)
+            break;
+    }
     return cJSON_CreateRaw(text);
 }
 
