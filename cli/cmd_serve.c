@@ -2,6 +2,7 @@
 #include <getopt.h>
 #include <signal.h>
 #include <stdio.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -111,6 +112,11 @@ int cmd_serve(int argc, char **argv)
         rsv_tf_free(tf);
         return 1;
     }
+    /* Ctrl-C or a kill stops the server. A process's signal goes to any of its threads (the
+     * server's, OpenMP's), so the main thread looks at the flag a few times a second rather
+     * than waiting in pause() for a signal that may never reach it. */
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
     printf("RSV viewer: open %s\n", rsv_server_url(server));
     printf("(%zu samples; Ctrl-C stops the server)\n", rsv_dataset_count(ds));
     if (fo.s.render.device == RSV_DEVICE_CPU)
@@ -120,10 +126,10 @@ int cmd_serve(int argc, char **argv)
     else
         printf("device: CPU (auto: %s; rendering on the CPU)\n", gpu_info);
     fflush(stdout);
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
-    while (!stop)
-        pause();
+    while (!stop) {
+        const struct timespec tick = {0, 100 * 1000 * 1000};
+        nanosleep(&tick, NULL);
+    }
     fprintf(stderr, "rsv serve: stopping\n");
     rsv_server_free(server);
     rsv_dataset_free(ds);

@@ -136,6 +136,27 @@ def serve_view(*args):
         p.wait(timeout=30)
 
 
+# a kill reaches whichever thread the kernel picks (the server's, OpenMP's): the server must
+# stop whichever it is (it waited in pause() for a signal on its main thread, and hung)
+import ctypes
+import platform
+if platform.machine() == "x86_64" and platform.system() == "Linux":
+    p = subprocess.Popen([RSV, "serve", film, "--radius", "0.0072", "--port", "0"],
+                         stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    p.stdout.readline()
+    threads = [int(t) for t in os.listdir(f"/proc/{p.pid}/task") if int(t) != p.pid]
+    if threads:
+        ctypes.CDLL(None, use_errno=True).syscall(234, p.pid, threads[-1], 15)  # tgkill SIGTERM
+    try:
+        p.wait(timeout=10)
+        stopped = True
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+        stopped = False
+    check(threads and stopped, f"serve stops on a SIGTERM delivered to another thread ({len(threads)} threads)")
+
+
 def serve_width(*args):
     v = serve_view(*args)
     return v["width"], v["height"]
