@@ -59,10 +59,9 @@ static void square_pixels(rsv_slice_params *sp)
  * misses the samples (a warning). Returns the exit status. */
 static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
 {
-    rsv_spacing sp;
-    const int have = fo->have_sug ? (sp = fo->sug.spacing, 1)
-                                  : rsv_dataset_count(ds) >= 2 &&
-                                        rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK;
+    rsv_spacing sp = fo->sug.spacing; /* the analysis's, or measured now */
+    const int have = fo->have_sug || (rsv_dataset_count(ds) >= 2 &&
+                                      rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK);
     const double r = fo->s.field.radius;
     if (have && r < sp.in_layer) {
         fprintf(stderr, "rsv slice: no sample lies within r = %g of any point of the slice (the "

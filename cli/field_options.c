@@ -332,12 +332,12 @@ void merge_longopts(const struct option *own, struct option *out, int max)
     memset(&out[n], 0, sizeof out[n]);
 }
 
-int field_config_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
-                           const struct option *longopts, field_options *o)
+int scan_option(const char *cmd, int argc, char **argv, const char *shortopts,
+                const struct option *longopts, int code, option_use use, void *ctx)
 {
-    /* getopt's own scan, so that what the flags' pass reads as --config (an unambiguous
-     * abbreviation such as --conf, or --config=FILE) is the file read here; what it rejects
-     * (a missing FILE, an ambiguous abbreviation) that pass reports */
+    /* getopt's own scan, so that what the flags' pass reads as the option (an unambiguous
+     * abbreviation such as --conf, or --config=FILE) is what is used here; what it rejects
+     * (a missing argument, an ambiguous abbreviation) that pass reports */
     char **copy = malloc(((size_t)argc + 1) * sizeof *copy); /* getopt permutes what it scans */
     if (!copy) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);
@@ -348,20 +348,30 @@ int field_config_from_argv(const char *cmd, int argc, char **argv, const char *s
     opterr = 0;
     optind = 0; /* glibc: 0 re-initialises getopt completely */
     int c, rc = 0;
-    while (rc == 0 && (c = getopt_long(argc, copy, shortopts, longopts, NULL)) != -1) {
-        if (c != OPT_CONFIG)
-            continue;
-        char why[1024];
-        rsv_status st = rsv_settings_read_config(&o->s, optarg, why, sizeof why);
-        if (st != RSV_OK) {
-            fprintf(stderr, "rsv %s: %s\n", cmd, why);
-            rc = st == RSV_ERR_FORMAT ? EXIT_USAGE : 1;
-        }
-    }
+    while (rc == 0 && (c = getopt_long(argc, copy, shortopts, longopts, NULL)) != -1)
+        if (c == code)
+            rc = use(cmd, optarg, ctx);
     opterr = saved_opterr;
     optind = 0;
     free(copy);
     return rc;
+}
+
+static int read_config(const char *cmd, const char *path, void *ctx)
+{
+    field_options *o = ctx;
+    char why[1024];
+    rsv_status st = rsv_settings_read_config(&o->s, path, why, sizeof why);
+    if (st == RSV_OK)
+        return 0;
+    fprintf(stderr, "rsv %s: %s\n", cmd, why);
+    return st == RSV_ERR_FORMAT ? EXIT_USAGE : 1;
+}
+
+int field_config_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
+                           const struct option *longopts, field_options *o)
+{
+    return scan_option(cmd, argc, argv, shortopts, longopts, OPT_CONFIG, read_config, o);
 }
 
 static int is_data_file(const char *name)

@@ -45,6 +45,16 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
 int field_open_many(const char *cmd, const char *const *inputs, size_t count, field_options *o,
                     rsv_dataset **ds, rsv_field **field);
 
+/* What scan_option does with each occurrence of its option: 0, or the exit status after
+ * printing why. */
+typedef int (*option_use)(const char *cmd, const char *arg, void *ctx);
+
+/* Before the flags are parsed: calls use(cmd, arg, ctx) for each occurrence of the option
+ * with getopt code `code` in argv (getopt's own scan of a copy; getopt reset after), so
+ * that flags parsed later win over what it set. Returns 0 or the first nonzero from use. */
+int scan_option(const char *cmd, int argc, char **argv, const char *shortopts,
+                const struct option *longopts, int code, option_use use, void *ctx);
+
 /* Reads `--config FILE` (if argv has it) into o before the flags are parsed, so flags win;
  * shortopts and longopts are those of the command's own getopt_long pass.
  * Returns 0, or the exit status after printing the error. */

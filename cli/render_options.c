@@ -203,25 +203,15 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     return rc == 0 ? 1 : -1;
 }
 
-/* --view FILE, read over the config and before the flags (getopt's own scan, as for
- * --config). */
-static int view_from_argv(const char *cmd, int argc, char **argv, const char *shortopts,
-                          const struct option *longopts, field_options *fo, render_options *ro)
+typedef struct view_target {
+    field_options *fo;
+    render_options *ro;
+} view_target;
+
+static int apply_view(const char *cmd, const char *path, void *ctx)
 {
-    char **copy = malloc(((size_t)argc + 1) * sizeof *copy);
-    if (!copy) {
-        fprintf(stderr, "rsv %s: out of memory\n", cmd);
-        return 1;
-    }
-    memcpy(copy, argv, ((size_t)argc + 1) * sizeof *copy);
-    optind = 0;
-    int c, rc = 0;
-    while (rc == 0 && (c = getopt_long(argc, copy, shortopts, longopts, NULL)) != -1)
-        if (c == OPT_VIEW)
-            rc = view_file_apply(cmd, optarg, fo, ro);
-    optind = 0;
-    free(copy);
-    return rc;
+    view_target *t = ctx;
+    return view_file_apply(cmd, path, t->fo, t->ro);
 }
 
 int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
@@ -238,8 +228,9 @@ int command_begin(const char *cmd, const char *shortopts, int argc, char **argv,
         render_options_init(ro);
     opterr = 0;
     int rc = field_config_from_argv(cmd, argc, argv, shortopts, longopts, fo);
+    view_target t = {fo, ro}; /* --view FILE: over the config, before the flags */
     if (rc == 0 && ro)
-        rc = view_from_argv(cmd, argc, argv, shortopts, longopts, fo, ro);
+        rc = scan_option(cmd, argc, argv, shortopts, longopts, OPT_VIEW, apply_view, &t);
     return rc; /* leaves optind = 0 */
 }
 
@@ -320,10 +311,11 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
     } else if (fo->have_sug) {
         lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold : fo->sug.tf_low;
         hi = fo->sug.tf_high;
-        steps = fo->sug.feature_steps;
+        /* the features' depth in the steps in use (the user's step or radius, if given), in
+         * the analysis's bounds [1, 64] */
         const double step = fo->s.render.step > 0 ? fo->s.render.step : fo->s.field.radius / 2;
-        if (step > 0 && fo->sug.feature_size > 0) /* the step in use, if the user chose it */
-            steps = fmin(64, fmax(1, fo->sug.feature_size / step));
+        steps = step > 0 && fo->sug.feature_size > 0 ? fmin(64, fmax(1, fo->sug.feature_size / step))
+                                                     : fo->sug.feature_steps;
     } else {
         return 0;
     }

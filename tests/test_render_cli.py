@@ -325,6 +325,7 @@ missing_input = os.path.join(d, "no-such-input.h5")
 for cmd, args in (("render", ["-o", "/no/such/dir/out.png"]), ("render", ["-o", d + "/"]),
                   ("render", ["-o", out, "--trace-ray", "1,1", "--trace-file", "/no/such/dir/t.csv"]),
                   ("slice", ["-o", "/no/such/dir/s.png"]), ("slice", ["-o", out, "--csv", "/no/such/dir/s.csv"]),
+                  ("slice", ["-o", os.path.join(out, "s.png")]),  # its "directory" is a file
                   ("movie", ["--orbit", "2", "-o", "/no/such/dir/m.mp4"]),
                   ("movie", ["--orbit", "2", "-o", os.path.join(d, "m.mp4"), "--frames-dir", "/no/such/dir/frames"])):
     rc, _, err = run(cmd, missing_input, *args)
