@@ -89,6 +89,7 @@ set(RSV_SOURCES
   src/io/dataset.c
   src/io/load_hdf5.c
   src/io/load_text.c
+  src/io/columns.c
   src/io/hdf5_util.c
   src/io/atomic_file.c
   src/io/config.c
@@ -112,6 +113,7 @@ set(RSV_SOURCES
   src/render/view_json.c
   src/render/macrocells.c
   src/render/annotate_render.c
+  src/render/annotate_box.c
   src/render/camera_path.c
   src/render/movie.c
   src/gpu/scene.c

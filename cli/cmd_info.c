@@ -25,6 +25,10 @@ static const char *const info_help =
     "  --units U          the units of Q: 1/angstrom or 1/nm, whatever the file says (default:\n"
     "                     its NeXus 'units' attribute, 1/angstrom without one; 1/nm is\n"
     "                     converted to 1/angstrom)\n"
+    "  --columns QX,QY,QZ,I  which columns are Qx, Qy, Qz and I: names (a text file's\n"
+    "                     header, a group's datasets) or 0-based numbers (a text file's\n"
+    "                     fields, an (N, M) dataset's columns); default: the names qx, qy,\n"
+    "                     qz, intensity (or I, data, counts), else a text file's 4 fields\n"
     "  --threads N        threads for the spacing estimate (default: all cores)\n"
     "  --probes N         samples the spacing medians are taken over (default 4000)\n"
     "  --no-spacing       skip the spacing estimate and the chosen settings\n"
@@ -183,6 +187,7 @@ int cmd_info(int argc, char **argv)
         {"batch-size", required_argument, 0, 'b'}, {"threads", required_argument, 0, 'n'},
         {"probes", required_argument, 0, 'p'}, {"no-spacing", no_argument, 0, 's'},
         {"help", no_argument, 0, 'h'},       {"units", required_argument, 0, 'u'},
+        {"columns", required_argument, 0, 'c'},
         {0, 0, 0, 0}};
     rsv_load_options lo;
     rsv_load_options_init(&lo);
@@ -210,6 +215,10 @@ int cmd_info(int argc, char **argv)
                 return EXIT_USAGE;
             break;
         case 's': spacing = 0; break;
+        case 'c':
+            if (opt_columns("info", optarg, &lo))
+                return EXIT_USAGE;
+            break;
         case 'u':
             if (opt_units("info", optarg, &lo.units))
                 return EXIT_USAGE;

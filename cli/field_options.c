@@ -15,7 +15,7 @@
 enum {
     OPT_RADIUS = 1000, OPT_INTERP, OPT_VARIOGRAM, OPT_KMAX, OPT_ANISO, OPT_INDEX,
     OPT_NEIGHBOURS, OPT_THRESHOLD, OPT_MEDIAN, OPT_MEDIAN_RADIUS, OPT_MEDIAN_SIGMA,
-    OPT_THREADS, OPT_BATCH, OPT_CONFIG, OPT_UNITS
+    OPT_THREADS, OPT_BATCH, OPT_CONFIG, OPT_UNITS, OPT_COLUMNS
 };
 
 const struct option field_longopts[] = {
@@ -34,6 +34,7 @@ const struct option field_longopts[] = {
     {"batch-size", required_argument, 0, OPT_BATCH},
     {"config", required_argument, 0, OPT_CONFIG},
     {"units", required_argument, 0, OPT_UNITS},
+    {"columns", required_argument, 0, OPT_COLUMNS},
     {0, 0, 0, 0}};
 
 const char *const field_options_help =
@@ -55,6 +56,10 @@ const char *const field_options_help =
     "  --batch-size N         BATCH_SIZE (default 10000000)\n"
     "  --units U              Q in 1/angstrom or 1/nm whatever the file says (default: its\n"
     "                         NeXus 'units', 1/angstrom without; 1/nm becomes 1/angstrom)\n"
+    "  --columns QX,QY,QZ,I   which columns are Qx, Qy, Qz and I: names (a text file's header,\n"
+    "                         a group's datasets) or 0-based numbers (a text file's fields, an\n"
+    "                         (N, M) dataset's columns); default: the names qx, qy, qz,\n"
+    "                         intensity (or I, data, counts), else a text file's 4 fields\n"
     "  --config FILE          a legacy config.txt, read first: flags override it\n";
 
 void field_options_init(field_options *o)
@@ -205,6 +210,7 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
         break;
     case OPT_CONFIG: break; /* read before the flags by field_config_from_argv() */
     case OPT_UNITS: rc = opt_units(cmd, arg, &o->s.load.units); break;
+    case OPT_COLUMNS: rc = opt_columns(cmd, arg, &o->s.load); break;
     default: return 0;
     }
     return rc == 0 ? 1 : -1;

@@ -231,6 +231,23 @@ int check_output(const char *cmd, const char *flag, const char *path)
     return 1;
 }
 
+int opt_columns(const char *cmd, const char *text, rsv_load_options *load)
+{
+    rsv_load_options trial = *load;
+    if (strlen(text) >= sizeof trial.columns) {
+        fprintf(stderr, "rsv %s: --columns: too long\n", cmd);
+        return -1;
+    }
+    strcpy(trial.columns, text);
+    char why[300];
+    if (rsv_load_options_check(&trial, why, sizeof why) != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s\n", cmd, why);
+        return -1;
+    }
+    *load = trial;
+    return 0;
+}
+
 int opt_units(const char *cmd, const char *text, rsv_q_units *out)
 {
     const rsv_q_units u = rsv_q_units_parse(text);

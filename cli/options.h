@@ -42,6 +42,10 @@ rsv_status cli_load(rsv_dataset *ds, const char *input);
  * and is writable), else prints "rsv CMD: FLAG PATH: ..." and returns 1. */
 int check_output(const char *cmd, const char *flag, const char *path);
 
+/* --columns: which input columns are Qx, Qy, Qz, I (names or 0-based numbers), checked
+ * and stored in load->columns; -1 (after a message) if they cannot be. */
+int opt_columns(const char *cmd, const char *text, rsv_load_options *load);
+
 /* --units NAME: 1/angstrom or 1/nm (any spelling rsv_q_units_parse knows) into *out. */
 int opt_units(const char *cmd, const char *text, rsv_q_units *out);
 

@@ -88,10 +88,19 @@ typedef struct rsv_load_options {
                           'units' attribute of the Q datasets says, 1/angstrom without one;
                           units it does not know are an error), or 1/angstrom or 1/nm whatever
                           the file says. Samples are kept in 1/angstrom (1/nm: x 0.1). */
+    char columns[272]; /* which columns are Qx, Qy, Qz, I: "qx,qy,qz,I" (names: a text file's
+                          header or a group's datasets) or "0,1,2,5" (0-based numbers: a text
+                          file's fields or an (N, M) dataset's columns); "" (the default): by
+                          the names RSV knows, else the first four of a text file */
 } rsv_load_options;
 
 /* Fills *options with the defaults above. */
 RSV_API void rsv_load_options_init(rsv_load_options *options);
+
+/* Checks *options as a load does (BATCH_SIZE, the threshold, the units, the columns' choice),
+ * so that a caller can reject them before reading anything: RSV_OK, or RSV_ERR_ARGUMENT with
+ * the reason in error (may be NULL). */
+RSV_API rsv_status rsv_load_options_check(const rsv_load_options *options, char *error, size_t size);
 
 /* What a load (or the appends so far) did. Counts are samples. */
 typedef struct rsv_load_report {

@@ -111,6 +111,8 @@ rsv_py_test(test_render_cli)
 rsv_py_test(test_first_image)
 rsv_py_test(test_view)
 rsv_py_test(test_units)
+rsv_py_test(test_columns)
+rsv_py_test(test_figure)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).

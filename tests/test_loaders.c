@@ -160,6 +160,28 @@ static void check_rollback(void)
     rsv_dataset_free(ds);
 }
 
+/* rsv_load_options_check: a bad columns' choice is refused with its reason, a good one not. */
+static void check_options_check(void)
+{
+    rsv_load_options o;
+    rsv_load_options_init(&o);
+    char why[256];
+    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_OK && why[0] == '\0');
+    strcpy(o.columns, "qx,qy,qz");
+    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "three columns"));
+    strcpy(o.columns, "h, k ,l,5");
+    CHECK_MSG(rsv_load_options_check(&o, why, sizeof why) == RSV_OK, "%s", why);
+    o.batch_size = 0;
+    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "BATCH_SIZE"));
+    /* a load with a bad choice fails before it reads the file */
+    rsv_load_options_init(&o);
+    strcpy(o.columns, "0,1,2,2");
+    rsv_dataset *ds = rsv_dataset_create(&o);
+    CHECK(rsv_dataset_load(ds, "/no/such/file.txt") == RSV_ERR_ARGUMENT &&
+          strstr(rsv_dataset_error(ds), "Qz and I are the same column"));
+    rsv_dataset_free(ds);
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -169,5 +191,6 @@ int main(int argc, char **argv)
     dir = argv[1];
     check_all_layouts();
     check_rollback();
+    check_options_check();
     return check_report("test_loaders");
 }

@@ -101,43 +101,120 @@ async function pollFrames() {
 }
 
 // ---- overlay: the bounding box with ticks, and the HUD -------------------------------------
-function project(p) {
-  const v = st.view, b = basis(v.forward), d = sub(p, v.eye), zc = dot(d, b.f);
-  if (zc <= 1e-12) return null;
-  const t = Math.tan((v.fov * Math.PI) / 360), W = $('overlay').width;
-  return [(dot(d, b.r) / (zc * t) + 1) * W / 2, (1 - dot(d, b.u) / (zc * t)) * W / 2];
+function camera() {
+  const v = st.view, b = basis(v.forward), t = Math.tan((v.fov * Math.PI) / 360);
+  return { v, b, t, W: $('overlay').width };
 }
-function niceStep(span) {
-  const raw = span / 4, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+function project(p, c = camera()) {
+  const d = sub(p, c.v.eye), zc = dot(d, c.b.f);
+  if (zc <= 1e-12) return null;
+  return [(dot(d, c.b.r) / (zc * c.t) + 1) * c.W / 2, (1 - dot(d, c.b.u) / (zc * c.t)) * c.W / 2];
+}
+// The part [t0, t1] of p0 + t (p1 - p0) in view (in front of the eye, inside the square
+// image): each side is a plane through the eye, so each test is linear in t.
+function clipSegment(p0, p1, c) {
+  const g = (p) => { const d = sub(p, c.v.eye), x = dot(d, c.b.r), y = dot(d, c.b.u), z = dot(d, c.b.f);
+    return [1e-9 - z, x - z * c.t, -x - z * c.t, y - z * c.t, -y - z * c.t]; };
+  const a = g(p0), b = g(p1);
+  let lo = 0, hi = 1;
+  for (let k = 0; k < 5; k++) {
+    const d = b[k] - a[k];
+    if (Math.abs(d) < 1e-300) { if (a[k] > 0) return null; continue; }
+    const t = -a[k] / d;
+    if (d > 0) hi = Math.min(hi, t); else lo = Math.max(lo, t);
+  }
+  return hi > lo ? [lo, hi] : null;
+}
+function niceStep(span, target = 4) {
+  const raw = span / target, mag = Math.pow(10, Math.floor(Math.log10(raw)));
   return [1, 2, 5, 10].map((k) => k * mag).find((s) => s >= raw);
 }
+// The box as the annotated PNG draws it (src/render/annotate_box.c): edges clipped to the
+// view, ticks on the visible part of the edge of each axis that lies farthest out, the axis
+// name beside it beyond the tick labels, no label over another (the names first).
 function drawOverlay() {
   const c = $('overlay'), ctx = c.getContext('2d');
   ctx.clearRect(0, 0, c.width, c.height);
+  st.overlayLabels = [];
   if (!st.showGrid || !st.info) return;
+  const cam = camera(), W = c.width;
   const { lo, hi } = st.bounds || st.info;
   const corner = (k) => [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a]));
-  ctx.strokeStyle = 'rgba(255,255,255,0.6)';
-  ctx.fillStyle = '#fff';
-  ctx.font = `${Math.round(c.width / 70)}px sans-serif`;
-  ctx.beginPath();
+  const at = (p0, p1, t) => p0.map((x, k) => x + t * (p1[k] - x));
+  const edges = [];
   for (let k = 0; k < 8; k++) for (let a = 0; a < 3; a++) {
     if ((k >> a) & 1) continue;
-    const p = project(corner(k)), q = project(corner(k | (1 << a)));
-    if (p && q) { ctx.moveTo(...p); ctx.lineTo(...q); }
+    const p0 = corner(k), p1 = corner(k | (1 << a)), t = clipSegment(p0, p1, cam);
+    if (!t) continue;
+    const s0 = project(at(p0, p1, t[0]), cam), s1 = project(at(p0, p1, t[1]), cam);
+    if (s0 && s1) edges.push({ a, p0, p1, t, s0, s1 });
   }
+  ctx.strokeStyle = 'rgba(255,255,255,0.6)';
+  ctx.lineWidth = 1;
+  ctx.beginPath();
+  for (const e of edges) { ctx.moveTo(...e.s0); ctx.lineTo(...e.s1); }
   ctx.stroke();
-  for (let a = 0; a < 3; a++) { // ticks along the edge from the lowest corner
-    const step = niceStep(hi[a] - lo[a]);
-    for (let t = Math.ceil(lo[a] / step) * step; t <= hi[a]; t += step) {
-      const p = lo.slice(); p[a] = t;
-      const s = project(p);
-      if (s) ctx.fillText(t.toFixed(Math.max(0, -Math.floor(Math.log10(step)))), s[0] + 3, s[1] - 3);
+  const px = Math.round(W / 70);
+  ctx.font = `${px}px sans-serif`;
+  const centre = project(mul(add(lo, hi), 0.5), cam) || [W / 2, W / 2];
+  const placed = st.overlayLabels;
+  const rectOf = (x, y, nx, ny, text) => {
+    const w = ctx.measureText(text).width, h = px;
+    const ax = nx < -0.3 ? 1 : nx > 0.3 ? 0 : 0.5, ay = ny < -0.3 ? 1 : ny > 0.3 ? 0 : 0.5;
+    return { x0: x - ax * w, y0: y - ay * h, x1: x - ax * w + w, y1: y - ay * h + h };
+  };
+  const fits = (q) => q.x0 >= 0 && q.y0 >= 0 && q.x1 <= W && q.y1 <= W &&
+    placed.every((o) => q.x0 >= o.x1 + 2 || o.x0 >= q.x1 + 2 || q.y0 >= o.y1 + 2 || o.y0 >= q.y1 + 2);
+  const put = (q, text, colour, kind, axis) => {
+    ctx.lineWidth = 3; ctx.strokeStyle = 'rgba(0,0,0,0.8)'; ctx.fillStyle = colour;
+    ctx.textBaseline = 'top';
+    ctx.strokeText(text, q.x0, q.y0); ctx.fillText(text, q.x0, q.y0);
+    placed.push({ ...q, kind, axis, text });
+  };
+  const chosen = [0, 1, 2].map((a) => {
+    let best = null, bestD = -1;
+    for (const e of edges) {
+      if (e.a !== a) continue;
+      const len = Math.hypot(e.s1[0] - e.s0[0], e.s1[1] - e.s0[1]);
+      if (len < 24) continue;
+      const d = Math.hypot((e.s0[0] + e.s1[0]) / 2 - centre[0], (e.s0[1] + e.s1[1]) / 2 - centre[1]);
+      if (d > bestD) { bestD = d; best = { ...e, len }; }
     }
-    const m = lo.slice(); m[a] = (lo[a] + hi[a]) / 2;
-    const s = project(m);
-    if (s) { ctx.fillStyle = '#fd6'; ctx.fillText(`Q${'xyz'[a]} (Å⁻¹)`, s[0] + 3, s[1] + 14); ctx.fillStyle = '#fff'; }
-  }
+    if (!best) return null;
+    let nx = -(best.s1[1] - best.s0[1]) / best.len, ny = (best.s1[0] - best.s0[0]) / best.len;
+    const mx = (best.s0[0] + best.s1[0]) / 2 - centre[0], my = (best.s0[1] + best.s1[1]) / 2 - centre[1];
+    if (nx * mx + ny * my < 0) { nx = -nx; ny = -ny; }
+    const qa = lo[a] + best.t[0] * (hi[a] - lo[a]), qb = lo[a] + best.t[1] * (hi[a] - lo[a]);
+    const step = niceStep(qb - qa, Math.min(6, Math.max(3, Math.floor(best.len / 70))));
+    const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+    const ticks = [];
+    for (let k = Math.ceil(qa / step); k * step <= qb + 1e-9 * step; k++) ticks.push(Math.abs(k) < 1e-12 ? 0 : k * step);
+    const texts = ticks.map((t) => t.toFixed(digits));
+    const reach = 10 + Math.max(0, ...texts.map((t) => Math.abs(nx) * ctx.measureText(t).width + Math.abs(ny) * px));
+    return { ...best, nx, ny, ticks, texts, reach };
+  });
+  chosen.forEach((e, a) => { // the names first: they must be there
+    if (!e) return;
+    const name = `Q${'xyz'[a]} (Å⁻¹)`, gap = Math.max(e.reach + 6, 24);
+    for (const side of [1, -1]) for (const f of [0.5, 0.3, 0.7, 0.15, 0.85]) {
+      const x = e.s0[0] + f * (e.s1[0] - e.s0[0]) + (side > 0 ? gap : 12) * side * e.nx;
+      const y = e.s0[1] + f * (e.s1[1] - e.s0[1]) + (side > 0 ? gap : 12) * side * e.ny;
+      const q = rectOf(x, y, side * e.nx, side * e.ny, name);
+      if (fits(q)) { put(q, name, '#fd6', 'name', 'xyz'[a]); return; }
+    }
+  });
+  chosen.forEach((e, a) => {
+    if (!e) return;
+    e.ticks.forEach((t, k) => {
+      const p = e.p0.slice(); p[a] = t;
+      const s = project(p, cam);
+      if (!s || s[0] < 0 || s[1] < 0 || s[0] > W || s[1] > W) return;
+      ctx.strokeStyle = '#fff'; ctx.lineWidth = 1;
+      ctx.beginPath(); ctx.moveTo(...s); ctx.lineTo(s[0] + 6 * e.nx, s[1] + 6 * e.ny); ctx.stroke();
+      const q = rectOf(s[0] + 10 * e.nx, s[1] + 10 * e.ny, e.nx, e.ny, e.texts[k]);
+      if (fits(q)) put(q, e.texts[k], '#fff', 'tick', 'xyz'[a]);
+    });
+  });
 }
 function drawHud() {
   const s = st.stats, v = st.view;

@@ -14,6 +14,7 @@ void rsv_load_options_init(rsv_load_options *options)
     options->batch_size = 10000000;
     options->keep_frames = 1;
     options->units = RSV_UNITS_FILE;
+    options->columns[0] = '\0';
 }
 
 rsv_q_units rsv_q_units_parse(const char *name)
@@ -124,7 +125,19 @@ static rsv_status check_options(rsv_dataset *ds)
                  "FILTERING_THRESHOLD is not a number");
     RSV__FAIL_IF(ds->options.units < RSV_UNITS_FILE || ds->options.units > RSV_UNITS_NM, &ds->err,
                  RSV_ERR_ARGUMENT, "unknown units of Q (%d)", (int)ds->options.units);
-    return RSV_OK;
+    RSV__FAIL_IF(!memchr(ds->options.columns, '\0', sizeof ds->options.columns), &ds->err,
+                 RSV_ERR_ARGUMENT, "the columns' choice is not a string");
+    return rsv__columns_parse(ds->options.columns, &ds->columns, &ds->err);
+}
+
+rsv_status rsv_load_options_check(const rsv_load_options *options, char *error, size_t size)
+{
+    rsv_dataset probe = {0};
+    probe.options = *options;
+    const rsv_status st = check_options(&probe);
+    if (error && size)
+        snprintf(error, size, "%s", st == RSV_OK ? "" : probe.err.message);
+    return st;
 }
 
 /* Grows every sample array to hold at least `needed` samples (geometric growth). */

@@ -6,10 +6,12 @@
 #include <stdint.h>
 
 #include "../core/error_internal.h"
+#include "columns.h"
 
 struct rsv_dataset {
     rsv__error err;
     rsv_load_options options;
+    rsv__columns columns; /* options.columns, parsed */
 
     /* Kept samples: origin + (x, y, z), intensity. `capacity` entries allocated per array
      * unless `borrowed` (then the arrays are the caller's and are never freed). */

@@ -38,7 +38,9 @@ typedef struct hdf5_source {
     hid_t fid;
     double q_scale;    /* the file's Q units to 1/angstrom (1, or 0.1 from 1/nm) */
     hsize_t align;     /* reads take multiples of this many rows (the columns' slices) */
-    hsize_t matrix_cols; /* 4: an (N, 4) dataset; 0: a (4, N) one */
+    hsize_t width;     /* an (N, M) or (M, N) dataset: M, its columns */
+    int transposed;    /* 1: (M, N), a column a row */
+    int pick[4];       /* its columns that are Qx, Qy, Qz, I */
     char q_note[96];   /* what the conversion was, for the source line */
 } hdf5_source;
 
@@ -133,50 +135,65 @@ static herr_t collect_child(hid_t group, const char *name, const H5L_info_t *inf
     return 0;
 }
 
-/* Finds `want` among the children: an exact match first, then ignoring case. */
-static int find_child(const child_names *c, const char *want, char *out)
+/* 1 if the group at `path` holds Qx, Qy, Qz and intensity datasets: those --columns names
+ * if it names them, else the names RSV knows (the intensity: NeXus's 'signal' first); fills
+ * *names (and the frame column, if the group has one RSV knows). */
+static int group_columns(hid_t fid, const rsv__columns *want, const char *path, column_names *names)
 {
-    for (int pass = 0; pass < 2; pass++)
-        for (int i = 0; i < c->count; i++)
-            if (pass == 0 ? strcmp(c->names[i], want) == 0 : strcasecmp(c->names[i], want) == 0) {
-                strcpy(out, c->names[i]);
-                return 1;
-            }
-    return 0;
-}
-
-/* 1 if the group at `path` holds qx, qy, qz and an intensity dataset; fills *names. */
-static int group_columns(hid_t fid, const char *path, column_names *names)
-{
+    if (want->given && !rsv__columns_any_named(want))
+        return 0; /* numbers name an (N, M) dataset's columns */
     hid_t g = H5Gopen2(fid, path, H5P_DEFAULT);
     if (g < 0) {
         H5Eclear2(H5E_DEFAULT);
         return 0;
     }
     child_names *c = calloc(1, sizeof *c);
+    const char **list = malloc(256 * sizeof *list);
     int ok = 0;
-    if (c && H5Literate(g, H5_INDEX_NAME, H5_ITER_NATIVE, NULL, collect_child, c) >= 0) {
+    if (c && list && H5Literate(g, H5_INDEX_NAME, H5_ITER_NATIVE, NULL, collect_child, c) >= 0) {
         memset(names, 0, sizeof *names);
-        static const char *const axes[3] = {"qx", "qy", "qz"};
-        ok = 1;
-        for (int a = 0; a < 3; a++)
-            ok = ok && find_child(c, axes[a], names->q[a]);
+        for (int i = 0; i < c->count; i++)
+            list[i] = c->names[i];
         char signal[NAME_SIZE] = "";
-        int have_i = 0;
-        if (rsv__hdf5_read_string_attr(g, "signal", signal, sizeof signal))
-            have_i = find_child(c, signal, names->intensity);
-        static const char *const intensity_names[] = {"intensity", "I", "data"};
-        for (int k = 0; !have_i && k < 3; k++)
-            have_i = find_child(c, intensity_names[k], names->intensity);
-        ok = ok && have_i;
-        static const char *const frame_names[] = {"frame", "frames", "frame_index"};
-        for (int k = 0; ok && k < 3 && !names->frame[0]; k++)
-            find_child(c, frame_names[k], names->frame);
+        rsv__hdf5_read_string_attr(g, "signal", signal, sizeof signal);
+        ok = 1;
+        for (int a = 0; a < 4 && ok; a++) {
+            const int k = !want->given ? rsv__column_find(list, c->count, a, signal)
+                          : want->index[a] < 0 ? rsv__column_named(list, c->count, want->name[a])
+                                               : -1;
+            ok = k >= 0;
+            if (ok)
+                strcpy(a < 3 ? names->q[a] : names->intensity, c->names[k]);
+        }
+        const int k = ok ? rsv__column_find(list, c->count, RSV__COL_FRAME, NULL) : -1;
+        if (k >= 0)
+            strcpy(names->frame, c->names[k]);
     }
     H5Eclear2(H5E_DEFAULT);
+    free(list);
     free(c);
     H5Gclose(g);
     return ok;
+}
+
+/* How an (a, b) dataset holds the samples: (N, 4) or (4, N) without --columns; with its
+ * numbers, the columns along the shorter axis (the second on a tie), which must hold them.
+ * Fills width/transposed/pick; 0 if it cannot. */
+static int matrix_layout(const rsv__columns *want, const hsize_t dims[2], hsize_t *width,
+                         int *transposed, int pick[4])
+{
+    for (int a = 0; a < 4; a++)
+        pick[a] = want->given ? want->index[a] : a;
+    if (!want->given) {
+        *transposed = dims[1] != 4;
+        *width = 4;
+        return dims[1] == 4 || dims[0] == 4;
+    }
+    if (rsv__columns_any_named(want))
+        return 0;
+    *transposed = dims[0] < dims[1]; /* the samples along the longer axis */
+    *width = *transposed ? dims[0] : dims[1];
+    return *width > (hsize_t)rsv__columns_max_index(want);
 }
 
 static void join_path(char *out, size_t size, const char *group, const char *name)
@@ -188,7 +205,7 @@ static void join_path(char *out, size_t size, const char *group, const char *nam
 /* Opens a dataset and checks it is numeric with the expected rank. Reports its length
  * (first dimension) and second dimension. */
 static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank, hid_t *out,
-                               hsize_t *rows, hsize_t *cols)
+                               hsize_t *rows)
 {
     rsv_dataset *ds = src->ds;
     hid_t d = H5Dopen2(src->fid, path, H5P_DEFAULT);
@@ -217,7 +234,8 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
                          src->file, path, cname);
     }
     const int column_ok = want_rank == 1 && rank >= 1;
-    const int matrix_ok = want_rank == 2 && rank == 2 && (dims[1] == 4 || dims[0] == 4);
+    const int matrix_ok = want_rank == 2 && rank == 2 &&
+                          matrix_layout(&ds->columns, dims, &src->width, &src->transposed, src->pick);
     if (!column_ok && !matrix_ok) {
         H5Dclose(d);
         char shape[128] = "";
@@ -228,9 +246,19 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
         }
         if (rank == 0)
             strcpy(shape, "scalar");
+        char expected[160] = "a column (any shape)";
+        if (want_rank == 2 && !ds->columns.given)
+            snprintf(expected, sizeof expected, "(N, 4) or (4, N) with Qx, Qy, Qz, I%s",
+                     rank == 2 ? ", or --columns with the 0-based numbers of theirs" : "");
+        else if (want_rank == 2 && rsv__columns_any_named(&ds->columns))
+            snprintf(expected, sizeof expected, "a group whose datasets --columns names (a "
+                     "dataset's columns have no names: give 0-based numbers)");
+        else if (want_rank == 2)
+            snprintf(expected, sizeof expected, "(N, M) or (M, N) with M > %d for --columns",
+                     rsv__columns_max_index(&ds->columns));
         return rsv__fail(&ds->err, RSV_ERR_FORMAT,
                          "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
-                         want_rank == 1 ? "a column (any shape)" : "(N, 4) or (4, N) with Qx, Qy, Qz, I");
+                         expected);
     }
     *out = d;
     if (want_rank == 1) { /* raveled in C order */
@@ -239,10 +267,8 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
             total *= dims[i];
         *rows = total;
     } else {
-        *rows = dims[1] == 4 ? dims[0] : dims[1];
+        *rows = src->transposed ? dims[1] : dims[0];
     }
-    if (cols)
-        *cols = want_rank == 2 && dims[1] != 4 ? 0 : 4; /* 0: stored as (4, N) */
     return RSV_OK;
 }
 
@@ -289,59 +315,93 @@ static hsize_t gcd(hsize_t a, hsize_t b)
     return a;
 }
 
-/* Reads rows [start, start+n) of a column (raveled in C order: for one of rank > 1, start
- * and n are whole slices along its first axis), an (N, 4) dataset (cols 4) or a (4, N) one
- * (cols 0: transposed into rows of 4) into `buf` as `mem_type`. */
+static rsv_status fail_read(hdf5_source *src, const char *path, hsize_t start, hsize_t n)
+{
+    char what[NAME_SIZE + 96];
+    snprintf(what, sizeof what, "reading %s rows %llu..%llu failed (truncated or damaged?)", path,
+             (unsigned long long)start, (unsigned long long)(start + n - 1));
+    return fail_hdf5(src, RSV_ERR_FORMAT, what);
+}
+
+/* Reads samples [start, start+n) of a column (raveled in C order: for one of rank > 1, start
+ * and n are whole slices along its first axis) into `buf` as `mem_type`. */
 static rsv_status read_rows(hdf5_source *src, hid_t d, const char *path, hsize_t start,
-                            hsize_t n, hsize_t cols, hid_t mem_type, void *buf)
+                            hsize_t n, hid_t mem_type, void *buf)
 {
     hid_t fspace = H5Dget_space(d);
     const int frank = H5Sget_simple_extent_ndims(fspace);
-    hsize_t off[H5S_MAX_RANK] = {start, 0}, cnt[H5S_MAX_RANK] = {n, cols}, dims[H5S_MAX_RANK] = {0};
+    hsize_t off[H5S_MAX_RANK] = {start}, cnt[H5S_MAX_RANK] = {n}, dims[H5S_MAX_RANK] = {0};
     H5Sget_simple_extent_dims(fspace, dims, NULL);
-    double *transposed = NULL;
-    if (cols == 1 && frank > 1) { /* whole slices along the first axis */
-        hsize_t slice = 1;
-        for (int i = 1; i < frank; i++) {
-            slice *= dims[i];
-            off[i] = 0;
-            cnt[i] = dims[i];
-        }
-        off[0] = start / slice;
-        cnt[0] = n / slice;
-    } else if (cols == 0) { /* (4, N): the four rows' columns [start, start + n) */
-        off[0] = 0;
-        off[1] = start;
-        cnt[0] = 4;
-        cnt[1] = n;
-        transposed = malloc((n ? n : 1) * 4 * sizeof *transposed);
-        if (!transposed) {
-            H5Sclose(fspace);
-            return rsv__fail(&src->ds->err, RSV_ERR_NOMEM, "%s: out of memory for %llu rows",
-                             src->file, (unsigned long long)n);
-        }
+    hsize_t slice = 1;
+    for (int i = 1; i < frank; i++) { /* whole slices along the first axis */
+        slice *= dims[i];
+        off[i] = 0;
+        cnt[i] = dims[i];
     }
-    const hsize_t mcnt[2] = {n, 4};
-    hid_t mspace = H5Screate_simple(cols == 1 ? 1 : 2, mcnt, NULL);
+    off[0] = start / slice;
+    cnt[0] = n / slice;
+    hid_t mspace = H5Screate_simple(1, &n, NULL);
     herr_t st = H5Sselect_hyperslab(fspace, H5S_SELECT_SET, off, NULL, cnt, NULL);
     if (st >= 0)
-        st = H5Dread(d, mem_type, mspace, fspace, H5P_DEFAULT, transposed ? (void *)transposed : buf);
+        st = H5Dread(d, mem_type, mspace, fspace, H5P_DEFAULT, buf);
     H5Sclose(mspace);
     H5Sclose(fspace);
-    if (transposed && st >= 0) {
-        double *out = buf;
+    return st < 0 ? fail_read(src, path, start, n) : RSV_OK;
+}
+
+/* Reads samples [start, start+n) of an (N, M) or (M, N) dataset as rows of (Qx, Qy, Qz, I)
+ * into buf[4n]: only the four chosen columns are read (one block when they are side by side
+ * in order, as in an (N, 4) dataset). */
+static rsv_status read_matrix_rows(hdf5_source *src, hid_t d, const char *path, hsize_t start,
+                                   hsize_t n, double *buf)
+{
+    int sorted[4], rank[4]; /* the chosen columns in file order; each role's place in it */
+    for (int a = 0; a < 4; a++)
+        sorted[a] = src->pick[a];
+    for (int a = 1; a < 4; a++)
+        for (int b = a; b > 0 && sorted[b - 1] > sorted[b]; b--) {
+            const int t = sorted[b];
+            sorted[b] = sorted[b - 1];
+            sorted[b - 1] = t;
+        }
+    int in_order = 1, side_by_side = 1;
+    for (int a = 0; a < 4; a++) {
+        for (int k = 0; k < 4; k++)
+            if (sorted[k] == src->pick[a])
+                rank[a] = k;
+        in_order = in_order && rank[a] == a;
+        side_by_side = side_by_side && (a == 0 || sorted[a] == sorted[a - 1] + 1);
+    }
+    double *scratch = NULL;
+    if (src->transposed || !in_order) {
+        scratch = malloc((n ? n : 1) * 4 * sizeof *scratch);
+        if (!scratch)
+            return rsv__fail(&src->ds->err, RSV_ERR_NOMEM, "%s: out of memory for %llu rows",
+                             src->file, (unsigned long long)n);
+    }
+    hid_t fspace = H5Dget_space(d);
+    herr_t st = 0;
+    for (int k = 0; k < 4 && st >= 0; k++) { /* the union of the chosen columns */
+        if (side_by_side && k > 0)
+            break;
+        const hsize_t width = side_by_side ? 4 : 1, col = (hsize_t)sorted[k];
+        const hsize_t off[2] = {src->transposed ? col : start, src->transposed ? start : col};
+        const hsize_t cnt[2] = {src->transposed ? width : n, src->transposed ? n : width};
+        st = H5Sselect_hyperslab(fspace, k ? H5S_SELECT_OR : H5S_SELECT_SET, off, NULL, cnt, NULL);
+    }
+    const hsize_t mcnt[2] = {n, 4};
+    hid_t mspace = H5Screate_simple(2, mcnt, NULL);
+    if (st >= 0)
+        st = H5Dread(d, H5T_NATIVE_DOUBLE, mspace, fspace, H5P_DEFAULT, scratch ? scratch : buf);
+    H5Sclose(mspace);
+    H5Sclose(fspace);
+    if (scratch && st >= 0) /* file order: [i][k] for (N, M), [k][i] for (M, N) */
         for (hsize_t i = 0; i < n; i++)
-            for (int c = 0; c < 4; c++)
-                out[4 * i + (hsize_t)c] = transposed[(hsize_t)c * n + i];
-    }
-    free(transposed);
-    if (st < 0) {
-        char what[NAME_SIZE + 96];
-        snprintf(what, sizeof what, "reading %s rows %llu..%llu failed (truncated or damaged?)",
-                 path, (unsigned long long)start, (unsigned long long)(start + n - 1));
-        return fail_hdf5(src, RSV_ERR_FORMAT, what);
-    }
-    return RSV_OK;
+            for (int a = 0; a < 4; a++)
+                buf[4 * i + (hsize_t)a] = src->transposed ? scratch[(hsize_t)rank[a] * n + i]
+                                                          : scratch[4 * i + (hsize_t)rank[a]];
+    free(scratch);
+    return st < 0 ? fail_read(src, path, start, n) : RSV_OK;
 }
 
 /* The origin of the float32 offsets is the centre of the kept samples of the first block
@@ -365,14 +425,14 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
     for (hsize_t start = 0; start < upto; start += batch) {
         const hsize_t n = upto - start < batch ? upto - start : batch;
         if (cols == 1) {
-            RSV__TRY(read_rows(src, d[3], paths[3], start, n, 1, H5T_NATIVE_DOUBLE, buf + 3 * n));
+            RSV__TRY(read_rows(src, d[3], paths[3], start, n, H5T_NATIVE_DOUBLE, buf + 3 * n));
             if (!rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 0))
                 continue; /* nothing kept: the coordinates are not needed */
             for (int c = 0; c < 3; c++)
-                RSV__TRY(read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n));
+                RSV__TRY(read_rows(src, d[c], paths[c], start, n, H5T_NATIVE_DOUBLE, buf + c * n));
             kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi, NULL);
         } else {
-            RSV__TRY(read_rows(src, d[0], paths[0], start, n, src->matrix_cols, H5T_NATIVE_DOUBLE, buf));
+            RSV__TRY(read_matrix_rows(src, d[0], paths[0], start, n, buf));
             kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi, NULL);
         }
     }
@@ -434,7 +494,7 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
     rsv_status st = RSV_OK;
     for (int c = 0; c < ncols && st == RSV_OK; c++) {
         join_path(paths[c], sizeof paths[c], group, labels[c]);
-        st = open_numeric(src, paths[c], 1, &d[c], &rows[c], NULL);
+        st = open_numeric(src, paths[c], 1, &d[c], &rows[c]);
     }
     for (int c = 1; c < ncols && st == RSV_OK; c++)
         if (rows[c] != rows[0]) {
@@ -493,10 +553,10 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
             hsize_t n = total - start < batch ? total - start : batch;
             /* the intensities first: a block that keeps nothing (most of a thresholded scan)
              * is counted from them alone, its coordinates and frames not read */
-            st = read_rows(src, d[3], paths[3], start, n, 1, H5T_NATIVE_DOUBLE, buf + 3 * n);
+            st = read_rows(src, d[3], paths[3], start, n, H5T_NATIVE_DOUBLE, buf + 3 * n);
             const int keeps = st == RSV_OK && rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 1);
             for (int c = 0; c < 3 && keeps && st == RSV_OK; c++)
-                st = read_rows(src, d[c], paths[c], start, n, 1, H5T_NATIVE_DOUBLE, buf + c * n);
+                st = read_rows(src, d[c], paths[c], start, n, H5T_NATIVE_DOUBLE, buf + c * n);
             if (st == RSV_OK && keeps)
                 scale_q(src, buf, n, 1, n);
             if (st == RSV_OK && !keeps) {
@@ -505,7 +565,7 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
                 continue;
             }
             if (st == RSV_OK && ncols == 5)
-                st = read_rows(src, d[4], paths[4], start, n, 1, H5T_NATIVE_INT32, frames);
+                st = read_rows(src, d[4], paths[4], start, n, H5T_NATIVE_INT32, frames);
             for (hsize_t i = 0; st == RSV_OK && axis_frames && i < n; i++)
                 frames[i] = (int32_t)((start + i) / islice);
             if (st == RSV_OK)
@@ -527,18 +587,24 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
 {
     rsv_dataset *ds = src->ds;
     hid_t d;
-    hsize_t total, cols;
-    RSV__TRY(open_numeric(src, path, 2, &d, &total, &cols));
-    src->matrix_cols = cols;
+    hsize_t total;
+    RSV__TRY(open_numeric(src, path, 2, &d, &total));
     if (read_units(src, d, path) != RSV_OK) {
         H5Dclose(d);
         return RSV_ERR_FORMAT;
     }
-    snprintf(ds->source, sizeof ds->source, "%s:%s (%s: Qx, Qy, Qz, I%s)", src->file, path,
-             cols ? "N x 4" : "4 x N", src->q_note);
+    char layout[96];
+    if (ds->columns.given)
+        snprintf(layout, sizeof layout, "%s x %s: columns %d, %d, %d, %d (--columns)",
+                 src->transposed ? "M" : "N", src->transposed ? "N" : "M", src->pick[0],
+                 src->pick[1], src->pick[2], src->pick[3]);
+    else
+        snprintf(layout, sizeof layout, "%s: Qx, Qy, Qz, I", src->transposed ? "4 x N" : "N x 4");
+    snprintf(ds->source, sizeof ds->source, "%s:%s (%s%s)", src->file, path, layout, src->q_note);
     const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
     const hsize_t batch = total < block ? total : block;
-    const double bytes_per_row = total ? storage_bytes(d) / (double)total : 0;
+    /* the four columns' share of the storage */
+    const double bytes_per_row = total ? storage_bytes(d) / (double)total * 4 / (double)src->width : 0;
     double *buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
     rsv_status st = RSV_OK;
     if (!buf)
@@ -548,7 +614,7 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
         st = prescan_origin(src, &d, &path, 4, total, batch, buf);
     for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
         hsize_t n = total - start < batch ? total - start : batch;
-        st = read_rows(src, d, path, start, n, cols, H5T_NATIVE_DOUBLE, buf);
+        st = read_matrix_rows(src, d, path, start, n, buf);
         if (st == RSV_OK) {
             scale_q(src, buf, n, 4, 1);
             st = rsv__dataset_append_batch(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, NULL);
@@ -586,6 +652,39 @@ static rsv_status fail_missing(hdf5_source *src, const char *object)
                      src->file, object, near, held[0] ? held : "nothing", src->file);
 }
 
+/* A named group without the columns: what it holds and what was looked for. */
+static rsv_status fail_group(hdf5_source *src, const char *object)
+{
+    rsv_dataset *ds = src->ds;
+    child_names *c = calloc(1, sizeof *c);
+    char held[512] = "";
+    hid_t g = H5Gopen2(src->fid, object, H5P_DEFAULT);
+    if (c && g >= 0 && H5Literate(g, H5_INDEX_NAME, H5_ITER_NATIVE, NULL, collect_child, c) >= 0)
+        for (int i = 0; i < c->count; i++)
+            list_append(held, sizeof held, c->names[i]);
+    if (g >= 0)
+        H5Gclose(g);
+    H5Eclear2(H5E_DEFAULT);
+    free(c);
+    const rsv__columns *want = &ds->columns;
+    char given[4 * RSV__COLUMN_NAME + 8];
+    rsv__columns_text(want, given, sizeof given);
+    if (want->given && !rsv__columns_any_named(want))
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: %s is a group, whose columns are its datasets: give --columns their "
+                         "names, not numbers (it holds %s)",
+                         src->file, object, held[0] ? held : "nothing");
+    if (want->given)
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: group %s lacks a dataset of --columns %s (it holds %s)", src->file,
+                         object, given, held[0] ? held : "nothing");
+    return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                     "%s: group %s lacks the columns qx, qy, qz and intensity (or I, data, counts, "
+                     "or the NeXus 'signal' dataset); it holds %s: say which are Qx, Qy, Qz and I "
+                     "with --columns",
+                     src->file, object, held[0] ? held : "nothing");
+}
+
 static rsv_status load_named(hdf5_source *src, const char *object)
 {
     rsv_dataset *ds = src->ds;
@@ -603,11 +702,16 @@ static rsv_status load_named(hdf5_source *src, const char *object)
     RSV__FAIL_IF(type != H5I_GROUP, &ds->err, RSV_ERR_FORMAT,
                  "%s: %s is neither a dataset nor a group", src->file, object);
     column_names cn;
-    RSV__FAIL_IF(!group_columns(src->fid, object, &cn), &ds->err, RSV_ERR_FORMAT,
-                 "%s: group %s lacks the columns qx, qy, qz and intensity (or I, data, or the "
-                 "NeXus 'signal' dataset)",
-                 src->file, object);
+    if (!group_columns(src->fid, &ds->columns, object, &cn))
+        return fail_group(src, object);
     return read_column_group(src, object, &cn);
+}
+
+static int matrix_fits(const rsv__columns *want, const hsize_t dims[2])
+{
+    hsize_t width;
+    int transposed, pick[4];
+    return matrix_layout(want, dims, &width, &transposed, pick);
 }
 
 static rsv_status load_detected(hdf5_source *src)
@@ -630,13 +734,13 @@ static rsv_status load_detected(hdf5_source *src)
         describe_object(e, desc, sizeof desc);
         if (!e->is_group)
             list_append(seen, sizeof seen, desc);
-        if (e->is_group && group_columns(src->fid, e->path, &cn_try)) {
+        if (e->is_group && group_columns(src->fid, &ds->columns, e->path, &cn_try)) {
             if (n_groups++ == 0) {
                 group_path = e->path;
                 cn = cn_try;
             }
             list_append(groups, sizeof groups, e->path);
-        } else if (!e->is_group && e->rank == 2 && (e->dims[1] == 4 || e->dims[0] == 4)) {
+        } else if (!e->is_group && e->rank == 2 && matrix_fits(&ds->columns, e->dims)) {
             if (n_matrices++ == 0)
                 matrix_path = e->path;
             list_append(matrices, sizeof matrices, e->path);
@@ -653,13 +757,14 @@ static rsv_status load_detected(hdf5_source *src)
         st = read_matrix(src, matrix_path);
     else if (n_matrices > 1)
         st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                       "%s: %d datasets have shape (N, 4) (%s); name one as %s:/path", src->file,
-                       n_matrices, matrices, src->file);
+                       "%s: %d datasets have shape (N, %s) (%s); name one as %s:/path", src->file,
+                       n_matrices, ds->columns.given ? "M" : "4", matrices, src->file);
     else
         st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                       "%s: no samples found: expected a group with 1-D qx, qy, qz, intensity "
-                       "datasets or one (N, 4) dataset; the file has %s",
-                       src->file, seen[0] ? seen : "no datasets");
+                       "%s: no samples found: expected a group with qx, qy, qz, intensity "
+                       "datasets or one (N, 4) dataset%s; the file has %s",
+                       src->file, ds->columns.given ? ", or what --columns names" :
+                       ", or --columns naming which are Qx, Qy, Qz and I", seen[0] ? seen : "no datasets");
     free(list.items);
     return st;
 }

@@ -1,5 +1,7 @@
-/* load_text.c — samples from text: 4 numbers a line (Qx Qy Qz I), separated by commas,
- * semicolons or whitespace; '#' starts a comment; one header line of names is allowed. */
+/* load_text.c — samples from text: numbers separated by commas, semicolons or whitespace,
+ * '#' starting a comment, one header line of names allowed. Qx, Qy, Qz and I are the columns
+ * --columns names (header names or 0-based numbers), else the header's names RSV knows (qx,
+ * qy, qz, intensity/I/data/counts), else the four fields of a 4-field file. */
 #include <ctype.h>
 #include <errno.h>
 #include <stdio.h>
@@ -9,6 +11,7 @@
 #include "dataset_internal.h"
 
 #define LINE_MAX_CHARS 4096
+#define MAX_FIELDS 256 /* fields a line */
 
 static int is_separator(char c) { return c == ',' || c == ';' || c == ' ' || c == '\t'; }
 
@@ -96,6 +99,68 @@ static line_result read_line(line_reader *r, char *line, size_t *consumed)
     return LINE_OK;
 }
 
+/* Where Qx, Qy, Qz and I are among a line's fields, from the header (names[0..n), n 0 if
+ * none) and the line of the first data (`fields` of them): --columns, the names RSV knows,
+ * or a 4-field file in order. */
+static rsv_status choose_columns(rsv_dataset *ds, const char *file, size_t line_no,
+                                 char **names, int n, int fields, int pick[4], char *what,
+                                 size_t what_size)
+{
+    const rsv__columns *c = &ds->columns;
+    char header[320] = "";
+    for (int i = 0; i < n && strlen(header) + 40 < sizeof header; i++)
+        snprintf(header + strlen(header), sizeof header - strlen(header), "%s%.32s", i ? " " : "", names[i]);
+    if (c->given) {
+        for (int a = 0; a < 4; a++) {
+            if (c->index[a] >= 0) {
+                pick[a] = c->index[a];
+                continue;
+            }
+            RSV__FAIL_IF(n == 0, &ds->err, RSV_ERR_FORMAT,
+                         "%s: --columns names '%s', but the file has no header line of names: "
+                         "give 0-based numbers (its lines have %d fields)",
+                         file, c->name[a], fields);
+            pick[a] = rsv__column_named((const char *const *)names, n, c->name[a]);
+            RSV__FAIL_IF(pick[a] < 0, &ds->err, RSV_ERR_FORMAT,
+                         "%s: --columns names '%s', which the header does not (it names: %s)", file,
+                         c->name[a], header);
+        }
+        const int top = pick[0] > pick[1] ? pick[0] : pick[1];
+        const int top2 = pick[2] > pick[3] ? pick[2] : pick[3];
+        RSV__FAIL_IF((top > top2 ? top : top2) >= fields, &ds->err, RSV_ERR_FORMAT,
+                     "%s: line %zu: --columns takes field %d (0-based), but the line has %d (0 to %d)",
+                     file, line_no, top > top2 ? top : top2, fields, fields - 1);
+        char given[4 * RSV__COLUMN_NAME + 8];
+        rsv__columns_text(c, given, sizeof given);
+        snprintf(what, what_size, "columns %s (--columns)", given);
+        return RSV_OK;
+    }
+    int found = 0;
+    for (int a = 0; n && a < 4; a++)
+        found += (pick[a] = rsv__column_find((const char *const *)names, n, a, NULL)) >= 0;
+    if (found == 4) {
+        snprintf(what, what_size, "columns %s, %s, %s, %s", names[pick[0]], names[pick[1]],
+                 names[pick[2]], names[pick[3]]);
+        return RSV_OK;
+    }
+    if (fields == 4) {
+        for (int a = 0; a < 4; a++)
+            pick[a] = a;
+        snprintf(what, what_size, "Qx Qy Qz I");
+        return RSV_OK;
+    }
+    if (n)
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: line %zu: %d fields, and the header (%s) does not name qx, qy, qz "
+                         "and intensity: say which are Qx, Qy, Qz and I with --columns (header "
+                         "names or 0-based numbers, e.g. --columns 0,1,2,3)",
+                         file, line_no, fields, header);
+    return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                     "%s: line %zu: %d fields; expected 4 (Qx Qy Qz I), or say which fields are "
+                     "Qx, Qy, Qz and I with --columns (0-based numbers, e.g. --columns 0,1,2,3)",
+                     file, line_no, fields);
+}
+
 rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
 {
     FILE *f = fopen(file, "rb");
@@ -104,16 +169,20 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
     size_t limit = batch; /* this batch's size: the first, then the others */
     double *buf = malloc(batch * 4 * sizeof(double));
     char *line = malloc(LINE_MAX_CHARS + 1);
+    char *header = malloc(LINE_MAX_CHARS + 1);
+    char **tokens = malloc((MAX_FIELDS + 1) * sizeof *tokens);
+    char **names = malloc((MAX_FIELDS + 1) * sizeof *names);
     line_reader *reader = malloc(sizeof *reader);
     rsv_status st = RSV_OK;
-    if (!buf || !line || !reader)
+    if (!buf || !line || !header || !tokens || !names || !reader)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory", file);
     else
         *reader = (line_reader){.f = f};
-    snprintf(ds->source, sizeof ds->source, "%s (text: Qx Qy Qz I%s)", file,
-             ds->options.units == RSV_UNITS_NM ? "; Q in 1/nm (--units), converted to 1/angstrom" : "");
+    const char *nm_note = ds->options.units == RSV_UNITS_NM ? "; Q in 1/nm (--units), converted to 1/angstrom" : "";
+    snprintf(ds->source, sizeof ds->source, "%s (text: Qx Qy Qz I%s)", file, nm_note);
 
-    size_t line_no = 0, pending = 0, data_lines = 0, consumed;
+    size_t line_no = 0, pending = 0, data_lines = 0, consumed, first_line = 0;
+    int n_names = 0, fields = -1, pick[4] = {0, 1, 2, 3};
     while (st == RSV_OK) {
         line_result lr = read_line(reader, line, &consumed);
         if (lr == LINE_EOF)
@@ -133,8 +202,8 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
         }
         if (lr == LINE_TOO_LONG) {
             st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                           "%s: line %zu: longer than %d characters; expected 4 numbers", file,
-                           line_no, LINE_MAX_CHARS);
+                           "%s: line %zu: longer than %d characters; expected a line of numbers",
+                           file, line_no, LINE_MAX_CHARS);
             break;
         }
         char *hash = strchr(line, '#');
@@ -143,37 +212,54 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
         size_t len = strlen(line);
         while (len && line[len - 1] == '\r')
             line[--len] = '\0';
-        char *tokens[5];
-        int n = split_tokens(line, tokens, 4);
+        int n = split_tokens(line, tokens, MAX_FIELDS);
         if (n == 0)
             continue;
-        double v[4];
-        int numeric = 0, bad = -1;
-        for (int t = 0; t < n && t < 4; t++) {
-            if (parse_number(tokens[t], &v[t]))
-                numeric++;
-            else if (bad < 0)
-                bad = t;
+        if (n > MAX_FIELDS) {
+            st = rsv__fail(&ds->err, RSV_ERR_FORMAT, "%s: line %zu: more than %d fields", file,
+                           line_no, MAX_FIELDS);
+            break;
         }
-        if (numeric == 0 && data_lines == 0 && n <= 4) {
-            data_lines++; /* a header of column names */
-            continue;
+        if (data_lines == 0) {
+            int numeric = 0;
+            double v;
+            for (int t = 0; t < n; t++)
+                numeric += parse_number(tokens[t], &v);
+            data_lines++;
+            if (numeric == 0) { /* a header of column names, kept for --columns */
+                memcpy(header, line, len + 1); /* split already: the names point into it */
+                for (int t = 0; t < n; t++)
+                    names[t] = header + (tokens[t] - line);
+                n_names = n;
+                continue;
+            }
         }
         data_lines++;
+        if (fields < 0) {
+            char what[4 * RSV__COLUMN_NAME + 64];
+            st = choose_columns(ds, file, line_no, names, n_names, n, pick, what, sizeof what);
+            if (st != RSV_OK)
+                break;
+            fields = n;
+            first_line = line_no;
+            snprintf(ds->source, sizeof ds->source, "%s (text: %s%s)", file, what, nm_note);
+        }
+        if (n != fields) {
+            st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                           "%s: line %zu: %d fields, but line %zu has %d%s", file, line_no, n,
+                           first_line, fields, fields == 4 ? " (Qx Qy Qz I)" : "");
+            break;
+        }
+        double v[4];
+        int bad = -1;
+        for (int a = 0; a < 4 && bad < 0; a++)
+            if (!parse_number(tokens[pick[a]], &v[a]))
+                bad = pick[a];
         if (bad >= 0) {
             char shown[48];
             snprintf(shown, sizeof shown, "%s", tokens[bad]);
             st = rsv__fail(&ds->err, RSV_ERR_FORMAT, "%s: line %zu: '%s%s' is not a number", file,
                            line_no, shown, strlen(tokens[bad]) >= sizeof shown ? "..." : "");
-            break;
-        }
-        if (n != 4) {
-            st = n > 4 ? rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                                   "%s: line %zu: expected 4 numbers (Qx Qy Qz I), found more",
-                                   file, line_no)
-                       : rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                                   "%s: line %zu: expected 4 numbers (Qx Qy Qz I), found %d",
-                                   file, line_no, n);
             break;
         }
         if (ds->options.units == RSV_UNITS_NM) /* text says nothing of units: --units does */
@@ -193,6 +279,9 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
     }
     free(buf);
     free(line);
+    free(header);
+    free(tokens);
+    free(names);
     free(reader);
     fclose(f);
     return st;

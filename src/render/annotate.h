@@ -3,6 +3,7 @@
 #define RSV_ANNOTATE_H
 
 #include <cairo.h>
+#include <cjson/cJSON.h>
 
 #include "png.h"
 #include <stddef.h>
@@ -31,6 +32,14 @@ void rsv__table_colour(const void *table, double s, double rgb[3]);
  * with ticks at the decades of I between 1 and i_max labelled in counts. */
 void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__colour_fn colour,
                    const void *ctx, double i_max, const char *label);
+
+/* The box of an annotated render in the image's pixels (cr translated to the image): its
+ * edges clipped to the view, ticks (GRID_BASE/GRID_SPACING when spacing > 0) on the visible
+ * part of one edge of each axis, the axis names, labels kept apart and inside the figure
+ * (pad: its margins left, top, right, bottom), a scale bar when no edge is in view. What is
+ * drawn goes to record (may be NULL): "ticks", "names", "scale_bar", in figure pixels. */
+void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, double spacing,
+                       const double pad[4], cJSON *record);
 
 /* Writes a Cairo ARGB32 surface as an RGB(A) PNG with the chunk `text` (may be NULL). */
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,

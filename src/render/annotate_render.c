@@ -18,155 +18,11 @@
 #define PAD_TOP 40
 #define PAD_BOTTOM 48
 
-/* Pixel position of relative point p; 0 if it is behind the eye. */
-static int project(const rsv__camera *c, const double p[3], double *x, double *y)
-{
-    const double v[3] = {p[0] - c->eye[0], p[1] - c->eye[1], p[2] - c->eye[2]};
-    const double zc = rsv__dot(v, c->f);
-    if (zc <= 1e-12)
-        return 0;
-    const double X = rsv__dot(v, c->r) / (zc * c->tan_half * c->aspect);
-    const double Y = rsv__dot(v, c->u) / (zc * c->tan_half);
-    *x = (X + 1) * c->width / 2; /* pixel i's centre is at i + 1/2 */
-    *y = (1 - Y) * c->height / 2;
-    return 1;
-}
-
 static void tf_colour(const void *ctx, double s, double rgb[3])
 {
     double v[4];
     rsv_tf_eval((const rsv_tf *)ctx, s, v);
     memcpy(rgb, v, 3 * sizeof *rgb);
-}
-
-static void corner(const rsv_renderer *r, int bits, double p[3])
-{
-    for (int a = 0; a < 3; a++)
-        p[a] = (bits >> a) & 1 ? r->hi[a] : r->lo[a];
-}
-
-/* The box, and ticks on the edge of each axis that lies farthest out on screen. */
-static void draw_box(cairo_t *cr, const rsv_renderer *r, const double *base, double spacing)
-{
-    const rsv__camera *cam = &r->cam;
-    double cx = 0, cy = 0;
-    int n_proj = 0;
-    for (int b = 0; b < 8; b++) {
-        double p[3], x, y;
-        corner(r, b, p);
-        if (project(cam, p, &x, &y)) {
-            cx += x;
-            cy += y;
-            n_proj++;
-        }
-    }
-    if (n_proj)
-        cx /= n_proj, cy /= n_proj;
-    cairo_save(cr);
-    cairo_rectangle(cr, 0, 0, cam->width, cam->height); /* the edges stay on the image */
-    cairo_clip(cr);
-    cairo_set_source_rgba(cr, 1, 1, 1, 0.75);
-    cairo_set_line_width(cr, 1);
-    for (int b = 0; b < 8; b++)
-        for (int a = 0; a < 3; a++) {
-            if ((b >> a) & 1)
-                continue;
-            double p0[3], p1[3], x0, y0, x1, y1;
-            corner(r, b, p0);
-            corner(r, b | 1 << a, p1);
-            if (project(cam, p0, &x0, &y0) && project(cam, p1, &x1, &y1)) {
-                cairo_move_to(cr, x0, y0);
-                cairo_line_to(cr, x1, y1);
-            }
-        }
-    cairo_stroke(cr);
-    cairo_restore(cr);
-    const double *origin = r->field->origin;
-    for (int a = 0; a < 3; a++) {
-        int best = -1;
-        double best_d = -1;
-        for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
-            if ((b >> a) & 1)
-                continue;
-            double p0[3], p1[3], x0, y0, x1, y1;
-            corner(r, b, p0);
-            corner(r, b | 1 << a, p1);
-            if (!project(cam, p0, &x0, &y0) || !project(cam, p1, &x1, &y1))
-                continue;
-            double mx = 0.5 * (x0 + x1) - cx, my = 0.5 * (y0 + y1) - cy, d = mx * mx + my * my;
-            if (d > best_d) {
-                best_d = d;
-                best = b;
-            }
-        }
-        if (best < 0)
-            continue;
-        const double lo = r->lo[a] + origin[a], hi = r->hi[a] + origin[a];
-        double ticks[64];
-        int n;
-        double step;
-        if (spacing > 0) {
-            const double b0 = base ? base[a] : 0, k0 = ceil((lo - b0) / spacing);
-            n = 0; /* each tick from its index (a running sum drifts off 0 and off the end) */
-            for (double t = b0 + k0 * spacing; t <= hi + 1e-9 * spacing && n < 64;
-                 t = b0 + (k0 + n) * spacing)
-                ticks[n++] = t;
-            step = spacing;
-        } else {
-            n = rsv__nice_ticks(lo, hi, 4, ticks, 64);
-            step = n > 1 ? ticks[1] - ticks[0] : hi - lo;
-        }
-        double p0[3], p1[3];
-        corner(r, best, p0);
-        corner(r, best | 1 << a, p1);
-        double reach = 0; /* how far out the tick labels go: the axis name goes beyond */
-        for (int k = 0; k < n; k++) {
-            double p[3], x, y;
-            memcpy(p, p0, sizeof p);
-            p[a] = ticks[k] - origin[a];
-            if (!project(cam, p, &x, &y) || x < 0 || y < 0 || x > cam->width || y > cam->height)
-                continue; /* (a tick off the image: its label would name nothing drawn) */
-            double ox = x - cx, oy = y - cy, on = sqrt(ox * ox + oy * oy);
-            if (on < 1e-9)
-                on = 1, ox = 0, oy = 1;
-            ox /= on, oy /= on;
-            cairo_set_source_rgb(cr, 1, 1, 1);
-            cairo_move_to(cr, x, y);
-            cairo_line_to(cr, x + 6 * ox, y + 6 * oy);
-            cairo_stroke(cr);
-            char buf[32];
-            rsv__format_tick(ticks[k], step, buf, sizeof buf);
-            rsv__text(cr, x + 10 * ox, y + 10 * oy, ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5,
-                      oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5, buf);
-            cairo_text_extents_t te;
-            cairo_text_extents(cr, buf, &te);
-            const double out = 10 + fabs(ox) * te.x_advance + fabs(oy) * te.height;
-            reach = out > reach ? out : reach;
-        }
-        double mid[3], x, y;
-        for (int c = 0; c < 3; c++)
-            mid[c] = 0.5 * (p0[c] + p1[c]);
-        if (project(cam, mid, &x, &y)) {
-            double ox = x - cx, oy = y - cy, on = sqrt(ox * ox + oy * oy);
-            if (on < 1e-9)
-                on = 1, ox = 0, oy = 1;
-            ox /= on, oy /= on;
-            char label[96];
-            snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
-            cairo_set_source_rgb(cr, 1, 0.9, 0.4);
-            cairo_text_extents_t e;
-            cairo_text_extents(cr, label, &e);
-            const double ax = ox < -0.3 ? 1 : ox > 0.3 ? 0 : 0.5, gap = reach + 8 > 34 ? reach + 8 : 34;
-            double lx = x + gap * ox - ax * e.x_advance; /* keep the label on the figure */
-            lx = lx + e.x_advance > cam->width + PAD_X - 4 ? cam->width + PAD_X - 4 - e.x_advance : lx;
-            lx = lx < 4 - PAD_X ? 4 - PAD_X : lx;
-            const double ay = oy < -0.3 ? 1 : oy > 0.3 ? 0 : 0.5;
-            double ly = y + gap * oy - ay * e.height; /* the label's top, kept on the figure */
-            ly = ly + e.height > cam->height + PAD_BOTTOM - 4 ? cam->height + PAD_BOTTOM - 4 - e.height : ly;
-            ly = ly < 4 - PAD_TOP ? 4 - PAD_TOP : ly;
-            rsv__text(cr, lx, ly, 0, 0, label);
-        }
-    }
 }
 
 rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba, const char *path,
@@ -207,7 +63,9 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     cairo_translate(cr, PAD_X, PAD_TOP); /* the box in the image's pixels */
     cairo_rectangle(cr, -PAD_X, -PAD_TOP, W + 2 * PAD_X, H + PAD_TOP + PAD_BOTTOM);
     cairo_clip(cr); /* its labels stay off the colour bar and the settings line */
-    draw_box(cr, r, grid_base, grid_spacing);
+    const double pad[4] = {PAD_X, PAD_TOP, PAD_X, PAD_BOTTOM};
+    cJSON *annotation = cJSON_CreateObject();
+    rsv__annotate_box(cr, r, grid_base, grid_spacing, pad, annotation);
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 1, 1, 1);
     /* sum shows the mean of s = log I / log I_max along the ray: in counts, a geometric mean */
@@ -224,7 +82,8 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     rsv__text(cr, 8, FH - LINE_MARGIN + 6, 0, 0, line);
     cairo_destroy(cr);
     const int offset[2] = {PAD_X, PAD_TOP}, figure[2] = {FW, FH};
-    char *view = rsv__view_json(r, offset, figure);
+    char *view = rsv__view_json(r, offset, figure, annotation);
+    cJSON_Delete(annotation);
     const rsv__png_text text = {RSV__VIEW_KEY, view};
     rsv_status st = view ? rsv__surface_write_png(&r->err, fig, path, 0, &text)
                          : rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for the view's JSON");

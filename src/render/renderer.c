@@ -748,7 +748,7 @@ rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const ch
     rsv__error_clear(&r->err);
     RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
     const int W = r->p.width, H = r->p.height;
-    char *view = rsv__view_json(r, NULL, NULL);
+    char *view = rsv__view_json(r, NULL, NULL, NULL);
     RSV__FAIL_IF(!view, &r->err, RSV_ERR_NOMEM, "out of memory for the view's JSON");
     const rsv__png_text text = {RSV__VIEW_KEY, view};
     rsv_status st = rsv__png_write(&r->err, path, W, H, r->p.transparent ? 4 : RSV__PNG_RGBX, rgba,

@@ -75,7 +75,8 @@ static void add_interp(cJSON *o, const rsv_field_params *p)
     }
 }
 
-char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figure[2])
+char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figure[2],
+                     const cJSON *annotation)
 {
     if (!r->ready)
         return NULL;
@@ -95,6 +96,8 @@ char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figur
         add_vec(o, "offset", off, 2);
         add_vec(o, "figure", fig, 2);
     }
+    if (annotation)
+        cJSON_AddItemToObject(o, "annotation", cJSON_Duplicate(annotation, 1));
     add_num(o, "radius", fp->radius);
     add_num(o, "step", r->step);
     add_interp(o, fp);
@@ -133,7 +136,7 @@ char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figur
 
 char *rsv_renderer_view(const rsv_renderer *r)
 {
-    char *text = rsv__view_json(r, NULL, NULL);
+    char *text = rsv__view_json(r, NULL, NULL, NULL);
     if (!text)
         return NULL;
     char *out = malloc(strlen(text) + 1); /* the caller frees it with free() */

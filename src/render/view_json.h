@@ -9,7 +9,10 @@
 
 /* The view of a set-up renderer as one line of JSON (free with cJSON_free), or NULL (not
  * set up, out of memory). offset and figure (may be NULL): where the view lies in an
- * annotated figure, and the figure's size. */
-char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figure[2]);
+ * annotated figure, and the figure's size; annotation (may be NULL, copied): what the
+ * figure draws ("annotation"). */
+struct cJSON;
+char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figure[2],
+                     const struct cJSON *annotation);
 
 #endif

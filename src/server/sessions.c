@@ -182,7 +182,7 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
     uint8_t *png = NULL;
     size_t len = 0;
     rsv__error err;
-    char *view = stride == 1 ? rsv__view_json(c->r, NULL, NULL) : NULL; /* the final image */
+    char *view = stride == 1 ? rsv__view_json(c->r, NULL, NULL, NULL) : NULL; /* the final image */
     const rsv__png_text text = {RSV__VIEW_KEY, view};
     rsv_status st = stride != 1 || view ? rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1,
                                                           view ? &text : NULL, &png, &len)

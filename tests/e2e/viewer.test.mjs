@@ -50,6 +50,30 @@ try {
   check(first.w === 1024, `the canvas is ${first.w} wide, not 1024`);
   check(first.lit > 500, `the first image is nearly black (${first.lit} lit pixels)`);
 
+  // the box's labels: every axis named, ticks, none over another, all on the canvas; and a
+  // close-up (the eye inside the box near a corner) still ticks the edges it sees
+  const overlapping = (ls) => ls.filter((a, i) => ls.some((b, j) => j < i && a.x0 < b.x1 && b.x0 < a.x1 && a.y0 < b.y1 && b.y0 < a.y1));
+  for (const what of ['default view', 'close-up']) {
+    const ls = await page.evaluate((closeUp) => {
+      if (closeUp) {
+        const { lo, hi } = window.rsv.bounds || window.rsv.info, v = window.rsv.view;
+        const saved = { eye: v.eye, forward: v.forward };
+        v.eye = lo.map((x, a) => x + 0.8 * (hi[a] - x));
+        v.forward = lo.map((x, a) => x + 0.97 * (hi[a] - x) - v.eye[a] + (a === 0 ? 0.03 * (hi[0] - lo[0]) : 0));
+        drawOverlay();
+        const labels = window.rsv.overlayLabels.slice();
+        Object.assign(v, saved);
+        drawOverlay();
+        return labels;
+      }
+      return window.rsv.overlayLabels.slice();
+    }, what === 'close-up');
+    const names = ls.filter((l) => l.kind === 'name').map((l) => l.axis), ticks = ls.filter((l) => l.kind === 'tick');
+    check(names.length >= (what === 'close-up' ? 2 : 3) && ticks.length >= 3, `${what}: the box's labels: ${JSON.stringify(ls.map((l) => l.text))}`);
+    check(overlapping(ls).length === 0, `${what}: labels overlap: ${JSON.stringify(overlapping(ls))}`);
+    check(ls.every((l) => l.x0 >= 0 && l.y0 >= 0 && l.x1 <= 1024 && l.y1 <= 1024), `${what}: a label off the canvas`);
+  }
+
   // orbit with the mouse
   const box = await page.locator('#image').boundingBox();
   const cx = box.x + box.width / 2, cy = box.y + box.height / 2;

@@ -1,0 +1,436 @@
+/* annotate_box.c — the box of an annotated render: its edges clipped to the view (a camera
+ * inside or near the box sees parts of them), ticks on the visible part of one edge of each
+ * axis, each axis's name beside its edge, labels that never overlap one another nor leave
+ * the figure, and a scale bar in the data's units when no edge is in view. What is drawn is
+ * also recorded (figure pixels) for the view's JSON. */
+#include <cairo.h>
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "annotate.h"
+#include "renderer_internal.h"
+
+#define MAX_LABELS 320
+#define MIN_EDGE_PX 24 /* an edge shorter than this on screen gets no ticks */
+
+typedef struct rect {
+    double x0, y0, x1, y1;
+} rect;
+
+typedef struct layout {
+    cairo_t *cr;
+    rect placed[MAX_LABELS];
+    int n;
+    rect bounds;   /* the figure, in image pixels */
+    double off[2]; /* image pixels to figure pixels */
+    cJSON *ticks, *names;
+} layout;
+
+/* The part of one axis's edge that is drawn, ticked and named. */
+typedef struct edge_view {
+    int ok;
+    double p0[3], p1[3]; /* the edge's ends, relative to the field's origin */
+    double t0, t1;       /* its visible part: p0 + t (p1 - p0), t in [t0, t1] */
+    double x0, y0, x1, y1; /* that part on screen */
+    double nx, ny;       /* the side its labels go: away from the box's centre */
+    double ticks[64];
+    char text[64][32];
+    double tw[64], th[64];
+    int n_ticks;
+    double step, reach; /* tick step; how far the labels reach out from the edge */
+} edge_view;
+
+static void corner(const rsv_renderer *r, int bits, double p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (bits >> a) & 1 ? r->hi[a] : r->lo[a];
+}
+
+/* The camera's coordinates of relative point p: along right and up, and depth. */
+static void view_coords(const rsv__camera *c, const double p[3], double *xr, double *yu, double *z)
+{
+    const double v[3] = {p[0] - c->eye[0], p[1] - c->eye[1], p[2] - c->eye[2]};
+    *xr = rsv__dot(v, c->r);
+    *yu = rsv__dot(v, c->u);
+    *z = rsv__dot(v, c->f);
+}
+
+/* Pixel position of relative point p; 0 if it is not in front of the eye. */
+static int project(const rsv__camera *c, const double p[3], double *x, double *y)
+{
+    double xr, yu, z;
+    view_coords(c, p, &xr, &yu, &z);
+    if (z <= 1e-12)
+        return 0;
+    *x = (xr / (z * c->tan_half * c->aspect) + 1) * c->width / 2; /* pixel i's centre: i + 1/2 */
+    *y = (1 - yu / (z * c->tan_half)) * c->height / 2;
+    return 1;
+}
+
+/* Clips segment p0 + t (p1 - p0), t in [0, 1], to the view's frustum (in front of the eye,
+ * inside the image): each side is a plane through the eye, so its test is linear in t. */
+static int clip_segment(const rsv__camera *c, const double p0[3], const double p1[3], double *t0,
+                        double *t1)
+{
+    double a[3], b[3];
+    view_coords(c, p0, &a[0], &a[1], &a[2]);
+    view_coords(c, p1, &b[0], &b[1], &b[2]);
+    const double tx = c->tan_half * c->aspect, ty = c->tan_half;
+    const double extent = fmax(fabs(a[2]), fabs(b[2])), near = 1e-9 * (extent > 0 ? extent : 1);
+    /* g(t) <= 0 for: near - z, x - z tx, -x - z tx, y - z ty, -y - z ty */
+    const double g0[5] = {near - a[2], a[0] - a[2] * tx, -a[0] - a[2] * tx, a[1] - a[2] * ty, -a[1] - a[2] * ty};
+    const double g1[5] = {near - b[2], b[0] - b[2] * tx, -b[0] - b[2] * tx, b[1] - b[2] * ty, -b[1] - b[2] * ty};
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 5; k++) {
+        const double d = g1[k] - g0[k];
+        if (fabs(d) < 1e-300) {
+            if (g0[k] > 0)
+                return 0;
+            continue;
+        }
+        const double t = -g0[k] / d;
+        if (d > 0)
+            hi = t < hi ? t : hi;
+        else
+            lo = t > lo ? t : lo;
+    }
+    *t0 = lo;
+    *t1 = hi;
+    return hi > lo;
+}
+
+static void lerp(const double p0[3], const double p1[3], double t, double out[3])
+{
+    for (int k = 0; k < 3; k++)
+        out[k] = p0[k] + t * (p1[k] - p0[k]);
+}
+
+/* rsv__text in colour rgb over a dark halo, readable on the image's bright parts too. */
+static void halo_text(cairo_t *cr, double x, double y, double ax, double ay, const char *text,
+                      double red, double green, double blue)
+{
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, text, &e);
+    cairo_new_path(cr);
+    cairo_move_to(cr, x - ax * e.x_advance, y - e.y_bearing - ay * e.height);
+    cairo_text_path(cr, text);
+    cairo_set_source_rgba(cr, 0, 0, 0, 0.8);
+    cairo_set_line_width(cr, 3);
+    cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+    cairo_stroke_preserve(cr);
+    cairo_set_source_rgb(cr, red, green, blue);
+    cairo_fill(cr);
+}
+
+/* The rectangle rsv__text(x, y, ax, ay) covers. */
+static rect text_rect(cairo_t *cr, double x, double y, double ax, double ay, const char *text)
+{
+    cairo_text_extents_t e;
+    cairo_text_extents(cr, text, &e);
+    const rect q = {x - ax * e.x_advance, y - ay * e.height, 0, 0};
+    return (rect){q.x0, q.y0, q.x0 + e.x_advance, q.y0 + e.height};
+}
+
+/* 1 if q lies on the figure and clear of every label placed (2 px apart). */
+static int fits(const layout *L, rect q)
+{
+    if (q.x0 < L->bounds.x0 || q.y0 < L->bounds.y0 || q.x1 > L->bounds.x1 || q.y1 > L->bounds.y1)
+        return 0;
+    for (int i = 0; i < L->n; i++) {
+        const rect *o = &L->placed[i];
+        if (q.x0 < o->x1 + 2 && o->x0 < q.x1 + 2 && q.y0 < o->y1 + 2 && o->y0 < q.y1 + 2)
+            return 0;
+    }
+    return 1;
+}
+
+static cJSON *pixel_array(const layout *L, const double *xy, int n)
+{
+    double v[4];
+    for (int k = 0; k < n; k++)
+        v[k] = xy[k] + L->off[k % 2];
+    return cJSON_CreateDoubleArray(v, n);
+}
+
+/* Places q (fits() checked by the caller) and records it under `list`. */
+static void place(layout *L, rect q, cJSON *list, char axis, const char *text, double value,
+                  const double *at, int at_n)
+{
+    if (L->n < MAX_LABELS)
+        L->placed[L->n++] = q;
+    cJSON *item = list ? cJSON_CreateObject() : NULL;
+    if (!item)
+        return;
+    const char name[2] = {axis, '\0'};
+    cJSON_AddStringToObject(item, "axis", name);
+    cJSON_AddStringToObject(item, "text", text);
+    if (isfinite(value))
+        cJSON_AddNumberToObject(item, "value", value);
+    cJSON_AddItemToObject(item, at_n == 4 ? "edge" : "at", pixel_array(L, at, at_n));
+    const double box[4] = {q.x0, q.y0, q.x1, q.y1};
+    cJSON_AddItemToObject(item, "box", pixel_array(L, box, 4));
+    cJSON_AddItemToArray(list, item);
+}
+
+/* The anchor of a label pushed out along (nx, ny) from its point. */
+static double anchor(double n) { return n < -0.3 ? 1 : n > 0.3 ? 0 : 0.5; }
+
+/* Ticks over [qa, qb] (absolute): GRID_SPACING's multiples from GRID_BASE, thinned to at
+ * most about twice `target`, or nice steps. */
+static int edge_ticks(double qa, double qb, int target, const double *base, int a, double spacing,
+                      double *ticks, double *step)
+{
+    int n = 0;
+    if (spacing > 0) {
+        const double b0 = base ? base[a] : 0, k0 = ceil((qa - b0) / spacing);
+        const double count = floor((qb - b0) / spacing) - k0 + 1;
+        if (!(count >= 1))
+            return 0;
+        const double every = count > 2 * target ? ceil(count / (2 * target)) : 1;
+        for (double k = 0; k < count && n < 64; k += every) /* each tick from its index */
+            ticks[n++] = b0 + (k0 + k) * spacing;
+        *step = spacing * every;
+        return n;
+    }
+    n = rsv__nice_ticks(qa, qb, target, ticks, 64);
+    *step = n > 1 ? ticks[1] - ticks[0] : qb - qa;
+    return n;
+}
+
+/* Chooses, for axis a, the edge whose visible part lies farthest out on screen from the
+ * box's centre (cx, cy), and its ticks. */
+static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *base, double spacing,
+                        double cx, double cy, edge_view *e)
+{
+    const rsv__camera *cam = &r->cam;
+    double best = -1;
+    e->ok = 0;
+    for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
+        if ((b >> a) & 1)
+            continue;
+        double p0[3], p1[3], t0, t1, q0[3], q1[3], x0, y0, x1, y1;
+        corner(r, b, p0);
+        corner(r, b | 1 << a, p1);
+        if (!clip_segment(cam, p0, p1, &t0, &t1))
+            continue;
+        lerp(p0, p1, t0, q0);
+        lerp(p0, p1, t1, q1);
+        if (!project(cam, q0, &x0, &y0) || !project(cam, q1, &x1, &y1))
+            continue;
+        const double len = hypot(x1 - x0, y1 - y0);
+        if (len < MIN_EDGE_PX)
+            continue;
+        const double d = hypot(0.5 * (x0 + x1) - cx, 0.5 * (y0 + y1) - cy);
+        if (d > best) {
+            best = d;
+            *e = (edge_view){.ok = 1, .t0 = t0, .t1 = t1, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1};
+            memcpy(e->p0, p0, sizeof p0);
+            memcpy(e->p1, p1, sizeof p1);
+        }
+    }
+    if (!e->ok)
+        return;
+    const double len = hypot(e->x1 - e->x0, e->y1 - e->y0);
+    double nx = -(e->y1 - e->y0) / len, ny = (e->x1 - e->x0) / len; /* perpendicular */
+    const double mx = 0.5 * (e->x0 + e->x1) - cx, my = 0.5 * (e->y0 + e->y1) - cy;
+    if (nx * mx + ny * my < 0 || (fabs(nx * mx + ny * my) < 1e-9 && ny < 0))
+        nx = -nx, ny = -ny;
+    e->nx = nx;
+    e->ny = ny;
+    const double origin = r->field->origin[a], lo = r->lo[a] + origin, hi = r->hi[a] + origin;
+    const double qa = lo + e->t0 * (hi - lo), qb = lo + e->t1 * (hi - lo);
+    int target = (int)(len / 70); /* (a target of 2 can give one tick: a step of 20 on +-10) */
+    target = target < 3 ? 3 : target > 6 ? 6 : target;
+    e->n_ticks = edge_ticks(qa, qb, target, base, a, spacing, e->ticks, &e->step);
+    e->reach = 0;
+    for (int k = 0; k < e->n_ticks; k++) {
+        rsv__format_tick(e->ticks[k], e->step, e->text[k], sizeof e->text[k]);
+        cairo_text_extents_t te;
+        cairo_text_extents(L->cr, e->text[k], &te);
+        e->tw[k] = te.x_advance;
+        e->th[k] = te.height;
+        const double out = 10 + fabs(nx) * te.x_advance + fabs(ny) * te.height;
+        e->reach = out > e->reach ? out : e->reach;
+    }
+}
+
+/* The axis's name beside the visible part of its edge, beyond its tick labels: at the middle,
+ * else a little along the edge or on its other side, wherever it fits. */
+static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view *e)
+{
+    char label[96];
+    snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
+    static const double along[5] = {0.5, 0.3, 0.7, 0.15, 0.85};
+    const double gap = e->reach + 6 > 24 ? e->reach + 6 : 24;
+    for (int side = 1; side >= -1; side -= 2)
+        for (int k = 0; k < 5; k++) {
+            const double px = e->x0 + along[k] * (e->x1 - e->x0), py = e->y0 + along[k] * (e->y1 - e->y0);
+            const double nx = side * e->nx, ny = side * e->ny;
+            const double x = px + (side > 0 ? gap : 12) * nx, y = py + (side > 0 ? gap : 12) * ny;
+            const rect q = text_rect(L->cr, x, y, anchor(nx), anchor(ny), label);
+            if (!fits(L, q))
+                continue;
+            halo_text(L->cr, x, y, anchor(nx), anchor(ny), label, 1, 0.9, 0.4);
+            const double seg[4] = {e->x0, e->y0, e->x1, e->y1};
+            place(L, q, L->names, "xyz"[a], label, NAN, seg, 4);
+            return;
+        }
+}
+
+/* Tick marks on the edge's visible part and the labels that fit; returns how many labels. */
+static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view *e)
+{
+    const rsv__camera *cam = &r->cam;
+    const double origin = r->field->origin[a];
+    int labelled = 0;
+    cairo_set_source_rgb(L->cr, 1, 1, 1);
+    cairo_set_line_width(L->cr, 1);
+    for (int k = 0; k < e->n_ticks; k++) {
+        double p[3], x, y;
+        memcpy(p, e->p0, sizeof p);
+        p[a] = e->ticks[k] - origin;
+        if (!project(cam, p, &x, &y) || x < 0 || y < 0 || x > cam->width || y > cam->height)
+            continue; /* (off the image: a label would name nothing drawn) */
+        cairo_move_to(L->cr, x, y);
+        cairo_line_to(L->cr, x + 6 * e->nx, y + 6 * e->ny);
+        cairo_stroke(L->cr);
+        const double lx = x + 10 * e->nx, ly = y + 10 * e->ny;
+        const rect q = text_rect(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k]);
+        if (!fits(L, q))
+            continue;
+        halo_text(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k], 1, 1, 1);
+        cairo_set_source_rgb(L->cr, 1, 1, 1);
+        cairo_set_line_width(L->cr, 1);
+        const double at[2] = {x, y};
+        place(L, q, L->ticks, "xyz"[a], e->text[k], e->ticks[k], at, 2);
+        labelled++;
+    }
+    return labelled;
+}
+
+/* A bar of a nice length in the data's units, at the depth of the point looked at (eye +
+ * forward as set: --look-at's point), lower left; recorded as "scale_bar". */
+static void scale_bar(const rsv_renderer *r, layout *L, cJSON *record)
+{
+    const rsv__camera *cam = &r->cam;
+    const double *f = r->forward_given;
+    double depth = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    if (!(depth > 0) || !isfinite(depth))
+        return;
+    const double px_per_unit = cam->width / (2 * depth * cam->tan_half * cam->aspect);
+    double ticks[8], step = 0;
+    const double want = 0.2 * cam->width / px_per_unit; /* about a fifth of the image */
+    int n = rsv__nice_ticks(0, 2.5 * want, 2, ticks, 8);
+    step = n > 1 ? ticks[1] - ticks[0] : want;
+    const double len = step * px_per_unit;
+    if (!(len >= 4) || len > cam->width - 24)
+        return;
+    const double x0 = 16, y = cam->height - 18;
+    for (int pass = 0; pass < 2; pass++) { /* dark under white */
+        cairo_move_to(L->cr, x0, y);
+        cairo_line_to(L->cr, x0 + len, y);
+        cairo_move_to(L->cr, x0, y - 5);
+        cairo_line_to(L->cr, x0, y + 5);
+        cairo_move_to(L->cr, x0 + len, y - 5);
+        cairo_line_to(L->cr, x0 + len, y + 5);
+        cairo_set_source_rgba(L->cr, pass, pass, pass, pass ? 1 : 0.8);
+        cairo_set_line_width(L->cr, pass ? 2 : 4);
+        cairo_stroke(L->cr);
+    }
+    char value[32], label[96];
+    rsv__format_tick(step, step, value, sizeof value);
+    snprintf(label, sizeof label, "%s %s at the look-at point", value, r->field->units);
+    const rect q = text_rect(L->cr, x0, y - 8, 0, 1, label);
+    halo_text(L->cr, x0, y - 8, 0, 1, label, 1, 1, 1);
+    if (L->n < MAX_LABELS)
+        L->placed[L->n++] = q;
+    cJSON *bar = cJSON_AddObjectToObject(record, "scale_bar");
+    if (!bar)
+        return;
+    cJSON_AddNumberToObject(bar, "length", step);
+    cJSON_AddNumberToObject(bar, "depth", depth);
+    const double seg[4] = {x0, y, x0 + len, y}, box[4] = {q.x0, q.y0, q.x1, q.y1};
+    cJSON_AddItemToObject(bar, "edge", pixel_array(L, seg, 4));
+    cJSON_AddItemToObject(bar, "box", pixel_array(L, box, 4));
+}
+
+void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, double spacing,
+                       const double pad[4], cJSON *record)
+{
+    const rsv__camera *cam = &r->cam;
+    layout *L = calloc(1, sizeof *L);
+    edge_view *e = calloc(3, sizeof *e);
+    if (!L || !e) {
+        free(L);
+        free(e);
+        return;
+    }
+    L->cr = cr;
+    L->bounds = (rect){2 - pad[0], 2 - pad[1], cam->width + pad[2] - 2, cam->height + pad[3] - 2};
+    L->off[0] = pad[0];
+    L->off[1] = pad[1];
+    if (record) { /* the box drawn, absolute */
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; a++) {
+            lo[a] = r->lo[a] + r->field->origin[a];
+            hi[a] = r->hi[a] + r->field->origin[a];
+        }
+        cJSON *box = cJSON_AddObjectToObject(record, "box");
+        if (box) {
+            cJSON_AddItemToObject(box, "lo", cJSON_CreateDoubleArray(lo, 3));
+            cJSON_AddItemToObject(box, "hi", cJSON_CreateDoubleArray(hi, 3));
+        }
+    }
+    L->ticks = record ? cJSON_AddArrayToObject(record, "ticks") : NULL;
+    L->names = record ? cJSON_AddArrayToObject(record, "names") : NULL;
+
+    /* the edges, as far as they are in view */
+    cairo_save(cr);
+    cairo_rectangle(cr, 0, 0, cam->width, cam->height);
+    cairo_clip(cr);
+    cairo_set_source_rgba(cr, 1, 1, 1, 0.75);
+    cairo_set_line_width(cr, 1);
+    for (int b = 0; b < 8; b++)
+        for (int a = 0; a < 3; a++) {
+            if ((b >> a) & 1)
+                continue;
+            double p0[3], p1[3], t0, t1, q0[3], q1[3], x0, y0, x1, y1;
+            corner(r, b, p0);
+            corner(r, b | 1 << a, p1);
+            if (!clip_segment(cam, p0, p1, &t0, &t1))
+                continue;
+            lerp(p0, p1, t0, q0);
+            lerp(p0, p1, t1, q1);
+            if (project(cam, q0, &x0, &y0) && project(cam, q1, &x1, &y1)) {
+                cairo_move_to(cr, x0, y0);
+                cairo_line_to(cr, x1, y1);
+            }
+        }
+    cairo_stroke(cr);
+    cairo_restore(cr);
+
+    /* the box's centre on screen (the image's centre when it is behind the eye) */
+    double centre[3], cx = cam->width / 2.0, cy = cam->height / 2.0;
+    for (int k = 0; k < 3; k++)
+        centre[k] = 0.5 * (r->lo[k] + r->hi[k]);
+    project(cam, centre, &cx, &cy);
+    int shown = 0;
+    for (int a = 0; a < 3; a++) {
+        choose_edge(r, L, a, base, spacing, cx, cy, &e[a]);
+        shown += e[a].ok;
+    }
+    for (int a = 0; a < 3; a++) /* the names first: they must be there; ticks make room */
+        if (e[a].ok)
+            place_name(r, L, a, &e[a]);
+    int labelled = 0;
+    for (int a = 0; a < 3; a++)
+        if (e[a].ok)
+            labelled += place_ticks(r, L, a, &e[a]);
+    if (!shown || !labelled) /* no edge in view tells a length: a bar does */
+        scale_bar(r, L, record);
+    free(L);
+    free(e);
+}
