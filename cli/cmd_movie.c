@@ -28,6 +28,9 @@ static const char *const movie_help_head =
     "                         signal's box chosen from the data)\n"
     "  --orbit-axis X,Y,Z     the orbit's axis (default 0,0,1)\n"
     "  -o, --output FILE      the MP4 to write\n"
+    "  --annotate             frames as render --annotate draws them: the box with ticks in\n"
+    "                         1/angstrom (GRID_SPACING, GRID_BASE from --config), a colour bar,\n"
+    "                         the settings\n"
     "  (each frame's view, as JSON, a line a frame in OUT.mp4.views.jsonl: --view reads one)\n"
     "  --frames-dir DIR       also keep every frame as DIR/frame-00000.png (without ffmpeg the\n"
     "                         frames go to OUT.mp4.frames/ and the command fails)\n"
@@ -42,13 +45,14 @@ int cmd_movie(int argc, char **argv)
         {"output", required_argument, 0, 'o'}, {"frames-dir", required_argument, 0, 'D'},
         {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
         {"help", no_argument, 0, 'h'},        {"orbit-centre", required_argument, 0, 'C'},
-        {"orbit-axis", required_argument, 0, 'X'}, {0, 0, 0, 0}};
+        {"orbit-axis", required_argument, 0, 'X'}, {"annotate", no_argument, 0, 'A'},
+        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *path = NULL, *frames_dir = NULL;
-    int orbit = 0, quiet = 0, centre_set = 0, c;
+    int orbit = 0, quiet = 0, centre_set = 0, annotate = 0, c;
     double orbit_centre[3] = {0, 0, 0}, orbit_axis[3] = {0, 0, 1};
     double fps = 25;
     int rc = command_begin("movie", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
@@ -79,6 +83,7 @@ int cmd_movie(int argc, char **argv)
                 return EXIT_USAGE;
             break;
         case 'q': quiet = 1; break;
+        case 'A': annotate = 1; break;
         case 'h': return print_command_help(movie_help_head, 1);
         default: {
             int rc_opt = other_option("movie", c, argc, argv, &fo, &ro);
@@ -107,6 +112,9 @@ int cmd_movie(int argc, char **argv)
         return usage_error("movie", "--look-at and --orbit-centre both set the orbit's centre: give one");
     if (!orbit && (centre_set || orbit_axis[0] != 0 || orbit_axis[1] != 0 || orbit_axis[2] != 1))
         return usage_error("movie", "--orbit-centre and --orbit-axis go with --orbit N");
+    if (annotate && fo.s.render.transparent)
+        return usage_error("movie", "--annotate draws its axes and colour bar on the background: "
+                                    "it cannot be --transparent");
     rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
     if (!tf)
         return rc;
@@ -151,9 +159,20 @@ int cmd_movie(int argc, char **argv)
         fprintf(stderr, "rsv movie: out of memory for a %dx%d frame\n", p->width, p->height);
         rc = 1;
     }
+    int fw = p->width, fh = p->height; /* the movie's frames: the image, or its figure */
+    uint8_t *figure = NULL;
+    const double *grid_base = fo.s.grid_base_set ? fo.s.grid_base : NULL;
+    if (rc == 0 && annotate) {
+        rsv_renderer_figure_size(r, &fw, &fh);
+        figure = malloc((size_t)fw * (size_t)fh * 4);
+        if (!figure) {
+            fprintf(stderr, "rsv movie: out of memory for a %dx%d figure\n", fw, fh);
+            rc = 1;
+        }
+    }
     rsv_movie *movie = NULL;
     if (rc == 0 && have_ffmpeg) {
-        movie = rsv_movie_open(out, p->width, p->height, fps, why, sizeof why);
+        movie = rsv_movie_open(out, fw, fh, fps, why, sizeof why);
         if (!movie) {
             fprintf(stderr, "rsv movie: %s\n", why);
             rc = 1;
@@ -206,12 +225,15 @@ int cmd_movie(int argc, char **argv)
         if (st == RSV_OK && frames_dir) {
             char name[4300];
             snprintf(name, sizeof name, "%s/frame-%05zu.png", frames_dir, fr);
-            st = rsv_renderer_write_png(r, rgba, name);
+            st = annotate ? rsv_renderer_write_annotated_png(r, rgba, name, grid_base, fo.s.grid_spacing)
+                          : rsv_renderer_write_png(r, rgba, name);
         }
+        if (st == RSV_OK && movie && annotate)
+            st = rsv_renderer_annotate(r, rgba, grid_base, fo.s.grid_spacing, figure);
         if (st != RSV_OK) {
             fprintf(stderr, "\nrsv movie: frame %zu: %s\n", fr, rsv_renderer_error(r));
             rc = 1;
-        } else if (movie && rsv_movie_add(movie, rgba) != RSV_OK) {
+        } else if (movie && rsv_movie_add(movie, annotate ? figure : rgba) != RSV_OK) {
             fprintf(stderr, "\nrsv movie: frame %zu: ffmpeg stopped reading frames\n", fr);
             rc = 1;
         }
@@ -237,12 +259,13 @@ int cmd_movie(int argc, char **argv)
         rc = 1; /* frames kept, but the MP4 asked for was not made */
     else if (rc == 0 && !quiet)
     {
-        printf("wrote %s: %zu frames of %dx%d at %g fps%s%s%s\n", out, frames, p->width, p->height,
-               fps, (p->width | p->height) & 1 ? " (padded to even sides in the MP4: H.264's 4:2:0)" : "",
+        printf("wrote %s: %zu frames of %dx%d%s at %g fps%s%s%s\n", out, frames, fw, fh,
+               annotate ? " (annotated)" : "", fps, (fw | fh) & 1 ? " (padded to even sides in the MP4: H.264's 4:2:0)" : "",
                frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
         print_device(r);
     }
     free(rgba);
+    free(figure);
     free(keys);
     rsv_renderer_free(r);
     rsv_field_free(f);

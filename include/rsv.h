@@ -559,6 +559,16 @@ RSV_API rsv_status rsv_renderer_write_annotated_png(rsv_renderer *renderer, cons
                                                     const char *path, const double *grid_base,
                                                     double grid_spacing);
 
+/* The size of the annotated figure of a set-up renderer's W x H image: the image with
+ * margins for the box's labels, the colour bar's column and the settings line. */
+RSV_API void rsv_renderer_figure_size(const rsv_renderer *renderer, int *width, int *height);
+
+/* The annotated figure (as rsv_renderer_write_annotated_png draws it) of the image rgba into
+ * figure[4 * FW * FH] (RGBA, FW x FH from rsv_renderer_figure_size): a movie's frame. */
+RSV_API rsv_status rsv_renderer_annotate(rsv_renderer *renderer, const uint8_t *rgba,
+                                         const double *grid_base, double grid_spacing,
+                                         uint8_t *figure);
+
 /* The view of a set-up renderer as one line of JSON: the viewer's view object
  * (docs/api.md: eye, forward, fov, width, height, radius, step, interp, mode, background,
  * tf) with every other setting that shapes the image (aniso, index, skip, opacity

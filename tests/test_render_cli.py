@@ -301,6 +301,36 @@ if shutil.which("ffprobe"):
     check(p.stdout.strip() == "34,18", f"odd movie's MP4: {p.stdout!r}")
 rc, o, err = run("movie", film, "--orbit", "2", "-o", odd_mp4, *base_loud)
 check(rc == 0 and "padded" not in o, f"even movie says it padded: {o!r}")
+# annotated movies: every frame is the figure render --annotate draws for its view (the kept
+# PNG frames carry the view and what the figure draws); the MP4's frames are those figures
+ann_mp4, ann_frames = os.path.join(d, "ann.mp4"), os.path.join(d, "ann-frames")
+rc, o, err = run("movie", film, "--orbit", "3", "-o", ann_mp4, *base_loud, "--annotate", "--frames-dir", ann_frames)
+from rsvtest import read_png
+fig0 = os.path.join(ann_frames, "frame-00000.png")
+check(rc == 0 and os.path.exists(fig0), f"movie --annotate: {rc} {err[-300:]}")
+if rc == 0 and os.path.exists(fig0):
+    pix, text = read_png(fig0)
+    v0 = json.loads(text["rsv:view"])
+    fw, fh = v0["figure"]
+    check(pix.shape[:2] == (fh, fw) and fw > 48 + 100 and "annotation" in v0 and v0["annotation"]["names"],
+          f"movie --annotate: frame 0 is a {pix.shape} figure with its annotation: {v0.get('figure')}")
+    check(f"3 frames of {fw}x{fh} (annotated)" in o, f"movie --annotate says the frames' size: {o!r}")
+    plain0 = os.path.join(d, "plain0.png")
+    rc2, _, err2 = run("render", film, "-o", plain0, "--view", fig0, "--annotate", "--quiet")
+    check(rc2 == 0 and open(plain0, "rb").read() == open(fig0, "rb").read(),
+          f"movie --annotate: frame 0 is render --annotate of its view, to the byte: {rc2} {err2[-200:]}")
+    if shutil.which("ffmpeg"):
+        p = subprocess.run(["ffmpeg", "-v", "error", "-i", ann_mp4, "-frames:v", "1", "-f", "rawvideo",
+                            "-pix_fmt", "rgb24", "-"], capture_output=True)
+        frame = np.frombuffer(p.stdout, np.uint8)
+        ok = frame.size == fw * fh * 3
+        if ok:
+            diff = np.abs(frame.reshape(fh, fw, 3).astype(int) - pix[:, :, :3]).mean()
+            ok = diff < 6
+        check(ok, f"movie --annotate: the MP4's first frame is the figure (H.264 aside): {frame.size} bytes, "
+                  f"mean difference {diff if frame.size == fw * fh * 3 else '-'}")
+rc, o, err = run("movie", film, "--orbit", "2", "-o", ann_mp4, *base, "--annotate", "--transparent")
+check(rc == 2 and "--annotate" in err and "transparent" in err, f"movie --annotate --transparent: {rc} {err}")
 bad_batch = os.path.join(d, "bad_batch.txt")
 open(bad_batch, "w").write("1 2 3 0 0 0\n")
 rc, o, err = run("movie", film, "--path", bad_batch, "-o", orbit, *base)

@@ -4,6 +4,7 @@
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "annotate.h"
@@ -25,20 +26,28 @@ static void tf_colour(const void *ctx, double s, double rgb[3])
     memcpy(rgb, v, 3 * sizeof *rgb);
 }
 
-rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba, const char *path,
-                                            const double *grid_base, double grid_spacing)
+void rsv_renderer_figure_size(const rsv_renderer *r, int *width, int *height)
 {
-    rsv__error_clear(&r->err);
-    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    *width = PAD_X + r->p.width + PAD_X + BAR_MARGIN;
+    *height = PAD_TOP + r->p.height + PAD_BOTTOM + LINE_MARGIN;
+}
+
+/* The figure of the image rgba (W x H of the set-up renderer) as a surface, with what its box
+ * draws in *annotation (may be NULL); NULL (the reason in r->err) when out of memory. */
+static cairo_surface_t *draw_figure(rsv_renderer *r, const uint8_t *rgba, const double *grid_base,
+                                    double grid_spacing, cJSON *annotation)
+{
     const int W = r->p.width, H = r->p.height;
+    int FW, FH;
+    rsv_renderer_figure_size(r, &FW, &FH);
     cairo_surface_t *img = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, W, H);
-    const int FW = PAD_X + W + PAD_X + BAR_MARGIN, FH = PAD_TOP + H + PAD_BOTTOM + LINE_MARGIN;
     cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, FW, FH);
     if (cairo_surface_status(img) != CAIRO_STATUS_SUCCESS ||
         cairo_surface_status(fig) != CAIRO_STATUS_SUCCESS) {
         cairo_surface_destroy(img);
         cairo_surface_destroy(fig);
-        return rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", W, H);
+        rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", W, H);
+        return NULL;
     }
     cairo_surface_flush(img);
     unsigned char *data = cairo_image_surface_get_data(img);
@@ -64,7 +73,6 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     cairo_rectangle(cr, -PAD_X, -PAD_TOP, W + 2 * PAD_X, H + PAD_TOP + PAD_BOTTOM);
     cairo_clip(cr); /* its labels stay off the colour bar and the settings line */
     const double pad[4] = {PAD_X, PAD_TOP, PAD_X, PAD_BOTTOM};
-    cJSON *annotation = cJSON_CreateObject();
     rsv__annotate_box(cr, r, grid_base, grid_spacing, pad, annotation);
     cairo_restore(cr);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -81,6 +89,42 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     cairo_set_source_rgb(cr, 1, 1, 1);
     rsv__text(cr, 8, FH - LINE_MARGIN + 6, 0, 0, line);
     cairo_destroy(cr);
+    cairo_surface_destroy(img);
+    return fig;
+}
+
+rsv_status rsv_renderer_annotate(rsv_renderer *r, const uint8_t *rgba, const double *grid_base,
+                                 double grid_spacing, uint8_t *figure)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    cairo_surface_t *fig = draw_figure(r, rgba, grid_base, grid_spacing, NULL);
+    if (!fig)
+        return RSV_ERR_NOMEM;
+    uint8_t *pixels = rsv__surface_pixels(fig, 1);
+    int FW, FH;
+    rsv_renderer_figure_size(r, &FW, &FH);
+    if (pixels)
+        memcpy(figure, pixels, (size_t)FW * (size_t)FH * 4);
+    free(pixels);
+    cairo_surface_destroy(fig);
+    RSV__FAIL_IF(!pixels, &r->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", FW, FH);
+    return RSV_OK;
+}
+
+rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba, const char *path,
+                                            const double *grid_base, double grid_spacing)
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "the renderer is not set up");
+    cJSON *annotation = cJSON_CreateObject();
+    cairo_surface_t *fig = draw_figure(r, rgba, grid_base, grid_spacing, annotation);
+    if (!fig) {
+        cJSON_Delete(annotation);
+        return RSV_ERR_NOMEM;
+    }
+    int FW, FH;
+    rsv_renderer_figure_size(r, &FW, &FH);
     const int offset[2] = {PAD_X, PAD_TOP}, figure[2] = {FW, FH};
     char *view = rsv__view_json(r, offset, figure, annotation);
     cJSON_Delete(annotation);
@@ -88,7 +132,6 @@ rsv_status rsv_renderer_write_annotated_png(rsv_renderer *r, const uint8_t *rgba
     rsv_status st = view ? rsv__surface_write_png(&r->err, fig, path, 0, &text)
                          : rsv__fail(&r->err, RSV_ERR_NOMEM, "out of memory for the view's JSON");
     cJSON_free(view);
-    cairo_surface_destroy(img);
     cairo_surface_destroy(fig);
     return st;
 }
