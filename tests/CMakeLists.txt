@@ -113,6 +113,11 @@ rsv_py_test(test_view)
 rsv_py_test(test_units)
 rsv_py_test(test_columns)
 rsv_py_test(test_figure)
+rsv_py_test(test_exact_radius)
+
+# scripts/mutations.ini still matches the code (each mutation's text occurs once): the list
+# of scripts/mutate.sh must move with the code it mutates.
+add_test(NAME test_mutations_list COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/mutate.sh --check)
 
 # The viewer end to end in headless Chromium (needs tests/e2e/node_modules: make test
 # installs playwright-core there with npm).

@@ -771,6 +771,21 @@ static void parsers(void)
     CHECK(rsv_tf_set_colormap(tf, "magma") == RSV_OK);
     rsv_tf_eval(tf, 0.1, rgba);
     CHECK(rgba[3] == 0); /* the ramp starts at 0.15 */
+    /* SPEC's ramp alpha = ((s - 0.15) / 0.85)^2 at the colormap's 65 points, the faint ones
+     * (below 0.01, from s = 0.15 to 0.235) included, and linear between them */
+    for (int k = 0; k <= 64; k++) {
+        const double x = k / 64.0, ramp = x > 0.15 ? (x - 0.15) / 0.85 : 0;
+        rsv_tf_eval(tf, x, rgba);
+        CHECK_MSG(fabs(rgba[3] - ramp * ramp) < 1e-12, "ramp at %g: %g, expected %g", x, rgba[3], ramp * ramp);
+        if (k < 64) {
+            double next[4];
+            const double x1 = (k + 1) / 64.0, r1 = x1 > 0.15 ? (x1 - 0.15) / 0.85 : 0;
+            rsv_tf_eval(tf, x + 0.25 / 64, next);
+            CHECK_MSG(fabs(next[3] - (0.75 * ramp * ramp + 0.25 * r1 * r1)) < 1e-12, "ramp between %g and %g", x, x1);
+        }
+    }
+    rsv_tf_eval(tf, 10 / 64.0, rgba);
+    CHECK(rgba[3] > 0 && rgba[3] < 0.01); /* faint, not zero */
     CHECK(rsv_tf_set_colormap(tf, "jet") == RSV_ERR_ARGUMENT);
     /* save keeps the previous version as path~ */
     snprintf(path, sizeof path, "%s/saved.txt", dir);

@@ -3,7 +3,12 @@
 §3-§6 alone (numpy + scipy cKDTree): the film-small preset at 64x64 with an explicit camera
 and transfer function, for IDW1, IDW2, kriging and an anisotropic metric, in DVR and MIP (and sum for IDW1), MIP and sum showing the
 background where no point of a ray has s > 0.
-PSNR >= 40 dB each. Also checks that --skip exact and --skip none give the same image."""
+Also legacy skipping's grown steps with their opacity correction (issue #28), a TF with a faint
+plateau of opacity (below 0.01), and the normalisation s = log I / log I_max at three I_max.
+Each case is gated by what the build achieves: at most 1/255 in any channel (the reference
+rounds the same doubles, so only a value on a rounding boundary, computed in another order,
+may differ by one) and PSNR >= 50 dB beside it. Also checks that --skip exact and --skip none
+give the same image."""
 import os
 import struct
 import zlib
@@ -102,7 +107,10 @@ def kriging(p, A, vr=R, kmax=16):
     return out
 
 
-def reference(estimate, mode):
+def reference(estimate, mode, legacy=None, tf=tf, lo=lo, hi=hi, imax_=None):
+    """legacy: (factor, limit): SPEC §5's grown steps while a point has no neighbour, a grown
+    step's opacity 1 - (1 - a)^(stride) (a step of stride x STEP)."""
+    imax = imax_ if imax_ is not None else globals()["imax"]
     dirs = camera().reshape(-1, 3)
     img = np.zeros((W * H, 3))
     inv = np.where(dirs != 0, 1 / np.where(dirs != 0, dirs, 1), np.inf)
@@ -112,6 +120,22 @@ def reference(estimate, mode):
     for n in range(W * H):
         if not t0[n] <= t1[n]:
             continue  # background: black
+        if legacy:
+            C, A, k, stride = np.zeros(3), 0.0, 0.0, 1.0
+            while t0[n] + k * STEP <= t1[n]:
+                p = eye + (t0[n] + k * STEP) * dirs[n]
+                v, nb = estimate(p[None])[0], len(tree.query_ball_point(p, R))
+                sv = np.log(v) / np.log(imax) if v > 1 else 0
+                c = tf(np.clip(sv, 0, 1))
+                a = 1 - (1 - c[3]) ** stride if stride != 1 else c[3]
+                C += (1 - A) * a * c[:3]
+                A += (1 - A) * a
+                if A >= 0.99:
+                    break
+                stride = min(stride * legacy[0], legacy[1]) if nb == 0 else 1
+                k += stride
+            img[n] = C
+            continue
         ks = np.arange(int(np.floor((t1[n] - t0[n]) / STEP)) + 2)
         ts = t0[n] + ks * STEP
         ts = ts[ts <= t1[n]]
@@ -143,6 +167,14 @@ def psnr(a, b):
     return float("inf") if mse == 0 else 10 * np.log10(255 ** 2 / mse)
 
 
+def gate(what, got, want, max_diff=1):
+    """What this build achieves (bench: 0 everywhere on x86-64), with room for one rounding
+    step: a channel on the 0.5 boundary of round(255 v) computed in another order."""
+    p, m = psnr(got, want), int(np.abs(got - want).max())
+    print(f"{what}: PSNR {p:.1f} dB, max difference {m}")
+    check(m <= max_diff and p >= 50, f"{what}: max difference {m} (> {max_diff}?), PSNR {p:.1f} dB (< 50?)")
+
+
 SPD = np.array([[2.0, 0.5, -0.3], [0.5, 1.0, 0.2], [-0.3, 0.2, 0.7]])
 cases = [
     ("idw1", ["--interp", "idw1"], lambda p: idw(p, 1, np.eye(3))),
@@ -162,9 +194,7 @@ for name, args, est in cases:
             continue
         got = read_png(png)
         want = reference(est, mode)
-        p = psnr(got, want)
-        print(f"{name} {mode}: PSNR {p:.1f} dB, max difference {np.abs(got - want).max()}")
-        check(p >= 40, f"{name} {mode}: PSNR {p:.1f} dB < 40")
+        gate(f"{name} {mode}", got, want)
         check(want.max() > (20 if mode == "sum" else 50), f"{name} {mode}: the reference image is nearly black")
         if name == "idw1":
             png2 = os.path.join(d, f"{name}-{mode}-none.png")
@@ -178,10 +208,62 @@ for name, args, est in cases:
                 run("render", film, "-o", png3, "--mode", mode, *common, *args, check_rc=0,
                     env={"RSV_LISTS": lists})
                 other = read_png(png3)
-                p3 = psnr(other, want)
-                print(f"{name} {mode} RSV_LISTS={lists}: PSNR {p3:.1f} dB, "
-                      f"max difference from the default {np.abs(other - got).max()}")
-                check(p3 >= 40, f"{name} {mode} RSV_LISTS={lists}: PSNR {p3:.1f} dB < 40")
+                gate(f"{name} {mode} RSV_LISTS={lists}", other, want)
                 check(np.abs(other - got).max() <= 1,
                       f"{name} {mode} RSV_LISTS={lists}: differs from the default by more than 1")
+# an eye inside the box: the rays start at the eye (t0 = max(entry, 0)), not behind it
+inside_eye = lo + np.array([0.3, 0.5, 0.6]) * (hi - lo)
+saved_eye, saved_fwd = eye, fwd
+eye, fwd = inside_eye, np.array([0.2, 0.3, 1.0]) / np.linalg.norm([0.2, 0.3, 1.0])
+in_common = list(common)
+in_common[in_common.index("--eye") + 1] = ",".join(map(repr, eye))
+in_common[in_common.index("--look-at") + 1] = ",".join(map(repr, eye + fwd))
+png = os.path.join(d, "inside.png")
+run("render", film, "-o", png, *in_common, check_rc=0)
+gate("eye inside the box", read_png(png), reference(lambda p: idw(p, 1, np.eye(3)), "dvr"))
+eye, fwd = saved_eye, saved_fwd
+
+# legacy skipping (SPEC §5): the step grows x2 (to 8 steps) while a point has no neighbour,
+# a grown step's opacity corrected to 1 - (1 - a)^(D/d)
+for factor, limit in ((2, 8), (1.5, 4)):
+    png = os.path.join(d, f"legacy-{factor}.png")
+    run("render", film, "-o", png, "--skip", "legacy", "--step-factor", factor, "--step-limit", limit,
+        *common, check_rc=0)
+    want = reference(lambda p: idw(p, 1, np.eye(3)), "dvr", legacy=(factor, limit))
+    gate(f"legacy {factor},{limit}", read_png(png), want)
+    plain = reference(lambda p: idw(p, 1, np.eye(3)), "dvr")
+    check(np.abs(want - plain).max() >= 2, f"legacy {factor},{limit}: its grown steps change the image")
+
+# a faint plateau: opacity 0.004 over s in [0.1, 0.5], white; skipping must not take it for 0
+faint_rows = np.array([[0.0, 0, 0, 0, 0], [0.1, 255, 255, 255, 1.02], [0.5, 255, 255, 255, 1.02],
+                       [0.55, 255, 0, 0, 0], [1.0, 255, 0, 0, 0]])
+faint_file = os.path.join(d, "faint.txt")
+np.savetxt(faint_file, faint_rows, fmt="%.6g")
+faint_tf = lambda s: np.stack([np.interp(s, faint_rows[:, 0], faint_rows[:, c] / 255) for c in range(1, 5)], axis=-1)
+faint_common = [a if a != tf_file else faint_file for a in common]
+for skip in ("exact", "none"):
+    png = os.path.join(d, f"faint-{skip}.png")
+    run("render", film, "-o", png, "--skip", skip, *faint_common, check_rc=0)
+    want = reference(lambda p: idw(p, 1, np.eye(3)), "dvr", tf=faint_tf)
+    check(want.max() >= 10, f"faint plateau: the reference shows it ({want.max()})")
+    gate(f"faint plateau, --skip {skip}", read_png(png), want)
+
+# the normalisation at three I_max: the same samples with intensities x 1/40 (many at or
+# below 1: s = 0) and x 300
+for scale in (1 / 40, 300):
+    scaled = os.path.join(d, f"scaled-{scale:g}.h5")
+    with h5py.File(film) as f, h5py.File(scaled, "w") as g:
+        for k in ("qx", "qy", "qz"):
+            g["/entry/data/" + k] = f["/entry/data/" + k][()]
+        g["/entry/data/intensity"] = f["/entry/data/intensity"][()].astype(np.float64) * scale
+    # the same kept samples: the threshold scales too
+    sc_common = [a if a != THRESHOLD else THRESHOLD * scale for a in common]
+    inten_saved = inten.copy()
+    inten[:] = inten_saved * scale
+    for mode in ("dvr", "mip"):
+        png = os.path.join(d, f"scaled-{scale:g}-{mode}.png")
+        run("render", scaled, "-o", png, "--mode", mode, *sc_common, check_rc=0)
+        want = reference(lambda p: idw(p, 1, np.eye(3)), mode, imax_=imax * scale)
+        gate(f"I_max {imax * scale:g} {mode}", read_png(png), want)
+    inten[:] = inten_saved
 finish("test_render_reference")
