@@ -247,14 +247,20 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
         if (rank == 0)
             strcpy(shape, "scalar");
         char expected[160] = "a column (any shape)";
+        const hsize_t width = rank == 2 ? (dims[0] < dims[1] ? dims[0] : dims[1]) : 0;
         if (want_rank == 2 && !ds->columns.given)
             snprintf(expected, sizeof expected, "(N, 4) or (4, N) with Qx, Qy, Qz, I%s",
-                     rank == 2 ? ", or --columns with the 0-based numbers of theirs" : "");
+                     rank == 2 ? "; say which of its columns are Qx, Qy, Qz and I with --columns "
+                                 "(0-based numbers, e.g. --columns 0,1,2,3)" : "");
         else if (want_rank == 2 && rsv__columns_any_named(&ds->columns))
             snprintf(expected, sizeof expected, "a group whose datasets --columns names (a "
                      "dataset's columns have no names: give 0-based numbers)");
+        else if (want_rank == 2 && rank == 2)
+            snprintf(expected, sizeof expected, "a column %d for --columns, but its columns are 0 "
+                     "to %llu (along its shorter axis)", rsv__columns_max_index(&ds->columns),
+                     (unsigned long long)width - 1);
         else if (want_rank == 2)
-            snprintf(expected, sizeof expected, "(N, M) or (M, N) with M > %d for --columns",
+            snprintf(expected, sizeof expected, "(N, M) with M > %d for --columns",
                      rsv__columns_max_index(&ds->columns));
         return rsv__fail(&ds->err, RSV_ERR_FORMAT,
                          "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
@@ -629,6 +635,27 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
 
 /* ---- choosing what to read ------------------------------------------------------------- */
 
+/* The edit distance of a and b (their first 127 bytes). */
+static size_t edit_distance(const char *a, const char *b)
+{
+    size_t la = strlen(a), lb = strlen(b), row[128];
+    la = la > 127 ? 127 : la;
+    lb = lb > 127 ? 127 : lb;
+    for (size_t j = 0; j <= lb; j++)
+        row[j] = j;
+    for (size_t i = 1; i <= la; i++) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= lb; j++) {
+            const size_t up = row[j], sub = diag + (a[i - 1] != b[j - 1]);
+            const size_t del = up + 1, ins = row[j - 1] + 1;
+            row[j] = sub < del ? (sub < ins ? sub : ins) : (del < ins ? del : ins);
+            diag = up;
+        }
+    }
+    return row[lb];
+}
+
 /* A named object that is not there: what the file holds (as h5ls would list it, the first
  * few), the one whose path begins with the name given if any, and the form to use. */
 static rsv_status fail_missing(hdf5_source *src, const char *object)
@@ -638,12 +665,19 @@ static rsv_status fail_missing(hdf5_source *src, const char *object)
     H5Eclear2(H5E_DEFAULT);
     char held[1024] = "", near[NAME_SIZE + 32] = "";
     const size_t want = strlen(object);
+    size_t best = (size_t)-1;
     for (size_t i = 0; i < list.count; i++) {
         char desc[NAME_SIZE + 64];
         describe_object(&list.items[i], desc, sizeof desc);
         list_append(held, sizeof held, desc);
-        if (!near[0] && strncmp(list.items[i].path, object, want) == 0)
-            snprintf(near, sizeof near, " (did you mean %s?)", list.items[i].path);
+        /* the nearest path: one that begins with the name, else the fewest edits (at most
+         * about a third of the name's length) */
+        const char *path = list.items[i].path;
+        const size_t d = strncmp(path, object, want) == 0 ? 0 : edit_distance(path, object);
+        if (d < best && d <= (want + 2) / 3) {
+            best = d;
+            snprintf(near, sizeof near, " (did you mean %s?)", path);
+        }
     }
     free(list.items);
     return rsv__fail(&src->ds->err, RSV_ERR_FORMAT,
@@ -657,7 +691,7 @@ static rsv_status fail_group(hdf5_source *src, const char *object)
 {
     rsv_dataset *ds = src->ds;
     child_names *c = calloc(1, sizeof *c);
-    char held[512] = "";
+    char held[512] = "", missing[4 * RSV__COLUMN_NAME + 16] = "";
     hid_t g = H5Gopen2(src->fid, object, H5P_DEFAULT);
     if (c && g >= 0 && H5Literate(g, H5_INDEX_NAME, H5_ITER_NATIVE, NULL, collect_child, c) >= 0)
         for (int i = 0; i < c->count; i++)
@@ -665,8 +699,14 @@ static rsv_status fail_group(hdf5_source *src, const char *object)
     if (g >= 0)
         H5Gclose(g);
     H5Eclear2(H5E_DEFAULT);
-    free(c);
     const rsv__columns *want = &ds->columns;
+    const char *names[256];
+    for (int i = 0; c && i < c->count; i++)
+        names[i] = c->names[i];
+    for (int a = 0; want->given && a < 4; a++) /* what --columns names that the group lacks */
+        if (want->index[a] < 0 && (!c || rsv__column_named(names, c->count, want->name[a]) < 0))
+            list_append(missing, sizeof missing, want->name[a]);
+    free(c);
     char given[4 * RSV__COLUMN_NAME + 8];
     rsv__columns_text(want, given, sizeof given);
     if (want->given && !rsv__columns_any_named(want))
@@ -676,8 +716,8 @@ static rsv_status fail_group(hdf5_source *src, const char *object)
                          src->file, object, held[0] ? held : "nothing");
     if (want->given)
         return rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                         "%s: group %s lacks a dataset of --columns %s (it holds %s)", src->file,
-                         object, given, held[0] ? held : "nothing");
+                         "%s: group %s has no dataset %s of --columns %s (it holds %s)", src->file,
+                         object, missing, given, held[0] ? held : "nothing");
     return rsv__fail(&ds->err, RSV_ERR_FORMAT,
                      "%s: group %s lacks the columns qx, qy, qz and intensity (or I, data, counts, "
                      "or the NeXus 'signal' dataset); it holds %s: say which are Qx, Qy, Qz and I "
@@ -728,12 +768,18 @@ static rsv_status load_detected(hdf5_source *src)
     int n_groups = 0, n_matrices = 0;
     const char *group_path = NULL, *matrix_path = NULL;
     column_names cn = {0}, cn_try;
+    char table[NAME_SIZE + 64] = ""; /* the first 2-D dataset, for the hint */
+    hsize_t table_width = 0;
     for (size_t i = 0; i <= list.count; i++) {
         const object_entry *e = i == list.count ? &root : &list.items[i];
         char desc[NAME_SIZE + 64];
         describe_object(e, desc, sizeof desc);
         if (!e->is_group)
             list_append(seen, sizeof seen, desc);
+        if (!e->is_group && e->rank == 2 && !table[0]) {
+            snprintf(table, sizeof table, "%s", desc);
+            table_width = e->dims[0] < e->dims[1] ? e->dims[0] : e->dims[1];
+        }
         if (e->is_group && group_columns(src->fid, &ds->columns, e->path, &cn_try)) {
             if (n_groups++ == 0) {
                 group_path = e->path;
@@ -759,12 +805,30 @@ static rsv_status load_detected(hdf5_source *src)
         st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
                        "%s: %d datasets have shape (N, %s) (%s); name one as %s:/path", src->file,
                        n_matrices, ds->columns.given ? "M" : "4", matrices, src->file);
-    else
+    else {
+        /* what to do: --columns for a table, numbers in range, names for 1-D datasets */
+        const rsv__columns *want = &ds->columns;
+        char hint[NAME_SIZE + 256];
+        if (!want->given && table[0])
+            snprintf(hint, sizeof hint, "; say which columns of %s are Qx, Qy, Qz and I with --columns "
+                     "(0-based numbers, e.g. --columns 0,1,2,3)", table);
+        else if (!want->given)
+            snprintf(hint, sizeof hint, "; say which datasets are Qx, Qy, Qz and I with --columns "
+                     "(their names, e.g. --columns Q_par,Q_perp,Q_z,counts)");
+        else if (!rsv__columns_any_named(want) && table[0])
+            snprintf(hint, sizeof hint, "; --columns takes column %d (0-based), but %s has columns "
+                     "0 to %llu (along its shorter axis)", rsv__columns_max_index(want), table,
+                     (unsigned long long)table_width - 1);
+        else if (!rsv__columns_any_named(want))
+            snprintf(hint, sizeof hint, "; --columns numbers name a 2-D dataset's columns, and the "
+                     "file has none: name 1-D datasets instead");
+        else
+            snprintf(hint, sizeof hint, "; no group holds datasets named as --columns says");
         st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
                        "%s: no samples found: expected a group with qx, qy, qz, intensity "
                        "datasets or one (N, 4) dataset%s; the file has %s",
-                       src->file, ds->columns.given ? ", or what --columns names" :
-                       ", or --columns naming which are Qx, Qy, Qz and I", seen[0] ? seen : "no datasets");
+                       src->file, hint, seen[0] ? seen : "no datasets");
+    }
     free(list.items);
     return st;
 }
