@@ -89,6 +89,21 @@ def check_figure(what, v, want_ticks=0, want_names=0):
                 labels[i][0] < labels[j][2] and labels[j][0] < labels[i][2] and
                 labels[i][1] < labels[j][3] and labels[j][1] < labels[i][3]]
     check(not overlaps, f"{what}: no two labels overlap: {[(labels[i], labels[j]) for i, j in overlaps]}")
+    # tick labels keep off the box's edges as drawn (clipped to the image)
+    def meets(seg, b):
+        (x0, y0, x1, y1), (bx0, by0, bx1, by1) = seg, b
+        for t in np.linspace(0, 1, 400):
+            x, y = x0 + t * (x1 - x0), y0 + t * (y1 - y0)
+            if bx0 < x < bx1 and by0 < y < by1:
+                return True
+        return False
+    crossed = [(t["axis"], t["text"]) for t in ticks for seg in a.get("edges", []) if meets(seg, t["box"])]
+    check(not crossed, f"{what}: tick labels crossed by an edge: {crossed}")
+    # labels of two axes keep 7 px apart, so that two numbers never read as one
+    tagged = [(t["axis"], t["box"]) for t in ticks] + [(nm["axis"], nm["box"]) for nm in names]
+    close = [(x, y) for i, (x, b) in enumerate(tagged) for j, (y, c) in enumerate(tagged) if j < i and x != y and
+             b[0] < c[2] + 6.9 and c[0] < b[2] + 6.9 and b[1] < c[3] + 6.9 and c[1] < b[3] + 6.9]
+    check(not close, f"{what}: labels of two axes within 7 px: {close}")
     lo, hi = np.array(a["box"]["lo"]), np.array(a["box"]["hi"])
     for t in ticks:
         ax = "xyz".index(t["axis"])
@@ -155,9 +170,15 @@ if v:
     check(bar is not None, "inside: a scale bar")
     if bar:
         x0, _, x1, _ = bar["edge"]
-        want = bar["length"] * 300 / (2 * 2.0 * math.tan(math.radians(15)) * 300 / 240)
-        check(abs(bar["depth"] - 2) < 1e-9 and abs((x1 - x0) - want) < 0.01,
-              f"inside: the bar is {x1 - x0:.2f} px for {bar['length']} at depth {bar['depth']}: expected {want:.2f}")
+        depth = 0.5 * (0 + a["box"]["hi"][0])  # the box's middle on the central ray, from the eye at 0
+        want = bar["length"] * 300 / (2 * depth * math.tan(math.radians(15)) * 300 / 240)
+        check(abs(bar["depth"] - depth) < 1e-6 and abs((x1 - x0) - want) < 0.01,
+              f"inside: the bar is {x1 - x0:.2f} px for {bar['length']} at depth {bar['depth']}: expected {want:.2f} at {depth}")
+        # the same view with a longer forward vector: the same bar (it depends on the box, not |forward|)
+        v2 = figure("inside-long.png", "--size", "300x240", "--eye", "0,0,0", "--forward", "7,0,0", "--fov", "30")
+        b2 = v2 and v2.get("annotation", {}).get("scale_bar")
+        check(b2 is not None and b2["edge"] == bar["edge"] and b2["length"] == bar["length"],
+              f"inside: --forward's length does not change the bar: {b2} vs {bar}")
         check(0.1 * 300 <= x1 - x0 <= 0.5 * 300, f"inside: the bar is a fraction of the image: {x1 - x0:.0f} px")
 
 finish("test_figure")

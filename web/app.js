@@ -163,8 +163,22 @@ function drawOverlay() {
     const ax = nx < -0.3 ? 1 : nx > 0.3 ? 0 : 0.5, ay = ny < -0.3 ? 1 : ny > 0.3 ? 0 : 0.5;
     return { x0: x - ax * w, y0: y - ay * h, x1: x - ax * w + w, y1: y - ay * h + h };
   };
-  const fits = (q) => q.x0 >= 0 && q.y0 >= 0 && q.x1 <= W && q.y1 <= W &&
-    placed.every((o) => q.x0 >= o.x1 + 2 || o.x0 >= q.x1 + 2 || q.y0 >= o.y1 + 2 || o.y0 >= q.y1 + 2);
+  const meets = (e, q) => { // segment e.s0-e.s1 against rectangle q (Liang-Barsky)
+    const dx = e.s1[0] - e.s0[0], dy = e.s1[1] - e.s0[1];
+    const p = [-dx, dx, -dy, dy], v = [e.s0[0] - q.x0 + 1, q.x1 + 1 - e.s0[0], e.s0[1] - q.y0 + 1, q.y1 + 1 - e.s0[1]];
+    let lo = 0, hi = 1;
+    for (let k = 0; k < 4; k++) {
+      if (p[k] === 0) { if (v[k] < 0) return false; continue; }
+      const t = v[k] / p[k];
+      if (p[k] < 0) lo = Math.max(lo, t); else hi = Math.min(hi, t);
+    }
+    return lo <= hi;
+  };
+  // on the canvas, 2 px from a label of the same axis, 7 px from another's (two numbers
+  // never read as one), and off the box's edges unless `cross`
+  const fits = (q, axis, cross) => q.x0 >= 0 && q.y0 >= 0 && q.x1 <= W && q.y1 <= W &&
+    placed.every((o) => { const g = o.axis === axis ? 2 : 7; return q.x0 >= o.x1 + g || o.x0 >= q.x1 + g || q.y0 >= o.y1 + g || o.y0 >= q.y1 + g; }) &&
+    (cross || edges.every((e) => !meets(e, q)));
   const put = (q, text, colour, kind, axis) => {
     ctx.lineWidth = 3; ctx.strokeStyle = 'rgba(0,0,0,0.8)'; ctx.fillStyle = colour;
     ctx.textBaseline = 'top';
@@ -173,10 +187,12 @@ function drawOverlay() {
   };
   const chosen = [0, 1, 2].map((a) => {
     let best = null, bestD = -1;
+    const lens = edges.filter((e) => e.a === a).map((e) => Math.hypot(e.s1[0] - e.s0[0], e.s1[1] - e.s0[1]));
+    const longest = Math.max(0, ...lens);
     for (const e of edges) {
       if (e.a !== a) continue;
       const len = Math.hypot(e.s1[0] - e.s0[0], e.s1[1] - e.s0[1]);
-      if (len < 24) continue;
+      if (len < 24 || len < longest / 3) continue; // not a sliver in a corner
       const d = Math.hypot((e.s0[0] + e.s1[0]) / 2 - centre[0], (e.s0[1] + e.s1[1]) / 2 - centre[1]);
       if (d > bestD) { bestD = d; best = { ...e, len }; }
     }
@@ -196,11 +212,11 @@ function drawOverlay() {
   chosen.forEach((e, a) => { // the names first: they must be there
     if (!e) return;
     const name = `Q${'xyz'[a]} (Å⁻¹)`, gap = Math.max(e.reach + 6, 24);
-    for (const side of [1, -1]) for (const f of [0.5, 0.3, 0.7, 0.15, 0.85]) {
+    for (const cross of [false, true]) for (const side of [1, -1]) for (const f of [0.5, 0.3, 0.7, 0.15, 0.85]) {
       const x = e.s0[0] + f * (e.s1[0] - e.s0[0]) + (side > 0 ? gap : 12) * side * e.nx;
       const y = e.s0[1] + f * (e.s1[1] - e.s0[1]) + (side > 0 ? gap : 12) * side * e.ny;
       const q = rectOf(x, y, side * e.nx, side * e.ny, name);
-      if (fits(q)) { put(q, name, '#fd6', 'name', 'xyz'[a]); return; }
+      if (fits(q, 'xyz'[a], cross)) { put(q, name, '#fd6', 'name', 'xyz'[a]); return; }
     }
   });
   chosen.forEach((e, a) => {
@@ -212,7 +228,7 @@ function drawOverlay() {
       ctx.strokeStyle = '#fff'; ctx.lineWidth = 1;
       ctx.beginPath(); ctx.moveTo(...s); ctx.lineTo(s[0] + 6 * e.nx, s[1] + 6 * e.ny); ctx.stroke();
       const q = rectOf(s[0] + 10 * e.nx, s[1] + 10 * e.ny, e.nx, e.ny, e.texts[k]);
-      if (fits(q)) put(q, e.texts[k], '#fff', 'tick', 'xyz'[a]);
+      if (fits(q, 'xyz'[a], false)) put(q, e.texts[k], '#fff', 'tick', 'xyz'[a]);
     });
   });
 }

@@ -20,10 +20,15 @@ typedef struct rect {
     double x0, y0, x1, y1;
 } rect;
 
+#define MAX_SEGMENTS 12
+
 typedef struct layout {
     cairo_t *cr;
     rect placed[MAX_LABELS];
+    char placed_axis[MAX_LABELS]; /* the axis of each label ('x', 'y', 'z'; 's' the scale bar) */
     int n;
+    double seg[MAX_SEGMENTS][4]; /* the box's edges as drawn: labels keep off them */
+    int n_seg;
     rect bounds;   /* the figure, in image pixels */
     double off[2]; /* image pixels to figure pixels */
     cJSON *ticks, *names;
@@ -134,16 +139,44 @@ static rect text_rect(cairo_t *cr, double x, double y, double ax, double ay, con
     return (rect){q.x0, q.y0, q.x0 + e.x_advance, q.y0 + e.height};
 }
 
-/* 1 if q lies on the figure and clear of every label placed (2 px apart). */
-static int fits(const layout *L, rect q)
+/* 1 if segment (x0, y0)-(x1, y1) meets rectangle q (Liang-Barsky). */
+static int segment_meets(const double s[4], rect q)
+{
+    const double dx = s[2] - s[0], dy = s[3] - s[1];
+    const double p[4] = {-dx, dx, -dy, dy}, v[4] = {s[0] - q.x0, q.x1 - s[0], s[1] - q.y0, q.y1 - s[1]};
+    double lo = 0, hi = 1;
+    for (int k = 0; k < 4; k++) {
+        if (p[k] == 0) {
+            if (v[k] < 0)
+                return 0;
+            continue;
+        }
+        const double t = v[k] / p[k];
+        if (p[k] < 0)
+            lo = t > lo ? t : lo;
+        else
+            hi = t < hi ? t : hi;
+    }
+    return lo <= hi;
+}
+
+/* 1 if q, a label of `axis`, lies on the figure, clear of every label placed (2 px apart,
+ * 7 px from another axis's, so that two numbers never read as one) and, unless `cross`, of
+ * the box's edges. */
+static int fits(const layout *L, rect q, char axis, int cross)
 {
     if (q.x0 < L->bounds.x0 || q.y0 < L->bounds.y0 || q.x1 > L->bounds.x1 || q.y1 > L->bounds.y1)
         return 0;
     for (int i = 0; i < L->n; i++) {
         const rect *o = &L->placed[i];
-        if (q.x0 < o->x1 + 2 && o->x0 < q.x1 + 2 && q.y0 < o->y1 + 2 && o->y0 < q.y1 + 2)
+        const double gap = L->placed_axis[i] == axis ? 2 : 7;
+        if (q.x0 < o->x1 + gap && o->x0 < q.x1 + gap && q.y0 < o->y1 + gap && o->y0 < q.y1 + gap)
             return 0;
     }
+    const rect inner = {q.x0 - 1, q.y0 - 1, q.x1 + 1, q.y1 + 1};
+    for (int k = 0; !cross && k < L->n_seg; k++)
+        if (segment_meets(L->seg[k], inner))
+            return 0;
     return 1;
 }
 
@@ -159,8 +192,10 @@ static cJSON *pixel_array(const layout *L, const double *xy, int n)
 static void place(layout *L, rect q, cJSON *list, char axis, const char *text, double value,
                   const double *at, int at_n)
 {
-    if (L->n < MAX_LABELS)
+    if (L->n < MAX_LABELS) {
+        L->placed_axis[L->n] = axis;
         L->placed[L->n++] = q;
+    }
     cJSON *item = list ? cJSON_CreateObject() : NULL;
     if (!item)
         return;
@@ -206,8 +241,9 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
                         double cx, double cy, edge_view *e)
 {
     const rsv__camera *cam = &r->cam;
-    double best = -1;
+    double best = -1, longest = 0;
     e->ok = 0;
+    for (int pass = 0; pass < 2; pass++) /* the longest visible part first, then the choice */
     for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
         if ((b >> a) & 1)
             continue;
@@ -221,7 +257,13 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
         if (!project(cam, q0, &x0, &y0) || !project(cam, q1, &x1, &y1))
             continue;
         const double len = hypot(x1 - x0, y1 - y0);
-        if (len < MIN_EDGE_PX)
+        if (pass == 0) {
+            longest = len > longest ? len : longest;
+            continue;
+        }
+        /* of the edges at least a third as long as the longest on screen (not a sliver in a
+         * corner), the one farthest out */
+        if (len < MIN_EDGE_PX || len < longest / 3)
             continue;
         const double d = hypot(0.5 * (x0 + x1) - cx, 0.5 * (y0 + y1) - cy);
         if (d > best) {
@@ -265,13 +307,14 @@ static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view 
     snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
     static const double along[5] = {0.5, 0.3, 0.7, 0.15, 0.85};
     const double gap = e->reach + 6 > 24 ? e->reach + 6 : 24;
+    for (int cross = 0; cross < 2; cross++) /* off every edge if it can be, else over one */
     for (int side = 1; side >= -1; side -= 2)
         for (int k = 0; k < 5; k++) {
             const double px = e->x0 + along[k] * (e->x1 - e->x0), py = e->y0 + along[k] * (e->y1 - e->y0);
             const double nx = side * e->nx, ny = side * e->ny;
             const double x = px + (side > 0 ? gap : 12) * nx, y = py + (side > 0 ? gap : 12) * ny;
             const rect q = text_rect(L->cr, x, y, anchor(nx), anchor(ny), label);
-            if (!fits(L, q))
+            if (!fits(L, q, "xyz"[a], cross))
                 continue;
             halo_text(L->cr, x, y, anchor(nx), anchor(ny), label, 1, 0.9, 0.4);
             const double seg[4] = {e->x0, e->y0, e->x1, e->y1};
@@ -299,7 +342,7 @@ static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view 
         cairo_stroke(L->cr);
         const double lx = x + 10 * e->nx, ly = y + 10 * e->ny;
         const rect q = text_rect(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k]);
-        if (!fits(L, q))
+        if (!fits(L, q, "xyz"[a], 0))
             continue;
         halo_text(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k], 1, 1, 1);
         cairo_set_source_rgb(L->cr, 1, 1, 1);
@@ -311,13 +354,23 @@ static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view 
     return labelled;
 }
 
-/* A bar of a nice length in the data's units, at the depth of the point looked at (eye +
- * forward as set: --look-at's point), lower left; recorded as "scale_bar". */
+/* A bar of a nice length in the data's units, lower left, true at one depth, which it
+ * names: the middle of the box along the central ray (from the eye when it is inside), else
+ * the box's centre's depth; recorded as "scale_bar". */
 static void scale_bar(const rsv_renderer *r, layout *L, cJSON *record)
 {
     const rsv__camera *cam = &r->cam;
-    const double *f = r->forward_given;
-    double depth = sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]);
+    double inv[3], t0, t1, depth;
+    for (int k = 0; k < 3; k++)
+        inv[k] = 1.0 / cam->f[k];
+    if (rsv__slab_inv(cam->eye, cam->f, inv, r->lo, r->hi, &t0, &t1)) {
+        depth = 0.5 * (t0 + t1);
+    } else {
+        double c[3];
+        for (int k = 0; k < 3; k++)
+            c[k] = 0.5 * (r->lo[k] + r->hi[k]) - cam->eye[k];
+        depth = rsv__dot(c, cam->f);
+    }
     if (!(depth > 0) || !isfinite(depth))
         return;
     const double px_per_unit = cam->width / (2 * depth * cam->tan_half * cam->aspect);
@@ -340,13 +393,16 @@ static void scale_bar(const rsv_renderer *r, layout *L, cJSON *record)
         cairo_set_line_width(L->cr, pass ? 2 : 4);
         cairo_stroke(L->cr);
     }
-    char value[32], label[96];
+    char value[32], at[32], label[128];
     rsv__format_tick(step, step, value, sizeof value);
-    snprintf(label, sizeof label, "%s %s at the look-at point", value, r->field->units);
+    snprintf(at, sizeof at, "%.3g", depth);
+    snprintf(label, sizeof label, "%s %s at %s %s from the eye", value, r->field->units, at, r->field->units);
     const rect q = text_rect(L->cr, x0, y - 8, 0, 1, label);
     halo_text(L->cr, x0, y - 8, 0, 1, label, 1, 1, 1);
-    if (L->n < MAX_LABELS)
+    if (L->n < MAX_LABELS) {
+        L->placed_axis[L->n] = 's';
         L->placed[L->n++] = q;
+    }
     cJSON *bar = cJSON_AddObjectToObject(record, "scale_bar");
     if (!bar)
         return;
@@ -407,10 +463,17 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
             if (project(cam, q0, &x0, &y0) && project(cam, q1, &x1, &y1)) {
                 cairo_move_to(cr, x0, y0);
                 cairo_line_to(cr, x1, y1);
+                if (L->n_seg < MAX_SEGMENTS) {
+                    const double seg[4] = {x0, y0, x1, y1};
+                    memcpy(L->seg[L->n_seg++], seg, sizeof seg);
+                }
             }
         }
     cairo_stroke(cr);
     cairo_restore(cr);
+    cJSON *edges = record ? cJSON_AddArrayToObject(record, "edges") : NULL;
+    for (int k = 0; edges && k < L->n_seg; k++)
+        cJSON_AddItemToArray(edges, pixel_array(L, L->seg[k], 4));
 
     /* the box's centre on screen (the image's centre when it is behind the eye) */
     double centre[3], cx = cam->width / 2.0, cy = cam->height / 2.0;
