@@ -118,6 +118,7 @@ set(RSV_SOURCES
   src/render/movie.c
   src/gpu/scene.c
   src/server/http.c
+  src/server/guard.c
   src/server/handlers.c
   src/server/sessions.c
   ${CMAKE_BINARY_DIR}/static_files.c

@@ -223,11 +223,18 @@ int check_output(const char *cmd, const char *flag, const char *path)
     else if (access(dir, W_OK | X_OK) != 0)
         why = errno == EROFS ? "its directory is on a read-only file system"
                              : "its directory is not writable";
+    else if (lstat(path, &st) == 0 && S_ISLNK(st.st_mode))
+        why = "is a symbolic link (an output replaces its file whole, which would replace the "
+              "link): name the file it points to";
+    else if (lstat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
+        why = S_ISCHR(st.st_mode) ? "is a character device, not a regular file"
+              : S_ISFIFO(st.st_mode) ? "is a pipe (FIFO), not a regular file"
+                                     : "is not a regular file";
     if (!why)
         return 0;
+    const int about_dir = strncmp(why, "its directory", 13) == 0;
     fprintf(stderr, "rsv %s: %s %s: %s%s%s (nothing was read)\n", cmd, flag, path, why,
-            strcmp(why, "names a directory, not a file") ? ": " : "",
-            strcmp(why, "names a directory, not a file") ? dir : "");
+            about_dir ? ": " : "", about_dir ? dir : "");
     return 1;
 }
 

@@ -75,13 +75,14 @@ echo "scratch copy: $scratch"
 (cd "$here" && git ls-files -co --exclude-standard -z | xargs -0 tar cf - ) | (cd "$scratch" && tar xf -)
 [ -d "$here/tests/e2e/node_modules" ] && ln -s "$here/tests/e2e/node_modules" "$scratch/tests/e2e/node_modules"
 jobs=$(nproc 2>/dev/null || echo 2)
+skip='^test_mutations_list$' # (it fails on every mutation by design: the text has changed)
 cmake -S "$scratch" -B "$scratch/build" -DCMAKE_BUILD_TYPE=Release >/dev/null
 suite() {
     cmake --build "$scratch/build" -j "$jobs" >"$scratch/build.log" 2>&1 || return 2
     if [ -n "$tests" ]; then
-        (cd "$scratch/build" && ctest -j "$jobs" --timeout 600 -R "$tests" >"$scratch/ctest.log" 2>&1) || return 1
+        (cd "$scratch/build" && ctest -j "$jobs" --timeout 600 -R "$tests" -E "$skip" >"$scratch/ctest.log" 2>&1) || return 1
     else
-        (cd "$scratch/build" && ctest -j "$jobs" --timeout 600 >"$scratch/ctest.log" 2>&1) || return 1
+        (cd "$scratch/build" && ctest -j "$jobs" --timeout 600 -E "$skip" >"$scratch/ctest.log" 2>&1) || return 1
     fi
     return 0
 }
@@ -105,7 +106,7 @@ for id in $ids; do
     case $rc in
     0) verdict=SURVIVED; survivors="$survivors $id" ;;
     1) verdict=KILLED; killed=$((killed + 1))
-       failed=$(grep -E '^\s+[0-9]+ - ' "$scratch/ctest.log" | sed 's/^ *[0-9]* - //; s/ (.*//' | tr '\n' ' ') ;;
+       failed=$(grep -E '^\s+[0-9]+ - ' "$scratch/ctest.log" | sed 's/^[[:space:]]*[0-9]* - //; s/ (.*//' | tr '\n' ' ') ;;
     *) verdict="KILLED (does not build)"; killed=$((killed + 1)); failed="" ;;
     esac
     printf '%-26s %-8s %4ds  %s\n' "$id" "$verdict" "$secs" "$why"

@@ -327,7 +327,7 @@ static void over_http(rsv_dataset *ds)
     struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
     inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
     CHECK(connect(fd, (struct sockaddr *)&addr, sizeof addr) == 0);
-    const char req[] = "POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"bad\": }";
+    const char req[] = "POST /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"bad\": }";
     CHECK(write(fd, req, sizeof req - 1) == (ssize_t)(sizeof req - 1));
     char resp[2048] = "";
     size_t got = 0;

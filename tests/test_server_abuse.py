@@ -65,7 +65,9 @@ def request(port, method, path, body=None, headers=None, timeout=30):
     """One request on its own connection; returns (status, headers, body bytes)."""
     s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
     try:
-        h = {"Host": "x", "Connection": "close"}
+        h = {"Host": "127.0.0.1", "Connection": "close"}
+        if method == "POST":
+            h["Content-Type"] = "application/json"
         if body is not None:
             h["Content-Length"] = str(len(body))
         h.update(headers or {})
@@ -109,7 +111,7 @@ def many_connections(port, n=200):
     """n connections open at once, each with a request in flight, all answered."""
     socks = [socket.create_connection(("127.0.0.1", port), timeout=60) for _ in range(n)]
     for s in socks:
-        s.sendall(b"GET /api/info HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        s.sendall(b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n")
     ok = 0
     for s in socks:
         status, _, body = read_response(s)
@@ -124,7 +126,7 @@ def slow_clients(port, n=20):
     socks = []
     for _ in range(n):
         s = socket.create_connection(("127.0.0.1", port), timeout=TIMEOUT + 8)
-        s.sendall(b"GET /api/info HTTP/1.1\r\nHost: x\r\nX-Slow: ")
+        s.sendall(b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Slow: ")
         socks.append(s)
     status, _, _ = request(port, "GET", "/api/info")
     check(status == 200, f"answers while {n} clients stall: {status}")
@@ -140,6 +142,74 @@ def slow_clients(port, n=20):
     check(closed == n and took < TIMEOUT + 8, f"slow clients: {closed}/{n} closed in {took:.1f} s")
 
 
+def dribblers(port, n=260):
+    """Clients that send a header byte every half second (so the idle timeout never fires)
+    are cut off at the header deadline (min(--timeout, 10) s from the connection's start),
+    and valid requests are answered again soon after, although the dribblers took every slot."""
+    socks = []
+    for _ in range(n):
+        try:
+            s = socket.create_connection(("127.0.0.1", port), timeout=5)
+            s.sendall(b"GET /api/info HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Drip: ")
+            socks.append(s)
+        except OSError:
+            break
+    t0 = time.monotonic()
+    answered = None
+    while time.monotonic() - t0 < TIMEOUT + 8:
+        for s in socks:
+            try:
+                s.send(b"a")
+            except OSError:
+                pass
+        try:
+            status, _, _ = request(port, "GET", "/api/info", timeout=2)
+        except OSError:
+            status = None
+        if status == 200 and answered is None:
+            answered = time.monotonic() - t0
+        time.sleep(0.5)
+        if answered is not None:
+            break
+    cut = 0
+    for s in socks:
+        s.settimeout(0.2)
+        try:
+            s.send(b"a")
+            cut += s.recv(100) == b""
+        except (OSError, socket.timeout):
+            cut += 1
+        s.close()
+    check(answered is not None and answered < TIMEOUT + 4,
+          f"{len(socks)} dribbling clients: a valid request answered after {answered} s")
+    check(cut >= len(socks) - 1, f"dribbling clients cut off at the header deadline: {cut} of {len(socks)}")
+    print(f"dribblers: {len(socks)} connections, a valid request answered after {answered:.1f} s, "
+          f"{cut} cut off", flush=True)
+
+
+def names_and_origins(port):
+    """A loopback server answers only its own names and its own page: DNS rebinding (another
+    Host) and cross-site requests (another Origin, a text/plain POST) are refused; so is a
+    URL with %00."""
+    status, _, body = request(port, "GET", "/api/info", headers={"Host": "attacker.example"})
+    json_error(status, body, 403, "Host attacker.example")
+    check(b"Host" in body, f"the refusal names the Host: {body[:200]}")
+    status, _, body = request(port, "GET", "/api/info", headers={"Host": f"localhost:{port}"})
+    check(status == 200, f"Host localhost:{port}: {status}")
+    status, _, body = request(port, "POST", "/api/view", body=b'{"session":"x"}',
+                              headers={"Origin": "http://evil.example", "Host": f"127.0.0.1:{port}"})
+    json_error(status, body, 403, "Origin evil.example")
+    status, _, body = request(port, "POST", "/api/view", body=b'{"session":"x"}',
+                              headers={"Content-Type": "text/plain"})
+    json_error(status, body, 415, "a text/plain POST")
+    status, _, _ = request(port, "GET", "/api/info", headers={"Origin": f"http://127.0.0.1:{port}"})
+    check(status == 200, f"our own Origin: {status}")
+    status, _, body = request(port, "GET", "/app.js%00.png")
+    check(status == 404, f"/app.js%00.png: {status} (not app.js)")
+    status, _, _ = request(port, "GET", "/app.js")
+    check(status == 200, f"/app.js: {status}")
+
+
 def oversized(port):
     # headers over libmicrohttpd's 64 KiB connection memory: refused (4xx) or cut off
     status, _, _ = request(port, "GET", "/api/info", headers={"X-Big": "a" * 100000})
@@ -147,13 +217,13 @@ def oversized(port):
     # a declared body over the 1 MiB limit: 400 (issue #5) before it is sent
     s = socket.create_connection(("127.0.0.1", port), timeout=30)
     # (headers only: body bytes the server never reads would turn its close into a reset)
-    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nContent-Length: 50000000\r\n\r\n")
+    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 50000000\r\n\r\n")
     status, _, body = read_response(s)
     s.close()
     json_error(status, body, 400, "50 MB declared body")
     # a chunked body (no length) that grows over the limit
     s = socket.create_connection(("127.0.0.1", port), timeout=30)
-    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\nConnection: close\r\n\r\n")
+    s.sendall(b"POST /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\nConnection: close\r\n\r\n")
     chunk = b"%x\r\n%s\r\n" % (65536, b" " * 65536)
     try:
         for _ in range(24):
@@ -253,6 +323,8 @@ def main():
             t0 = time.monotonic()
             many_connections(port)
             slow_clients(port)
+            dribblers(port)
+            names_and_origins(port)
             oversized(port)
             bad_bodies(port)
             racing_views(port)

@@ -141,6 +141,24 @@ static void sweep_stale(const char *target)
     closedir(d);
 }
 
+rsv_status rsv__output_check(rsv__error *err, const char *target)
+{
+    struct stat st;
+    if (lstat(target, &st) != 0)
+        return RSV_OK; /* a new file */
+    /* an output replaces its file whole (a temporary renamed over it): a link would become a
+     * file, a device or a pipe a PNG, so these are refused rather than replaced */
+    RSV__FAIL_IF(S_ISLNK(st.st_mode), err, RSV_ERR_IO,
+                 "%s: is a symbolic link: RSV replaces an output whole, which would replace the "
+                 "link; name the file it points to",
+                 target);
+    RSV__FAIL_IF(!S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode), err, RSV_ERR_IO,
+                 "%s: is a %s, not a regular file: RSV writes regular files only", target,
+                 S_ISCHR(st.st_mode) ? "character device" : S_ISBLK(st.st_mode) ? "block device"
+                 : S_ISFIFO(st.st_mode) ? "pipe (FIFO)" : "socket");
+    return RSV_OK;
+}
+
 static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t size,
                          int unnamed)
 {
@@ -149,6 +167,7 @@ static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t 
     struct stat st;
     RSV__FAIL_IF(stat(target, &st) == 0 && S_ISDIR(st.st_mode), err, RSV_ERR_IO,
                  "%s: is a directory", target);
+    RSV__TRY(rsv__output_check(err, target));
     int fd = unnamed ? open_unnamed(target, 0666) : -1; /* the kernel applies the umask */
     if (fd >= 0) {
         int n = snprintf(tmp, size, "%s%d", fd_prefix, fd);
@@ -189,11 +208,11 @@ static int name_it(const char *tmp, const char *target, char *named, size_t size
     if (fd < 0) {
         snprintf(named, size, "%s", tmp);
         int f = open(tmp, O_RDONLY);
-        if (f >= 0) {
-            fsync(f);
-            close(f);
-        }
-        return 0;
+        if (f < 0)
+            return errno;
+        const int e = fsync(f) != 0 ? errno : 0; /* on disk before it takes the name */
+        close(f);
+        return e;
     }
     if (fsync(fd) != 0)
         return errno;

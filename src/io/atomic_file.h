@@ -14,6 +14,10 @@
 
 /* Creates an empty temporary file on the file system of `target` and writes the path to
  * open it with into tmp[0..size). */
+/* RSV_OK if target may be written: absent or a regular file; a symbolic link, a device, a
+ * pipe or a socket are refused (an output replaces its file whole). */
+rsv_status rsv__output_check(rsv__error *err, const char *target);
+
 rsv_status rsv__temp_create(rsv__error *err, const char *target, char *tmp, size_t size);
 
 /* rsv__temp_create that always makes the named kind (for HDF5, which resolves the path of

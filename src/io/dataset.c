@@ -435,6 +435,19 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
         }
     }
 
+    struct stat kind;
+    if (stat(file, &kind) == 0) {
+        RSV__FAIL_IF(S_ISDIR(kind.st_mode), &ds->err, RSV_ERR_ARGUMENT,
+                     "%s: is a directory, not a data file: name a file in it (or give the "
+                     "directory as DEFAULT_FOLDER in a config to read every data file in it)",
+                     file);
+        /* HDF5 seeks: a pipe or a device is read as text only */
+        RSV__FAIL_IF(!S_ISREG(kind.st_mode) && (object || !has_text_extension(file)), &ds->err,
+                     RSV_ERR_ARGUMENT, "%s: not a regular file (a %s): HDF5 input must be a file",
+                     file, S_ISCHR(kind.st_mode) ? "character device" : S_ISFIFO(kind.st_mode) ? "pipe"
+                                                 : S_ISBLK(kind.st_mode) ? "block device" : "socket");
+    }
+
     rsv__dataset_mark mark;
     rsv__dataset_mark_take(ds, &mark);
     double t0 = rsv__now();

@@ -119,8 +119,9 @@ static line_result read_line(line_reader *r, char *line, size_t *consumed)
         len += chunk;
         r->pos += chunk + (nl != NULL);
         *consumed += chunk + (nl != NULL);
-        if (nl)
-            break;
+        if (nl || binary || len > LINE_MAX_CHARS)
+            break; /* (a line too long or binary is an error: the rest is not read, so that
+                      an endless source without a newline, /dev/zero, ends too) */
     }
     if (*consumed == 0 && r->eof)
         return LINE_EOF;

@@ -5,6 +5,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <cjson/cJSON.h>
 #include <microhttpd.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -74,6 +75,9 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
     s->defaults = *defaults;
     pthread_mutex_init(&s->lock, NULL);
     pthread_mutex_init(&s->slice_lock, NULL);
+    pthread_mutex_init(&s->guard.lock, NULL);
+    pthread_cond_init(&s->guard.wake, NULL);
+    s->loopback = is_loopback(s->params.host);
     s->tf = rsv_tf_create();
     int copied = s->tf != NULL;
     if (copied && tf) { /* copy the caller's transfer function point by point */
@@ -153,6 +157,26 @@ static enum MHD_Result collect_arg(void *cls, enum MHD_ValueKind kind, const cha
     return MHD_YES;
 }
 
+/* `status` with a JSON error {"error": why}; the connection is closed after it. */
+static enum MHD_Result queue_error(struct MHD_Connection *c, int status, const char *why)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddStringToObject(o, "error", why);
+    char *text = o ? cJSON_PrintUnformatted(o) : NULL;
+    cJSON_Delete(o);
+    if (!text)
+        return MHD_NO;
+    struct MHD_Response *resp = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_COPY);
+    cJSON_free(text);
+    if (!resp)
+        return MHD_NO;
+    MHD_add_response_header(resp, "Content-Type", "application/json");
+    MHD_add_response_header(resp, "Connection", "close");
+    enum MHD_Result ret = MHD_queue_response(c, (unsigned)status, resp);
+    MHD_destroy_response(resp);
+    return ret;
+}
+
 /* 400 with a JSON error for a body over the limit; the connection is closed after it. */
 static enum MHD_Result queue_too_big(const rsv_server *s, struct MHD_Connection *c)
 {
@@ -181,6 +205,14 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         if (!st)
             return MHD_NO;
         *con_cls = st;
+        char why[256];
+        const int refused = rsv__guard_refuse(s, c, method, url, why, sizeof why);
+        if (refused) {
+            st->too_big = 2; /* answered: its body, if any, is dropped unread */
+            return queue_error(c, refused, why);
+        }
+        rsv__guard_stage(s, c, strcmp(method, "POST") == 0 || strcmp(method, "PUT") == 0 ? RSV__WAIT_BODY
+                                                                                       : RSV__HANDLING);
         /* A declared body over the limit is refused before it is read. */
         const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Length");
         if (cl && strtoull(cl, NULL, 10) > s->params.max_body) {
@@ -213,6 +245,9 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         *upload_size = 0;
         return MHD_YES;
     }
+    if (st->too_big == 2)
+        return MHD_YES; /* refused: answered */
+    rsv__guard_stage(s, c, RSV__HANDLING); /* the body is in: a long poll may wait */
     query_build q = {"", 0};
     MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_arg, &q);
     const char *token = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "X-RSV-Token");
@@ -240,9 +275,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
 static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
                          enum MHD_RequestTerminationCode toe)
 {
-    (void)cls;
-    (void)c;
     (void)toe;
+    rsv__guard_stage(cls, c, RSV__WAIT_HEADERS); /* the next request's headers, on a kept-alive connection */
     request_state *st = *con_cls;
     if (st) {
         free(st->body);
@@ -308,10 +342,14 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
         (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, s,
         MHD_OPTION_SOCK_ADDR, &addr,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, NULL, MHD_OPTION_CONNECTION_TIMEOUT,
+        MHD_OPTION_NOTIFY_COMPLETED, on_completed, s, MHD_OPTION_CONNECTION_TIMEOUT,
         (unsigned)s->params.timeout, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
-        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)0, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
-        (size_t)65536, MHD_OPTION_END);
+        /* off loopback, one address may hold a quarter of the connections (on loopback every
+         * client is 127.0.0.1: the deadlines guard there) */
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)(s->loopback ? 0 : 64),
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)65536,
+        MHD_OPTION_NOTIFY_CONNECTION, rsv__guard_notify, s,
+        MHD_OPTION_UNESCAPE_CALLBACK, rsv__guard_unescape, s, MHD_OPTION_END);
     const int saved = errno;
     atomic_store(&s->starting, 0); /* (from here on, every message goes to stderr) */
     if (!d) {
@@ -322,6 +360,11 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
     s->daemon = d;
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
     int port = info ? info->port : s->params.port;
+    s->port = port;
+    if (rsv__guard_start(s) != 0) {
+        snprintf(error, size, "cannot start the thread that keeps the connections' deadlines");
+        return RSV_ERR_IO;
+    }
     /* every address: a browser needs one of them (the machine's name) */
     char name[128] = "";
     const char *shown = s->params.host;
@@ -340,6 +383,9 @@ void rsv_server_free(rsv_server *s)
         return;
     if (s->daemon)
         MHD_stop_daemon(s->daemon);
+    rsv__guard_stop(s);
+    pthread_mutex_destroy(&s->guard.lock);
+    pthread_cond_destroy(&s->guard.wake);
     rsv__sessions_free(s);
     rsv_tf_free(s->tf);
     pthread_mutex_destroy(&s->lock);

@@ -65,6 +65,40 @@ typedef struct rsv__session {
     uint64_t last_used;
 } rsv__session;
 
+/* Deadlines of the connections (guard.c): a slot a connection, its stage and since when. */
+#define RSV__GUARD_SLOTS 512
+enum { RSV__WAIT_HEADERS, RSV__WAIT_BODY, RSV__HANDLING };
+typedef struct rsv__guard_slot {
+    int used, shut, stage, fd;
+    double since;
+} rsv__guard_slot;
+typedef struct rsv__guard {
+    pthread_mutex_t lock;
+    pthread_cond_t wake;
+    pthread_t thread;
+    int running, stop;
+    double header_deadline, body_deadline; /* seconds from a connection's start (or its last
+                                              request's end) to its headers; headers to body */
+    unsigned long closed;                  /* connections shut for a deadline */
+    rsv__guard_slot slot[RSV__GUARD_SLOTS];
+} rsv__guard;
+
+struct MHD_Connection;
+enum MHD_ConnectionNotificationCode;
+/* 0, or the HTTP status (403, 415) with the reason in why, for a request refused for its
+ * Host, Origin or Content-Type. */
+int rsv__guard_refuse(const struct rsv_server *s, struct MHD_Connection *c, const char *method,
+                      const char *url, char *why, size_t size);
+/* libmicrohttpd's %HH decoding, except %00 (MHD_OPTION_UNESCAPE_CALLBACK). */
+size_t rsv__guard_unescape(void *cls, struct MHD_Connection *c, char *text);
+/* MHD_OPTION_NOTIFY_CONNECTION: a connection's slot taken and freed. */
+void rsv__guard_notify(void *cls, struct MHD_Connection *c, void **socket_context,
+                       enum MHD_ConnectionNotificationCode toe);
+/* The connection's request is at `stage` from now on. */
+void rsv__guard_stage(struct rsv_server *s, struct MHD_Connection *c, int stage);
+int rsv__guard_start(struct rsv_server *s);
+void rsv__guard_stop(struct rsv_server *s);
+
 struct rsv_server {
     rsv_server_params params;
     const rsv_dataset *dataset;
@@ -83,6 +117,9 @@ struct rsv_server {
     rsv__cached_field cache[RSV__FIELD_CACHE];
     uint64_t clock;
     double histogram[64];      /* rsv__server_histogram of every sample */
+    int loopback;              /* bound to a loopback address: Host and Origin are checked */
+    int port;                  /* the port listened on */
+    rsv__guard guard;
 };
 
 /* Sessions (sessions.c). */
