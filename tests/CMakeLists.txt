@@ -114,6 +114,7 @@ rsv_py_test(test_units)
 rsv_py_test(test_columns)
 rsv_py_test(test_figure)
 rsv_py_test(test_exact_radius)
+rsv_py_test(test_hostile ${RSV_FAULT_ENV})
 
 # scripts/mutations.ini still matches the code (each mutation's text occurs once): the list
 # of scripts/mutate.sh must move with the code it mutates.

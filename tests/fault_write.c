@@ -1,6 +1,7 @@
 /* fault_write.c — an LD_PRELOAD shim for tests: the disk filling up. pwrite/pwrite64/write
  * to rsv's named temporaries (".NAME.rsv-tmp-*") fail with ENOSPC once RSV_FAULT_WRITE_BYTES
- * bytes have gone to them; every other descriptor writes as usual. */
+ * bytes have gone to them; every other descriptor writes as usual. fsync fails with EIO when
+ * RSV_FAULT_FSYNC is set. */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
@@ -53,3 +54,31 @@ static int must_fail(int fd, size_t n)
 WRAP(pwrite, (int fd, const void *buf, size_t n, off_t off), (fd, buf, n, off), fd, n)
 WRAP(pwrite64, (int fd, const void *buf, size_t n, off64_t off), (fd, buf, n, off), fd, n)
 WRAP(write, (int fd, const void *buf, size_t n), (fd, buf, n), fd, n)
+
+/* fsync and fdatasync fail with EIO when RSV_FAULT_FSYNC is set: an output must then not be
+ * renamed into place. */
+static int sync_fails(void) { return getenv("RSV_FAULT_FSYNC") != NULL; }
+
+int fsync(int fd)
+{
+    static int (*real)(int);
+    if (!real)
+        *(void **)&real = dlsym(RTLD_NEXT, "fsync");
+    if (sync_fails()) {
+        errno = EIO;
+        return -1;
+    }
+    return real(fd);
+}
+
+int fdatasync(int fd)
+{
+    static int (*real)(int);
+    if (!real)
+        *(void **)&real = dlsym(RTLD_NEXT, "fdatasync");
+    if (sync_fails()) {
+        errno = EIO;
+        return -1;
+    }
+    return real(fd);
+}

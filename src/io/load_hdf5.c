@@ -266,6 +266,55 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
                          "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
                          expected);
     }
+    /* a size the file cannot hold: chunks never written (HDF5 gives their fill value: a 4 KB
+     * file may declare 10^12 samples) or more than any compression packs into its storage */
+    hsize_t declared = rank > 0 ? 1 : 0;
+    for (int i = 0; i < rank; i++)
+        declared = dims[i] && declared > ((hsize_t)1 << 62) / dims[i] ? ((hsize_t)1 << 62) : declared * dims[i];
+    /* written: every chunk of a chunked dataset (compressed ones never count as wholly
+     * "allocated"), the storage of a contiguous one */
+    H5D_space_status_t alloc = H5D_SPACE_STATUS_ERROR;
+    herr_t known = H5Dget_space_status(d, &alloc);
+    hid_t dcpl = H5Dget_create_plist(d);
+    if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && rank > 0) {
+        hsize_t chunk[H5S_MAX_RANK] = {0}, expected = 1, written = 0;
+        const int crank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk);
+        for (int i = 0; i < crank && i < rank; i++)
+            expected = chunk[i] ? (expected > ((hsize_t)1 << 62) / (dims[i] / chunk[i] + 1)
+                                       ? ((hsize_t)1 << 62)
+                                       : expected * ((dims[i] + chunk[i] - 1) / chunk[i]))
+                                : expected;
+        hid_t all = H5Dget_space(d); /* (HDF5 1.10 refuses H5S_ALL here) */
+        known = all >= 0 ? H5Dget_num_chunks(d, all, &written) : -1;
+        if (all >= 0)
+            H5Sclose(all);
+        alloc = known >= 0 && written >= expected ? H5D_SPACE_STATUS_ALLOCATED
+              : written == 0 ? H5D_SPACE_STATUS_NOT_ALLOCATED : H5D_SPACE_STATUS_PART_ALLOCATED;
+    }
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    H5Eclear2(H5E_DEFAULT);
+    hid_t ftype = H5Dget_type(d);
+    const double element = ftype >= 0 ? (double)H5Tget_size(ftype) : 1;
+    if (ftype >= 0)
+        H5Tclose(ftype);
+    const double stored = (double)H5Dget_storage_size(d);
+    if (declared > 0 && known >= 0 && alloc != H5D_SPACE_STATUS_ALLOCATED) {
+        H5Dclose(d);
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: dataset %s declares %llu values but %s of its storage was ever "
+                         "written (HDF5 would make up the rest from its fill value): a damaged or "
+                         "hostile file",
+                         src->file, path, (unsigned long long)declared,
+                         alloc == H5D_SPACE_STATUS_NOT_ALLOCATED ? "none" : "only part");
+    }
+    if (declared > 0 && (double)declared * element > 4096.0 * (stored + 4096)) {
+        H5Dclose(d);
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: dataset %s declares %llu values (%.3g bytes) in %.0f bytes of storage, "
+                         "more than any compression packs: a damaged or hostile file",
+                         src->file, path, (unsigned long long)declared, (double)declared * element, stored);
+    }
     *out = d;
     if (want_rank == 1) { /* raveled in C order */
         hsize_t total = 1;
