@@ -1,5 +1,5 @@
 /* fault_write.c — an LD_PRELOAD shim for tests: the disk filling up. pwrite/pwrite64/write
- * to rsv's named temporaries (".NAME.rsv-tmp-*") fail with ENOSPC once RSV_FAULT_WRITE_BYTES
+ * to rsv's temporaries (".NAME.rsv-tmp-*", or unnamed O_TMPFILE ones) fail with ENOSPC once RSV_FAULT_WRITE_BYTES
  * bytes have gone to them; every other descriptor writes as usual. fsync fails with EIO when
  * RSV_FAULT_FSYNC is set. */
 #define _GNU_SOURCE
@@ -24,7 +24,8 @@ static int must_fail(int fd, size_t n)
     if (len <= 0)
         return 0;
     target[len] = '\0';
-    if (target[0] != '/' || !strstr(target, ".rsv-tmp-"))
+    /* a named temporary, or an unnamed one (O_TMPFILE: "/dir/#1234 (deleted)") */
+    if (target[0] != '/' || (!strstr(target, ".rsv-tmp-") && !(strstr(target, "/#") && strstr(target, " (deleted)"))))
         return 0;
     if (budget < 0) {
         const char *e = getenv("RSV_FAULT_WRITE_BYTES");
@@ -81,4 +82,18 @@ int fdatasync(int fd)
         return -1;
     }
     return real(fd);
+}
+
+/* stdio's writes go to the kernel inside libc, past the wrappers above: fwrite is wrapped
+ * too (a PNG is written through it). */
+size_t fwrite(const void *buf, size_t size, size_t n, FILE *f)
+{
+    static size_t (*real)(const void *, size_t, size_t, FILE *);
+    if (!real)
+        *(void **)&real = dlsym(RTLD_NEXT, "fwrite");
+    if (must_fail(fileno(f), size * n)) {
+        errno = ENOSPC;
+        return 0;
+    }
+    return real(buf, size, n, f);
 }

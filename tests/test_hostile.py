@@ -109,4 +109,11 @@ if lib:
     rc, _, err = run("render", data, "-o", out_png, "--size", "16", "--quiet", "--radius", "0.3")
     check(rc == 0 and os.path.exists(out_png), f"without the fault: {rc} {err[-200:]}")
 
+    # a full disk: the PNG's error says so (not libpng's "Write Error"), nothing replaced
+    env = {**os.environ, "LD_PRELOAD": lib, "RSV_FAULT_WRITE_BYTES": "100"}
+    before = open(out_png, "rb").read()
+    rc, _, err, _, _ = timed("render", data, "-o", out_png, "--size", "64", "--quiet", "--radius", "0.3", env=env)
+    check(rc == 1 and "No space left on device" in err and open(out_png, "rb").read() == before,
+          f"a full disk over an existing PNG: exit {rc}: {err.strip()}")
+
 finish("test_hostile")

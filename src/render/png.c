@@ -57,6 +57,23 @@ static void memory_flush(png_structp png) { (void)png; }
 
 /* Writes the image to an open file (or, with out NULL, to *memory) at zlib `level`;
  * returns 0 or -1 with failure->message set. */
+/* libpng's own file writer says "Write Error" whatever the cause: this one says it (a full
+ * disk: "No space left on device"). */
+static void file_write(png_structp png, png_bytep data, size_t len)
+{
+    FILE *f = png_get_io_ptr(png);
+    errno = 0;
+    if (fwrite(data, 1, len, f) != len)
+        png_error(png, strerror(errno ? errno : EIO));
+}
+
+static void file_flush(png_structp png)
+{
+    FILE *f = png_get_io_ptr(png);
+    if (fflush(f) != 0)
+        png_error(png, strerror(errno));
+}
+
 static int write_stream(FILE *out, png_memory *memory, int level, int width, int height,
                         int channels, const uint8_t *pixels, size_t stride,
                         const rsv__png_text *text, png_failure *failure)
@@ -75,7 +92,7 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
         return -1;
     }
     if (out)
-        png_init_io(png, out);
+        png_set_write_fn(png, out, file_write, file_flush);
     else
         png_set_write_fn(png, memory, memory_write, memory_flush);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8,
