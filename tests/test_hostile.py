@@ -97,6 +97,22 @@ check(stat.S_ISFIFO(os.stat(fifo).st_mode), "the FIFO is still a FIFO")
 rc, _, err = run("slice", data, "-o", fifo, "--radius", "0.3")
 check(rc == 1 and "pipe" in err, f"slice -o a FIFO: {rc} {err.strip()}")
 
+# ---- an HDF5 output over the file size limit, SIGXFSZ ignored: an error, no crash at exit
+import signal
+
+
+def small_files():
+    resource.setrlimit(resource.RLIMIT_FSIZE, (200 * 1024, 200 * 1024))
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+
+
+big = os.path.join(d, "big.h5")
+p = subprocess.run([RSV, "simulate", "--preset", "film-small", "-o", big], capture_output=True, text=True,
+                   timeout=120, preexec_fn=small_files)
+check(p.returncode == 1 and "File too large" in p.stderr and not os.path.exists(big),
+      f"simulate over RLIMIT_FSIZE: exit {p.returncode} (139 is the crash at exit): {p.stderr.strip()[-200:]}")
+check(not [n for n in os.listdir(d) if ".rsv-tmp-" in n], f"no temporary left: {os.listdir(d)}")
+
 # ---- fsync fails: nothing is renamed into place -----------------------------------------------
 lib = os.environ.get("RSV_FAULT_LIB")
 if lib:

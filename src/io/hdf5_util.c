@@ -5,7 +5,14 @@
 
 #include "hdf5_util.h"
 
-void rsv__hdf5_quiet(void) { H5Eset_auto2(H5E_DEFAULT, NULL, NULL); }
+void rsv__hdf5_quiet(void)
+{
+    /* no clean-up of HDF5 at exit (first, before the library starts, or it has no effect): a
+     * file whose close failed (its size over RLIMIT_FSIZE, the disk full) stays open in HDF5
+     * 1.10, and closing it again at exit crashes (h5py#914); the process's end frees all */
+    (void)H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+}
 
 typedef struct detail_walk {
     char *buf;
