@@ -91,6 +91,7 @@ set(RSV_SOURCES
   src/io/load_text.c
   src/io/columns.c
   src/io/hdf5_util.c
+  src/io/hdf5_probe.c
   src/io/atomic_file.c
   src/io/config.c
   src/index/cell_grid.c

@@ -60,6 +60,20 @@ with h5py.File(full, "w") as f:
 rc, out, err = run("info", full, "--no-spacing")
 check(rc == 0 and "kept 1000000" in out, f"a compressed file that holds what it declares: {rc} {err[-200:]}")
 
+# libhdf5 crashing or hanging on a file's metadata: the walk runs first in a child process
+# with a budget, so either is an error, not a dead or stuck rsv (the fault is planted in the
+# child by RSV_TEST_PROBE_FAULT: no libhdf5 crasher was at hand to commit)
+env = {**os.environ, "RSV_TEST_PROBE_FAULT": "segv"}
+rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
+check(rc == 1 and "libhdf5 crashed reading the file's metadata" in err and "signal 11" in err
+      and "rsv: crashed" not in err, f"a crash in libhdf5: exit {rc}: {err.strip()}")
+env = {**os.environ, "RSV_TEST_PROBE_FAULT": "hang", "RSV_HDF5_PROBE_SECONDS": "1"}
+rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
+check(rc == 1 and "took over 1 s" in err and took < 6, f"a hang in libhdf5: exit {rc} after {took:.1f} s: {err.strip()}")
+env = {**os.environ, "RSV_TEST_PROBE_FAULT": "segv", "RSV_HDF5_PROBE": "0"}
+rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
+check(rc == 0, f"RSV_HDF5_PROBE=0: no child, the file read: {rc} {err.strip()[-200:]}")
+
 # ---- text without a newline, a directory, a device --------------------------------------------
 zero = os.path.join(d, "zero.csv")
 os.symlink("/dev/zero", zero)

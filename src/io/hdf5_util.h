@@ -5,6 +5,8 @@
 #include <hdf5.h>
 #include <stddef.h>
 
+#include "../core/error_internal.h"
+
 /* Turns off HDF5's printing of its error stack (RSV reports errors itself). */
 void rsv__hdf5_quiet(void);
 
@@ -16,5 +18,11 @@ int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t si
 
 /* Writes a string attribute (fixed length, UTF-8). Returns a negative value on failure. */
 herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *value);
+
+/* Walks the metadata of `file` in a child process first (a time budget of
+ * RSV_HDF5_PROBE_SECONDS, 30; half the memory, at most 4 GiB): RSV_ERR_FORMAT if libhdf5
+ * crashes or hangs there, RSV_OK otherwise (errors it reports are left to the load).
+ * RSV_HDF5_PROBE=0 turns it off. */
+rsv_status rsv__hdf5_probe(rsv__error *err, const char *file);
 
 #endif

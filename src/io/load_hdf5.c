@@ -897,6 +897,7 @@ rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
                  "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .tsv, "
                  ".xyz or .dat name",
                  file);
+    RSV__TRY(rsv__hdf5_probe(&ds->err, file));
     hdf5_source src = {.ds = ds, .file = file, .q_scale = 1, .align = 1};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (src.fid < 0)
