@@ -59,6 +59,8 @@ if(CMAKE_CXX_COMPILER AND NOT RSV_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL CMAKE_
   add_test(NAME test_gpu_mock COMMAND test_gpu_mock)
   add_test(NAME test_gpu_mock_nodevice COMMAND test_gpu_mock nodevice)
   add_test(NAME test_gpu_mock_nodriver COMMAND test_gpu_mock nodriver)
+  add_test(NAME test_gpu_mock_crosscheck COMMAND test_gpu_mock crosscheck)
+  add_test(NAME test_gpu_mock_crosscheck_faulty COMMAND test_gpu_mock crosscheck faulty)
   # the viewer's handlers and sessions with the emulated GPU present (renders go to it);
   # the emulation prints each misuse of device memory as "cuda mock: ..."
   add_executable(test_server_gpu_mock test_server.c)

@@ -452,6 +452,35 @@ static int no_device(rsv_dataset *ds, const rsv_tf *tf, int driver)
     return check_report(driver ? "test_gpu_mock nodevice" : "test_gpu_mock nodriver");
 }
 
+/* AUTO checks the GPU once a process: a small view on both backends. With a kernel that
+ * gets a byte wrong (`faulty`), AUTO renders on the CPU and its note names the first pixel
+ * that differs, for this renderer and every later one; CUDA asked for by name is not checked.
+ * Without the fault, AUTO renders on the GPU. */
+static int cross_check(rsv_dataset *ds, const rsv_tf *tf, int faulty)
+{
+    uint8_t want[32 * 24 * 4], img[32 * 24 * 4];
+    char msg[512];
+    rsv_device_info d;
+    CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CPU, msg, sizeof msg, &d, want) == RSV_OK);
+    if (faulty)
+        rsv__mock_corrupt_output(4 * (64 * 20 + 30) + 1); /* pixel 30,20 of the 64x48 check: green */
+    for (int round = 0; round < 2; round++) {
+        CHECK(run_once(ds, tf, &plain, RSV_DEVICE_AUTO, msg, sizeof msg, &d, img) == RSV_OK);
+        if (faulty)
+            CHECK_MSG(d.device == RSV_DEVICE_CPU && strstr(d.note, "differs from the CPU's at pixel 30,20") &&
+                          strstr(d.note, "rendering on the CPU") && max_diff(want, img, sizeof img) == 0,
+                      "round %d, a faulty GPU under AUTO: device %d, note '%s'", round, (int)d.device, d.note);
+        else
+            CHECK_MSG(d.device == RSV_DEVICE_CUDA && max_diff(want, img, sizeof img) == 0,
+                      "round %d, a sound GPU under AUTO: device %d, note '%s'", round, (int)d.device, d.note);
+    }
+    CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CUDA, msg, sizeof msg, &d, img) == RSV_OK);
+    CHECK_MSG(d.device == RSV_DEVICE_CUDA, "--device cuda is not checked: device %d", (int)d.device);
+    rsv__mock_corrupt_output(-1);
+    CHECK_MSG(rsv__mock_live() == 0, "%zu device objects left", rsv__mock_live());
+    return check_report(faulty ? "test_gpu_mock crosscheck faulty" : "test_gpu_mock crosscheck");
+}
+
 int main(int argc, char **argv)
 {
     rsv_dataset *ds = film_data(6, 5, 1);
@@ -460,9 +489,14 @@ int main(int argc, char **argv)
     const double rgba[4][4] = {{0, 0, 0, 0}, {0.1, 0.2, 0.9, 0.05}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
     CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
     int status;
-    if (argc > 1 && (strcmp(argv[1], "nodevice") == 0 || strcmp(argv[1], "nodriver") == 0)) {
+    if (argc > 1 && strcmp(argv[1], "crosscheck") == 0) {
+        status = cross_check(ds, tf, argc > 2 && strcmp(argv[2], "faulty") == 0);
+    } else if (argc > 1 && (strcmp(argv[1], "nodevice") == 0 || strcmp(argv[1], "nodriver") == 0)) {
         status = no_device(ds, tf, strcmp(argv[1], "nodevice") == 0);
     } else {
+        /* AUTO's one check of the GPU a process is tested by `crosscheck`: here AUTO must
+         * behave as without it (its runtime calls would shift those made to fail) */
+        setenv("RSV_GPU_CHECK", "0", 1);
         char info[256];
         CHECK(rsv_cuda_available(info, sizeof info) == 1);
         CHECK_MSG(strcmp(info, "RSV host emulation (sm_90, 80.0 GiB)") == 0, "'%s'", info);

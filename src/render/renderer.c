@@ -233,13 +233,15 @@ static rsv_status choose_device(rsv_renderer *r)
             st = rsv__gpu_open(&r->gpu, &r->err);
         if (st == RSV_OK)
             st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples, r->marking);
-        if (st == RSV_OK) {
+        /* AUTO: the first GPU set-up of the process is checked against the CPU */
+        if (st == RSV_OK && (r->p.device == RSV_DEVICE_CUDA || rsv__gpu_check(r, why, sizeof why))) {
             d->device = RSV_DEVICE_CUDA;
             rsv_cuda_available(d->name, sizeof d->name);
             rsv__gpu_samples_stats(samples, &d->upload_bytes, &d->upload_seconds);
             return RSV_OK;
         }
-        snprintf(why, sizeof why, "%s", r->err.message);
+        if (st != RSV_OK)
+            snprintf(why, sizeof why, "%s", r->err.message);
     }
     if (r->p.device == RSV_DEVICE_CUDA)
         return rsv__fail(&r->err, st == RSV_ERR_NOMEM || st == RSV_ERR_DEVICE ? st : RSV_ERR_UNSUPPORTED,

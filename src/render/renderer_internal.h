@@ -73,4 +73,8 @@ static inline double rsv__renderer_clear(const rsv_renderer *r)
     return r->p.mode == RSV_MODE_DVR ? r->comp.v_clear : (r->inv_log_max > 0 ? 1 : INFINITY);
 }
 
+/* AUTO's check of the GPU (device_check.c): 1 if the process's GPU agrees with the CPU on a
+ * small view of this set-up (checked once a process), else 0 with the reason in note. */
+int rsv__gpu_check(const rsv_renderer *r, char *note, size_t size);
+
 #endif

@@ -359,6 +359,8 @@ static cudaError_t cudaFree(void *p)
     return cudaSuccess;
 }
 
+static long corrupt_byte = -1; /* rsv__mock_corrupt_output */
+
 static cudaError_t cudaMemcpyAsync(void *dst, const void *src, size_t bytes, cudaMemcpyKind kind,
                                    cudaStream_t s)
 {
@@ -375,6 +377,8 @@ static cudaError_t cudaMemcpyAsync(void *dst, const void *src, size_t bytes, cud
         check_device("cudaMemcpyAsync from the device", src, bytes);
     }
     memcpy(dst, src, bytes);
+    if (kind == cudaMemcpyDeviceToHost && corrupt_byte >= 0 && (size_t)corrupt_byte < bytes)
+        ((unsigned char *)dst)[corrupt_byte] ^= 0x40; /* a planted kernel fault */
     return cudaSuccess;
 }
 
@@ -477,6 +481,8 @@ static void rsv__mock_check_launch(const rsv__scene *sc, const void *image, size
 /* ---- the tests' controls ---------------------------------------------------------------------- */
 
 extern "C" void rsv__mock_set_devices(int count) { device_count = count; }
+
+extern "C" void rsv__mock_corrupt_output(long byte) { corrupt_byte = byte; }
 
 extern "C" void rsv__mock_fail_call(long k)
 {

@@ -38,6 +38,10 @@ long rsv__mock_violations(char *last, size_t size);
  * (every ray live). Valid until the next launch. */
 size_t rsv__mock_last_mask(const unsigned char **mask);
 
+/* From now on, byte `byte` of every copy from the device that long has a bit flipped (a
+ * kernel that computes a wrong pixel); -1: none. */
+void rsv__mock_corrupt_output(long byte);
+
 /* Frees the emulation's own bookkeeping (at the end of a test). */
 void rsv__mock_free(void);
 
