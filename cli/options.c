@@ -214,6 +214,16 @@ int check_output(const char *cmd, const char *flag, const char *path)
         snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
     struct stat st;
     const char *why = NULL;
+    if (strcmp(path, "-") == 0) { /* standard output: render's and slice's PNG */
+        if (strcmp(flag, "-o") == 0 && (strcmp(cmd, "render") == 0 || strcmp(cmd, "slice") == 0)) {
+            fflush(stdout);
+            stdout = stderr; /* what the command says goes to stderr; the PNG to fd 1 */
+            return 0;
+        }
+        fprintf(stderr, "rsv %s: %s -: standard output takes the PNG of render and slice only "
+                        "(nothing was read)\n", cmd, flag);
+        return 1;
+    }
     if (!path[0] || path[strlen(path) - 1] == '/')
         why = "names a directory, not a file";
     else if (stat(dir, &st) != 0)

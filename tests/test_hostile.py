@@ -127,6 +127,16 @@ check(p.returncode == 1 and "File too large" in p.stderr and not os.path.exists(
       f"simulate over RLIMIT_FSIZE: exit {p.returncode} (139 is the crash at exit): {p.stderr.strip()[-200:]}")
 check(not [n for n in os.listdir(d) if ".rsv-tmp-" in n], f"no temporary left: {os.listdir(d)}")
 
+# ---- -o -: the PNG on standard output, every message on stderr, no file named "-"
+cwd = os.path.join(d, "cwd")
+os.mkdir(cwd)
+p = subprocess.run([RSV, "render", data, "-o", "-", "--size", "16", "--radius", "0.3"], capture_output=True,
+                   timeout=120, cwd=cwd)
+check(p.returncode == 0 and p.stdout[:8] == b"\x89PNG\r\n\x1a\n" and b"wrote" in p.stderr and not os.listdir(cwd),
+      f"render -o -: exit {p.returncode}, stdout {p.stdout[:8]!r}, files {os.listdir(cwd)}")
+rc, _, err = run("movie", data, "--orbit", "2", "-o", "-")
+check(rc == 1 and "standard output takes the PNG of render and slice only" in err, f"movie -o -: {rc} {err.strip()}")
+
 # ---- fsync fails: nothing is renamed into place -----------------------------------------------
 lib = os.environ.get("RSV_FAULT_LIB")
 if lib:

@@ -1,5 +1,6 @@
 /* png.c — PNG files through libpng. */
 #include <errno.h>
+#include <unistd.h>
 #include <png.h>
 #include <setjmp.h>
 #include <stdio.h>
@@ -128,6 +129,21 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
     RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err,
                  RSV_ERR_ARGUMENT, "PNG: %d channels",
                  channels);
+    if (strcmp(path, "-") == 0) { /* standard output: a pipe, written as it comes */
+        const int fd = dup(STDOUT_FILENO);
+        FILE *so = fd >= 0 ? fdopen(fd, "wb") : NULL;
+        if (!so) {
+            if (fd >= 0)
+                close(fd);
+            return rsv__fail(err, RSV_ERR_IO, "standard output: cannot write: %s", strerror(errno));
+        }
+        png_failure failure = {""};
+        const int rc = write_stream(so, NULL, 6, width, height, channels, pixels, stride, text, &failure);
+        const int close_rc = fclose(so);
+        RSV__FAIL_IF(rc != 0 || close_rc != 0, err, RSV_ERR_IO, "standard output: writing the PNG failed: %s",
+                     rc != 0 ? failure.message : strerror(errno));
+        return RSV_OK;
+    }
     char tmp[4200];
     RSV__TRY(rsv__temp_create(err, path, tmp, sizeof tmp));
     FILE *out = fopen(tmp, "wb");
