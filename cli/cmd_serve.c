@@ -24,6 +24,8 @@ static const char *const serve_help_head =
     "  --host ADDR            IPv4 address to bind (default 127.0.0.1)\n"
     "  --port N               TCP port (default 8080; 0: any free port)\n"
     "  --timeout S            close connections idle or slow for S seconds (default 30)\n"
+    "  --max-memory MB        the views' images at once (default 1024 MiB, 10 bytes a pixel);\n"
+    "                         a view waits for room\n"
     "  -h, --help             this help\n\n";
 
 static volatile sig_atomic_t stop;
@@ -39,6 +41,7 @@ int cmd_serve(int argc, char **argv)
     static const struct option own[] = {{"host", required_argument, 0, 'H'},
                                         {"port", required_argument, 0, 'p'},
                                         {"timeout", required_argument, 0, 't'},
+                                        {"max-memory", required_argument, 0, 'M'},
                                         {"help", no_argument, 0, 'h'},
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "h";
@@ -62,6 +65,13 @@ int cmd_serve(int argc, char **argv)
             if (opt_int("serve", "--timeout", optarg, 1, 3600, &sp.timeout))
                 return EXIT_USAGE;
             break;
+        case 'M': {
+            int mb;
+            if (opt_int("serve", "--max-memory", optarg, 16, 1 << 20, &mb))
+                return EXIT_USAGE;
+            sp.max_memory = (size_t)mb << 20;
+            break;
+        }
         case 'h': return print_command_help(serve_help_head, 1);
         default: {
             int rc_opt = other_option("serve", c, argc, argv, &fo, &ro);

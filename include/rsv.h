@@ -701,6 +701,8 @@ typedef struct rsv_server_params {
     int threads;       /* render threads per frame (0: all) */
     double frame_wait; /* seconds GET /api/frame waits for a newer frame before 204 (10) */
     int timeout;       /* seconds an idle or slow connection is kept (30) */
+    size_t max_memory; /* bytes the views' images may take at once (1 GiB; 10 bytes a pixel:
+                          the image, its preview and its PNG); a view waits for room */
 } rsv_server_params;
 
 RSV_API void rsv_server_params_init(rsv_server_params *params);

@@ -43,9 +43,9 @@ def make_data():
     return path
 
 
-def start(data, host="127.0.0.1"):
+def start(data, host="127.0.0.1", extra=()):
     p = subprocess.Popen([RSV, "serve", data, "--host", host, "--port", "0", "--timeout", str(TIMEOUT),
-                          "--threshold", "0", "--radius", "0.0015", "--size", "48x48", "--threads", "2"],
+                          "--threshold", "0", "--radius", "0.0015", "--size", "48x48", "--threads", "2", *extra],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     line = p.stdout.readline()
     m = re.search(r"http://[^:]+:(\d+)/(\?token=(\w+))?", line)
@@ -253,6 +253,51 @@ def bad_bodies(port):
     json_error(status, resp, 404, "unknown API path")
 
 
+def final_frame(port, sess, seq, tries=120):
+    level = -1
+    for _ in range(tries):
+        status, hdrs, _ = request(port, "GET", f"/api/frame?session={sess}&seq={seq}&level={level}")
+        if status == 200 and hdrs.get("x-rsv-final") == "1" and hdrs.get("x-rsv-seq") == str(seq):
+            return True
+        if status == 200 and hdrs.get("x-rsv-seq") == str(seq):
+            level = int(hdrs.get("x-rsv-level", level))
+    return False
+
+
+def memory_budget(data):
+    """Views are admitted by memory: with --max-memory 16 (MiB) and 16 sessions asking for
+    1024x1024 views at once (10 MiB of images each), the images never hold more than the
+    budget (GET /api/info's memory.peak), and every view's final frame still arrives."""
+    p, port, _ = start(data, extra=["--max-memory", "16"])
+    try:
+        results = {}
+
+        def one(k):
+            view = {"session": f"mem{k}", "eye": [1.01, -0.03, 0.01 + 0.001 * k], "forward": [-0.5, 1, 0.3],
+                    "width": 1024, "height": 1024}
+            status, _, body = request(port, "POST", "/api/view", json.dumps(view).encode())
+            results[k] = status == 200 and final_frame(port, f"mem{k}", json.loads(body)["seq"])
+
+        ts = [threading.Thread(target=one, args=(k,)) for k in range(16)]
+        t0 = time.monotonic()
+        for t in ts:
+            t.start()
+        for t in ts:
+            t.join()
+        took = time.monotonic() - t0
+        status, _, body = request(port, "GET", "/api/info")
+        mem = json.loads(body)["memory"] if status == 200 else {}
+        check(sum(results.values()) == 16, f"memory budget: {sum(results.values())} of 16 final frames arrived")
+        check(mem.get("budget") == 16 << 20 and 10 << 20 <= mem.get("peak", 0) <= 16 << 20 and mem.get("used") == 0,
+              f"memory budget: the images' peak {mem.get('peak')} within the budget {mem.get('budget')}, "
+              f"{mem.get('used')} held after")
+        print(f"memory budget: 16 views of 1024x1024 in {took:.1f} s, images' peak {mem.get('peak', 0) / 2**20:.1f} MiB "
+              f"(budget 16 MiB; 160 MiB without it)", flush=True)
+    finally:
+        p.send_signal(signal.SIGINT)
+        p.wait(timeout=60)
+
+
 def racing_views(port, threads=8, rounds=12):
     """Views of one shared session from many threads, each cancelling the render before it:
     every answer is 200/204, and the last view's final frame always arrives."""
@@ -314,6 +359,7 @@ def token_required(data):
 
 def main():
     data = make_data()
+    memory_budget(data)
     p, port, _ = start(data)
     try:
         racing_views(port, threads=2, rounds=3)  # warm up: fields built, sessions made

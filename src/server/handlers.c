@@ -362,6 +362,12 @@ static void handle_info(rsv_server *s, rsv_http_response *r)
     cJSON_AddItemToObject(j, "lo", cJSON_CreateDoubleArray(ds->lo, 3));
     cJSON_AddItemToObject(j, "hi", cJSON_CreateDoubleArray(ds->hi, 3));
     cJSON_AddItemToObject(j, "histogram", cJSON_CreateDoubleArray(s->histogram, 64));
+    cJSON *mem = cJSON_AddObjectToObject(j, "memory"); /* the views' images: budget, now, most */
+    pthread_mutex_lock(&s->lock);
+    cJSON_AddNumberToObject(mem, "budget", (double)s->params.max_memory);
+    cJSON_AddNumberToObject(mem, "used", (double)s->memory_used);
+    cJSON_AddNumberToObject(mem, "peak", (double)s->memory_peak);
+    pthread_mutex_unlock(&s->lock);
     cJSON *v = cJSON_AddObjectToObject(j, "view");
     const rsv_settings *d = &s->defaults;
     cJSON_AddNumberToObject(v, "width", d->render.width);

@@ -26,6 +26,7 @@ void rsv_server_params_init(rsv_server_params *p)
     p->max_sessions = 16;
     p->frame_wait = 10;
     p->timeout = 30;
+    p->max_memory = (size_t)1 << 30;
 }
 
 static int is_loopback(const char *host)
@@ -71,6 +72,9 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         s->params.timeout = 30;
     if (!(s->params.frame_wait > 0) || s->params.frame_wait > 3600)
         s->params.frame_wait = 10; /* a zero-filled struct: the default, not a busy poll */
+    if (s->params.max_memory == 0)
+        s->params.max_memory = (size_t)1 << 30;
+    pthread_cond_init(&s->memory_freed, NULL);
     s->dataset = ds;
     s->defaults = *defaults;
     pthread_mutex_init(&s->lock, NULL);
@@ -386,6 +390,7 @@ void rsv_server_free(rsv_server *s)
     rsv__guard_stop(s);
     pthread_mutex_destroy(&s->guard.lock);
     pthread_cond_destroy(&s->guard.wake);
+    pthread_cond_destroy(&s->memory_freed);
     rsv__sessions_free(s);
     rsv_tf_free(s->tf);
     pthread_mutex_destroy(&s->lock);

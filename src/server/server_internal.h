@@ -117,6 +117,9 @@ struct rsv_server {
     rsv__cached_field cache[RSV__FIELD_CACHE];
     uint64_t clock;
     double histogram[64];      /* rsv__server_histogram of every sample */
+    size_t memory_used;        /* bytes the views' images hold now (under lock) */
+    size_t memory_peak;        /* the most they held at once */
+    pthread_cond_t memory_freed;
     int loopback;              /* bound to a loopback address: Host and Origin are checked */
     int port;                  /* the port listened on */
     rsv__guard guard;

@@ -214,6 +214,50 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
     return stale;
 }
 
+/* A view's images: the RGBA image, its RGB preview and the PNG of a level (at most about 3
+ * bytes a pixel), 10 bytes a pixel together. */
+#define VIEW_BYTES_PER_PIXEL 10
+
+/* Takes `need` bytes of the server's memory budget, waiting while other views hold it; 0 if
+ * the session quits or gets a newer view meanwhile (the wait is then given up). A view larger
+ * than the whole budget runs alone. */
+static int memory_take(rsv__session *ss, size_t need)
+{
+    rsv_server *s = ss->server;
+    pthread_mutex_lock(&s->lock);
+    for (;;) {
+        if (s->memory_used == 0 || s->memory_used + need <= s->params.max_memory)
+            break;
+        pthread_mutex_lock(&ss->lock);
+        const int give_up = ss->quit || ss->has_pending;
+        pthread_mutex_unlock(&ss->lock);
+        if (give_up) {
+            pthread_mutex_unlock(&s->lock);
+            return 0;
+        }
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_nsec += 100000000L; /* (re-checks the session's news every 0.1 s) */
+        if (until.tv_nsec >= 1000000000L) {
+            until.tv_sec++;
+            until.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&s->memory_freed, &s->lock, &until);
+    }
+    s->memory_used += need;
+    s->memory_peak = s->memory_used > s->memory_peak ? s->memory_used : s->memory_peak;
+    pthread_mutex_unlock(&s->lock);
+    return 1;
+}
+
+static void memory_give(rsv_server *s, size_t need)
+{
+    pthread_mutex_lock(&s->lock);
+    s->memory_used -= need;
+    pthread_cond_broadcast(&s->memory_freed);
+    pthread_mutex_unlock(&s->lock);
+}
+
 static void *session_main(void *arg)
 {
     rsv__session *ss = arg;
@@ -232,6 +276,11 @@ static void *session_main(void *arg)
         pthread_mutex_unlock(&ss->lock);
 
         rsv__error err = {""};
+        /* room in the server's memory budget for this view's images first: a view waits
+         * (or gives way to a newer one) rather than take more than max_memory together */
+        const size_t need = (size_t)v.width * (size_t)v.height * VIEW_BYTES_PER_PIXEL;
+        if (!memory_take(ss, need))
+            continue; /* superseded or quitting while it waited */
         rsv__cached_field *cf = tf ? rsv__field_acquire(ss->server, &v.key, &err) : NULL;
         uint8_t *rgba = malloc((size_t)v.width * v.height * 4);
         uint8_t *small = malloc((size_t)v.width * v.height * 3);
@@ -274,6 +323,7 @@ static void *session_main(void *arg)
         rsv__field_release(ss->server, cf);
         free(rgba);
         free(small);
+        memory_give(ss->server, need);
     }
     rsv_tf_free(tf);
     return NULL;
