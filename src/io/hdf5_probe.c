@@ -15,6 +15,17 @@
 
 #include "hdf5_util.h"
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define RSV__PROBE_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define RSV__PROBE_SANITIZED 1
+#endif
+#endif
+#ifndef RSV__PROBE_SANITIZED
+#define RSV__PROBE_SANITIZED 0
+#endif
+
 /* Every object's header, space, type, creation properties and attribute names: what the
  * loader will touch. */
 static herr_t touch_attr(hid_t obj, const char *name, const H5A_info_t *info, void *data)
@@ -67,11 +78,23 @@ static void child(const char *file, double seconds)
     const char *fault = getenv("RSV_TEST_PROBE_FAULT"); /* tests: the crash or hang planted */
     struct rlimit cpu = {(rlim_t)seconds + 1, (rlim_t)seconds + 2};
     setrlimit(RLIMIT_CPU, &cpu);
+#if !RSV__PROBE_SANITIZED /* (a sanitizer's shadow memory is address space: no limit there) */
+    /* at most half the memory (4 GiB) more than the address space already in use */
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
     rlim_t mem = pages > 0 && page > 0 ? (rlim_t)pages * (rlim_t)page / 2 : (rlim_t)4 << 30;
     mem = mem > ((rlim_t)4 << 30) ? (rlim_t)4 << 30 : mem;
+    unsigned long long in_use = 0;
+    FILE *statm = fopen("/proc/self/statm", "r");
+    if (statm) {
+        if (fscanf(statm, "%llu", &in_use) != 1)
+            in_use = 0;
+        fclose(statm);
+    }
+    if (page > 0)
+        mem += (rlim_t)in_use * (rlim_t)page;
     struct rlimit as = {mem, mem};
     setrlimit(RLIMIT_AS, &as); /* (an allocation past it fails: HDF5 then reports an error) */
+#endif
     if (fault && strcmp(fault, "segv") == 0)
         raise(SIGSEGV);
     if (fault && strcmp(fault, "hang") == 0)
