@@ -63,9 +63,29 @@ check(rc == 0 and "kept 1000000" in out, f"a compressed file that holds what it 
 # libhdf5 crashing or hanging on a file's metadata: the walk runs first in a child process
 # with a budget, so either is an error, not a dead or stuck rsv (the fault is planted in the
 # child by RSV_TEST_PROBE_FAULT: no libhdf5 crasher was at hand to commit)
+# the inputs that break libhdf5 itself (tests/fuzz/hdf5-library-bugs: crashes, hangs and
+# gigabytes inside HDF5 1.10): each is now a clear error, in the budget, never a dead rsv
+bugs = os.path.join(os.path.dirname(os.path.abspath(__file__)), "fuzz", "hdf5-library-bugs")
+env = {**os.environ, "RSV_HDF5_PROBE_SECONDS": "3"}
+outcomes = {}
+for name in sorted(os.listdir(bugs)):
+    if "-" not in name or name.endswith(".md"):
+        continue
+    h5 = os.path.join(d, "bug.h5")
+    with open(os.path.join(bugs, name), "rb") as f, open(h5, "wb") as g:
+        g.write(f.read()[1:])  # (the fuzz input's first byte picks an object path)
+    try:
+        rc, out, err, took, _ = timed("info", h5, "--no-spacing", env=env)
+    except subprocess.TimeoutExpired:
+        rc, err, took = "hang", "", 120
+    outcomes[name] = rc
+    check(rc == 1 and err.startswith("rsv info: ") and "bug.h5" in err and took < 10,
+          f"libhdf5 bug {name}: exit {rc} after {took:.1f} s: {err.strip()[:200]}")
+check(len(outcomes) >= 20, f"the library-bug inputs replayed: {len(outcomes)}")
+
 env = {**os.environ, "RSV_TEST_PROBE_FAULT": "segv"}
 rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
-check(rc == 1 and "libhdf5 crashed reading the file's metadata" in err and "signal 11" in err
+check(rc == 1 and "libhdf5 crashed reading the file's metadata and first rows" in err and "signal 11" in err
       and "rsv: crashed" not in err, f"a crash in libhdf5: exit {rc}: {err.strip()}")
 env = {**os.environ, "RSV_TEST_PROBE_FAULT": "hang", "RSV_HDF5_PROBE_SECONDS": "1"}
 rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)

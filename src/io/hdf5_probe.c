@@ -1,7 +1,7 @@
-/* hdf5_probe.c — an untrusted HDF5 file's metadata walked first in a child process with a
- * time and memory budget (issue #22): a file crafted against libhdf5 can crash or hang it
- * while it parses the metadata; in the child that is a clear error, not a dead or stuck
- * rsv. The parent then reads the file as usual. */
+/* hdf5_probe.c — an untrusted HDF5 file read first in a child process with a time and
+ * memory budget (issue #22): a file crafted against libhdf5 can crash or hang it while it
+ * parses the metadata or the first chunks; in the child that is a clear error, not a dead or
+ * stuck rsv. The parent then reads the file as usual. */
 #include <errno.h>
 #include <hdf5.h>
 #include <signal.h>
@@ -26,51 +26,7 @@
 #define RSV__PROBE_SANITIZED 0
 #endif
 
-/* Every object's header, space, type, creation properties and attribute names: what the
- * loader will touch. */
-static herr_t touch_attr(hid_t obj, const char *name, const H5A_info_t *info, void *data)
-{
-    (void)info;
-    (void)data;
-    hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-    if (a >= 0) {
-        hid_t t = H5Aget_type(a), s = H5Aget_space(a);
-        if (t >= 0)
-            H5Tclose(t);
-        if (s >= 0)
-            H5Sclose(s);
-        H5Aclose(a);
-    }
-    return 0;
-}
-
-static herr_t touch(hid_t root, const char *name, const H5L_info_t *info, void *data)
-{
-    (void)data;
-    if (info->type != H5L_TYPE_HARD)
-        return 0;
-    hid_t obj = H5Oopen(root, name, H5P_DEFAULT);
-    if (obj < 0)
-        return 0;
-    H5Aiterate2(obj, H5_INDEX_NAME, H5_ITER_NATIVE, NULL, touch_attr, NULL);
-    if (H5Iget_type(obj) == H5I_DATASET) {
-        hid_t s = H5Dget_space(obj), t = H5Dget_type(obj), p = H5Dget_create_plist(obj);
-        hsize_t chunks = 0;
-        if (s >= 0 && p >= 0 && H5Pget_layout(p) == H5D_CHUNKED)
-            H5Dget_num_chunks(obj, s, &chunks);
-        H5Dget_storage_size(obj);
-        if (s >= 0)
-            H5Sclose(s);
-        if (t >= 0)
-            H5Tclose(t);
-        if (p >= 0)
-            H5Pclose(p);
-    }
-    H5Oclose(obj);
-    return 0;
-}
-
-static void child(const char *file, double seconds)
+static void child(void (*body)(void *), void *arg, double seconds)
 {
     const int deadly[] = {SIGSEGV, SIGBUS, SIGABRT, SIGFPE, SIGILL};
     for (size_t k = 0; k < sizeof deadly / sizeof *deadly; k++)
@@ -100,16 +56,11 @@ static void child(const char *file, double seconds)
     if (fault && strcmp(fault, "hang") == 0)
         for (;;)
             pause();
-    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-    hid_t f = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
-    if (f >= 0) {
-        H5Lvisit(f, H5_INDEX_NAME, H5_ITER_NATIVE, touch, NULL);
-        H5Fclose(f);
-    }
+    body(arg);
     _exit(0);
 }
 
-rsv_status rsv__hdf5_probe(rsv__error *err, const char *file)
+rsv_status rsv__hdf5_probe(rsv__error *err, const char *file, void (*body)(void *), void *arg)
 {
     const char *off = getenv("RSV_HDF5_PROBE");
     if (off && strcmp(off, "0") == 0)
@@ -122,7 +73,7 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file)
     if (pid < 0)
         return RSV_OK; /* no child to spare: read as before */
     if (pid == 0)
-        child(file, seconds);
+        child(body, arg, seconds);
     struct timespec t0, t;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     int status = 0;
@@ -137,8 +88,8 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file)
             kill(pid, SIGKILL);
             waitpid(pid, &status, 0);
             return rsv__fail(err, RSV_ERR_FORMAT,
-                             "%s: libhdf5 took over %.0f s to read the file's metadata (a damaged "
-                             "or hostile file; RSV_HDF5_PROBE_SECONDS sets the budget)",
+                             "%s: libhdf5 took over %.0f s to read the file's metadata and first "
+                             "rows (a damaged or hostile file; RSV_HDF5_PROBE_SECONDS sets the budget)",
                              file, seconds);
         }
         const struct timespec nap = {0, 5000000};
@@ -147,8 +98,8 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file)
     if (WIFSIGNALED(status)) {
         const int sig = WTERMSIG(status);
         return rsv__fail(err, RSV_ERR_FORMAT,
-                         "%s: libhdf5 %s reading the file's metadata (signal %d, %s): a damaged "
-                         "or hostile file; nothing was read",
+                         "%s: libhdf5 %s reading the file's metadata and first rows (signal %d, "
+                         "%s): a damaged or hostile file; nothing was read",
                          file, sig == SIGXCPU || sig == SIGKILL ? "ran out of its budget" : "crashed",
                          sig, strsignal(sig));
     }

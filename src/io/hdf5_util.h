@@ -19,10 +19,10 @@ int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t si
 /* Writes a string attribute (fixed length, UTF-8). Returns a negative value on failure. */
 herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *value);
 
-/* Walks the metadata of `file` in a child process first (a time budget of
- * RSV_HDF5_PROBE_SECONDS, 30; half the memory, at most 4 GiB): RSV_ERR_FORMAT if libhdf5
- * crashes or hangs there, RSV_OK otherwise (errors it reports are left to the load).
- * RSV_HDF5_PROBE=0 turns it off. */
-rsv_status rsv__hdf5_probe(rsv__error *err, const char *file);
+/* Runs body(arg) (the load of `file`'s metadata and first rows) in a child process first, with
+ * a time budget (RSV_HDF5_PROBE_SECONDS, 30) and half the memory (at most 4 GiB):
+ * RSV_ERR_FORMAT if it crashes or hangs there, RSV_OK otherwise (errors it meets are left to
+ * the load). RSV_HDF5_PROBE=0 turns it off. */
+rsv_status rsv__hdf5_probe(rsv__error *err, const char *file, void (*body)(void *), void *arg);
 
 #endif

@@ -52,6 +52,10 @@ static rsv_status fail_hdf5(hdf5_source *src, rsv_status status, const char *wha
                      detail);
 }
 
+/* In the probe's child (rsv__hdf5_probe): the rows read of each dataset (all of them
+ * otherwise). A child process's own copy: the parent's never changes. */
+static hsize_t probe_rows = (hsize_t)-1;
+
 /* ---- listing the file ------------------------------------------------------------------ */
 
 static herr_t list_object(hid_t root, const char *name, const H5L_info_t *info, void *data)
@@ -472,6 +476,7 @@ static rsv_status prescan_origin(hdf5_source *src, const hid_t *d, const char *c
     if (ds->origin_set || ds->count > 0)
         return RSV_OK;
     hsize_t upto = total < RSV__FIRST_READ_BLOCK ? total : RSV__FIRST_READ_BLOCK;
+    upto = upto < probe_rows ? upto : probe_rows;
     upto -= upto % src->align; /* whole slices of every column */
     if (upto <= batch)
         return RSV_OK; /* the first block is all of it: nothing to gain */
@@ -604,7 +609,7 @@ static rsv_status read_column_group(hdf5_source *src, const char *group, const c
         const char *const names[4] = {paths[0], paths[1], paths[2], paths[3]};
         if (st == RSV_OK)
             st = prescan_origin(src, d, names, 1, total, batch, buf);
-        for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
+        for (hsize_t start = 0; st == RSV_OK && start < total && start < probe_rows; start += batch) {
             hsize_t n = total - start < batch ? total - start : batch;
             /* the intensities first: a block that keeps nothing (most of a thresholded scan)
              * is counted from them alone, its coordinates and frames not read */
@@ -667,7 +672,7 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
                        src->file, (unsigned long long)batch);
     if (st == RSV_OK)
         st = prescan_origin(src, &d, &path, 4, total, batch, buf);
-    for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
+    for (hsize_t start = 0; st == RSV_OK && start < total && start < probe_rows; start += batch) {
         hsize_t n = total - start < batch ? total - start : batch;
         st = read_matrix_rows(src, d, path, start, n, buf);
         if (st == RSV_OK) {
@@ -882,6 +887,23 @@ static rsv_status load_detected(hdf5_source *src)
     return st;
 }
 
+typedef struct probe_job {
+    const rsv_dataset *ds;
+    const char *file, *object;
+} probe_job;
+
+/* The probe's child: the load itself, of the first rows of every dataset it reads (libhdf5
+ * parses the metadata, its attributes and its first chunks, where a crafted file breaks it),
+ * into a dataset of its own. */
+static void probe_body(void *arg)
+{
+    const probe_job *job = arg;
+    probe_rows = (hsize_t)1 << 16;
+    rsv_dataset *tmp = rsv_dataset_create(&job->ds->options);
+    if (tmp)
+        rsv__load_hdf5(tmp, job->file, job->object);
+}
+
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
 {
     rsv__hdf5_quiet();
@@ -897,7 +919,10 @@ rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object)
                  "%s: not an HDF5 file (no HDF5 signature); text input needs a .csv, .txt, .tsv, "
                  ".xyz or .dat name",
                  file);
-    RSV__TRY(rsv__hdf5_probe(&ds->err, file));
+    if (probe_rows == (hsize_t)-1) { /* (not in the probe's child itself) */
+        probe_job job = {ds, file, object};
+        RSV__TRY(rsv__hdf5_probe(&ds->err, file, probe_body, &job));
+    }
     hdf5_source src = {.ds = ds, .file = file, .q_scale = 1, .align = 1};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (src.fid < 0)
