@@ -60,29 +60,21 @@ WRAP(write, (int fd, const void *buf, size_t n), (fd, buf, n), fd, n)
  * renamed into place. */
 static int sync_fails(void) { return getenv("RSV_FAULT_FSYNC") != NULL; }
 
-int fsync(int fd)
-{
-    static int (*real)(int);
-    if (!real)
-        *(void **)&real = dlsym(RTLD_NEXT, "fsync");
-    if (sync_fails()) {
-        errno = EIO;
-        return -1;
+#define SYNC_WRAP(name)                                                                           \
+    int name(int fd)                                                                              \
+    {                                                                                             \
+        static int (*real)(int);                                                                  \
+        if (!real)                                                                                \
+            *(void **)&real = dlsym(RTLD_NEXT, #name);                                            \
+        if (sync_fails()) {                                                                       \
+            errno = EIO;                                                                          \
+            return -1;                                                                            \
+        }                                                                                         \
+        return real(fd);                                                                          \
     }
-    return real(fd);
-}
 
-int fdatasync(int fd)
-{
-    static int (*real)(int);
-    if (!real)
-        *(void **)&real = dlsym(RTLD_NEXT, "fdatasync");
-    if (sync_fails()) {
-        errno = EIO;
-        return -1;
-    }
-    return real(fd);
-}
+SYNC_WRAP(fsync)
+SYNC_WRAP(fdatasync)
 
 /* stdio's writes go to the kernel inside libc, past the wrappers above: fwrite is wrapped
  * too (a PNG is written through it). */

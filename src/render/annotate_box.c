@@ -235,27 +235,34 @@ static int edge_ticks(double qa, double qb, int target, const double *base, int 
     return n;
 }
 
+/* The box's edge from corner b along axis a (bit a of b clear): its ends p0, p1 (relative),
+ * the part of it in view (t0..t1) and that part on screen s = x0, y0, x1, y1; 0 if none. */
+static int visible_edge(const rsv_renderer *r, int b, int a, double p0[3], double p1[3],
+                        double *t0, double *t1, double s[4])
+{
+    double q0[3], q1[3];
+    corner(r, b, p0);
+    corner(r, b | 1 << a, p1);
+    if (!clip_segment(&r->cam, p0, p1, t0, t1))
+        return 0;
+    lerp(p0, p1, *t0, q0);
+    lerp(p0, p1, *t1, q1);
+    return project(&r->cam, q0, &s[0], &s[1]) && project(&r->cam, q1, &s[2], &s[3]);
+}
+
 /* Chooses, for axis a, the edge whose visible part lies farthest out on screen from the
  * box's centre (cx, cy), and its ticks. */
 static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *base, double spacing,
                         double cx, double cy, edge_view *e)
 {
-    const rsv__camera *cam = &r->cam;
     double best = -1, longest = 0;
     e->ok = 0;
     for (int pass = 0; pass < 2; pass++) /* the longest visible part first, then the choice */
     for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
-        if ((b >> a) & 1)
+        double p0[3], p1[3], t0, t1, sg[4];
+        if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
             continue;
-        double p0[3], p1[3], t0, t1, q0[3], q1[3], x0, y0, x1, y1;
-        corner(r, b, p0);
-        corner(r, b | 1 << a, p1);
-        if (!clip_segment(cam, p0, p1, &t0, &t1))
-            continue;
-        lerp(p0, p1, t0, q0);
-        lerp(p0, p1, t1, q1);
-        if (!project(cam, q0, &x0, &y0) || !project(cam, q1, &x1, &y1))
-            continue;
+        const double x0 = sg[0], y0 = sg[1], x1 = sg[2], y1 = sg[3];
         const double len = hypot(x1 - x0, y1 - y0);
         if (pass == 0) {
             longest = len > longest ? len : longest;
@@ -451,23 +458,13 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
     cairo_set_line_width(cr, 1);
     for (int b = 0; b < 8; b++)
         for (int a = 0; a < 3; a++) {
-            if ((b >> a) & 1)
+            double p0[3], p1[3], t0, t1, sg[4];
+            if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
                 continue;
-            double p0[3], p1[3], t0, t1, q0[3], q1[3], x0, y0, x1, y1;
-            corner(r, b, p0);
-            corner(r, b | 1 << a, p1);
-            if (!clip_segment(cam, p0, p1, &t0, &t1))
-                continue;
-            lerp(p0, p1, t0, q0);
-            lerp(p0, p1, t1, q1);
-            if (project(cam, q0, &x0, &y0) && project(cam, q1, &x1, &y1)) {
-                cairo_move_to(cr, x0, y0);
-                cairo_line_to(cr, x1, y1);
-                if (L->n_seg < MAX_SEGMENTS) {
-                    const double seg[4] = {x0, y0, x1, y1};
-                    memcpy(L->seg[L->n_seg++], seg, sizeof seg);
-                }
-            }
+            cairo_move_to(cr, sg[0], sg[1]);
+            cairo_line_to(cr, sg[2], sg[3]);
+            if (L->n_seg < MAX_SEGMENTS)
+                memcpy(L->seg[L->n_seg++], sg, sizeof sg);
         }
     cairo_stroke(cr);
     cairo_restore(cr);
