@@ -196,6 +196,10 @@ def names_and_origins(port):
     check(b"Host" in body, f"the refusal names the Host: {body[:200]}")
     status, _, body = request(port, "GET", "/api/info", headers={"Host": f"localhost:{port}"})
     check(status == 200, f"Host localhost:{port}: {status}")
+    status, _, body = request(port, "GET", "/api/info", headers={"Host": "localhost:9000"})
+    check(status == 200, f"Host localhost:9000 (an SSH tunnel's port): {status}")
+    status, _, body = request(port, "GET", "/api/info", headers={"Host": "127.0.0.1.attacker.example"})
+    json_error(status, body, 403, "Host 127.0.0.1.attacker.example")
     status, _, body = request(port, "POST", "/api/view", body=b'{"session":"x"}',
                               headers={"Origin": "http://evil.example", "Host": f"127.0.0.1:{port}"})
     json_error(status, body, 403, "Origin evil.example")

@@ -17,10 +17,12 @@
 
 /* ---- names: Host and Origin ----------------------------------------------------------- */
 
-/* 1 if `host` (a Host header's value, or an Origin's host[:port]) names this loopback server:
- * 127.0.0.1, localhost or [::1], with our port or none. */
+/* 1 if `host` (a Host header's value, or an Origin's host[:port]) is a loopback name:
+ * 127.0.0.1, localhost or [::1], with a port or none (any port: an SSH tunnel's local port
+ * is not ours, and DNS rebinding needs another name). */
 static int our_name(const char *host, int port)
 {
+    (void)port;
     static const char *const names[] = {"127.0.0.1", "localhost", "[::1]"};
     for (size_t k = 0; k < sizeof names / sizeof *names; k++) {
         const size_t n = strlen(names[k]);
@@ -29,7 +31,8 @@ static int our_name(const char *host, int port)
         if (host[n] == '\0')
             return 1;
         char *end;
-        if (host[n] == ':' && strtol(host + n + 1, &end, 10) == port && *end == '\0')
+        const long p = host[n] == ':' ? strtol(host + n + 1, &end, 10) : -1;
+        if (p > 0 && p < 65536 && *end == '\0')
             return 1;
     }
     return 0;
@@ -44,7 +47,7 @@ int rsv__guard_refuse(const rsv_server *s, struct MHD_Connection *c, const char 
     if (s->loopback) {
         /* a page of another site, its name pointed at 127.0.0.1, may not read or drive us */
         if (!host || !our_name(host, s->port)) {
-            snprintf(why, size, "Host '%.60s' is not this server's name (127.0.0.1:%d or "
+            snprintf(why, size, "Host '%.60s' is not a name of this server (127.0.0.1:%d or "
                      "localhost:%d): refused, as a page of another site would send it",
                      host ? host : "", s->port, s->port);
             return 403;
