@@ -95,6 +95,11 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file, void (*body)(void 
         const struct timespec nap = {0, 5000000};
         nanosleep(&nap, NULL);
     }
+    if (WIFEXITED(status) && WEXITSTATUS(status) != 0) /* (the child ends with 0 by itself) */
+        return rsv__fail(err, RSV_ERR_FORMAT,
+                         "%s: reading the file's metadata and first rows failed in the check "
+                         "(exit status %d): a damaged or hostile file; nothing was read",
+                         file, WEXITSTATUS(status));
     if (WIFSIGNALED(status)) {
         const int sig = WTERMSIG(status);
         return rsv__fail(err, RSV_ERR_FORMAT,
