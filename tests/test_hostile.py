@@ -79,7 +79,8 @@ for name in sorted(os.listdir(bugs)):
     except subprocess.TimeoutExpired:
         rc, err, took = "hang", "", 120
     outcomes[name] = rc
-    check(rc == 1 and err.startswith("rsv info: ") and "bug.h5" in err and took < 10,
+    last = err.strip().splitlines()[-1] if err.strip() else ""  # (a sanitizer's report may come first)
+    check(rc == 1 and last.startswith("rsv info: ") and "bug.h5" in last and took < 10,
           f"libhdf5 bug {name}: exit {rc} after {took:.1f} s: {err.strip()[:200]}")
 check(len(outcomes) >= 20, f"the library-bug inputs replayed: {len(outcomes)}")
 
