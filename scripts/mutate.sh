@@ -30,7 +30,7 @@ py=/usr/bin/python3
 tool=$(mktemp)
 trap 'rm -f "$tool"' EXIT
 cat > "$tool" <<'PY'
-import configparser, shutil, sys
+import configparser, os, shutil, sys
 cp = configparser.RawConfigParser()
 cp.optionxform = str
 cp.read(sys.argv[1])
@@ -64,6 +64,7 @@ if cmd == "apply":
     print(m["why"])
 elif cmd == "restore":
     shutil.move(path + ".orig", path)
+    os.utime(path)  # newer than the mutant's object file, so that make rebuilds it
 PY
 if [ "$check" = 1 ]; then
     exec $py "$tool" "$list" check "$here"
