@@ -356,6 +356,26 @@ def token_required(data):
         check(status == 200, f"token in the query: {status}")
         status, _, _ = request(port, "GET", "/api/info", headers={"X-RSV-Token": token})
         check(status == 200, f"token in the header: {status}")
+        # off loopback one address holds at most 64 connections: the 65th is closed at once
+        held = []
+        for _ in range(64):
+            c = socket.create_connection(("127.0.0.1", port), timeout=5)
+            c.sendall(b"GET /api/info HTTP/1.1\r\nHost: x\r\n")
+            held.append(c)
+        time.sleep(0.3)
+        extra = socket.create_connection(("127.0.0.1", port), timeout=5)
+        try:
+            extra.sendall(b"GET /api/info?token=" + token.encode() + b" HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+            got = extra.recv(100)
+        except (ConnectionResetError, BrokenPipeError, socket.timeout):
+            got = b""
+        extra.close()
+        check(got == b"", f"a 65th connection from one address is refused: {got[:40]!r}")
+        for c in held:
+            c.close()
+        time.sleep(0.3)
+        status, _, _ = request(port, "GET", "/api/info", headers={"X-RSV-Token": token})
+        check(status == 200, f"answered again once they are closed: {status}")
     finally:
         p.send_signal(signal.SIGINT)
         p.wait(timeout=30)
