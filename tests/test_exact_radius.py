@@ -89,12 +89,13 @@ for interp, ref in (("idw1", lambda p: idw(p, 1)), ("idw2", lambda p: idw(p, 2))
                   f"probe {interp} {index} at {tuple(map(float, p))}: {row[3]} from {row[4]:.0f} neighbours, "
                   f"expected {want} from {n} (d < r, samples at exactly r excluded)")
 
-# the ray march: the centre ray of a 1x1 image from (-1, 0, 0) along +x meets the box at
+# the ray march: the centre ray of a 1x1 image from (-3, 0, 0) along +x meets the box at
 # x = -0.5 and steps 0.125: its points lie on the lattice line y = z = 0, every other one
-# between two samples, with samples at exactly r
+# between two samples, with samples at exactly r (the eye 2.5 away: the image-order lists
+# take samples at least 4 r in front of it, so that they, not the march, serve RSV_LISTS=1)
 STEP = F(1, 8)
 ray = [(F(-1, 2) + k * STEP, F(0), F(0)) for k in range(9)]
-common = ["--radius", float(R), "--step", float(STEP), "--threshold", "0", "--size", "1x1", "--eye", "-1,0,0",
+common = ["--radius", float(R), "--step", float(STEP), "--threshold", "0", "--size", "1x1", "--eye", "-3,0,0",
           "--forward", "1,0,0", "--fov", "30", "--skip", "none", "--quiet"]
 for index in ("grid", "octree"):
     png = os.path.join(d, f"ray-{index}.png")
