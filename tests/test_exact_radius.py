@@ -175,6 +175,22 @@ rc, out, err = run("probe", med, "--points", centre, "--radius", "0.1", "--thres
 row = [float(x) for x in out.strip().splitlines()[-1].split(",")] if rc == 0 else []
 check(rc == 0 and row[3] == 10000, f"median at exactly MEDIAN_RADIUS: the centre kept: {rc} {out.strip()[-120:]} {err[-200:]}")
 
+# the median filter's decision (SPEC §2): drop when |I - median| > sigma sqrt(median): with
+# MEDIAN_RADIUS 0.3 the centre's neighbourhood is itself and its six neighbours (100 each),
+# median 100, so with sigma 15 a centre of 600 is dropped (500 > 150) and one of 200 kept
+# (100 < 150); sigma x median (1500) would keep both
+for centre_i, dropped in ((600, True), (200, False)):
+    with open(med, "w") as f:
+        f.write("qx qy qz intensity\n")
+        for (x, y, z), _ in samples:
+            f.write(f"{float(x)!r} {float(y)!r} {float(z)!r} {centre_i if x == y == z == 0 else 100}\n")
+    rc, out, err = run("probe", med, "--points", centre, "--radius", "0.1", "--threshold", "0", "--median",
+                       "--median-radius", "0.3", "--median-sigma", "15")
+    row = [float(x) for x in out.strip().splitlines()[-1].split(",")] if rc == 0 else []
+    want = (0, 0) if dropped else (centre_i, 1)
+    check(rc == 0 and (row[3], row[4]) == want,
+          f"median decision, a centre of {centre_i} among 100s: {'dropped' if dropped else 'kept'}: {rc} {out.strip()[-80:]}")
+
 # FILTERING_THRESHOLD drops I < T: a sample at exactly T is kept
 t_sample = samples[62]  # the centre
 rc, out, err = run("probe", data, "--points", centre, "--radius", "0.1", "--threshold", str(t_sample[1]))
