@@ -289,8 +289,13 @@ def memory_budget(data):
         for t in ts:
             t.join()
         took = time.monotonic() - t0
-        status, _, body = request(port, "GET", "/api/info")
-        mem = json.loads(body)["memory"] if status == 200 else {}
+        mem = {}
+        for _ in range(100):  # (a render gives its images back just after its final frame is out)
+            status, _, body = request(port, "GET", "/api/info")
+            mem = json.loads(body)["memory"] if status == 200 else {}
+            if mem.get("used") == 0:
+                break
+            time.sleep(0.1)
         check(sum(results.values()) == 16, f"memory budget: {sum(results.values())} of 16 final frames arrived")
         check(mem.get("budget") == 16 << 20 and 10 << 20 <= mem.get("peak", 0) <= 16 << 20 and mem.get("used") == 0,
               f"memory budget: the images' peak {mem.get('peak')} within the budget {mem.get('budget')}, "
