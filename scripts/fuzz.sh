@@ -28,7 +28,7 @@ for t in $targets; do
     work=build-fuzz/fuzz-work/$t crashes=build-fuzz/fuzz-crashes/$t log=build-fuzz/fuzz-logs/$t.log
     mkdir -p "$work" "$crashes" "$(dirname "$log")"
     cp tests/fuzz/corpus/"$t"/* "$work"/
-    echo "fuzz_$t: ${runs:+$runs runs from seed 1}${runs:-$seconds s} ..."
+    if [ -n "$runs" ]; then echo "fuzz_$t: $runs runs from seed 1 ..."; else echo "fuzz_$t: $seconds s ..."; fi
     # The HDF5 library hangs or crashes on some corrupted files (its bugs, not ours: see
     # docs/reliability.md); a forked run goes on past them and keeps each one for triage.
     extra=""
