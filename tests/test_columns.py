@@ -98,6 +98,8 @@ j = loads_right("Q in 1/nm by the header", nm)
 check(j is not None and "1/nm (the header), converted" in j["source"], f"the source says the conversion: {j and j['source']}")
 refused("units of Q RSV does not know", csv("rlu.csv", "qx [r.l.u.],qy,qz,I", np.column_stack([q, inten])), [],
         ["rlu.csv", "'r.l.u.'", "--units"])
+refused("two units of Q in the header", csv("mixed.csv", "qx (1/nm),qy (1/A),qz,I", np.column_stack([q, inten])), [],
+        ["mixed.csv", "two units", "1/nm", "1/A"])
 refused("a name and a number for one field", os.path.join(d, "unnamed.txt"), ["--columns", "a,0,c,e"],
         ["unnamed.txt", "Qx and Qy the same field (0, 0-based)"])
 refused("a header narrower than the lines", csv("narrow.csv", "qx,qy,qz", np.column_stack([q, inten])), [],

@@ -88,6 +88,9 @@ env = {**os.environ, "RSV_TEST_PROBE_FAULT": "segv"}
 rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
 check(rc == 1 and "libhdf5 crashed reading the file's metadata and first rows" in err and "signal 11" in err
       and "rsv: crashed" not in err, f"a crash in libhdf5: exit {rc}: {err.strip()}")
+env = {**os.environ, "RSV_TEST_PROBE_FAULT": "exit"}
+rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
+check(rc == 1 and "failed in the check (exit status 3)" in err, f"a child that exits 3: exit {rc}: {err.strip()}")
 env = {**os.environ, "RSV_TEST_PROBE_FAULT": "hang", "RSV_HDF5_PROBE_SECONDS": "1"}
 rc, out, err, took, _ = timed("info", full, "--no-spacing", env=env)
 check(rc == 1 and "took over 1 s" in err and took < 6, f"a hang in libhdf5: exit {rc} after {took:.1f} s: {err.strip()}")

@@ -53,6 +53,8 @@ static void child(void (*body)(void *), void *arg, double seconds)
 #endif
     if (fault && strcmp(fault, "segv") == 0)
         raise(SIGSEGV);
+    if (fault && strcmp(fault, "exit") == 0)
+        _exit(3); /* (as a sanitizer ends a process it reports on) */
     if (fault && strcmp(fault, "hang") == 0)
         for (;;)
             pause();

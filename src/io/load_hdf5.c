@@ -41,6 +41,11 @@ typedef struct hdf5_source {
     hsize_t width;     /* an (N, M) or (M, N) dataset: M, its columns */
     int transposed;    /* 1: (M, N), a column a row */
     int pick[4];       /* its columns that are Qx, Qy, Qz, I */
+    int sorted[4];     /* those columns in file order, and each role's place among them */
+    int rank[4];
+    int in_order;      /* rank[a] == a: read straight into rows of (Qx, Qy, Qz, I) */
+    int side_by_side;  /* sorted[k] consecutive: one block (an (N, 4) dataset's case) */
+    double *scratch;   /* 4 values a row of a batch, when not in_order or transposed */
     char q_note[96];   /* what the conversion was, for the source line */
 } hdf5_source;
 
@@ -206,6 +211,61 @@ static void join_path(char *out, size_t size, const char *group, const char *nam
     snprintf(out, size, "%s%s%s", group, (len && group[len - 1] == '/') ? "" : "/", name);
 }
 
+/* A size the file cannot hold is refused before anything is read: chunks never written (HDF5
+ * makes up their values from the fill value: a 4 KB file may declare 10^12 samples) or more
+ * than any compression packs into the storage. */
+static rsv_status check_declared(hdf5_source *src, hid_t d, const char *path, int rank,
+                                 const hsize_t *dims)
+{
+    rsv_dataset *ds = src->ds;
+    hsize_t declared = rank > 0 ? 1 : 0;
+    for (int i = 0; i < rank; i++)
+        declared = dims[i] && declared > ((hsize_t)1 << 62) / dims[i] ? ((hsize_t)1 << 62) : declared * dims[i];
+    /* written: every chunk of a chunked dataset (compressed ones never count as wholly
+     * "allocated"), the storage of a contiguous one */
+    H5D_space_status_t alloc = H5D_SPACE_STATUS_ERROR;
+    herr_t known = H5Dget_space_status(d, &alloc);
+    hid_t dcpl = H5Dget_create_plist(d);
+    if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && rank > 0) {
+        hsize_t chunk[H5S_MAX_RANK] = {0}, expected = 1, written = 0;
+        const int crank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk);
+        for (int i = 0; i < crank && i < rank; i++)
+            expected = chunk[i] ? (expected > ((hsize_t)1 << 62) / (dims[i] / chunk[i] + 1)
+                                       ? ((hsize_t)1 << 62)
+                                       : expected * ((dims[i] + chunk[i] - 1) / chunk[i]))
+                                : expected;
+        hid_t all = H5Dget_space(d); /* (HDF5 1.10 refuses H5S_ALL here) */
+        known = all >= 0 ? H5Dget_num_chunks(d, all, &written) : -1;
+        if (all >= 0)
+            H5Sclose(all);
+        alloc = known >= 0 && written >= expected ? H5D_SPACE_STATUS_ALLOCATED
+              : written == 0 ? H5D_SPACE_STATUS_NOT_ALLOCATED : H5D_SPACE_STATUS_PART_ALLOCATED;
+    }
+    if (dcpl >= 0)
+        H5Pclose(dcpl);
+    H5Eclear2(H5E_DEFAULT);
+    hid_t ftype = H5Dget_type(d);
+    const double element = ftype >= 0 ? (double)H5Tget_size(ftype) : 1;
+    if (ftype >= 0)
+        H5Tclose(ftype);
+    const double stored = (double)H5Dget_storage_size(d);
+    if (declared > 0 && known >= 0 && alloc != H5D_SPACE_STATUS_ALLOCATED) {
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: dataset %s declares %llu values but %s of its storage was ever "
+                         "written (HDF5 would make up the rest from its fill value): a damaged or "
+                         "hostile file",
+                         src->file, path, (unsigned long long)declared,
+                         alloc == H5D_SPACE_STATUS_NOT_ALLOCATED ? "none" : "only part");
+    }
+    if (declared > 0 && (double)declared * element > 4096.0 * (stored + 4096)) {
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                         "%s: dataset %s declares %llu values (%.3g bytes) in %.0f bytes of storage, "
+                         "more than any compression packs: a damaged or hostile file",
+                         src->file, path, (unsigned long long)declared, (double)declared * element, stored);
+    }
+    return RSV_OK;
+}
+
 /* Opens a dataset and checks it is numeric with the expected rank. Reports its length
  * (first dimension) and second dimension. */
 static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank, hid_t *out,
@@ -270,54 +330,9 @@ static rsv_status open_numeric(hdf5_source *src, const char *path, int want_rank
                          "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
                          expected);
     }
-    /* a size the file cannot hold: chunks never written (HDF5 gives their fill value: a 4 KB
-     * file may declare 10^12 samples) or more than any compression packs into its storage */
-    hsize_t declared = rank > 0 ? 1 : 0;
-    for (int i = 0; i < rank; i++)
-        declared = dims[i] && declared > ((hsize_t)1 << 62) / dims[i] ? ((hsize_t)1 << 62) : declared * dims[i];
-    /* written: every chunk of a chunked dataset (compressed ones never count as wholly
-     * "allocated"), the storage of a contiguous one */
-    H5D_space_status_t alloc = H5D_SPACE_STATUS_ERROR;
-    herr_t known = H5Dget_space_status(d, &alloc);
-    hid_t dcpl = H5Dget_create_plist(d);
-    if (dcpl >= 0 && H5Pget_layout(dcpl) == H5D_CHUNKED && rank > 0) {
-        hsize_t chunk[H5S_MAX_RANK] = {0}, expected = 1, written = 0;
-        const int crank = H5Pget_chunk(dcpl, H5S_MAX_RANK, chunk);
-        for (int i = 0; i < crank && i < rank; i++)
-            expected = chunk[i] ? (expected > ((hsize_t)1 << 62) / (dims[i] / chunk[i] + 1)
-                                       ? ((hsize_t)1 << 62)
-                                       : expected * ((dims[i] + chunk[i] - 1) / chunk[i]))
-                                : expected;
-        hid_t all = H5Dget_space(d); /* (HDF5 1.10 refuses H5S_ALL here) */
-        known = all >= 0 ? H5Dget_num_chunks(d, all, &written) : -1;
-        if (all >= 0)
-            H5Sclose(all);
-        alloc = known >= 0 && written >= expected ? H5D_SPACE_STATUS_ALLOCATED
-              : written == 0 ? H5D_SPACE_STATUS_NOT_ALLOCATED : H5D_SPACE_STATUS_PART_ALLOCATED;
-    }
-    if (dcpl >= 0)
-        H5Pclose(dcpl);
-    H5Eclear2(H5E_DEFAULT);
-    hid_t ftype = H5Dget_type(d);
-    const double element = ftype >= 0 ? (double)H5Tget_size(ftype) : 1;
-    if (ftype >= 0)
-        H5Tclose(ftype);
-    const double stored = (double)H5Dget_storage_size(d);
-    if (declared > 0 && known >= 0 && alloc != H5D_SPACE_STATUS_ALLOCATED) {
+    if (check_declared(src, d, path, rank, dims) != RSV_OK) {
         H5Dclose(d);
-        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                         "%s: dataset %s declares %llu values but %s of its storage was ever "
-                         "written (HDF5 would make up the rest from its fill value): a damaged or "
-                         "hostile file",
-                         src->file, path, (unsigned long long)declared,
-                         alloc == H5D_SPACE_STATUS_NOT_ALLOCATED ? "none" : "only part");
-    }
-    if (declared > 0 && (double)declared * element > 4096.0 * (stored + 4096)) {
-        H5Dclose(d);
-        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                         "%s: dataset %s declares %llu values (%.3g bytes) in %.0f bytes of storage, "
-                         "more than any compression packs: a damaged or hostile file",
-                         src->file, path, (unsigned long long)declared, (double)declared * element, stored);
+        return RSV_ERR_FORMAT;
     }
     *out = d;
     if (want_rank == 1) { /* raveled in C order */
@@ -408,36 +423,44 @@ static rsv_status read_rows(hdf5_source *src, hid_t d, const char *path, hsize_t
     return st < 0 ? fail_read(src, path, start, n) : RSV_OK;
 }
 
+/* How the chosen columns are read (once a dataset): their file order, each role's place in
+ * it, whether they form one block, and a batch's scratch (`batch` rows) where the values must
+ * be reordered. */
+static rsv_status matrix_plan(hdf5_source *src, hsize_t batch)
+{
+    for (int a = 0; a < 4; a++)
+        src->sorted[a] = src->pick[a];
+    for (int a = 1; a < 4; a++)
+        for (int b = a; b > 0 && src->sorted[b - 1] > src->sorted[b]; b--) {
+            const int t = src->sorted[b];
+            src->sorted[b] = src->sorted[b - 1];
+            src->sorted[b - 1] = t;
+        }
+    src->in_order = src->side_by_side = 1;
+    for (int a = 0; a < 4; a++) {
+        for (int k = 0; k < 4; k++)
+            if (src->sorted[k] == src->pick[a])
+                src->rank[a] = k;
+        src->in_order = src->in_order && src->rank[a] == a;
+        src->side_by_side = src->side_by_side && (a == 0 || src->sorted[a] == src->sorted[a - 1] + 1);
+    }
+    src->scratch = NULL;
+    if (src->transposed || !src->in_order) {
+        src->scratch = malloc((batch ? batch : 1) * 4 * sizeof *src->scratch);
+        RSV__FAIL_IF(!src->scratch, &src->ds->err, RSV_ERR_NOMEM, "%s: out of memory for %llu rows",
+                     src->file, (unsigned long long)batch);
+    }
+    return RSV_OK;
+}
+
 /* Reads samples [start, start+n) of an (N, M) or (M, N) dataset as rows of (Qx, Qy, Qz, I)
- * into buf[4n]: only the four chosen columns are read (one block when they are side by side
- * in order, as in an (N, 4) dataset). */
+ * into buf[4n], as matrix_plan says: only the four chosen columns are read (one block when
+ * they are side by side, as in an (N, 4) dataset). */
 static rsv_status read_matrix_rows(hdf5_source *src, hid_t d, const char *path, hsize_t start,
                                    hsize_t n, double *buf)
 {
-    int sorted[4], rank[4]; /* the chosen columns in file order; each role's place in it */
-    for (int a = 0; a < 4; a++)
-        sorted[a] = src->pick[a];
-    for (int a = 1; a < 4; a++)
-        for (int b = a; b > 0 && sorted[b - 1] > sorted[b]; b--) {
-            const int t = sorted[b];
-            sorted[b] = sorted[b - 1];
-            sorted[b - 1] = t;
-        }
-    int in_order = 1, side_by_side = 1;
-    for (int a = 0; a < 4; a++) {
-        for (int k = 0; k < 4; k++)
-            if (sorted[k] == src->pick[a])
-                rank[a] = k;
-        in_order = in_order && rank[a] == a;
-        side_by_side = side_by_side && (a == 0 || sorted[a] == sorted[a - 1] + 1);
-    }
-    double *scratch = NULL;
-    if (src->transposed || !in_order) {
-        scratch = malloc((n ? n : 1) * 4 * sizeof *scratch);
-        if (!scratch)
-            return rsv__fail(&src->ds->err, RSV_ERR_NOMEM, "%s: out of memory for %llu rows",
-                             src->file, (unsigned long long)n);
-    }
+    const int *sorted = src->sorted, *rank = src->rank, side_by_side = src->side_by_side;
+    double *scratch = src->scratch;
     hid_t fspace = H5Dget_space(d);
     herr_t st = 0;
     for (int k = 0; k < 4 && st >= 0; k++) { /* the union of the chosen columns */
@@ -459,7 +482,6 @@ static rsv_status read_matrix_rows(hdf5_source *src, hid_t d, const char *path, 
             for (int a = 0; a < 4; a++)
                 buf[4 * i + (hsize_t)a] = src->transposed ? scratch[(hsize_t)rank[a] * n + i]
                                                           : scratch[4 * i + (hsize_t)rank[a]];
-    free(scratch);
     return st < 0 ? fail_read(src, path, start, n) : RSV_OK;
 }
 
@@ -671,6 +693,8 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
         st = rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for a batch of %llu samples",
                        src->file, (unsigned long long)batch);
     if (st == RSV_OK)
+        st = matrix_plan(src, batch);
+    if (st == RSV_OK)
         st = prescan_origin(src, &d, &path, 4, total, batch, buf);
     for (hsize_t start = 0; st == RSV_OK && start < total && start < probe_rows; start += batch) {
         hsize_t n = total - start < batch ? total - start : batch;
@@ -683,6 +707,8 @@ static rsv_status read_matrix(hdf5_source *src, const char *path)
         ds->report.batches++;
     }
     free(buf);
+    free(src->scratch);
+    src->scratch = NULL;
     H5Dclose(d);
     return st;
 }
@@ -711,7 +737,8 @@ static size_t edit_distance(const char *a, const char *b)
 }
 
 /* A named object that is not there: what the file holds (as h5ls would list it, the first
- * few), the one whose path begins with the name given if any, and the form to use. */
+ * few), the nearest path (one that begins with the name given, else the fewest edits) and
+ * the form to use. */
 static rsv_status fail_missing(hdf5_source *src, const char *object)
 {
     object_list list = {0};
