@@ -38,6 +38,7 @@ else
     old=$(build_rev "$1")
     if [ $# -ge 2 ]; then new=$(build_rev "$2"); else new=$here/build/rsv; fi
 fi
+old=$(realpath "$old"); new=$(realpath "$new")
 [ -x "$old" ] && [ -x "$new" ] || { echo "same-images: $old or $new is not built" >&2; exit 2; }
 
 data=$WORK/data
