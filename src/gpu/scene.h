@@ -20,12 +20,9 @@
 
 #include "../core/hd.h"
 #include "../index/index.h"
-#include "../interp/interp.h"
+#include "../index/walk.h"
+#include "../interp/estimate.h"
 #include "../render/render_math.h"
-
-/* The largest kriging neighbour cap the GPU serves: its per-thread system (the packed
- * Cholesky factor of 64 x 64 doubles) lives in local memory. */
-#define RSV__GPU_KRIGING_MAX 64
 
 typedef struct rsv__scene {
     rsv__index ix;     /* by value: x, y, z, v, grid.start/first/slot_key/slot_cell, octree.nodes */
@@ -48,44 +45,17 @@ typedef struct rsv__scene {
 #define RSV__SCENE_KRIGING 1
 #define RSV__SCENE_TREE 2
 
-/* The nearest neighbours of a kriging point, ascending by (d2, index order): the same
- * selection as kriging.c's keep_nearest. */
-typedef struct rsv__knn {
-    int count;
-    double d2[RSV__GPU_KRIGING_MAX];
-    uint32_t idx[RSV__GPU_KRIGING_MAX];
-} rsv__knn;
-
-/* A point's accumulation over its candidates (IDW sums, and the nearest K for kriging). */
+/* A point's accumulation over its candidates (IDW's sums, or kriging's nearest K). */
 typedef struct rsv__scene_acc {
     const double *q;
-    double sum_w, sum_wv, sum_zero;
-    uint32_t count, zeros;
+    rsv__idw_sums sums;
+    uint32_t count;       /* the candidates within r (kriging's, before the cap) */
     float keep2;          /* the float pre-filter's bound */
     int test_radius;      /* 0 in leaf mode */
     uint64_t tested;
     rsv__knn *knn;        /* kriging: the nearest K; NULL for IDW */
     int k_max;
 } rsv__scene_acc;
-
-RSV_HD static inline void rsv__knn_insert(rsv__knn *k, int k_max, double d2, uint32_t idx)
-{
-    int pos = k->count;
-    if (pos == k_max) { /* full: only a nearer one enters, dropping the farthest */
-        if (!(d2 < k->d2[pos - 1] || (d2 == k->d2[pos - 1] && idx < k->idx[pos - 1])))
-            return;
-        pos--;
-    } else {
-        k->count++;
-    }
-    while (pos > 0 && (k->d2[pos - 1] > d2 || (k->d2[pos - 1] == d2 && k->idx[pos - 1] > idx))) {
-        k->d2[pos] = k->d2[pos - 1];
-        k->idx[pos] = k->idx[pos - 1];
-        pos--;
-    }
-    k->d2[pos] = d2;
-    k->idx[pos] = idx;
-}
 
 /* The candidates [start, end) of one block: the float pre-filter, the exact test of SPEC
  * §3, then IDW's sums or kriging's selection. */
@@ -107,19 +77,12 @@ RSV_HD static inline void rsv__scene_block(const rsv__scene *sc, rsv__scene_acc 
         const double d2 = dx * dx + dy * dy + dz * dz;
         if (acc->test_radius && !(d2 < sc->in.r2))
             continue;
-        acc->count++;
         if (acc->knn) {
+            acc->count++;
             rsv__knn_insert(acc->knn, acc->k_max, d2, (uint32_t)i);
             continue;
         }
-        if (d2 == 0) {
-            acc->zeros++;
-            acc->sum_zero += ix->v[i];
-            continue;
-        }
-        const double w = rsv__idw_weight(&sc->in, d2, dx, dy, dz);
-        acc->sum_w += w;
-        acc->sum_wv += w * ix->v[i];
+        rsv__idw_add(&sc->in, &acc->sums, d2, dx, dy, dz, ix->v[i]);
     }
 }
 
@@ -130,55 +93,28 @@ RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths,
 {
     const rsv__index *ix = &sc->ix;
     const double *q = acc->q;
+    size_t start, end;
     if (!(paths & RSV__SCENE_TREE)) {
-        const rsv__cell_grid *g = &ix->grid;
         int64_t lo[3], hi[3];
-        if (!rsv__grid_query_range(g, q, sc->in.r, lo, hi))
+        if (!rsv__grid_query_range(&ix->grid, q, sc->in.r, lo, hi))
             return;
-        for (int64_t k = lo[2]; k <= hi[2]; k++)
-            for (int64_t j = lo[1]; j <= hi[1]; j++) {
-                if (g->first) { /* the row's cells: one block */
-                    size_t start, end;
-                    rsv__grid_row(g, lo[0], hi[0], j, k, &start, &end);
-                    rsv__scene_block(sc, acc, start, end);
-                    continue;
-                }
-                for (int64_t i = lo[0]; i <= hi[0]; i++) {
-                    const uint32_t c = rsv__grid_find(g, i, j, k);
-                    if (c != RSV__NO_CELL)
-                        rsv__scene_block(sc, acc, g->start[c], g->start[c + 1]);
-                }
-            }
+        rsv__grid_walk w;
+        rsv__grid_walk_init(&w, &ix->grid, lo, hi);
+        while (rsv__grid_walk_next(&w, &start, &end))
+            rsv__scene_block(sc, acc, start, end);
         return;
     }
     if (sc->in.leaf_mode) {
-        const float qf[3] = {(float)q[0], (float)q[1], (float)q[2]};
-        const rsv__octree_node *nd = &ix->octree.nodes[0];
-        for (int a = 0; a < 3; a++)
-            if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
-                return;
-        while (nd->child >= 0)
-            nd = &ix->octree.nodes[nd->child + rsv__octree_octant(nd, qf[0], qf[1], qf[2])];
-        rsv__scene_block(sc, acc, nd->start, (size_t)nd->start + nd->count);
+        const rsv__octree_node *nd = rsv__octree_leaf_of(ix->octree.nodes, q);
+        if (nd)
+            rsv__scene_block(sc, acc, nd->start, (size_t)nd->start + nd->count);
         return;
     }
-    const double rp = rsv__padded(sc->in.r);
-    const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
-    int32_t stack[RSV__OCTREE_STACK];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const rsv__octree_node *nd = &ix->octree.nodes[stack[--top]];
-        if (nd->count == 0 || nd->lo[0] > hi[0] || nd->hi[0] < lo[0] || nd->lo[1] > hi[1] ||
-            nd->hi[1] < lo[1] || nd->lo[2] > hi[2] || nd->hi[2] < lo[2])
-            continue;
-        if (nd->child < 0) {
-            rsv__scene_block(sc, acc, nd->start, (size_t)nd->start + nd->count);
-            continue;
-        }
-        for (int o = 7; o >= 0; o--)
-            stack[top++] = nd->child + o;
-    }
+    rsv__octree_walk w;
+    rsv__octree_walk_query(&w, ix->octree.nodes, q, sc->in.r);
+    size_t count;
+    while (rsv__octree_walk_next(&w, &start, &count))
+        rsv__scene_block(sc, acc, start, start + count);
 }
 
 /* The paths a scene takes (RSV__SCENE_*). */
@@ -192,8 +128,8 @@ RSV_HD static inline void rsv__scene_acc_init(const rsv__scene *sc, rsv__scene_a
                                               const double q[3], rsv__knn *knn)
 {
     acc->q = q;
-    acc->sum_w = acc->sum_wv = acc->sum_zero = 0;
-    acc->count = acc->zeros = 0;
+    acc->sums = (rsv__idw_sums){0, 0, 0, 0, 0};
+    acc->count = 0;
     acc->test_radius = !sc->in.leaf_mode;
     acc->keep2 = acc->test_radius ? rsv__prefilter_bound(sc->in.r, sc->ix.coord_max, q) : 0;
     acc->tested = 0;
@@ -203,18 +139,8 @@ RSV_HD static inline void rsv__scene_acc_init(const rsv__scene *sc, rsv__scene_a
         knn->count = 0;
 }
 
-RSV_HD static inline double rsv__scene_idw_result(const rsv__scene_acc *acc)
-{
-    if (acc->zeros)
-        return acc->sum_zero / acc->zeros;
-    return acc->count ? acc->sum_wv / acc->sum_w : 0.0;
-}
-
-/* Solves the ordinary kriging system of the kept neighbours in covariance form: with
- * C = 1 - gamma (positive definite for the exponential model), C x = c0 and C y = 1, then
- * lambda = x - mu y with mu = (1.x - 1) / 1.y, which are the weights of SPEC §3's system
- * [Gamma 1; 1^T 0]. Returns 0 when C is singular (duplicate positions) or the value is not
- * finite: the caller uses IDW over the same neighbours, as the CPU does. */
+/* Kriging's estimate from the kept neighbours (estimate.h's system in covariance form and
+ * its solve); 0 when the system is singular or the value not finite. */
 RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *k, const double q[3],
                                           double *value)
 {
@@ -222,69 +148,16 @@ RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *
     const rsv__index *ix = &sc->ix;
     double L[RSV__GPU_KRIGING_MAX * (RSV__GPU_KRIGING_MAX + 1) / 2]; /* packed lower, by rows */
     double x[RSV__GPU_KRIGING_MAX], y[RSV__GPU_KRIGING_MAX];
+    double px[RSV__GPU_KRIGING_MAX], py[RSV__GPU_KRIGING_MAX], pz[RSV__GPU_KRIGING_MAX],
+        v[RSV__GPU_KRIGING_MAX];
     for (int i = 0; i < m; i++) {
-        const uint32_t a = k->idx[i];
-        const double pa[3] = {ix->x[a], ix->y[a], ix->z[a]};
-        for (int j = 0; j < i; j++) {
-            const uint32_t b = k->idx[j];
-            L[i * (i + 1) / 2 + j] = rsv__covariance(&sc->in, pa[0] - (double)ix->x[b],
-                                                     pa[1] - (double)ix->y[b],
-                                                     pa[2] - (double)ix->z[b]);
-        }
-        L[i * (i + 1) / 2 + i] = 1;
-        x[i] = rsv__covariance(&sc->in, pa[0] - q[0], pa[1] - q[1], pa[2] - q[2]);
-        y[i] = 1;
+        px[i] = ix->x[k->idx[i]];
+        py[i] = ix->y[k->idx[i]];
+        pz[i] = ix->z[k->idx[i]];
+        v[i] = ix->v[k->idx[i]];
     }
-    for (int i = 0; i < m; i++) { /* Cholesky, row by row: L L^T = C */
-        double *li = &L[i * (i + 1) / 2];
-        for (int j = 0; j <= i; j++) {
-            const double *lj = &L[j * (j + 1) / 2];
-            double s = li[j];
-            for (int t = 0; t < j; t++)
-                s -= li[t] * lj[t];
-            if (j < i) {
-                li[j] = s / lj[j];
-            } else {
-                if (!(s > 1e-12)) /* the diagonal is 1: a pivot this small is a singular C */
-                    return 0;
-                li[i] = sqrt(s);
-            }
-        }
-    }
-    for (int i = 0; i < m; i++) { /* forward: L u = b, both right-hand sides */
-        const double *li = &L[i * (i + 1) / 2];
-        double sx = x[i], sy = y[i];
-        for (int t = 0; t < i; t++) {
-            sx -= li[t] * x[t];
-            sy -= li[t] * y[t];
-        }
-        x[i] = sx / li[i];
-        y[i] = sy / li[i];
-    }
-    for (int i = m - 1; i >= 0; i--) { /* backward: L^T w = u */
-        double sx = x[i], sy = y[i];
-        for (int t = i + 1; t < m; t++) {
-            sx -= L[t * (t + 1) / 2 + i] * x[t];
-            sy -= L[t * (t + 1) / 2 + i] * y[t];
-        }
-        x[i] = sx / L[i * (i + 1) / 2 + i];
-        y[i] = sy / L[i * (i + 1) / 2 + i];
-    }
-    double sum_x = 0, sum_y = 0;
-    for (int i = 0; i < m; i++) {
-        sum_x += x[i];
-        sum_y += y[i];
-    }
-    if (!(sum_y != 0))
-        return 0;
-    const double mu = (sum_x - 1) / sum_y;
-    double v = 0;
-    for (int i = 0; i < m; i++)
-        v += (x[i] - mu * y[i]) * ix->v[k->idx[i]];
-    if (!isfinite(v))
-        return 0;
-    *value = v;
-    return 1;
+    rsv__kriging_system(&sc->in, RSV__KRIGING_COVARIANCE, m, px, py, pz, q, L, 0, x);
+    return rsv__kriging_solve_covariance(m, L, x, y, v, value);
 }
 
 /* The estimate at q (relative coordinates), as rsv__estimate: *nb the neighbours used,
@@ -297,9 +170,9 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths,
         rsv__scene_acc_init(sc, &acc, q, NULL);
         rsv__scene_candidates(sc, paths, &acc);
         cnt->candidates += acc.tested;
-        cnt->neighbours += acc.count;
-        *nb = acc.count;
-        return rsv__scene_idw_result(&acc);
+        cnt->neighbours += acc.sums.count;
+        *nb = acc.sums.count;
+        return rsv__idw_value(&acc.sums);
     }
     rsv__knn knn;
     rsv__scene_acc_init(sc, &acc, q, &knn);
@@ -315,22 +188,13 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths,
     if (rsv__scene_krige(sc, &knn, q, &value))
         return value;
     cnt->fallbacks++;
-    rsv__scene_acc idw; /* IDW over the kept neighbours */
-    rsv__scene_acc_init(sc, &idw, q, NULL);
+    rsv__idw_sums idw = {0, 0, 0, 0, 0}; /* IDW over the kept neighbours */
     for (int i = 0; i < knn.count; i++) {
         const uint32_t s = knn.idx[i];
-        idw.count++;
-        if (knn.d2[i] == 0) {
-            idw.zeros++;
-            idw.sum_zero += sc->ix.v[s];
-            continue;
-        }
-        const double w = rsv__idw_weight(&sc->in, knn.d2[i], (double)sc->ix.x[s] - q[0],
-                                         (double)sc->ix.y[s] - q[1], (double)sc->ix.z[s] - q[2]);
-        idw.sum_w += w;
-        idw.sum_wv += w * sc->ix.v[s];
+        rsv__idw_add(&sc->in, &idw, knn.d2[i], (double)sc->ix.x[s] - q[0], (double)sc->ix.y[s] - q[1],
+                     (double)sc->ix.z[s] - q[2], sc->ix.v[s]);
     }
-    return rsv__scene_idw_result(&idw);
+    return rsv__idw_value(&idw);
 }
 
 /* Marches the ray of pixel (i, j) as rsv__march does (without a trace): out gets DVR's
@@ -338,39 +202,21 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths,
 RSV_HD static inline void rsv__scene_march(const rsv__scene *sc, int paths, int i, int j,
                                            double out[4], rsv__ray_counts *cnt)
 {
-    rsv__ray ray;
     out[0] = out[1] = out[2] = out[3] = 0;
-    cnt->rays++;
-    if (!rsv__ray_begin(&sc->cam, i, j, sc->lo, sc->hi, sc->step, &ray))
-        return;
-    const double step = ray.step, t0 = ray.t0, t1 = ray.t1, *eye = ray.o, *d = ray.d;
     const int exact = sc->skip == RSV_SKIP_EXACT;
-    rsv__ray_acc acc;
-    rsv__ray_acc_init(&acc);
-    if (exact && !rsv__mask_live(sc->mask, sc->mask_tiles_x, i, j)) {
-        rsv__ray_pass_all(&ray, &acc, &cnt->skipped);
-        rsv__ray_result(&sc->comp, &acc, out);
+    rsv__walk w;
+    if (!rsv__walk_begin(&w, &sc->cam, i, j, sc->lo, sc->hi, sc->step, exact, sc->mask,
+                         sc->mask_tiles_x, cnt))
         return;
-    }
-    double k = 0;
-    for (;;) {
-        const double t = t0 + k * step;
-        if (!(t <= t1))
-            break;
-        const double q[3] = {eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]};
-        if (exact && rsv__ray_skip(&sc->mc, q, &ray, &k, &acc, &cnt->skipped))
+    for (int s; (s = rsv__walk_next(&w, &sc->mc, exact, cnt)) != RSV__WALK_END;) {
+        if (s != RSV__WALK_POINT)
             continue;
         uint32_t nb = 0;
-        const double v = rsv__scene_estimate(sc, paths, q, &nb, cnt);
-        cnt->estimates++;
-        const double steps = rsv__ray_add_value(&sc->comp, &acc, v, nb);
-        if (steps == 0) {
-            cnt->terminated++;
+        const double v = rsv__scene_estimate(sc, paths, w.q, &nb, cnt);
+        if (!rsv__walk_add(&w, &sc->comp, v, nb, cnt))
             break;
-        }
-        k += steps;
     }
-    rsv__ray_result(&sc->comp, &acc, out);
+    rsv__ray_result(&sc->comp, &w.acc, out);
 }
 
 /* The pixel (i, j) of a scene, as the CPU renderer stores it (paths: rsv__scene_paths). */

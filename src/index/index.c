@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "index.h"
+#include "walk.h"
 
 
 /* ---- octree ------------------------------------------------------------------------------ */
@@ -130,37 +131,20 @@ static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, 
 static void octree_candidates(const rsv__index *ix, const double q[3], double r, rsv__visit visit,
                               void *ctx)
 {
-    const rsv__octree *t = &ix->octree;
-    const double rp = rsv__padded(r);
-    const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
-    int32_t stack[RSV__OCTREE_STACK];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-        const rsv__octree_node *nd = &t->nodes[stack[--top]];
-        if (nd->count == 0 || nd->lo[0] > hi[0] || nd->hi[0] < lo[0] || nd->lo[1] > hi[1] ||
-            nd->hi[1] < lo[1] || nd->lo[2] > hi[2] || nd->hi[2] < lo[2])
-            continue;
-        if (nd->child < 0) {
-            visit(ctx, nd->start, nd->count);
-            continue;
-        }
-        for (int o = 7; o >= 0; o--) /* pushed in reverse: visited in octant (memory) order */
-            stack[top++] = nd->child + o;
-    }
+    rsv__octree_walk w;
+    rsv__octree_walk_query(&w, ix->octree.nodes, q, r);
+    size_t start, count;
+    while (rsv__octree_walk_next(&w, &start, &count))
+        visit(ctx, start, count);
 }
 
 int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size_t *count)
 {
     if (ix->kind != RSV_INDEX_OCTREE || ix->n == 0)
         return 0;
-    const float qf[3] = {(float)q[0], (float)q[1], (float)q[2]};
-    const rsv__octree_node *nd = &ix->octree.nodes[0];
-    for (int a = 0; a < 3; a++)
-        if (qf[a] < nd->lo[a] || qf[a] > nd->hi[a])
-            return 0;
-    while (nd->child >= 0)
-        nd = &ix->octree.nodes[nd->child + rsv__octree_octant(nd, qf[0], qf[1], qf[2])];
+    const rsv__octree_node *nd = rsv__octree_leaf_of(ix->octree.nodes, q);
+    if (!nd)
+        return 0;
     *start = nd->start;
     *count = nd->count;
     return 1;
@@ -187,31 +171,19 @@ static void merge_block(block_merge *m, size_t start, size_t end)
     m->end = end;
 }
 
-/* Visits the samples of the cells of a range, row by row (k, then j), in grid order:
- * with the dense table one block a row, else the occupied cells' blocks, neighbouring
- * blocks merged either way. Stops between rows once *stop (may be NULL) is set. */
+/* Visits the samples of the cells of a range in the grid walk's order (walk.h),
+ * neighbouring blocks merged. Stops once *stop (may be NULL) is set. */
 static void visit_range(const rsv__cell_grid *g, const int64_t lo[3], const int64_t hi[3],
                         rsv__visit visit, void *ctx, const int *stop)
 {
     block_merge m = {visit, ctx, 0, 0};
-    for (int64_t k = lo[2]; k <= hi[2]; k++)
-        for (int64_t j = lo[1]; j <= hi[1]; j++) {
-            if (stop && *stop)
-                return;
-            if (g->first) {
-                size_t start, end;
-                rsv__grid_row(g, lo[0], hi[0], j, k, &start, &end);
-                if (end > start)
-                    merge_block(&m, start, end);
-                continue;
-            }
-            for (int64_t i = lo[0]; i <= hi[0]; i++) {
-                uint32_t c = rsv__grid_find(g, i, j, k);
-                if (c != RSV__NO_CELL)
-                    merge_block(&m, g->start[c], g->start[c + 1]);
-            }
-        }
-    if (m.end > m.start)
+    rsv__grid_walk w;
+    rsv__grid_walk_init(&w, g, lo, hi);
+    size_t start, end;
+    while (!(stop && *stop) && rsv__grid_walk_next(&w, &start, &end))
+        if (end > start)
+            merge_block(&m, start, end);
+    if (m.end > m.start && !(stop && *stop))
         visit(ctx, m.start, m.end - m.start);
 }
 
@@ -348,20 +320,11 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
         return b.found;
     }
     const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
-    int32_t stack[RSV__OCTREE_STACK];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0 && !b.found) {
-        const rsv__octree_node *nd = &ix->octree.nodes[stack[--top]];
-        if (nd->count == 0 || nd->lo[0] > qhi[0] || nd->hi[0] < qlo[0] || nd->lo[1] > qhi[1] ||
-            nd->hi[1] < qlo[1] || nd->lo[2] > qhi[2] || nd->hi[2] < qlo[2])
-            continue;
-        if (nd->child < 0)
-            box_visit(&b, nd->start, nd->count);
-        else
-            for (int o = 7; o >= 0; o--)
-                stack[top++] = nd->child + o;
-    }
+    rsv__octree_walk w;
+    rsv__octree_walk_init(&w, ix->octree.nodes, qlo, qhi);
+    size_t start, count;
+    while (!b.found && rsv__octree_walk_next(&w, &start, &count))
+        box_visit(&b, start, count);
     return b.found;
 }
 

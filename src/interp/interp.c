@@ -127,15 +127,13 @@ const char *rsv_cpu_simd(void)
 typedef struct idw_acc {
     const rsv__interp *in;
     const double *q;
-    double sum_w, sum_wv;   /* over neighbours at distance > 0 */
-    double sum_zero;        /* intensities at distance 0 */
-    uint32_t count, zeros;
+    rsv__idw_sums sums;
     int test_radius;        /* 0 in leaf mode: every sample of the block counts */
     float keep2;            /* the float pre-filter's bound (see rsv__prefilter_bound) */
     size_t tested;          /* candidates handed over by the index */
 } idw_acc;
 
-/* One candidate: the exact test of SPEC §3 and its weight. */
+/* One candidate: the exact test of SPEC §3, then IDW's accumulator (estimate.h). */
 static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
 {
     const double *q = acc->q;
@@ -144,15 +142,7 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
     const double d2 = dx * dx + dy * dy + dz * dz;
     if (acc->test_radius && !(d2 < acc->in->r2))
         return;
-    acc->count++;
-    if (d2 == 0) {
-        acc->zeros++;
-        acc->sum_zero += ix->v[i];
-        return;
-    }
-    const double w = rsv__idw_weight(acc->in, d2, dx, dy, dz);
-    acc->sum_w += w;
-    acc->sum_wv += w * ix->v[i];
+    rsv__idw_add(acc->in, &acc->sums, d2, dx, dy, dz, ix->v[i]);
 }
 
 #define PREFILTER_CHUNK 64
@@ -243,13 +233,6 @@ IDW_VISIT(idw_visit, prefilter, )
 IDW_VISIT(idw_visit_avx512, prefilter_avx512, __attribute__((target("avx512f"))))
 #endif
 
-static double idw_result(const idw_acc *acc)
-{
-    if (acc->zeros)
-        return acc->sum_zero / acc->zeros; /* a neighbour at distance 0: their mean */
-    return acc->count ? acc->sum_wv / acc->sum_w : 0.0;
-}
-
 static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[3],
                          uint32_t *neighbours)
 {
@@ -268,10 +251,10 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
     }
     if (s) {
         s->tested += acc.tested;
-        s->within += acc.count;
+        s->within += acc.sums.count;
     }
-    *neighbours = acc.count;
-    return idw_result(&acc);
+    *neighbours = acc.sums.count;
+    return rsv__idw_value(&acc.sums);
 }
 
 /* ---- gathering (kriging, median) ---------------------------------------------------- */
@@ -372,19 +355,10 @@ size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3])
 static double idw_gathered(const rsv__interp *in, const rsv__scratch *s, size_t count,
                            const double q[3])
 {
-    idw_acc acc = {.in = in, .q = q};
-    for (size_t i = 0; i < count; i++) {
-        acc.count++;
-        if (s->d2[i] == 0) {
-            acc.zeros++;
-            acc.sum_zero += s->v[i];
-            continue;
-        }
-        const double w = rsv__idw_weight(in, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2]);
-        acc.sum_w += w;
-        acc.sum_wv += w * s->v[i];
-    }
-    return idw_result(&acc);
+    rsv__idw_sums sums = {0};
+    for (size_t i = 0; i < count; i++)
+        rsv__idw_add(in, &sums, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2], s->v[i]);
+    return rsv__idw_value(&sums);
 }
 
 double rsv__estimate(const rsv__interp *in, rsv__scratch *s, const double q[3],

@@ -8,7 +8,7 @@
 
 #include "interp.h"
 
-/* Moves the K nearest of the gathered neighbours to the front (ties: index order). */
+/* Moves the K nearest of the gathered neighbours to the front, in rsv__nearer's order. */
 static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
 {
     typedef struct { double d2; uint32_t order; uint32_t slot; } entry;
@@ -33,8 +33,7 @@ static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
         for (size_t i = gaps[g]; i < count; i++) {
             entry t = e[i];
             size_t j = i;
-            while (j >= gaps[g] && (e[j - gaps[g]].d2 > t.d2 ||
-                                    (e[j - gaps[g]].d2 == t.d2 && e[j - gaps[g]].order > t.order))) {
+            while (j >= gaps[g] && rsv__nearer(t.d2, t.order, e[j - gaps[g]].d2, e[j - gaps[g]].order)) {
                 e[j] = e[j - gaps[g]];
                 j -= gaps[g];
             }
@@ -85,14 +84,10 @@ int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const dou
         s->matrix_capacity = n * n;
     }
     double *A = s->matrix, *b = s->rhs;
-    for (size_t j = 0; j < m; j++) { /* column-major; the lower triangle is what LAPACK reads */
-        for (size_t i = j; i < m; i++)
-            A[j * n + i] = i == j ? 0.0
-                                  : rsv__variogram(in, s->px[i] - s->px[j], s->py[i] - s->py[j],
-                                              s->pz[i] - s->pz[j]);
+    /* column-major; the lower triangle is what LAPACK reads; the Lagrange row of ones */
+    rsv__kriging_system(in, RSV__KRIGING_GAMMA, (int)m, s->px, s->py, s->pz, q, A, n, b);
+    for (size_t j = 0; j < m; j++)
         A[j * n + m] = 1.0;
-        b[j] = rsv__variogram(in, s->px[j] - q[0], s->py[j] - q[1], s->pz[j] - q[2]);
-    }
     A[m * n + m] = 0.0;
     b[m] = 1.0;
     /* the factorisation and the solve called directly (LAPACKE_dsysv would query and

@@ -17,7 +17,7 @@
 
 #define LT 24 /* pixels a side of a tile: its lists are built and used by one thread (bench/RESULTS:
                24 against 16 and 32, film and the Au(111) close-up) */
-#define LANES 8  /* the estimate's sums, kept per lane (the same on every CPU) */
+#define LANES RSV__IDW_LANES /* the estimate's sums, kept per lane (estimate.h) */
 #define MAX_BUCKETS ((size_t)1 << 26)
 /* the parts of a tile's work, inlined into tile_c and tile_avx512 (compiled twice) */
 #define TILE_PART static inline __attribute__((always_inline))
@@ -807,52 +807,15 @@ TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const li
 
 /* ---- one pixel --------------------------------------------------------------------------- */
 
-/* The IDW weight of a neighbour at squared distance d2 > 0: for the powers 1 and 2 in single
- * precision (IEEE square root and division, the same on every CPU; the sums are in double),
- * kind 0 (any other power, or a radius too far from 1 for single precision: see
- * lists_power_kind) in double, as the march computes it. */
-static inline double lists_weight(int power_kind, double power, double d2)
-{
-    if (power_kind == 0)
-        return pow(d2, -0.5 * power);
-    float f = (float)d2;
-    f = f < FLT_MIN ? FLT_MIN : f;
-    return power_kind == 1 ? 1.0f / sqrtf(f) : 1.0f / f;
-}
-
-/* The interpolator's power kind for lists_weight: single precision holds 1/d and 1/d^2 of
- * every neighbour well only while r^2 lies in [1e-20, 1e20]. */
-static int lists_power_kind(const rsv__interp *in)
-{
-    return in->r2 >= 1e-20 && in->r2 <= 1e20 ? in->power_kind : 0;
-}
-
 /* What one estimate needs of the pixel's list and the field. */
 typedef struct window {
     const double *t, *h2;
     const float *v;
     size_t first, lo, end; /* the list, and its entries not yet passed by: [lo, end) */
     double r, r2, margin;
-    int power_kind; /* lists_power_kind */
+    int power_kind; /* rsv__idw_single_kind */
     double power;
 } window;
-
-typedef struct idw_sums {
-    double sw[LANES], swv[LANES], sz;
-    uint32_t count, zeros;
-} idw_sums;
-
-static double sums_result(const idw_sums *a)
-{
-    if (a->zeros)
-        return a->sz / a->zeros;
-    if (!a->count)
-        return 0.0;
-    const double *w = a->sw, *wv = a->swv; /* pairwise, in one order on every CPU */
-    const double sw = ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7]));
-    const double swv = ((wv[0] + wv[1]) + (wv[2] + wv[3])) + ((wv[4] + wv[5]) + (wv[6] + wv[7]));
-    return swv / sw;
-}
 
 /* The first entry to test for the point at t, in whole vectors of LANES from the list's
  * first entry, so that entry i always sums in lane (i - first) % LANES and the estimate does
@@ -874,7 +837,7 @@ static double estimate_c(window *wn, double t, uint32_t *nb, uint64_t *tested)
 {
     const size_t k0 = window_start(wn, t);
     const double stop = t + wn->r + wn->margin;
-    idw_sums a = {{0}, {0}, 0, 0, 0};
+    rsv__idw_lanes a = {{0}, {0}, 0, 0, 0};
     size_t base = k0;
     for (; base < wn->end && wn->t[base] < stop; base += LANES) {
         /* the lanes within r gathered without a branch (about half are), then weighted */
@@ -896,14 +859,14 @@ static double estimate_c(window *wn, double t, uint32_t *nb, uint64_t *tested)
                 a.sz += v;
                 continue;
             }
-            const double w = lists_weight(wn->power_kind, wn->power, d2s[l]);
+            const double w = rsv__idw_weight_single(wn->power_kind, wn->power, d2s[l]);
             a.sw[l] += w;
             a.swv[l] += w * (double)v;
         }
     }
     *tested += (base < wn->end ? base : wn->end) - k0;
     *nb = a.count;
-    return sums_result(&a);
+    return rsv__idw_lanes_value(&a);
 }
 
 #if RSV__HAVE_AVX512
@@ -920,7 +883,7 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
     const __m512d T = _mm512_set1_pd(t), R2 = _mm512_set1_pd(wn->r2), Z = _mm512_setzero_pd();
     const __m256 ONE = _mm256_set1_ps(1.0f), TINY = _mm256_set1_ps(FLT_MIN);
     __m512d sw = Z, swv = Z;
-    idw_sums a = {{0}, {0}, 0, 0, 0};
+    rsv__idw_lanes a = {{0}, {0}, 0, 0, 0};
     size_t base = k0;
     /* whole vectors, aligned (build_tile completes the list's last one with t = +inf); no
      * branch on a vector with no lane within r (a mispredicted one costs more than its
@@ -950,7 +913,7 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
     _mm512_storeu_pd(a.swv, swv);
     *tested += (base < end ? base : end) - k0;
     *nb = a.count;
-    return sums_result(&a);
+    return rsv__idw_lanes_value(&a);
 }
 #endif
 
@@ -1079,7 +1042,7 @@ TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all,
     rsv__ray_acc_init(&acc);
     const int npts = tb->npts[p];
     window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->start[p], tb->fill[p], in->r, in->r2, margin,
-                 lists_power_kind(in), in->power};
+                 rsv__idw_single_kind(in), in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
         if (tb->diff_cap < (size_t)npts + 2) { /* new counts start at zero */
@@ -1229,7 +1192,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     /* every point is estimated without skipping, and where an estimate of 0 is visible */
     const int all = !exact || !(clear >= 0);
     const rsv__interp *in = &r->field->in;
-    const int simd = in->simd == RSV__SIMD_AVX512 && lists_power_kind(in) != 0;
+    const int simd = in->simd == RSV__SIMD_AVX512 && rsv__idw_single_kind(in) != 0;
     const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
     lists_samples *s;
     if (current_samples(r, exact, clear, threads, &s))

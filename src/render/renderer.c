@@ -369,67 +369,34 @@ static rsv_status check_ready(rsv_renderer *r)
 
 /* ---- one ray ----------------------------------------------------------------------------- */
 
-/* A ray on its way: rsv__march's state between two points, so that a thread can walk two
- * rays at once (their skip jumps are long chains of dependent operations; walked side by
- * side, the processor overlaps them). */
+/* A ray on its way (render_math.h's stepper), and the points it has visited (for the cancel
+ * check). A thread walks two rays at once: their skip jumps are long chains of dependent
+ * operations; walked side by side, the processor overlaps them. */
 typedef struct ray_walk {
-    rsv__ray ray;
-    rsv__ray_acc acc;
-    double k;      /* the lattice index of the current point (fractional for legacy) */
-    unsigned iter; /* points visited (for the cancel check) */
-    int live;      /* 0 once the ray has ended */
+    rsv__walk w;
+    unsigned iter;
 } ray_walk;
 
-/* Begins the walk of pixel (i, j); returns 0 if its ray misses the bounds. With exact
- * skipping, a ray the mask has not live passes skippable cells only: all its points are
- * passed over at once, and it has no step to walk. */
-static inline int walk_begin(const rsv_renderer *r, int i, int j, int exact, ray_walk *w,
-                             rsv__ray_counts *stats)
-{
-    stats->rays++;
-    rsv__ray_acc_init(&w->acc);
-    w->k = 0;
-    w->iter = 0;
-    w->live = rsv__ray_begin(&r->cam, i, j, r->lo, r->hi, r->step, &w->ray);
-    if (w->live && exact && !rsv__mask_live(r->mask.live, r->mask.tiles_x, i, j)) {
-        rsv__ray_pass_all(&w->ray, &w->acc, &stats->skipped);
-        w->live = 0;
-        return 1;
-    }
-    return w->live;
-}
-
-/* The walk's next point: a jump over provably transparent space (exact), or an estimate
- * composited into the ray; clears w->live where the ray ends (its end, early termination,
- * a cancel). */
+/* The walk's next move: a jump over provably transparent space (exact), or an estimate
+ * composited into the ray; the walk ends at the ray's end, early termination or a cancel. */
 static inline void walk_step(const rsv_renderer *r, rsv__scratch *scratch,
-                             const rsv__compositing *comp, int exact, ray_walk *w,
+                             const rsv__compositing *comp, int exact, ray_walk *rw,
                              rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx)
 {
-    const rsv__ray *ray = &w->ray;
-    const double t = ray->t0 + w->k * ray->step;
-    if (!(t <= ray->t1) ||
-        ((++w->iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed))) {
+    rsv__walk *w = &rw->w;
+    if ((++rw->iter & 4095) == 0 && atomic_load_explicit(&r->cancel, memory_order_relaxed)) {
         w->live = 0; /* a long ray stops soon after a cancel; the image is discarded anyway */
         return;
     }
-    const double q[3] = {ray->o[0] + t * ray->d[0], ray->o[1] + t * ray->d[1], ray->o[2] + t * ray->d[2]};
-    if (exact && rsv__ray_skip(&r->mc, q, ray, &w->k, &w->acc, &stats->skipped))
+    if (rsv__walk_next(w, &r->mc, exact, stats) != RSV__WALK_POINT)
         return;
     uint32_t nb = 0;
     int fb = 0;
-    const double v = rsv__estimate(&r->field->in, scratch, q, &nb, &fb);
-    stats->estimates++;
+    const double v = rsv__estimate(&r->field->in, scratch, w->q, &nb, &fb);
     stats->fallbacks += (uint64_t)fb;
-    const double steps = rsv__ray_add_value(comp, &w->acc, v, nb);
+    rsv__walk_add(w, comp, v, nb, stats);
     if (trace)
-        trace(trace_ctx, t, q, v, rsv__normalised(v, r->inv_log_max), w->acc.C, w->acc.A);
-    if (steps == 0) {
-        stats->terminated++;
-        w->live = 0;
-        return;
-    }
-    w->k += steps;
+        trace(trace_ctx, w->t, w->q, v, rsv__normalised(v, r->inv_log_max), w->acc.C, w->acc.A);
 }
 
 #define WALKS 2 /* the rays a thread walks side by side */
@@ -445,21 +412,23 @@ static inline void march_walks(const rsv_renderer *r, rsv__scratch *scratch, int
     ray_walk w[WALKS];
     int hit[WALKS], live = 0;
     for (int m = 0; m < n; m++) {
-        hit[m] = walk_begin(r, px[m][0], px[m][1], exact, &w[m], stats);
+        hit[m] = rsv__walk_begin(&w[m].w, &r->cam, px[m][0], px[m][1], r->lo, r->hi, r->step, exact,
+                                 r->mask.live, r->mask.tiles_x, stats);
+        w[m].iter = 0;
         live |= hit[m];
         out[m][0] = out[m][1] = out[m][2] = out[m][3] = 0; /* a miss: the caller's background */
     }
     while (live) {
         live = 0;
         for (int m = 0; m < n; m++)
-            if (w[m].live) {
+            if (w[m].w.live) {
                 walk_step(r, scratch, &comp, exact, &w[m], stats, trace, trace_ctx);
-                live |= w[m].live;
+                live |= w[m].w.live;
             }
     }
     for (int m = 0; m < n; m++)
         if (hit[m])
-            rsv__ray_result(&comp, &w[m].acc, out[m]);
+            rsv__ray_result(&comp, &w[m].w.acc, out[m]);
 }
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
