@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/render/render_math.h"
+#include "../src/ray/walk.h"
 #include "../src/render/renderer_internal.h"
 #include "check.h"
 #include "film_data.h"

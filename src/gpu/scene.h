@@ -6,7 +6,7 @@
  * pointers address device memory when the CUDA backend runs it and host memory when the
  * host runs it (scene.c), so the tests run on the CPU the code the GPU runs. The functions
  * follow rsv__march and rsv__estimate step by step: the same candidates in the same order,
- * the same exact test, weights, skipping lattice and compositing (render_math.h). Only
+ * the same exact test, weights, skipping lattice and compositing (src/ray/). Only
  * kriging's solve differs: a Cholesky factorisation of the covariance form in double
  * instead of LAPACK's symmetric indefinite solver (the same weights, up to rounding), with
  * at most RSV__GPU_KRIGING_MAX neighbours.
@@ -22,7 +22,7 @@
 #include "../index/index.h"
 #include "../index/walk.h"
 #include "../interp/estimate.h"
-#include "../render/render_math.h"
+#include "../ray/walk.h"
 
 typedef struct rsv__scene {
     rsv__index ix;     /* by value: x, y, z, v, grid.start/first/slot_key/slot_cell, octree.nodes */

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "render_math.h"
+#include "../ray/camera.h"
 #include "rsv.h"
 
 static int read_numbers(const char *line, double *v, int max)

@@ -1,11 +1,11 @@
 /* macrocells.h — building and marking the macrocells of exact empty-space skipping
- * (internal; the per-point side, rsv__skippable_until, is in render_math.h). */
+ * (internal; the per-point side, rsv__skippable_until, is in ray/lattice.h). */
 #ifndef RSV_MACROCELLS_H
 #define RSV_MACROCELLS_H
 
 #include "../core/error_internal.h"
 #include "../index/index.h"
-#include "render_math.h"
+#include "../ray/lattice.h"
 
 /* The macrocells over the bounds [lo, hi] dilated by the radius rad: cells of side max(2
  * step, rad), enlarged until there are at most 4 Mi of them, each with the largest

@@ -14,7 +14,7 @@
 
 #include <stddef.h>
 
-#include "render_math.h"
+#include "../ray/lattice.h"
 
 #define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
 

@@ -369,7 +369,7 @@ static rsv_status check_ready(rsv_renderer *r)
 
 /* ---- one ray ----------------------------------------------------------------------------- */
 
-/* A ray on its way (render_math.h's stepper), and the points it has visited (for the cancel
+/* A ray on its way (ray/walk.h's stepper), and the points it has visited (for the cancel
  * check). A thread walks two rays at once: their skip jumps are long chains of dependent
  * operations; walked side by side, the processor overlaps them. */
 typedef struct ray_walk {

@@ -7,7 +7,7 @@
 #include "../interp/field_internal.h"
 #include "macrocells.h"
 #include "ray_mask.h"
-#include "render_math.h"
+#include "../ray/walk.h"
 #include "tf_internal.h"
 
 struct rsv_renderer {

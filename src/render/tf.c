@@ -8,7 +8,7 @@
 
 #include "../io/atomic_file.h"
 #include "colormap.h"
-#include "render_math.h"
+#include "../ray/composite.h"
 #include "rsv.h"
 #include "tf_internal.h"
 #include "../io/settings_internal.h"

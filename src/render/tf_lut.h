@@ -14,7 +14,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "render_math.h"
+#include "../ray/composite.h"
 
 #define RSV__TF_LUT_MAX_ERROR (1.0 / 4096) /* a quarter of SPEC §4's 1/1024 */
 #define RSV__TF_LUT_MIN_BITS 6
