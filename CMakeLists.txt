@@ -118,7 +118,8 @@ set(RSV_SOURCES
   src/render/annotate_box.c
   src/render/camera_path.c
   src/render/movie.c
-  src/gpu/scene.c
+  src/render/gpu_scene.c
+  src/gpu/device_field.c
   src/server/http.c
   src/server/guard.c
   src/server/handlers.c

@@ -34,6 +34,8 @@ rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
 rsv_c_test(test_ray_lists)
 rsv_c_test(test_tf_lut)
 rsv_c_test(test_gpu_scene)
+target_sources(test_gpu_scene PRIVATE support/scene_host.c) # the GPU code run on the host
+target_link_libraries(test_gpu_scene PRIVATE OpenMP::OpenMP_C)
 rsv_c_test(test_server)
 set_tests_properties(test_server PROPERTIES TIMEOUT 180)
 rsv_c_test(test_loaders ${FIXTURES})

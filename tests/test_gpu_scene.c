@@ -10,7 +10,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/gpu/scene_internal.h"
+#include "../src/gpu/device_field.h"
+#include "../src/render/gpu_scene.h"
+#include "support/scene_host.h"
 #include "../src/render/renderer_internal.h"
 #include "check.h"
 #include "film_data.h"
@@ -303,13 +305,13 @@ static void gpu_copy_failure(rsv_dataset *ds)
     rsv__error e1 = {""}, e2 = {""};
     const rsv_status s1 = rsv__field_gpu_samples(f, &e1, &g);
     CHECK(s1 != RSV_OK && g == NULL && e1.message[0]);
-    CHECK(f->gpu_status == s1); /* kept */
+    CHECK(f->device.status == s1); /* kept */
     CHECK(rsv__field_gpu_samples(f, &e2, &g) == s1 && strcmp(e1.message, e2.message) == 0);
     rsv_field_params fp;
     rsv_field_params_init(&fp);
     fp.radius = 0.0072;
     CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
-    CHECK(f->gpu_status == RSV_OK); /* forgotten with the old index */
+    CHECK(f->device.status == RSV_OK); /* forgotten with the old index */
     rsv_field_free(f);
 }
 

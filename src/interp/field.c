@@ -8,7 +8,6 @@
 #include <omp.h>
 #endif
 
-#include "../gpu/gpu.h"
 #include "../io/dataset_internal.h"
 #include "field_internal.h"
 
@@ -27,21 +26,23 @@ void rsv_field_params_init(rsv_field_params *p)
 rsv_field *rsv_field_create(void)
 {
     rsv_field *f = calloc(1, sizeof(rsv_field));
-    if (f && pthread_mutex_init(&f->gpu_lock, NULL) != 0) {
+    if (f && pthread_mutex_init(&f->device.lock, NULL) != 0) {
         free(f);
         return NULL;
     }
     return f;
 }
 
-/* The GPU's copy is of the index: it goes when the index does. */
+/* The device's copy is of the index: it goes when the index does. */
 static void drop_gpu_copy(rsv_field *f)
 {
-    pthread_mutex_lock(&f->gpu_lock);
-    rsv__gpu_samples_free(f->gpu);
-    f->gpu = NULL;
-    f->gpu_status = RSV_OK;
-    pthread_mutex_unlock(&f->gpu_lock);
+    rsv__device_copy *d = &f->device;
+    pthread_mutex_lock(&d->lock);
+    if (d->data)
+        d->free_data(d->data);
+    d->data = NULL;
+    d->status = RSV_OK;
+    pthread_mutex_unlock(&d->lock);
 }
 
 void rsv_field_free(rsv_field *f)
@@ -49,23 +50,9 @@ void rsv_field_free(rsv_field *f)
     if (!f)
         return;
     drop_gpu_copy(f);
-    pthread_mutex_destroy(&f->gpu_lock);
+    pthread_mutex_destroy(&f->device.lock);
     rsv__index_free(&f->ix);
     free(f);
-}
-
-rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rsv__gpu_samples **out)
-{
-    pthread_mutex_lock(&f->gpu_lock);
-    if (!f->gpu && f->gpu_status == RSV_OK) /* the first try (a failure, e.g. too little GPU
-                                              * memory, would fail again at every frame) */
-        f->gpu_status = rsv__gpu_samples_upload(&f->gpu, &f->gpu_err, &f->ix);
-    rsv_status st = f->gpu_status;
-    if (st != RSV_OK)
-        rsv__fail_copy(err, st, &f->gpu_err);
-    *out = f->gpu;
-    pthread_mutex_unlock(&f->gpu_lock);
-    return st;
 }
 
 const char *rsv_field_error(const rsv_field *f) { return f ? f->err.message : "no field"; }

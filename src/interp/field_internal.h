@@ -6,7 +6,16 @@
 
 #include "interp.h"
 
-struct rsv__gpu_samples;
+/* A copy of the field's samples and index on a device, made by the backend at first use
+ * (gpu/device_field.c) and opaque here: the field only frees it, through free_data, when
+ * its index goes (a rebuild, rsv_field_free). */
+typedef struct rsv__device_copy {
+    pthread_mutex_t lock;
+    void *data;
+    void (*free_data)(void *data);
+    rsv_status status; /* of the last try to make it: a failure is not retried */
+    rsv__error err;
+} rsv__device_copy;
 
 struct rsv_field {
     rsv__error err;
@@ -21,13 +30,7 @@ struct rsv_field {
     double build_seconds;
     uint64_t estimates, fallbacks;
     uint64_t id;       /* unique to each build in the process (what derived data is of) */
-    pthread_mutex_t gpu_lock;
-    struct rsv__gpu_samples *gpu; /* the samples and index on the GPU, made at first use */
-    rsv_status gpu_status;        /* of that upload's last try: a failure is not retried */
-    rsv__error gpu_err;
+    rsv__device_copy device; /* the samples and index on the GPU */
 };
-
-/* The field's samples and index on the GPU, uploaded by the first caller (any thread). */
-rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const struct rsv__gpu_samples **out);
 
 #endif

@@ -14,7 +14,8 @@
 #include <pthread.h>
 
 #include "../gpu/gpu.h"
-#include "../gpu/scene_internal.h"
+#include "../gpu/device_field.h"
+#include "gpu_scene.h"
 #include "../io/atomic_file.h"
 #include "png.h"
 #include "ray_lists.h"
