@@ -110,7 +110,11 @@ set(RSV_SOURCES
   src/render/renderer.c
   src/render/device_check.c
   src/render/ray_mask.c
-  src/render/ray_lists.c
+  src/render/lists/lists.c
+  src/render/lists/choose.c
+  src/render/lists/bin.c
+  src/render/lists/tile.c
+  src/render/lists/tile_avx512.c
   src/render/tf_lut.c
   src/render/view_json.c
   src/render/macrocells.c

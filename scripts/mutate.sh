@@ -48,7 +48,9 @@ if cmd == "check":
         for key in ("file", "why", "before", "after"):
             if not m.get(key):
                 print(f"{mid}: no '{key}'"); bad += 1
-        if m.get("file"):
+        if m.get("file") and not os.path.isfile(f"{root}/{m['file']}"):
+            print(f"{mid}: {m['file']}: no such file (has the code moved?)"); bad += 1
+        elif m.get("file"):
             n = text(m).count(m["before"])
             if n != 1:
                 print(f"{mid}: {m['file']}: the text before occurs {n} times: {m['before']}"); bad += 1

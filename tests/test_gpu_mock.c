@@ -109,7 +109,7 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     uint8_t *cpu = malloc(bytes), *gpu = malloc(bytes);
     rsv_renderer *rc = rsv_renderer_create(), *rg = rsv_renderer_create();
     if (rc)
-        rsv__renderer_use_lists(rc, 0); /* the march, which the GPU mirrors */
+        rc->debug.lists = 0; /* the march, which the GPU mirrors */
     rsv_render_stats sc, sg;
     CHECK(rsv_renderer_setup(rc, f, tf, &pc) == RSV_OK);
     CHECK(rsv_renderer_render(rc, cpu, &sc, NULL, NULL) == RSV_OK);
@@ -198,7 +198,7 @@ static void levels_and_bands(rsv_dataset *ds, const rsv_tf *tf)
     uint8_t *cpu = malloc(bytes), *gpu = malloc(bytes);
     rsv_renderer *rc = rsv_renderer_create(), *rg = rsv_renderer_create();
     if (rc)
-        rsv__renderer_use_lists(rc, 0); /* the march, which the GPU mirrors */
+        rc->debug.lists = 0; /* the march, which the GPU mirrors */
     CHECK(rsv_renderer_setup(rc, f, tf, &pc) == RSV_OK);
     CHECK(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK);
 
@@ -275,7 +275,7 @@ static void *render_thread(void *arg)
     uint8_t *img = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     j->bad = rsv_renderer_setup(r, j->field, j->tf, &p) != RSV_OK;
     for (int k = 0; k < 3 && !j->bad; k++)
         j->bad = rsv_renderer_render(r, img, NULL, NULL, NULL) != RSV_OK || memcmp(img, j->want, bytes) != 0;
@@ -293,7 +293,7 @@ static void two_threads(rsv_dataset *ds, const rsv_tf *tf)
     uint8_t *want = malloc((size_t)pc.width * pc.height * 4);
     rsv_renderer *rc = rsv_renderer_create();
     if (rc)
-        rsv__renderer_use_lists(rc, 0); /* the march, which the GPU mirrors */
+        rc->debug.lists = 0; /* the march, which the GPU mirrors */
     CHECK(rsv_renderer_setup(rc, f, tf, &pc) == RSV_OK);
     CHECK(rsv_renderer_render(rc, want, NULL, NULL, NULL) == RSV_OK);
     thread_job jobs[2] = {{f, tf, want, 0}, {f, tf, want, 0}};
@@ -320,7 +320,7 @@ static void flags_sent_once(rsv_dataset *ds, const rsv_tf *tf)
     uint8_t *cpu = malloc(bytes), *gpu = malloc(bytes);
     rsv_renderer *rc = rsv_renderer_create(), *rg = rsv_renderer_create();
     if (rc)
-        rsv__renderer_use_lists(rc, 0); /* the march, which the GPU mirrors */
+        rc->debug.lists = 0; /* the march, which the GPU mirrors */
     CHECK(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK && rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
     const size_t cells = (size_t)rg->mc.dims[0] * rg->mc.dims[1] * rg->mc.dims[2];
     rsv_tf *other = rsv_tf_create();
@@ -364,7 +364,7 @@ static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const scene_case *
     const rsv_render_params p = params(c, 32, 24, device);
     rsv_renderer *r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     rsv_status st = rsv_renderer_setup(r, f, tf, &p);
     rsv_renderer_device_info(r, d);
     if (st == RSV_OK)

@@ -40,7 +40,7 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     p.device = RSV_DEVICE_CPU;
     rsv_renderer *r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     CHECK_MSG(rsv_renderer_setup(r, f, tf, &p) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(r));
     const size_t bytes = (size_t)p.width * (size_t)p.height * 4;
     uint8_t *cpu = malloc(bytes), *host = malloc(bytes), *prog = malloc(bytes);
@@ -95,7 +95,7 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
         pg.device = RSV_DEVICE_CUDA;
         rsv_renderer *rg = rsv_renderer_create();
         if (rg)
-            rsv__renderer_use_lists(rg, 0); /* the march, which the GPU mirrors */
+            rg->debug.lists = 0; /* the march, which the GPU mirrors */
         rsv_render_stats sg;
         CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(rg));
         CHECK_MSG(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK, "%s: %s", c->name,
@@ -211,7 +211,7 @@ static void clear_intensities(rsv_dataset *ds)
         p.device = RSV_DEVICE_CPU;
         rsv_renderer *r = rsv_renderer_create();
         if (r)
-            rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+            r->debug.lists = 0; /* the march, which the GPU mirrors */
         CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
         const size_t bytes = (size_t)p.width * (size_t)p.height * 4;
         uint8_t *fast = malloc(bytes), *full = malloc(bytes);
@@ -277,7 +277,7 @@ static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
     p.width = p.height = 8;
     rsv_renderer *r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     uint8_t px[8 * 8 * 4];
     CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
     CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_OK);
@@ -356,7 +356,7 @@ static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
     p.width = p.height = 16;
     rsv_renderer *r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     char info[256];
     const int gpu = rsv_cuda_available(info, sizeof info);
     CHECK(strlen(info) > 0);
@@ -389,7 +389,7 @@ static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
     f = build_field(ds, &c);
     r = rsv_renderer_create();
     if (r)
-        rsv__renderer_use_lists(r, 0); /* the march, which the GPU mirrors */
+        r->debug.lists = 0; /* the march, which the GPU mirrors */
     p.device = RSV_DEVICE_CPU;
     CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
     char why[256] = "";

@@ -53,11 +53,11 @@ static rsv_render_stats render_one(rsv_renderer *r, rsv_field *f, const rsv_tf *
     rsv_render_stats st;
     memset(&st, 0, sizeof st);
     CHECK(rsv_renderer_setup(r, f, tf, p) == RSV_OK);
-    rsv__renderer_use_lists(r, lists ? 2 : 0); /* these images are small: the lists always */
+    r->debug.lists = lists ? 1 : 0; /* these images are small: the lists always */
     CHECK(progressive ? rsv_renderer_render_progressive(r, img, 8, NULL, NULL, &st) == RSV_OK
                       : rsv_renderer_render(r, img, &st, NULL, NULL) == RSV_OK);
     if (used)
-        *used = r->lists_used;
+        *used = r->debug.lists_used;
     return st;
 }
 
@@ -93,7 +93,7 @@ static void view_of(rsv_render_params *p, int view, const double lo[3], const do
 /* Images within the stated tolerance of the march's (the weights are rounded to single
  * precision here: at most 1 in 255, in at most 0.2 % of the channels), the same points, and
  * with exact skipping no more points estimated than the march's cells allow; all with DVR's
- * colours from log and the TF as the march computes them (RSV_TF_LUT=0). With the table of
+ * colours from log and the TF as the march computes them (debug.tf_lut = 0, as RSV_TF_LUT=0 sets it). With the table of
  * colours (the default, tf_lut.h: each point's colour within 1/4096), DVR images within 1 in
  * 255 but where a ray's opacity crosses the termination threshold a point earlier or later
  * (that point's colour, at most (1 - 0.99) of full scale: 4 in 255), in at most 0.1 % of the
@@ -111,7 +111,7 @@ static void against_march(void)
     const double powers[4] = {1, 2, 1.5, 16}; /* (16: weights beyond single precision) */
     int cases = 0, lit_cases = 0, lut_worst = 0, ended_cases = 0;
     size_t worst_channels = 0, lut_channels = 0;
-    setenv("RSV_TF_LUT", "0", 1);
+    r->debug.tf_lut = 0;
     for (int pw = 0; pw < 4; pw++) {
         rsv_field *f = field_with(ds, powers[pw]);
         for (int view = 0; view < VIEWS; view++)
@@ -130,15 +130,15 @@ static void against_march(void)
                     p.skip = RSV_SKIP_NONE;
                     const rsv_render_stats ln = render_one(r, f, tf, &p, 1, progressive, c, NULL);
                     const rsv_render_stats mn = render_one(r, f, tf, &p, 0, progressive, e, NULL);
-                    CHECK_MSG(!r->lists_lut_used, "u=%g view %d: the table was used with RSV_TF_LUT=0",
+                    CHECK_MSG(!r->debug.lists_lut_used, "u=%g view %d: the table was used with RSV_TF_LUT=0",
                               powers[pw], view);
                     if (mode == RSV_MODE_DVR) { /* the table's colours, against the march */
                         rsv_render_params q = p;
                         q.skip = RSV_SKIP_EXACT;
-                        unsetenv("RSV_TF_LUT");
+                        r->debug.tf_lut = 1;
                         uint8_t *g = malloc(bytes), *gn = malloc(bytes);
                         render_one(r, f, tf, &q, 1, progressive, g, NULL);
-                        CHECK_MSG(r->lists_lut_used, "u=%g view %d progressive %d: the table was not used",
+                        CHECK_MSG(r->debug.lists_lut_used, "u=%g view %d progressive %d: the table was not used",
                                   powers[pw], view, progressive);
                         q.skip = RSV_SKIP_NONE; /* its exact skipping equals none, bit for bit */
                         render_one(r, f, tf, &q, 1, progressive, gn, NULL);
@@ -148,10 +148,10 @@ static void against_march(void)
                         q.skip = RSV_SKIP_EXACT; /* an earlier termination threshold: no table */
                         q.opacity_threshold = 0.9;
                         render_one(r, f, tf, &q, 1, progressive, gn, NULL);
-                        CHECK_MSG(!r->lists_lut_used, "u=%g view %d: the table was used at threshold 0.9",
+                        CHECK_MSG(!r->debug.lists_lut_used, "u=%g view %d: the table was used at threshold 0.9",
                                   powers[pw], view);
                         free(gn);
-                        setenv("RSV_TF_LUT", "0", 1);
+                        r->debug.tf_lut = 0;
                         size_t over1 = 0;
                         for (size_t k = 0; k < bytes; k++)
                             over1 += abs(g[k] - b[k]) > 1;
@@ -205,7 +205,7 @@ static void against_march(void)
            worst_channels, bytes);
     printf("with the table of DVR colours: at most %zu of %zu channels differ, by up to %d\n", lut_channels,
            bytes, lut_worst);
-    unsetenv("RSV_TF_LUT");
+    r->debug.tf_lut = 1;
     rsv_renderer_free(r);
     rsv_tf_free(tf);
     free(a);
@@ -533,10 +533,10 @@ static void declined_and_cache(void)
             p.width = p.height = side[big];
             uint8_t *img = malloc((size_t)side[big] * (size_t)side[big] * 4);
             CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
-            rsv__renderer_use_lists(r, 1);
+            r->debug.lists = -1;
             CHECK(rsv_renderer_render(r, img, NULL, NULL, NULL) == RSV_OK);
-            CHECK_MSG(r->lists_used == big, "%dx%d image of %.0f samples: lists used %d", side[big],
-                      side[big], n, r->lists_used);
+            CHECK_MSG(r->debug.lists_used == big, "%dx%d image of %.0f samples: lists used %d", side[big],
+                      side[big], n, r->debug.lists_used);
             free(img);
         }
     }
@@ -550,16 +550,16 @@ static void declined_and_cache(void)
         p.threads = 1;
         const rsv_render_stats want = render_one(r, f, tf, &p, 0, 0, b, NULL);
         CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
-        rsv__renderer_use_lists(r, 2);
-        r->lists_fault = fault;
+        r->debug.lists = 1;
+        r->debug.lists_fault = fault;
         rsv_render_stats got;
         memset(a, 0x55, bytes);
         CHECK(rsv_renderer_render(r, a, &got, NULL, NULL) == RSV_OK);
-        r->lists_fault = 0;
-        CHECK_MSG(!r->lists_used && memcmp(a, b, bytes) == 0 && got.estimates == want.estimates &&
+        r->debug.lists_fault = 0;
+        CHECK_MSG(!r->debug.lists_used && memcmp(a, b, bytes) == 0 && got.estimates == want.estimates &&
                       got.skipped == want.skipped && got.rays == want.rays,
                   "fault %d: lists used %d, differs by %d, estimates %llu/%llu, rays %llu/%llu", fault,
-                  r->lists_used, max_diff(a, b, bytes), (unsigned long long)got.estimates,
+                  r->debug.lists_used, max_diff(a, b, bytes), (unsigned long long)got.estimates,
                   (unsigned long long)want.estimates, (unsigned long long)got.rays,
                   (unsigned long long)want.rays);
         CHECK_MSG(fault == 2 || r->lists == NULL, "out of memory: the lists' memory is kept");
@@ -574,7 +574,7 @@ static void declined_and_cache(void)
     int calls = 0;
     memset(b, 0, bytes);
     CHECK(rsv_renderer_render(r, b, NULL, cancel_at_half, &calls) == RSV_ERR_CANCELLED);
-    CHECK(calls > 1 && r->lists_used);
+    CHECK(calls > 1 && r->debug.lists_used);
     CHECK(rsv_renderer_render(r, b, NULL, NULL, NULL) == RSV_OK && memcmp(a, b, bytes) == 0);
     /* the camera the renderer reports, set again, is the same view to the bit, also where
      * normalising its forward vector once more would move it by an ulp */

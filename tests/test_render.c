@@ -378,7 +378,7 @@ static void ray_mask(void)
     const size_t bytes = (size_t)W * H * 4;
     uint8_t *a = malloc(bytes), *b = malloc(bytes);
     rsv_renderer *r = rsv_renderer_create();
-    rsv__renderer_use_lists(r, 0); /* the mask is the march's */
+    r->debug.lists = 0; /* the mask is the march's */
     int answered = 0, gave_up = 0;
     for (int view = 0; view < VIEWS; view++)
         for (int mode = RSV_MODE_DVR; mode <= RSV_MODE_SUM; mode++)

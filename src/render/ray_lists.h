@@ -34,7 +34,7 @@ void rsv__lists_free(struct rsv__lists *l);
 void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
 
 /* 1 if the renderer's set-up takes the lists for its level of pixels every stride-th
- * (see above; RSV_LISTS=0 or 1 in the environment, or rsv__renderer_use_lists, decide
+ * (see above; the renderer's debug.lists, from RSV_LISTS=0 or 1 in the environment, decides
  * otherwise). */
 int rsv__lists_usable(const rsv_renderer *r, int stride);
 

@@ -43,7 +43,10 @@ rsv_renderer *rsv_renderer_create(void)
     rsv_renderer *r = calloc(1, sizeof *r);
     if (r) {
         atomic_init(&r->cancel, 0);
-        r->lists_mode = 1;
+        const char *lists = getenv("RSV_LISTS"), *lut = getenv("RSV_TF_LUT");
+        r->debug.lists = lists && lists[0] == '1' ? 1 : lists && lists[0] == '0' ? 0 : -1;
+        r->debug.tf_lut = !(lut && lut[0] == '0');
+        r->debug.mask = 1;
     }
     return r;
 }
@@ -487,11 +490,10 @@ static int gpu_poll(void *ctx, double fraction)
 
 void rsv__renderer_use_mask(rsv_renderer *r, int on)
 {
-    r->mask_off = !on;
+    r->debug.mask = on;
     invalidate_view(r);
 }
 
-void rsv__renderer_use_lists(rsv_renderer *r, int mode) { r->lists_mode = mode; }
 
 /* The ray mask of the current camera and skip flags; every tile live when turned off, and
  * where exact skipping is not used (the walk would not read it). Returns 1 if it was built
@@ -500,7 +502,7 @@ static int prepare_mask(rsv_renderer *r)
 {
     if (r->mask_valid)
         return 0;
-    if (!r->mask_off && r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode)
+    if (r->debug.mask && r->p.skip == RSV_SKIP_EXACT && !r->field->params.leaf_mode)
         rsv__ray_mask_build(&r->mask, &r->mc, &r->cam);
     r->mask_valid = 1;
     return 1;
@@ -533,7 +535,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
 {
     if (r->device.device == RSV_DEVICE_CUDA)
         return render_level_gpu(r, rgba, stride, skip_coarser, stats, progress, user);
-    r->lists_used = r->lists_lut_used = 0;
+    r->debug.lists_used = r->debug.lists_lut_used = 0;
     if (rsv__lists_usable(r, stride)) {
         rsv__ray_counts cnt = {0};
         const int lr = rsv__lists_render(r, rgba, stride, skip_coarser, &cnt, progress, user);
@@ -542,7 +544,7 @@ static rsv_status render_level(rsv_renderer *r, uint8_t *rgba, int stride, int s
             r->lists = NULL;
         }
         if (lr == 0) {
-            r->lists_used = 1;
+            r->debug.lists_used = 1;
             add_counts(stats, &cnt);
             return atomic_load(&r->cancel) ? RSV_ERR_CANCELLED : RSV_OK;
         }

@@ -10,6 +10,20 @@
 #include "../ray/walk.h"
 #include "tf_internal.h"
 
+/* What comparisons and tests change of a renderer, in one place, read from the environment
+ * once when it is made (never during a render) and set directly by the C tests:
+ * RSV_LISTS=0 marches always, RSV_LISTS=1 takes the image-order lists wherever they serve
+ * (any image size); RSV_TF_LUT=0 computes DVR's colours from log and the TF, not the table. */
+typedef struct rsv__render_debug {
+    int lists;       /* -1 the lists where they pay (the default), 0 never, 1 wherever usable */
+    int tf_lut;      /* 1 the table of DVR colours where it holds (the default), 0 never */
+    int mask;        /* 1 the ray mask (the default), 0 every ray marched as if it were live */
+    int lists_fault; /* 0, or the lists' second tile fails (1 out of memory, 2 too big), or
+                        3: finding the samples exact skipping keeps runs out of memory */
+    int lists_used;     /* out: 1 if the last level rendered came from the lists */
+    int lists_lut_used; /* out: 1 if its DVR colours came from the table (tf_lut.h) */
+} rsv__render_debug;
+
 struct rsv_renderer {
     rsv__error err;
     rsv_field *field;
@@ -35,14 +49,8 @@ struct rsv_renderer {
     rsv__ray_mask mask;    /* the pixels whose rays can meet a cell not skippable */
     int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
                               rsv__renderer_use_mask: built before the next render */
-    int mask_off;          /* tests: march every ray (rsv__renderer_use_mask) */
-    int lists_mode;        /* 1 (the default, set at creation): the lists where they pay;
-                              0 march always, 2 lists always (rsv__renderer_use_lists) */
-    struct rsv__lists *lists; /* ray_lists.c's samples of the current view (NULL until used) */
-    int lists_used;        /* tests: 1 if the last level rendered came from the lists */
-    int lists_lut_used;    /* tests: 1 if its DVR colours came from the table (tf_lut.h) */
-    int lists_fault;       /* tests: the lists' second tile fails (1 out of memory, 2 too big), or
-                              3: finding the samples exact skipping keeps runs out of memory */
+    struct rsv__lists *lists; /* lists/'s samples of the current view (NULL until used) */
+    rsv__render_debug debug;
     char *view_note;       /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
     atomic_int cancel;
     int ready;
@@ -56,11 +64,9 @@ struct rsv_renderer {
 typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double value, double s,
                               const double C[3], double A);
 /* Tests: on = 0 marches every ray, as if the ray mask had every tile live (the default, 1,
- * answers the rays that can only meet skippable cells without marching them). */
+ * answers the rays that can only meet skippable cells without marching them): debug.mask,
+ * with the mask made again. */
 void rsv__renderer_use_mask(rsv_renderer *r, int on);
-/* Tests: mode 0 marches where the image-order lists (ray_lists.h) would be used, 2 uses them
- * for any image size (the default, 1, only for images large enough to pay). */
-void rsv__renderer_use_lists(rsv_renderer *r, int mode);
 
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
