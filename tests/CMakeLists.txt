@@ -5,6 +5,8 @@
 set(PY /usr/bin/python3)
 find_package(Threads REQUIRED)
 set(FIXTURES ${CMAKE_CURRENT_BINARY_DIR}/fixtures)
+# the full real measurements, where the machine has them; without them the real-data tests
+# run on the repository's crops in data/ (or fail under RSV_REQUIRE_DATA=1: tests/rsvtest.py)
 set(SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
 
 add_test(NAME fixtures COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/fixtures/make_fixtures.py ${FIXTURES})
@@ -108,6 +110,7 @@ rsv_py_test(test_simulate)
 rsv_py_test(test_info FIXTURES_REQUIRED loader_files)
 rsv_py_test(test_probe)
 rsv_py_test(test_real_data)
+rsv_py_test(test_crops)
 rsv_py_test(test_render_reference)
 rsv_py_test(test_render_cli)
 rsv_py_test(test_first_image)

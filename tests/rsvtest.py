@@ -10,7 +10,10 @@ import zlib
 
 RSV = sys.argv[1]
 FIXTURES = sys.argv[2]
-SHARED = sys.argv[3]
+SHARED = sys.argv[3]  # ../shared/data: the full real measurements, where this machine has them
+DATA = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
+# the repository's crops of the full files (data/README.md, scripts/make-crops.py)
+CROPS = {"au111-34idc.h5": "au111-crop.h5", "zr-dac-1idc.h5": "zr-crop.h5"}
 failures = []
 
 
@@ -30,6 +33,34 @@ def info_json(*args):
         fail(f"rsv info --json {' '.join(map(str, args))}: exit {rc}: {err.strip()}")
         return None
     return json.loads(out)
+
+
+def real_data(name, crop_ok):
+    """The real data set `name` of ../shared/data, for a test: returns (path, full).
+
+    The full file when it exists (full = True). Without it: with RSV_REQUIRE_DATA=1 in the
+    environment (CI, where ../shared/data is there) the test fails, naming the missing path,
+    and (None, False) comes back; otherwise, when the caller's assertions also hold on the
+    repository's crop (crop_ok), the crop in data/ (full = False: the caller checks what
+    holds on it), and if they do not, (None, False) after a loud SKIP line naming the path.
+    A crop missing from data/ is a failure (the checkout is broken)."""
+    full = os.path.join(SHARED, name)
+    if os.path.exists(full):
+        return full, True
+    if os.environ.get("RSV_REQUIRE_DATA") == "1":
+        fail(f"{full} is missing, and RSV_REQUIRE_DATA=1 requires the full real data set "
+             f"(../shared/data next to the checkout)")
+        return None, False
+    if not crop_ok:
+        print(f"SKIP: {full} is missing: the checks of the full {name} are not run "
+              f"(they do not hold on the crop data/{CROPS[name]})", file=sys.stderr)
+        return None, False
+    crop = os.path.join(DATA, CROPS[name])
+    if not os.path.exists(crop):
+        fail(f"{crop} is missing (the repository's crop of {name}; scripts/make-crops.py makes it)")
+        return None, False
+    print(f"NOTE: {full} is missing: running on the repository's crop {crop}", file=sys.stderr)
+    return crop, False
 
 
 def fail(msg):

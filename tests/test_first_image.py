@@ -3,9 +3,10 @@
 
 For the `crystal` preset (a sparse lattice of spots over isolated 1-2 count noise pixels,
 where the simulator's UB matrix says where every spot is), the other presets and the two real
-data sets of ../shared/data: the default image shows the strongest features, each projected
-through the camera recorded in the PNG's rsv:view chunk (SPEC §5), and its lit fraction stays
-small (no empty and no opaque frame). Spots must stand out of the ring around them; extended
+data sets (../shared/data, else the repository's crops in data/): the default image shows
+the strongest features, each projected through the camera recorded in the PNG's rsv:view
+chunk (docs/conventions.md §5), and its lit fraction stays small (no empty and no opaque
+frame). Spots must stand out of the ring around them; extended
 features (a rod, a shell, one large peak) must be lit where they are. Also: the settings line,
 the analysis's stability under changes of the threshold, and MIP's background."""
 import json
@@ -16,7 +17,7 @@ import h5py
 import numpy as np
 from scipy.spatial import cKDTree
 
-from rsvtest import SHARED, check, finish, read_png, run, tmpdir
+from rsvtest import check, finish, read_png, real_data, run, tmpdir
 
 FLAVOUR = sys.argv[4] if len(sys.argv) > 4 else "plain"
 d = tmpdir()
@@ -187,16 +188,17 @@ for preset, extra, lit_max in (("film-small", [], 0.4), ("powder", ["--frames", 
         diag = np.linalg.norm(q.max(axis=0) - q.min(axis=0))
         judge(preset, lum, view, strongest_maxima(q[keep], inten[keep], 20, 0.05 * diag), False, lit_max)
 
-# ---- the real data sets ----
-au = os.path.join(SHARED, "au111-34idc.h5")
-zr = os.path.join(SHARED, "zr-dac-1idc.h5")
-if os.path.exists(au):
+# ---- the real data sets (the full files of ../shared/data, else the repository's crops,
+# on which the same checks hold: rsvtest.real_data) ----
+au, _full = real_data("au111-34idc.h5", crop_ok=True)
+zr, _full = real_data("zr-dac-1idc.h5", crop_ok=True)
+if au:
     q, inten, _ = load(au)
     lum, view = default_render("au111", au)
     if lum is not None:
         diag = np.linalg.norm(q.max(axis=0) - q.min(axis=0))
         judge("au111", lum, view, strongest_maxima(q, inten, 10, 0.05 * diag), False, 0.4)
-if os.path.exists(zr):
+if zr:
     q, inten, _ = load(zr)
     lum, view = default_render("zr", zr, "1024x1024")
     if lum is not None:

@@ -5,7 +5,7 @@ import os
 import h5py
 import numpy as np
 
-from rsvtest import FIXTURES, SHARED, check, finish, info_json, run, tmpdir
+from rsvtest import FIXTURES, check, finish, info_json, run, tmpdir
 
 from test_info_common import compare
 

@@ -1,24 +1,26 @@
 #!/usr/bin/python3
-"""The real Au(111) Bragg peak of ../shared/data (1,140,133 samples, APS 34-ID-C): rsv info
-reads all of it with the right counts, bounds and statistics, and estimates the pixel and
-rocking-step spacings; rsv slice draws its peak. Skipped (77) when the file is absent."""
+"""The real Au(111) Bragg peak (APS 34-ID-C): rsv info reads all of it with the right counts,
+bounds and statistics, and estimates the pixel and rocking-step spacings; rsv slice draws
+its peak. On the full file of ../shared/data (1,140,133 samples) where it is; without it on
+the repository's crop data/au111-crop.h5 (503,490 samples: every check holds on it), or,
+with RSV_REQUIRE_DATA=1, a failure naming the missing file (rsvtest.real_data)."""
 import os
-import sys
 
 import h5py
 import numpy as np
 
-from rsvtest import SHARED, check, finish, info_json, run, tmpdir
+from rsvtest import check, finish, info_json, real_data, run, tmpdir
 from test_info_common import compare
 
-# The real Au(111) measurement.
-au = os.path.join(SHARED, "au111-34idc.h5")
-if not os.path.exists(au):
-    print(f"test_info: {au} missing", file=sys.stderr)
-    sys.exit(77)
+# The real Au(111) measurement (or its crop).
+au, full = real_data("au111-34idc.h5", crop_ok=True)
+if au is None:
+    finish("test_real_data")
+count = 1140133 if full else 503490
 info = info_json(au)
 if info:
-    check(info["samples"]["read"] == 1140133 and info["samples"]["kept"] == 1140133, "au111: counts")
+    check(info["samples"]["read"] == count and info["samples"]["kept"] == count,
+          f"au111: counts {info['samples']['read']}, {info['samples']['kept']} (expected {count})")
     with h5py.File(au) as f:
         g = f["/entry/data"]
         q = np.stack([g[k][()].astype(float) for k in ("qx", "qy", "qz", "intensity")], axis=1)
