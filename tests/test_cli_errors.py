@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Bad input through the CLI: one clear line naming the file, the place and the problem, the
-exit status of SPEC §8 (1 failure, 2 usage), never a crash."""
+exit status of docs/conventions.md §8 (1 failure, 2 usage), never a crash."""
 import os
 
 from rsvtest import FIXTURES, check, finish, run, tmpdir

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""A sample exactly at distance r is not a neighbour (SPEC §3: within r, d < r), on every path
-that estimates (issue #28): `rsv probe` (IDW1, IDW2, kriging; grid and octree), the ray march
+"""A sample exactly at distance r is not a neighbour (docs/conventions.md §3: within r,
+d < r), on every path that estimates (issue #28): `rsv probe` (IDW1, IDW2, kriging; grid and octree), the ray march
 (the trace of a ray along a lattice line) and the image-order lists (a 1x1 sum image whose
 transfer function is steep around the right answer). Samples lie on a lattice of 0.25 (exact in
 float32 about the origin 0), so distances of exactly r = 0.375 (0.375 along an axis, and
@@ -175,8 +175,8 @@ rc, out, err = run("probe", med, "--points", centre, "--radius", "0.1", "--thres
 row = [float(x) for x in out.strip().splitlines()[-1].split(",")] if rc == 0 else []
 check(rc == 0 and row[3] == 10000, f"median at exactly MEDIAN_RADIUS: the centre kept: {rc} {out.strip()[-120:]} {err[-200:]}")
 
-# the median filter's decision (SPEC §2): drop when |I - median| > sigma sqrt(median): with
-# MEDIAN_RADIUS 0.3 the centre's neighbourhood is itself and its six neighbours (100 each),
+# the median filter's decision (docs/conventions.md §2): drop when
+# |I - median| > sigma sqrt(median): with MEDIAN_RADIUS 0.3 the centre's neighbourhood is itself and its six neighbours (100 each),
 # median 100, so with sigma 15 a centre of 600 is dropped (500 > 150) and one of 200 kept
 # (100 < 150); sigma x median (1500) would keep both
 for centre_i, dropped in ((600, True), (200, False)):

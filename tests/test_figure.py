@@ -1,8 +1,8 @@
 #!/usr/bin/python3
 """Annotated figures tell the truth (issue #21). The figure records what it draws in its
 rsv:view chunk ("annotation": the box, the tick labels, the axis names, a scale bar), and the
-record is checked against the camera (SPEC §5) computed here: each tick lies where its value
-on an edge of the box projects; every label lies inside the figure and no two labels overlap,
+record is checked against the camera (docs/conventions.md §5) computed here: each tick
+lies where its value on an edge of the box projects; every label lies inside the figure and no two labels overlap,
 at any size (160 px up); each axis name lies beside the visible part of its edge; a close-up
 (a camera inside the box) gets ticks on the edges it sees; and a view that sees no edge gets a
 scale bar whose length in pixels is its length in 1/angstrom at the look-at point's depth."""
@@ -36,7 +36,7 @@ def figure(name, *args):
 
 
 def camera(v):
-    """SPEC §5: f, u = normalize(z - (z.f) f) (+y when f is along z), r = f x u."""
+    """docs/conventions.md §5: f, u = normalize(z - (z.f) f) (+y when f is along z), r = f x u."""
     f = np.array(v["forward"], float)
     f /= np.linalg.norm(f)
     up = np.array([0.0, 0, 1])

@@ -24,7 +24,7 @@ d = tmpdir()
 
 
 def project(view, pts):
-    """Pixel (i, j) of points through SPEC §5's camera; nan behind the eye."""
+    """Pixel (i, j) of points through docs/conventions.md §5's camera; nan behind the eye."""
     e, f = np.array(view["eye"]), np.array(view["forward"], dtype=float)
     f /= np.linalg.norm(f)
     z = np.array([0.0, 0, 1])

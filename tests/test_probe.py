@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rsv probe and rsv slice against an independent double-precision reference (scipy cKDTree
-+ numpy, following SPEC §3 literally) on a simulated film: IDW with powers 1, 2, 3, an
-anisotropic metric, kriging with numpy.linalg.solve; slices agree with probes; bad
++ numpy, following docs/conventions.md §3 literally) on a simulated film: IDW with powers
+1, 2, 3, an anisotropic metric, kriging with numpy.linalg.solve; slices agree with probes; bad
 values give clear errors and exit codes."""
 import os
 

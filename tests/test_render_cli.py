@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """rsv render and rsv movie from the command line: every bad value gives a clear message
-and the exit status of SPEC §8, never a crash, and never touches an existing output; the
-legacy config.txt and DEFAULT_FOLDER, --annotate, --trace-ray, --transparent, odd sizes;
+and the exit status of docs/conventions.md §8, never a crash, and never touches an
+existing output; the legacy config.txt and DEFAULT_FOLDER, --annotate, --trace-ray, --transparent, odd sizes;
 movies from batch.txt and --orbit, and without ffmpeg the frames are kept."""
 import os
 import re

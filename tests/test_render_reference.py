@@ -1,7 +1,7 @@
 #!/usr/bin/python3
-"""rsv render against an independent double-precision reference renderer written from SPEC
-§3-§6 alone (numpy + scipy cKDTree): the film-small preset at 64x64 with an explicit camera
-and transfer function, for IDW1, IDW2, kriging and an anisotropic metric, in DVR and MIP (and sum for IDW1), MIP and sum showing the
+"""rsv render against an independent double-precision reference renderer written from the
+conventions alone (docs/conventions.md §3-§6; numpy + scipy cKDTree): the film-small preset
+at 64x64 with an explicit camera and transfer function, for IDW1, IDW2, kriging and an anisotropic metric, in DVR and MIP (and sum for IDW1), MIP and sum showing the
 background where no point of a ray has s > 0.
 Also legacy skipping's grown steps with their opacity correction (issue #28), a TF with a faint
 plateau of opacity (below 0.01), and the normalisation s = log I / log I_max at three I_max.
@@ -108,8 +108,8 @@ def kriging(p, A, vr=R, kmax=16):
 
 
 def reference(estimate, mode, legacy=None, tf=tf, lo=lo, hi=hi, imax_=None):
-    """legacy: (factor, limit): SPEC §5's grown steps while a point has no neighbour, a grown
-    step's opacity 1 - (1 - a)^(stride) (a step of stride x STEP)."""
+    """legacy: (factor, limit): docs/conventions.md §6's legacy skipping, grown steps while a
+    point has no neighbour, a grown step's opacity 1 - (1 - a)^(stride) (a step of stride x STEP)."""
     imax = imax_ if imax_ is not None else globals()["imax"]
     dirs = camera().reshape(-1, 3)
     img = np.zeros((W * H, 3))
@@ -223,8 +223,8 @@ run("render", film, "-o", png, *in_common, check_rc=0)
 gate("eye inside the box", read_png(png), reference(lambda p: idw(p, 1, np.eye(3)), "dvr"))
 eye, fwd = saved_eye, saved_fwd
 
-# legacy skipping (SPEC §5): the step grows x2 (to 8 steps) while a point has no neighbour,
-# a grown step's opacity corrected to 1 - (1 - a)^(D/d)
+# legacy skipping (docs/conventions.md §6): the step grows x2 (to 8 steps) while a point has
+# no neighbour, a grown step's opacity corrected to 1 - (1 - a)^(D/d)
 for factor, limit in ((2, 8), (1.5, 4)):
     png = os.path.join(d, f"legacy-{factor}.png")
     run("render", film, "-o", png, "--skip", "legacy", "--step-factor", factor, "--step-limit", limit,
