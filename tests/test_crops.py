@@ -4,16 +4,21 @@ data/README.md describes (its SHA-256 and sample count), has its license beside 
 loads with `rsv info` (counts, bounds and intensity range as h5py reads them, frames for
 Zr). Where the full files of ../shared/data are present, scripts/make-crops.py makes the
 same bytes again from them. A missing crop fails: the tests of real data fall back to these
-files when ../shared/data is absent."""
+files when ../shared/data is absent. And the README's example commands, which use the crops,
+run as a fresh clone has them (from a scratch directory holding only data/ and docs/), each
+writing its output; the README's links name files that exist."""
 import hashlib
 import os
 import re
+import shlex
 import subprocess
 
 import h5py
 import numpy as np
 
-from rsvtest import CROPS, DATA, SHARED, check, fail, finish, info_json, tmpdir
+from rsvtest import CROPS, DATA, RSV, SHARED, check, fail, finish, info_json, tmpdir
+
+ROOT = os.path.dirname(DATA)
 
 EXPECTED = {  # samples of each crop, as data/README.md states them
     "au111-crop.h5": (503490, "au111-34idc.LICENSE", False),
@@ -64,7 +69,7 @@ for crop, (count, license_name, frames) in EXPECTED.items():
 # the crops are what scripts/make-crops.py makes from the full files, byte for byte
 if all(os.path.exists(os.path.join(SHARED, name)) for name in CROPS):
     out = tmpdir()
-    script = os.path.join(os.path.dirname(DATA), "scripts", "make-crops.py")
+    script = os.path.join(ROOT, "scripts", "make-crops.py")
     p = subprocess.run(["/usr/bin/python3", script, SHARED, out], capture_output=True, text=True,
                        timeout=300)
     check(p.returncode == 0, f"make-crops.py: exit {p.returncode}: {p.stderr.strip()}")
@@ -75,4 +80,27 @@ if all(os.path.exists(os.path.join(SHARED, name)) for name in CROPS):
               f"{crop}: scripts/make-crops.py makes other bytes from {SHARED}/{name}")
 else:
     print(f"NOTE: {SHARED} lacks the full files: the crops are not remade", flush=True)
+# the README's examples: every `build/rsv ...` line of its sh blocks but `serve` (which stays)
+readme = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+commands = [line.split("  #")[0].strip() for block in re.findall(r"```sh\n(.*?)```", readme, re.S)
+            for line in block.splitlines() if line.startswith("build/rsv ")]
+check(len(commands) >= 5, f"README: {len(commands)} example commands found")
+scratch = tmpdir()
+for name in ("data", "docs"):
+    os.symlink(os.path.join(ROOT, name), os.path.join(scratch, name))
+for command in commands:
+    args = shlex.split(command)
+    if args[1] == "serve":
+        continue
+    p = subprocess.run([RSV, *args[1:]], cwd=scratch, capture_output=True, text=True, timeout=600)
+    check(p.returncode == 0, f"README: `{command}`: exit {p.returncode}: {p.stderr.strip()[-300:]}")
+    out = args[args.index("-o") + 1] if "-o" in args else None
+    if out and p.returncode == 0:
+        path = os.path.join(scratch, out)
+        check(os.path.exists(path) and os.path.getsize(path) > 0, f"README: `{command}` wrote no {out}")
+# its links (docs/architecture.md comes from another branch: checked once it is there)
+for link in re.findall(r"\]\(([^)#]+)", readme):
+    if "://" in link or (link == "docs/architecture.md" and not os.path.exists(os.path.join(ROOT, link))):
+        continue
+    check(os.path.exists(os.path.join(ROOT, link)), f"README links {link}, which does not exist")
 finish("test_crops")
