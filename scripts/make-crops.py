@@ -18,8 +18,9 @@ Samples keep their order, values and types (float32 Q and intensity, int32 frame
 NeXus layout (/entry/data/{qx,qy,qz,intensity[,frame]}, signal="intensity", units) and the
 attributes of the source are copied, and the entry gains `crop` (the rule above) and
 `crop_source_sha256`. Datasets are chunked (65536) with shuffle + gzip level 9 and no
-timestamps, so the same source gives the same bytes. The source files' SHA-256 is checked
-against the one recorded below: another version of a source is an error.
+timestamps, so the same source gives the same bytes (with the same h5py, HDF5 and zlib).
+The source files' SHA-256 is checked against the one recorded below: another version of a
+source is an error.
 """
 import hashlib
 import os

@@ -3,7 +3,7 @@
 data/README.md describes (its SHA-256 and sample count), has its license beside it, and
 loads with `rsv info` (counts, bounds and intensity range as h5py reads them, frames for
 Zr). Where the full files of ../shared/data are present, scripts/make-crops.py makes the
-same bytes again from them. A missing crop fails: the tests of real data fall back to these
+same content again from them. A missing crop fails: the tests of real data fall back to these
 files when ../shared/data is absent. And the README's example commands, which use the crops,
 run as a fresh clone has them (from a scratch directory holding only data/ and docs/), each
 writing its output; the README's links name files that exist."""
@@ -66,7 +66,20 @@ for crop, (count, license_name, frames) in EXPECTED.items():
     check(info["intensity"]["min"] == inten.min() and info["intensity"]["max"] == inten.max(),
           f"{crop}: intensity range {info['intensity']['min']}..{info['intensity']['max']}")
 
-# the crops are what scripts/make-crops.py makes from the full files, byte for byte
+# the crops are what scripts/make-crops.py makes from the full files: the same datasets,
+# values and attributes (and here the same bytes; another HDF5 or zlib may lay them out
+# differently, so bytes are only reported)
+def content(path):
+    items = {}
+    with h5py.File(path) as f:
+        def visit(name, obj):
+            value = obj[()].tobytes() if isinstance(obj, h5py.Dataset) else None
+            items[name] = (value, {k: np.asarray(v).tobytes() for k, v in obj.attrs.items()})
+        visit("/", f)
+        f.visititems(visit)
+    return items
+
+
 if all(os.path.exists(os.path.join(SHARED, name)) for name in CROPS):
     out = tmpdir()
     script = os.path.join(ROOT, "scripts", "make-crops.py")
@@ -74,12 +87,16 @@ if all(os.path.exists(os.path.join(SHARED, name)) for name in CROPS):
                        timeout=300)
     check(p.returncode == 0, f"make-crops.py: exit {p.returncode}: {p.stderr.strip()}")
     for name, crop in CROPS.items():
-        made = os.path.join(out, crop)
-        check(p.returncode != 0 or (os.path.exists(made) and os.path.exists(os.path.join(DATA, crop))
-                                    and sha256(made) == sha256(os.path.join(DATA, crop))),
-              f"{crop}: scripts/make-crops.py makes other bytes from {SHARED}/{name}")
+        made, shipped = os.path.join(out, crop), os.path.join(DATA, crop)
+        if p.returncode != 0 or not os.path.exists(shipped):
+            continue
+        check(os.path.exists(made) and content(made) == content(shipped),
+              f"{crop}: scripts/make-crops.py makes other content from {SHARED}/{name}")
+        print(f"{crop}: remade from {SHARED}/{name}: "
+              f"{'the same bytes' if sha256(made) == sha256(shipped) else 'the same content, other bytes'}")
 else:
     print(f"NOTE: {SHARED} lacks the full files: the crops are not remade", flush=True)
+
 # the README's examples: every `build/rsv ...` line of its sh blocks but `serve` (which stays)
 readme = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
 commands = [line.split("  #")[0].strip() for block in re.findall(r"```sh\n(.*?)```", readme, re.S)
