@@ -4,7 +4,7 @@
 Usage: vtk_peer.py FILM.h5 RADIUS [THRESHOLD] [GRID]
 
 Interpolates the same samples with VTK's vtkPointInterpolator + vtkShepardKernel (IDW of
-power 1 within RADIUS: SPEC §3's interpolator) onto a GRID³ image (256³) over the samples'
+power 1 within RADIUS: conventions §3's interpolator) onto a GRID³ image (256³) over the samples'
 bounds, and prints the time to build the grid alone and the grid's memory. Bench only
 (Debian python3-vtk9 + python3-h5py); never a test dependency.
 """
@@ -54,7 +54,7 @@ interp.SetInputData(grid)
 interp.SetSourceData(cloud)
 interp.SetKernel(kernel)
 interp.SetLocator(locator)
-interp.SetNullPointsStrategyToNullValue()  # no sample within r: 0, as SPEC §3 says
+interp.SetNullPointsStrategyToNullValue()  # no sample within r: 0, as conventions §3 says
 
 t0 = time.perf_counter()
 locator.BuildLocator()

@@ -15,8 +15,9 @@
 static const char *const probe_help_head =
     "usage: rsv probe INPUT --points PTS.csv [options]\n"
     "\n"
-    "Prints the field estimate (SPEC §3, raw intensity) at each point of PTS.csv (3 numbers a\n"
-    "line, x y z, separated by commas or whitespace; '#' comments) as x,y,z,value,neighbours.\n"
+    "Prints the field estimate (docs/conventions.md §3, raw intensity) at each point of\n"
+    "PTS.csv (3 numbers a line, x y z, separated by commas or whitespace; '#' comments) as\n"
+    "x,y,z,value,neighbours.\n"
     "\n"
     "  --points FILE          the points (required)\n"
     "  -h, --help             this help\n\n";

@@ -1,4 +1,4 @@
-/* cmd_render.c — rsv render [INPUT] -o OUT.png: one image of the samples (SPEC §5-§8). */
+/* cmd_render.c — rsv render [INPUT] -o OUT.png: one image of the samples (conventions §5-§8). */
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -15,8 +15,8 @@
 static const char *const render_help_head =
     "usage: rsv render [INPUT] -o OUT.png [options]\n"
     "\n"
-    "Ray casts the samples (SPEC §5-§6) and writes a PNG (atomically). Without INPUT, the\n"
-    "DEFAULT_FOLDER of --config is read.\n"
+    "Ray casts the samples (docs/conventions.md §5-§6) and writes a PNG (atomically).\n"
+    "Without INPUT, the DEFAULT_FOLDER of --config is read.\n"
     "\n"
     "  -o, --output FILE      the PNG to write\n"
     "  --annotate             draw the bounding box with ticks in 1/angstrom, a colour bar in\n"

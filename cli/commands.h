@@ -1,5 +1,5 @@
 /* commands.h — the subcommands of the rsv tool. Each returns the process exit status:
- * 0 success, 1 failure, 2 usage error (SPEC §8). */
+ * 0 success, 1 failure, 2 usage error (conventions §8). */
 #ifndef RSV_CLI_COMMANDS_H
 #define RSV_CLI_COMMANDS_H
 

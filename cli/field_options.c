@@ -38,7 +38,7 @@ const struct option field_longopts[] = {
     {0, 0, 0, 0}};
 
 const char *const field_options_help =
-    "Field estimate (SPEC §2-3):\n"
+    "Field estimate (docs/conventions.md §2-3):\n"
     "  --radius R             INTERPOLATION_RADIUS (default: chosen from the data, from the\n"
     "                         spacing where the signal is: rsv info's 'chosen')\n"
     "  --interp M             idw1 (default), idw2, idw:U (any power U > 0), kriging\n"

@@ -38,7 +38,7 @@ static const struct option render_longopts[] = {
     {0, 0, 0, 0}};
 
 const char *const render_options_help =
-    "Image and camera (SPEC §4-§6):\n"
+    "Image and camera (docs/conventions.md §4-§6):\n"
     "  --size WxH|N           RESOLUTION, 1 to 16384 a side (N: N x N; default 512x512)\n"
     "  --eye X,Y,Z            EYE_INITIAL (default: outside the bounds along (1,-0.8,0.5))\n"
     "  --forward X,Y,Z        FORWARD_INITIAL (default: towards the centre of the bounds)\n"
@@ -323,7 +323,7 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
     const double s_hi = hi >= imax ? 1 : rsv_normalised_intensity(hi, imax); /* 1, not 1 - 1e-16 */
     if (!(s_lo < s_hi)) {
         if (ro->tf_range_set || ro->view_tf_range_set) {
-            fprintf(stderr, "rsv %s: %s %g,%g: on the log scale of SPEC §4 (I_max %g) the range "
+            fprintf(stderr, "rsv %s: %s %g,%g: on the log scale of docs/conventions.md §4 (I_max %g) the range "
                             "is empty\n", cmd, ro->tf_range_set ? "--tf-range" : "--view's tf_range",
                     lo, hi, imax);
             return EXIT_USAGE;
@@ -356,7 +356,7 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
         chosen_print(cmd, fo);
         return 0; /* the renderer's default camera */
     }
-    /* what was not given comes from the default camera of SPEC §5 over the signal */
+    /* what was not given comes from the default camera of conventions §5 over the signal */
     double eye[3], fwd[3], lo[3], hi[3];
     if (fo->have_sug) {
         memcpy(lo, fo->sug.lo, sizeof lo);

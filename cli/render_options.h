@@ -57,7 +57,7 @@ int print_command_help(const char *head, int with_render);
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
 /* Resolves the view: the camera of the flags and config (eye, forward or look-at; for what
- * is not given the default of SPEC §5 over the signal's bounds of the analysis, or over the
+ * is not given the default of conventions §5 over the signal's bounds of the analysis, or over the
  * data's bounds without one) into the render settings, camera_set; and, without --tf, the
  * colormap's range (--tf-range, else the analysis's) into tf. Prints what was chosen from
  * the data. Returns 0 or the exit status (message printed). */

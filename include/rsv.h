@@ -2,7 +2,7 @@
  * rsv.h — the public API of RSV, direct volume rendering of reciprocal space maps.
  *
  * This header is the whole public interface of librsv; the `rsv` command-line tool uses
- * nothing else. Conventions (see shared SPEC.md for the science):
+ * nothing else. Conventions (see shared docs/conventions.md for the science):
  *   - Every call that can fail returns an rsv_status; RSV_OK is 0. The numeric values of
  *     rsv_status never change. rsv_status_string() gives a static name; each handle keeps
  *     the detail of its last failure (file, dataset, line, value), read with *_error().
@@ -122,7 +122,7 @@ RSV_API void rsv_dataset_free(rsv_dataset *dataset);
 /* The detail of the dataset's last failure ("" if none). Valid until the next call. */
 RSV_API const char *rsv_dataset_error(const rsv_dataset *dataset);
 
-/* Loads `path` (SPEC §1), appending its filtered samples:
+/* Loads `path` (conventions §1), appending its filtered samples:
  *   - "FILE.h5" auto-detects a group of 1-D qx, qy, qz, intensity datasets (NeXus NXdata
  *     `signal` honoured) or else the single (N,4) dataset;
  *   - "FILE.h5:/path" names the (N,4) dataset or the column group;
@@ -153,7 +153,7 @@ RSV_API void rsv_dataset_columns(const rsv_dataset *dataset, const float **x, co
                                  const float **z, const float **intensity);
 /* Axis-aligned bounds of the kept samples (absolute coordinates). All 0 when empty. */
 RSV_API void rsv_dataset_bounds(const rsv_dataset *dataset, double lo[3], double hi[3]);
-/* Smallest and largest kept intensity (I_max of SPEC §2). 0 when empty. */
+/* Smallest and largest kept intensity (I_max of conventions §2). 0 when empty. */
 RSV_API void rsv_dataset_intensity_range(const rsv_dataset *dataset, double *min, double *max);
 /* 1 if frame indices are known for every kept sample. */
 RSV_API int rsv_dataset_has_frames(const rsv_dataset *dataset);
@@ -246,7 +246,7 @@ RSV_API rsv_status rsv_dataset_suggest(rsv_dataset *dataset, int threads, rsv_su
 RSV_API rsv_status rsv_dataset_threshold(rsv_dataset *dataset, double threshold);
 
 /* ---------------------------------------------------------------------------------------
- * Field estimates (SPEC §3): neighbours within r, IDW or kriging, anisotropic metric
+ * Field estimates (conventions §3): neighbours within r, IDW or kriging, anisotropic metric
  * ------------------------------------------------------------------------------------- */
 
 typedef enum rsv_interp_method {
@@ -303,7 +303,7 @@ RSV_API rsv_status rsv_field_build(rsv_field *field, const rsv_dataset *dataset,
  * NULL). */
 RSV_API rsv_status rsv_field_params_check(const rsv_field_params *params, char *error, size_t size);
 
-/* Estimates the field (raw intensity, SPEC §3) at n points (absolute coordinates, xyz
+/* Estimates the field (raw intensity, conventions §3) at n points (absolute coordinates, xyz
  * interleaved) into values[n]; neighbours[n] (may be NULL) gets the neighbour counts used.
  * Runs on params.threads threads; the result does not depend on the thread count. */
 RSV_API rsv_status rsv_field_probe(rsv_field *field, size_t n, const double *xyz, double *values,
@@ -345,7 +345,7 @@ RSV_API rsv_status rsv_slice_params_check(const rsv_slice_params *params, char *
 RSV_API rsv_status rsv_field_slice(rsv_field *field, const rsv_slice_params *params,
                                    double *values, uint32_t *neighbours);
 
-/* Writes a slice as a PNG figure: the field with the log scale of SPEC §4 through the
+/* Writes a slice as a PNG figure: the field with the log scale of conventions §4 through the
  * colormap (v pointing up; points with no sample within r in grey), axes in the data's
  * units, a colour bar in counts and a line with the settings. Atomic (temporary + rename). */
 RSV_API rsv_status rsv_field_slice_png(rsv_field *field, const rsv_slice_params *params,
@@ -357,7 +357,7 @@ RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params 
                                        const double *values, const uint32_t *neighbours,
                                        const char *path);
 
-/* The median filter of SPEC §2: drops each sample whose intensity differs from the median m
+/* The median filter of conventions §2: drops each sample whose intensity differs from the median m
  * of it and its neighbours within `radius` by more than sigma * sqrt(max(m, 1)); decisions
  * use the unfiltered neighbourhood, so the result is deterministic and order-independent.
  * Counts go to the load report (dropped_median). `threads`: 0 for all. */
@@ -365,7 +365,7 @@ RSV_API rsv_status rsv_dataset_median_filter(rsv_dataset *dataset, double radius
                                              int threads);
 
 /* ---------------------------------------------------------------------------------------
- * Transfer functions (SPEC §4): piecewise-linear RGBA over s in [0, 1]
+ * Transfer functions (conventions §4): piecewise-linear RGBA over s in [0, 1]
  * ------------------------------------------------------------------------------------- */
 
 #define RSV_TF_MAX_POINTS 1024
@@ -397,7 +397,7 @@ RSV_API rsv_status rsv_tf_set_colormap(rsv_tf *tf, const char *name);
 RSV_API rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, double s_low,
                                              double s_high, double steps);
 
-/* SPEC §4's normalised value of intensity v for a dataset whose largest intensity is i_max:
+/* conventions §4's normalised value of intensity v for a dataset whose largest intensity is i_max:
  * log(v) / log(i_max) for v > 1, else 0, clamped to [0, 1]. */
 RSV_API double rsv_normalised_intensity(double v, double i_max);
 
@@ -416,7 +416,7 @@ RSV_API void rsv_tf_point(const rsv_tf *tf, int k, double *x, double rgba[4]);
 RSV_API rsv_status rsv_tf_save(rsv_tf *tf, const char *path);
 
 /* ---------------------------------------------------------------------------------------
- * Rendering (SPEC §5-§6): camera rays through the bounds, DVR / MIP / sum
+ * Rendering (conventions §5-§6): camera rays through the bounds, DVR / MIP / sum
  * ------------------------------------------------------------------------------------- */
 
 #define RSV_MAX_IMAGE_SIDE 16384
@@ -444,7 +444,7 @@ typedef enum rsv_device {
 
 typedef struct rsv_render_params {
     int width, height;          /* RESOLUTION: 1 to 16384 a side (512 x 512) */
-    int camera_set;             /* 0: the default camera of SPEC §5 */
+    int camera_set;             /* 0: the default camera of conventions §5 */
     double eye[3], forward[3];  /* EYE_INITIAL, FORWARD_INITIAL (when camera_set) */
     double fov_deg;             /* full vertical field of view, (0, 180) (30) */
     double step;                /* STEP_SIZE d (0: radius / 2) */
@@ -494,7 +494,7 @@ RSV_API const char *rsv_renderer_error(const rsv_renderer *renderer);
 RSV_API rsv_status rsv_renderer_setup(rsv_renderer *renderer, rsv_field *field, const rsv_tf *tf,
                                       const rsv_render_params *params);
 
-/* SPEC §5's default camera for bounds [lo, hi]: it looks at the centre from outside along
+/* conventions §5's default camera for bounds [lo, hi]: it looks at the centre from outside along
  * (1, -0.8, 0.5), at the distance where the bounding sphere fits the narrower field of view. */
 RSV_API void rsv_default_camera(const double lo[3], const double hi[3], double fov_deg, int width,
                                 int height, double eye[3], double forward[3]);
@@ -543,7 +543,7 @@ RSV_API const char *rsv_cpu_simd(void);
 /* Asks a render running in another thread to stop (it returns RSV_ERR_CANCELLED soon). */
 RSV_API void rsv_renderer_cancel(rsv_renderer *renderer);
 
-/* Writes the ray dump of pixel (i, j): `t,x,y,z,value,s,r,g,b,a` a line (SPEC §7), the
+/* Writes the ray dump of pixel (i, j): `t,x,y,z,value,s,r,g,b,a` a line (conventions §7), the
  * colour accumulated up to each point, through a temporary file. */
 RSV_API rsv_status rsv_renderer_trace(rsv_renderer *renderer, int i, int j, const char *path);
 
@@ -590,7 +590,7 @@ RSV_API rsv_status rsv_png_read_text(const char *path, const char *key, char **t
                                      size_t size);
 
 /* ---------------------------------------------------------------------------------------
- * Camera paths and movies (SPEC §7 batch.txt)
+ * Camera paths and movies (conventions §7 batch.txt)
  * ------------------------------------------------------------------------------------- */
 
 typedef struct rsv_camera_key {
@@ -652,7 +652,7 @@ RSV_API rsv_status rsv_write_file(const char *path, const void *data, size_t len
 RSV_API void rsv_discard_temporaries(void);
 
 /* ---------------------------------------------------------------------------------------
- * Settings and the legacy config.txt (SPEC §7)
+ * Settings and the legacy config.txt (conventions §7)
  * ------------------------------------------------------------------------------------- */
 
 /* Everything a render needs to know, as config.txt and the command-line flags set it. */

@@ -64,7 +64,7 @@ static stored stored_of(const rsv_dataset *ds)
     return st;
 }
 
-/* Squared distance exactly as SPEC's test is defined in RSV: double, from the float32
+/* Squared distance exactly as conventions §3's test is defined in RSV: double, from the float32
  * stored offsets and the query relative to the origin. */
 static double dist2(const stored *st, size_t i, const double q[3])
 {

@@ -134,7 +134,7 @@ static void check_box(void)
 /* The grid's candidate blocks against brute force: narrow cells along x with the dense
  * table, cubic cells with it, and (samples spread over a box too large for it) the hash
  * table alone. Every sample within r is in a block, the blocks come in ascending order
- * without overlap (the order the sums of SPEC §3 are taken in, on the CPU and the GPU). */
+ * without overlap (the order the sums of conventions §3 are taken in, on the CPU and the GPU). */
 typedef struct blocks_seen {
     size_t n, last_end;
     int ordered;

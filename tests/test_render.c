@@ -771,7 +771,7 @@ static void parsers(void)
     CHECK(rsv_tf_set_colormap(tf, "magma") == RSV_OK);
     rsv_tf_eval(tf, 0.1, rgba);
     CHECK(rgba[3] == 0); /* the ramp starts at 0.15 */
-    /* SPEC's ramp alpha = ((s - 0.15) / 0.85)^2 at the colormap's 65 points, the faint ones
+    /* The conventions' ramp (§4) alpha = ((s - 0.15) / 0.85)^2 at the colormap's 65 points, the faint ones
      * (below 0.01, from s = 0.15 to 0.235) included, and linear between them */
     for (int k = 0; k <= 64; k++) {
         const double x = k / 64.0, ramp = x > 0.15 ? (x - 0.15) / 0.85 : 0;

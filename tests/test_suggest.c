@@ -197,7 +197,7 @@ static void test_colormap_range(void)
     CHECK(rsv_tf_set_colormap_range(tf, "gray", 0, 1, 0.5) == RSV_ERR_ARGUMENT);
     CHECK(rsv_tf_set_colormap_range(tf, "gray", 0, 1, NAN) == RSV_ERR_ARGUMENT);
     CHECK(rsv_tf_count(tf) == 65);
-    /* SPEC §4's s of an intensity */
+    /* conventions §4's s of an intensity */
     CHECK_NEAR(rsv_normalised_intensity(100, 10000), 0.5, 1e-12);
     CHECK_NEAR(rsv_normalised_intensity(0.5, 10000), 0, 0);
     CHECK_NEAR(rsv_normalised_intensity(1e9, 10000), 1, 0);

@@ -3,7 +3,7 @@
  *  - the film example's TF and random TFs over I_max from 10 to 1e9: the largest error over
  *    dense intensities (log-uniform, the control points' intensities and their neighbours,
  *    the cells' ends, I_max's neighbours) stays within the table's bound, and the bound
- *    within 1/4096 (SPEC §4 allows 1/1024);
+ *    within 1/4096 (conventions §4 allows 1/1024);
  *  - a TF too steep for the finest cells, and I_max <= 1, get no table;
  *  - a table is kept while the TF and I_max are, and built again when either changes;
  *  - compositing with the table (rsv__ray_add_value_lut) against rsv__ray_add_value. */

@@ -12,7 +12,7 @@ const st = {
 };
 window.rsv = st; // for the end-to-end test and for curious users
 
-// ---- vectors and the camera of SPEC §5 --------------------------------------------------
+// ---- vectors and the camera of conventions §5 --------------------------------------------------
 const add = (a, b) => a.map((v, i) => v + b[i]);
 const sub = (a, b) => a.map((v, i) => v - b[i]);
 const mul = (a, k) => a.map((v) => v * k);

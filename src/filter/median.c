@@ -1,4 +1,4 @@
-/* median.c — the median filter of SPEC §2 through the grid index, in parallel; decisions
+/* median.c — the median filter of conventions §2 through the grid index, in parallel; decisions
  * are made on the unfiltered neighbourhood, so the result is deterministic. */
 #include <math.h>
 #include <stdlib.h>

@@ -57,8 +57,8 @@ typedef struct rsv__scene_acc {
     int k_max;
 } rsv__scene_acc;
 
-/* The candidates [start, end) of one block: the float pre-filter, the exact test of SPEC
- * §3, then IDW's sums or kriging's selection. */
+/* The candidates [start, end) of one block: the float pre-filter, the exact test of
+ * conventions §3, then IDW's sums or kriging's selection. */
 RSV_HD static inline void rsv__scene_block(const rsv__scene *sc, rsv__scene_acc *acc, size_t start,
                                            size_t end)
 {

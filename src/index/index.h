@@ -87,7 +87,7 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
  * q is outside the root or the index is not an octree. */
 int rsv__index_leaf(const rsv__index *ix, const double q[3], size_t *start, size_t *count);
 
-/* The squared distance of SPEC §3's neighbour test |p - q| < r, in double from the stored
+/* The squared distance of conventions §3's neighbour test |p - q| < r, in double from the stored
  * float32 sample: every index and every reference in the tests use this one definition. */
 RSV_HD static inline double rsv__dist2(float px, float py, float pz, const double q[3])
 {

@@ -1,4 +1,4 @@
-/* estimate.h — the per-point math of the field estimate (SPEC §3), in one place for every
+/* estimate.h — the per-point math of the field estimate (conventions §3), in one place for every
  * path: the CPU's march (interp.c, kriging.c), the image-order lists (render/ray_lists.c)
  * and the GPU's kernels (gpu/scene.h). RSV_HD static inline functions over plain data, so
  * the CPU tests check what the GPU runs: the anisotropic metric, IDW's weight and its
@@ -39,7 +39,7 @@ RSV_HD static inline double rsv__aniso2(const double a[6], double dx, double dy,
            2 * (a[1] * dx * dy + a[2] * dx * dz + a[4] * dy * dz);
 }
 
-/* The IDW weight of SPEC §3 for a neighbour at squared Euclidean distance d2 > 0 and offset
+/* The IDW weight of conventions §3 for a neighbour at squared Euclidean distance d2 > 0 and offset
  * d: 1 / h^u with h the (anisotropic) distance. */
 RSV_HD static inline double rsv__idw_weight(const rsv__interp *in, double d2, double dx, double dy,
                                             double dz)
@@ -52,7 +52,7 @@ RSV_HD static inline double rsv__idw_weight(const rsv__interp *in, double d2, do
     }
 }
 
-/* The exponential variogram of SPEC §3, gamma(h) = 1 - exp(-h / R), for an offset d. */
+/* The exponential variogram of conventions §3, gamma(h) = 1 - exp(-h / R), for an offset d. */
 RSV_HD static inline double rsv__variogram(const rsv__interp *in, double dx, double dy, double dz)
 {
     double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
@@ -126,7 +126,7 @@ RSV_HD static inline void rsv__idw_add(const rsv__interp *in, rsv__idw_sums *s, 
     s->sum_wv += w * v;
 }
 
-/* The estimate of SPEC §3 from the sums: the mean of the neighbours at distance 0 if any,
+/* The estimate of conventions §3 from the sums: the mean of the neighbours at distance 0 if any,
  * else sum w v / sum w, or 0 without a neighbour. */
 RSV_HD static inline double rsv__idw_value(const rsv__idw_sums *s)
 {
@@ -207,7 +207,7 @@ enum { RSV__KRIGING_GAMMA = 0, RSV__KRIGING_COVARIANCE = 1 };
 
 /* The model entries of kriging's system for the m neighbours at (px, py, pz) and the point
  * q: A's lower triangle (entry (i, j): the model of p_i - p_j; the diagonal its value at 0)
- * and rhs (entry j: the model of p_j - q). form RSV__KRIGING_GAMMA gives SPEC §3's
+ * and rhs (entry j: the model of p_j - q). form RSV__KRIGING_GAMMA gives conventions §3's
  * variogram gamma (the CPU's bordered system: the caller adds the row of ones);
  * RSV__KRIGING_COVARIANCE gives C = 1 - gamma computed directly (the GPU's positive definite
  * form). */
@@ -232,7 +232,7 @@ RSV_HD static inline void rsv__kriging_system(const rsv__interp *in, int form, i
 /* Solves the covariance form of m neighbours (intensities v) in double, as the GPU does:
  * with C packed by rows (rsv__kriging_system, lda 0) and x = c0 on entry, C x = c0 and
  * C y = 1 by a Cholesky factorisation in place, then lambda = x - mu y with
- * mu = (1.x - 1) / 1.y: the weights of SPEC §3's system [Gamma 1; 1^T 0]. y is scratch of
+ * mu = (1.x - 1) / 1.y: the weights of conventions §3's system [Gamma 1; 1^T 0]. y is scratch of
  * m entries. Returns 0 when C is singular (duplicate positions) or the value is not finite:
  * the caller uses IDW over the same neighbours, as the CPU does. */
 RSV_HD static inline int rsv__kriging_solve_covariance(int m, double *L, double *x, double *y,

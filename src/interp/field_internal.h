@@ -24,7 +24,7 @@ struct rsv_field {
     rsv__interp in;
     double origin[3];  /* of the index's relative coordinates */
     double lo[3], hi[3]; /* bounds of the samples */
-    double i_max;      /* I_max of SPEC §2 */
+    double i_max;      /* I_max of conventions §2 */
     char units[64];
     int built;
     double build_seconds;

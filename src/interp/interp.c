@@ -1,4 +1,4 @@
-/* interp.c — neighbours and inverse distance weighting (SPEC §3). */
+/* interp.c — neighbours and inverse distance weighting (conventions §3). */
 #include <float.h>
 #include <math.h>
 #include <stdatomic.h>
@@ -133,7 +133,7 @@ typedef struct idw_acc {
     size_t tested;          /* candidates handed over by the index */
 } idw_acc;
 
-/* One candidate: the exact test of SPEC §3, then IDW's accumulator (estimate.h). */
+/* One candidate: the exact test of conventions §3, then IDW's accumulator (estimate.h). */
 static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
 {
     const double *q = acc->q;
@@ -202,7 +202,7 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
 }
 #endif
 
-/* The candidates of a block: the pre-filter, then the exact test and weight of SPEC §3 on
+/* The candidates of a block: the pre-filter, then the exact test and weight of conventions §3 on
  * the survivors (every candidate in leaf mode, which has no radius). */
 #define IDW_VISIT(name, filter, attr)                                                              \
     attr static void name(void *ctx, size_t start, size_t count)                                  \

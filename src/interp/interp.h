@@ -1,4 +1,4 @@
-/* interp.h — the CPU's field estimate at one point (SPEC §3) over an index: the candidate
+/* interp.h — the CPU's field estimate at one point (conventions §3) over an index: the candidate
  * loops, the per-thread scratch, kriging's LAPACK solve (internal). The per-point math they
  * share with the GPU and the image-order path is estimate.h. */
 #ifndef RSV_INTERP_H

@@ -1,4 +1,4 @@
-/* kriging.c — ordinary kriging (SPEC §3): gamma(h) = 1 - exp(-h / R) with h the
+/* kriging.c — ordinary kriging (conventions §3): gamma(h) = 1 - exp(-h / R) with h the
  * anisotropic distance; [Gamma 1; 1^T 0][lambda; mu] = [gamma_0; 1], solved in double with
  * LAPACK's symmetric indefinite solver (the Lagrange row makes the system indefinite). */
 #include <lapacke.h>

@@ -1,4 +1,4 @@
-/* config.c — settings and the legacy config.txt (SPEC §7). */
+/* config.c — settings and the legacy config.txt (conventions §7). */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>

@@ -844,7 +844,7 @@ static rsv_status load_detected(hdf5_source *src)
         free(list.items);
         return fail_hdf5(src, RSV_ERR_FORMAT, "cannot list the objects in the file");
     }
-    /* Candidates: column groups first (SPEC §1), else (N,4) datasets. */
+    /* Candidates: column groups first (conventions §1), else (N,4) datasets. */
     char groups[1024] = "", matrices[1024] = "", seen[1024] = "";
     int n_groups = 0, n_matrices = 0;
     const char *group_path = NULL, *matrix_path = NULL;

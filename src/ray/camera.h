@@ -1,4 +1,4 @@
-/* camera.h — the pinhole camera of SPEC §5: its frame (forward, up, right), each pixel's
+/* camera.h — the pinhole camera of conventions §5: its frame (forward, up, right), each pixel's
  * ray direction and its inverse (a point's pixel), and the ray mask's tiles. RSV_HD: the
  * CPU, the image-order lists and the GPU compute every ray with these functions. */
 #ifndef RSV_RAY_CAMERA_H
@@ -42,7 +42,7 @@ RSV_HD static inline int rsv__normalize(double v[3])
     return 1;
 }
 
-/* SPEC §5: u = normalize(z - (z.f) f), or with +y when f is parallel to z; r = f x u.
+/* conventions §5: u = normalize(z - (z.f) f), or with +y when f is parallel to z; r = f x u.
  * Returns 0 if forward is zero or not finite. */
 RSV_HD static inline int rsv__camera_init(rsv__camera *c, const double eye[3],
                                           const double forward[3], double fov_deg, int width,
@@ -77,7 +77,7 @@ RSV_HD static inline int rsv__camera_init(rsv__camera *c, const double eye[3],
     return 1;
 }
 
-/* SPEC §5: the unit direction of pixel (i, j), i from the left, j from the top. */
+/* conventions §5: the unit direction of pixel (i, j), i from the left, j from the top. */
 RSV_HD static inline void rsv__ray_dir(const rsv__camera *c, int i, int j, double d[3])
 {
     const double x = (2.0 * (i + 0.5) / c->width - 1.0) * c->aspect;

@@ -1,4 +1,4 @@
-/* composite.h — what a ray makes of its estimates (SPEC §4, §6): the normalised value s,
+/* composite.h — what a ray makes of its estimates (conventions §4, §6): the normalised value s,
  * the transfer function, the opacity of a step, DVR / MIP / sum compositing, early
  * termination, legacy skipping's strides, the ray's result and its 8-bit pixel, and the
  * per-ray counters. RSV_HD. A new TF form is a change here (rsv__tf_eval) and in tf.c,
@@ -12,7 +12,7 @@
 
 #include "../core/hd.h"
 
-/* SPEC §4: s = log(v) / log(I_max) for v > 1, else 0, clamped to [0, 1]. `inv_log_max` is
+/* conventions §4: s = log(v) / log(I_max) for v > 1, else 0, clamped to [0, 1]. `inv_log_max` is
  * 1 / log(I_max), or 0 when I_max <= 1. */
 RSV_HD static inline double rsv__normalised(double v, double inv_log_max)
 {
@@ -55,13 +55,13 @@ RSV_HD static inline void rsv__tf_eval(const double *x, const double (*rgba)[4],
         out[c] = (1 - w) * rgba[lo][c] + w * rgba[hi][c];
 }
 
-/* SPEC §4: the opacity of a step of length delta when alpha is that of a step d. */
+/* conventions §4: the opacity of a step of length delta when alpha is that of a step d. */
 RSV_HD static inline double rsv__alpha_for_step(double alpha, double delta_over_d)
 {
     return 1.0 - pow(1.0 - alpha, delta_over_d);
 }
 
-/* SPEC §6 DVR, front to back with associated colour. */
+/* conventions §6 DVR, front to back with associated colour. */
 RSV_HD static inline void rsv__composite(double C[3], double *A, const double rgba[4], double alpha)
 {
     const double t = (1.0 - *A) * alpha;
@@ -71,7 +71,7 @@ RSV_HD static inline void rsv__composite(double C[3], double *A, const double rg
     *A += t;
 }
 
-/* 8-bit channel of SPEC §6: round(255 clamp(v)). */
+/* 8-bit channel of conventions §6: round(255 clamp(v)). */
 RSV_HD static inline unsigned char rsv__to8(double v)
 {
     v = v < 0 ? 0 : v > 1 ? 1 : v;
@@ -95,7 +95,7 @@ RSV_HD static inline void rsv__ray_counts_sum(rsv__ray_counts *to, const rsv__ra
     to->neighbours += from->neighbours;
 }
 
-/* How a render composites the points of its rays (SPEC §4, §6): the mode (0 DVR, 1 MIP,
+/* How a render composites the points of its rays (conventions §4, §6): the mode (0 DVR, 1 MIP,
  * 2 sum: rsv_render_mode), legacy skipping's longer steps, early termination, the TF. */
 typedef struct rsv__compositing {
     int mode, legacy;
@@ -104,7 +104,7 @@ typedef struct rsv__compositing {
     int tf_n;
     const double *tf_x;
     const double (*tf_rgba)[4];
-    double inv_log_max; /* SPEC §4's 1 / log(I_max) (rsv__normalised) */
+    double inv_log_max; /* conventions §4's 1 / log(I_max) (rsv__normalised) */
     double v_clear;     /* DVR: the estimates up to this are transparent (TF alpha 0 on
                            [0, s(v_clear)]), -1 if none is */
 } rsv__compositing;
@@ -158,7 +158,7 @@ RSV_HD static inline double rsv__ray_add(const rsv__compositing *cm, rsv__ray_ac
     return rsv__ray_next(cm, a, nb);
 }
 
-/* rsv__ray_add for an estimate v (SPEC §4's s computed here): a DVR point at or below
+/* rsv__ray_add for an estimate v (conventions §4's s computed here): a DVR point at or below
  * v_clear is transparent, which leaves C and A as they are, so neither s nor the TF is
  * evaluated for it; the ray's point count and legacy stride change as rsv__ray_add would. */
 RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__ray_acc *a, double v,
@@ -190,7 +190,7 @@ RSV_HD static inline void rsv__ray_result(const rsv__compositing *cm, const rsv_
     out[3] = seen ? 1 : 0;
 }
 
-/* SPEC §6: the 8-bit pixel of a ray's result `res` (rsv__march's out). mode: 0 DVR, else MIP
+/* conventions §6: the 8-bit pixel of a ray's result `res` (rsv__march's out). mode: 0 DVR, else MIP
  * or sum (rsv_render_mode values). */
 RSV_HD static inline void rsv__store_pixel(int mode, int transparent, const double bg[3],
                                            const double res[4], unsigned char px[4])

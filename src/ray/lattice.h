@@ -1,4 +1,4 @@
-/* lattice.h — a ray's points through the bounds (SPEC §5): the slab test, the lattice
+/* lattice.h — a ray's points through the bounds (conventions §5): the slab test, the lattice
  * t0 + k step, and exact empty-space skipping over the macrocells (which cells are
  * provably transparent, where a jump lands, how many points it passes). RSV_HD. */
 #ifndef RSV_RAY_LATTICE_H
@@ -43,7 +43,7 @@ RSV_HD static inline int rsv__slab_inv(const double o[3], const double d[3], con
     return 1;
 }
 
-/* A ray's lattice (SPEC §5): points o + t d at t = t0 + k step, t <= t1, and what exact
+/* A ray's lattice (conventions §5): points o + t d at t = t0 + k step, t <= t1, and what exact
  * skipping asks of it at every jump, computed once. */
 typedef struct rsv__ray {
     double o[3], d[3], inv[3]; /* origin (the eye), unit direction, 1 / d */

@@ -1,4 +1,4 @@
-/* camera_path.c — batch.txt camera keys (SPEC §7) and orbits. */
+/* camera_path.c — batch.txt camera keys (conventions §7) and orbits. */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>

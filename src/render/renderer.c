@@ -1,4 +1,4 @@
-/* renderer.c — ray casting through the samples (SPEC §5-§6): camera, macrocells of exact
+/* renderer.c — ray casting through the samples (conventions §5-§6): camera, macrocells of exact
  * empty-space skipping, DVR / MIP / sum, legacy skipping, parallel tiles, progressive
  * levels, cancellation. */
 #include <errno.h>
@@ -151,7 +151,7 @@ static void mark_skippable(rsv_renderer *r)
 }
 
 /* The largest intensity up to which every estimate is transparent in DVR: TF alpha 0 on
- * [0, s(v)] (s of SPEC §4, monotone in v). -1 if alpha(0) > 0. The TF is 0 up to its last
+ * [0, s(v)] (s of conventions §4, monotone in v). -1 if alpha(0) > 0. The TF is 0 up to its last
  * control point x_k with alpha 0 on [0, x_k]; v is taken a little below I_max^x_k and checked. */
 static double clear_intensity(const rsv_tf *tf, double inv_log_max)
 {

@@ -1,10 +1,10 @@
-/* tf_lut.h — a DVR estimate's colour from a table instead of log and the TF (SPEC §4 allows
+/* tf_lut.h — a DVR estimate's colour from a table instead of log and the TF (conventions §4 allows
  * a lookup table whose error stays below 1/1024 of full scale).
  *
  * The table is indexed by the single-precision bits of the estimate v: its exponent and the
  * top `bits` bits of its mantissa name a cell [v_a, v_b) (v_b / v_a <= 1 + 2^-bits), and the
  * colour is interpolated linearly in v between the cell's ends, where it is TF(s(v)) exactly
- * (s = log v / log I_max clamped to [0, 1], SPEC §4). The build bounds the error over every v
+ * (s = log v / log I_max clamped to [0, 1], conventions §4). The build bounds the error over every v
  * (the TF's kinks within a cell, the curvature of log within one, the roundings) and picks
  * the fewest bits that keep the bound within RSV__TF_LUT_MAX_ERROR; a TF too steep for 12 bits
  * gets no table (the caller computes log and the TF as before). */
@@ -16,7 +16,7 @@
 
 #include "../ray/composite.h"
 
-#define RSV__TF_LUT_MAX_ERROR (1.0 / 4096) /* a quarter of SPEC §4's 1/1024 */
+#define RSV__TF_LUT_MAX_ERROR (1.0 / 4096) /* a quarter of conventions §4's 1/1024 */
 #define RSV__TF_LUT_MIN_BITS 6
 #define RSV__TF_LUT_MAX_BITS 12
 

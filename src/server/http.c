@@ -107,7 +107,7 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         return NULL;
     }
     rsv__server_histogram(ds, -INFINITY, s->histogram); /* what the TF editor draws */
-    /* the initial camera: the default one of SPEC §5 unless the settings give one */
+    /* the initial camera: the default one of conventions §5 unless the settings give one */
     if (!s->defaults.render.camera_set) {
         double lo[3], hi[3];
         rsv_dataset_bounds(ds, lo, hi);

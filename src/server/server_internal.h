@@ -152,7 +152,7 @@ typedef struct rsv__static_file {
 extern const rsv__static_file rsv__static_files[];
 
 /* The histogram the transfer-function editor draws: the samples with I >= threshold in 64
- * bins of SPEC §4's s = log I / log I_max (I_max of the whole dataset); returns their count. */
+ * bins of conventions §4's s = log I / log I_max (I_max of the whole dataset); returns their count. */
 size_t rsv__server_histogram(const rsv_dataset *ds, double threshold, double out[64]);
 
 #endif

@@ -1,4 +1,4 @@
-/* fuzz_batch.c — batch.txt camera paths (SPEC §7): a parsed path has unit forward vectors,
+/* fuzz_batch.c — batch.txt camera paths (conventions §7): a parsed path has unit forward vectors,
  * finite eyes, frame counts in range, and every frame along it is a finite camera. */
 #include <string.h>
 

@@ -1,4 +1,4 @@
-/* fuzz_config.c — the legacy config.txt parser (SPEC §7): any text either parses into
+/* fuzz_config.c — the legacy config.txt parser (conventions §7): any text either parses into
  * settings that keep their promised ranges, or fails with a message naming the file. */
 #define _GNU_SOURCE
 #include <string.h>

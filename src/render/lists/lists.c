@@ -68,7 +68,7 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
         return -1;
     if (!s->usable)
         return 1;
-    /* DVR's colours from a table within SPEC §4's bound (RSV_TF_LUT=0: log and the TF, for
+    /* DVR's colours from a table within conventions §4's bound (RSV_TF_LUT=0: log and the TF, for
      * comparisons; out of memory for it, the same). Only with early termination at 0.99 or
      * later: where a ray's opacity lies within the table's error of the threshold it may end
      * a point earlier or later than with the exact colours, which changes its pixel by that
