@@ -68,6 +68,10 @@ typedef void (*rsv__trace_fn)(void *ctx, double t, const double q[3], double val
  * with the mask made again. */
 void rsv__renderer_use_mask(rsv_renderer *r, int on);
 
+/* RSV_OK if the renderer is set up and its field has not been rebuilt since (march.c's
+ * renders and the trace need both), else the error in r->err. */
+rsv_status rsv__renderer_check_ready(rsv_renderer *r);
+
 void rsv__march(const rsv_renderer *r, rsv__scratch *scratch, int i, int j, double out[4],
                 rsv__ray_counts *stats, rsv__trace_fn trace, void *trace_ctx);
 
