@@ -24,7 +24,7 @@ static const char *const slice_help_head =
     "  --size WxH|N           points along u and v (at most 16384); N or none (512): the longer\n"
     "                         of u and v gets N points, the other as many as keep the pixels\n"
     "                         square\n"
-    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
+    "  --colormap NAME        " HELP_COLORMAPS "\n"
     "  -o, --output FILE      the PNG to write (written atomically)\n"
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
     "  -h, --help             this help\n\n";

@@ -54,7 +54,7 @@ const char *const render_options_help =
     "  --background R,G,B     in [0, 1] (or 0-255) (default black)\n"
     "  --transparent          RGBA with alpha = accumulated opacity\n"
     "  --tf FILE              color.txt: 'x r g b a' lines, or legacy 'r g b a' lines\n"
-    "  --colormap NAME        viridis (default), magma, inferno, plasma, cividis, gray\n"
+    "  --colormap NAME        " HELP_COLORMAPS "\n"
     "  --tf-range LO,HI[,STEPS]  the colormap spans intensities LO to HI (counts, log scale);\n"
     "                         u from 0 at LO to 1 at HI, a step's opacity 1 - (1 - sqrt u)^(1/STEPS):\n"
     "                         STEPS steps of value u gather opacity sqrt u (default STEPS 1; all\n"
@@ -245,12 +245,25 @@ int other_option(const char *cmd, int c, int argc, char **argv, field_options *f
     return 0;
 }
 
+void print_help(const char *text)
+{
+    const char *at;
+    while ((at = strstr(text, HELP_COLORMAPS)) != NULL) {
+        fwrite(text, 1, (size_t)(at - text), stdout);
+        for (int i = 0; i < rsv_colormap_count(); i++)
+            printf("%s%s%s", i ? ", " : "", rsv_colormap_name(i),
+                   strcmp(rsv_colormap_name(i), DEFAULT_COLORMAP) == 0 ? " (default)" : "");
+        text = at + strlen(HELP_COLORMAPS);
+    }
+    fputs(text, stdout);
+}
+
 int print_command_help(const char *head, int with_render)
 {
-    fputs(head, stdout);
+    print_help(head);
     if (with_render)
-        fputs(render_options_help, stdout);
-    fputs(field_options_help, stdout);
+        print_help(render_options_help);
+    print_help(field_options_help);
     return 0;
 }
 
@@ -330,7 +343,7 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
         }
         return 0; /* nothing stands above the background: the colormap as it is */
     }
-    const char *name = ro->colormap ? ro->colormap : ro->view_colormap[0] ? ro->view_colormap : "viridis";
+    const char *name = ro->colormap ? ro->colormap : ro->view_colormap[0] ? ro->view_colormap : DEFAULT_COLORMAP;
     if (rsv_tf_set_colormap_range(tf, name, s_lo, s_hi, steps) != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
         return EXIT_USAGE;

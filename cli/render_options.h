@@ -27,6 +27,15 @@ typedef struct render_options {
 
 extern const char *const render_options_help;
 
+/* The colormap without --colormap (one of rsv_colormap_name()'s). */
+#define DEFAULT_COLORMAP "viridis"
+/* In help text, stands for the library's colormaps, "viridis (default), magma, ...":
+ * print_help() writes them, so that the help never lists its own copy. */
+#define HELP_COLORMAPS "@colormaps@"
+
+/* Prints help text with HELP_COLORMAPS expanded. */
+void print_help(const char *text);
+
 void render_options_init(render_options *o);
 
 /* own + the render options + the field options into out (max entries). */

@@ -324,7 +324,13 @@ RSV_API void rsv_field_describe(const rsv_field *field, char *buf, size_t size);
  * Slices: the field on a plane patch (rsv slice)
  * ------------------------------------------------------------------------------------- */
 
-/* "viridis, magma, inferno, plasma, cividis, gray". */
+/* The named colormaps, from the library's one table: how many there are (6), the name of
+ * colormap `index` in [0, count) (static; NULL outside), and all of them joined by ", "
+ * ("viridis, magma, inferno, plasma, cividis, gray"; static). viridis is the first. A
+ * program that lists or offers the colormaps (a CLI's help, a menu) takes them from here.
+ * Thread-safe. */
+RSV_API int rsv_colormap_count(void);
+RSV_API const char *rsv_colormap_name(int index);
 RSV_API const char *rsv_colormap_names(void);
 
 typedef struct rsv_slice_params {

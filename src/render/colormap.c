@@ -1,4 +1,8 @@
-/* colormap.c — lookups in the named colormaps. */
+/* colormap.c — lookups in the named colormaps, and their names: every list of names (the
+ * public accessors, error messages, the CLI's help, the viewer's menu through /api/info) comes
+ * from the one table of colormap_tables.c. */
+#include <pthread.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "colormap.h"
@@ -24,4 +28,33 @@ void rsv__colormap_at(const unsigned char (*table)[3], double s, double rgb[3])
         rgb[c] = ((1 - f) * table[i][c] + f * table[i + 1][c]) / 255.0;
 }
 
-const char *rsv_colormap_names(void) { return "viridis, magma, inferno, plasma, cividis, gray"; }
+int rsv_colormap_count(void)
+{
+    int n = 0;
+    while (rsv__colormaps[n].name)
+        n++;
+    return n;
+}
+
+const char *rsv_colormap_name(int index)
+{
+    return index >= 0 && index < rsv_colormap_count() ? rsv__colormaps[index].name : NULL;
+}
+
+/* The names joined by ", ", made once (the table is constant). */
+static char names_joined[256];
+static pthread_once_t names_once = PTHREAD_ONCE_INIT;
+
+static void join_names(void)
+{
+    size_t used = 0;
+    for (int i = 0; rsv__colormaps[i].name && used < sizeof names_joined; i++)
+        used += (size_t)snprintf(names_joined + used, sizeof names_joined - used, "%s%s",
+                                 i ? ", " : "", rsv__colormaps[i].name);
+}
+
+const char *rsv_colormap_names(void)
+{
+    pthread_once(&names_once, join_names);
+    return names_joined;
+}
