@@ -108,6 +108,7 @@ set(RSV_SOURCES
   src/render/slice.c
   src/render/tf.c
   src/render/renderer.c
+  src/render/trace.c
   src/render/device_check.c
   src/render/ray_mask.c
   src/render/ray_lists.c

@@ -144,6 +144,17 @@ RSV_API rsv_status rsv_dataset_share_f32(rsv_dataset *dataset, size_t count, con
                                          const float *x, const float *y, const float *z,
                                          const float *intensity);
 
+/* Fills an empty `dataset` with its own copy of the kept samples of `source` that have
+ * I >= threshold (-INFINITY: all), in their order, with source's origin, units, source
+ * description and frames: a filtered view of data loaded once, e.g. for a higher threshold,
+ * without reloading. source is only read (other threads may read it meanwhile). The copy's
+ * report counts source's samples as read and those below the threshold as
+ * dropped_threshold; its threshold option is the higher of the two. RSV_ERR_EMPTY when no
+ * sample passes, RSV_ERR_ARGUMENT when dataset is not empty (or is source) or the threshold
+ * is NaN, RSV_ERR_NOMEM; the detail in dataset's error, and dataset empty on any failure. */
+RSV_API rsv_status rsv_dataset_copy(rsv_dataset *dataset, const rsv_dataset *source,
+                                    double threshold);
+
 /* Number of kept samples. */
 RSV_API size_t rsv_dataset_count(const rsv_dataset *dataset);
 /* The double origin the float32 coordinates are relative to. */
@@ -358,6 +369,12 @@ RSV_API rsv_status rsv_field_slice_png(rsv_field *field, const rsv_slice_params 
                                        const double *values, const uint32_t *neighbours,
                                        const char *path);
 
+/* The figure rsv_field_slice_png writes, as the PNG's bytes in memory (the same bytes):
+ * *png is malloc'ed (free()), *length its size. Writes the field's error, as a slice does. */
+RSV_API rsv_status rsv_field_slice_png_encode(rsv_field *field, const rsv_slice_params *params,
+                                              const double *values, const uint32_t *neighbours,
+                                              uint8_t **png, size_t *length);
+
 /* Writes a slice as CSV: i,j,x,y,z,value,neighbours a line, with a header. Atomic. */
 RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params *params,
                                        const double *values, const uint32_t *neighbours,
@@ -388,6 +405,11 @@ RSV_API const char *rsv_tf_error(const rsv_tf *tf);
  * `color_bands` > 0 a legacy file must have exactly that many lines (COLOR_BANDS). On
  * failure the function is unchanged and the message names the file and line. */
 RSV_API rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands);
+
+/* rsv_tf_load() over the text of a color.txt in memory (`length` bytes, no NUL needed; what
+ * a program gets uploaded): `name` (NULL: "color.txt") stands for the file in messages. */
+RSV_API rsv_status rsv_tf_parse(rsv_tf *tf, const char *text, size_t length, const char *name,
+                                int color_bands);
 
 /* A named colormap (rsv_colormap_names()) with the opacity ramp
  * alpha(s) = ((s - 0.15) / 0.85)^2 for s > 0.15, else 0 (low intensities transparent). */
@@ -553,6 +575,37 @@ RSV_API void rsv_renderer_cancel(rsv_renderer *renderer);
  * colour accumulated up to each point, through a temporary file. */
 RSV_API rsv_status rsv_renderer_trace(rsv_renderer *renderer, int i, int j, const char *path);
 
+/* One point of a traced ray (rsv_renderer_trace_ray). */
+typedef struct rsv_trace_point {
+    double t;        /* distance from the eye along the ray's unit direction */
+    double q[3];     /* the point, absolute coordinates */
+    double value;    /* the field's estimate there (counts; SPEC §3) */
+    double s;        /* its normalised value, rsv_normalised_intensity(value, I_max) */
+    double color[3]; /* DVR: the associated colour C composited up to and including this
+                        point (SPEC §6); MIP and sum: 0 */
+    double alpha;    /* DVR: the opacity A so far; MIP and sum: 0 */
+} rsv_trace_point;
+
+/* Called with each point of a traced ray, in order from the eye; the point is valid during
+ * the call only. A nonzero return stops the trace (it returns RSV_ERR_CANCELLED). */
+typedef int (*rsv_trace_fn)(void *user, const rsv_trace_point *point);
+
+/* Casts the ray of pixel (i, j) of a set-up renderer on the CPU, in the calling thread,
+ * handing each point it estimates to on_point (may be NULL): the lattice points from where
+ * the ray enters the bounds to where it leaves them or early termination ends it (exact
+ * skipping is off for a trace, which changes no result; legacy skipping's longer steps
+ * stay). result (may be NULL) gets the ray's result as a render composites it: DVR: C and
+ * A; MIP and sum: the TF colour of the ray's s (the largest, the mean) and 1, or
+ * result[3] = 0 where the background shows (a ray that misses the bounds or meets no
+ * s > 0). A CPU render that marches its rays has SPEC §6's 8-bit rounding of it over the
+ * background as pixel (i, j); the image-order path it takes for large IDW images agrees
+ * within a few 1/255 (tests/README.md, test_ray_lists). RSV_ERR_ARGUMENT for a renderer
+ * not set up or a pixel outside the image; RSV_ERR_CANCELLED when on_point stops the trace
+ * or rsv_renderer_cancel() is called from another thread. Uses the renderer as a render
+ * does: one thread at a time. */
+RSV_API rsv_status rsv_renderer_trace_ray(rsv_renderer *renderer, int i, int j,
+                                          rsv_trace_fn on_point, void *user, double result[4]);
+
 /* Writes W x H RGBA as PNG (RGB unless params.transparent), atomically. */
 RSV_API rsv_status rsv_renderer_write_png(rsv_renderer *renderer, const uint8_t *rgba,
                                           const char *path);
@@ -588,6 +641,19 @@ RSV_API char *rsv_renderer_view(const rsv_renderer *renderer);
  * the renderer cannot know, such as the load's filtering), replacing the renderer's own of
  * the same name; NULL removes them. */
 RSV_API rsv_status rsv_renderer_set_view_note(rsv_renderer *renderer, const char *json);
+
+/* The keyword of the PNG chunk that holds a render's view (rsv_renderer_view). */
+#define RSV_VIEW_PNG_KEY "rsv:view"
+
+/* Encodes width x height 8-bit pixels of `channels` bytes (3: RGB, 4: RGBA), rows `stride`
+ * bytes apart, as a PNG in memory at zlib `level` (0 none, 1 fast ... 9 small), with an iTXt
+ * chunk `key` holding `text` (UTF-8) when both are given (NULL: none): what a program
+ * serving images (the viewer's server) sends. *png is malloc'ed (free()), *length its bytes.
+ * RSV_ERR_ARGUMENT for a size outside 1 to 65535, other channels or level, or rows shorter
+ * than a row of pixels; RSV_ERR_NOMEM; the reason in error (may be NULL). Thread-safe. */
+RSV_API rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pixels,
+                                  size_t stride, int level, const char *key, const char *text,
+                                  uint8_t **png, size_t *length, char *error, size_t size);
 
 /* Reads the text of the PNG chunk (tEXt, zTXt or iTXt) with keyword `key` from the PNG at
  * path into *text (malloc'ed; free()). RSV_ERR_IO if the file cannot be read,
@@ -689,6 +755,13 @@ RSV_API void rsv_settings_init(rsv_settings *settings);
  * line. */
 RSV_API rsv_status rsv_settings_read_config(rsv_settings *settings, const char *path,
                                             char *error, size_t size);
+
+/* rsv_settings_read_config() over the text of a config.txt in memory (`length` bytes, no
+ * NUL needed; what a program gets uploaded): `name` (NULL: "config.txt") stands for the file
+ * in messages. Empty text sets nothing. */
+RSV_API rsv_status rsv_settings_parse_config(rsv_settings *settings, const char *text,
+                                             size_t length, const char *name, char *error,
+                                             size_t size);
 
 /* The names of the config keys RSV reads, separated by spaces. */
 RSV_API const char *rsv_config_keys(void);

@@ -340,3 +340,21 @@ rsv_status rsv_settings_read_config(rsv_settings *s, const char *path, char *err
     fclose(f);
     return st;
 }
+
+rsv_status rsv_settings_parse_config(rsv_settings *s, const char *text, size_t length,
+                                     const char *name, char *error, size_t size)
+{
+    if (!name)
+        name = "config.txt";
+    FILE *f = length ? fmemopen((void *)text, length, "r") : NULL;
+    if (length && !f) {
+        if (error && size)
+            snprintf(error, size, "%s: cannot read the text: %s", name, strerror(errno));
+        return RSV_ERR_NOMEM;
+    }
+    if (!f) /* empty: no line, nothing set */
+        return RSV_OK;
+    rsv_status st = rsv__settings_read_stream(s, f, name, error, size);
+    fclose(f);
+    return st;
+}

@@ -180,6 +180,27 @@ static rsv_status push_run(rsv_dataset *ds, int32_t frame, size_t start)
     return RSV_OK;
 }
 
+/* The bounds and intensity range of the kept samples, from scratch. */
+static void update_ranges(rsv_dataset *ds)
+{
+    ds->i_min = INFINITY;
+    ds->i_max = -INFINITY;
+    for (int a = 0; a < 3; a++) {
+        ds->lo[a] = INFINITY;
+        ds->hi[a] = -INFINITY;
+    }
+    const float *c3[3] = {ds->x, ds->y, ds->z};
+    for (size_t i = 0; i < ds->count; i++) {
+        for (int a = 0; a < 3; a++) {
+            double v = ds->origin[a] + c3[a][i];
+            ds->lo[a] = v < ds->lo[a] ? v : ds->lo[a];
+            ds->hi[a] = v > ds->hi[a] ? v : ds->hi[a];
+        }
+        ds->i_min = ds->intensity[i] < ds->i_min ? ds->intensity[i] : ds->i_min;
+        ds->i_max = ds->intensity[i] > ds->i_max ? ds->intensity[i] : ds->i_max;
+    }
+}
+
 /* Finite, and small enough that float32 holds it (and its offset from the origin): values
  * beyond RSV_SAMPLE_LIMIT count as non-finite (docs/spec-decisions.md). */
 #define RSV_SAMPLE_LIMIT 1e30
@@ -384,6 +405,55 @@ rsv_status rsv_dataset_share_f32(rsv_dataset *ds, size_t count, const double ori
     return RSV_OK;
 }
 
+rsv_status rsv_dataset_copy(rsv_dataset *ds, const rsv_dataset *src, double threshold)
+{
+    rsv__error_clear(&ds->err);
+    RSV__FAIL_IF(ds == src, &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_copy: a dataset is copied into another, not into itself");
+    RSV__FAIL_IF(ds->count > 0 || ds->borrowed, &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_copy: the dataset already holds samples");
+    RSV__FAIL_IF(isnan(threshold), &ds->err, RSV_ERR_ARGUMENT, "rsv_dataset_copy: the threshold is NaN");
+    size_t kept = 0;
+    for (size_t i = 0; i < src->count; i++)
+        kept += src->intensity[i] >= threshold;
+    RSV__FAIL_IF(kept == 0, &ds->err, RSV_ERR_EMPTY, "no sample has I >= %g (of %zu in %s)",
+                 threshold, src->count, src->source);
+    RSV__TRY(reserve_samples(ds, kept));
+    ds->run_count = 0;
+    const int frames = rsv_dataset_has_frames(src);
+    size_t k = 0;
+    for (size_t i = 0; i < src->count; i++) {
+        if (!(src->intensity[i] >= threshold))
+            continue;
+        ds->x[k] = src->x[i];
+        ds->y[k] = src->y[i];
+        ds->z[k] = src->z[i];
+        ds->intensity[k] = src->intensity[i];
+        const int32_t frame = frames ? rsv_dataset_frame(src, i) : 0;
+        if (frames && (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frame)) {
+            const rsv_status st = push_run(ds, frame, k);
+            if (st != RSV_OK) {
+                ds->run_count = 0; /* empty again, as on any failure */
+                return st;
+            }
+        }
+        k++;
+    }
+    memcpy(ds->origin, src->origin, sizeof ds->origin);
+    ds->origin_set = 1;
+    ds->count = k;
+    ds->frames_known = frames;
+    update_ranges(ds);
+    ds->options.threshold = threshold > src->options.threshold ? threshold : src->options.threshold;
+    memcpy(ds->units, src->units, sizeof ds->units);
+    memcpy(ds->source, src->source, sizeof ds->source);
+    memset(&ds->report, 0, sizeof ds->report);
+    ds->report.read = src->count;
+    ds->report.kept = k;
+    ds->report.dropped_threshold = src->count - k;
+    return RSV_OK;
+}
+
 /* Text files by extension; everything else is tried as HDF5. */
 static int has_text_extension(const char *path)
 {
@@ -574,22 +644,7 @@ rsv_status rsv__dataset_compact(rsv_dataset *ds, const unsigned char *drop)
     }
     free(frames);
     ds->count = k;
-    ds->i_min = INFINITY;
-    ds->i_max = -INFINITY;
-    for (int a = 0; a < 3; a++) {
-        ds->lo[a] = INFINITY;
-        ds->hi[a] = -INFINITY;
-    }
-    const float *c3[3] = {ds->x, ds->y, ds->z};
-    for (size_t i = 0; i < k; i++) {
-        for (int a = 0; a < 3; a++) {
-            double v = ds->origin[a] + c3[a][i];
-            ds->lo[a] = v < ds->lo[a] ? v : ds->lo[a];
-            ds->hi[a] = v > ds->hi[a] ? v : ds->hi[a];
-        }
-        ds->i_min = ds->intensity[i] < ds->i_min ? ds->intensity[i] : ds->i_min;
-        ds->i_max = ds->intensity[i] > ds->i_max ? ds->intensity[i] : ds->i_max;
-    }
+    update_ranges(ds);
     return RSV_OK;
 }
 

@@ -179,6 +179,35 @@ rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
     return RSV_OK;
 }
 
+rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pixels,
+                          size_t stride, int level, const char *key, const char *text,
+                          uint8_t **png, size_t *length, char *error, size_t size)
+{
+    rsv__error err;
+    rsv__error_clear(&err);
+    rsv_status st = RSV_OK;
+    *png = NULL;
+    *length = 0;
+    if (width < 1 || height < 1 || width > 65535 || height > 65535)
+        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: image size %dx%d is not 1 to 65535 a side",
+                       width, height);
+    else if (channels != 3 && channels != 4)
+        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: %d channels (3: RGB, 4: RGBA)", channels);
+    else if (!pixels || stride < (size_t)width * (size_t)channels)
+        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: rows %zu bytes apart hold fewer than %d pixels",
+                       stride, width);
+    else if (level < 0 || level > 9)
+        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: zlib level %d is not 0 to 9", level);
+    else {
+        const rsv__png_text chunk = {key, text};
+        st = rsv__png_encode(&err, width, height, channels, pixels, stride, level,
+                             key && text ? &chunk : NULL, png, length);
+    }
+    if (error && size)
+        snprintf(error, size, "%s", st == RSV_OK ? "" : err.message);
+    return st;
+}
+
 /* The text of chunk `key` among n, malloc'ed into *out; 1 if found. */
 static int find_text(const png_text *t, int n, const char *key, char **out)
 {

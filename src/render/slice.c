@@ -11,6 +11,7 @@
 #include "../io/atomic_file.h"
 #include "annotate.h"
 #include "colormap.h"
+#include "png.h"
 
 #define SLICE_MAX_SIDE 16384
 
@@ -223,6 +224,26 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
                  p->height);
     rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0, NULL);
     cairo_surface_destroy(fig);
+    return st;
+}
+
+rsv_status rsv_field_slice_png_encode(rsv_field *f, const rsv_slice_params *p, const double *values,
+                                      const uint32_t *neighbours, uint8_t **png, size_t *length)
+{
+    rsv__error_clear(&f->err);
+    *png = NULL;
+    *length = 0;
+    RSV__TRY(check_params(f, p));
+    cairo_surface_t *fig = rsv__slice_figure(f, p, values, neighbours);
+    RSV__FAIL_IF(!fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
+                 p->height);
+    const int w = cairo_image_surface_get_width(fig), h = cairo_image_surface_get_height(fig);
+    uint8_t *rgb = rsv__surface_pixels(fig, 0);
+    cairo_surface_destroy(fig);
+    RSV__FAIL_IF(!rgb, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", w, h);
+    /* level 6, as rsv__png_write: the bytes of the file rsv_field_slice_png writes */
+    rsv_status st = rsv__png_encode(&f->err, w, h, 3, rgb, (size_t)w * 3, 6, NULL, png, length);
+    free(rgb);
     return st;
 }
 

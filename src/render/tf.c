@@ -148,6 +148,20 @@ rsv_status rsv_tf_load(rsv_tf *tf, const char *path, int color_bands)
     return st;
 }
 
+rsv_status rsv_tf_parse(rsv_tf *tf, const char *text, size_t length, const char *name,
+                        int color_bands)
+{
+    rsv__error_clear(&tf->err);
+    if (!name)
+        name = "color.txt";
+    RSV__FAIL_IF(length == 0, &tf->err, RSV_ERR_FORMAT, "%s: no colour lines", name);
+    FILE *f = fmemopen((void *)text, length, "r");
+    RSV__FAIL_IF(!f, &tf->err, RSV_ERR_NOMEM, "%s: cannot read the text: %s", name, strerror(errno));
+    rsv_status st = rsv__tf_read_stream(tf, f, name, color_bands);
+    fclose(f);
+    return st;
+}
+
 rsv_status rsv__tf_read_stream(rsv_tf *tf, FILE *f, const char *path, int color_bands)
 {
     rsv__error_clear(&tf->err);

@@ -4,8 +4,8 @@
 
 #include "rsv.h"
 
-/* The keyword of the PNG chunk that holds the view. */
-#define RSV__VIEW_KEY "rsv:view"
+/* The keyword of the PNG chunk that holds the view (rsv.h names it for programs). */
+#define RSV__VIEW_KEY RSV_VIEW_PNG_KEY
 
 /* The view of a set-up renderer as one line of JSON (free with cJSON_free), or NULL (not
  * set up, out of memory). offset and figure (may be NULL): where the view lies in an

@@ -1,0 +1,59 @@
+/* trace.c — one ray traced point by point for a caller (rsv_renderer_trace_ray): the
+ * public face of rsv__march's trace hook, so that programs on the public API (the viewer's
+ * server) can plot a ray without the renderer's internals. */
+#include <stdatomic.h>
+
+#include "renderer_internal.h"
+
+typedef struct trace_relay {
+    rsv_trace_fn on_point;
+    void *user;
+    const double *origin; /* the field's: rsv__march's points are relative to it */
+    rsv_renderer *r;
+    int stopped;
+} trace_relay;
+
+static void relay_point(void *ctx, double t, const double q[3], double value, double s,
+                        const double C[3], double A)
+{
+    trace_relay *relay = ctx;
+    if (relay->stopped || !relay->on_point)
+        return;
+    const rsv_trace_point point = {
+        .t = t,
+        .q = {q[0] + relay->origin[0], q[1] + relay->origin[1], q[2] + relay->origin[2]},
+        .value = value,
+        .s = s,
+        .color = {C[0], C[1], C[2]},
+        .alpha = A,
+    };
+    if (relay->on_point(relay->user, &point)) {
+        relay->stopped = 1; /* the march sees the flag within 4096 points */
+        atomic_store(&relay->r->cancel, 1);
+    }
+}
+
+rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on_point,
+                                  void *user, double result[4])
+{
+    rsv__error_clear(&r->err);
+    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "trace: the renderer is not set up");
+    RSV__FAIL_IF(r->field->id != r->mc_field, &r->err, RSV_ERR_ARGUMENT,
+                 "trace: the field was rebuilt after rsv_renderer_setup: set the renderer up again");
+    RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
+                 "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
+    atomic_store(&r->cancel, 0);
+    trace_relay relay = {on_point, user, r->field->origin, r, 0};
+    rsv__scratch scratch = {0};
+    rsv__ray_counts counts = {0};
+    double res[4];
+    /* with a trace hook rsv__march estimates every point (no exact skipping), on this thread */
+    rsv__march(r, &scratch, i, j, res, &counts, relay_point, &relay);
+    rsv__scratch_free(&scratch);
+    RSV__FAIL_IF(relay.stopped || atomic_load(&r->cancel), &r->err, RSV_ERR_CANCELLED,
+                 "the trace of pixel %d,%d was cancelled", i, j);
+    if (result)
+        for (int c = 0; c < 4; c++)
+            result[c] = res[c];
+    return RSV_OK;
+}
