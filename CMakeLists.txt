@@ -122,7 +122,12 @@ set(RSV_SOURCES
   src/gpu/scene.c
   src/server/http.c
   src/server/guard.c
-  src/server/handlers.c
+  src/server/respond.c
+  src/server/request.c
+  src/server/routes.c
+  src/server/handlers_data.c
+  src/server/handlers_view.c
+  src/server/handlers_settings.c
   src/server/sessions.c
   ${CMAKE_BINARY_DIR}/static_files.c
   src/analysis/stats.c

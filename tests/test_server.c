@@ -88,6 +88,41 @@ static int final_frame(rsv_server *s, const char *session, long seq, rsv_http_re
     return 0;
 }
 
+/* The route table: a path it has, asked with another method, is a 405 whose Allow header
+ * names the method the path takes; a path it has not is a 404, whatever the method. */
+static void routing(rsv_server *s)
+{
+    static const struct {
+        const char *method, *path, *allow;
+    } wrong[] = {
+        {"GET", "/api/view", "POST"},          {"PUT", "/api/view", "POST"},
+        {"POST", "/api/info", "GET"},          {"DELETE", "/api/info", "GET"},
+        {"POST", "/api/frame", "GET"},         {"GET", "/api/trace", "POST"},
+        {"GET", "/api/slice", "POST"},         {"GET", "/api/settings/parse", "POST"},
+        {"GET", "/api/settings/export", "POST"}, {"POST", "/api/histogram", "GET"},
+        {"POST", "/index.html", "GET"},        {"PUT", "/", "GET"},
+    };
+    rsv_http_response r;
+    for (size_t i = 0; i < sizeof wrong / sizeof *wrong; i++) {
+        char header[64];
+        snprintf(header, sizeof header, "Allow: %s\n", wrong[i].allow);
+        const int st = call(s, wrong[i].method, wrong[i].path, NULL, NULL, "{}", &r);
+        CHECK_MSG(st == 405 && strcmp(r.headers, header) == 0 && error_has(&r, wrong[i].allow) &&
+                      strcmp(r.content_type, "application/json") == 0,
+                  "%s %s: %d, headers '%s'", wrong[i].method, wrong[i].path, st, r.headers);
+        rsv_http_response_free(&r);
+    }
+    static const char *const unknown[] = {"/api/", "/api/info/", "/api/Info", "/api/view/x",
+                                          "/api/settings", "/api/frame?session=a"};
+    for (size_t i = 0; i < sizeof unknown / sizeof *unknown; i++)
+        for (int m = 0; m < 2; m++) {
+            const int st = call(s, m ? "POST" : "GET", unknown[i], NULL, NULL, "{}", &r);
+            CHECK_MSG(st == 404 && error_has(&r, "no such API") && !strstr(r.headers, "Allow"),
+                      "%s %s: %d", m ? "POST" : "GET", unknown[i], st);
+            rsv_http_response_free(&r);
+        }
+}
+
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
@@ -155,6 +190,7 @@ static void handlers(rsv_dataset *ds)
                   bad[i].path, bad[i].body ? bad[i].body : "", st);
         rsv_http_response_free(&r);
     }
+    routing(s);
     /* a body over the limit */
     char *big = malloc(8192);
     memset(big, ' ', 8191);
@@ -336,6 +372,18 @@ static void over_http(rsv_dataset *ds)
         got += (size_t)n;
     close(fd);
     CHECK_MSG(strncmp(resp, "HTTP/1.1 400", 12) == 0 && strstr(resp, "malformed JSON"), "%s", resp);
+    /* a wrong method: 405 with the Allow header on the wire */
+    fd = socket(AF_INET, SOCK_STREAM, 0);
+    CHECK(connect(fd, (struct sockaddr *)&addr, sizeof addr) == 0);
+    const char req405[] = "GET /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    CHECK(write(fd, req405, sizeof req405 - 1) == (ssize_t)(sizeof req405 - 1));
+    got = 0;
+    memset(resp, 0, sizeof resp);
+    while ((n = read(fd, resp + got, sizeof resp - 1 - got)) > 0)
+        got += (size_t)n;
+    close(fd);
+    CHECK_MSG(strncmp(resp, "HTTP/1.1 405", 12) == 0 && strstr(resp, "\r\nAllow: POST\r\n") &&
+                  strstr(resp, "/api/view takes POST"), "%s", resp);
     /* the address checked without a server, as rsv_server_start checks it */
     rsv_server_params bad_host = p, bad_port = p;
     bad_host.host = "999.1.1.1";

@@ -13,7 +13,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "../io/dataset_internal.h"
 #include "rsv.h"
 #include "server_internal.h"
 
@@ -96,7 +95,7 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         rsv_server_free(s);
         return NULL;
     }
-    if (!ds || ds->count == 0 || !(s->defaults.field.radius > 0)) {
+    if (!ds || rsv_dataset_count(ds) == 0 || !(s->defaults.field.radius > 0)) {
         snprintf(error, size, "the server needs a loaded dataset and an interpolation radius");
         rsv_server_free(s);
         return NULL;

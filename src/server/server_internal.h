@@ -7,11 +7,16 @@
 #include <stdatomic.h>
 #include <stdint.h>
 
+/* The library's error record and one-line failures (rsv__error, rsv__fail, RSV__FAIL_IF):
+ * the server is part of librsv and reports as every part of it does. Everything else it uses
+ * of the library is the public API of rsv.h. */
 #include "../core/error_internal.h"
+#include "rsv.h"
 
 #define RSV__SESSION_ID_MAX 40
 #define RSV__FIELD_CACHE 3
 #define RSV__VIEW_MAX_SIDE 4096 /* 64 MiB of pixels a session at most */
+#define RSV__VIEW_TF_MAX 256 /* the control points a view's transfer function may have */
 
 /* What selects a field: entries with equal keys are shared. */
 typedef struct rsv__field_key {
@@ -22,8 +27,8 @@ typedef struct rsv__field_key {
 typedef struct rsv__cached_field {
     rsv__field_key key;
     rsv_field *field;
-    rsv_dataset *filtered; /* NULL: the server's dataset itself */
-    float *columns[4];     /* the filtered copy's arrays (owned) */
+    rsv_dataset *filtered; /* the samples above the key's threshold (rsv_dataset_copy); NULL:
+                              the server's dataset itself */
     int users;
     uint64_t last_used;
 } rsv__cached_field;
@@ -35,7 +40,7 @@ typedef struct rsv__view {
     rsv_render_mode mode;
     rsv__field_key key;
     int tf_n;
-    double tf_x[256], tf_rgba[256][4];
+    double tf_x[RSV__VIEW_TF_MAX], tf_rgba[RSV__VIEW_TF_MAX][4]; /* rgba in [0, 1] */
 } rsv__view;
 
 typedef struct rsv__session {

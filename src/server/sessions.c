@@ -1,16 +1,12 @@
 /* sessions.c — one render thread per browser session: a new view cancels the render in
  * flight at once; the thread renders progressive levels and keeps only the latest one as a
  * PNG for the page to fetch. Never a queue of stale frames. */
-#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#include "../io/dataset_internal.h"
-#include "../render/png.h"
-#include "../render/view_json.h"
 #include "rsv.h"
 #include "server_internal.h"
 
@@ -26,38 +22,17 @@ static void drop_cached(rsv__cached_field *c)
 {
     rsv_field_free(c->field);
     rsv_dataset_free(c->filtered);
-    for (int k = 0; k < 4; k++)
-        free(c->columns[k]);
     memset(c, 0, sizeof *c);
 }
 
-/* A copy of the dataset's samples with I >= threshold (borrowing arrays we own). */
+/* A copy of the dataset's samples with I >= threshold, into c->filtered. */
 static rsv_status filtered_copy(const rsv_dataset *ds, double threshold, rsv__cached_field *c,
                                 rsv__error *err)
 {
-    size_t kept = 0;
-    for (size_t i = 0; i < ds->count; i++)
-        kept += ds->intensity[i] >= threshold;
-    RSV__FAIL_IF(kept == 0, err, RSV_ERR_EMPTY, "no sample has I >= %g", threshold);
-    for (int k = 0; k < 4; k++) {
-        c->columns[k] = malloc(kept * sizeof(float));
-        RSV__FAIL_IF(!c->columns[k], err, RSV_ERR_NOMEM, "out of memory for %zu samples", kept);
-    }
-    const float *src[4] = {ds->x, ds->y, ds->z, ds->intensity};
-    size_t j = 0;
-    for (size_t i = 0; i < ds->count; i++)
-        if (ds->intensity[i] >= threshold) {
-            for (int k = 0; k < 4; k++)
-                c->columns[k][j] = src[k][i];
-            j++;
-        }
     c->filtered = rsv_dataset_create(NULL);
     RSV__FAIL_IF(!c->filtered, err, RSV_ERR_NOMEM, "out of memory");
-    if (rsv_dataset_share_f32(c->filtered, kept, ds->origin, c->columns[0], c->columns[1],
-                              c->columns[2], c->columns[3]) != RSV_OK)
-        return rsv__fail(err, RSV_ERR_INTERNAL, "%s", rsv_dataset_error(c->filtered));
-    snprintf(c->filtered->units, sizeof c->filtered->units, "%s", ds->units);
-    return RSV_OK;
+    const rsv_status st = rsv_dataset_copy(c->filtered, ds, threshold);
+    return st == RSV_OK ? RSV_OK : rsv__fail(err, st, "%s", rsv_dataset_error(c->filtered));
 }
 
 rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
@@ -181,13 +156,11 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
                    rgba + 4 * ((size_t)j * stride * c->width + (size_t)i * stride), 3);
     uint8_t *png = NULL;
     size_t len = 0;
-    rsv__error err;
-    char *view = stride == 1 ? rsv__view_json(c->r, NULL, NULL, NULL) : NULL; /* the final image */
-    const rsv__png_text text = {RSV__VIEW_KEY, view};
-    rsv_status st = stride != 1 || view ? rsv__png_encode(&err, w, h, 3, c->small, (size_t)w * 3, 1,
-                                                          view ? &text : NULL, &png, &len)
+    char *view = stride == 1 ? rsv_renderer_view(c->r) : NULL; /* the final image's view */
+    rsv_status st = stride != 1 || view ? rsv_png_encode(w, h, 3, c->small, (size_t)w * 3, 1,
+                                                         RSV_VIEW_PNG_KEY, view, &png, &len, NULL, 0)
                                         : RSV_ERR_NOMEM;
-    cJSON_free(view);
+    free(view);
     if (st != RSV_OK) {
         c->encode_failed = 1;
         return 1;

@@ -64,7 +64,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rsv_http_response r;
     rsv_server_handle(server, routes[route].method, routes[route].path, post ? NULL : query, NULL,
                       post ? data + 1 : NULL, post ? size - 1 : 0, &r);
-    static const int known[] = {200, 204, 400, 404, 405, 500, 503}; /* what handlers.c answers */
+    static const int known[] = {200, 204, 400, 404, 405, 500, 503}; /* what the handlers (src/server/) answer */
     int ok = 0;
     for (size_t k = 0; k < sizeof known / sizeof *known; k++)
         ok |= r.status == known[k];

@@ -1,0 +1,202 @@
+/* handlers_data.c — what the viewer asks about the data rather than a view: the dataset and
+ * the server's defaults (GET /api/info, with the colormaps the preset menu offers), the TF
+ * editor's histogram (GET /api/histogram) and a slice of the field as a PNG figure
+ * (POST /api/slice). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "handlers.h"
+
+/* The colormaps: {name: TF points} in the library's order (the keys are the menu). */
+static void add_colormaps(cJSON *j)
+{
+    cJSON *maps = cJSON_AddObjectToObject(j, "colormaps");
+    rsv_tf *tmp = rsv_tf_create();
+    for (int i = 0; tmp && i < rsv_colormap_count(); i++) {
+        const char *name = rsv_colormap_name(i);
+        if (rsv_tf_set_colormap(tmp, name) == RSV_OK)
+            cJSON_AddItemToObject(maps, name, rsv__tf_json(tmp));
+    }
+    rsv_tf_free(tmp);
+}
+
+/* The start-up view, in the form POST /api/view takes. */
+static void add_default_view(const rsv_server *s, cJSON *j)
+{
+    cJSON *v = cJSON_AddObjectToObject(j, "view");
+    const rsv_settings *d = &s->defaults;
+    cJSON_AddNumberToObject(v, "width", d->render.width);
+    cJSON_AddNumberToObject(v, "height", d->render.height);
+    cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(d->render.eye, 3));
+    cJSON_AddItemToObject(v, "forward", cJSON_CreateDoubleArray(d->render.forward, 3));
+    cJSON_AddNumberToObject(v, "fov", d->render.fov_deg);
+    cJSON_AddNumberToObject(v, "radius", d->field.radius);
+    cJSON_AddNumberToObject(v, "step", d->render.step > 0 ? d->render.step : d->field.radius / 2);
+    cJSON_AddNumberToObject(v, "threshold", d->load.threshold);
+    cJSON_AddStringToObject(v, "mode", rsv__mode_names[d->render.mode]);
+    cJSON_AddStringToObject(v, "interp", d->field.method == RSV_INTERP_KRIGING ? "kriging"
+                                         : d->field.power == 2             ? "idw2"
+                                                                           : "idw1");
+    cJSON_AddItemToObject(v, "tf", rsv__tf_json(s->tf));
+}
+
+void rsv__handle_info(rsv_server *s, const rsv__request *q, rsv_http_response *r)
+{
+    (void)q;
+    const rsv_dataset *ds = s->dataset;
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddStringToObject(j, "version", rsv_version_string());
+    char gpu[256], device[300];
+    if (s->defaults.render.device == RSV_DEVICE_CPU)
+        snprintf(device, sizeof device, "CPU");
+    else if (rsv_cuda_available(gpu, sizeof gpu))
+        snprintf(device, sizeof device, "GPU %s", gpu);
+    else
+        snprintf(device, sizeof device, "CPU (%s)", gpu);
+    cJSON_AddStringToObject(j, "device", device);
+    cJSON_AddStringToObject(j, "source", rsv_dataset_source(ds));
+    cJSON_AddStringToObject(j, "units", rsv_dataset_units(ds));
+    cJSON_AddNumberToObject(j, "samples", (double)rsv_dataset_count(ds));
+    double i_max, lo[3], hi[3];
+    rsv_dataset_intensity_range(ds, NULL, &i_max);
+    rsv_dataset_bounds(ds, lo, hi);
+    cJSON_AddNumberToObject(j, "intensity_max", i_max);
+    cJSON_AddItemToObject(j, "lo", cJSON_CreateDoubleArray(lo, 3));
+    cJSON_AddItemToObject(j, "hi", cJSON_CreateDoubleArray(hi, 3));
+    cJSON_AddItemToObject(j, "histogram", cJSON_CreateDoubleArray(s->histogram, 64));
+    cJSON *mem = cJSON_AddObjectToObject(j, "memory"); /* the views' images: budget, now, most */
+    pthread_mutex_lock(&s->lock);
+    cJSON_AddNumberToObject(mem, "budget", (double)s->params.max_memory);
+    cJSON_AddNumberToObject(mem, "used", (double)s->memory_used);
+    cJSON_AddNumberToObject(mem, "peak", (double)s->memory_peak);
+    pthread_mutex_unlock(&s->lock);
+    add_default_view(s, j);
+    add_colormaps(j);
+    rsv__respond_json(r, 200, j);
+}
+
+size_t rsv__server_histogram(const rsv_dataset *ds, double threshold, double out[64])
+{
+    const float *intensity;
+    double i_max;
+    rsv_dataset_columns(ds, NULL, NULL, NULL, &intensity);
+    rsv_dataset_intensity_range(ds, NULL, &i_max);
+    const double inv = i_max > 1 ? 1 / log(i_max) : 0;
+    const size_t count = rsv_dataset_count(ds);
+    size_t n = 0;
+    memset(out, 0, 64 * sizeof *out);
+    for (size_t i = 0; i < count; i++) {
+        const double v = intensity[i], sv = v > 1 ? log(v) * inv : 0;
+        if (!(v >= threshold))
+            continue;
+        const int b = (int)(sv * 64);
+        out[b < 0 ? 0 : b > 63 ? 63 : b] += 1;
+        n++;
+    }
+    return n;
+}
+
+/* GET /api/histogram?threshold=T: the TF editor's histogram of the samples a view's
+ * threshold keeps. */
+void rsv__handle_histogram(rsv_server *s, const rsv__request *q, rsv_http_response *r)
+{
+    char buf[64];
+    double t = -INFINITY;
+    if (rsv__query_value(q->query, "threshold", buf, sizeof buf)) {
+        char *end;
+        t = strtod(buf, &end);
+        if (end == buf || *end || !isfinite(t)) {
+            rsv__respond_error(r, 400, "threshold '%.40s' is not a number", buf);
+            return;
+        }
+    }
+    double h[64];
+    const size_t n = rsv__server_histogram(s->dataset, t, h);
+    cJSON *j = cJSON_CreateObject();
+    cJSON_AddItemToObject(j, "histogram", cJSON_CreateDoubleArray(h, 64));
+    cJSON_AddNumberToObject(j, "samples", (double)n);
+    rsv__respond_json(r, 200, j);
+}
+
+#define COLORMAPS_MAX 32
+
+/* The slice a request asks for: 0, or -1 with msg set. */
+static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_params *sp,
+                       char *msg, size_t size)
+{
+    rsv_slice_params_init(sp);
+    double w = 256, h = 256;
+    const char *maps[COLORMAPS_MAX];
+    int map_count = 0, map = 0;
+    for (; map_count < COLORMAPS_MAX && rsv_colormap_name(map_count); map_count++)
+        maps[map_count] = rsv_colormap_name(map_count);
+    const cJSON *view = cJSON_GetObjectItemCaseSensitive(j, "view");
+    if (rsv__parse_view(s, view, v, msg, size) ||
+        rsv__get_vec3(j, "origin", 1, sp->origin, msg, size) ||
+        rsv__get_vec3(j, "u", 1, sp->u, msg, size) || rsv__get_vec3(j, "v", 1, sp->v, msg, size) ||
+        rsv__get_number(j, "width", 1, 2048, 0, &w, msg, size) ||
+        rsv__get_number(j, "height", 1, 2048, 0, &h, msg, size) ||
+        rsv__get_choice(j, "colormap", maps, map_count, &map, msg, size)) {
+        if (!msg[0])
+            snprintf(msg, size, "bad slice request");
+        return -1;
+    }
+    sp->width = (int)w;
+    sp->height = (int)h;
+    sp->colormap = maps[map];
+    return 0;
+}
+
+/* POST /api/slice: the field on a plane patch, drawn as rsv slice draws it. */
+void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *r)
+{
+    cJSON *j = rsv__parse_body(q, r);
+    if (!j)
+        return;
+    char msg[400] = "";
+    rsv__view v;
+    rsv_slice_params sp;
+    const int bad = parse_slice(s, j, &v, &sp, msg, sizeof msg);
+    cJSON_Delete(j);
+    if (bad) {
+        rsv__respond_error(r, 400, "%s", msg);
+        return;
+    }
+    rsv__error err = {""};
+    rsv__cached_field *cf = rsv__field_acquire(s, &v.key, &err);
+    if (!cf) {
+        rsv__respond_error(r, 400, "%s", err.message);
+        return;
+    }
+    const size_t n = (size_t)sp.width * sp.height;
+    double *values = malloc(n * sizeof *values);
+    uint32_t *counts = malloc(n * sizeof *counts);
+    uint8_t *png = NULL;
+    size_t png_len = 0;
+    rsv_status st = RSV_ERR_NOMEM;
+    char why[RSV__ERROR_SIZE];
+    snprintf(why, sizeof why, "out of memory for a %dx%d slice", sp.width, sp.height);
+    if (values && counts) {
+        /* slices write the shared field's error and counters: one at a time (renders only
+         * read the field) */
+        pthread_mutex_lock(&s->slice_lock);
+        if ((st = rsv_field_slice(cf->field, &sp, values, counts)) == RSV_OK)
+            st = rsv_field_slice_png_encode(cf->field, &sp, values, counts, &png, &png_len);
+        if (st != RSV_OK)
+            snprintf(why, sizeof why, "%s", rsv_field_error(cf->field));
+        pthread_mutex_unlock(&s->slice_lock);
+    }
+    if (st == RSV_OK) {
+        r->status = 200;
+        r->content_type = "image/png";
+        r->body = png;
+        r->length = png_len;
+    } else {
+        rsv__respond_error(r, st == RSV_ERR_NOMEM ? 500 : 400, "%s", why);
+    }
+    free(values);
+    free(counts);
+    rsv__field_release(s, cf);
+}
