@@ -142,7 +142,13 @@ static void read_tf(view_reader *v, render_options *ro)
     if (!m)
         return;
     const int n = cJSON_GetArraySize(m);
-    if (!cJSON_IsArray(m) || n < 1 || n > RSV_TF_MAX_POINTS) {
+    if (cJSON_IsArray(m) && n > RSV_TF_MAX_POINTS) { /* said, never cut to the cap */
+        char why[96];
+        snprintf(why, sizeof why, "has %d points, over the cap of %d", n, RSV_TF_MAX_POINTS);
+        fail(v, "tf", why);
+        return;
+    }
+    if (!cJSON_IsArray(m) || n < 1) {
         fail(v, "tf", "is not a list of 1 to 1024 [x, r, g, b, a] points");
         return;
     }

@@ -123,6 +123,86 @@ static void routing(rsv_server *s)
         }
 }
 
+/* A transfer function of n points as the API's JSON member ",\"tf\":[...]" (malloc'ed). */
+static char *tf_member(int n)
+{
+    const size_t size = (size_t)n * 40 + 16;
+    char *text = malloc(size);
+    size_t used = (size_t)snprintf(text, size, ",\"tf\":[");
+    for (int k = 0; k < n; k++)
+        used += (size_t)snprintf(text + used, size - used, "%s[%.6f,10,20,30,%d]", k ? "," : "",
+                                 (double)k / n, k % 256);
+    snprintf(text + used, size - used, "]");
+    return text;
+}
+
+/* The TF's cap: a request over it is refused naming the count and the cap (it was once cut
+ * to 256 points without a word); the server's own TF is served whole. */
+static void tf_cap(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    /* the server's own TF: 300 points, more than the old cut */
+    enum { OWN = 300 };
+    static double x[OWN], rgba[OWN][4];
+    for (int k = 0; k < OWN; k++) {
+        x[k] = (double)k / (OWN - 1);
+        rgba[k][0] = rgba[k][1] = rgba[k][2] = x[k];
+        rgba[k][3] = k % 2 ? 0.5 : 0.25;
+    }
+    rsv_tf *tf = rsv_tf_create();
+    CHECK(rsv_tf_set_points(tf, OWN, x, (const double(*)[4])rgba) == RSV_OK);
+    char why[256], buf[512];
+    rsv_server *s = rsv_server_create(ds, &set, tf, &p, why, sizeof why);
+    rsv_tf_free(tf);
+    CHECK_MSG(s != NULL, "%s", why);
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200);
+    cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    CHECK_MSG(cJSON_GetArraySize(cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf")) == OWN,
+              "the start-up view's TF has %d points",
+              cJSON_GetArraySize(cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf")));
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+    /* a view without a TF renders with all of it: the exported color.txt lists 300 points */
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("T", "", buf, sizeof buf), &r) == 200);
+    j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    const char *color = cJSON_GetStringValue(cJSON_GetObjectItem(j, "color"));
+    int points = 0;
+    for (const char *line = color; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        double px, c[4];
+        points += sscanf(line, "# %lf %lf %lf %lf %lf", &px, &c[0], &c[1], &c[2], &c[3]) == 5;
+    }
+    CHECK_MSG(points == OWN, "the exported color.txt has %d of the TF's %d points", points, OWN);
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+    /* a request at the cap is taken; over it, refused with the count and the cap */
+    for (int n = RSV_TF_MAX_POINTS; n <= RSV_TF_MAX_POINTS + 1; n++) {
+        char *member = tf_member(n);
+        const size_t size = strlen(member) + 512;
+        char *body = malloc(size);
+        const int over = n > RSV_TF_MAX_POINTS;
+        char want[96];
+        snprintf(want, sizeof want, "field 'tf' has %d points, over the cap of %d", n, RSV_TF_MAX_POINTS);
+        CHECK_MSG(call(s, "POST", "/api/view", NULL, NULL, view("T", member, body, size), &r) ==
+                      (over ? 400 : 200) && (!over || error_has(&r, want)),
+                  "a view of %d TF points: %d", n, r.status);
+        rsv_http_response_free(&r);
+        snprintf(body, size, "{\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],\"width\":8,"
+                             "\"height\":8,\"pixel\":[4,4]%s}", member);
+        CHECK_MSG(call(s, "POST", "/api/trace", NULL, NULL, body, &r) == (over ? 400 : 200) &&
+                      (!over || error_has(&r, want)),
+                  "a trace of %d TF points: %d", n, r.status);
+        rsv_http_response_free(&r);
+        free(body);
+        free(member);
+    }
+    rsv_server_free(s);
+}
+
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
@@ -411,6 +491,7 @@ int main(void)
 {
     rsv_dataset *ds = make_dataset();
     handlers(ds);
+    tf_cap(ds);
     over_http(ds);
     rsv_dataset_free(ds);
     return check_report("test_server");

@@ -128,15 +128,20 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         v->step = v->key.radius / 2;
     /* the transfer function: [[x, r, g, b, a], ...], channels 0-255 */
     const cJSON *tf = cJSON_GetObjectItemCaseSensitive(obj, "tf");
-    if (!tf) {
-        v->tf_n = rsv_tf_count(s->tf) < RSV__VIEW_TF_MAX ? rsv_tf_count(s->tf) : RSV__VIEW_TF_MAX;
+    if (!tf) { /* the server's own, whole: it never has more points than a view holds */
+        v->tf_n = rsv_tf_count(s->tf);
         for (int k = 0; k < v->tf_n; k++)
             rsv_tf_point(s->tf, k, &v->tf_x[k], v->tf_rgba[k]);
         return 0;
     }
     const int n = cJSON_IsArray(tf) ? cJSON_GetArraySize(tf) : -1;
-    if (n < 1 || n > RSV__VIEW_TF_MAX) {
-        snprintf(msg, size, "field 'tf' must be an array of 1 to 256 [x, r, g, b, a] points");
+    if (n > RSV__VIEW_TF_MAX) { /* said, never cut to the cap */
+        snprintf(msg, size, "field 'tf' has %d points, over the cap of %d", n, RSV__VIEW_TF_MAX);
+        return -1;
+    }
+    if (n < 1) {
+        snprintf(msg, size, "field 'tf' must be an array of 1 to %d [x, r, g, b, a] points",
+                 RSV__VIEW_TF_MAX);
         return -1;
     }
     int k = 0;

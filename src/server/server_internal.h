@@ -16,7 +16,9 @@
 #define RSV__SESSION_ID_MAX 40
 #define RSV__FIELD_CACHE 3
 #define RSV__VIEW_MAX_SIDE 4096 /* 64 MiB of pixels a session at most */
-#define RSV__VIEW_TF_MAX 256 /* the control points a view's transfer function may have */
+/* The control points a view's transfer function may have: as many as an rsv_tf holds, so
+ * that the server's own TF (from --tf) is always served whole; a request over it is a 400. */
+#define RSV__VIEW_TF_MAX RSV_TF_MAX_POINTS
 
 /* What selects a field: entries with equal keys are shared. */
 typedef struct rsv__field_key {
