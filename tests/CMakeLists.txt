@@ -122,6 +122,7 @@ rsv_py_test(test_figure)
 rsv_py_test(test_exact_radius)
 rsv_py_test(test_hostile ${RSV_FAULT_ENV})
 rsv_py_test(test_tf_cap)
+rsv_py_test(test_web_colormaps)
 
 # scripts/mutations.ini still matches the code (each mutation's text occurs once): the list
 # of scripts/mutate.sh must move with the code it mutates.

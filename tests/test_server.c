@@ -203,6 +203,28 @@ static void tf_cap(rsv_dataset *ds)
     rsv_server_free(s);
 }
 
+/* /api/info lists the library's colormaps, in its order: the viewer's menu is built from it. */
+static void colormaps(rsv_server *s)
+{
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200);
+    cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    const cJSON *names = cJSON_GetObjectItem(j, "colormap_names");
+    const cJSON *maps = cJSON_GetObjectItem(j, "colormaps");
+    CHECK(cJSON_GetArraySize(names) == rsv_colormap_count() &&
+          cJSON_GetArraySize(maps) == rsv_colormap_count());
+    const cJSON *map = maps ? maps->child : NULL;
+    for (int i = 0; i < rsv_colormap_count(); i++, map = map ? map->next : NULL) {
+        const char *name = cJSON_GetStringValue(cJSON_GetArrayItem(names, i));
+        CHECK_MSG(name && strcmp(name, rsv_colormap_name(i)) == 0 && map &&
+                      strcmp(map->string, rsv_colormap_name(i)) == 0,
+                  "colormap %d: '%s', '%s', the library's '%s'", i, name ? name : "",
+                  map ? map->string : "", rsv_colormap_name(i));
+    }
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+}
+
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
@@ -219,6 +241,7 @@ static void handlers(rsv_dataset *ds)
     char gpu[256];
     CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU " : "\"device\":\"CPU ("));
     rsv_http_response_free(&r);
+    colormaps(s);
     /* the TF editor's histogram of what a threshold keeps */
     CHECK(call(s, "GET", "/api/histogram", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
     rsv_http_response_free(&r);

@@ -244,7 +244,7 @@ function drawHud() {
 
 // ---- the transfer-function editor ----------------------------------------------------------
 function colourAt(x) { // the preset's colour at x
-  const pts = st.info.colormaps[$('preset').value] || st.info.colormaps.viridis;
+  const pts = st.info.colormaps[$('preset').value] || st.info.colormaps[st.info.colormap_names[0]];
   let k = 0;
   while (k < pts.length - 2 && pts[k + 1][0] < x) k++;
   const a = pts[k], b = pts[k + 1], w = Math.min(1, Math.max(0, (x - a[0]) / (b[0] - a[0] || 1)));
@@ -516,7 +516,8 @@ async function start() {
   st.home = { eye: d.eye.slice(), forward: d.forward.slice(), fov: d.fov };
   for (const c of ['image', 'overlay']) { $(c).width = $(c).height = st.view.size; }
   $('source').textContent = `${st.info.source} · ${st.info.samples.toLocaleString()} samples`;
-  for (const name of Object.keys(st.info.colormaps)) $('preset').add(new Option(name));
+  // the library's colormaps, in its order: the page has no list of its own
+  for (const name of st.info.colormap_names) $('preset').add(new Option(name));
   syncControls(); bindControls(); tfEditor(); cameraControls(); drawTf(); drawHud();
   requestView();
   pollFrames();

@@ -9,15 +9,19 @@
 
 #include "handlers.h"
 
-/* The colormaps: {name: TF points} in the library's order (the keys are the menu). */
+/* The colormaps: {name: TF points} in the library's order (the keys are the menu), and
+ * the names as a list, the order said twice over. */
 static void add_colormaps(cJSON *j)
 {
     cJSON *maps = cJSON_AddObjectToObject(j, "colormaps");
+    cJSON *names = cJSON_AddArrayToObject(j, "colormap_names");
     rsv_tf *tmp = rsv_tf_create();
     for (int i = 0; tmp && i < rsv_colormap_count(); i++) {
         const char *name = rsv_colormap_name(i);
-        if (rsv_tf_set_colormap(tmp, name) == RSV_OK)
+        if (rsv_tf_set_colormap(tmp, name) == RSV_OK) {
             cJSON_AddItemToObject(maps, name, rsv__tf_json(tmp));
+            cJSON_AddItemToArray(names, cJSON_CreateString(name));
+        }
     }
     rsv_tf_free(tmp);
 }

@@ -5,7 +5,7 @@
 // checks a screenshot is not blank, and prints the latencies from a camera change to the
 // first preview and to the final image.
 // Usage: node viewer.test.mjs RSV DATA.h5
-import { spawn } from 'node:child_process';
+import { execFileSync, spawn } from 'node:child_process';
 import { readFileSync, statSync, mkdtempSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -49,6 +49,15 @@ try {
   const first = await pixels();
   check(first.w === 1024, `the canvas is ${first.w} wide, not 1024`);
   check(first.lit > 500, `the first image is nearly black (${first.lit} lit pixels)`);
+
+  // the preset menu is the library's colormaps in its order, as /api/info lists them and as
+  // `rsv slice --help` prints them from the library's table
+  const help = execFileSync(rsv, ['slice', '--help'], { encoding: 'utf8' }).split('\n').find((l) => l.includes('--colormap NAME'));
+  const library = (help || '').replace(/.*--colormap NAME\s+/, '').split(', ').map((n) => n.replace(' (default)', '').trim());
+  const menu = await page.evaluate(() => [...document.getElementById('preset').options].map((o) => o.value));
+  const listed = await page.evaluate(() => window.rsv.info.colormap_names);
+  check(library.length >= 6 && JSON.stringify(menu) === JSON.stringify(library) && JSON.stringify(listed) === JSON.stringify(library),
+        `the preset menu ${JSON.stringify(menu)}, /api/info ${JSON.stringify(listed)}, the library ${JSON.stringify(library)}`);
 
   // the box's labels: every axis named, ticks, none over another, all on the canvas; and a
   // close-up (the eye inside the box near a corner) still ticks the edges it sees
