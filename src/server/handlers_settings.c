@@ -49,9 +49,7 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
         if (st.render.step > 0)
             cJSON_AddNumberToObject(v, "step", st.render.step);
         cJSON_AddNumberToObject(v, "threshold", st.load.threshold);
-        cJSON_AddStringToObject(v, "interp", st.field.method == RSV_INTERP_KRIGING ? "kriging"
-                                             : st.field.power == 2             ? "idw2"
-                                                                               : "idw1");
+        cJSON_AddStringToObject(v, "interp", rsv__interp_name(st.field.method, st.field.power));
         if (st.eye_set)
             cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(st.render.eye, 3));
         if (st.forward_set)

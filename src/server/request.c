@@ -9,6 +9,12 @@
 #include "handlers.h"
 
 const char *const rsv__mode_names[3] = {"dvr", "mip", "sum"};
+static const char *const interp_names[3] = {"idw1", "idw2", "kriging"};
+
+const char *rsv__interp_name(rsv_interp_method method, double power)
+{
+    return interp_names[method == RSV_INTERP_KRIGING ? 2 : power == 2 ? 1 : 0];
+}
 
 int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, int required,
                     double *out, char *msg, size_t size)
@@ -92,7 +98,6 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         return -1;
     }
     int mode = v->mode, interp = v->key.method == RSV_INTERP_KRIGING ? 2 : v->key.power == 2 ? 1 : 0;
-    static const char *const interps[] = {"idw1", "idw2", "kriging"};
     if (rsv__get_number(obj, "width", 1, RSV__VIEW_MAX_SIDE, 0, &w, msg, size) ||
         rsv__get_number(obj, "height", 1, RSV__VIEW_MAX_SIDE, 0, &h, msg, size) ||
         rsv__get_vec3(obj, "eye", 1, v->eye, msg, size) ||
@@ -104,7 +109,7 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
                         size) ||
         rsv__get_vec3(obj, "background", 0, v->background, msg, size) ||
         rsv__get_choice(obj, "mode", rsv__mode_names, 3, &mode, msg, size) ||
-        rsv__get_choice(obj, "interp", interps, 3, &interp, msg, size))
+        rsv__get_choice(obj, "interp", interp_names, 3, &interp, msg, size))
         return -1;
     if (w != floor(w) || h != floor(h)) {
         snprintf(msg, size, "fields 'width' and 'height' must be whole numbers");
