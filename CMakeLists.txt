@@ -109,6 +109,7 @@ set(RSV_SOURCES
   src/render/tf.c
   src/render/renderer.c
   src/render/march.c
+  src/render/trace.c
   src/render/device_check.c
   src/render/ray_mask.c
   src/render/lists/lists.c
@@ -127,7 +128,12 @@ set(RSV_SOURCES
   src/gpu/device_field.c
   src/server/http.c
   src/server/guard.c
-  src/server/handlers.c
+  src/server/respond.c
+  src/server/request.c
+  src/server/routes.c
+  src/server/handlers_data.c
+  src/server/handlers_view.c
+  src/server/handlers_settings.c
   src/server/sessions.c
   ${CMAKE_BINARY_DIR}/static_files.c
   src/analysis/stats.c

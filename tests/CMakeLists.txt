@@ -39,6 +39,10 @@ rsv_c_test(test_gpu_scene)
 target_sources(test_gpu_scene PRIVATE support/scene_host.c) # the GPU code run on the host
 target_link_libraries(test_gpu_scene PRIVATE OpenMP::OpenMP_C)
 rsv_c_test(test_server)
+# the server includes no internals but the error record (tests/check_server_includes.sh)
+add_test(NAME test_server_includes COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_server_includes.sh)
+rsv_c_test(test_trace)
+rsv_c_test(test_public_io)
 set_tests_properties(test_server PROPERTIES TIMEOUT 180)
 rsv_c_test(test_loaders ${FIXTURES})
 set_tests_properties(test_loaders PROPERTIES FIXTURES_REQUIRED loader_files)
@@ -122,6 +126,8 @@ rsv_py_test(test_columns)
 rsv_py_test(test_figure)
 rsv_py_test(test_exact_radius)
 rsv_py_test(test_hostile ${RSV_FAULT_ENV})
+rsv_py_test(test_tf_cap)
+rsv_py_test(test_web_colormaps)
 
 # scripts/mutations.ini still matches the code (each mutation's text occurs once): the list
 # of scripts/mutate.sh must move with the code it mutates.

@@ -88,6 +88,143 @@ static int final_frame(rsv_server *s, const char *session, long seq, rsv_http_re
     return 0;
 }
 
+/* The route table: a path it has, asked with another method, is a 405 whose Allow header
+ * names the method the path takes; a path it has not is a 404, whatever the method. */
+static void routing(rsv_server *s)
+{
+    static const struct {
+        const char *method, *path, *allow;
+    } wrong[] = {
+        {"GET", "/api/view", "POST"},          {"PUT", "/api/view", "POST"},
+        {"POST", "/api/info", "GET"},          {"DELETE", "/api/info", "GET"},
+        {"POST", "/api/frame", "GET"},         {"GET", "/api/trace", "POST"},
+        {"GET", "/api/slice", "POST"},         {"GET", "/api/settings/parse", "POST"},
+        {"GET", "/api/settings/export", "POST"}, {"POST", "/api/histogram", "GET"},
+        {"POST", "/index.html", "GET"},        {"PUT", "/", "GET"},
+    };
+    rsv_http_response r;
+    for (size_t i = 0; i < sizeof wrong / sizeof *wrong; i++) {
+        char header[64];
+        snprintf(header, sizeof header, "Allow: %s\n", wrong[i].allow);
+        const int st = call(s, wrong[i].method, wrong[i].path, NULL, NULL, "{}", &r);
+        CHECK_MSG(st == 405 && strcmp(r.headers, header) == 0 && error_has(&r, wrong[i].allow) &&
+                      strcmp(r.content_type, "application/json") == 0,
+                  "%s %s: %d, headers '%s'", wrong[i].method, wrong[i].path, st, r.headers);
+        rsv_http_response_free(&r);
+    }
+    static const char *const unknown[] = {"/api/", "/api/info/", "/api/Info", "/api/view/x",
+                                          "/api/settings", "/api/frame?session=a"};
+    for (size_t i = 0; i < sizeof unknown / sizeof *unknown; i++)
+        for (int m = 0; m < 2; m++) {
+            const int st = call(s, m ? "POST" : "GET", unknown[i], NULL, NULL, "{}", &r);
+            CHECK_MSG(st == 404 && error_has(&r, "no such API") && !strstr(r.headers, "Allow"),
+                      "%s %s: %d", m ? "POST" : "GET", unknown[i], st);
+            rsv_http_response_free(&r);
+        }
+}
+
+/* A transfer function of n points as the API's JSON member ",\"tf\":[...]" (malloc'ed). */
+static char *tf_member(int n)
+{
+    const size_t size = (size_t)n * 40 + 16;
+    char *text = malloc(size);
+    size_t used = (size_t)snprintf(text, size, ",\"tf\":[");
+    for (int k = 0; k < n; k++)
+        used += (size_t)snprintf(text + used, size - used, "%s[%.6f,10,20,30,%d]", k ? "," : "",
+                                 (double)k / n, k % 256);
+    snprintf(text + used, size - used, "]");
+    return text;
+}
+
+/* The TF's cap: a request over it is refused naming the count and the cap (it was once cut
+ * to 256 points without a word); the server's own TF is served whole. */
+static void tf_cap(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    /* the server's own TF: 300 points, more than the old cut */
+    enum { OWN = 300 };
+    static double x[OWN], rgba[OWN][4];
+    for (int k = 0; k < OWN; k++) {
+        x[k] = (double)k / (OWN - 1);
+        rgba[k][0] = rgba[k][1] = rgba[k][2] = x[k];
+        rgba[k][3] = k % 2 ? 0.5 : 0.25;
+    }
+    rsv_tf *tf = rsv_tf_create();
+    CHECK(rsv_tf_set_points(tf, OWN, x, (const double(*)[4])rgba) == RSV_OK);
+    char why[256], buf[512];
+    rsv_server *s = rsv_server_create(ds, &set, tf, &p, why, sizeof why);
+    rsv_tf_free(tf);
+    CHECK_MSG(s != NULL, "%s", why);
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200);
+    cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    CHECK_MSG(cJSON_GetArraySize(cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf")) == OWN,
+              "the start-up view's TF has %d points",
+              cJSON_GetArraySize(cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf")));
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+    /* a view without a TF renders with all of it: the exported color.txt lists 300 points */
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("T", "", buf, sizeof buf), &r) == 200);
+    j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    const char *color = cJSON_GetStringValue(cJSON_GetObjectItem(j, "color"));
+    int points = 0;
+    for (const char *line = color; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        double px, c[4];
+        points += sscanf(line, "# %lf %lf %lf %lf %lf", &px, &c[0], &c[1], &c[2], &c[3]) == 5;
+    }
+    CHECK_MSG(points == OWN, "the exported color.txt has %d of the TF's %d points", points, OWN);
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+    /* a request at the cap is taken; over it, refused with the count and the cap */
+    for (int n = RSV_TF_MAX_POINTS; n <= RSV_TF_MAX_POINTS + 1; n++) {
+        char *member = tf_member(n);
+        const size_t size = strlen(member) + 512;
+        char *body = malloc(size);
+        const int over = n > RSV_TF_MAX_POINTS;
+        char want[96];
+        snprintf(want, sizeof want, "field 'tf' has %d points, over the cap of %d", n, RSV_TF_MAX_POINTS);
+        CHECK_MSG(call(s, "POST", "/api/view", NULL, NULL, view("T", member, body, size), &r) ==
+                      (over ? 400 : 200) && (!over || error_has(&r, want)),
+                  "a view of %d TF points: %d", n, r.status);
+        rsv_http_response_free(&r);
+        snprintf(body, size, "{\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],\"width\":8,"
+                             "\"height\":8,\"pixel\":[4,4]%s}", member);
+        CHECK_MSG(call(s, "POST", "/api/trace", NULL, NULL, body, &r) == (over ? 400 : 200) &&
+                      (!over || error_has(&r, want)),
+                  "a trace of %d TF points: %d", n, r.status);
+        rsv_http_response_free(&r);
+        free(body);
+        free(member);
+    }
+    rsv_server_free(s);
+}
+
+/* /api/info lists the library's colormaps, in its order: the viewer's menu is built from it. */
+static void colormaps(rsv_server *s)
+{
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200);
+    cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
+    const cJSON *names = cJSON_GetObjectItem(j, "colormap_names");
+    const cJSON *maps = cJSON_GetObjectItem(j, "colormaps");
+    CHECK(cJSON_GetArraySize(names) == rsv_colormap_count() &&
+          cJSON_GetArraySize(maps) == rsv_colormap_count());
+    const cJSON *map = maps ? maps->child : NULL;
+    for (int i = 0; i < rsv_colormap_count(); i++, map = map ? map->next : NULL) {
+        const char *name = cJSON_GetStringValue(cJSON_GetArrayItem(names, i));
+        CHECK_MSG(name && strcmp(name, rsv_colormap_name(i)) == 0 && map &&
+                      strcmp(map->string, rsv_colormap_name(i)) == 0,
+                  "colormap %d: '%s', '%s', the library's '%s'", i, name ? name : "",
+                  map ? map->string : "", rsv_colormap_name(i));
+    }
+    cJSON_Delete(j);
+    rsv_http_response_free(&r);
+}
+
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
@@ -104,6 +241,7 @@ static void handlers(rsv_dataset *ds)
     char gpu[256];
     CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU " : "\"device\":\"CPU ("));
     rsv_http_response_free(&r);
+    colormaps(s);
     /* the TF editor's histogram of what a threshold keeps */
     CHECK(call(s, "GET", "/api/histogram", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
     rsv_http_response_free(&r);
@@ -155,6 +293,7 @@ static void handlers(rsv_dataset *ds)
                   bad[i].path, bad[i].body ? bad[i].body : "", st);
         rsv_http_response_free(&r);
     }
+    routing(s);
     /* a body over the limit */
     char *big = malloc(8192);
     memset(big, ' ', 8191);
@@ -336,6 +475,18 @@ static void over_http(rsv_dataset *ds)
         got += (size_t)n;
     close(fd);
     CHECK_MSG(strncmp(resp, "HTTP/1.1 400", 12) == 0 && strstr(resp, "malformed JSON"), "%s", resp);
+    /* a wrong method: 405 with the Allow header on the wire */
+    fd = socket(AF_INET, SOCK_STREAM, 0);
+    CHECK(connect(fd, (struct sockaddr *)&addr, sizeof addr) == 0);
+    const char req405[] = "GET /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    CHECK(write(fd, req405, sizeof req405 - 1) == (ssize_t)(sizeof req405 - 1));
+    got = 0;
+    memset(resp, 0, sizeof resp);
+    while ((n = read(fd, resp + got, sizeof resp - 1 - got)) > 0)
+        got += (size_t)n;
+    close(fd);
+    CHECK_MSG(strncmp(resp, "HTTP/1.1 405", 12) == 0 && strstr(resp, "\r\nAllow: POST\r\n") &&
+                  strstr(resp, "/api/view takes POST"), "%s", resp);
     /* the address checked without a server, as rsv_server_start checks it */
     rsv_server_params bad_host = p, bad_port = p;
     bad_host.host = "999.1.1.1";
@@ -363,6 +514,7 @@ int main(void)
 {
     rsv_dataset *ds = make_dataset();
     handlers(ds);
+    tf_cap(ds);
     over_http(ds);
     rsv_dataset_free(ds);
     return check_report("test_server");
