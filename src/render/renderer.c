@@ -381,47 +381,7 @@ void rsv__renderer_use_mask(rsv_renderer *r, int on)
  * where exact skipping is not used (the walk would not read it). Returns 1 if it was built
  * now, 0 if the one built before still holds. */
 
-/* ---- trace and output -------------------------------------------------------------------- */
-
-typedef struct trace_out {
-    FILE *f;
-    const double *origin;
-} trace_out;
-
-static void trace_line(void *ctx, double t, const double q[3], double value, double s,
-                       const double C[3], double A)
-{
-    trace_out *o = ctx;
-    fprintf(o->f, "%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%.6f,%.6f,%.6f,%.6f\n", t, q[0] + o->origin[0],
-            q[1] + o->origin[1], q[2] + o->origin[2], value, s, C[0], C[1], C[2], A);
-}
-
-rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
-{
-    rsv__error_clear(&r->err);
-    RSV__TRY(rsv__renderer_check_ready(r));
-    RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
-                 "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
-    char tmp[4200];
-    RSV__TRY(rsv__temp_create(&r->err, path, tmp, sizeof tmp));
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&r->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
-    fprintf(f, "t,x,y,z,value,s,r,g,b,a\n");
-    trace_out o = {f, r->field->origin};
-    rsv__scratch scratch = {0};
-    rsv__ray_counts st = {0};
-    double res[4];
-    rsv__march(r, &scratch, i, j, res, &st, trace_line, &o);
-    rsv__scratch_free(&scratch);
-    if (ferror(f) | (fclose(f) != 0)) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&r->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-    }
-    return rsv__temp_commit(&r->err, tmp, path);
-}
+/* ---- output ---------------------------------------------------------------------------- */
 
 rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const char *path)
 {

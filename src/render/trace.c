@@ -1,8 +1,13 @@
 /* trace.c — one ray traced point by point for a caller (rsv_renderer_trace_ray): the
  * public face of rsv__march's trace hook, so that programs on the public API (the viewer's
- * server) can plot a ray without the renderer's internals. */
+ * server) can plot a ray without the renderer's internals; and its CSV file
+ * (rsv_renderer_trace, over the same). */
+#include <errno.h>
 #include <stdatomic.h>
+#include <stdio.h>
+#include <string.h>
 
+#include "../io/atomic_file.h"
 #include "renderer_internal.h"
 
 typedef struct trace_relay {
@@ -37,9 +42,7 @@ rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on
                                   void *user, double result[4])
 {
     rsv__error_clear(&r->err);
-    RSV__FAIL_IF(!r->ready, &r->err, RSV_ERR_ARGUMENT, "trace: the renderer is not set up");
-    RSV__FAIL_IF(r->field->id != r->mc_field, &r->err, RSV_ERR_ARGUMENT,
-                 "trace: the field was rebuilt after rsv_renderer_setup: set the renderer up again");
+    RSV__TRY(rsv__renderer_check_ready(r));
     RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
                  "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
     atomic_store(&r->cancel, 0);
@@ -56,4 +59,39 @@ rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on
         for (int c = 0; c < 4; c++)
             result[c] = res[c];
     return RSV_OK;
+}
+
+/* rsv_renderer_trace's lines: t, the point (absolute), value, s, DVR's C and A so far. */
+static int trace_line(void *user, const rsv_trace_point *p)
+{
+    fprintf(user, "%.9g,%.9g,%.9g,%.9g,%.9g,%.6f,%.6f,%.6f,%.6f,%.6f\n", p->t, p->q[0], p->q[1],
+            p->q[2], p->value, p->s, p->color[0], p->color[1], p->color[2], p->alpha);
+    return 0;
+}
+
+rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
+{
+    rsv__error_clear(&r->err);
+    RSV__TRY(rsv__renderer_check_ready(r));
+    RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
+                 "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
+    char tmp[4200];
+    RSV__TRY(rsv__temp_create(&r->err, path, tmp, sizeof tmp));
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&r->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
+    }
+    fprintf(f, "t,x,y,z,value,s,r,g,b,a\n");
+    rsv_status st = rsv_renderer_trace_ray(r, i, j, trace_line, f, NULL);
+    if (st != RSV_OK) {
+        fclose(f);
+        rsv__temp_discard(tmp);
+        return st;
+    }
+    if (ferror(f) | (fclose(f) != 0)) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(&r->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
+    }
+    return rsv__temp_commit(&r->err, tmp, path);
 }
