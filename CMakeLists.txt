@@ -88,6 +88,10 @@ set(RSV_SOURCES
   src/core/select.c
   src/io/dataset.c
   src/io/load_hdf5.c
+  src/io/load_hdf5_objects.c
+  src/io/load_hdf5_open.c
+  src/io/load_hdf5_rows.c
+  src/io/load_hdf5_read.c
   src/io/load_text.c
   src/io/columns.c
   src/io/hdf5_util.c

@@ -43,7 +43,8 @@ struct rsv_dataset {
 
 /* The dataset's origin is the centre of the kept samples among the first this many (the
  * float32 offsets are exact to ~6e-8 of their size, so the origin should lie near the data's
- * centre): HDF5 loaders read these rows once ahead for their bounds (prescan_origin). */
+ * centre): HDF5 loaders read these rows once ahead for their bounds
+ * (rsv__hdf5_prescan_origin). */
 #define RSV__FIRST_READ_BLOCK ((size_t)1 << 20)
 
 /* Samples to read at a time for a BATCH_SIZE of `batch_size`: the first block (`first`),
