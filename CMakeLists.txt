@@ -87,6 +87,9 @@ set(RSV_SOURCES
   src/core/status.c
   src/core/select.c
   src/io/dataset.c
+  src/io/dataset_append.c
+  src/io/dataset_load.c
+  src/io/load_options.c
   src/io/load_hdf5.c
   src/io/load_hdf5_objects.c
   src/io/load_hdf5_open.c

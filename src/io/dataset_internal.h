@@ -68,6 +68,13 @@ typedef struct rsv__dataset_mark {
 void rsv__dataset_mark_take(const rsv_dataset *ds, rsv__dataset_mark *mark);
 void rsv__dataset_rollback(rsv_dataset *ds, const rsv__dataset_mark *mark);
 
+/* Checks ds->options (load_options.c) and parses its columns into ds->columns. */
+rsv_status rsv__dataset_check_options(rsv_dataset *ds);
+
+/* Gives back the slack of the arrays' geometric growth once a load is complete
+ * (dataset_append.c). */
+void rsv__dataset_shrink_to_fit(rsv_dataset *ds);
+
 /* Filters one batch (NaN/Inf, threshold) and appends what is kept. Sample i is
  * (qx[i*stride], qy[i*stride], qz[i*stride], intensity[i*stride]) and frame[i]; `frame` may
  * be NULL. Counts go to the dataset's report. */
