@@ -118,6 +118,13 @@ rsv_py_test(test_figure)
 rsv_py_test(test_exact_radius)
 rsv_py_test(test_hostile ${RSV_FAULT_ENV})
 
+# The include layers (docs/architecture.md): no include from a lower layer into a higher one
+# (scripts/check-includes.py, its table at the top); and the checker itself, on a copy of the
+# tree with an upward include planted.
+add_test(NAME include_layers COMMAND ${PY} ${PROJECT_SOURCE_DIR}/scripts/check-includes.py ${PROJECT_SOURCE_DIR})
+add_test(NAME include_layers_planted COMMAND ${PY} ${CMAKE_CURRENT_SOURCE_DIR}/test_include_layers_planted.py
+         ${PROJECT_SOURCE_DIR}/scripts/check-includes.py ${PROJECT_SOURCE_DIR})
+
 # scripts/mutations.ini still matches the code (each mutation's text occurs once): the list
 # of scripts/mutate.sh must move with the code it mutates.
 add_test(NAME test_mutations_list COMMAND sh ${CMAKE_SOURCE_DIR}/scripts/mutate.sh --check)
