@@ -43,7 +43,8 @@ struct rsv_dataset {
 
 /* The dataset's origin is the centre of the kept samples among the first this many (the
  * float32 offsets are exact to ~6e-8 of their size, so the origin should lie near the data's
- * centre): HDF5 loaders read these rows once ahead for their bounds (prescan_origin). */
+ * centre): HDF5 loaders read these rows once ahead for their bounds
+ * (rsv__hdf5_prescan_origin). */
 #define RSV__FIRST_READ_BLOCK ((size_t)1 << 20)
 
 /* Samples to read at a time for a BATCH_SIZE of `batch_size`: the first block (`first`),
@@ -66,6 +67,13 @@ typedef struct rsv__dataset_mark {
 
 void rsv__dataset_mark_take(const rsv_dataset *ds, rsv__dataset_mark *mark);
 void rsv__dataset_rollback(rsv_dataset *ds, const rsv__dataset_mark *mark);
+
+/* Checks ds->options (load_options.c) and parses its columns into ds->columns. */
+rsv_status rsv__dataset_check_options(rsv_dataset *ds);
+
+/* Gives back the slack of the arrays' geometric growth once a load is complete
+ * (dataset_append.c). */
+void rsv__dataset_shrink_to_fit(rsv_dataset *ds);
 
 /* Filters one batch (NaN/Inf, threshold) and appends what is kept. Sample i is
  * (qx[i*stride], qy[i*stride], qz[i*stride], intensity[i*stride]) and frame[i]; `frame` may
@@ -90,6 +98,9 @@ int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *intens
 /* Keeps the samples with drop[i] == 0, in order, and rebuilds the bounds, the intensity
  * range and the frame runs. */
 rsv_status rsv__dataset_compact(rsv_dataset *ds, const unsigned char *drop);
+
+/* The bounds and intensity range of the kept samples, computed again from scratch. */
+void rsv__dataset_update_ranges(rsv_dataset *ds);
 
 /* Loaders (append into ds; the caller handles rollback). `object` may be NULL (auto). */
 rsv_status rsv__load_hdf5(rsv_dataset *ds, const char *file, const char *object);
