@@ -1,6 +1,6 @@
 #!/bin/sh
 # The viewer's server (src/server/) is built on the public API: it includes rsv.h, its own
-# headers and, of the library's internals, only src/core/error_internal.h (the error record
+# headers and, of the library's internals, only src/core/error.h (the error record
 # and one-line failures every part of librsv reports with). Any other "../" include fails.
 set -eu
 cd "$(dirname "$0")/../src/server"
@@ -10,4 +10,4 @@ if [ -n "$found" ]; then
     echo "$found" >&2
     exit 1
 fi
-echo "src/server: public API only (and core/error_internal.h)"
+echo "src/server: public API only (and core/error.h)"

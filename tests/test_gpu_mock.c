@@ -18,8 +18,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/interp/field_internal.h"
-#include "../src/render/renderer_internal.h"
+#include "../src/interp/field.h"
+#include "../src/render/renderer.h"
 #include "check.h"
 #include "film_data.h"
 #include "gpu_cases.h"

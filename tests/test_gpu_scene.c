@@ -13,7 +13,7 @@
 #include "../src/gpu/device_field.h"
 #include "../src/render/gpu_scene.h"
 #include "support/scene_host.h"
-#include "../src/render/renderer_internal.h"
+#include "../src/render/renderer.h"
 #include "check.h"
 #include "film_data.h"
 #include "gpu_cases.h"
@@ -217,7 +217,7 @@ static void clear_intensities(rsv_dataset *ds)
         uint8_t *fast = malloc(bytes), *full = malloc(bytes);
         rsv__scene sc;
         rsv__scene_from_renderer(&sc, r);
-        const double vmax = f->i_max; /* (field_internal.h) */
+        const double vmax = f->i_max; /* (field.h) */
         CHECK_MSG(sc.comp.v_clear > 1 && sc.comp.v_clear < pow(vmax, 0.4) &&
                       sc.comp.v_clear > 0.999 * pow(vmax, 0.4),
                   "v_clear %g for I_max %g, s0 0.4", sc.comp.v_clear, vmax);

@@ -35,12 +35,12 @@ def main():
         path = os.path.join(tmp, victim)
         with open(path) as fh:
             lines = fh.readlines()
-        planted = '#include "../render/renderer_internal.h"\n'
+        planted = '#include "../render/renderer.h"\n'
         lines.insert(1, planted)  # as line 2 (the checker reads no comments or #ifs)
         with open(path, "w") as fh:
             fh.writelines(lines)
         status, out = run(script, tmp)
-        want = '%s:2: #include "../render/renderer_internal.h": core -> render' % victim
+        want = '%s:2: #include "../render/renderer.h": core -> render' % victim
         hits = [l for l in out if l.startswith(want)]
         if status != 1 or len(hits) != 1:
             sys.exit("planted include not reported (exit %d, want a line starting %r):\n%s"

@@ -13,11 +13,11 @@
 #include <unistd.h>
 
 #include "../src/index/knn.h"
-#include "../src/interp/field_internal.h"
+#include "../src/interp/field.h"
 #include "../src/io/atomic_file.h"
 #include "../src/render/annotate.h"
 #include "../src/sim/random.h"
-#include "../src/sim/sim_internal.h"
+#include "../src/sim/sim.h"
 #include "check.h"
 #include "film_data.h"
 

@@ -18,9 +18,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../src/interp/field_internal.h"
+#include "../src/interp/field.h"
 #include "../src/render/ray_lists.h"
-#include "../src/render/renderer_internal.h"
+#include "../src/render/renderer.h"
 #include "check.h"
 #include "film_data.h"
 

@@ -10,7 +10,7 @@
 #include <string.h>
 
 #include "../src/ray/walk.h"
-#include "../src/render/renderer_internal.h"
+#include "../src/render/renderer.h"
 #include "check.h"
 #include "film_data.h"
 #include "rsv.h"

@@ -8,7 +8,7 @@
 #endif
 
 #include "../index/knn.h"
-#include "../io/dataset_internal.h"
+#include "../io/dataset.h"
 #include "analysis.h"
 
 #define LATTICE_NEIGHBOURS 16

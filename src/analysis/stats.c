@@ -4,7 +4,7 @@
 #include <string.h>
 
 #include "../core/select.h"
-#include "../io/dataset_internal.h"
+#include "../io/dataset.h"
 
 static const double levels[RSV_PERCENTILE_COUNT] = {1, 5, 25, 50, 75, 95, 99};
 

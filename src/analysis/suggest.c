@@ -7,7 +7,7 @@
 
 #include "../core/select.h"
 #include "../index/cell_grid.h"
-#include "../io/dataset_internal.h"
+#include "../io/dataset.h"
 #include "analysis.h"
 
 #define EXAMINED_MAX ((size_t)1 << 20) /* intensities the background is measured on */

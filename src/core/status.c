@@ -4,7 +4,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "error_internal.h"
+#include "error.h"
 
 const char *rsv_status_string(rsv_status status)
 {

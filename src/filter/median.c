@@ -9,7 +9,7 @@
 
 #include "../core/select.h"
 #include "../index/index.h"
-#include "../io/dataset_internal.h"
+#include "../io/dataset.h"
 
 typedef struct median_acc {
     const rsv__index *ix;

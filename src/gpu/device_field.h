@@ -6,7 +6,7 @@
 #include "gpu.h"
 
 /* The field's copy on the GPU, uploaded by the first caller (any thread) into the field's
- * device slot (interp/field_internal.h), which frees it with the index. A failure (e.g. too
+ * device slot (interp/field.h), which frees it with the index. A failure (e.g. too
  * little GPU memory) is kept and returned again: it would fail at every frame. */
 rsv_status rsv__field_gpu_samples(rsv_field *f, rsv__error *err, const rsv__gpu_samples **out);
 

@@ -4,7 +4,7 @@
 #ifndef RSV_GPU_H
 #define RSV_GPU_H
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "scene.h"
 
 #ifdef __cplusplus

@@ -11,7 +11,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "../core/hd.h"
 
 #define RSV__GRID_AXIS_BITS 21

@@ -14,7 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "cell_grid.h"
 
 #define RSV__OCTREE_MAX_DEPTH 21

@@ -14,7 +14,7 @@
 #include <stdint.h>
 
 #include "../core/hd.h"
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 struct rsv__index;
 

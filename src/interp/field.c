@@ -8,8 +8,8 @@
 #include <omp.h>
 #endif
 
-#include "../io/dataset_internal.h"
-#include "field_internal.h"
+#include "../io/dataset.h"
+#include "field.h"
 
 #define RSV__FIELD_ROW_FINE 4 /* the grid cells' narrowing along x */
 

@@ -10,7 +10,7 @@
 
 #include <stddef.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 /* Creates an empty temporary file on the file system of `target` and writes the path to
  * open it with into tmp[0..size). */

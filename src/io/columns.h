@@ -3,7 +3,7 @@
 #ifndef RSV_COLUMNS_H
 #define RSV_COLUMNS_H
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 #define RSV__COLUMN_NAME 64
 

@@ -8,7 +8,7 @@
 #include <strings.h>
 
 #include "rsv.h"
-#include "settings_internal.h"
+#include "settings.h"
 
 void rsv_settings_init(rsv_settings *s)
 {

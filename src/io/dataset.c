@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dataset_internal.h"
+#include "dataset.h"
 
 rsv_dataset *rsv_dataset_create(const rsv_load_options *options)
 {

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dataset_internal.h"
+#include "dataset.h"
 
 /* Grows every sample array to hold at least `needed` samples (geometric growth). */
 static rsv_status reserve_samples(rsv_dataset *ds, size_t needed)

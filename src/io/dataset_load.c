@@ -6,7 +6,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 
-#include "dataset_internal.h"
+#include "dataset.h"
 
 /* Text files by extension; everything else is tried as HDF5. */
 static int has_text_extension(const char *path)

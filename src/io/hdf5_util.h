@@ -5,7 +5,7 @@
 #include <hdf5.h>
 #include <stddef.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 /* Turns off HDF5's printing of its error stack (RSV reports errors itself). */
 void rsv__hdf5_quiet(void);

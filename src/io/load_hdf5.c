@@ -1,13 +1,13 @@
 /* load_hdf5.c — samples from HDF5: a group of 1-D columns (NeXus NXdata) or an (N,4)
  * dataset, auto-detected or named, read in batches and filtered batch by batch. This file
  * chooses what to read (and says what the file holds when it finds nothing) and runs the
- * probe's child; the reading is in load_hdf5_*.c (load_hdf5_internal.h). */
+ * probe's child; the reading is in load_hdf5_*.c (load_hdf5.h). */
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "load_hdf5_internal.h"
+#include "load_hdf5.h"
 
 /* ---- choosing what to read ------------------------------------------------------------- */
 

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "load_hdf5_internal.h"
+#include "load_hdf5.h"
 
 /* ---- listing the file ------------------------------------------------------------------ */
 

@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "load_hdf5_internal.h"
+#include "load_hdf5.h"
 
 rsv_status rsv__hdf5_fail(rsv__hdf5_source *src, rsv_status status, const char *what)
 {

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "load_hdf5_internal.h"
+#include "load_hdf5.h"
 
 static void join_path(char *out, size_t size, const char *group, const char *name)
 {

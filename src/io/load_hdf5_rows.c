@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "load_hdf5_internal.h"
+#include "load_hdf5.h"
 
 static rsv_status fail_read(rsv__hdf5_source *src, const char *path, hsize_t start, hsize_t n)
 {

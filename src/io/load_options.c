@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "dataset_internal.h"
+#include "dataset.h"
 
 void rsv_load_options_init(rsv_load_options *options)
 {

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "dataset_internal.h"
+#include "dataset.h"
 
 #define LINE_MAX_CHARS 4096
 #define MAX_FIELDS 256 /* fields a line */

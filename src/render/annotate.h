@@ -9,7 +9,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 /* Up to `max` "nice" tick values (1, 2, 5 x 10^k steps) in [lo, hi]; returns the count. */
 int rsv__nice_ticks(double lo, double hi, int target, double *ticks, int max);

@@ -11,7 +11,7 @@
 #include <string.h>
 
 #include "annotate.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 
 #define MAX_LABELS 320
 #define MIN_EDGE_PX 24 /* an edge shorter than this on screen gets no ticks */

@@ -9,7 +9,7 @@
 
 #include "annotate.h"
 #include "view_json.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 
 #define BAR_MARGIN 150 /* the colour bar's column, right of the image's margin */
 #define LINE_MARGIN 26 /* the settings line, below */

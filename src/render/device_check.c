@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "renderer_internal.h"
+#include "renderer.h"
 
 #define CHECK_W 64
 #define CHECK_H 48

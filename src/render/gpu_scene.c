@@ -5,7 +5,7 @@
 #include <string.h>
 
 #include "gpu_scene.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 
 void rsv__scene_from_renderer(rsv__scene *sc, const rsv_renderer *r)
 {

@@ -3,7 +3,7 @@
 #ifndef RSV_MACROCELLS_H
 #define RSV_MACROCELLS_H
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "../index/index.h"
 #include "../ray/lattice.h"
 

@@ -11,7 +11,7 @@
 
 #include "../gpu/gpu.h"
 #include "ray_lists.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 
 #define TILE 16
 

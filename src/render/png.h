@@ -5,7 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 /* Pixel layouts: `channels` is 3 (RGB), 4 (RGBA) or RSV__PNG_RGBX: RGBA rows written as an
  * RGB image (the fourth byte dropped by libpng while it writes, without a copy). */

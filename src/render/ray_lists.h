@@ -23,7 +23,7 @@
 #ifndef RSV_RAY_LISTS_H
 #define RSV_RAY_LISTS_H
 
-#include "renderer_internal.h"
+#include "renderer.h"
 
 /* The chosen samples of one view, cached by the renderer until its camera or set-up
  * changes (rsv__lists_invalidate); and, for exact skipping, which samples any view can need,

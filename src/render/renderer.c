@@ -19,7 +19,7 @@
 #include "../io/atomic_file.h"
 #include "png.h"
 #include "ray_lists.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 #include "view_json.h"
 
 #define RSV__MAX_RAY_POINTS 1e6 /* lattice points along the bounds' diagonal */

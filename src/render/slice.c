@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../interp/field_internal.h"
+#include "../interp/field.h"
 #include "../io/atomic_file.h"
 #include "annotate.h"
 #include "colormap.h"

@@ -10,8 +10,8 @@
 #include "colormap.h"
 #include "../ray/composite.h"
 #include "rsv.h"
-#include "tf_internal.h"
-#include "../io/settings_internal.h"
+#include "tf.h"
+#include "../io/settings.h"
 
 #define RAMP_START 0.15
 #define COLORMAP_POINTS 65

@@ -8,7 +8,7 @@
 #include <string.h>
 
 #include "../io/atomic_file.h"
-#include "renderer_internal.h"
+#include "renderer.h"
 
 typedef struct trace_relay {
     rsv_trace_fn on_point;

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "renderer_internal.h"
+#include "renderer.h"
 #include "view_json.h"
 
 /* A number that reads back as the same double (cJSON's own printing rounds to 15 digits

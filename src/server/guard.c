@@ -13,7 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "server_internal.h"
+#include "server.h"
 
 /* ---- names: Host and Origin ----------------------------------------------------------- */
 

@@ -8,7 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "server_internal.h"
+#include "server.h"
 
 /* One request, as rsv_server_handle gets it (body not NUL-terminated; may be NULL). */
 typedef struct rsv__request {

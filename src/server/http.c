@@ -14,7 +14,7 @@
 #include <unistd.h>
 
 #include "rsv.h"
-#include "server_internal.h"
+#include "server.h"
 
 void rsv_server_params_init(rsv_server_params *p)
 {

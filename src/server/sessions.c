@@ -8,7 +8,7 @@
 #include <time.h>
 
 #include "rsv.h"
-#include "server_internal.h"
+#include "server.h"
 
 /* ---- the field cache --------------------------------------------------------------------- */
 

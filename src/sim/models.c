@@ -4,7 +4,7 @@
 #include <math.h>
 
 #include "rsv.h"
-#include "sim_internal.h"
+#include "sim.h"
 
 #define TWO_PI 6.283185307179586
 #define SUBSTRATE_ABSORPTION 0.02 /* amplitude damping per substrate layer */

@@ -6,7 +6,7 @@
 
 #include "random.h"
 #include "rsv.h"
-#include "sim_internal.h"
+#include "sim.h"
 
 #define DEG (M_PI / 180.0)
 

@@ -17,7 +17,7 @@
 #include "../io/atomic_file.h"
 #include "../io/hdf5_util.h"
 #include "rsv.h"
-#include "sim_internal.h"
+#include "sim.h"
 
 static herr_t write_scalar(hid_t group, const char *name, double value, const char *units)
 {

@@ -1,6 +1,6 @@
-/* error_internal.h — per-handle error detail and one-line error paths (internal). */
-#ifndef RSV_ERROR_INTERNAL_H
-#define RSV_ERROR_INTERNAL_H
+/* error.h — per-handle error detail and one-line error paths (internal). */
+#ifndef RSV_CORE_ERROR_H
+#define RSV_CORE_ERROR_H
 
 #include "rsv.h"
 

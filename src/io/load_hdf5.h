@@ -1,12 +1,12 @@
-/* load_hdf5_internal.h — what the HDF5 loader's files share (internal to src/io): the state
+/* load_hdf5.h — what the HDF5 loader's files share (internal to src/io): the state
  * of one file's load, the names found in the file, and each file's steps the others call.
  * load_hdf5.c chooses what to read; load_hdf5_objects.c lists the file and finds columns;
  * load_hdf5_open.c opens and checks a dataset; load_hdf5_rows.c reads rows of one;
  * load_hdf5_read.c reads a group of columns or an (N, M) dataset into the rsv_dataset. */
-#ifndef RSV_LOAD_HDF5_INTERNAL_H
-#define RSV_LOAD_HDF5_INTERNAL_H
+#ifndef RSV_IO_LOAD_HDF5_H
+#define RSV_IO_LOAD_HDF5_H
 
-#include "dataset_internal.h"
+#include "dataset.h"
 #include "hdf5_util.h"
 
 #define RSV__HDF5_NAME 512 /* an object's path or name */

@@ -1,7 +1,7 @@
-/* server_internal.h — the viewer's server: sessions with their own render thread, a cache
+/* server.h — the viewer's server: sessions with their own render thread, a cache
  * of fields shared read-only by all sessions, and the request handlers (internal). */
-#ifndef RSV_SERVER_INTERNAL_H
-#define RSV_SERVER_INTERNAL_H
+#ifndef RSV_SERVER_SERVER_H
+#define RSV_SERVER_SERVER_H
 
 #include <pthread.h>
 #include <stdatomic.h>
@@ -10,7 +10,7 @@
 /* The library's error record and one-line failures (rsv__error, rsv__fail, RSV__FAIL_IF):
  * the server is part of librsv and reports as every part of it does. Everything else it uses
  * of the library is the public API of rsv.h. */
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "rsv.h"
 
 #define RSV__SESSION_ID_MAX 40

@@ -1,7 +1,7 @@
-/* settings_internal.h — parsing settings and colour files from streams (internal; the
+/* settings.h — parsing settings and colour files from streams (internal; the
  * server parses uploaded text with these). */
-#ifndef RSV_SETTINGS_INTERNAL_H
-#define RSV_SETTINGS_INTERNAL_H
+#ifndef RSV_IO_SETTINGS_H
+#define RSV_IO_SETTINGS_H
 
 #include <stdio.h>
 

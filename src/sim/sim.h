@@ -1,11 +1,11 @@
-/* sim_internal.h — the simulator's state (internal). Geometry: docs/simulation.md. */
-#ifndef RSV_SIM_INTERNAL_H
-#define RSV_SIM_INTERNAL_H
+/* sim.h — the simulator's state (internal). Geometry: docs/simulation.md. */
+#ifndef RSV_SIM_SIM_H
+#define RSV_SIM_SIM_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 #define RSV__PILATUS_MODULE_COLS 487
 #define RSV__PILATUS_MODULE_ROWS 195

@@ -1,6 +1,6 @@
-/* field_internal.h — the layout of rsv_field (internal). */
-#ifndef RSV_FIELD_INTERNAL_H
-#define RSV_FIELD_INTERNAL_H
+/* field.h — the layout of rsv_field (internal). */
+#ifndef RSV_INTERP_FIELD_H
+#define RSV_INTERP_FIELD_H
 
 #include <pthread.h>
 

@@ -1,8 +1,8 @@
-/* tf_internal.h — the layout of rsv_tf (internal). */
-#ifndef RSV_TF_INTERNAL_H
-#define RSV_TF_INTERNAL_H
+/* tf.h — the layout of rsv_tf (internal). */
+#ifndef RSV_RENDER_TF_H
+#define RSV_RENDER_TF_H
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 
 struct rsv_tf {
     rsv__error err;

@@ -1,11 +1,11 @@
-/* dataset_internal.h — the layout of rsv_dataset, shared by the loaders and analyses. */
-#ifndef RSV_DATASET_INTERNAL_H
-#define RSV_DATASET_INTERNAL_H
+/* dataset.h — the layout of rsv_dataset, shared by the loaders and analyses. */
+#ifndef RSV_IO_DATASET_H
+#define RSV_IO_DATASET_H
 
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/error_internal.h"
+#include "../core/error.h"
 #include "columns.h"
 
 struct rsv_dataset {

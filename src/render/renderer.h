@@ -1,14 +1,14 @@
-/* renderer_internal.h — the layout of rsv_renderer (internal). */
-#ifndef RSV_RENDERER_INTERNAL_H
-#define RSV_RENDERER_INTERNAL_H
+/* renderer.h — the layout of rsv_renderer (internal). */
+#ifndef RSV_RENDER_RENDERER_H
+#define RSV_RENDER_RENDERER_H
 
 #include <stdatomic.h>
 
-#include "../interp/field_internal.h"
+#include "../interp/field.h"
 #include "macrocells.h"
 #include "ray_mask.h"
 #include "../ray/walk.h"
-#include "tf_internal.h"
+#include "tf.h"
 
 /* What comparisons and tests change of a renderer, in one place, read from the environment
  * once when it is made (never during a render) and set directly by the C tests:
