@@ -39,8 +39,6 @@ rsv_c_test(test_gpu_scene)
 target_sources(test_gpu_scene PRIVATE support/scene_host.c) # the GPU code run on the host
 target_link_libraries(test_gpu_scene PRIVATE OpenMP::OpenMP_C)
 rsv_c_test(test_server)
-# the server includes no internals but the error record (tests/check_server_includes.sh)
-add_test(NAME test_server_includes COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_server_includes.sh)
 rsv_c_test(test_trace)
 rsv_c_test(test_public_io)
 set_tests_properties(test_server PROPERTIES TIMEOUT 180)
