@@ -12,7 +12,8 @@
 static const char *const info_help =
     "usage: rsv info INPUT [options]\n"
     "\n"
-    "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.tsv/.xyz/.dat text file), filters it and\n"
+    "Reads INPUT (FILE.h5, FILE.h5:/path, or a .csv/.txt/.tsv/.xyz/.dat text file), filters it "
+    "and\n"
     "reports samples read, kept and dropped, bounds, intensity statistics, the sample spacing\n"
     "within and between detector layers, a suggested radius and step, and the settings that\n"
     "render, slice, movie and serve choose from the data when they are not given (the\n"
@@ -71,17 +72,18 @@ static void print_text(const rsv_dataset *ds, const info_result *r)
                p + 1 < RSV_PERCENTILE_COUNT ? "," : "\n");
     if (r->have_spacing) {
         const rsv_spacing *s = &r->spacing;
-        printf("spacing      in-layer %.3g, between layers %.3g %s (%s, %zu probes)\n",
-               s->in_layer, s->between_layer, units,
+        printf("spacing      in-layer %.3g, between layers %.3g %s (%s, %zu probes)\n", s->in_layer,
+               s->between_layer, units,
                s->method == RSV_SPACING_FRAMES ? "from frames" : "from the k-NN lattice",
                s->probes);
         printf("suggested    --radius %.3g --step %.3g (from samples spread over all; `chosen` "
-               "measures where the signal is)\n", s->suggested_radius, s->suggested_step);
+               "measures where the signal is)\n",
+               s->suggested_radius, s->suggested_step);
     }
     if (r->have_sug) {
         const rsv_suggestion *g = &r->sug;
-        printf("background   %.4g +- %.3g counts (median and spread of %zu intensities", g->background,
-               g->background_sigma, g->examined);
+        printf("background   %.4g +- %.3g counts (median and spread of %zu intensities",
+               g->background, g->background_sigma, g->examined);
         if (g->frame_background[0] != g->frame_background[1])
             printf("; per frame %.4g to %.4g", g->frame_background[0], g->frame_background[1]);
         printf(")\n");
@@ -95,14 +97,12 @@ static void print_text(const rsv_dataset *ds, const info_result *r)
                units, g->feature_steps);
         printf("chosen       --threshold %.4g --radius %.4g --step %.4g --tf-range %.4g,%.4g,%.3g "
                "(what render, slice, movie and serve use when not given; %.2f s)\n",
-               g->threshold, g->radius, g->step, g->tf_low, g->tf_high, g->feature_steps, g->seconds);
+               g->threshold, g->radius, g->step, g->tf_low, g->tf_high, g->feature_steps,
+               g->seconds);
     }
 }
 
-static cJSON *vec3(const double v[3])
-{
-    return cJSON_CreateDoubleArray(v, 3);
-}
+static cJSON *vec3(const double v[3]) { return cJSON_CreateDoubleArray(v, 3); }
 
 static int print_json(const rsv_dataset *ds, const info_result *r)
 {
@@ -152,7 +152,8 @@ static int print_json(const rsv_dataset *ds, const info_result *r)
         cJSON *c = cJSON_AddObjectToObject(root, "chosen");
         cJSON_AddNumberToObject(c, "background", g->background);
         cJSON_AddNumberToObject(c, "background_sigma", g->background_sigma);
-        cJSON_AddItemToObject(c, "frame_background", cJSON_CreateDoubleArray(g->frame_background, 2));
+        cJSON_AddItemToObject(c, "frame_background",
+                              cJSON_CreateDoubleArray(g->frame_background, 2));
         cJSON_AddNumberToObject(c, "threshold", g->threshold);
         cJSON_AddNumberToObject(c, "signal", (double)g->signal);
         cJSON_AddNumberToObject(c, "bright", g->bright);
@@ -182,13 +183,16 @@ static int print_json(const rsv_dataset *ds, const info_result *r)
 
 int cmd_info(int argc, char **argv)
 {
-    static const struct option longopts[] = {
-        {"json", no_argument, 0, 'j'},       {"threshold", required_argument, 0, 't'},
-        {"batch-size", required_argument, 0, 'b'}, {"threads", required_argument, 0, 'n'},
-        {"probes", required_argument, 0, 'p'}, {"no-spacing", no_argument, 0, 's'},
-        {"help", no_argument, 0, 'h'},       {"units", required_argument, 0, 'u'},
-        {"columns", required_argument, 0, 'c'},
-        {0, 0, 0, 0}};
+    static const struct option longopts[] = {{"json", no_argument, 0, 'j'},
+                                             {"threshold", required_argument, 0, 't'},
+                                             {"batch-size", required_argument, 0, 'b'},
+                                             {"threads", required_argument, 0, 'n'},
+                                             {"probes", required_argument, 0, 'p'},
+                                             {"no-spacing", no_argument, 0, 's'},
+                                             {"help", no_argument, 0, 'h'},
+                                             {"units", required_argument, 0, 'u'},
+                                             {"columns", required_argument, 0, 'c'},
+                                             {0, 0, 0, 0}};
     rsv_load_options lo;
     rsv_load_options_init(&lo);
     int json = 0, threads = 0, spacing = 1;
@@ -225,7 +229,8 @@ int cmd_info(int argc, char **argv)
             break;
         case 'h': fputs(info_help, stdout); return 0;
         default:
-            return usage_error("info", "unknown or incomplete option '%s'", opt_rejected(argc, argv));
+            return usage_error("info", "unknown or incomplete option '%s'",
+                               opt_rejected(argc, argv));
         }
     }
     const char *input;

@@ -41,13 +41,17 @@ static const char *const movie_help_head =
 
 int cmd_movie(int argc, char **argv)
 {
-    static const struct option own[] = {
-        {"path", required_argument, 0, 'P'},  {"orbit", required_argument, 0, 'O'},
-        {"output", required_argument, 0, 'o'}, {"frames-dir", required_argument, 0, 'D'},
-        {"fps", required_argument, 0, 'f'},   {"quiet", no_argument, 0, 'q'},
-        {"help", no_argument, 0, 'h'},        {"orbit-centre", required_argument, 0, 'C'},
-        {"orbit-axis", required_argument, 0, 'X'}, {"annotate", no_argument, 0, 'A'},
-        {0, 0, 0, 0}};
+    static const struct option own[] = {{"path", required_argument, 0, 'P'},
+                                        {"orbit", required_argument, 0, 'O'},
+                                        {"output", required_argument, 0, 'o'},
+                                        {"frames-dir", required_argument, 0, 'D'},
+                                        {"fps", required_argument, 0, 'f'},
+                                        {"quiet", no_argument, 0, 'q'},
+                                        {"help", no_argument, 0, 'h'},
+                                        {"orbit-centre", required_argument, 0, 'C'},
+                                        {"orbit-axis", required_argument, 0, 'X'},
+                                        {"annotate", no_argument, 0, 'A'},
+                                        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
@@ -98,7 +102,8 @@ int cmd_movie(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("movie", "-o OUT.mp4 is required");
-    if (check_output("movie", "-o", out) || (frames_dir && check_output("movie", "--frames-dir", frames_dir)))
+    if (check_output("movie", "-o", out) ||
+        (frames_dir && check_output("movie", "--frames-dir", frames_dir)))
         return 1;
     if (!path == !orbit)
         return usage_error("movie", "give one of --path batch.txt or --orbit N");
@@ -110,7 +115,8 @@ int cmd_movie(int argc, char **argv)
         return usage_error("movie", "an --orbit looks at its centre: --forward does not apply "
                                     "(--eye does; --look-at or --orbit-centre sets the centre)");
     if (orbit && ro.look_at_set && centre_set)
-        return usage_error("movie", "--look-at and --orbit-centre both set the orbit's centre: give one");
+        return usage_error("movie",
+                           "--look-at and --orbit-centre both set the orbit's centre: give one");
     if (!orbit && (centre_set || orbit_axis[0] != 0 || orbit_axis[1] != 0 || orbit_axis[2] != 1))
         return usage_error("movie", "--orbit-centre and --orbit-axis go with --orbit N");
     if (annotate && fo.s.render.transparent)
@@ -137,8 +143,9 @@ int cmd_movie(int argc, char **argv)
         frames_dir = default_dir;
     }
     if (!have_ffmpeg)
-        fprintf(stderr, "rsv movie: ffmpeg not found (Debian: apt-get install ffmpeg): no MP4; "
-                        "the frames go to %s/\n",
+        fprintf(stderr,
+                "rsv movie: ffmpeg not found (Debian: apt-get install ffmpeg): no MP4; "
+                "the frames go to %s/\n",
                 frames_dir);
     if (frames_dir && mkdir(frames_dir, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "rsv movie: --frames-dir %s: %s\n", frames_dir, strerror(errno));
@@ -188,7 +195,9 @@ int cmd_movie(int argc, char **argv)
             memcpy(hi, fo.sug.hi, sizeof hi);
         }
         for (int a = 0; a < 3; a++)
-            centre[a] = centre_set ? orbit_centre[a] : ro.look_at_set ? ro.look_at[a] : 0.5 * (lo[a] + hi[a]);
+            centre[a] = centre_set       ? orbit_centre[a]
+                        : ro.look_at_set ? ro.look_at[a]
+                                         : 0.5 * (lo[a] + hi[a]);
         rsv_renderer_camera(r, eye0, fwd0, NULL);
     }
     const size_t frames = path ? rsv_camera_path_frames(keys, nkeys) : (size_t)orbit;
@@ -226,8 +235,9 @@ int cmd_movie(int argc, char **argv)
         if (st == RSV_OK && frames_dir) {
             char name[4300];
             snprintf(name, sizeof name, "%s/frame-%05zu.png", frames_dir, fr);
-            st = annotate ? rsv_renderer_write_annotated_png(r, rgba, name, grid_base, fo.s.grid_spacing)
-                          : rsv_renderer_write_png(r, rgba, name);
+            st = annotate
+                     ? rsv_renderer_write_annotated_png(r, rgba, name, grid_base, fo.s.grid_spacing)
+                     : rsv_renderer_write_png(r, rgba, name);
         }
         if (st == RSV_OK && movie && annotate)
             st = rsv_renderer_annotate(r, rgba, grid_base, fo.s.grid_spacing, figure);
@@ -258,10 +268,10 @@ int cmd_movie(int argc, char **argv)
     free(views);
     if (rc == 0 && !have_ffmpeg)
         rc = 1; /* frames kept, but the MP4 asked for was not made */
-    else if (rc == 0 && !quiet)
-    {
+    else if (rc == 0 && !quiet) {
         printf("wrote %s: %zu frames of %dx%d%s at %g fps%s%s%s\n", out, frames, fw, fh,
-               annotate ? " (annotated)" : "", fps, (fw | fh) & 1 ? " (padded to even sides in the MP4: H.264's 4:2:0)" : "",
+               annotate ? " (annotated)" : "", fps,
+               (fw | fh) & 1 ? " (padded to even sides in the MP4: H.264's 4:2:0)" : "",
                frames_dir ? "; frames in " : "", frames_dir ? frames_dir : "");
         print_device(r);
     }

@@ -82,8 +82,8 @@ static int read_points(const char *path, double **out, size_t *count)
         }
         header_allowed = 0;
         if (got != 3) {
-            fprintf(stderr, "rsv probe: %s: line %zu: expected 3 numbers (x y z), found %d\n",
-                    path, line_no, got);
+            fprintf(stderr, "rsv probe: %s: line %zu: expected 3 numbers (x y z), found %d\n", path,
+                    line_no, got);
             rc = -1;
             break;
         }

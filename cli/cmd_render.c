@@ -87,9 +87,11 @@ static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quie
         qsort(kernel_s, (size_t)n, sizeof *kernel_s, compare_double);
         const double med = n % 2 ? wall_s[n / 2] : 0.5 * (wall_s[n / 2 - 1] + wall_s[n / 2]);
         printf("repeat: %d renders after a warm-up: median %.2f ms, fastest %.2f ms, %.1f "
-               "frames/s", n, 1e3 * med, 1e3 * wall_s[0], med > 0 ? 1 / med : 0.0);
+               "frames/s",
+               n, 1e3 * med, 1e3 * wall_s[0], med > 0 ? 1 / med : 0.0);
         if (kernel_s[n - 1] > 0) {
-            const double kmed = n % 2 ? kernel_s[n / 2] : 0.5 * (kernel_s[n / 2 - 1] + kernel_s[n / 2]);
+            const double kmed = n % 2 ? kernel_s[n / 2]
+                                      : 0.5 * (kernel_s[n / 2 - 1] + kernel_s[n / 2]);
             printf("; kernels median %.2f ms, fastest %.2f ms (CUDA events)", 1e3 * kmed,
                    1e3 * kernel_s[0]);
         }
@@ -102,10 +104,10 @@ static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quie
 int cmd_render(int argc, char **argv)
 {
     static const struct option own[] = {
-        {"output", required_argument, 0, 'o'}, {"annotate", no_argument, 0, 'A'},
+        {"output", required_argument, 0, 'o'},    {"annotate", no_argument, 0, 'A'},
         {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
-        {"quiet", no_argument, 0, 'q'},        {"help", no_argument, 0, 'h'},
-        {"repeat", required_argument, 0, 'R'}, {0, 0, 0, 0}};
+        {"quiet", no_argument, 0, 'q'},           {"help", no_argument, 0, 'h'},
+        {"repeat", required_argument, 0, 'R'},    {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
@@ -150,7 +152,8 @@ int cmd_render(int argc, char **argv)
         return rc;
     if (!out)
         return usage_error("render", "-o OUT.png is required");
-    if (check_output("render", "-o", out) || (trace_file && check_output("render", "--trace-file", trace_file)))
+    if (check_output("render", "-o", out) ||
+        (trace_file && check_output("render", "--trace-file", trace_file)))
         return 1;
     if (trace && (ti >= fo.s.render.width || tj >= fo.s.render.height)) /* before the data loads */
         return usage_error("render", "--trace-ray: pixel %d,%d is outside the %dx%d image", ti, tj,
@@ -189,10 +192,11 @@ int cmd_render(int argc, char **argv)
         if (s == RSV_OK && repeat > 0)
             s = repeat_renders(r, rgba, repeat, quiet);
         if (s == RSV_OK)
-            s = annotate ? rsv_renderer_write_annotated_png(r, rgba, out,
-                                                            fo.s.grid_base_set ? fo.s.grid_base : NULL,
-                                                            fo.s.grid_spacing)
-                         : rsv_renderer_write_png(r, rgba, out);
+            s = annotate
+                    ? rsv_renderer_write_annotated_png(r, rgba, out,
+                                                       fo.s.grid_base_set ? fo.s.grid_base : NULL,
+                                                       fo.s.grid_spacing)
+                    : rsv_renderer_write_png(r, rgba, out);
         if (s == RSV_OK && trace) {
             char name[4200];
             if (!trace_file) {

@@ -2,9 +2,9 @@
 #include <getopt.h>
 #include <signal.h>
 #include <stdio.h>
-#include <time.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "commands.h"
@@ -101,7 +101,8 @@ int cmd_serve(int argc, char **argv)
     }
     rsv_field_free(f); /* the server keeps its own fields; this one validated the settings */
     char gpu_info[256];
-    const int gpu = fo.s.render.device != RSV_DEVICE_CPU && rsv_cuda_available(gpu_info, sizeof gpu_info);
+    const int gpu = fo.s.render.device != RSV_DEVICE_CPU &&
+                    rsv_cuda_available(gpu_info, sizeof gpu_info);
     if (fo.s.render.device == RSV_DEVICE_CUDA && !gpu) { /* say so now, not at the first frame */
         fprintf(stderr, "rsv serve: --device cuda: cannot render on the GPU: %s\n", gpu_info);
         rsv_dataset_free(ds);

@@ -42,11 +42,11 @@ static const char *const simulate_help =
 int cmd_simulate(int argc, char **argv)
 {
     static const struct option longopts[] = {
-        {"preset", required_argument, 0, 'p'}, {"output", required_argument, 0, 'o'},
-        {"frames", required_argument, 0, 'f'}, {"detector", required_argument, 0, 'd'},
-        {"seed", required_argument, 0, 's'},   {"float32", no_argument, 0, '4'},
-        {"compress", no_argument, 0, 'z'},     {"no-noise", no_argument, 0, 'N'},
-        {"threads", required_argument, 0, 'n'}, {"help", no_argument, 0, 'h'},
+        {"preset", required_argument, 0, 'p'},     {"output", required_argument, 0, 'o'},
+        {"frames", required_argument, 0, 'f'},     {"detector", required_argument, 0, 'd'},
+        {"seed", required_argument, 0, 's'},       {"float32", no_argument, 0, '4'},
+        {"compress", no_argument, 0, 'z'},         {"no-noise", no_argument, 0, 'N'},
+        {"threads", required_argument, 0, 'n'},    {"help", no_argument, 0, 'h'},
         {"min-counts", required_argument, 0, 'm'}, {0, 0, 0, 0}};
     const char *preset = NULL, *out = NULL;
     int frames = 0, cols = 0, rows = 0, threads = 0, float32 = 0, compress = 0, no_noise = 0;

@@ -60,32 +60,39 @@ static void square_pixels(rsv_slice_params *sp)
 static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
 {
     rsv_spacing sp = fo->sug.spacing; /* the analysis's, or measured now */
-    const int have = fo->have_sug || (rsv_dataset_count(ds) >= 2 &&
-                                      rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK);
+    const int have = fo->have_sug ||
+                     (rsv_dataset_count(ds) >= 2 &&
+                      rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK);
     const double r = fo->s.field.radius;
     if (have && r < sp.in_layer) {
-        fprintf(stderr, "rsv slice: no sample lies within r = %g of any point of the slice (the "
-                        "samples' spacing is %.3g in-layer, %.3g between layers): try --radius "
-                        "%.4g; %s not written\n",
-                r, sp.in_layer, sp.between_layer, fo->have_sug ? fo->sug.radius : sp.suggested_radius, out);
+        fprintf(stderr,
+                "rsv slice: no sample lies within r = %g of any point of the slice (the "
+                "samples' spacing is %.3g in-layer, %.3g between layers): try --radius "
+                "%.4g; %s not written\n",
+                r, sp.in_layer, sp.between_layer,
+                fo->have_sug ? fo->sug.radius : sp.suggested_radius, out);
         return 1;
     }
     double lo[3], hi[3];
     rsv_dataset_bounds(ds, lo, hi);
-    fprintf(stderr, "rsv slice: warning: no sample lies within r = %g of any point of the slice: "
-                    "does the plane miss the samples' box [%g, %g] x [%g, %g] x [%g, %g]?\n",
+    fprintf(stderr,
+            "rsv slice: warning: no sample lies within r = %g of any point of the slice: "
+            "does the plane miss the samples' box [%g, %g] x [%g, %g] x [%g, %g]?\n",
             r, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
     return 0;
 }
 
 int cmd_slice(int argc, char **argv)
 {
-    static const struct option own[] = {
-        {"origin", required_argument, 0, 'O'}, {"u", required_argument, 0, 'U'},
-        {"v", required_argument, 0, 'V'},      {"size", required_argument, 0, 's'},
-        {"colormap", required_argument, 0, 'c'}, {"output", required_argument, 0, 'o'},
-        {"csv", required_argument, 0, 'C'},    {"help", no_argument, 0, 'h'},
-        {0, 0, 0, 0}};
+    static const struct option own[] = {{"origin", required_argument, 0, 'O'},
+                                        {"u", required_argument, 0, 'U'},
+                                        {"v", required_argument, 0, 'V'},
+                                        {"size", required_argument, 0, 's'},
+                                        {"colormap", required_argument, 0, 'c'},
+                                        {"output", required_argument, 0, 'o'},
+                                        {"csv", required_argument, 0, 'C'},
+                                        {"help", no_argument, 0, 'h'},
+                                        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
@@ -178,9 +185,9 @@ int cmd_slice(int argc, char **argv)
             st = rsv_field_slice_csv(f, &sp, values, counts, csv);
     }
     if (st != RSV_OK) {
-        fprintf(stderr, "rsv slice: %s\n", st == RSV_ERR_NOMEM && (!values || !counts)
-                                                ? "out of memory for the slice"
-                                                : rsv_field_error(f));
+        fprintf(stderr, "rsv slice: %s\n",
+                st == RSV_ERR_NOMEM && (!values || !counts) ? "out of memory for the slice"
+                                                            : rsv_field_error(f));
         rc = st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;
     } else if (rc == 0) {
         printf("wrote %s (%dx%d points, %.1f%% without a sample within r)%s%s\n", out, sp.width,

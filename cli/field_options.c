@@ -1,10 +1,10 @@
 /* field_options.c — shared options of probe, slice (and render). */
+#include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
-#include <dirent.h>
-#include <errno.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
@@ -13,29 +13,41 @@
 #include "options.h"
 
 enum {
-    OPT_RADIUS = 1000, OPT_INTERP, OPT_VARIOGRAM, OPT_KMAX, OPT_ANISO, OPT_INDEX,
-    OPT_NEIGHBOURS, OPT_THRESHOLD, OPT_MEDIAN, OPT_MEDIAN_RADIUS, OPT_MEDIAN_SIGMA,
-    OPT_THREADS, OPT_BATCH, OPT_CONFIG, OPT_UNITS, OPT_COLUMNS
+    OPT_RADIUS = 1000,
+    OPT_INTERP,
+    OPT_VARIOGRAM,
+    OPT_KMAX,
+    OPT_ANISO,
+    OPT_INDEX,
+    OPT_NEIGHBOURS,
+    OPT_THRESHOLD,
+    OPT_MEDIAN,
+    OPT_MEDIAN_RADIUS,
+    OPT_MEDIAN_SIGMA,
+    OPT_THREADS,
+    OPT_BATCH,
+    OPT_CONFIG,
+    OPT_UNITS,
+    OPT_COLUMNS
 };
 
-const struct option field_longopts[] = {
-    {"radius", required_argument, 0, OPT_RADIUS},
-    {"interp", required_argument, 0, OPT_INTERP},
-    {"variogram-radius", required_argument, 0, OPT_VARIOGRAM},
-    {"kriging-max", required_argument, 0, OPT_KMAX},
-    {"aniso", required_argument, 0, OPT_ANISO},
-    {"index", required_argument, 0, OPT_INDEX},
-    {"neighbours", required_argument, 0, OPT_NEIGHBOURS},
-    {"threshold", required_argument, 0, OPT_THRESHOLD},
-    {"median", no_argument, 0, OPT_MEDIAN},
-    {"median-radius", required_argument, 0, OPT_MEDIAN_RADIUS},
-    {"median-sigma", required_argument, 0, OPT_MEDIAN_SIGMA},
-    {"threads", required_argument, 0, OPT_THREADS},
-    {"batch-size", required_argument, 0, OPT_BATCH},
-    {"config", required_argument, 0, OPT_CONFIG},
-    {"units", required_argument, 0, OPT_UNITS},
-    {"columns", required_argument, 0, OPT_COLUMNS},
-    {0, 0, 0, 0}};
+const struct option field_longopts[] = {{"radius", required_argument, 0, OPT_RADIUS},
+                                        {"interp", required_argument, 0, OPT_INTERP},
+                                        {"variogram-radius", required_argument, 0, OPT_VARIOGRAM},
+                                        {"kriging-max", required_argument, 0, OPT_KMAX},
+                                        {"aniso", required_argument, 0, OPT_ANISO},
+                                        {"index", required_argument, 0, OPT_INDEX},
+                                        {"neighbours", required_argument, 0, OPT_NEIGHBOURS},
+                                        {"threshold", required_argument, 0, OPT_THRESHOLD},
+                                        {"median", no_argument, 0, OPT_MEDIAN},
+                                        {"median-radius", required_argument, 0, OPT_MEDIAN_RADIUS},
+                                        {"median-sigma", required_argument, 0, OPT_MEDIAN_SIGMA},
+                                        {"threads", required_argument, 0, OPT_THREADS},
+                                        {"batch-size", required_argument, 0, OPT_BATCH},
+                                        {"config", required_argument, 0, OPT_CONFIG},
+                                        {"units", required_argument, 0, OPT_UNITS},
+                                        {"columns", required_argument, 0, OPT_COLUMNS},
+                                        {0, 0, 0, 0}};
 
 const char *const field_options_help =
     "Field estimate (docs/conventions.md §2-3):\n"
@@ -84,8 +96,9 @@ void chosen_print(const char *cmd, const field_options *o)
     fprintf(stderr, "rsv %s: chose%s", cmd, o->chosen);
     if (o->have_sug) {
         const rsv_suggestion *g = &o->sug;
-        fprintf(stderr, " (background %.4g +- %.3g counts; %zu samples above it; spacing %.3g "
-                        "in-layer, %.3g between layers where the signal is; %.2f s)",
+        fprintf(stderr,
+                " (background %.4g +- %.3g counts; %zu samples above it; spacing %.3g "
+                "in-layer, %.3g between layers where the signal is; %.2f s)",
                 g->background, g->background_sigma, g->signal, g->spacing.in_layer,
                 g->spacing.between_layer, g->seconds);
     }
@@ -102,8 +115,10 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
     if (n >= 2 && rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
         o->have_sug = 1;
     else if (n >= 2 && !o->s.radius_set) {
-        fprintf(stderr, "rsv %s: %s: choosing the settings from the data failed: %s; give "
-                        "--radius (and --threshold)\n", cmd, input, rsv_dataset_error(ds));
+        fprintf(stderr,
+                "rsv %s: %s: choosing the settings from the data failed: %s; give "
+                "--radius (and --threshold)\n",
+                cmd, input, rsv_dataset_error(ds));
         return 1;
     }
     const rsv_suggestion *g = &o->sug;
@@ -117,10 +132,12 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
     }
     if (o->s.radius_set) {
         if (o->have_sug && o->s.field.radius < 0.5 * g->spacing.in_layer)
-            fprintf(stderr, "rsv %s: warning: the radius %g is below half the samples' spacing "
-                            "(%.3g in-layer, %.3g between layers where the signal is): most points "
-                            "have no sample within r; --radius %.4g connects them\n",
-                    cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer, g->radius);
+            fprintf(stderr,
+                    "rsv %s: warning: the radius %g is below half the samples' spacing "
+                    "(%.3g in-layer, %.3g between layers where the signal is): most points "
+                    "have no sample within r; --radius %.4g connects them\n",
+                    cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer,
+                    g->radius);
         return 0;
     }
     if (o->have_sug && g->radius > 0 && isfinite(g->radius)) {
@@ -128,8 +145,8 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
         chosen_add(o, " --radius %.4g", g->radius);
         return 0;
     }
-    fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give --radius\n",
-            cmd, input, rsv_dataset_count(ds));
+    fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give --radius\n", cmd,
+            input, rsv_dataset_count(ds));
     return 1;
 }
 
@@ -166,7 +183,9 @@ int field_option(const char *cmd, int c, const char *arg, field_options *o)
     case OPT_VARIOGRAM:
         rc = opt_double(cmd, "--variogram-radius", arg, 1e-300, big, &o->s.field.variogram_radius);
         break;
-    case OPT_KMAX: rc = opt_int(cmd, "--kriging-max", arg, 1, RSV_KRIGING_MAX, &o->s.field.kriging_max); break;
+    case OPT_KMAX:
+        rc = opt_int(cmd, "--kriging-max", arg, 1, RSV_KRIGING_MAX, &o->s.field.kriging_max);
+        break;
     case OPT_ANISO: rc = opt_vec(cmd, "--aniso", arg, 9, o->s.field.aniso); break;
     case OPT_INDEX:
         if (strcmp(arg, "grid") == 0)
@@ -382,7 +401,8 @@ int field_config_from_argv(const char *cmd, int argc, char **argv, const char *s
 
 static int is_data_file(const char *name)
 {
-    static const char *const ext[] = {".h5", ".hdf5", ".nxs", ".csv", ".txt", ".xyz", ".dat", ".tsv"};
+    static const char *const ext[] = {".h5",  ".hdf5", ".nxs", ".csv",
+                                      ".txt", ".xyz",  ".dat", ".tsv"};
     const char *dot = strrchr(name, '.');
     for (size_t i = 0; dot && i < sizeof ext / sizeof *ext; i++)
         if (strcasecmp(dot, ext[i]) == 0)

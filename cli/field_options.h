@@ -11,9 +11,9 @@ typedef struct field_options {
     rsv_settings s;     /* config.txt first, then the flags */
     rsv_suggestion sug; /* the settings chosen from the data (have_sug) */
     int have_sug;
-    char chosen[768];   /* what was chosen from the data, as the flags that set it */
-    int defer_chosen;   /* 1: render commands print `chosen` once the view is resolved */
-    char colormap[32];  /* the colormap spread over tf_range (LO, HI, STEPS), when one is */
+    char chosen[768];  /* what was chosen from the data, as the flags that set it */
+    int defer_chosen;  /* 1: render commands print `chosen` once the view is resolved */
+    char colormap[32]; /* the colormap spread over tf_range (LO, HI, STEPS), when one is */
     double tf_range[3];
 } field_options;
 

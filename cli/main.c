@@ -1,10 +1,10 @@
 /* main.c — the rsv command: a table of subcommands over the public API. */
 #include <signal.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/resource.h>
 #include <unistd.h>
-#include <stdio.h>
-#include <string.h>
 
 #include "commands.h"
 #include "options.h"
@@ -63,11 +63,12 @@ static void on_crash(int sig)
 {
     const char *in = cli_input_in_progress;
     if (in) {
-        static const char a[] = "rsv: crashed while reading ", b[] =
-            ": a corrupted file? (the HDF5 library does not survive some; check it with "
-            "h5dump, and report it if h5dump reads it)\n";
-        if (write(STDERR_FILENO, a, sizeof a - 1) < 0 ||
-            write(STDERR_FILENO, in, strlen(in)) < 0 || write(STDERR_FILENO, b, sizeof b - 1) < 0)
+        static const char
+            a[] = "rsv: crashed while reading ",
+            b[] = ": a corrupted file? (the HDF5 library does not survive some; check it with "
+                  "h5dump, and report it if h5dump reads it)\n";
+        if (write(STDERR_FILENO, a, sizeof a - 1) < 0 || write(STDERR_FILENO, in, strlen(in)) < 0 ||
+            write(STDERR_FILENO, b, sizeof b - 1) < 0)
             (void)0;
     }
     rsv_discard_temporaries();
@@ -123,7 +124,8 @@ int main(int argc, char **argv)
         char gpu[256];
         const int have = rsv_cuda_available(gpu, sizeof gpu);
         printf("rsv %s\n", rsv_version_string());
-        printf("CPU: %ld cores, %s candidate loop\n", sysconf(_SC_NPROCESSORS_ONLN), rsv_cpu_simd());
+        printf("CPU: %ld cores, %s candidate loop\n", sysconf(_SC_NPROCESSORS_ONLN),
+               rsv_cpu_simd());
         if (have)
             printf("GPU: %s\n", gpu);
         else

@@ -3,12 +3,12 @@
 #include <getopt.h>
 #include <inttypes.h>
 #include <math.h>
-#include <string.h>
 #include <stdarg.h>
 #include <stdio.h>
-#include <unistd.h>
-#include <sys/stat.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "options.h"
 
@@ -95,8 +95,7 @@ int opt_int(const char *cmd, const char *flag, const char *text, long lo, long h
     return 0;
 }
 
-int opt_size(const char *cmd, const char *flag, const char *text, size_t lo, size_t hi,
-             size_t *out)
+int opt_size(const char *cmd, const char *flag, const char *text, size_t lo, size_t hi, size_t *out)
 {
     long long v;
     if (parse_integer(cmd, flag, text, (long long)lo, (long long)hi, &v) != 0)
@@ -220,8 +219,10 @@ int check_output(const char *cmd, const char *flag, const char *path)
             stdout = stderr; /* what the command says goes to stderr; the PNG to fd 1 */
             return 0;
         }
-        fprintf(stderr, "rsv %s: %s -: standard output takes the PNG of render and slice only "
-                        "(nothing was read)\n", cmd, flag);
+        fprintf(stderr,
+                "rsv %s: %s -: standard output takes the PNG of render and slice only "
+                "(nothing was read)\n",
+                cmd, flag);
         return 1;
     }
     if (!path[0] || path[strlen(path) - 1] == '/')
@@ -237,7 +238,7 @@ int check_output(const char *cmd, const char *flag, const char *path)
         why = "is a symbolic link (an output replaces its file whole, which would replace the "
               "link): name the file it points to";
     else if (lstat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode))
-        why = S_ISCHR(st.st_mode) ? "is a character device, not a regular file"
+        why = S_ISCHR(st.st_mode)    ? "is a character device, not a regular file"
               : S_ISFIFO(st.st_mode) ? "is a pipe (FIFO), not a regular file"
                                      : "is not a regular file";
     if (!why)

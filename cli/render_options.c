@@ -1,9 +1,9 @@
 /* render_options.c — camera, step, mode, skipping and transfer-function flags. */
 #include <cjson/cJSON.h>
 #include <getopt.h>
-#include <stdlib.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "options.h"
@@ -11,9 +11,24 @@
 #include "view_file.h"
 
 enum {
-    OPT_SIZE = 2000, OPT_EYE, OPT_FORWARD, OPT_LOOK_AT, OPT_FOV, OPT_STEP, OPT_MODE,
-    OPT_OPACITY, OPT_SKIP, OPT_STEP_FACTOR, OPT_STEP_LIMIT, OPT_BACKGROUND, OPT_TRANSPARENT,
-    OPT_TF, OPT_COLORMAP, OPT_DEVICE, OPT_TF_RANGE, OPT_VIEW
+    OPT_SIZE = 2000,
+    OPT_EYE,
+    OPT_FORWARD,
+    OPT_LOOK_AT,
+    OPT_FOV,
+    OPT_STEP,
+    OPT_MODE,
+    OPT_OPACITY,
+    OPT_SKIP,
+    OPT_STEP_FACTOR,
+    OPT_STEP_LIMIT,
+    OPT_BACKGROUND,
+    OPT_TRANSPARENT,
+    OPT_TF,
+    OPT_COLORMAP,
+    OPT_DEVICE,
+    OPT_TF_RANGE,
+    OPT_VIEW
 };
 
 static const struct option render_longopts[] = {
@@ -56,7 +71,8 @@ const char *const render_options_help =
     "  --tf FILE              color.txt: 'x r g b a' lines, or legacy 'r g b a' lines\n"
     "  --colormap NAME        " HELP_COLORMAPS "\n"
     "  --tf-range LO,HI[,STEPS]  the colormap spans intensities LO to HI (counts, log scale);\n"
-    "                         u from 0 at LO to 1 at HI, a step's opacity 1 - (1 - sqrt u)^(1/STEPS):\n"
+    "                         u from 0 at LO to 1 at HI, a step's opacity 1 - (1 - sqrt "
+    "u)^(1/STEPS):\n"
     "                         STEPS steps of value u gather opacity sqrt u (default STEPS 1; all\n"
     "                         three chosen from the data when neither --tf nor --tf-range is\n"
     "                         given: from the top of the background to the maximum, STEPS the\n"
@@ -66,10 +82,7 @@ const char *const render_options_help =
     "  --device auto|cpu|cuda where rays are cast: auto (default) uses an NVIDIA GPU when one\n"
     "                         is found and says so, else the CPU; cuda fails without one\n";
 
-void render_options_init(render_options *o)
-{
-    memset(o, 0, sizeof *o);
-}
+void render_options_init(render_options *o) { memset(o, 0, sizeof *o); }
 
 void merge_render_longopts(const struct option *own, struct option *out, int max)
 {
@@ -101,8 +114,10 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
     case OPT_FORWARD:
         rc = opt_vec(cmd, "--forward", arg, 3, p->forward);
         if (rc == 0 && p->forward[0] == 0 && p->forward[1] == 0 && p->forward[2] == 0) {
-            fprintf(stderr, "rsv %s: --forward %s: the forward vector is zero: the camera looks "
-                            "nowhere\n", cmd, arg);
+            fprintf(stderr,
+                    "rsv %s: --forward %s: the forward vector is zero: the camera looks "
+                    "nowhere\n",
+                    cmd, arg);
             rc = -1;
         }
         s->forward_set = 1;
@@ -151,7 +166,9 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
             rc = -1;
         }
         break;
-    case OPT_STEP_FACTOR: rc = opt_double(cmd, "--step-factor", arg, 1, 1e6, &p->step_factor); break;
+    case OPT_STEP_FACTOR:
+        rc = opt_double(cmd, "--step-factor", arg, 1, 1e6, &p->step_factor);
+        break;
     case OPT_STEP_LIMIT: rc = opt_double(cmd, "--step-limit", arg, 1, 1e6, &p->step_limit); break;
     case OPT_BACKGROUND: {
         double bg[3];
@@ -179,8 +196,10 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
         rc = opt_vec(cmd, "--tf-range", arg, c1 && strchr(c1 + 1, ',') ? 3 : 2, ro->tf_range);
         if (rc == 0 && !(ro->tf_range[0] >= 0 && ro->tf_range[0] < ro->tf_range[1] &&
                          ro->tf_range[2] >= 1 && ro->tf_range[2] <= 1e6)) {
-            fprintf(stderr, "rsv %s: --tf-range %s: needs 0 <= LO < HI (counts) and 1 <= STEPS "
-                            "<= 1e6\n", cmd, arg);
+            fprintf(stderr,
+                    "rsv %s: --tf-range %s: needs 0 <= LO < HI (counts) and 1 <= STEPS "
+                    "<= 1e6\n",
+                    cmd, arg);
             rc = -1;
         }
         ro->tf_range_set = 1;
@@ -270,10 +289,13 @@ int print_command_help(const char *head, int with_render)
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc)
 {
     /* two flags for one setting: refused, rather than one silently ignored */
-    const char *clash = ro->forward_flag && ro->look_at_set ? "--forward and --look-at both set the view direction"
-                        : ro->tf_path && ro->colormap   ? "--tf and --colormap both set the transfer function"
-                        : ro->tf_path && ro->tf_range_set ? "--tf and --tf-range both set the transfer function"
-                                                         : NULL;
+    const char *clash = ro->forward_flag && ro->look_at_set
+                            ? "--forward and --look-at both set the view direction"
+                        : ro->tf_path && ro->colormap
+                            ? "--tf and --colormap both set the transfer function"
+                        : ro->tf_path && ro->tf_range_set
+                            ? "--tf and --tf-range both set the transfer function"
+                            : NULL;
     if (clash) {
         *rc = usage_error(cmd, "%s: give one", clash);
         return NULL;
@@ -290,7 +312,8 @@ rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options
     else if (ro->colormap)
         st = rsv_tf_set_colormap(tf, ro->colormap);
     else if (ro->view_tf_n)
-        st = rsv_tf_set_points(tf, ro->view_tf_n, ro->view_tf_x, (const double(*)[4])ro->view_tf_rgba);
+        st = rsv_tf_set_points(tf, ro->view_tf_n, ro->view_tf_x,
+                               (const double(*)[4])ro->view_tf_rgba);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
         *rc = st == RSV_ERR_IO ? 1 : EXIT_USAGE;
@@ -308,8 +331,10 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
     double imin, imax, lo, hi, steps;
     rsv_dataset_intensity_range(ds, &imin, &imax);
     if (ro->view_i_max > 0 && fabs(ro->view_i_max - imax) > 1e-6 * imax)
-        fprintf(stderr, "rsv %s: warning: the --view was made on data with I_max %g, this data's "
-                        "is %g: the same TF shows other colours\n", cmd, ro->view_i_max, imax);
+        fprintf(stderr,
+                "rsv %s: warning: the --view was made on data with I_max %g, this data's "
+                "is %g: the same TF shows other colours\n",
+                cmd, ro->view_i_max, imax);
     const int flags = ro->tf_range_set || ro->colormap; /* a colormap asked for on this line */
     if (ro->tf_path || (!flags && ro->view_tf_n && !ro->view_tf_range_set))
         return 0; /* a TF file, or the --view's points */
@@ -322,13 +347,15 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
         hi = ro->view_tf_range[1];
         steps = ro->view_tf_range[2];
     } else if (fo->have_sug) {
-        lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold : fo->sug.tf_low;
+        lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold
+                                                             : fo->sug.tf_low;
         hi = fo->sug.tf_high;
         /* the features' depth in the steps in use (the user's step or radius, if given), in
          * the analysis's bounds [1, 64] */
         const double step = fo->s.render.step > 0 ? fo->s.render.step : fo->s.field.radius / 2;
-        steps = step > 0 && fo->sug.feature_size > 0 ? fmin(64, fmax(1, fo->sug.feature_size / step))
-                                                     : fo->sug.feature_steps;
+        steps = step > 0 && fo->sug.feature_size > 0
+                    ? fmin(64, fmax(1, fo->sug.feature_size / step))
+                    : fo->sug.feature_steps;
     } else {
         return 0;
     }
@@ -336,14 +363,18 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
     const double s_hi = hi >= imax ? 1 : rsv_normalised_intensity(hi, imax); /* 1, not 1 - 1e-16 */
     if (!(s_lo < s_hi)) {
         if (ro->tf_range_set || ro->view_tf_range_set) {
-            fprintf(stderr, "rsv %s: %s %g,%g: on the log scale of docs/conventions.md §4 (I_max %g) the range "
-                            "is empty\n", cmd, ro->tf_range_set ? "--tf-range" : "--view's tf_range",
-                    lo, hi, imax);
+            fprintf(
+                stderr,
+                "rsv %s: %s %g,%g: on the log scale of docs/conventions.md §4 (I_max %g) the range "
+                "is empty\n",
+                cmd, ro->tf_range_set ? "--tf-range" : "--view's tf_range", lo, hi, imax);
             return EXIT_USAGE;
         }
         return 0; /* nothing stands above the background: the colormap as it is */
     }
-    const char *name = ro->colormap ? ro->colormap : ro->view_colormap[0] ? ro->view_colormap : DEFAULT_COLORMAP;
+    const char *name = ro->colormap           ? ro->colormap
+                       : ro->view_colormap[0] ? ro->view_colormap
+                                              : DEFAULT_COLORMAP;
     if (rsv_tf_set_colormap_range(tf, name, s_lo, s_hi, steps) != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
         return EXIT_USAGE;
@@ -384,8 +415,9 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
         for (int a = 0; a < 3; a++)
             fwd[a] = ro->look_at[a] - eye[a];
         if (fwd[0] == 0 && fwd[1] == 0 && fwd[2] == 0) {
-            fprintf(stderr, "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n",
-                    cmd, ro->look_at[0], ro->look_at[1], ro->look_at[2]);
+            fprintf(stderr,
+                    "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n", cmd,
+                    ro->look_at[0], ro->look_at[1], ro->look_at[2]);
             return EXIT_USAGE;
         }
     } else if (s->forward_set) {
@@ -437,8 +469,8 @@ static rsv_status set_view_note(rsv_renderer *r, const rsv_dataset *ds, const fi
     return st;
 }
 
-int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
-                 rsv_tf *tf, field_options *fo, const render_options *ro)
+int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f, rsv_tf *tf,
+                 field_options *fo, const render_options *ro)
 {
     if (!r) {
         fprintf(stderr, "rsv %s: out of memory\n", cmd);

@@ -10,7 +10,7 @@ typedef struct render_options {
     const char *colormap;
     double look_at[3];
     int look_at_set;
-    double tf_range[3];         /* --tf-range LO,HI[,STEPS] in counts (tf_range_set; STEPS 1
+    double tf_range[3]; /* --tf-range LO,HI[,STEPS] in counts (tf_range_set; STEPS 1
                                    when not given) */
     int tf_range_set;
     /* --view FILE: its transfer function (points, or a colormap over a range) and the I_max
@@ -75,8 +75,8 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
 
 /* resolve_camera, then sets the renderer up. Returns 0 or the exit status (message
  * printed). */
-int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f,
-                 rsv_tf *tf, field_options *fo, const render_options *ro);
+int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f, rsv_tf *tf,
+                 field_options *fo, const render_options *ro);
 
 /* Prints the "device: ..." line of a set-up renderer: the GPU, or the CPU and why. */
 void print_device(const rsv_renderer *r);

@@ -44,14 +44,17 @@ static char *read_view_text(const char *cmd, const char *path, int *rc)
     fclose(f);
     if (!text || failed || n > VIEW_TEXT_MAX) {
         fprintf(stderr, "rsv %s: --view %s: %s\n", cmd, path,
-                !text ? "out of memory" : failed ? "a read error" : "over 16 MB: not a view");
+                !text    ? "out of memory"
+                : failed ? "a read error"
+                         : "over 16 MB: not a view");
         free(text);
         *rc = 1;
         return NULL;
     }
     text[n] = '\0';
     if (memchr(text, '\0', n)) {
-        fprintf(stderr, "rsv %s: --view %s: neither a PNG nor a JSON view (binary data)\n", cmd, path);
+        fprintf(stderr, "rsv %s: --view %s: neither a PNG nor a JSON view (binary data)\n", cmd,
+                path);
         free(text);
         *rc = EXIT_USAGE;
         return NULL;
@@ -164,8 +167,10 @@ static void read_tf(view_reader *v, render_options *ro)
             ok = row[c] >= 0 && row[c] <= 255;
         if (!ok) {
             char why[160];
-            snprintf(why, sizeof why, "point %d is not [x, r, g, b, a] with x in [0, 1] above the "
-                                      "last point's and channels 0-255", k + 1);
+            snprintf(why, sizeof why,
+                     "point %d is not [x, r, g, b, a] with x in [0, 1] above the "
+                     "last point's and channels 0-255",
+                     k + 1);
             fail(v, "tf", why);
             return;
         }
@@ -207,7 +212,8 @@ static void read_field(view_reader *v, field_options *fo)
     if (get_number(v, "kriging_max", 1, RSV_KRIGING_MAX, &k))
         fp->kriging_max = (int)k;
     get_array(v, "aniso", 9, fp->aniso);
-    static const char *const indexes[] = {"grid", "octree", NULL}, *const nb[] = {"radius", "leaf", NULL};
+    static const char *const indexes[] = {"grid", "octree", NULL}, *const nb[] = {"radius", "leaf",
+                                                                                  NULL};
     const int ix = get_choice(v, "index", indexes), leaf = get_choice(v, "neighbours", nb);
     if (ix >= 0)
         fp->index = ix ? RSV_INDEX_OCTREE : RSV_INDEX_GRID;
@@ -217,7 +223,8 @@ static void read_field(view_reader *v, field_options *fo)
     if (cJSON_IsObject(med)) {
         const cJSON *r = cJSON_GetObjectItemCaseSensitive(med, "radius");
         const cJSON *sg = cJSON_GetObjectItemCaseSensitive(med, "sigma");
-        if (!cJSON_IsNumber(r) || !(r->valuedouble >= 0) || !cJSON_IsNumber(sg) || !(sg->valuedouble >= 0))
+        if (!cJSON_IsNumber(r) || !(r->valuedouble >= 0) || !cJSON_IsNumber(sg) ||
+            !(sg->valuedouble >= 0))
             fail(v, "median", "is not {\"radius\": R >= 0, \"sigma\": S >= 0}");
         else {
             s->median = 1;
@@ -261,7 +268,9 @@ static void read_render(view_reader *v, field_options *fo, render_options *ro)
     if (get_number(v, "fov", 1e-9, 180 - 1e-9, &fov))
         p->fov_deg = fov;
     get_number(v, "step", 1e-300, 1e300, &p->step);
-    static const char *const modes[] = {"dvr", "mip", "sum", NULL}, *const skips[] = {"exact", "legacy", "none", NULL};
+    static const char *const modes[] = {"dvr", "mip", "sum", NULL}, *const skips[] = {"exact",
+                                                                                      "legacy",
+                                                                                      "none", NULL};
     const int mode = get_choice(v, "mode", modes), skip = get_choice(v, "skip", skips);
     if (mode >= 0)
         p->mode = (rsv_render_mode)mode;

@@ -100,7 +100,8 @@ RSV_API void rsv_load_options_init(rsv_load_options *options);
 /* Checks *options as a load does (BATCH_SIZE, the threshold, the units, the columns' choice),
  * so that a caller can reject them before reading anything: RSV_OK, or RSV_ERR_ARGUMENT with
  * the reason in error (may be NULL). */
-RSV_API rsv_status rsv_load_options_check(const rsv_load_options *options, char *error, size_t size);
+RSV_API rsv_status rsv_load_options_check(const rsv_load_options *options, char *error,
+                                          size_t size);
 
 /* What a load (or the appends so far) did. Counts are samples. */
 typedef struct rsv_load_report {
@@ -268,8 +269,8 @@ typedef enum rsv_interp_method {
 #define RSV_KRIGING_MAX 512
 
 typedef struct rsv_field_params {
-    rsv_index_kind index;    /* DATA_STRUCTURE (grid) */
-    double radius;           /* INTERPOLATION_RADIUS r; must be set (> 0) */
+    rsv_index_kind index; /* DATA_STRUCTURE (grid) */
+    double radius;        /* INTERPOLATION_RADIUS r; must be set (> 0) */
     rsv_interp_method method;
     double power;            /* IDW power u (1); 1 and 2 take fast paths */
     double aniso[9];         /* ANISO_MATRIX A, row-major, symmetric positive definite (I) */
@@ -290,13 +291,13 @@ typedef struct rsv_field rsv_field;
 typedef struct rsv_field_stats {
     rsv_index_kind index;
     size_t samples;
-    size_t memory;          /* bytes of the index and its copy of the samples */
+    size_t memory; /* bytes of the index and its copy of the samples */
     double build_seconds;
-    size_t cells;           /* grid: occupied cells; octree: leaves */
-    int depth;              /* octree: deepest leaf (and h in max_depth) */
+    size_t cells; /* grid: occupied cells; octree: leaves */
+    int depth;    /* octree: deepest leaf (and h in max_depth) */
     int max_depth;
-    uint64_t estimates;     /* points estimated */
-    uint64_t fallbacks;     /* kriging systems that were singular: IDW used instead */
+    uint64_t estimates; /* points estimated */
+    uint64_t fallbacks; /* kriging systems that were singular: IDW used instead */
 } rsv_field_stats;
 
 RSV_API rsv_field *rsv_field_create(void);
@@ -359,8 +360,8 @@ RSV_API rsv_status rsv_slice_params_check(const rsv_slice_params *params, char *
 
 /* Estimates the field at the W x H points of the patch: values[j * W + i] and, if not
  * NULL, neighbours[j * W + i]. */
-RSV_API rsv_status rsv_field_slice(rsv_field *field, const rsv_slice_params *params,
-                                   double *values, uint32_t *neighbours);
+RSV_API rsv_status rsv_field_slice(rsv_field *field, const rsv_slice_params *params, double *values,
+                                   uint32_t *neighbours);
 
 /* Writes a slice as a PNG figure: the field with the log scale of conventions §4 through the
  * colormap (v pointing up; points with no sample within r in grey), axes in the data's
@@ -471,34 +472,34 @@ typedef enum rsv_device {
 } rsv_device;
 
 typedef struct rsv_render_params {
-    int width, height;          /* RESOLUTION: 1 to 16384 a side (512 x 512) */
-    int camera_set;             /* 0: the default camera of conventions §5 */
-    double eye[3], forward[3];  /* EYE_INITIAL, FORWARD_INITIAL (when camera_set) */
-    double fov_deg;             /* full vertical field of view, (0, 180) (30) */
-    double step;                /* STEP_SIZE d (0: radius / 2) */
+    int width, height;         /* RESOLUTION: 1 to 16384 a side (512 x 512) */
+    int camera_set;            /* 0: the default camera of conventions §5 */
+    double eye[3], forward[3]; /* EYE_INITIAL, FORWARD_INITIAL (when camera_set) */
+    double fov_deg;            /* full vertical field of view, (0, 180) (30) */
+    double step;               /* STEP_SIZE d (0: radius / 2) */
     rsv_render_mode mode;
     rsv_skip_method skip;
-    double step_factor;         /* STEP_FACTOR of legacy skipping (2) */
-    double step_limit;          /* STEP_LIMIT: the longest legacy step, in steps (8) */
-    double opacity_threshold;   /* OPACITY_THRESHOLD of early termination (0.99; 1: off) */
-    double background[3];       /* in [0, 1] (black) */
-    int transparent;            /* 1: RGBA with alpha = accumulated opacity */
-    int threads;                /* NUM_THREADS (0: all) */
-    rsv_device device;          /* AUTO, CPU or CUDA (AUTO) */
+    double step_factor;       /* STEP_FACTOR of legacy skipping (2) */
+    double step_limit;        /* STEP_LIMIT: the longest legacy step, in steps (8) */
+    double opacity_threshold; /* OPACITY_THRESHOLD of early termination (0.99; 1: off) */
+    double background[3];     /* in [0, 1] (black) */
+    int transparent;          /* 1: RGBA with alpha = accumulated opacity */
+    int threads;              /* NUM_THREADS (0: all) */
+    rsv_device device;        /* AUTO, CPU or CUDA (AUTO) */
 } rsv_render_params;
 
 RSV_API void rsv_render_params_init(rsv_render_params *params);
 
 typedef struct rsv_render_stats {
     double seconds;
-    uint64_t rays;        /* rays cast (pixels computed) */
-    uint64_t estimates;   /* field estimates made */
-    uint64_t skipped;     /* lattice points skipped as provably transparent */
-    uint64_t terminated;  /* rays ended by early termination */
-    uint64_t fallbacks;   /* singular kriging systems (IDW used there) */
-    int levels;           /* progressive levels completed */
-    uint64_t candidates;  /* samples the index handed over, tested against r */
-    uint64_t neighbours;  /* of them within r (candidates / neighbours: the search's waste) */
+    uint64_t rays;         /* rays cast (pixels computed) */
+    uint64_t estimates;    /* field estimates made */
+    uint64_t skipped;      /* lattice points skipped as provably transparent */
+    uint64_t terminated;   /* rays ended by early termination */
+    uint64_t fallbacks;    /* singular kriging systems (IDW used there) */
+    int levels;            /* progressive levels completed */
+    uint64_t candidates;   /* samples the index handed over, tested against r */
+    uint64_t neighbours;   /* of them within r (candidates / neighbours: the search's waste) */
     double device_seconds; /* GPU: time in the kernels (CUDA events); 0 on the CPU */
 } rsv_render_stats;
 
@@ -544,8 +545,8 @@ RSV_API rsv_status rsv_renderer_render(rsv_renderer *renderer, uint8_t *rgba,
  * every half of that, ..., then all, each level casting only the rays not cast before;
  * `on_level` after each. The final image equals rsv_renderer_render()'s. */
 RSV_API rsv_status rsv_renderer_render_progressive(rsv_renderer *renderer, uint8_t *rgba,
-                                                   int coarsest, rsv_level_fn on_level,
-                                                   void *user, rsv_render_stats *stats);
+                                                   int coarsest, rsv_level_fn on_level, void *user,
+                                                   rsv_render_stats *stats);
 
 /* The device a set-up renderer casts its rays on. */
 typedef struct rsv_device_info {
@@ -702,8 +703,8 @@ RSV_API int rsv_movie_ffmpeg_available(void);
 
 /* Starts an H.264 MP4 of width x height at fps through ffmpeg, written to a temporary file
  * beside `path` and renamed by rsv_movie_finish(). NULL with the reason in error. */
-RSV_API rsv_movie *rsv_movie_open(const char *path, int width, int height, double fps,
-                                  char *error, size_t size);
+RSV_API rsv_movie *rsv_movie_open(const char *path, int width, int height, double fps, char *error,
+                                  size_t size);
 /* Adds one W x H RGBA frame. */
 RSV_API rsv_status rsv_movie_add(rsv_movie *movie, const uint8_t *rgba);
 /* Finishes the file (commit = 1) or discards it (commit = 0); frees the movie. */
@@ -743,8 +744,8 @@ typedef struct rsv_settings {
     int color_bands;           /* COLOR_BANDS of a legacy color.txt (0: any) */
     double grid_base[3];       /* GRID_BASE: where annotation ticks start */
     int grid_base_set;
-    double grid_spacing;       /* GRID_SPACING of annotation ticks (0: automatic) */
-    int verbose;               /* VERBOSE */
+    double grid_spacing; /* GRID_SPACING of annotation ticks (0: automatic) */
+    int verbose;         /* VERBOSE */
 } rsv_settings;
 
 RSV_API void rsv_settings_init(rsv_settings *settings);
@@ -753,8 +754,8 @@ RSV_API void rsv_settings_init(rsv_settings *settings);
  * ignored. An unknown key or a bad value fails with the file, the line and (for unknown
  * keys) the nearest valid key in error[0..size); *settings keeps what came before the bad
  * line. */
-RSV_API rsv_status rsv_settings_read_config(rsv_settings *settings, const char *path,
-                                            char *error, size_t size);
+RSV_API rsv_status rsv_settings_read_config(rsv_settings *settings, const char *path, char *error,
+                                            size_t size);
 
 /* rsv_settings_read_config() over the text of a config.txt in memory (`length` bytes, no
  * NUL needed; what a program gets uploaded): `name` (NULL: "config.txt") stands for the file
@@ -789,7 +790,8 @@ RSV_API void rsv_server_params_init(rsv_server_params *params);
 /* Checks the address and port as rsv_server_start does, so that a caller can refuse them
  * before loading anything: RSV_OK, or RSV_ERR_ARGUMENT with the reason in error (may be
  * NULL). */
-RSV_API rsv_status rsv_server_params_check(const rsv_server_params *params, char *error, size_t size);
+RSV_API rsv_status rsv_server_params_check(const rsv_server_params *params, char *error,
+                                           size_t size);
 
 /* A server for `dataset` (borrowed: it must outlive the server) with `defaults` (the
  * initial view: settings.field / settings.render) and the initial transfer function `tf`
@@ -808,11 +810,11 @@ RSV_API const char *rsv_server_url(const rsv_server *server);
 RSV_API void rsv_server_free(rsv_server *server);
 
 typedef struct rsv_http_response {
-    int status;                /* HTTP status */
-    const char *content_type;  /* static string */
-    uint8_t *body;             /* malloc'ed (free with rsv_http_response_free) */
+    int status;               /* HTTP status */
+    const char *content_type; /* static string */
+    uint8_t *body;            /* malloc'ed (free with rsv_http_response_free) */
     size_t length;
-    char headers[512];         /* extra headers, "Name: value\n" lines */
+    char headers[512]; /* extra headers, "Name: value\n" lines */
 } rsv_http_response;
 
 /* Handles one request without a socket (the HTTP glue and the tests call this): method
@@ -849,15 +851,15 @@ typedef struct rsv_sim_params {
     /* Sample model. Thin film: substrate lattice a, film lattice c, film thickness in unit
      * cells, domain period (satellites at 2 pi / period in-plane). Crystal / powder: lattice a. */
     double substrate_a_A, film_c_A, film_cells, domain_period_A, lattice_a_A;
-    double peak_width;      /* in-plane (mosaic) width of peaks, 1/angstrom (rms) */
-    double peak_counts;     /* counts at the strongest peak */
-    double background;      /* mean diffuse background, counts */
-    int noise;              /* 1: Poisson noise */
-    int hot_pixels;         /* number of hot detector pixels */
+    double peak_width;  /* in-plane (mosaic) width of peaks, 1/angstrom (rms) */
+    double peak_counts; /* counts at the strongest peak */
+    double background;  /* mean diffuse background, counts */
+    int noise;          /* 1: Poisson noise */
+    int hot_pixels;     /* number of hot detector pixels */
     uint64_t seed;
-    int float64;            /* 1: write Q as float64 (as xrayutilities does), 0: float32 */
-    int compress;           /* 1: gzip + shuffle, chunked */
-    double min_counts;      /* > 0: only the pixels with at least these counts are written, as
+    int float64;       /* 1: write Q as float64 (as xrayutilities does), 0: float32 */
+    int compress;      /* 1: gzip + shuffle, chunked */
+    double min_counts; /* > 0: only the pixels with at least these counts are written, as
                                photon-counting detectors' sparse files hold them (0: all) */
 } rsv_sim_params;
 
@@ -870,8 +872,8 @@ RSV_API const char *rsv_sim_preset_names(void);
 typedef struct rsv_simulator rsv_simulator;
 
 typedef struct rsv_sim_report {
-    uint64_t samples;   /* samples written */
-    uint64_t bytes;     /* size of the file written */
+    uint64_t samples; /* samples written */
+    uint64_t bytes;   /* size of the file written */
     int frames;
     double q_lo[3], q_hi[3]; /* bounds of Q */
     double intensity_max;

@@ -9,7 +9,7 @@ cd "$(dirname "$0")/.." || exit 2
 CF=${CLANG_FORMAT:-$(command -v clang-format-14 || command -v clang-format)}
 [ -n "$CF" ] || { echo "check-format: no clang-format found" >&2; exit 2; }
 FILES=$(find src cli include -name '*.c' -o -name '*.h' -o -name '*.cu' | sort;
-        ls tests/*.c tests/fuzz/*.c 2>/dev/null)
+        ls tests/*.c tests/support/*.c tests/fuzz/*.c 2>/dev/null)
 if [ "$1" = "--count" ]; then
     total=0
     for f in $FILES; do

@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config      # compiler, CMake >= 3.25, CTest
   clang libclang-rt-14-dev libomp-14-dev  # ThreadSanitizer and libFuzzer builds (make test-tsan, make fuzz)
+  clang-format-14                         # scripts/check-format.sh (CI: the sources against .clang-format)
   libhdf5-dev hdf5-tools                # HDF5 input/output (+ h5dump for debugging)
   libcjson-dev                          # JSON output (rsv info --json) and the server API
   libmicrohttpd-dev                     # rsv serve: the viewer's HTTP server

@@ -25,7 +25,8 @@ static int must_fail(int fd, size_t n)
         return 0;
     target[len] = '\0';
     /* a named temporary, or an unnamed one (O_TMPFILE: "/dir/#1234 (deleted)") */
-    if (target[0] != '/' || (!strstr(target, ".rsv-tmp-") && !(strstr(target, "/#") && strstr(target, " (deleted)"))))
+    if (target[0] != '/' ||
+        (!strstr(target, ".rsv-tmp-") && !(strstr(target, "/#") && strstr(target, " (deleted)"))))
         return 0;
     if (budget < 0) {
         const char *e = getenv("RSV_FAULT_WRITE_BYTES");
@@ -39,17 +40,17 @@ static int must_fail(int fd, size_t n)
     return 0;
 }
 
-#define WRAP(name, args, call, fd, n)                                                             \
-    ssize_t name args                                                                             \
-    {                                                                                             \
-        static ssize_t(*real) args;                                                               \
-        if (!real)                                                                                \
-            *(void **)&real = dlsym(RTLD_NEXT, #name);                                            \
-        if (must_fail(fd, n)) {                                                                   \
-            errno = ENOSPC;                                                                       \
-            return -1;                                                                            \
-        }                                                                                         \
-        return real call;                                                                         \
+#define WRAP(name, args, call, fd, n)                                                              \
+    ssize_t name args                                                                              \
+    {                                                                                              \
+        static ssize_t(*real) args;                                                                \
+        if (!real)                                                                                 \
+            *(void **)&real = dlsym(RTLD_NEXT, #name);                                             \
+        if (must_fail(fd, n)) {                                                                    \
+            errno = ENOSPC;                                                                        \
+            return -1;                                                                             \
+        }                                                                                          \
+        return real call;                                                                          \
     }
 
 WRAP(pwrite, (int fd, const void *buf, size_t n, off_t off), (fd, buf, n, off), fd, n)
@@ -60,17 +61,17 @@ WRAP(write, (int fd, const void *buf, size_t n), (fd, buf, n), fd, n)
  * renamed into place. */
 static int sync_fails(void) { return getenv("RSV_FAULT_FSYNC") != NULL; }
 
-#define SYNC_WRAP(name)                                                                           \
-    int name(int fd)                                                                              \
-    {                                                                                             \
-        static int (*real)(int);                                                                  \
-        if (!real)                                                                                \
-            *(void **)&real = dlsym(RTLD_NEXT, #name);                                            \
-        if (sync_fails()) {                                                                       \
-            errno = EIO;                                                                          \
-            return -1;                                                                            \
-        }                                                                                         \
-        return real(fd);                                                                          \
+#define SYNC_WRAP(name)                                                                            \
+    int name(int fd)                                                                               \
+    {                                                                                              \
+        static int (*real)(int);                                                                   \
+        if (!real)                                                                                 \
+            *(void **)&real = dlsym(RTLD_NEXT, #name);                                             \
+        if (sync_fails()) {                                                                        \
+            errno = EIO;                                                                           \
+            return -1;                                                                             \
+        }                                                                                          \
+        return real(fd);                                                                           \
     }
 
 SYNC_WRAP(fsync)

@@ -69,7 +69,8 @@ static stored stored_of(const rsv_dataset *ds)
 static double dist2(const stored *st, size_t i, const double q[3])
 {
     const double r[3] = {q[0] - st->origin[0], q[1] - st->origin[1], q[2] - st->origin[2]};
-    const double dx = (double)st->x[i] - r[0], dy = (double)st->y[i] - r[1], dz = (double)st->z[i] - r[2];
+    const double dx = (double)st->x[i] - r[0], dy = (double)st->y[i] - r[1],
+                 dz = (double)st->z[i] - r[2];
     return dx * dx + dy * dy + dz * dz;
 }
 
@@ -386,8 +387,8 @@ static void interpolation(void)
                     worst = fmax(worst, fabs(got[t] - want) / fmax(fabs(want), 1e-30));
                     count_bad += counts[t] != cnt;
                 }
-                CHECK_MSG(worst < 1e-5, "IDW u=%g aniso=%d index=%d: relative error %g",
-                          powers[pw], an, kind, worst);
+                CHECK_MSG(worst < 1e-5, "IDW u=%g aniso=%d index=%d: relative error %g", powers[pw],
+                          an, kind, worst);
                 CHECK(count_bad == 0);
                 rsv_field_free(f);
             }
@@ -406,7 +407,8 @@ static void interpolation(void)
             CHECK(rsv_field_probe(f, NQ, q, got, counts) == RSV_OK);
             double worst = 0;
             for (int t = 0; t < NQ; t++) {
-                double want = kriging_reference(&st, q + 3 * t, p.radius, 0.01, p.aniso, p.kriging_max);
+                double want = kriging_reference(&st, q + 3 * t, p.radius, 0.01, p.aniso,
+                                                p.kriging_max);
                 worst = fmax(worst, fabs(got[t] - want) / fmax(fabs(want), 1e-3));
                 CHECK(counts[t] <= (uint32_t)p.kriging_max);
             }
@@ -461,7 +463,8 @@ static void special_cases(void)
         CHECK(c[0] == 5);
         stored st = stored_of(ds);
         size_t cnt;
-        double want = idw_reference(&st, q + 3, 0.01, 1, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, &cnt);
+        double want = idw_reference(&st, q + 3, 0.01, 1, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1},
+                                    &cnt);
         CHECK_MSG(fabs(v[1] - want) < 1e-9 * want, "method %d: %g vs IDW %g", method, v[1], want);
         rsv_field_stats fs;
         rsv_field_stats_get(f, &fs);
@@ -588,7 +591,8 @@ static void median_filter(void)
         rsv_load_report rep;
         rsv_dataset_report(ds, &rep);
         kept[th - 1] = rsv_dataset_count(ds);
-        CHECK_MSG(rep.dropped_median == 1, "median removed %llu", (unsigned long long)rep.dropped_median);
+        CHECK_MSG(rep.dropped_median == 1, "median removed %llu",
+                  (unsigned long long)rep.dropped_median);
         CHECK(rep.kept == rsv_dataset_count(ds));
         double imax;
         rsv_dataset_intensity_range(ds, NULL, &imax);
@@ -617,16 +621,19 @@ static void slice_checks(void)
     rsv_slice_params q = p;
     q.v[0] = 3; /* v along u */
     q.v[1] = 0;
-    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "parallel"));
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "parallel"));
     q = p;
     q.u[0] = 0; /* u = 0 */
-    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "non-zero"));
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "non-zero"));
     q = p;
     q.origin[2] = NAN;
     CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "finite"));
     q = p;
     q.width = 0;
-    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "slice size 0x"));
+    CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "slice size 0x"));
     q = p;
     q.colormap = "jet";
     CHECK(rsv_slice_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
@@ -662,12 +669,14 @@ static void field_checks(void)
         case 3: q.aniso[1] = bad[k].value; break;              /* a12 != a21 */
         default: q.kriging_max = (int)bad[k].value; break;
         }
-        CHECK_MSG(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, bad[k].what),
+        CHECK_MSG(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+                      strstr(why, bad[k].what),
                   "case %zu: '%s'", k, why);
     }
     rsv_field_params q = p;
     q.leaf_mode = 1; /* with the grid */
-    CHECK(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "needs the octree"));
+    CHECK(rsv_field_params_check(&q, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "needs the octree"));
 }
 
 int main(void)

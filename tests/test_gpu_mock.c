@@ -26,8 +26,16 @@
 #include "gpu_mock/mock_control.h"
 #include "rsv.h"
 
-static const scene_case plain = {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0,
-                                 RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+static const scene_case plain = {"idw1 grid dvr exact",
+                                 RSV_INTERP_IDW,
+                                 RSV_INDEX_GRID,
+                                 0,
+                                 1,
+                                 0,
+                                 RSV_MODE_DVR,
+                                 RSV_SKIP_EXACT,
+                                 0,
+                                 16};
 
 static rsv_render_params params(const scene_case *c, int width, int height, rsv_device device)
 {
@@ -49,9 +57,11 @@ static size_t upload_bytes(const rsv_field *f)
     size_t b = 4 * ix->n * sizeof(float);
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
-        b += (g->cells + 1) * sizeof *g->start + (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
+        b += (g->cells + 1) * sizeof *g->start +
+             (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
         if (g->first)
-            b += ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) * sizeof *g->first;
+            b += ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) *
+                 sizeof *g->first;
     } else {
         b += ix->octree.node_count * sizeof *ix->octree.nodes;
     }
@@ -65,7 +75,8 @@ static int same_counts(const rsv_render_stats *a, const rsv_render_stats *b)
            a->candidates == b->candidates && a->neighbours == b->neighbours;
 }
 
-static void report_counts(const char *name, const rsv_render_stats *cpu, const rsv_render_stats *gpu)
+static void report_counts(const char *name, const rsv_render_stats *cpu,
+                          const rsv_render_stats *gpu)
 {
     CHECK_MSG(same_counts(cpu, gpu),
               "%s: counters differ: rays %llu/%llu estimates %llu/%llu skipped %llu/%llu "
@@ -87,7 +98,8 @@ static void check_mask(const char *name, const rsv_renderer *r)
     const size_t bytes = rsv__mock_last_mask(&dev);
     const size_t want = r->mask.live ? (size_t)r->mask.tiles_x * (size_t)r->mask.tiles_y : 0;
     CHECK_MSG(bytes == want && (!bytes || memcmp(dev, r->mask.live, bytes) == 0),
-              "%s: the device's ray mask (%zu tiles) is not the renderer's (%zu tiles)", name, bytes, want);
+              "%s: the device's ray mask (%zu tiles) is not the renderer's (%zu tiles)", name,
+              bytes, want);
 }
 
 /* The picture is not empty (two blank images would prove nothing). */
@@ -113,7 +125,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     rsv_render_stats sc, sg;
     CHECK(rsv_renderer_setup(rc, f, tf, &pc) == RSV_OK);
     CHECK(rsv_renderer_render(rc, cpu, &sc, NULL, NULL) == RSV_OK);
-    CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(rg));
+    CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name,
+              rsv_renderer_error(rg));
     rsv_device_info d;
     rsv_renderer_device_info(rg, &d);
     CHECK_MSG(d.device == RSV_DEVICE_CUDA && strstr(d.name, "RSV host emulation") && d.note[0] == 0,
@@ -209,7 +222,8 @@ static void levels_and_bands(rsv_dataset *ds, const rsv_tf *tf)
     CHECK(rsv_renderer_render_progressive(rg, gpu, 16, on_level, &lg, &sg) == RSV_OK);
     CHECK_MSG(lc.levels == 5 && lg.levels == 5, "levels: CPU %d, GPU %d", lc.levels, lg.levels);
     for (int i = 0; i < 5 && i < lc.levels && i < lg.levels; i++)
-        CHECK_MSG(lg.strides[i] == lc.strides[i] && max_diff(lc.images[i], lg.images[i], bytes) == 0,
+        CHECK_MSG(lg.strides[i] == lc.strides[i] &&
+                      max_diff(lc.images[i], lg.images[i], bytes) == 0,
                   "level %d (stride %d/%d): the emulated GPU differs by up to %d", i, lc.strides[i],
                   lg.strides[i], max_diff(lc.images[i], lg.images[i], bytes));
     free_levels(&lc);
@@ -223,16 +237,18 @@ static void levels_and_bands(rsv_dataset *ds, const rsv_tf *tf)
     long launches = rsv__mock_launches();
     memset(gpu, 0, bytes);
     CHECK(rsv_renderer_render(rg, gpu, &sg, on_progress, &pl) == RSV_OK);
-    CHECK_MSG(rsv__mock_launches() - launches == 2, "%ld launches", rsv__mock_launches() - launches);
-    CHECK_MSG(pl.calls == 3 && pl.increasing && pl.last == 1, "progress: %d calls, last %g", pl.calls, pl.last);
+    CHECK_MSG(rsv__mock_launches() - launches == 2, "%ld launches",
+              rsv__mock_launches() - launches);
+    CHECK_MSG(pl.calls == 3 && pl.increasing && pl.last == 1, "progress: %d calls, last %g",
+              pl.calls, pl.last);
     CHECK(max_diff(cpu, gpu, bytes) == 0);
 
     /* a cancel after the first launch: no second one; the next render is whole again */
     progress_log stop = {0, 1, 0, 1};
     launches = rsv__mock_launches();
     CHECK(rsv_renderer_render(rg, gpu, &sg, on_progress, &stop) == RSV_ERR_CANCELLED);
-    CHECK_MSG(stop.calls == 1 && rsv__mock_launches() - launches == 1, "cancel: %d calls, %ld launches",
-              stop.calls, rsv__mock_launches() - launches);
+    CHECK_MSG(stop.calls == 1 && rsv__mock_launches() - launches == 1,
+              "cancel: %d calls, %ld launches", stop.calls, rsv__mock_launches() - launches);
     memset(gpu, 0, bytes);
     CHECK(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK);
     CHECK(max_diff(cpu, gpu, bytes) == 0);
@@ -248,8 +264,8 @@ static void levels_and_bands(rsv_dataset *ds, const rsv_tf *tf)
     CHECK(rsv_renderer_render(rc, cpu, &sc, NULL, NULL) == RSV_OK);
     CHECK(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK);
     CHECK_MSG(max_diff(before, cpu, bytes) > 100, "the turn did not move the picture");
-    CHECK_MSG(max_diff(cpu, gpu, bytes) == 0, "after a new camera the emulated GPU differs by up to %d",
-              max_diff(cpu, gpu, bytes));
+    CHECK_MSG(max_diff(cpu, gpu, bytes) == 0,
+              "after a new camera the emulated GPU differs by up to %d", max_diff(cpu, gpu, bytes));
     check_mask("new camera", rg);
     report_counts("new camera", &sc, &sg);
     free(before);
@@ -278,7 +294,8 @@ static void *render_thread(void *arg)
         r->debug.lists = 0; /* the march, which the GPU mirrors */
     j->bad = rsv_renderer_setup(r, j->field, j->tf, &p) != RSV_OK;
     for (int k = 0; k < 3 && !j->bad; k++)
-        j->bad = rsv_renderer_render(r, img, NULL, NULL, NULL) != RSV_OK || memcmp(img, j->want, bytes) != 0;
+        j->bad = rsv_renderer_render(r, img, NULL, NULL, NULL) != RSV_OK ||
+                 memcmp(img, j->want, bytes) != 0;
     rsv_renderer_free(r);
     free(img);
     return NULL;
@@ -315,13 +332,15 @@ static void two_threads(rsv_dataset *ds, const rsv_tf *tf)
 static void flags_sent_once(rsv_dataset *ds, const rsv_tf *tf)
 {
     rsv_field *f = build_field(ds, &plain);
-    rsv_render_params pc = params(&plain, 96, 72, RSV_DEVICE_CPU), pg = params(&plain, 96, 72, RSV_DEVICE_CUDA);
+    rsv_render_params pc = params(&plain, 96, 72, RSV_DEVICE_CPU),
+                      pg = params(&plain, 96, 72, RSV_DEVICE_CUDA);
     const size_t bytes = (size_t)pc.width * pc.height * 4;
     uint8_t *cpu = malloc(bytes), *gpu = malloc(bytes);
     rsv_renderer *rc = rsv_renderer_create(), *rg = rsv_renderer_create();
     if (rc)
         rc->debug.lists = 0; /* the march, which the GPU mirrors */
-    CHECK(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK && rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
+    CHECK(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK &&
+          rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
     const size_t cells = (size_t)rg->mc.dims[0] * rg->mc.dims[1] * rg->mc.dims[2];
     rsv_tf *other = rsv_tf_create();
     const double x[3] = {0, 0.5, 1}, rgba[3][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}, {1, 1, 1, 1}};
@@ -335,17 +354,21 @@ static void flags_sent_once(rsv_dataset *ds, const rsv_tf *tf)
             pc.forward[a] = pg.forward[a] = (a == 2 ? 3.1 : 0) - eye[view][a];
         }
         const size_t before = rsv__mock_h2d_bytes();
-        CHECK(rsv_renderer_setup(rg, f, t, &pg) == RSV_OK && rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
+        CHECK(rsv_renderer_setup(rg, f, t, &pg) == RSV_OK &&
+              rsv_renderer_render(rg, gpu, NULL, NULL, NULL) == RSV_OK);
         const size_t sent = rsv__mock_h2d_bytes() - before;
-        CHECK(rsv_renderer_setup(rc, f, t, &pc) == RSV_OK && rsv_renderer_render(rc, cpu, NULL, NULL, NULL) == RSV_OK);
-        CHECK_MSG(max_diff(cpu, gpu, bytes) == 0, "view %d: the emulated GPU differs by up to %d", view,
-                  max_diff(cpu, gpu, bytes));
+        CHECK(rsv_renderer_setup(rc, f, t, &pc) == RSV_OK &&
+              rsv_renderer_render(rc, cpu, NULL, NULL, NULL) == RSV_OK);
+        CHECK_MSG(max_diff(cpu, gpu, bytes) == 0, "view %d: the emulated GPU differs by up to %d",
+                  view, max_diff(cpu, gpu, bytes));
         if (view < 2)
-            CHECK_MSG(sent < cells, "view %d: %zu bytes sent for a new camera (the skip flags are %zu)",
-                      view, sent, cells);
-        else
-            CHECK_MSG(sent >= cells, "a TF with other alphas: %zu bytes sent, the new skip flags are %zu",
+            CHECK_MSG(sent < cells,
+                      "view %d: %zu bytes sent for a new camera (the skip flags are %zu)", view,
                       sent, cells);
+        else
+            CHECK_MSG(sent >= cells,
+                      "a TF with other alphas: %zu bytes sent, the new skip flags are %zu", sent,
+                      cells);
     }
     rsv_tf_free(other);
     rsv_renderer_free(rc);
@@ -357,8 +380,9 @@ static void flags_sent_once(rsv_dataset *ds, const rsv_tf *tf)
 
 /* Set-up and one render of a fresh field on `device`; returns the status of the first step
  * that failed, with its message. */
-static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c, rsv_device device,
-                           char *msg, size_t size, rsv_device_info *d, uint8_t *img)
+static rsv_status run_once(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c,
+                           rsv_device device, char *msg, size_t size, rsv_device_info *d,
+                           uint8_t *img)
 {
     rsv_field *f = build_field(ds, c);
     const rsv_render_params p = params(c, 32, 24, device);
@@ -404,9 +428,10 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const scene_case 
                       !strstr(msg, "(/"), /* a place relative to the project, whatever its path */
                   "%s, call %ld of %ld (%s) failing: status %d, '%s'", c->name, k, calls, call,
                   (int)st, msg);
-        CHECK_MSG(!setup || strstr(msg, "cannot render on the GPU: "), "%s, call %ld: '%s'", c->name, k, msg);
-        CHECK_MSG(rsv__mock_live() == live, "%s, call %ld failing: %zu device objects left", c->name,
-                  k, rsv__mock_live() - live);
+        CHECK_MSG(!setup || strstr(msg, "cannot render on the GPU: "), "%s, call %ld: '%s'",
+                  c->name, k, msg);
+        CHECK_MSG(rsv__mock_live() == live, "%s, call %ld failing: %zu device objects left",
+                  c->name, k, rsv__mock_live() - live);
         /* AUTO: a set-up that fails on the GPU renders on the CPU, and says why */
         rsv__mock_fail_call(k);
         const rsv_status sa = run_once(ds, tf, c, RSV_DEVICE_AUTO, msg, sizeof msg, &d, img);
@@ -416,8 +441,8 @@ static void each_call_fails(rsv_dataset *ds, const rsv_tf *tf, const scene_case 
                       "%s, call %ld failing, AUTO: status %d, device %d, note '%s'", c->name, k,
                       (int)sa, (int)d.device, d.note);
         else /* a device failure mid-render stays one: the frame is not made up elsewhere */
-            CHECK_MSG(sa == st && strstr(msg, call), "%s, call %ld failing in a render, AUTO: %d, '%s'",
-                      c->name, k, (int)sa, msg);
+            CHECK_MSG(sa == st && strstr(msg, call),
+                      "%s, call %ld failing in a render, AUTO: %d, '%s'", c->name, k, (int)sa, msg);
         CHECK(rsv__mock_live() == live);
     }
     rsv__mock_fail_call(0);
@@ -435,14 +460,19 @@ static int no_device(rsv_dataset *ds, const rsv_tf *tf, int driver)
     char info[256];
     CHECK(rsv_cuda_available(info, sizeof info) == 0);
     /* without a driver the probe looks for libcuda itself: a machine may have one */
-    const int ok = driver ? strcmp(info, "no CUDA device: no CUDA-capable device is detected (emulated)") == 0
-                          : strcmp(info, "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 not found)") == 0 ||
-                                strcmp(info, "no CUDA device: CUDA driver version is insufficient (emulated)") == 0;
+    const int ok =
+        driver ? strcmp(info, "no CUDA device: no CUDA-capable device is detected (emulated)") == 0
+               : strcmp(info,
+                        "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 not found)") ==
+                         0 ||
+                     strcmp(info,
+                            "no CUDA device: CUDA driver version is insufficient (emulated)") == 0;
     CHECK_MSG(ok, "'%s'", info);
     uint8_t img[32 * 24 * 4];
     char msg[512], want[512];
     rsv_device_info d;
-    CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CUDA, msg, sizeof msg, &d, img) == RSV_ERR_UNSUPPORTED);
+    CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CUDA, msg, sizeof msg, &d, img) ==
+          RSV_ERR_UNSUPPORTED);
     snprintf(want, sizeof want, "cannot render on the GPU: %s", info);
     CHECK_MSG(strcmp(msg, want) == 0, "'%s'", msg);
     CHECK(run_once(ds, tf, &plain, RSV_DEVICE_AUTO, msg, sizeof msg, &d, img) == RSV_OK);
@@ -463,19 +493,25 @@ static int cross_check(rsv_dataset *ds, const rsv_tf *tf, int faulty)
     rsv_device_info d;
     CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CPU, msg, sizeof msg, &d, want) == RSV_OK);
     if (faulty)
-        rsv__mock_corrupt_output(4 * (64 * 20 + 30) + 1); /* pixel 30,20 of the 64x48 check: green */
+        rsv__mock_corrupt_output(4 * (64 * 20 + 30) +
+                                 1); /* pixel 30,20 of the 64x48 check: green */
     for (int round = 0; round < 2; round++) {
         CHECK(run_once(ds, tf, &plain, RSV_DEVICE_AUTO, msg, sizeof msg, &d, img) == RSV_OK);
         if (faulty)
-            CHECK_MSG(d.device == RSV_DEVICE_CPU && strstr(d.note, "differs from the CPU's at pixel 30,20") &&
-                          strstr(d.note, "rendering on the CPU") && max_diff(want, img, sizeof img) == 0,
-                      "round %d, a faulty GPU under AUTO: device %d, note '%s'", round, (int)d.device, d.note);
+            CHECK_MSG(d.device == RSV_DEVICE_CPU &&
+                          strstr(d.note, "differs from the CPU's at pixel 30,20") &&
+                          strstr(d.note, "rendering on the CPU") &&
+                          max_diff(want, img, sizeof img) == 0,
+                      "round %d, a faulty GPU under AUTO: device %d, note '%s'", round,
+                      (int)d.device, d.note);
         else
             CHECK_MSG(d.device == RSV_DEVICE_CUDA && max_diff(want, img, sizeof img) == 0,
-                      "round %d, a sound GPU under AUTO: device %d, note '%s'", round, (int)d.device, d.note);
+                      "round %d, a sound GPU under AUTO: device %d, note '%s'", round,
+                      (int)d.device, d.note);
     }
     CHECK(run_once(ds, tf, &plain, RSV_DEVICE_CUDA, msg, sizeof msg, &d, img) == RSV_OK);
-    CHECK_MSG(d.device == RSV_DEVICE_CUDA, "--device cuda is not checked: device %d", (int)d.device);
+    CHECK_MSG(d.device == RSV_DEVICE_CUDA, "--device cuda is not checked: device %d",
+              (int)d.device);
     rsv__mock_corrupt_output(-1);
     CHECK_MSG(rsv__mock_live() == 0, "%zu device objects left", rsv__mock_live());
     return check_report(faulty ? "test_gpu_mock crosscheck faulty" : "test_gpu_mock crosscheck");
@@ -486,7 +522,10 @@ int main(int argc, char **argv)
     rsv_dataset *ds = film_data(6, 5, 1);
     rsv_tf *tf = rsv_tf_create();
     const double x[4] = {0, 0.3, 0.6, 1};
-    const double rgba[4][4] = {{0, 0, 0, 0}, {0.1, 0.2, 0.9, 0.05}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
+    const double rgba[4][4] = {{0, 0, 0, 0},
+                               {0.1, 0.2, 0.9, 0.05},
+                               {0.9, 0.5, 0.1, 0.3},
+                               {1, 1, 0.8, 0.9}};
     CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
     int status;
     if (argc > 1 && strcmp(argv[1], "crosscheck") == 0) {
@@ -502,11 +541,16 @@ int main(int argc, char **argv)
         CHECK_MSG(strcmp(info, "RSV host emulation (sm_90, 80.0 GiB)") == 0, "'%s'", info);
         const scene_case cases[] = {
             plain,
-            {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_NONE, 0, 16},
-            {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM, RSV_SKIP_EXACT, 0, 16},
-            {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_LEGACY, 0, 16},
-            {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
-            {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM, RSV_SKIP_NONE, 0, 8},
+            {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP,
+             RSV_SKIP_NONE, 0, 16},
+            {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM,
+             RSV_SKIP_EXACT, 0, 16},
+            {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR,
+             RSV_SKIP_LEGACY, 0, 16},
+            {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR,
+             RSV_SKIP_EXACT, 0, 16},
+            {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM,
+             RSV_SKIP_NONE, 0, 8},
         };
         for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
             compare_case(ds, tf, &cases[i]);

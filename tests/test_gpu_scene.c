@@ -12,12 +12,12 @@
 
 #include "../src/gpu/device_field.h"
 #include "../src/render/gpu_scene.h"
-#include "support/scene_host.h"
 #include "../src/render/renderer.h"
 #include "check.h"
 #include "film_data.h"
 #include "gpu_cases.h"
 #include "rsv.h"
+#include "support/scene_host.h"
 
 /* film-small, 6 frames, threshold 5 (as test_render); with `twice`, every sample twice
  * (duplicate positions: singular kriging systems, which fall back to IDW) */
@@ -56,7 +56,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     rsv__ray_counts pc = {0};
     for (int stride = 8; stride >= 1; stride /= 2)
         rsv__scene_render_host(&sc, prog, p.width, p.height, stride, stride != 8, 2, &pc);
-    CHECK_MSG(memcmp(prog, host, bytes) == 0, "%s: progressive levels differ from one pass", c->name);
+    CHECK_MSG(memcmp(prog, host, bytes) == 0, "%s: progressive levels differ from one pass",
+              c->name);
     CHECK_MSG(pc.rays == cnt.rays, "%s: progressive levels cast %llu rays, one pass %llu", c->name,
               (unsigned long long)pc.rays, (unsigned long long)cnt.rays);
     /* the ray mask (the renderer's, which the GPU gets too) changes no pixel and no counter */
@@ -76,8 +77,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     const int worst = max_diff(cpu, host, bytes);
     CHECK_MSG(cnt.rays == st.rays && cnt.estimates == st.estimates && cnt.skipped == st.skipped &&
                   cnt.terminated == st.terminated,
-              "%s: rays %llu/%llu estimates %llu/%llu skipped %llu/%llu terminated %llu/%llu", c->name,
-              (unsigned long long)cnt.rays, (unsigned long long)st.rays,
+              "%s: rays %llu/%llu estimates %llu/%llu skipped %llu/%llu terminated %llu/%llu",
+              c->name, (unsigned long long)cnt.rays, (unsigned long long)st.rays,
               (unsigned long long)cnt.estimates, (unsigned long long)st.estimates,
               (unsigned long long)cnt.skipped, (unsigned long long)st.skipped,
               (unsigned long long)cnt.terminated, (unsigned long long)st.terminated);
@@ -97,7 +98,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
         if (rg)
             rg->debug.lists = 0; /* the march, which the GPU mirrors */
         rsv_render_stats sg;
-        CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name, rsv_renderer_error(rg));
+        CHECK_MSG(rsv_renderer_setup(rg, f, tf, &pg) == RSV_OK, "%s: %s", c->name,
+                  rsv_renderer_error(rg));
         CHECK_MSG(rsv_renderer_render(rg, gpu, &sg, NULL, NULL) == RSV_OK, "%s: %s", c->name,
                   rsv_renderer_error(rg));
         const int gworst = max_diff(cpu, gpu, bytes);
@@ -119,7 +121,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
         CHECK_MSG(worst == 0, "%s: the scene differs from the CPU by up to %d (PSNR %.1f dB)",
                   c->name, worst, db);
     } else {
-        CHECK_MSG(db >= 45, "%s: kriging PSNR %.1f dB < 45 (max difference %d)", c->name, db, worst);
+        CHECK_MSG(db >= 45, "%s: kriging PSNR %.1f dB < 45 (max difference %d)", c->name, db,
+                  worst);
     }
     /* the picture is not empty: a test of two blank images would prove nothing */
     size_t lit = 0;
@@ -129,8 +132,8 @@ static void compare_case(rsv_dataset *ds, const rsv_tf *tf, const scene_case *c)
     if (strstr(c->name, "duplicates"))
         CHECK_MSG(cnt.fallbacks > 0, "%s: no singular system, the fallback is not tested", c->name);
     printf("%-28s PSNR %.1f dB, max diff %d, %llu estimates, %llu fallbacks, %zu lit pixels\n",
-           c->name, db, worst, (unsigned long long)cnt.estimates,
-           (unsigned long long)cnt.fallbacks, lit);
+           c->name, db, worst, (unsigned long long)cnt.estimates, (unsigned long long)cnt.fallbacks,
+           lit);
     free(cpu);
     free(host);
     free(prog);
@@ -197,11 +200,15 @@ static void clear_intensities(rsv_dataset *ds)
 {
     rsv_tf *tf = rsv_tf_create();
     const double x[4] = {0, 0.4, 0.7, 1};
-    const double rgba[4][4] = {{0, 0, 1, 0}, {0.2, 0.5, 1, 0}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
+    const double rgba[4][4] = {{0, 0, 1, 0},
+                               {0.2, 0.5, 1, 0},
+                               {0.9, 0.5, 0.1, 0.3},
+                               {1, 1, 0.8, 0.9}};
     CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
     for (int legacy = 0; legacy < 2; legacy++) {
-        const scene_case c = {"clear", RSV_INTERP_IDW, legacy ? RSV_INDEX_OCTREE : RSV_INDEX_GRID, 0, 1, 0,
-                              RSV_MODE_DVR, legacy ? RSV_SKIP_LEGACY : RSV_SKIP_EXACT, 0, 16};
+        const scene_case c = {
+            "clear", RSV_INTERP_IDW, legacy ? RSV_INDEX_OCTREE : RSV_INDEX_GRID, 0, 1,
+            0,       RSV_MODE_DVR,   legacy ? RSV_SKIP_LEGACY : RSV_SKIP_EXACT,  0, 16};
         rsv_field *f = build_field(ds, &c);
         rsv_render_params p;
         rsv_render_params_init(&p);
@@ -244,7 +251,7 @@ static void knn_selection(void)
     unsigned seed = 7;
     for (int round = 0; round < 50; round++) {
         const int n = 1 + round * 7, k = 1 + round % RSV__GPU_KRIGING_MAX;
-        double (*all)[2] = malloc((size_t)n * sizeof *all);
+        double(*all)[2] = malloc((size_t)n * sizeof *all);
         rsv__knn knn = {0};
         for (int i = 0; i < n; i++) {
             seed = seed * 1103515245u + 12345u;
@@ -286,7 +293,8 @@ static void rebuilt_field(rsv_dataset *ds, const rsv_tf *tf)
     fp.radius = 0.01;
     CHECK(rsv_field_build(f, ds, &fp) == RSV_OK);
     CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_ERR_ARGUMENT);
-    CHECK_MSG(strstr(rsv_renderer_error(r), "the field was rebuilt"), "'%s'", rsv_renderer_error(r));
+    CHECK_MSG(strstr(rsv_renderer_error(r), "the field was rebuilt"), "'%s'",
+              rsv_renderer_error(r));
     CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
     CHECK(rsv_renderer_render(r, px, NULL, NULL, NULL) == RSV_OK);
     rsv_renderer_free(r);
@@ -367,7 +375,8 @@ static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
         CHECK(d.device == RSV_DEVICE_CUDA && d.note[0] == 0 && d.upload_bytes > 0);
     } else {
         CHECK(d.device == RSV_DEVICE_CPU);
-        CHECK_MSG(strstr(d.note, info) && strstr(d.note, "rendering on the CPU"), "note '%s'", d.note);
+        CHECK_MSG(strstr(d.note, info) && strstr(d.note, "rendering on the CPU"), "note '%s'",
+                  d.note);
         p.device = RSV_DEVICE_CUDA;
         CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_ERR_UNSUPPORTED);
         CHECK_MSG(strstr(rsv_renderer_error(r), "cannot render on the GPU") &&
@@ -394,7 +403,8 @@ static void device_choice(rsv_dataset *ds, const rsv_tf *tf)
     CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
     char why[256] = "";
     CHECK(rsv__scene_unsupported(r, why, sizeof why) == 1);
-    CHECK_MSG(strstr(why, "at most 64 neighbours") && strstr(why, "KRIGING_MAX is 65"), "'%s'", why);
+    CHECK_MSG(strstr(why, "at most 64 neighbours") && strstr(why, "KRIGING_MAX is 65"), "'%s'",
+              why);
     rsv_field_free(f);
     rsv_renderer_free(r);
 }
@@ -404,27 +414,49 @@ int main(void)
     rsv_dataset *ds = film();
     rsv_tf *tf = rsv_tf_create();
     const double x[4] = {0, 0.3, 0.6, 1};
-    const double rgba[4][4] = {{0, 0, 0, 0}, {0.1, 0.2, 0.9, 0.05}, {0.9, 0.5, 0.1, 0.3}, {1, 1, 0.8, 0.9}};
+    const double rgba[4][4] = {{0, 0, 0, 0},
+                               {0.1, 0.2, 0.9, 0.05},
+                               {0.9, 0.5, 0.1, 0.3},
+                               {1, 1, 0.8, 0.9}};
     CHECK(rsv_tf_set_points(tf, 4, x, rgba) == RSV_OK);
     const scene_case cases[] = {
-        {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
-        {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_NONE, 0, 16},
-        {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM, RSV_SKIP_EXACT, 0, 16},
-        {"idw1 aniso grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
-        {"idw1 grid dvr transparent", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 1, 16},
-        {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_LEGACY, 0, 16},
-        {"idw1 octree leaf dvr", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 1, 1, 0, RSV_MODE_DVR, RSV_SKIP_NONE, 0, 16},
-        {"idw2 octree mip exact", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_EXACT, 0, 16},
-        {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16},
-        {"kriging64 aniso grid mip", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_MIP, RSV_SKIP_EXACT, 0, 64},
-        {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM, RSV_SKIP_NONE, 0, 8},
+        {"idw1 grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR,
+         RSV_SKIP_EXACT, 0, 16},
+        {"idw2 grid mip none", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 2, 0, RSV_MODE_MIP, RSV_SKIP_NONE,
+         0, 16},
+        {"idw1.5 grid sum exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1.5, 0, RSV_MODE_SUM,
+         RSV_SKIP_EXACT, 0, 16},
+        {"idw1 aniso grid dvr exact", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_DVR,
+         RSV_SKIP_EXACT, 0, 16},
+        {"idw1 grid dvr transparent", RSV_INTERP_IDW, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR,
+         RSV_SKIP_EXACT, 1, 16},
+        {"idw1 octree dvr legacy", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_DVR,
+         RSV_SKIP_LEGACY, 0, 16},
+        {"idw1 octree leaf dvr", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 1, 1, 0, RSV_MODE_DVR,
+         RSV_SKIP_NONE, 0, 16},
+        {"idw2 octree mip exact", RSV_INTERP_IDW, RSV_INDEX_OCTREE, 0, 2, 0, RSV_MODE_MIP,
+         RSV_SKIP_EXACT, 0, 16},
+        {"kriging16 grid dvr exact", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0, RSV_MODE_DVR,
+         RSV_SKIP_EXACT, 0, 16},
+        {"kriging64 aniso grid mip", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 1, RSV_MODE_MIP,
+         RSV_SKIP_EXACT, 0, 64},
+        {"kriging8 octree sum", RSV_INTERP_KRIGING, RSV_INDEX_OCTREE, 0, 1, 0, RSV_MODE_SUM,
+         RSV_SKIP_NONE, 0, 8},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++)
         compare_case(ds, tf, &cases[i]);
     /* duplicate positions: singular systems, IDW over the same neighbours on both */
     rsv_dataset *twice = film_samples(1);
-    const scene_case dup = {"kriging16 duplicates", RSV_INTERP_KRIGING, RSV_INDEX_GRID, 0, 1, 0,
-                            RSV_MODE_DVR, RSV_SKIP_EXACT, 0, 16};
+    const scene_case dup = {"kriging16 duplicates",
+                            RSV_INTERP_KRIGING,
+                            RSV_INDEX_GRID,
+                            0,
+                            1,
+                            0,
+                            RSV_MODE_DVR,
+                            RSV_SKIP_EXACT,
+                            0,
+                            16};
     compare_case(twice, tf, &dup);
     rebuilt_field(twice, tf);
     gpu_copy_failure(twice);

@@ -102,7 +102,8 @@ static void check_box(void)
     for (int kind = 0; kind < 2; kind++) {
         rsv__index ix;
         rsv__error err;
-        CHECK(rsv__index_build(&ix, &err, (rsv_index_kind)kind, n, x, y, z, NULL, 0.01, 0, 1) == RSV_OK);
+        CHECK(rsv__index_build(&ix, &err, (rsv_index_kind)kind, n, x, y, z, NULL, 0.01, 0, 1) ==
+              RSV_OK);
         int bad = 0, hits = 0;
         for (int t = 0; t < 3000; t++) {
             double lo[3], hi[3], rad = 0.002 + 0.03 * rsv__uniform(&r);
@@ -159,9 +160,16 @@ static void check_rows(void)
     /* far 1e4: narrow cells would need over 2^21 cells along x, cubic ones not (the cell
      * stays 2r); far 1e5: cubic ones too (the cells grow to the least side that fits) */
     const double cells_max = (double)(RSV__GRID_AXIS_CELLS - 4);
-    struct { int fine; double far; int dense; double side_x; } cases[] = {
-        {4, 0, 1, 2 * r / 4}, {1, 0, 1, 2 * r}, {4, 10, 0, 2 * r}, {4, 1e4, 0, 2 * r},
-        {4, 1e5, 0, (1e5 + 0.05) / cells_max}};
+    struct {
+        int fine;
+        double far;
+        int dense;
+        double side_x;
+    } cases[] = {{4, 0, 1, 2 * r / 4},
+                 {1, 0, 1, 2 * r},
+                 {4, 10, 0, 2 * r},
+                 {4, 1e4, 0, 2 * r},
+                 {4, 1e5, 0, (1e5 + 0.05) / cells_max}};
     for (int c = 0; c < 5; c++) {
         for (size_t i = 0; i < n; i++) { /* a slab, and with `far` a second cluster far off */
             const double off = cases[c].far * (double)(i % 2);
@@ -173,11 +181,14 @@ static void check_rows(void)
         rsv__error err;
         CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, NULL, r, 2 * r,
                                cases[c].fine) == RSV_OK);
-        const double want_x = cases[c].side_x, want_yz = cases[c].fine > 1 && cases[c].dense ? 2 * r : want_x;
+        const double want_x = cases[c].side_x,
+                     want_yz = cases[c].fine > 1 && cases[c].dense ? 2 * r : want_x;
         CHECK_MSG((ix.grid.first != NULL) == cases[c].dense &&
                       fabs(ix.grid.side[0] - want_x) <= 1e-6 * want_x &&
-                      fabs(ix.grid.side[1] - want_yz) <= 1e-6 * want_yz && ix.grid.side[2] == ix.grid.side[1] &&
-                      ix.grid.dims[0] < RSV__GRID_AXIS_CELLS && ix.grid.dims[1] < RSV__GRID_AXIS_CELLS,
+                      fabs(ix.grid.side[1] - want_yz) <= 1e-6 * want_yz &&
+                      ix.grid.side[2] == ix.grid.side[1] &&
+                      ix.grid.dims[0] < RSV__GRID_AXIS_CELLS &&
+                      ix.grid.dims[1] < RSV__GRID_AXIS_CELLS,
                   "case %d: dense %d, sides %g %g %g", c, ix.grid.first != NULL, ix.grid.side[0],
                   ix.grid.side[1], ix.grid.side[2]);
         blocks_seen b = {n, 0, 1, malloc(n)};
@@ -196,8 +207,8 @@ static void check_rows(void)
             for (size_t i = 0; i < n; i++)
                 missing += rsv__dist2(ix.x[i], ix.y[i], ix.z[i], q) < r * r && !b.in[i];
         }
-        CHECK_MSG(missing == 0 && disorder == 0, "case %d: %d neighbours missing, %d queries out of order",
-                  c, missing, disorder);
+        CHECK_MSG(missing == 0 && disorder == 0,
+                  "case %d: %d neighbours missing, %d queries out of order", c, missing, disorder);
         free(b.in);
         rsv__index_free(&ix);
     }
@@ -300,8 +311,8 @@ static void check_atomic_file(int named)
     snprintf(backup, sizeof backup, "%s~", target);
     write_text(target, "previous");
     rsv__error err;
-    rsv_status (*create)(rsv__error *, const char *, char *, size_t) =
-        named ? rsv__temp_create_named : rsv__temp_create;
+    rsv_status (*create)(rsv__error *, const char *, char *,
+                         size_t) = named ? rsv__temp_create_named : rsv__temp_create;
     CHECK(create(&err, target, tmp, sizeof tmp) == RSV_OK);
     if (named || no_links) /* without O_TMPFILE an unnamed temporary falls back to a name */
         CHECK(strncmp(tmp, dir, strlen(dir)) == 0 && strstr(tmp, ".out.h5.rsv-tmp-"));
@@ -407,13 +418,14 @@ static void check_simd_idw(void)
             differ += memcmp(&v0, &v1, sizeof v0) != 0 || n0 != n1 || fb0 != fb1;
             lit += n0 > 1;
         }
-        CHECK_MSG(differ == 0, "variant %d: %d of %d estimates differ between the loops", variant, differ,
-                  points);
+        CHECK_MSG(differ == 0, "variant %d: %d of %d estimates differ between the loops", variant,
+                  differ, points);
         CHECK_MSG(s0.tested == s1.tested && s0.within == s1.within,
                   "variant %d: candidates %llu / %llu, within r %llu / %llu", variant,
                   (unsigned long long)s0.tested, (unsigned long long)s1.tested,
                   (unsigned long long)s0.within, (unsigned long long)s1.within);
-        CHECK_MSG(lit > points / 2, "variant %d: only %d points with several neighbours", variant, lit);
+        CHECK_MSG(lit > points / 2, "variant %d: only %d points with several neighbours", variant,
+                  lit);
         rsv__scratch_free(&s0);
         rsv__scratch_free(&s1);
         rsv_field_free(f);
@@ -429,11 +441,24 @@ static void check_tick_labels(void)
         double v, step;
         const char *want;
     } cases[] = {
-        {2.8, 0.1, "2.8"},       {2.75, 0.1, "2.75"},    {0.15, 0.1, "0.15"},  {-0.7, 0.1, "-0.7"},
-        {3, 0.5, "3.0"},         {2, 1, "2"},            {1.5, 1, "1.5"},      {0.004, 0.002, "0.004"},
-        {0.1 + 0.2, 0.1, "0.3"}, {2.85, 0.1, "2.85"},    {-0.125, 0.05, "-0.125"},
-        {12, 5, "12"},           {0.0036, 0.0012, "0.0036"}, {5, 0, "5"},     {0.25, -1, "0.25"},
-        {-1.4e-16, 0.1, "0.0"},  {12345.6, 1000, "12345.6"}, {99999.99975, 5e-6, "99999.999750"},
+        {2.8, 0.1, "2.8"},
+        {2.75, 0.1, "2.75"},
+        {0.15, 0.1, "0.15"},
+        {-0.7, 0.1, "-0.7"},
+        {3, 0.5, "3.0"},
+        {2, 1, "2"},
+        {1.5, 1, "1.5"},
+        {0.004, 0.002, "0.004"},
+        {0.1 + 0.2, 0.1, "0.3"},
+        {2.85, 0.1, "2.85"},
+        {-0.125, 0.05, "-0.125"},
+        {12, 5, "12"},
+        {0.0036, 0.0012, "0.0036"},
+        {5, 0, "5"},
+        {0.25, -1, "0.25"},
+        {-1.4e-16, 0.1, "0.0"},
+        {12345.6, 1000, "12345.6"},
+        {99999.99975, 5e-6, "99999.999750"},
         {-0.93 + 0.93, 0.1, "0.0"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
@@ -459,7 +484,7 @@ int main(int argc, char **argv)
     check_knn(1, 0.1, 0);
     check_knn(50, 0.05, 0);
     check_knn(3000, 0.05, 0);
-    check_knn(3000, 0.5, 1);  /* coarse cells, flat clustered data */
+    check_knn(3000, 0.5, 1);   /* coarse cells, flat clustered data */
     check_knn(3000, 0.002, 1); /* fine cells: long ring searches */
     check_box();
     check_rows();

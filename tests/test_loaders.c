@@ -117,7 +117,7 @@ static void check_all_layouts(void)
         {"cols_f64_gzip.h5", "cols_f64_gzip", 0}, /* Qx/Qy/Qz/I, chunked gzip + shuffle */
         {"matrix_f64.h5", "matrix_f64", 0},       /* (N,4) float64 */
         {"matrix_f32_gzip.h5", "matrix_f32_gzip", 0},
-        {"int_counts.h5", "int_counts", 0},       /* uint16 intensities */
+        {"int_counts.h5", "int_counts", 0}, /* uint16 intensities */
         {"two_matrices.h5:/b", "two_matrices_b", 0},
         {"two_groups.h5:/e2/data", "two_groups_e2", 0},
         {"good.csv", "good", 0},
@@ -136,7 +136,7 @@ static void check_all_layouts(void)
 static void check_rollback(void)
 {
     static const char *const bad[] = {"truncated.h5", "three.csv", "garbage.txt", "none.h5",
-                                      "mismatch.h5", "long.txt", "not_hdf5.h5"};
+                                      "mismatch.h5",  "long.txt",  "not_hdf5.h5"};
     char path[1024];
     rsv_dataset *ds = rsv_dataset_create(NULL);
     snprintf(path, sizeof path, "%s/good.csv", dir);
@@ -168,11 +168,13 @@ static void check_options_check(void)
     char why[256];
     CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_OK && why[0] == '\0');
     strcpy(o.columns, "qx,qy,qz");
-    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "three columns"));
+    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "three columns"));
     strcpy(o.columns, "h, k ,l,5");
     CHECK_MSG(rsv_load_options_check(&o, why, sizeof why) == RSV_OK, "%s", why);
     o.batch_size = 0;
-    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT && strstr(why, "BATCH_SIZE"));
+    CHECK(rsv_load_options_check(&o, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "BATCH_SIZE"));
     /* a load with a bad choice fails before it reads the file */
     rsv_load_options_init(&o);
     strcpy(o.columns, "0,1,2,2");

@@ -38,7 +38,8 @@ static void test_copy(const rsv_dataset *ds)
     rsv_dataset *c = rsv_dataset_create(NULL);
     CHECK_MSG(rsv_dataset_copy(c, ds, threshold) == RSV_OK, "%s", rsv_dataset_error(c));
     /* the samples kept, in order, filtered here from the input */
-    double origin[3], lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double origin[3], lo[3] = {INFINITY, INFINITY, INFINITY},
+                      hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     double imin = INFINITY, imax = -INFINITY;
     rsv_dataset_origin(ds, origin);
     const float *x, *y, *z, *v, *sx, *sy, *sz;
@@ -124,8 +125,10 @@ static void test_png_encode(const char *dir)
         uint8_t *png = NULL;
         size_t len = 0;
         char why[200];
-        CHECK_MSG(rsv_png_encode(W, H, channels, pix, STRIDE, 6, RSV_VIEW_PNG_KEY, "{\"a\":1}", &png,
-                                 &len, why, sizeof why) == RSV_OK && why[0] == 0, "%s", why);
+        CHECK_MSG(rsv_png_encode(W, H, channels, pix, STRIDE, 6, RSV_VIEW_PNG_KEY, "{\"a\":1}",
+                                 &png, &len, why, sizeof why) == RSV_OK &&
+                      why[0] == 0,
+                  "%s", why);
         int w = 0, h = 0, bad = 0;
         uint8_t *rgba = png ? decode(png, len, &w, &h) : NULL;
         CHECK(rgba && w == W && h == H);
@@ -150,12 +153,16 @@ static void test_png_encode(const char *dir)
     size_t len = 1;
     char why[200];
     CHECK(rsv_png_encode(W, H, 2, pix, STRIDE, 6, NULL, NULL, &png, &len, why, sizeof why) ==
-              RSV_ERR_ARGUMENT && strstr(why, "2 channels") && png == NULL && len == 0);
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "2 channels") && png == NULL && len == 0);
     CHECK(rsv_png_encode(0, H, 3, pix, STRIDE, 6, NULL, NULL, &png, &len, why, sizeof why) ==
-              RSV_ERR_ARGUMENT && strstr(why, "0x5"));
-    CHECK(rsv_png_encode(W, H, 4, pix, W * 4 - 1, 6, NULL, NULL, &png, &len, NULL, 0) == RSV_ERR_ARGUMENT);
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "0x5"));
+    CHECK(rsv_png_encode(W, H, 4, pix, W * 4 - 1, 6, NULL, NULL, &png, &len, NULL, 0) ==
+          RSV_ERR_ARGUMENT);
     CHECK(rsv_png_encode(W, H, 3, pix, STRIDE, 10, NULL, NULL, &png, &len, why, sizeof why) ==
-              RSV_ERR_ARGUMENT && strstr(why, "level 10"));
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "level 10"));
 }
 
 static uint8_t *read_all(const char *path, size_t *len)
@@ -241,8 +248,8 @@ static void test_parsers(const char *dir)
           from_text.render.height == 48 && from_text.eye_set && from_text.render.eye[2] == 3);
     CHECK(memcmp(&from_text, &from_file, sizeof from_text) == 0);
     /* its errors name the text's name and line, as a file's do */
-    CHECK(rsv_settings_parse_config(&from_text, config, strlen(config), "upload", why, sizeof why) ==
-              RSV_ERR_FORMAT &&
+    CHECK(rsv_settings_parse_config(&from_text, config, strlen(config), "upload", why,
+                                    sizeof why) == RSV_ERR_FORMAT &&
           strcmp(why, "upload: line 4: unknown key STEP_SIZ (did you mean STEP_SIZE?)") == 0);
     rsv_settings before = from_file;
     CHECK(rsv_settings_parse_config(&from_file, "", 0, NULL, why, sizeof why) == RSV_OK &&
@@ -269,7 +276,8 @@ static void test_parsers(const char *dir)
     size_t size = (RSV_TF_MAX_POINTS + 1) * 40, used = 0;
     char *big = malloc(size);
     for (int k = 0; k <= RSV_TF_MAX_POINTS; k++)
-        used += (size_t)snprintf(big + used, size - used, "%.6f 1 2 3 4\n", (double)k / (RSV_TF_MAX_POINTS + 1));
+        used += (size_t)snprintf(big + used, size - used, "%.6f 1 2 3 4\n",
+                                 (double)k / (RSV_TF_MAX_POINTS + 1));
     CHECK(rsv_tf_parse(a, big, used, NULL, 0) == RSV_ERR_FORMAT &&
           strstr(rsv_tf_error(a), "more than 1024 control points"));
     free(big);
@@ -286,12 +294,15 @@ static void test_colormaps(void)
     for (int i = 0; i < n; i++) {
         const char *name = rsv_colormap_name(i);
         CHECK(name != NULL && rsv_tf_set_colormap(tf, name) == RSV_OK);
-        snprintf(joined + strlen(joined), sizeof joined - strlen(joined), "%s%s", i ? ", " : "", name);
+        snprintf(joined + strlen(joined), sizeof joined - strlen(joined), "%s%s", i ? ", " : "",
+                 name);
     }
     CHECK(strcmp(rsv_colormap_name(0), "viridis") == 0);
     CHECK(rsv_colormap_name(-1) == NULL && rsv_colormap_name(n) == NULL);
-    CHECK_MSG(strcmp(joined, rsv_colormap_names()) == 0, "'%s' vs '%s'", joined, rsv_colormap_names());
-    CHECK(rsv_tf_set_colormap(tf, "jet") == RSV_ERR_ARGUMENT && strstr(rsv_tf_error(tf), rsv_colormap_names()));
+    CHECK_MSG(strcmp(joined, rsv_colormap_names()) == 0, "'%s' vs '%s'", joined,
+              rsv_colormap_names());
+    CHECK(rsv_tf_set_colormap(tf, "jet") == RSV_ERR_ARGUMENT &&
+          strstr(rsv_tf_error(tf), rsv_colormap_names()));
     rsv_tf_free(tf);
 }
 

@@ -79,9 +79,14 @@ static void view_of(rsv_render_params *p, int view, const double lo[3], const do
     p->camera_set = 1;
     for (int k = 0; k < 3; k++) {
         const double mid = 0.5 * (lo[k] + hi[k]), ext = hi[k] - lo[k];
-        p->eye[k] = mid + (view == NEAR ? (k == 2 ? 0.1 : -0.7)
-                           : view == ZOOM ? (k == 0 ? 1.5 : k == 1 ? -1.2 : 0.75)
-                                          : (k == 0 ? 3 : k == 1 ? 0.2 : -0.5)) * ext;
+        p->eye[k] = mid + (view == NEAR   ? (k == 2 ? 0.1 : -0.7)
+                           : view == ZOOM ? (k == 0   ? 1.5
+                                             : k == 1 ? -1.2
+                                                      : 0.75)
+                                          : (k == 0   ? 3
+                                             : k == 1 ? 0.2
+                                                      : -0.5)) *
+                              ext;
         p->forward[k] = mid - p->eye[k];
     }
     if (view == SIDE)
@@ -130,26 +135,30 @@ static void against_march(void)
                     p.skip = RSV_SKIP_NONE;
                     const rsv_render_stats ln = render_one(r, f, tf, &p, 1, progressive, c, NULL);
                     const rsv_render_stats mn = render_one(r, f, tf, &p, 0, progressive, e, NULL);
-                    CHECK_MSG(!r->debug.lists_lut_used, "u=%g view %d: the table was used with RSV_TF_LUT=0",
-                              powers[pw], view);
+                    CHECK_MSG(!r->debug.lists_lut_used,
+                              "u=%g view %d: the table was used with RSV_TF_LUT=0", powers[pw],
+                              view);
                     if (mode == RSV_MODE_DVR) { /* the table's colours, against the march */
                         rsv_render_params q = p;
                         q.skip = RSV_SKIP_EXACT;
                         r->debug.tf_lut = 1;
                         uint8_t *g = malloc(bytes), *gn = malloc(bytes);
                         render_one(r, f, tf, &q, 1, progressive, g, NULL);
-                        CHECK_MSG(r->debug.lists_lut_used, "u=%g view %d progressive %d: the table was not used",
-                                  powers[pw], view, progressive);
+                        CHECK_MSG(r->debug.lists_lut_used,
+                                  "u=%g view %d progressive %d: the table was not used", powers[pw],
+                                  view, progressive);
                         q.skip = RSV_SKIP_NONE; /* its exact skipping equals none, bit for bit */
                         render_one(r, f, tf, &q, 1, progressive, gn, NULL);
-                        CHECK_MSG(memcmp(g, gn, bytes) == 0, "u=%g view %d progressive %d: with the table, "
-                                  "exact skipping differs from none by %d", powers[pw], view, progressive,
-                                  max_diff(g, gn, bytes));
+                        CHECK_MSG(memcmp(g, gn, bytes) == 0,
+                                  "u=%g view %d progressive %d: with the table, "
+                                  "exact skipping differs from none by %d",
+                                  powers[pw], view, progressive, max_diff(g, gn, bytes));
                         q.skip = RSV_SKIP_EXACT; /* an earlier termination threshold: no table */
                         q.opacity_threshold = 0.9;
                         render_one(r, f, tf, &q, 1, progressive, gn, NULL);
-                        CHECK_MSG(!r->debug.lists_lut_used, "u=%g view %d: the table was used at threshold 0.9",
-                                  powers[pw], view);
+                        CHECK_MSG(!r->debug.lists_lut_used,
+                                  "u=%g view %d: the table was used at threshold 0.9", powers[pw],
+                                  view);
                         free(gn);
                         r->debug.tf_lut = 0;
                         size_t over1 = 0;
@@ -157,16 +166,19 @@ static void against_march(void)
                             over1 += abs(g[k] - b[k]) > 1;
                         const int md = max_diff(g, b, bytes);
                         lut_worst = md > lut_worst ? md : lut_worst;
-                        lut_channels = differing(g, b, bytes) > lut_channels ? differing(g, b, bytes) : lut_channels;
+                        lut_channels = differing(g, b, bytes) > lut_channels
+                                           ? differing(g, b, bytes)
+                                           : lut_channels;
                         CHECK_MSG(md <= 4 && over1 * 1000 <= bytes,
-                                  "u=%g view %d progressive %d: with the table, lists and march differ by up to %d "
+                                  "u=%g view %d progressive %d: with the table, lists and march "
+                                  "differ by up to %d "
                                   "(%zu channels by more than 1)",
                                   powers[pw], view, progressive, md, over1);
                         free(g);
                     }
                     char what[96];
-                    snprintf(what, sizeof what, "u=%g view %d mode %d progressive %d", powers[pw], view,
-                             mode, progressive);
+                    snprintf(what, sizeof what, "u=%g view %d mode %d progressive %d", powers[pw],
+                             view, mode, progressive);
                     CHECK_MSG(used, "%s: the lists were not used", what);
                     const size_t d = differing(a, b, bytes);
                     worst_channels = d > worst_channels ? d : worst_channels;
@@ -179,10 +191,11 @@ static void against_march(void)
                               (unsigned long long)ln.estimates, (unsigned long long)mn.estimates);
                     /* exact skipping: each point estimated or skipped, and never more estimated
                      * than where the march's cells are not skippable */
-                    CHECK_MSG(le.estimates + le.skipped == ln.estimates && le.estimates <= me.estimates,
-                              "%s: %llu estimated + %llu skipped of %llu points (march: %llu estimated)",
-                              what, (unsigned long long)le.estimates, (unsigned long long)le.skipped,
-                              (unsigned long long)ln.estimates, (unsigned long long)me.estimates);
+                    CHECK_MSG(
+                        le.estimates + le.skipped == ln.estimates && le.estimates <= me.estimates,
+                        "%s: %llu estimated + %llu skipped of %llu points (march: %llu estimated)",
+                        what, (unsigned long long)le.estimates, (unsigned long long)le.skipped,
+                        (unsigned long long)ln.estimates, (unsigned long long)me.estimates);
                     ended_cases += mode == RSV_MODE_DVR && le.terminated > 0;
                     CHECK_MSG(le.terminated == me.terminated || mode != RSV_MODE_DVR,
                               "%s: %llu rays ended early, the march %llu", what,
@@ -203,8 +216,8 @@ static void against_march(void)
     CHECK_MSG(ended_cases > 0, "no DVR case ends a ray early");
     printf("lists against the march: %d cases, at most %zu of %zu channels differ\n", cases,
            worst_channels, bytes);
-    printf("with the table of DVR colours: at most %zu of %zu channels differ, by up to %d\n", lut_channels,
-           bytes, lut_worst);
+    printf("with the table of DVR colours: at most %zu of %zu channels differ, by up to %d\n",
+           lut_channels, bytes, lut_worst);
     r->debug.tf_lut = 1;
     rsv_renderer_free(r);
     rsv_tf_free(tf);
@@ -249,7 +262,8 @@ static uint64_t points_near_bright(const rsv_renderer *r, double clear)
             const double npts = rsv__ray_end(&ray, 0, INFINITY);
             for (double k = 0; k < npts; k++) {
                 const double t = ray.t0 + k * ray.step;
-                const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+                const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                     ray.o[2] + t * ray.d[2]};
                 bright_probe b = {ix, q, r->field->in.r2, clear, 0};
                 rsv__index_candidates(ix, q, r->field->in.r, bright_visit, &b);
                 n += (uint64_t)b.found;
@@ -284,10 +298,12 @@ static void estimated_points(void)
                 CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
                 const double clear = mode == RSV_MODE_DVR ? r->comp.v_clear : 1;
                 const uint64_t want = points_near_bright(r, clear);
-                CHECK_MSG(used && st.estimates == want && want > 100,
-                          "s0 %g mode %d view %d: %llu points estimated, %llu have a sample above %g "
-                          "within r", s0[t], mode, view, (unsigned long long)st.estimates,
-                          (unsigned long long)want, clear);
+                CHECK_MSG(
+                    used && st.estimates == want && want > 100,
+                    "s0 %g mode %d view %d: %llu points estimated, %llu have a sample above %g "
+                    "within r",
+                    s0[t], mode, view, (unsigned long long)st.estimates, (unsigned long long)want,
+                    clear);
                 rsv_tf_free(tf);
             }
     rsv_renderer_free(r);
@@ -333,8 +349,8 @@ static void needed_against_brute_force(void)
         kept += want;
     }
     CHECK_MSG(wrong == 0, "%ld of %zu samples kept or dropped against brute force", wrong, ix->n);
-    CHECK_MSG(dropped > 20 && kept > 2 * dropped, "%ld samples dropped, %ld kept: the test proves little",
-              dropped, kept);
+    CHECK_MSG(dropped > 20 && kept > 2 * dropped,
+              "%ld samples dropped, %ld kept: the test proves little", dropped, kept);
     printf("needed samples: %ld kept, %ld near_live dropped, as brute force\n", kept, dropped);
     rsv_tf_free(tf);
     /* alpha(0) > 0: no sample is transparent, none is dropped, the image is the march's */
@@ -381,7 +397,8 @@ static void footprints(void)
             /* a point in front of the eye, at 4 r or more from its plane, often off the image */
             const double z = 4 * r + 2 * urand(&seed), x = (urand(&seed) - 0.5) * 3 * z,
                          y = (urand(&seed) - 0.5) * 3 * z;
-            const double w[3] = {z * c.f[0] + x * c.r[0] + y * c.u[0], z * c.f[1] + x * c.r[1] + y * c.u[1],
+            const double w[3] = {z * c.f[0] + x * c.r[0] + y * c.u[0],
+                                 z * c.f[1] + x * c.r[1] + y * c.u[1],
                                  z * c.f[2] + x * c.r[2] + y * c.u[2]};
             double pi, pj, rp;
             if (!rsv__lists_footprint(&c, w, r, &pi, &pj, &rp))
@@ -402,13 +419,15 @@ static void footprints(void)
                 }
         }
     }
-    CHECK_MSG(missed == 0, "%ld of %ld pixels within r of a point lie outside its disc", missed, inside);
-    CHECK_MSG(points > 1000 && inside > 10000, "%ld points, %ld pixels within r: the test proves little",
-              points, inside);
+    CHECK_MSG(missed == 0, "%ld of %ld pixels within r of a point lie outside its disc", missed,
+              inside);
+    CHECK_MSG(points > 1000 && inside > 10000,
+              "%ld points, %ld pixels within r: the test proves little", points, inside);
     /* and the discs are not wasteful: at most twice the pixels they must hold */
-    CHECK_MSG(disc_pixels < 2 * inside, "the discs hold %ld pixels for %ld within r", disc_pixels, inside);
-    printf("footprints: %ld points, %ld pixels within r, all in their discs (%ld disc pixels)\n", points,
-           inside, disc_pixels);
+    CHECK_MSG(disc_pixels < 2 * inside, "the discs hold %ld pixels for %ld within r", disc_pixels,
+              inside);
+    printf("footprints: %ld points, %ld pixels within r, all in their discs (%ld disc pixels)\n",
+           points, inside, disc_pixels);
 }
 
 /* The lists keep each disc in single precision: the disc about the rounded centre, of the
@@ -431,7 +450,8 @@ static void discs_in_float(void)
         tight += (long double)rf <= need + 1e-5L * (rp + fabs(pi) + fabs(pj));
     }
     CHECK_MSG(bad == 0, "%ld of %d discs in single precision do not hold their disc", bad, n);
-    CHECK_MSG(tight == n, "%ld of %d discs in single precision are widened by more than 1e-5", n - tight, n);
+    CHECK_MSG(tight == n, "%ld of %d discs in single precision are widened by more than 1e-5",
+              n - tight, n);
     printf("discs in single precision: %d discs, %ld not held\n", n, bad);
 }
 
@@ -535,8 +555,8 @@ static void declined_and_cache(void)
             CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
             r->debug.lists = -1;
             CHECK(rsv_renderer_render(r, img, NULL, NULL, NULL) == RSV_OK);
-            CHECK_MSG(r->debug.lists_used == big, "%dx%d image of %.0f samples: lists used %d", side[big],
-                      side[big], n, r->debug.lists_used);
+            CHECK_MSG(r->debug.lists_used == big, "%dx%d image of %.0f samples: lists used %d",
+                      side[big], side[big], n, r->debug.lists_used);
             free(img);
         }
     }
@@ -556,12 +576,13 @@ static void declined_and_cache(void)
         memset(a, 0x55, bytes);
         CHECK(rsv_renderer_render(r, a, &got, NULL, NULL) == RSV_OK);
         r->debug.lists_fault = 0;
-        CHECK_MSG(!r->debug.lists_used && memcmp(a, b, bytes) == 0 && got.estimates == want.estimates &&
-                      got.skipped == want.skipped && got.rays == want.rays,
-                  "fault %d: lists used %d, differs by %d, estimates %llu/%llu, rays %llu/%llu", fault,
-                  r->debug.lists_used, max_diff(a, b, bytes), (unsigned long long)got.estimates,
-                  (unsigned long long)want.estimates, (unsigned long long)got.rays,
-                  (unsigned long long)want.rays);
+        CHECK_MSG(!r->debug.lists_used && memcmp(a, b, bytes) == 0 &&
+                      got.estimates == want.estimates && got.skipped == want.skipped &&
+                      got.rays == want.rays,
+                  "fault %d: lists used %d, differs by %d, estimates %llu/%llu, rays %llu/%llu",
+                  fault, r->debug.lists_used, max_diff(a, b, bytes),
+                  (unsigned long long)got.estimates, (unsigned long long)want.estimates,
+                  (unsigned long long)got.rays, (unsigned long long)want.rays);
         CHECK_MSG(fault == 2 || r->lists == NULL, "out of memory: the lists' memory is kept");
     }
     /* a cancel half way, then the whole image again */
@@ -583,7 +604,7 @@ static void declined_and_cache(void)
         double fwd0[3] = {0, 0, 0};
         for (int tries = 0; tries < 10000; tries++) { /* fwd0: the camera gets f = n(fwd0), and */
             double v[3] = {urand(&seed) - 0.5, urand(&seed) - 0.5, urand(&seed) - 1.5}, f[3], g[3];
-            memcpy(f, v, sizeof v);                   /* n(f) != f: setting f would move it */
+            memcpy(f, v, sizeof v); /* n(f) != f: setting f would move it */
             rsv__normalize(f);
             memcpy(g, f, sizeof f);
             rsv__normalize(g);
@@ -600,7 +621,8 @@ static void declined_and_cache(void)
         double eye1[3], fwd1[3], fov1;
         rsv_renderer_camera(r, eye1, fwd1, &fov1);
         CHECK(rsv_renderer_set_camera(r, eye1, fwd1, fov1) == RSV_OK);
-        CHECK_MSG(memcmp(&before, &r->cam, sizeof before) == 0, "setting the reported camera moved the view");
+        CHECK_MSG(memcmp(&before, &r->cam, sizeof before) == 0,
+                  "setting the reported camera moved the view");
     }
     /* a new camera and a new TF on the same renderer equal a fresh renderer's */
     rsv_renderer *fresh = rsv_renderer_create();
@@ -615,11 +637,13 @@ static void declined_and_cache(void)
     memcpy(q.eye, eye, sizeof eye);
     memcpy(q.forward, fwd, sizeof fwd);
     render_one(fresh, f, tf, &q, 1, 0, b, NULL);
-    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new camera the image differs by %d", max_diff(a, b, bytes));
+    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new camera the image differs by %d",
+              max_diff(a, b, bytes));
     CHECK(rsv_renderer_setup(r, f, tf2, &q) == RSV_OK);
     CHECK(rsv_renderer_render(r, a, NULL, NULL, NULL) == RSV_OK);
     render_one(fresh, f, tf2, &q, 1, 0, b, NULL);
-    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new TF the image differs by %d", max_diff(a, b, bytes));
+    CHECK_MSG(memcmp(a, b, bytes) == 0, "after a new TF the image differs by %d",
+              max_diff(a, b, bytes));
     rsv_renderer_free(fresh);
     rsv_renderer_free(r);
     rsv_tf_free(tf);

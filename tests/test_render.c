@@ -242,7 +242,8 @@ static void skip_exactness(void)
         far += mc->skip[c] >= 3;
         live += mc->skip[c] == 0;
     }
-    CHECK_MSG(far > 100 && live > 100, "%zu cells with a reach of 3 or more, %zu not skippable", far, live);
+    CHECK_MSG(far > 100 && live > 100, "%zu cells with a reach of 3 or more, %zu not skippable",
+              far, live);
     unsigned seed = 777;
 #define UNIFORM() ((seed = seed * 1103515245u + 12345u), (double)(seed >> 8) / (double)(1u << 24))
     uint64_t missed = 0, points = 0, visited = 0, miscounted = 0, live_points = 0;
@@ -272,7 +273,8 @@ static void skip_exactness(void)
             const double t = ray.t0 + k * ray.step;
             if (!(t <= ray.t1))
                 break;
-            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                 ray.o[2] + t * ray.d[2]};
             if (rsv__ray_skip(mc, q, &ray, &k, &acc, &skipped))
                 continue;
             seen[(size_t)k] = 1;
@@ -281,7 +283,8 @@ static void skip_exactness(void)
         }
         for (size_t k = 0; k < (size_t)total; k++) {
             const double t = ray.t0 + (double)k * ray.step;
-            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+            const double q[3] = {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1],
+                                 ray.o[2] + t * ray.d[2]};
             int c3[3];
             const long cell = rsv__macrocell_of(mc, q, c3);
             const int must = cell < 0 || mc->skip[cell] == 0;
@@ -297,9 +300,10 @@ static void skip_exactness(void)
               (unsigned long long)missed, (unsigned long long)live_points);
     CHECK_MSG(miscounted == 0, "%llu rays' points visited and skipped do not add up",
               (unsigned long long)miscounted);
-    CHECK_MSG(live_points > 1000 && visited * 5 < points,
-              "%llu points in cells not skippable, %llu of %llu points visited: the test proves little",
-              (unsigned long long)live_points, (unsigned long long)visited, (unsigned long long)points);
+    CHECK_MSG(
+        live_points > 1000 && visited * 5 < points,
+        "%llu points in cells not skippable, %llu of %llu points visited: the test proves little",
+        (unsigned long long)live_points, (unsigned long long)visited, (unsigned long long)points);
     rsv_renderer_free(r);
     rsv_tf_free(tf);
     rsv_field_free(f);
@@ -313,8 +317,9 @@ typedef struct mask_seen {
     size_t live, tiles; /* live tiles (all of them when it gave up) of tiles */
 } mask_seen;
 
-static mask_seen mask_case(rsv_renderer *r, rsv_field *f, const rsv_tf *tf, const rsv_render_params *p,
-                           int progressive, uint8_t *a, uint8_t *b, const char *what)
+static mask_seen mask_case(rsv_renderer *r, rsv_field *f, const rsv_tf *tf,
+                           const rsv_render_params *p, int progressive, uint8_t *a, uint8_t *b,
+                           const char *what)
 {
     rsv_render_stats s[2];
     mask_seen seen = {0, 0, 0, 0};
@@ -332,8 +337,9 @@ static mask_seen mask_case(rsv_renderer *r, rsv_field *f, const rsv_tf *tf, cons
         }
     }
     const size_t bytes = (size_t)p->width * (size_t)p->height * 4;
-    CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].rays == s[1].rays && s[0].estimates == s[1].estimates &&
-                  s[0].skipped == s[1].skipped && s[0].terminated == s[1].terminated,
+    CHECK_MSG(memcmp(a, b, bytes) == 0 && s[0].rays == s[1].rays &&
+                  s[0].estimates == s[1].estimates && s[0].skipped == s[1].skipped &&
+                  s[0].terminated == s[1].terminated,
               "%s: with the mask, max diff %d, estimates %llu/%llu, skipped %llu/%llu", what,
               max_diff(a, b, bytes), (unsigned long long)s[1].estimates,
               (unsigned long long)s[0].estimates, (unsigned long long)s[1].skipped,
@@ -350,7 +356,8 @@ static void ray_mask(void)
 {
     /* the projection is the inverse of the pixel's ray */
     rsv__camera c;
-    CHECK(rsv__camera_init(&c, (const double[3]){0.3, -2, 0.7}, (const double[3]){-0.1, 1, -0.2}, 40, 64, 48));
+    CHECK(rsv__camera_init(&c, (const double[3]){0.3, -2, 0.7}, (const double[3]){-0.1, 1, -0.2},
+                           40, 64, 48));
     double worst = 0;
     for (int j = 0; j < 48; j += 7)
         for (int i = 0; i < 64; i += 5)
@@ -394,11 +401,13 @@ static void ray_mask(void)
                     const double out = view == NEAR ? 0.6 : view == INSIDE ? 0 : 1;
                     for (int k = 0; k < 3; k++) {
                         p.eye[k] = mid[k] + (view == AWAY ? 2 : -out) * (hi[k] - lo[k]);
-                        p.forward[k] = view == AWAY ? hi[k] - lo[k] : (k == 2 ? 0.1 : 1) * (hi[k] - lo[k]);
+                        p.forward[k] = view == AWAY ? hi[k] - lo[k]
+                                                    : (k == 2 ? 0.1 : 1) * (hi[k] - lo[k]);
                     }
                 }
                 char what[80];
-                snprintf(what, sizeof what, "view %d mode %d progressive %d", view, mode, progressive);
+                snprintf(what, sizeof what, "view %d mode %d progressive %d", view, mode,
+                         progressive);
                 const mask_seen m = mask_case(r, f, tf, &p, progressive, a, b, what);
                 answered += view == DEFAULT && !m.all && m.box_cells == RSV__COARSE && m.live > 0 &&
                             m.live * 2 < m.tiles;
@@ -410,7 +419,8 @@ static void ray_mask(void)
                     CHECK_MSG(lit > 5, "only %d lit pixels: the mask test proves nothing", lit);
                 }
             }
-    CHECK_MSG(answered == 6, "the default view's mask answered most rays in %d of 6 renders", answered);
+    CHECK_MSG(answered == 6, "the default view's mask answered most rays in %d of 6 renders",
+              answered);
     CHECK_MSG(gave_up > 0, "from inside the data the mask never gave up: the test of the "
                            "boxes around the eye is not exercised");
     /* the eye at the upper face of the block holding the live range's last cells along y,
@@ -447,7 +457,8 @@ static void ray_mask(void)
                         q.forward[0] = q.forward[2] = 0;
                         q.forward[1] = 1;
                         char what[112];
-                        snprintf(what, sizeof what, "eye at a live block's face (step %g, cell %d,%d,%d, ulp %d)",
+                        snprintf(what, sizeof what,
+                                 "eye at a live block's face (step %g, cell %d,%d,%d, ulp %d)",
                                  p.step, xc, y, z, u - 3);
                         mask_case(r, f, tf, &q, 0, a, b, what);
                         placed++;
@@ -484,8 +495,8 @@ static void ray_mask(void)
         rsv__renderer_use_mask(r, 0);
         CHECK(rsv_renderer_render(r, b, &s_fresh, NULL, NULL) == RSV_OK);
         rsv__renderer_use_mask(r, 1);
-        CHECK_MSG(moved_masked && memcmp(a, b, bytes) == 0 && s_moved.estimates == s_fresh.estimates &&
-                      s_moved.skipped == s_fresh.skipped,
+        CHECK_MSG(moved_masked && memcmp(a, b, bytes) == 0 &&
+                      s_moved.estimates == s_fresh.estimates && s_moved.skipped == s_fresh.skipped,
                   "after rsv_renderer_set_camera: masked %d, max diff %d, estimates %llu/%llu",
                   moved_masked, max_diff(a, b, bytes), (unsigned long long)s_moved.estimates,
                   (unsigned long long)s_fresh.estimates);
@@ -503,13 +514,14 @@ static void ray_mask(void)
         p.width = W;
         p.height = H;
         p.mode = (rsv_render_mode)mode;
-        const mask_seen m =
-            mask_case(r, fine, tf, &p, 0, a, b, mode == RSV_MODE_DVR ? "fine field, DVR" : "fine field, MIP");
+        const mask_seen m = mask_case(r, fine, tf, &p, 0, a, b,
+                                      mode == RSV_MODE_DVR ? "fine field, DVR" : "fine field, MIP");
         /* DVR's live blocks fit; MIP's (every cell with a sample) need super-blocks */
         const int want = mode == RSV_MODE_DVR ? RSV__COARSE : RSV__COARSE * RSV__COARSER;
         supers += !m.all && m.box_cells == want && m.live < m.tiles;
     }
-    CHECK_MSG(supers == 2, "the fine field's masks used the expected boxes in %d of 2 renders", supers);
+    CHECK_MSG(supers == 2, "the fine field's masks used the expected boxes in %d of 2 renders",
+              supers);
     rsv_field_free(fine);
     rsv_renderer_free(r);
     rsv_tf_free(tf);
@@ -549,9 +561,9 @@ static void images(void)
             CHECK(st_none.skipped == 0);
             /* every lattice point is either estimated or skipped (rays stop at the same point) */
             CHECK_MSG(st_exact.estimates + st_exact.skipped == st_none.estimates,
-                      "method %d mode %d: %llu estimated + %llu skipped != %llu points", method, mode,
-                      (unsigned long long)st_exact.estimates, (unsigned long long)st_exact.skipped,
-                      (unsigned long long)st_none.estimates);
+                      "method %d mode %d: %llu estimated + %llu skipped != %llu points", method,
+                      mode, (unsigned long long)st_exact.estimates,
+                      (unsigned long long)st_exact.skipped, (unsigned long long)st_none.estimates);
             if (method == 0 && mode == 0)
                 CHECK_MSG(st_exact.skipped > st_exact.estimates, "exact skipping skipped only %llu",
                           (unsigned long long)st_exact.skipped);
@@ -570,7 +582,8 @@ static void images(void)
             p.threads = 2;
             CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
             memset(b, 0, bytes);
-            CHECK(rsv_renderer_render_progressive(r, b, 16, count_levels, strides, &st_prog) == RSV_OK);
+            CHECK(rsv_renderer_render_progressive(r, b, 16, count_levels, strides, &st_prog) ==
+                  RSV_OK);
             CHECK(memcmp(a, b, bytes) == 0);
             CHECK(st_prog.rays == (uint64_t)W * H && st_prog.levels == 5);
             CHECK(strides[0] == 16 && strides[4] == 1);
@@ -725,7 +738,8 @@ static void camera_math(void)
     CHECK(!rsv__slab_inv(beside, dx, inv, lo, hi, &t0, &t1)); /* parallel to y, outside it */
     /* a pixel's ray: t0, t1 as the slab's, k_cap two points past t1 */
     rsv__ray ray;
-    CHECK(rsv__camera_init(&c, (const double[3]){-1, 0.5, 0.5}, (const double[3]){1, 0, 0}, 30, 1, 1));
+    CHECK(rsv__camera_init(&c, (const double[3]){-1, 0.5, 0.5}, (const double[3]){1, 0, 0}, 30, 1,
+                           1));
     CHECK(rsv__ray_begin(&c, 0, 0, lo, hi, 0.3, &ray) && ray.t0 == 1 && ray.t1 == 2 &&
           ray.k_cap == floor(1 / 0.3) + 2 && ray.inv_step == 1 / 0.3);
     CHECK_NEAR(rsv__alpha_for_step(0.5, 2), 0.75, 1e-15);
@@ -740,7 +754,8 @@ static void parsers(void)
     char path[512], why[1024];
     rsv_tf *tf = rsv_tf_create();
     double rgba[4];
-    write_file("tf5.txt", "# x r g b a\n0 0 0 0 0\n0.5 255 0 0 51\n1 255 255 255 255\n", path, sizeof path);
+    write_file("tf5.txt", "# x r g b a\n0 0 0 0 0\n0.5 255 0 0 51\n1 255 255 255 255\n", path,
+               sizeof path);
     CHECK(rsv_tf_load(tf, path, 0) == RSV_OK && rsv_tf_count(tf) == 3);
     rsv_tf_eval(tf, 0.25, rgba);
     CHECK_NEAR(rgba[0], 0.5, 1e-12);
@@ -764,7 +779,8 @@ static void parsers(void)
                   {"1.5 0 0 0 0\n", "outside [0, 1]"}};
     for (size_t i = 0; i < sizeof bad_tf / sizeof *bad_tf; i++) {
         write_file("bad_tf.txt", bad_tf[i].text, path, sizeof path);
-        CHECK_MSG(rsv_tf_load(tf, path, 0) == RSV_ERR_FORMAT && strstr(rsv_tf_error(tf), bad_tf[i].expect),
+        CHECK_MSG(rsv_tf_load(tf, path, 0) == RSV_ERR_FORMAT &&
+                      strstr(rsv_tf_error(tf), bad_tf[i].expect),
                   "'%s': %s", bad_tf[i].text, rsv_tf_error(tf));
         CHECK(rsv_tf_count(tf) == 3); /* unchanged */
     }
@@ -776,12 +792,14 @@ static void parsers(void)
     for (int k = 0; k <= 64; k++) {
         const double x = k / 64.0, ramp = x > 0.15 ? (x - 0.15) / 0.85 : 0;
         rsv_tf_eval(tf, x, rgba);
-        CHECK_MSG(fabs(rgba[3] - ramp * ramp) < 1e-12, "ramp at %g: %g, expected %g", x, rgba[3], ramp * ramp);
+        CHECK_MSG(fabs(rgba[3] - ramp * ramp) < 1e-12, "ramp at %g: %g, expected %g", x, rgba[3],
+                  ramp * ramp);
         if (k < 64) {
             double next[4];
             const double x1 = (k + 1) / 64.0, r1 = x1 > 0.15 ? (x1 - 0.15) / 0.85 : 0;
             rsv_tf_eval(tf, x + 0.25 / 64, next);
-            CHECK_MSG(fabs(next[3] - (0.75 * ramp * ramp + 0.25 * r1 * r1)) < 1e-12, "ramp between %g and %g", x, x1);
+            CHECK_MSG(fabs(next[3] - (0.75 * ramp * ramp + 0.25 * r1 * r1)) < 1e-12,
+                      "ramp between %g and %g", x, x1);
         }
     }
     rsv_tf_eval(tf, 10 / 64.0, rgba);
@@ -810,18 +828,22 @@ static void parsers(void)
                "GRID_BASE=0 0 0\nVERBOSE=1\nDEFAULT_FOLDER=/data/scan\n",
                path, sizeof path);
     CHECK_MSG(rsv_settings_read_config(&s, path, why, sizeof why) == RSV_OK, "%s", why);
-    CHECK(s.field.radius == 0.004 && s.radius_set && s.render.width == 256 && s.render.height == 256);
-    CHECK(s.field.method == RSV_INTERP_KRIGING && s.field.index == RSV_INDEX_OCTREE && s.field.leaf_mode);
+    CHECK(s.field.radius == 0.004 && s.radius_set && s.render.width == 256 &&
+          s.render.height == 256);
+    CHECK(s.field.method == RSV_INTERP_KRIGING && s.field.index == RSV_INDEX_OCTREE &&
+          s.field.leaf_mode);
     CHECK(s.render.step == 0.002 && s.field.aniso[0] == 2 && s.render.camera_set);
     CHECK(s.render.eye[2] == 3 && s.render.forward[0] == -1 && s.load.threshold == 10);
-    CHECK(s.median && s.field.threads == 2 && s.color_bands == 8 && s.render.opacity_threshold == 0.95);
+    CHECK(s.median && s.field.threads == 2 && s.color_bands == 8 &&
+          s.render.opacity_threshold == 0.95);
     CHECK(s.median_sigma == 12 && s.field.variogram_radius == 0.01 && s.load.batch_size == 1000000);
     CHECK(s.render.step_factor == 1.5 && s.render.step_limit == 4 && s.grid_spacing == 0.05);
     CHECK(strcmp(s.default_folder, "/data/scan") == 0 && s.verbose == 1);
     static const struct {
         const char *text, *expect;
     } bad_cfg[] = {{"STEP_SIZ=0.1\n", "line 1: unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
-                   {"\n\nINTERPOLATON_RADIUS=1\n", "line 3: unknown key INTERPOLATON_RADIUS (did you mean INTERPOLATION_RADIUS?)"},
+                   {"\n\nINTERPOLATON_RADIUS=1\n",
+                    "line 3: unknown key INTERPOLATON_RADIUS (did you mean INTERPOLATION_RADIUS?)"},
                    {"INTERPOLATION_RADIUS=abc\n", "INTERPOLATION_RADIUS = 'abc': not a number"},
                    {"INTERPOLATION_RADIUS=-1\n", "must be greater than 0"},
                    {"RESOLUTION=0\n", "RESOLUTION"},
@@ -850,7 +872,7 @@ static void parsers(void)
     double e[3], fw[3];
     rsv_camera_path_at(keys, n, 2, e, fw);
     CHECK_NEAR(e[0], 2, 1e-12);
-    CHECK_NEAR(fw[0], 1, 1e-12); /* parallel keys: no turn, and no NaN */
+    CHECK_NEAR(fw[0], 1, 1e-12);           /* parallel keys: no turn, and no NaN */
     rsv_camera_path_at(keys, n, 5, e, fw); /* half way through a 90-degree turn */
     CHECK_NEAR(fw[0], sqrt(0.5), 1e-12);
     CHECK_NEAR(fw[1], sqrt(0.5), 1e-12);
@@ -913,7 +935,10 @@ static void setup_again(void)
     CHECK(rsv_renderer_render(kept, prev, NULL, NULL, NULL) == RSV_OK);
     /* a new step; the same field object rebuilt over all samples (same step); another
      * field; a new step */
-    struct { rsv_field *field; double step; } steps[] = {{f, 0.002}, {f, 0.002}, {g, 0.004}, {g, 0}};
+    struct {
+        rsv_field *field;
+        double step;
+    } steps[] = {{f, 0.002}, {f, 0.002}, {g, 0.004}, {g, 0}};
     int changed = 0;
     for (int k = 0; k < 4; k++) {
         if (k == 1)
@@ -925,8 +950,10 @@ static void setup_again(void)
         CHECK(rsv_renderer_setup(fresh, steps[k].field, tf, &p) == RSV_OK);
         memset(b, 0, bytes);
         CHECK(rsv_renderer_render(fresh, b, NULL, NULL, NULL) == RSV_OK);
-        CHECK_MSG(memcmp(a, b, bytes) == 0, "set-up %d: a reused renderer differs from a fresh one "
-                  "by up to %d", k, max_diff(a, b, bytes));
+        CHECK_MSG(memcmp(a, b, bytes) == 0,
+                  "set-up %d: a reused renderer differs from a fresh one "
+                  "by up to %d",
+                  k, max_diff(a, b, bytes));
         changed += memcmp(a, prev, bytes) != 0; /* each change shows, or the test proves nothing */
         memcpy(prev, a, bytes);
         rsv_renderer_free(fresh);

@@ -32,7 +32,8 @@ static rsv_dataset *make_dataset(void)
 static int call(rsv_server *s, const char *method, const char *path, const char *query,
                 const char *token, const char *body, rsv_http_response *r)
 {
-    rsv_server_handle(s, method, path, query, token, (const uint8_t *)body, body ? strlen(body) : 0, r);
+    rsv_server_handle(s, method, path, query, token, (const uint8_t *)body, body ? strlen(body) : 0,
+                      r);
     return r->status;
 }
 
@@ -50,7 +51,8 @@ static int error_has(rsv_http_response *r, const char *part)
 {
     int ok = body_has(r, part);
     if (!ok)
-        fprintf(stderr, "  response %d: %.*s\n", r->status, (int)r->length, r->body ? (char *)r->body : "");
+        fprintf(stderr, "  response %d: %.*s\n", r->status, (int)r->length,
+                r->body ? (char *)r->body : "");
     return ok;
 }
 
@@ -95,12 +97,18 @@ static void routing(rsv_server *s)
     static const struct {
         const char *method, *path, *allow;
     } wrong[] = {
-        {"GET", "/api/view", "POST"},          {"PUT", "/api/view", "POST"},
-        {"POST", "/api/info", "GET"},          {"DELETE", "/api/info", "GET"},
-        {"POST", "/api/frame", "GET"},         {"GET", "/api/trace", "POST"},
-        {"GET", "/api/slice", "POST"},         {"GET", "/api/settings/parse", "POST"},
-        {"GET", "/api/settings/export", "POST"}, {"POST", "/api/histogram", "GET"},
-        {"POST", "/index.html", "GET"},        {"PUT", "/", "GET"},
+        {"GET", "/api/view", "POST"},
+        {"PUT", "/api/view", "POST"},
+        {"POST", "/api/info", "GET"},
+        {"DELETE", "/api/info", "GET"},
+        {"POST", "/api/frame", "GET"},
+        {"GET", "/api/trace", "POST"},
+        {"GET", "/api/slice", "POST"},
+        {"GET", "/api/settings/parse", "POST"},
+        {"GET", "/api/settings/export", "POST"},
+        {"POST", "/api/histogram", "GET"},
+        {"POST", "/index.html", "GET"},
+        {"PUT", "/", "GET"},
     };
     rsv_http_response r;
     for (size_t i = 0; i < sizeof wrong / sizeof *wrong; i++) {
@@ -112,8 +120,8 @@ static void routing(rsv_server *s)
                   "%s %s: %d, headers '%s'", wrong[i].method, wrong[i].path, st, r.headers);
         rsv_http_response_free(&r);
     }
-    static const char *const unknown[] = {"/api/", "/api/info/", "/api/Info", "/api/view/x",
-                                          "/api/settings", "/api/frame?session=a"};
+    static const char *const unknown[] = {"/api/",       "/api/info/",    "/api/Info",
+                                          "/api/view/x", "/api/settings", "/api/frame?session=a"};
     for (size_t i = 0; i < sizeof unknown / sizeof *unknown; i++)
         for (int m = 0; m < 2; m++) {
             const int st = call(s, m ? "POST" : "GET", unknown[i], NULL, NULL, "{}", &r);
@@ -168,11 +176,13 @@ static void tf_cap(rsv_dataset *ds)
     cJSON_Delete(j);
     rsv_http_response_free(&r);
     /* a view without a TF renders with all of it: the exported color.txt lists 300 points */
-    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("T", "", buf, sizeof buf), &r) == 200);
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("T", "", buf, sizeof buf), &r) ==
+          200);
     j = cJSON_ParseWithLength((const char *)r.body, r.length);
     const char *color = cJSON_GetStringValue(cJSON_GetObjectItem(j, "color"));
     int points = 0;
-    for (const char *line = color; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+    for (const char *line = color; line && *line;
+         line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
         double px, c[4];
         points += sscanf(line, "# %lf %lf %lf %lf %lf", &px, &c[0], &c[1], &c[2], &c[3]) == 5;
     }
@@ -186,13 +196,17 @@ static void tf_cap(rsv_dataset *ds)
         char *body = malloc(size);
         const int over = n > RSV_TF_MAX_POINTS;
         char want[96];
-        snprintf(want, sizeof want, "field 'tf' has %d points, over the cap of %d", n, RSV_TF_MAX_POINTS);
+        snprintf(want, sizeof want, "field 'tf' has %d points, over the cap of %d", n,
+                 RSV_TF_MAX_POINTS);
         CHECK_MSG(call(s, "POST", "/api/view", NULL, NULL, view("T", member, body, size), &r) ==
-                      (over ? 400 : 200) && (!over || error_has(&r, want)),
+                          (over ? 400 : 200) &&
+                      (!over || error_has(&r, want)),
                   "a view of %d TF points: %d", n, r.status);
         rsv_http_response_free(&r);
-        snprintf(body, size, "{\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],\"width\":8,"
-                             "\"height\":8,\"pixel\":[4,4]%s}", member);
+        snprintf(body, size,
+                 "{\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],\"width\":8,"
+                 "\"height\":8,\"pixel\":[4,4]%s}",
+                 member);
         CHECK_MSG(call(s, "POST", "/api/trace", NULL, NULL, body, &r) == (over ? 400 : 200) &&
                       (!over || error_has(&r, want)),
                   "a trace of %d TF points: %d", n, r.status);
@@ -237,17 +251,22 @@ static void handlers(rsv_dataset *ds)
     rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
     CHECK_MSG(s != NULL, "%s", why);
     rsv_http_response r;
-    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 &&
+          error_has(&r, "\"samples\":4000"));
     char gpu[256];
-    CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU " : "\"device\":\"CPU ("));
+    CHECK(error_has(&r, rsv_cuda_available(gpu, sizeof gpu) ? "\"device\":\"GPU "
+                                                            : "\"device\":\"CPU ("));
     rsv_http_response_free(&r);
     colormaps(s);
     /* the TF editor's histogram of what a threshold keeps */
-    CHECK(call(s, "GET", "/api/histogram", NULL, NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":4000"));
+    CHECK(call(s, "GET", "/api/histogram", NULL, NULL, NULL, &r) == 200 &&
+          error_has(&r, "\"samples\":4000"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "GET", "/api/histogram", "threshold=1e30", NULL, NULL, &r) == 200 && error_has(&r, "\"samples\":0"));
+    CHECK(call(s, "GET", "/api/histogram", "threshold=1e30", NULL, NULL, &r) == 200 &&
+          error_has(&r, "\"samples\":0"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "GET", "/api/histogram", "threshold=abc", NULL, NULL, &r) == 400 && error_has(&r, "not a number"));
+    CHECK(call(s, "GET", "/api/histogram", "threshold=abc", NULL, NULL, &r) == 400 &&
+          error_has(&r, "not a number"));
     rsv_http_response_free(&r);
     CHECK(call(s, "POST", "/api/histogram", NULL, NULL, "{}", &r) == 405);
     rsv_http_response_free(&r);
@@ -260,24 +279,50 @@ static void handlers(rsv_dataset *ds)
         {"POST", "/api/view", NULL, 400, "needs a JSON body"},
         {"POST", "/api/view", "[1,2]", 400, "JSON object"},
         {"POST", "/api/view", "{\"session\":\"a\",\"forward\":[1,0,0]}", 400, "'eye' is missing"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0],\"forward\":[1,0,0]}", 400, "'eye' must be an array of 3"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,\"x\"],\"forward\":[1,0,0]}", 400, "3 finite numbers"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[0,0,0]}", 400, "zero vector"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":0}", 400, "'width' = 0 is out of range"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":99999}", 400, "'width'"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"fov\":\"wide\"}", 400, "'fov' must be a number"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"radius\":-1}", 400, "'radius'"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"mode\":\"xray\"}", 400, "'mode' must be one of dvr, mip, sum"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,0,0],[0,1,1,1,1]]}", 400, "point 2: x = 0 is not greater"},
-        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,300,0]]}", 400, "[0, 255]"},
-        {"POST", "/api/view", "{\"session\":\"../x\",\"eye\":[0,0,1],\"forward\":[1,0,0]}", 400, "'session'"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0],\"forward\":[1,0,0]}", 400,
+         "'eye' must be an array of 3"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,\"x\"],\"forward\":[1,0,0]}", 400,
+         "3 finite numbers"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[0,0,0]}", 400,
+         "zero vector"},
+        {"POST", "/api/view", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":0}",
+         400, "'width' = 0 is out of range"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"width\":99999}", 400, "'width'"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"fov\":\"wide\"}", 400,
+         "'fov' must be a number"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"radius\":-1}", 400, "'radius'"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"mode\":\"xray\"}", 400,
+         "'mode' must be one of dvr, mip, sum"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,0,0],[0,1,1,1,1]]}",
+         400, "point 2: x = 0 is not greater"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,300,0]]}", 400,
+         "[0, 255]"},
+        {"POST", "/api/view", "{\"session\":\"../x\",\"eye\":[0,0,1],\"forward\":[1,0,0]}", 400,
+         "'session'"},
         {"POST", "/api/view", "{\"eye\":[0,0,1],\"forward\":[1,0,0]}", 400, "'session'"},
-        {"POST", "/api/trace", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5]}", 400, "'pixel' must be [i, j]"},
-        {"POST", "/api/trace", "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5000,1]}", 400, "outside"},
-        {"POST", "/api/slice", "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[2,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "parallel"},
-        {"POST", "/api/slice", "{\"origin\":[0,0,0],\"u\":[1,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "'v' is missing"},
-        {"POST", "/api/settings/parse", "{\"config\":\"STEP_SIZ=1\\n\"}", 400, "unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
-        {"POST", "/api/settings/parse", "{\"color\":\"0 0 0 0 0\\n0.5 1 1 1\\n\"}", 400, "do not mix"},
+        {"POST", "/api/trace",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5]}", 400,
+         "'pixel' must be [i, j]"},
+        {"POST", "/api/trace",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"pixel\":[5000,1]}", 400,
+         "outside"},
+        {"POST", "/api/slice",
+         "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[2,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,"
+         "0,0]}}",
+         400, "parallel"},
+        {"POST", "/api/slice",
+         "{\"origin\":[0,0,0],\"u\":[1,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400,
+         "'v' is missing"},
+        {"POST", "/api/settings/parse", "{\"config\":\"STEP_SIZ=1\\n\"}", 400,
+         "unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
+        {"POST", "/api/settings/parse", "{\"color\":\"0 0 0 0 0\\n0.5 1 1 1\\n\"}", 400,
+         "do not mix"},
         {"POST", "/api/settings/parse", "{\"config\":5}", 400, "must be strings"},
         {"GET", "/api/view", NULL, 405, "POST"},
         {"POST", "/api/info", "{}", 405, "GET"},
@@ -298,7 +343,8 @@ static void handlers(rsv_dataset *ds)
     char *big = malloc(8192);
     memset(big, ' ', 8191);
     big[8191] = '\0';
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, big, &r) == 400 && error_has(&r, "over the limit"));
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, big, &r) == 400 &&
+          error_has(&r, "over the limit"));
     rsv_http_response_free(&r);
     free(big);
     /* the frame of an unknown session */
@@ -307,14 +353,17 @@ static void handlers(rsv_dataset *ds)
     /* static files */
     CHECK(call(s, "GET", "/", NULL, NULL, NULL, &r) == 200 && strstr(r.content_type, "text/html"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "GET", "/app.js", NULL, NULL, NULL, &r) == 200 && strstr(r.content_type, "javascript"));
+    CHECK(call(s, "GET", "/app.js", NULL, NULL, NULL, &r) == 200 &&
+          strstr(r.content_type, "javascript"));
     rsv_http_response_free(&r);
 
     /* two sessions at once: each gets its own image */
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf),
+               &r) == 200 &&
           error_has(&r, "\"seq\":1"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, view_sized("B", 24, 24, ",\"mode\":\"dvr\"", buf, sizeof buf), &r) == 200);
+    CHECK(call(s, "POST", "/api/view", NULL, NULL,
+               view_sized("B", 24, 24, ",\"mode\":\"dvr\"", buf, sizeof buf), &r) == 200);
     rsv_http_response_free(&r);
     rsv_http_response a, b;
     CHECK(final_frame(s, "A", 1, &a) == 200 && final_frame(s, "B", 1, &b) == 200);
@@ -326,51 +375,64 @@ static void handlers(rsv_dataset *ds)
     rsv_http_response_free(&a);
     rsv_http_response_free(&b);
     /* a newer view replaces the old: its frames carry the newer seq */
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"sum\"", buf, sizeof buf), &r) == 200 &&
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("A", ",\"mode\":\"sum\"", buf, sizeof buf),
+               &r) == 200 &&
           error_has(&r, "\"seq\":2"));
     rsv_http_response_free(&r);
     CHECK(final_frame(s, "A", 2, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 2"));
-    CHECK(strstr(a.headers, rsv_cuda_available(NULL, 0) ? "X-RSV-Device: gpu" : "X-RSV-Device: cpu"));
+    CHECK(
+        strstr(a.headers, rsv_cuda_available(NULL, 0) ? "X-RSV-Device: gpu" : "X-RSV-Device: cpu"));
     rsv_http_response_free(&a);
     /* a view that cannot be rendered: the frame request says why instead of waiting */
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("C", ",\"threshold\":1e9", buf, sizeof buf), &r) == 200);
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("C", ",\"threshold\":1e9", buf, sizeof buf),
+               &r) == 200);
     rsv_http_response_free(&r);
     CHECK(call(s, "GET", "/api/frame", "session=C&seq=1&level=-1", NULL, NULL, &r) == 400 &&
           error_has(&r, "no sample has I >= 1e+09"));
     rsv_http_response_free(&r);
     /* a step that would make endless rays is refused, not rendered forever */
-    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("E", ",\"step\":1e-12", buf, sizeof buf), &r) == 200);
+    CHECK(call(s, "POST", "/api/view", NULL, NULL, view("E", ",\"step\":1e-12", buf, sizeof buf),
+               &r) == 200);
     rsv_http_response_free(&r);
     CHECK(call(s, "GET", "/api/frame", "session=E&seq=1&level=-1", NULL, NULL, &r) == 400 &&
           error_has(&r, "too small"));
     rsv_http_response_free(&r);
     /* many views in a row: the last one always arrives (stale cancels never stick) */
     for (int k = 0; k < 20; k++) {
-        CHECK(call(s, "POST", "/api/view", NULL, NULL, view("D", k % 2 ? ",\"mode\":\"mip\"" : "", buf, sizeof buf), &r) == 200);
+        CHECK(call(s, "POST", "/api/view", NULL, NULL,
+                   view("D", k % 2 ? ",\"mode\":\"mip\"" : "", buf, sizeof buf), &r) == 200);
         rsv_http_response_free(&r);
     }
     CHECK(final_frame(s, "D", 20, &a) == 200 && strstr(a.headers, "X-RSV-Seq: 20"));
     rsv_http_response_free(&a);
     /* trace, slice, settings */
-    snprintf(buf, sizeof buf, "{\"session\":\"A\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
-                              "\"width\":40,\"height\":30,\"pixel\":[20,15]}");
-    CHECK(call(s, "POST", "/api/trace", NULL, NULL, buf, &r) == 200 && error_has(&r, "\"points\":[["));
+    snprintf(buf, sizeof buf,
+             "{\"session\":\"A\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
+             "\"width\":40,\"height\":30,\"pixel\":[20,15]}");
+    CHECK(call(s, "POST", "/api/trace", NULL, NULL, buf, &r) == 200 &&
+          error_has(&r, "\"points\":[["));
     rsv_http_response_free(&r);
-    CHECK(call(s, "POST", "/api/slice", NULL, NULL,
-               "{\"origin\":[0,0,0.005],\"u\":[0.02,0,0],\"v\":[0,0.02,0],\"width\":32,\"height\":32,"
-               "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
-               &r) == 200 && strcmp(r.content_type, "image/png") == 0);
+    CHECK(
+        call(s, "POST", "/api/slice", NULL, NULL,
+             "{\"origin\":[0,0,0.005],\"u\":[0.02,0,0],\"v\":[0,0.02,0],\"width\":32,\"height\":32,"
+             "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+             &r) == 200 &&
+        strcmp(r.content_type, "image/png") == 0);
     rsv_http_response_free(&r);
     CHECK(call(s, "POST", "/api/settings/parse", NULL, NULL,
-               "{\"config\":\"INTERPOLATION_RADIUS=0.003\\nRESOLUTION=64\\n\",\"color\":\"0 0 0 0\\n255 255 255 255\\n\"}",
-               &r) == 200 && error_has(&r, "\"radius\":0.003") && error_has(&r, "\"width\":64") &&
+               "{\"config\":\"INTERPOLATION_RADIUS=0.003\\nRESOLUTION=64\\n\",\"color\":\"0 0 0 "
+               "0\\n255 255 255 255\\n\"}",
+               &r) == 200 &&
+          error_has(&r, "\"radius\":0.003") && error_has(&r, "\"width\":64") &&
           error_has(&r, "[1,255,255,255,255]"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) == 200 &&
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", "", buf, sizeof buf), &r) ==
+              200 &&
           error_has(&r, "INTERPOLATION_RADIUS=0.0025") && error_has(&r, "RESOLUTION=40x30") &&
           !body_has(&r, "# mode"));
     /* what the 2012 tool reads: COLOR_BANDS bands of 'r g b a'; the field of view said */
-    CHECK(error_has(&r, "COLOR_BANDS=64") && error_has(&r, "# field of view 30 deg: the legacy config has no key"));
+    CHECK(error_has(&r, "COLOR_BANDS=64") &&
+          error_has(&r, "# field of view 30 deg: the legacy config has no key"));
     {
         cJSON *j = cJSON_ParseWithLength((const char *)r.body, r.length);
         const char *color = cJSON_GetStringValue(cJSON_GetObjectItem(j, "color"));
@@ -381,13 +443,15 @@ static void handlers(rsv_dataset *ds)
                 comments++;
             else {
                 int c[4], used = 0;
-                fields_ok &= sscanf(line, "%d %d %d %d%n", &c[0], &c[1], &c[2], &c[3], &used) == 4 &&
+                fields_ok &= sscanf(line, "%d %d %d %d%n", &c[0], &c[1], &c[2], &c[3], &used) ==
+                                 4 &&
                              (line[used] == '\n' || line[used] == '\0');
                 bands++;
             }
             line = end ? end + 1 : NULL;
         }
-        CHECK_MSG(bands == 64 && fields_ok && comments > 4, "%d bands, %d comment lines", bands, comments);
+        CHECK_MSG(bands == 64 && fields_ok && comments > 4, "%d bands, %d comment lines", bands,
+                  comments);
         /* and RSV reads the bands back (the '#' lines left out: the test server takes 4 KB
          * bodies): a legacy TF of 64 points */
         char parse[16384], bands_only[4096];
@@ -403,7 +467,8 @@ static void handlers(rsv_dataset *ds)
         }
         bands_only[kept] = '\0';
         cJSON *req = cJSON_CreateObject();
-        cJSON_AddStringToObject(req, "config", cJSON_GetStringValue(cJSON_GetObjectItem(j, "config")));
+        cJSON_AddStringToObject(req, "config",
+                                cJSON_GetStringValue(cJSON_GetObjectItem(j, "config")));
         cJSON_AddStringToObject(req, "color", bands_only);
         char *text = cJSON_PrintUnformatted(req);
         snprintf(parse, sizeof parse, "%s", text);
@@ -415,15 +480,18 @@ static void handlers(rsv_dataset *ds)
                   (int)r.length, (const char *)r.body);
         j = cJSON_ParseWithLength((const char *)r.body, r.length);
         const cJSON *tf = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "view"), "tf");
-        CHECK_MSG(cJSON_GetArraySize(tf) == 64, "the parsed legacy TF has %d points", cJSON_GetArraySize(tf));
+        CHECK_MSG(cJSON_GetArraySize(tf) == 64, "the parsed legacy TF has %d points",
+                  cJSON_GetArraySize(tf));
         cJSON_Delete(j);
     }
     rsv_http_response_free(&r);
     /* a setting the legacy file cannot hold is said in it, not dropped silently */
-    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL,
+               view("A", ",\"mode\":\"mip\"", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "# mode mip: the legacy config has no key for it"));
     rsv_http_response_free(&r);
-    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL, view("A", ",\"mode\":\"sum\"", buf, sizeof buf), &r) == 200 &&
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL,
+               view("A", ",\"mode\":\"sum\"", buf, sizeof buf), &r) == 200 &&
           error_has(&r, "# mode sum: the legacy config has no key for it (rsv render --mode sum)"));
     rsv_http_response_free(&r);
     rsv_server_free(s);
@@ -466,7 +534,9 @@ static void over_http(rsv_dataset *ds)
     struct sockaddr_in addr = {.sin_family = AF_INET, .sin_port = htons((uint16_t)port)};
     inet_pton(AF_INET, "127.0.0.1", &addr.sin_addr);
     CHECK(connect(fd, (struct sockaddr *)&addr, sizeof addr) == 0);
-    const char req[] = "POST /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"bad\": }";
+    const char req[] =
+        "POST /api/view HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+        "application/json\r\nContent-Length: 9\r\nConnection: close\r\n\r\n{\"bad\": }";
     CHECK(write(fd, req, sizeof req - 1) == (ssize_t)(sizeof req - 1));
     char resp[2048] = "";
     size_t got = 0;
@@ -486,7 +556,8 @@ static void over_http(rsv_dataset *ds)
         got += (size_t)n;
     close(fd);
     CHECK_MSG(strncmp(resp, "HTTP/1.1 405", 12) == 0 && strstr(resp, "\r\nAllow: POST\r\n") &&
-                  strstr(resp, "/api/view takes POST"), "%s", resp);
+                  strstr(resp, "/api/view takes POST"),
+              "%s", resp);
     /* the address checked without a server, as rsv_server_start checks it */
     rsv_server_params bad_host = p, bad_port = p;
     bad_host.host = "999.1.1.1";

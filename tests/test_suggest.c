@@ -18,8 +18,8 @@
 
 /* A detector-like lattice: NZ layers of NX x NY pixels, background `bg` everywhere but a
  * ball of radius `spot_r` around `spot` of intensity `peak`. Frames are the layers. */
-static rsv_dataset *lattice(double bg, double peak, const double spot[3], double spot_r,
-                            int frames, size_t *in_spot)
+static rsv_dataset *lattice(double bg, double peak, const double spot[3], double spot_r, int frames,
+                            size_t *in_spot)
 {
     const size_t n = (size_t)NX * NY * NZ;
     double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
@@ -69,14 +69,16 @@ static void test_counts(void)
     double lo[3], hi[3];
     rsv_dataset_bounds(ds, lo, hi);
     for (int a = 0; a < 3; a++) {
-        CHECK_MSG(g.lo[a] >= spot[a] - 0.055 - g.radius - 1e-9 && g.hi[a] <= spot[a] + 0.055 + g.radius + 1e-9,
+        CHECK_MSG(g.lo[a] >= spot[a] - 0.055 - g.radius - 1e-9 &&
+                      g.hi[a] <= spot[a] + 0.055 + g.radius + 1e-9,
                   "axis %d: [%g, %g] around %g", a, g.lo[a], g.hi[a], spot[a]);
         CHECK(g.hi[a] - g.lo[a] < 0.5 * (hi[a] - lo[a]));
     }
     /* the feature depth: the ball's mean chord (4/3 of its radius) in steps, within a cell
      * (2r) */
     const double chord = 4.0 / 3.0 * 0.055;
-    CHECK_MSG(fabs(g.feature_size - chord) < 2 * g.radius, "mean chord %g, the ball's %g", g.feature_size, chord);
+    CHECK_MSG(fabs(g.feature_size - chord) < 2 * g.radius, "mean chord %g, the ball's %g",
+              g.feature_size, chord);
     CHECK(g.feature_steps >= 1 && g.feature_steps <= 64);
     CHECK_NEAR(g.feature_steps, g.feature_size / g.step, 1e-9);
 
@@ -108,7 +110,8 @@ static void test_continuous(void)
     double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
     double *v = malloc(n * sizeof *v);
     for (size_t k = 0; k < n; k++) {
-        x[k] = (double)(k % 100) * A, y[k] = (double)(k / 100 % 100) * A, z[k] = (double)(k / 10000) * B;
+        x[k] = (double)(k % 100) * A, y[k] = (double)(k / 100 % 100) * A,
+        z[k] = (double)(k / 10000) * B;
         v[k] = 0.2 + 0.05 * ((double)(k % 7) - 3) / 3; /* 0.15 ... 0.25, median 0.2 */
         if (k % 100 < 5 && k / 100 % 100 < 5)
             v[k] = 50.5; /* a 5 x 5 x 2 spot */

@@ -27,7 +27,8 @@ static rsv__compositing comp_of(int n, const double *x, const double (*rgba)[4],
 }
 
 /* The largest error of the table against the exact colour, over many intensities. */
-static double worst_error(const rsv__tf_lut *L, const rsv__compositing *cm, double i_max, unsigned seed)
+static double worst_error(const rsv__tf_lut *L, const rsv__compositing *cm, double i_max,
+                          unsigned seed)
 {
     double worst = 0;
     const double lg = log(i_max);
@@ -37,9 +38,18 @@ static double worst_error(const rsv__tf_lut *L, const rsv__compositing *cm, doub
             v = exp(log(0.5) + rnd(&seed) * (log(2 * i_max) - log(0.5)));
         else if (k < 200000 + 4 * cm->tf_n) { /* at a control point's intensity and near it */
             const int c = (k - 200000) / 4, w = (k - 200000) % 4;
-            v = exp(cm->tf_x[c] * lg) * (w == 0 ? 1 : w == 1 ? 1 + 1e-9 : w == 2 ? 1 - 1e-9 : 1 + 1e-4);
+            v = exp(cm->tf_x[c] * lg) * (w == 0   ? 1
+                                         : w == 1 ? 1 + 1e-9
+                                         : w == 2 ? 1 - 1e-9
+                                                  : 1 + 1e-4);
         } else {
-            const double at[8] = {1, nextafter(1, 2), 1.5, 2, i_max, nextafter(i_max, 0), i_max * (1 - 1e-7),
+            const double at[8] = {1,
+                                  nextafter(1, 2),
+                                  1.5,
+                                  2,
+                                  i_max,
+                                  nextafter(i_max, 0),
+                                  i_max * (1 - 1e-7),
                                   i_max * 1.0001};
             v = at[k - 200000 - 4 * cm->tf_n];
         }
@@ -56,8 +66,9 @@ static void film_tf(void)
 {
     /* docs/examples/film-tf.txt, channels / 255 */
     const double x[7] = {0, 0.22, 0.35, 0.50, 0.65, 0.80, 1};
-    const double p[7][4] = {{0, 0, 0, 0},      {20, 20, 120, 0},   {40, 80, 220, 6},   {60, 200, 200, 22},
-                            {250, 230, 60, 60}, {255, 120, 20, 140}, {255, 255, 255, 230}};
+    const double p[7][4] = {{0, 0, 0, 0},        {20, 20, 120, 0},   {40, 80, 220, 6},
+                            {60, 200, 200, 22},  {250, 230, 60, 60}, {255, 120, 20, 140},
+                            {255, 255, 255, 230}};
     double rgba[7][4];
     for (int k = 0; k < 7; k++)
         for (int c = 0; c < 4; c++)
@@ -70,9 +81,10 @@ static void film_tf(void)
         CHECK_MSG(L.ready, "I_max %g: no table", i_maxes[m]);
         if (L.ready) {
             const double e = worst_error(&L, &cm, i_maxes[m], 7u + (unsigned)m);
-            printf("film TF, I_max %g: %d bits, %u cells, bound %.3g, largest error %.3g\n", i_maxes[m], L.bits,
-                   L.cells, L.bound, e);
-            CHECK_MSG(e <= L.bound && L.bound <= RSV__TF_LUT_MAX_ERROR, "error %g, bound %g", e, L.bound);
+            printf("film TF, I_max %g: %d bits, %u cells, bound %.3g, largest error %.3g\n",
+                   i_maxes[m], L.bits, L.cells, L.bound, e);
+            CHECK_MSG(e <= L.bound && L.bound <= RSV__TF_LUT_MAX_ERROR, "error %g, bound %g", e,
+                      L.bound);
             /* the bound is not slack by orders of magnitude (else a wrong bound would hide) */
             CHECK_MSG(e >= L.bound / 64, "error %g far below the bound %g", e, L.bound);
         }
@@ -102,8 +114,9 @@ static void random_tfs(void)
         if (L.ready) {
             ready++;
             const double e = worst_error(&L, &cm, i_max, seed);
-            CHECK_MSG(e <= L.bound && L.bound <= RSV__TF_LUT_MAX_ERROR, "TF %d (%d points, I_max %g, %d bits): error %g, bound %g",
-                      t, n, i_max, L.bits, e, L.bound);
+            CHECK_MSG(e <= L.bound && L.bound <= RSV__TF_LUT_MAX_ERROR,
+                      "TF %d (%d points, I_max %g, %d bits): error %g, bound %g", t, n, i_max,
+                      L.bits, e, L.bound);
         }
         rsv__tf_lut_free(&L);
     }
@@ -162,14 +175,16 @@ static void compositing(void)
         rsv__ray_acc_init(&a);
         rsv__ray_acc_init(&b);
         int n = 0, shown = 0, ea = 0, eb = 0;
-        const double special[8] = {NAN, INFINITY, -INFINITY, 0.5, 1, cm.v_clear, nextafter(cm.v_clear, 2e5), 1e5};
+        const double special[8] = {
+            NAN, INFINITY, -INFINITY, 0.5, 1, cm.v_clear, nextafter(cm.v_clear, 2e5), 1e5};
         for (; n < 400 && !ea && !eb; n++) {
             const double v = n % 9 == 8 ? special[(n / 9) % 8] : exp(rnd(&seed) * log(2e5));
             double c1[4], c2[4];
             rsv__tf_lut_eval(&L, v, c1);
             rsv__tf_eval(cm.tf_x, cm.tf_rgba, cm.tf_n, rsv__normalised(v, cm.inv_log_max), c2);
             for (int c = 0; c < 4; c++)
-                CHECK_MSG(fabs(c1[c] - c2[c]) <= L.bound, "v %g: channel %d %g, exactly %g", v, c, c1[c], c2[c]);
+                CHECK_MSG(fabs(c1[c] - c2[c]) <= L.bound, "v %g: channel %d %g, exactly %g", v, c,
+                          c1[c], c2[c]);
             shown += !(v <= cm.v_clear);
             const double before = a.A;
             ea = rsv__ray_add_value_lut(&cm, &L, &a, v) == 0;
@@ -179,7 +194,8 @@ static void compositing(void)
         }
         const double tol = 2 * shown * L.bound;
         CHECK(a.points == b.points && a.points == (uint64_t)n);
-        CHECK_MSG(ea == eb || fabs(b.A - cm.opacity_threshold) <= tol, "ended %d, exactly %d (A %g)", ea, eb, b.A);
+        CHECK_MSG(ea == eb || fabs(b.A - cm.opacity_threshold) <= tol,
+                  "ended %d, exactly %d (A %g)", ea, eb, b.A);
         for (int c = 0; c < 3; c++)
             CHECK_NEAR(a.C[c], b.C[c], tol);
         CHECK_NEAR(a.A, b.A, tol);

@@ -96,7 +96,8 @@ static void check_mode(rsv_field *field, rsv_tf *tf, rsv_render_mode mode, doubl
     const double step = p.step > 0 ? p.step : 0.0025 / 2;
     static traced t;
     const int lists = 2 * width * height >= 4000; /* the image-order path (ray_lists.c's rule) */
-    int pixels_off = 0, pixels_bad = 0, points_bad = 0, values_bad = 0, results_bad = 0, rays_hit = 0, rays_seen = 0;
+    int pixels_off = 0, pixels_bad = 0, points_bad = 0, values_bad = 0, results_bad = 0,
+        rays_hit = 0, rays_seen = 0;
     for (int j = 0; j < p.height; j++)
         for (int i = 0; i < p.width; i++) {
             t.n = 0;
@@ -130,7 +131,8 @@ static void check_mode(rsv_field *field, rsv_tf *tf, rsv_render_mode mode, doubl
                 want[3] = s > 0 && (mode == RSV_MODE_SUM || want[3] > 0) ? 1 : 0;
             }
             for (int c = 0; c < 4; c++)
-                results_bad += fabs(res[c] - want[c]) > 1e-12 && !(mode != RSV_MODE_DVR && want[3] == 0 && c < 3);
+                results_bad += fabs(res[c] - want[c]) > 1e-12 &&
+                               !(mode != RSV_MODE_DVR && want[3] == 0 && c < 3);
             /* the pixel: the result over the background, rounded */
             const uint8_t *px = rgba + 4 * ((size_t)j * p.width + i);
             for (int c = 0; c < 3; c++) {
@@ -142,17 +144,20 @@ static void check_mode(rsv_field *field, rsv_tf *tf, rsv_render_mode mode, doubl
                 pixels_off += diff > 0;
             }
         }
-    CHECK_MSG(rays_hit > p.width * p.height / 4 && rays_seen > 20, "mode %d: %d rays meet the data, %d show it",
-              mode, rays_hit, rays_seen);
-    CHECK_MSG(pixels_bad == 0, "mode %d, %dx%d: %d channels differ from the rendered image (%d at all)",
-              mode, width, height, pixels_bad, pixels_off);
+    CHECK_MSG(rays_hit > p.width * p.height / 4 && rays_seen > 20,
+              "mode %d: %d rays meet the data, %d show it", mode, rays_hit, rays_seen);
+    CHECK_MSG(pixels_bad == 0,
+              "mode %d, %dx%d: %d channels differ from the rendered image (%d at all)", mode, width,
+              height, pixels_bad, pixels_off);
     CHECK_MSG(points_bad == 0, "mode %d: %d points differ from the composite", mode, points_bad);
-    CHECK_MSG(values_bad == 0, "mode %d: %d values differ from the field's estimates", mode, values_bad);
+    CHECK_MSG(values_bad == 0, "mode %d: %d values differ from the field's estimates", mode,
+              values_bad);
     CHECK_MSG(results_bad == 0, "mode %d: %d results differ from their points", mode, results_bad);
 
     /* the errors: a pixel outside, a stop from the callback */
     char want[80];
-    snprintf(want, sizeof want, "traced pixel %d,0 is outside the %dx%d image", width, width, height);
+    snprintf(want, sizeof want, "traced pixel %d,0 is outside the %dx%d image", width, width,
+             height);
     CHECK(rsv_renderer_trace_ray(r, p.width, 0, keep_point, &t, NULL) == RSV_ERR_ARGUMENT &&
           strstr(rsv_renderer_error(r), want));
     CHECK(rsv_renderer_trace_ray(r, 0, -1, NULL, NULL, NULL) == RSV_ERR_ARGUMENT);

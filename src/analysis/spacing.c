@@ -12,9 +12,9 @@
 #include "analysis.h"
 
 #define LATTICE_NEIGHBOURS 16
-#define SEARCH_CELLS 24        /* neighbours farther than this many cells do not count */
-#define PILOT_CELLS 8          /* over chosen probes: in the pilot pass, this many */
-#define CHOSEN_CELLS 12        /* and then this many (a layer spacing up to 24 in-layer ones) */
+#define SEARCH_CELLS 24      /* neighbours farther than this many cells do not count */
+#define PILOT_CELLS 8        /* over chosen probes: in the pilot pass, this many */
+#define CHOSEN_CELLS 12      /* and then this many (a layer spacing up to 24 in-layer ones) */
 #define OFF_LINE_COS 0.8     /* |cos| to the first lattice vector below this: off its line */
 #define OUT_OF_LAYER_COS 0.6 /* |cos| to the layer normal at least this: off the layer */
 
@@ -51,9 +51,9 @@ typedef struct probe_filter {
     const int32_t *frame_of; /* frame of each sample (frames method) */
     const float *v;          /* intensities, and the least a sample of the next layer needs */
     double signal;
-    int32_t frame;           /* the probe's frame */
-    int same_frame;          /* 1: accept the probe's frame; 0: accept frame +-1 */
-    double normal[3];        /* k-NN method: accept offsets along the layer normal */
+    int32_t frame;    /* the probe's frame */
+    int same_frame;   /* 1: accept the probe's frame; 0: accept frame +-1 */
+    double normal[3]; /* k-NN method: accept offsets along the layer normal */
 } probe_filter;
 
 static int accept_frame(const void *ctx, size_t index, const double off[3])
@@ -147,7 +147,9 @@ static void probe_spacing(const rsv__index *g, const spacing_set *set, size_t s,
         lattice_spacing(g, q, s, set->reach, set->v, set->signal, in_layer, between);
         return;
     }
-    probe_filter f = {.frame_of = set->frame_of, .v = set->v, .signal = set->signal,
+    probe_filter f = {.frame_of = set->frame_of,
+                      .v = set->v,
+                      .signal = set->signal,
                       .frame = set->frame_of[s]};
     rsv__knn_result nb;
     *in_layer = *between = NAN;
@@ -172,7 +174,9 @@ static uint64_t cell_key(const float *x, const float *y, const float *z, size_t 
     for (int a = 0; a < 3; a++) { /* 21 bits an axis, offset to stay positive; cells beyond
                                      2^20 from the origin share the edge cell (more samples
                                      kept, never fewer) */
-        const double u = c[a] < -(1 << 20) + 1 ? 1 : c[a] > (1 << 20) - 2 ? (1 << 21) - 2 : c[a] + (1 << 20);
+        const double u = c[a] < -(1 << 20) + 1  ? 1
+                         : c[a] > (1 << 20) - 2 ? (1 << 21) - 2
+                                                : c[a] + (1 << 20);
         k = k << 21 | (uint64_t)u;
     }
     return k;
@@ -205,8 +209,8 @@ static rsv_status near_probes(const rsv_dataset *ds, const int32_t *frame_of, si
         for (int dx = -1; dx <= 1; dx++)
             for (int dy = -1; dy <= 1; dy++)
                 for (int dz = -1; dz <= 1; dz++) {
-                    const uint64_t nk = k + ((uint64_t)(int64_t)dx << 42) + ((uint64_t)(int64_t)dy << 21) +
-                                        (uint64_t)(int64_t)dz;
+                    const uint64_t nk = k + ((uint64_t)(int64_t)dx << 42) +
+                                        ((uint64_t)(int64_t)dy << 21) + (uint64_t)(int64_t)dz;
                     h.key[cell_slot(&h, nk)] = nk;
                 }
     }
@@ -315,7 +319,8 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
     }
     double *in_layer = malloc(probes * sizeof *in_layer);
     double *between = malloc(probes * sizeof *between);
-    size_t *at = chosen ? malloc(probes * sizeof *at) : NULL; /* the probes in the set's numbering */
+    size_t *at = chosen ? malloc(probes * sizeof *at)
+                        : NULL; /* the probes in the set's numbering */
     rsv__index g;
     rsv_status st = RSV_OK;
     if (!in_layer || !between || (chosen && !at))
@@ -326,8 +331,8 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
     double cell = initial_cell(ds);
     for (int pass = 0; pass < 2 && st == RSV_OK; pass++) {
         const long n_probe = pass == 0 ? (long)(probes < 200 ? probes : 200) : (long)probes;
-        spacing_set set = {ds->x, ds->y, ds->z, ds->intensity, frame_of, ds->count,
-                           cell * SEARCH_CELLS, signal};
+        spacing_set set = {
+            ds->x, ds->y, ds->z, ds->intensity, frame_of, ds->count, cell * SEARCH_CELLS, signal};
         if (chosen) { /* the pilot needs the nearest neighbours only: a shorter reach */
             for (long i = 0; i < n_probe; i++)
                 at[i] = chosen[(size_t)i * probes / (size_t)n_probe];
@@ -336,8 +341,8 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
             if (st != RSV_OK)
                 break;
         }
-        st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, set.n, set.x, set.y, set.z, NULL,
-                               cell, cell, 0);
+        st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, set.n, set.x, set.y, set.z, NULL, cell,
+                              cell, 0);
         if (st != RSV_OK) {
             set_free(&set, ds);
             break;

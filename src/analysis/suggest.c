@@ -15,8 +15,8 @@
 #define MAD_TO_SIGMA 1.4826            /* sigma of a normal distribution from its MAD */
 #define BRIGHT_SAMPLES 40000           /* the spacing is probed among the brightest 40,000 */
 #define SPACING_PROBES 4000
-#define LARGE_SET ((size_t)1 << 24)    /* samples above which 1000 probes are enough */
-#define BOUNDS_TAIL 0.005              /* robust bounds: 0.5 % of the signal cut at each end */
+#define LARGE_SET ((size_t)1 << 24)     /* samples above which 1000 probes are enough */
+#define BOUNDS_TAIL 0.005               /* robust bounds: 0.5 % of the signal cut at each end */
 #define CHORD_SAMPLES ((size_t)1 << 22) /* signal samples the feature size is measured on */
 #define FEATURE_STEPS_MAX 64.0
 
@@ -57,7 +57,8 @@ static void frame_levels(const rsv_dataset *ds, float *scratch, double range[2])
     range[0] = INFINITY;
     range[1] = -INFINITY;
     for (size_t r = 0; r < ds->run_count; r++) {
-        const size_t a = ds->run_start[r], b = r + 1 < ds->run_count ? ds->run_start[r + 1] : ds->count;
+        const size_t a = ds->run_start[r],
+                     b = r + 1 < ds->run_count ? ds->run_start[r + 1] : ds->count;
         const size_t stride = (b - a + EXAMINED_MAX - 1) / EXAMINED_MAX;
         size_t n = 0;
         for (size_t i = a; i < b; i += stride ? stride : 1)
@@ -209,7 +210,7 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
      * whether features are a few steps across (sparse spots) or hundreds (a dense peak) */
     RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
     out->feature_steps = out->step > 0 ? out->feature_size / out->step : 1;
-    out->feature_steps = out->feature_steps < 1 ? 1
+    out->feature_steps = out->feature_steps < 1                   ? 1
                          : out->feature_steps > FEATURE_STEPS_MAX ? FEATURE_STEPS_MAX
                                                                   : out->feature_steps;
 

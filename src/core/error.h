@@ -22,18 +22,18 @@ rsv_status rsv__fail_copy(rsv__error *err, rsv_status status, const rsv__error *
 void rsv__error_clear(rsv__error *err);
 
 /* Returns from the calling function if `expr` is not RSV_OK. */
-#define RSV__TRY(expr)                  \
-    do {                                \
-        rsv_status rsv__st_ = (expr);   \
-        if (rsv__st_ != RSV_OK)         \
-            return rsv__st_;            \
+#define RSV__TRY(expr)                                                                             \
+    do {                                                                                           \
+        rsv_status rsv__st_ = (expr);                                                              \
+        if (rsv__st_ != RSV_OK)                                                                    \
+            return rsv__st_;                                                                       \
     } while (0)
 
 /* Returns a formatted failure from the calling function when `cond` holds. */
-#define RSV__FAIL_IF(cond, err, status, ...)            \
-    do {                                                \
-        if (cond)                                       \
-            return rsv__fail((err), (status), __VA_ARGS__); \
+#define RSV__FAIL_IF(cond, err, status, ...)                                                       \
+    do {                                                                                           \
+        if (cond)                                                                                  \
+            return rsv__fail((err), (status), __VA_ARGS__);                                        \
     } while (0)
 
 /* Monotonic wall clock in seconds. */

@@ -77,7 +77,9 @@ rsv_status rsv_dataset_median_filter(rsv_dataset *ds, double radius, double sigm
     }
     int failed = 0;
     const double r2 = radius * radius;
-#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads()) reduction(| : failed)
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())                    \
+    reduction(|                                                                                    \
+              : failed)
     {
         median_acc m = {.ix = &ix, .r2 = r2};
 #pragma omp for schedule(dynamic, 256)

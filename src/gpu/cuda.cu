@@ -21,16 +21,16 @@ extern "C" {
 /* Checks a CUDA call; on failure records "CUDA: <call> failed: <reason>", clears the
  * runtime's last error (so that the next call's check is not answered with this one) and
  * returns. */
-#define CUDA_TRY(err, call)                                                                     \
-    do {                                                                                        \
-        cudaError_t rsv_e_ = (call);                                                            \
-        if (rsv_e_ != cudaSuccess) {                                                            \
-            cudaGetLastError();                                                                 \
-            return rsv__fail((err), rsv_e_ == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM         \
-                                                                        : RSV_ERR_DEVICE,       \
-                             "CUDA: %s failed: %s (%s:%d)", #call, cudaGetErrorString(rsv_e_), \
-                             __FILE__, __LINE__);                                               \
-        }                                                                                       \
+#define CUDA_TRY(err, call)                                                                        \
+    do {                                                                                           \
+        cudaError_t rsv_e_ = (call);                                                               \
+        if (rsv_e_ != cudaSuccess) {                                                               \
+            cudaGetLastError();                                                                    \
+            return rsv__fail((err),                                                                \
+                             rsv_e_ == cudaErrorMemoryAllocation ? RSV_ERR_NOMEM : RSV_ERR_DEVICE, \
+                             "CUDA: %s failed: %s (%s:%d)", #call, cudaGetErrorString(rsv_e_),     \
+                             __FILE__, __LINE__);                                                  \
+        }                                                                                          \
     } while (0)
 
 #define LEVEL_THREADS 128
@@ -39,10 +39,10 @@ extern "C" {
 /* A launch of level_kernel<PATHS> on the renderer's stream (the emulation runs its threads
  * one after another). */
 #ifdef RSV_CUDA_MOCK
-#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                         \
+#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                           \
     rsv__mock_launch(blocks, LEVEL_THREADS, g->stream, [&] { level_kernel<PATHS>(__VA_ARGS__); })
 #else
-#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                         \
+#define LAUNCH_LEVEL(PATHS, blocks, ...)                                                           \
     level_kernel<PATHS><<<blocks, LEVEL_THREADS, 0, g->stream>>>(__VA_ARGS__)
 #endif
 
@@ -61,8 +61,8 @@ struct rsv__gpu_samples {
 struct rsv__gpu {
     cudaStream_t stream; /* a renderer's own: sessions of the viewer render concurrently */
     dbuf skip, coarse_skip, tf, image, counters, mask;
-    uint64_t flags_gen;  /* the generation of the skip flags in `skip` (0: none valid) */
-    rsv__scene scene;    /* device pointers */
+    uint64_t flags_gen; /* the generation of the skip flags in `skip` (0: none valid) */
+    rsv__scene scene;   /* device pointers */
     cudaEvent_t e0, e1;
 };
 
@@ -74,18 +74,19 @@ static_assert(sizeof(rsv__scene) + 256 <= 4096, "rsv__scene outgrew the kernel p
  * per-thread system nor the octree's stack. */
 template <int PATHS>
 __global__ void __launch_bounds__(LEVEL_THREADS)
-level_kernel(const rsv__scene sc, unsigned char *image, int width, int height, int stride,
-             int skip_coarser, long first, long end, unsigned long long *counters)
+    level_kernel(const rsv__scene sc, unsigned char *image, int width, int height, int stride,
+                 int skip_coarser, long first, long end, unsigned long long *counters)
 {
     const long n = first + (long)blockIdx.x * blockDim.x + threadIdx.x;
     rsv__ray_counts c = {0, 0, 0, 0, 0, 0, 0};
     if (n < end) {
         int i, j;
         if (rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
-            rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i), &c);
+            rsv__scene_pixel(&sc, PATHS, i, j, image + 4 * ((size_t)j * (size_t)width + (size_t)i),
+                             &c);
     }
-    unsigned long long v[COUNTERS] = {c.rays, c.estimates, c.skipped, c.terminated, c.fallbacks,
-                                      c.candidates, c.neighbours};
+    unsigned long long v[COUNTERS] = {c.rays,      c.estimates,  c.skipped,   c.terminated,
+                                      c.fallbacks, c.candidates, c.neighbours};
 #ifdef RSV_CUDA_MOCK
     /* one thread at a time: each adds its own (and the emulation checks the scene's memory) */
     if (n == first)
@@ -112,8 +113,9 @@ extern "C" int rsv__gpu_probe(char *info, size_t size)
         cudaGetLastError(); /* clear it */
         void *driver = dlopen("libcuda.so.1", RTLD_LAZY | RTLD_LOCAL);
         if (!driver && e == cudaErrorInsufficientDriver) /* CUDA's wording suggests an old one */
-            snprintf(info, size, "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 "
-                                 "not found)");
+            snprintf(info, size,
+                     "no CUDA device: no NVIDIA driver is installed (libcuda.so.1 "
+                     "not found)");
         else
             snprintf(info, size, "no CUDA device: %s", cudaGetErrorString(e));
         if (driver)
@@ -138,8 +140,10 @@ extern "C" int rsv__gpu_probe(char *info, size_t size)
     e = cudaFuncGetAttributes(&fa, level_kernel<0>);
     if (e != cudaSuccess) {
         cudaGetLastError();
-        snprintf(info, size, "no usable CUDA device: %s (sm_%d%d) cannot run this build's "
-                 "kernels: %s", p.name, p.major, p.minor, cudaGetErrorString(e));
+        snprintf(info, size,
+                 "no usable CUDA device: %s (sm_%d%d) cannot run this build's "
+                 "kernels: %s",
+                 p.name, p.major, p.minor, cudaGetErrorString(e));
         return 0;
     }
     snprintf(info, size, "%s (sm_%d%d, %.1f GiB)", p.name, p.major, p.minor,
@@ -207,7 +211,8 @@ extern "C" void rsv__gpu_samples_free(rsv__gpu_samples *s)
 {
     if (!s)
         return;
-    dbuf *all[] = {&s->x, &s->y, &s->z, &s->v, &s->start, &s->first, &s->slot_key, &s->slot_cell, &s->nodes};
+    dbuf *all[] = {&s->x,     &s->y,        &s->z,         &s->v,    &s->start,
+                   &s->first, &s->slot_key, &s->slot_cell, &s->nodes};
     for (size_t i = 0; i < sizeof all / sizeof *all; i++)
         dbuf_free(all[i]);
     free(s);
@@ -274,11 +279,11 @@ extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error
             st = upload(&s->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
                         "grid hash keys", &bytes, 0);
         if (st == RSV_OK)
-            st = upload(&s->slot_cell, err, gr->slot_cell, (gr->slot_mask + 1) * sizeof *gr->slot_cell,
-                        "grid hash cells", &bytes, 0);
+            st = upload(&s->slot_cell, err, gr->slot_cell,
+                        (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes, 0);
     } else if (st == RSV_OK) {
-        st = upload(&s->nodes, err, ix->octree.nodes, ix->octree.node_count * sizeof *ix->octree.nodes,
-                    "octree nodes", &bytes, 0);
+        st = upload(&s->nodes, err, ix->octree.nodes,
+                    ix->octree.node_count * sizeof *ix->octree.nodes, "octree nodes", &bytes, 0);
     }
     if (st != RSV_OK) {
         rsv__gpu_samples_free(s);
@@ -306,7 +311,8 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
     sc.ix.z = (float *)smp->z.p;
     sc.ix.v = (float *)smp->v.p;
     sc.ix.perm = NULL;
-    sc.ix.grid.first = grid && host->ix.grid.first && smp->first.p ? (uint32_t *)smp->first.p : NULL;
+    sc.ix.grid.first = grid && host->ix.grid.first && smp->first.p ? (uint32_t *)smp->first.p
+                                                                   : NULL;
     sc.ix.grid.order = NULL;
     sc.ix.grid.start = grid ? (size_t *)smp->start.p : NULL;
     sc.ix.grid.slot_key = grid ? (uint64_t *)smp->slot_key.p : NULL;
@@ -348,9 +354,11 @@ extern "C" rsv_status rsv__gpu_prepare(rsv__gpu *g, rsv__error *err, const rsv__
                           "the image"));
     if (rsv__scene_paths(&sc) & RSV__SCENE_KRIGING) {
         cudaFuncAttributes fa;
-        CUDA_TRY(err, (rsv__scene_paths(&sc) & RSV__SCENE_TREE)
-                          ? cudaFuncGetAttributes(&fa, level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE>)
-                          : cudaFuncGetAttributes(&fa, level_kernel<RSV__SCENE_KRIGING>));
+        CUDA_TRY(err,
+                 (rsv__scene_paths(&sc) & RSV__SCENE_TREE)
+                     ? cudaFuncGetAttributes(&fa,
+                                             level_kernel<RSV__SCENE_KRIGING | RSV__SCENE_TREE>)
+                     : cudaFuncGetAttributes(&fa, level_kernel<RSV__SCENE_KRIGING>));
         size_t limit = 0;
         CUDA_TRY(err, cudaDeviceGetLimit(&limit, cudaLimitStackSize));
         if (limit < fa.localSizeBytes)
@@ -368,7 +376,7 @@ extern "C" rsv_status rsv__gpu_set_camera(rsv__gpu *g, rsv__error *err, const rs
 }
 
 extern "C" rsv_status rsv__gpu_set_mask(rsv__gpu *g, rsv__error *err, const unsigned char *live,
-                                         int tiles_x, size_t bytes)
+                                        int tiles_x, size_t bytes)
 {
     g->scene.mask = NULL;
     if (!live)
@@ -404,8 +412,8 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
         unsigned char *image = (unsigned char *)g->image.p;
         switch (rsv__scene_paths(&g->scene)) {
         case 0:
-            LAUNCH_LEVEL(0, blocks, g->scene, image, width, height, stride, skip_coarser, first, end,
-                         counters);
+            LAUNCH_LEVEL(0, blocks, g->scene, image, width, height, stride, skip_coarser, first,
+                         end, counters);
             break;
         case RSV__SCENE_KRIGING:
             LAUNCH_LEVEL(RSV__SCENE_KRIGING, blocks, g->scene, image, width, height, stride,
@@ -422,9 +430,10 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
         }
         const cudaError_t launched = cudaGetLastError();
         if (launched != cudaSuccess)
-            return rsv__fail(err, RSV_ERR_DEVICE,
-                             "CUDA: the launch of the level kernel (%u blocks of %d threads) failed: %s",
-                             blocks, LEVEL_THREADS, cudaGetErrorString(launched));
+            return rsv__fail(
+                err, RSV_ERR_DEVICE,
+                "CUDA: the launch of the level kernel (%u blocks of %d threads) failed: %s", blocks,
+                LEVEL_THREADS, cudaGetErrorString(launched));
         if (poll) {
             CUDA_TRY(err, cudaStreamSynchronize(g->stream));
             stopped = poll(ctx, (double)end / (double)total);
@@ -435,7 +444,8 @@ extern "C" rsv_status rsv__gpu_render_level(rsv__gpu *g, rsv__error *err, unsign
     float ms = 0;
     CUDA_TRY(err, cudaEventElapsedTime(&ms, g->e0, g->e1));
     *kernel_seconds += ms / 1000.0;
-    CUDA_TRY(err, cudaMemcpyAsync(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost, g->stream));
+    CUDA_TRY(err,
+             cudaMemcpyAsync(rgba, g->image.p, image_bytes, cudaMemcpyDeviceToHost, g->stream));
     rsv__ray_counts got; /* the counters in the struct's order (the kernel's v[]) */
     static_assert(sizeof got == COUNTERS * sizeof(unsigned long long), "rsv__ray_counts layout");
     CUDA_TRY(err, cudaMemcpyAsync(&got, counters, sizeof got, cudaMemcpyDeviceToHost, g->stream));

@@ -1,7 +1,7 @@
 /* device_field.c — a field's copy on the GPU (device_field.h): made in the field's device
  * slot at first use, freed by the field through the slot's free_data. */
-#include "../interp/field.h"
 #include "device_field.h"
+#include "../interp/field.h"
 
 static void free_samples(void *data) { rsv__gpu_samples_free(data); }
 

@@ -25,13 +25,13 @@
 #include "../ray/walk.h"
 
 typedef struct rsv__scene {
-    rsv__index ix;     /* by value: x, y, z, v, grid.start/first/slot_key/slot_cell, octree.nodes */
-    rsv__interp in;    /* in.ix is not used */
+    rsv__index ix;  /* by value: x, y, z, v, grid.start/first/slot_key/slot_cell, octree.nodes */
+    rsv__interp in; /* in.ix is not used */
     rsv__macrocells mc;
     rsv__camera cam;
     double lo[3], hi[3]; /* the bounds, relative */
     double step, inv_log_max;
-    int skip;            /* rsv_skip_method */
+    int skip;              /* rsv_skip_method */
     rsv__compositing comp; /* its tf_x, tf_rgba: tf_n entries */
     double background[3];
     int transparent;
@@ -49,11 +49,11 @@ typedef struct rsv__scene {
 typedef struct rsv__scene_acc {
     const double *q;
     rsv__idw_sums sums;
-    uint32_t count;       /* the candidates within r (kriging's, before the cap) */
-    float keep2;          /* the float pre-filter's bound */
-    int test_radius;      /* 0 in leaf mode */
+    uint32_t count;  /* the candidates within r (kriging's, before the cap) */
+    float keep2;     /* the float pre-filter's bound */
+    int test_radius; /* 0 in leaf mode */
     uint64_t tested;
-    rsv__knn *knn;        /* kriging: the nearest K; NULL for IDW */
+    rsv__knn *knn; /* kriging: the nearest K; NULL for IDW */
     int k_max;
 } rsv__scene_acc;
 
@@ -89,7 +89,8 @@ RSV_HD static inline void rsv__scene_block(const rsv__scene *sc, rsv__scene_acc 
 /* Every candidate block of q (paths: rsv__scene_paths), in the CPU index's order: the grid's cells of the query range
  * (k, j, i; a row at a time with the dense table), the octree's leaves overlapping the padded box (octant order), or in leaf mode
  * the leaf holding q. */
-RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths, rsv__scene_acc *acc)
+RSV_HD static inline void rsv__scene_candidates(const rsv__scene *sc, int paths,
+                                                rsv__scene_acc *acc)
 {
     const rsv__index *ix = &sc->ix;
     const double *q = acc->q;
@@ -141,8 +142,8 @@ RSV_HD static inline void rsv__scene_acc_init(const rsv__scene *sc, rsv__scene_a
 
 /* Kriging's estimate from the kept neighbours (estimate.h's system in covariance form and
  * its solve); 0 when the system is singular or the value not finite. */
-RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *k, const double q[3],
-                                          double *value)
+RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *k,
+                                          const double q[3], double *value)
 {
     const int m = k->count;
     const rsv__index *ix = &sc->ix;
@@ -191,8 +192,8 @@ RSV_HD static inline double rsv__scene_estimate(const rsv__scene *sc, int paths,
     rsv__idw_sums idw = {0, 0, 0, 0, 0}; /* IDW over the kept neighbours */
     for (int i = 0; i < knn.count; i++) {
         const uint32_t s = knn.idx[i];
-        rsv__idw_add(&sc->in, &idw, knn.d2[i], (double)sc->ix.x[s] - q[0], (double)sc->ix.y[s] - q[1],
-                     (double)sc->ix.z[s] - q[2], sc->ix.v[s]);
+        rsv__idw_add(&sc->in, &idw, knn.d2[i], (double)sc->ix.x[s] - q[0],
+                     (double)sc->ix.y[s] - q[1], (double)sc->ix.z[s] - q[2], sc->ix.v[s]);
     }
     return rsv__idw_value(&idw);
 }

@@ -126,7 +126,8 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
         for (size_t i = 0; i < n; i++) {
             const uint64_t key = keys[i];
             const size_t cell_l = rsv__grid_linear(g, (int64_t)(key & (RSV__GRID_AXIS_CELLS - 1)),
-                                                   (int64_t)(key >> RSV__GRID_AXIS_BITS & (RSV__GRID_AXIS_CELLS - 1)),
+                                                   (int64_t)(key >> RSV__GRID_AXIS_BITS &
+                                                             (RSV__GRID_AXIS_CELLS - 1)),
                                                    (int64_t)(key >> (2 * RSV__GRID_AXIS_BITS)));
             while (l <= cell_l)
                 g->first[l++] = (uint32_t)i;
@@ -166,7 +167,9 @@ void rsv__grid_free(rsv__cell_grid *g)
 
 size_t rsv__grid_memory(const rsv__cell_grid *g)
 {
-    const size_t dense = g->first ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) : 0;
+    const size_t dense = g->first
+                             ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1)
+                             : 0;
     return (g->cells + 1) * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
            (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
 }

@@ -19,22 +19,22 @@
 #define RSV__NO_CELL UINT32_MAX
 
 typedef struct rsv__cell_grid {
-    double lo[3];      /* corner of cell (0,0,0) */
-    double cell;       /* cell side along y and z */
-    double side[3];    /* cell side along each axis (x: cell / fine) */
+    double lo[3];       /* corner of cell (0,0,0) */
+    double cell;        /* cell side along y and z */
+    double side[3];     /* cell side along each axis (x: cell / fine) */
     double inv_side[3]; /* 1 / side: every cell coordinate, of a sample or of a query's
                            bounds, is (v - lo) * inv_side, one monotone function for both */
-    int64_t dims[3];   /* cells along each axis */
-    size_t n;          /* samples */
-    size_t cells;      /* occupied cells */
-    size_t *start;     /* samples of occupied cell c: [start[c], start[c+1]) in grid order */
-    uint32_t *first;   /* dense (NULL where too large): the samples of cell (i, j, k) are
+    int64_t dims[3];    /* cells along each axis */
+    size_t n;           /* samples */
+    size_t cells;       /* occupied cells */
+    size_t *start;      /* samples of occupied cell c: [start[c], start[c+1]) in grid order */
+    uint32_t *first;    /* dense (NULL where too large): the samples of cell (i, j, k) are
                           [first[l], first[l + 1]) with l = rsv__grid_linear(g, i, j, k) */
-    uint32_t *order;   /* grid order -> caller's sample index */
+    uint32_t *order;    /* grid order -> caller's sample index */
     uint64_t *slot_key; /* hash table of cells: packed (i, j, k) + 1 (0 = empty) */
     uint32_t *slot_cell;
     size_t slot_mask;
-    int slot_shift;    /* 64 - log2(slots): Fibonacci hashing keeps the product's top bits */
+    int slot_shift; /* 64 - log2(slots): Fibonacci hashing keeps the product's top bits */
 } rsv__cell_grid;
 
 /* Builds the grid over n points with cells of side `cell`, narrowed along x by the factor
@@ -60,11 +60,13 @@ RSV_HD static inline int64_t rsv__grid_axis(const rsv__cell_grid *g, int a, doub
 /* Cell coordinates packed 21 bits each: the hash key, and the samples' order (row order). */
 RSV_HD static inline uint64_t rsv__grid_pack(int64_t i, int64_t j, int64_t k)
 {
-    return (uint64_t)i | (uint64_t)j << RSV__GRID_AXIS_BITS | (uint64_t)k << (2 * RSV__GRID_AXIS_BITS);
+    return (uint64_t)i | (uint64_t)j << RSV__GRID_AXIS_BITS |
+           (uint64_t)k << (2 * RSV__GRID_AXIS_BITS);
 }
 
 /* The occupied cell with coordinates (i, j, k), or RSV__NO_CELL. */
-RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
+RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i, int64_t j,
+                                             int64_t k)
 {
     if (i < 0 || j < 0 || k < 0 || i >= g->dims[0] || j >= g->dims[1] || k >= g->dims[2])
         return RSV__NO_CELL;
@@ -80,7 +82,8 @@ RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i,
 }
 
 /* The dense table's index of cell (i, j, k). */
-RSV_HD static inline size_t rsv__grid_linear(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k)
+RSV_HD static inline size_t rsv__grid_linear(const rsv__cell_grid *g, int64_t i, int64_t j,
+                                             int64_t k)
 {
     return ((size_t)k * (size_t)g->dims[1] + (size_t)j) * (size_t)g->dims[0] + (size_t)i;
 }

@@ -313,13 +313,15 @@ int rsv__index_box_occupied(const rsv__index *ix, const double lo[3], const doub
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
         int64_t c0[3], c1[3];
-        const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
+        const double blo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp},
+                     bhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
         if (!rsv__grid_cell_range(g, blo, bhi, c0, c1))
             return 0;
         visit_range(g, c0, c1, box_visit, &b, &b.found);
         return b.found;
     }
-    const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp}, qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
+    const double qlo[3] = {lo[0] - rp, lo[1] - rp, lo[2] - rp},
+                 qhi[3] = {hi[0] + rp, hi[1] + rp, hi[2] + rp};
     rsv__octree_walk w;
     rsv__octree_walk_init(&w, ix->octree.nodes, qlo, qhi);
     size_t start, count;

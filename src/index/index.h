@@ -115,7 +115,8 @@ RSV_HD static inline int rsv__grid_cell_range(const rsv__cell_grid *g, const dou
     /* the cell coordinates' floors, by truncation where they are >= 0 (no floor call: it is
      * a long sequence without SSE4.1); a negative one only ever clamps to 0 or misses */
     for (int a = 0; a < 3; a++) {
-        const double l = (qlo[a] - g->lo[a]) * g->inv_side[a], h = (qhi[a] - g->lo[a]) * g->inv_side[a];
+        const double l = (qlo[a] - g->lo[a]) * g->inv_side[a],
+                     h = (qhi[a] - g->lo[a]) * g->inv_side[a];
         if (!(h >= 0) || !(l < (double)g->dims[a])) /* (a NaN misses) */
             return 0;
         lo[a] = l < 0 ? 0 : (int64_t)l;
@@ -129,7 +130,8 @@ RSV_HD static inline int rsv__grid_query_range(const rsv__cell_grid *g, const do
                                                int64_t lo[3], int64_t hi[3])
 {
     const double rp = rsv__padded(r);
-    const double qlo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, qhi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
+    const double qlo[3] = {q[0] - rp, q[1] - rp, q[2] - rp},
+                 qhi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
     return rsv__grid_cell_range(g, qlo, qhi, lo, hi);
 }
 

@@ -29,7 +29,8 @@ static void scan_cell(const rsv__index *ix, uint32_t c, const double q[3], size_
         cand.off[0] = ix->x[i] - q[0];
         cand.off[1] = ix->y[i] - q[1];
         cand.off[2] = ix->z[i] - q[2];
-        cand.dist2 = cand.off[0] * cand.off[0] + cand.off[1] * cand.off[1] + cand.off[2] * cand.off[2];
+        cand.dist2 = cand.off[0] * cand.off[0] + cand.off[1] * cand.off[1] +
+                     cand.off[2] * cand.off[2];
         if ((*found < k || cand.dist2 < out[k - 1].dist2) &&
             (!accept || accept(ctx, cand.index, cand.off)))
             keep_best(out, found, k, &cand);

@@ -89,7 +89,8 @@ RSV_HD static inline void rsv__octree_walk_query(rsv__octree_walk *w, const rsv_
                                                  const double q[3], double r)
 {
     const double rp = rsv__padded(r);
-    const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp}, hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
+    const double lo[3] = {q[0] - rp, q[1] - rp, q[2] - rp},
+                 hi[3] = {q[0] + rp, q[1] + rp, q[2] + rp};
     rsv__octree_walk_init(w, nodes, lo, hi);
 }
 
@@ -98,8 +99,9 @@ RSV_HD static inline int rsv__octree_walk_next(rsv__octree_walk *w, size_t *star
 {
     while (w->top > 0) {
         const rsv__octree_node *nd = &w->nodes[w->stack[--w->top]];
-        if (nd->count == 0 || nd->lo[0] > w->hi[0] || nd->hi[0] < w->lo[0] || nd->lo[1] > w->hi[1] ||
-            nd->hi[1] < w->lo[1] || nd->lo[2] > w->hi[2] || nd->hi[2] < w->lo[2])
+        if (nd->count == 0 || nd->lo[0] > w->hi[0] || nd->hi[0] < w->lo[0] ||
+            nd->lo[1] > w->hi[1] || nd->hi[1] < w->lo[1] || nd->lo[2] > w->hi[2] ||
+            nd->hi[2] < w->lo[2])
             continue;
         if (nd->child < 0) {
             *start = nd->start;

@@ -13,8 +13,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/hd.h"
 #include "../core/error.h"
+#include "../core/hd.h"
 
 struct rsv__index;
 
@@ -23,13 +23,13 @@ typedef struct rsv__interp {
     rsv_interp_method method;
     double r, r2;
     double power;
-    int power_kind;   /* 1, 2, or 0 for any other power */
-    int anisotropic;  /* A != I */
-    double a[6];      /* A's upper triangle: a00 a01 a02 a11 a12 a22 */
+    int power_kind;  /* 1, 2, or 0 for any other power */
+    int anisotropic; /* A != I */
+    double a[6];     /* A's upper triangle: a00 a01 a02 a11 a12 a22 */
     double variogram_r;
     int kriging_max;
     int leaf_mode;
-    int simd;         /* the candidate loop's instruction set (rsv__simd_best at init) */
+    int simd; /* the candidate loop's instruction set (rsv__simd_best at init) */
 } rsv__interp;
 
 /* Squared anisotropic distance (p - q)^T A (p - q) for an offset d. */
@@ -112,8 +112,8 @@ typedef struct rsv__idw_sums {
 
 /* Adds a neighbour (within r, or of the leaf) at squared distance d2 and offset d, of
  * intensity v. */
-RSV_HD static inline void rsv__idw_add(const rsv__interp *in, rsv__idw_sums *s, double d2, double dx,
-                                       double dy, double dz, double v)
+RSV_HD static inline void rsv__idw_add(const rsv__interp *in, rsv__idw_sums *s, double d2,
+                                       double dx, double dy, double dz, double v)
 {
     s->count++;
     if (d2 == 0) {
@@ -211,9 +211,9 @@ enum { RSV__KRIGING_GAMMA = 0, RSV__KRIGING_COVARIANCE = 1 };
  * variogram gamma (the CPU's bordered system: the caller adds the row of ones);
  * RSV__KRIGING_COVARIANCE gives C = 1 - gamma computed directly (the GPU's positive definite
  * form). */
-RSV_HD static inline void rsv__kriging_system(const rsv__interp *in, int form, int m, const double *px,
-                                              const double *py, const double *pz, const double q[3],
-                                              double *A, size_t lda, double *rhs)
+RSV_HD static inline void rsv__kriging_system(const rsv__interp *in, int form, int m,
+                                              const double *px, const double *py, const double *pz,
+                                              const double q[3], double *A, size_t lda, double *rhs)
 {
     for (int j = 0; j < m; j++) {
         A[rsv__lower_at(lda, (size_t)j, (size_t)j)] = form == RSV__KRIGING_COVARIANCE ? 1.0 : 0.0;

@@ -92,8 +92,8 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     f->i_max = ds->i_max;
     /* Figures label Q in the file's units; the usual spellings of inverse angstrom are
      * written as the symbol. */
-    static const char *const inverse_angstrom[] = {"1/angstrom", "1/Angstrom", "1/A", "1/Å",
-                                                   "angstrom^-1", "A^-1", "Å^-1", "Å⁻¹"};
+    static const char *const inverse_angstrom[] = {"1/angstrom",  "1/Angstrom", "1/A",  "1/Å",
+                                                   "angstrom^-1", "A^-1",       "Å^-1", "Å⁻¹"};
     snprintf(f->units, sizeof f->units, "%s", ds->units);
     for (size_t i = 0; i < sizeof inverse_angstrom / sizeof *inverse_angstrom; i++)
         if (strcmp(ds->units, inverse_angstrom[i]) == 0)
@@ -148,7 +148,8 @@ static void list_visit(void *ctx, size_t start, size_t count)
     list_acc *l = ctx;
     const rsv__index *ix = &l->f->ix;
     for (size_t i = start; i < start + count; i++) {
-        if (!l->f->params.leaf_mode && !(rsv__dist2(ix->x[i], ix->y[i], ix->z[i], l->q) < l->f->in.r2))
+        if (!l->f->params.leaf_mode &&
+            !(rsv__dist2(ix->x[i], ix->y[i], ix->z[i], l->q) < l->f->in.r2))
             continue;
         if (l->count < l->capacity)
             l->out[l->count] = ix->perm[i];
@@ -206,6 +207,6 @@ void rsv_field_describe(const rsv_field *f, char *buf, size_t size)
         snprintf(method, sizeof method, "idw:%g", p->power);
     int aniso = memcmp(p->aniso, (double[9]){1, 0, 0, 0, 1, 0, 0, 0, 1}, sizeof p->aniso) != 0;
     snprintf(buf, size, "%s, r %.3g %s, %s index%s%s", method, p->radius, f->units,
-             p->index == RSV_INDEX_GRID ? "grid" : "octree", p->leaf_mode ? ", leaf neighbours" : "",
-             aniso ? ", anisotropic" : "");
+             p->index == RSV_INDEX_GRID ? "grid" : "octree",
+             p->leaf_mode ? ", leaf neighbours" : "", aniso ? ", anisotropic" : "");
 }

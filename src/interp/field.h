@@ -22,14 +22,14 @@ struct rsv_field {
     rsv_field_params params;
     rsv__index ix;
     rsv__interp in;
-    double origin[3];  /* of the index's relative coordinates */
+    double origin[3];    /* of the index's relative coordinates */
     double lo[3], hi[3]; /* bounds of the samples */
-    double i_max;      /* I_max of conventions §2 */
+    double i_max;        /* I_max of conventions §2 */
     char units[64];
     int built;
     double build_seconds;
     uint64_t estimates, fallbacks;
-    uint64_t id;       /* unique to each build in the process (what derived data is of) */
+    uint64_t id;             /* unique to each build in the process (what derived data is of) */
     rsv__device_copy device; /* the samples and index on the GPU */
 };
 

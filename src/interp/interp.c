@@ -61,7 +61,8 @@ rsv_status rsv__interp_init(rsv__interp *in, rsv__error *err, const rsv__index *
     RSV__FAIL_IF(!(p->power > 0) || !isfinite(p->power) || p->power > 64, err, RSV_ERR_ARGUMENT,
                  "the IDW power must be in (0, 64] (got %g)", p->power);
     RSV__FAIL_IF(p->kriging_max < 1 || p->kriging_max > RSV_KRIGING_MAX, err, RSV_ERR_ARGUMENT,
-                 "the kriging neighbour cap must be 1 to %d (got %d)", RSV_KRIGING_MAX, p->kriging_max);
+                 "the kriging neighbour cap must be 1 to %d (got %d)", RSV_KRIGING_MAX,
+                 p->kriging_max);
     RSV__FAIL_IF(!(p->variogram_radius >= 0) || !isfinite(p->variogram_radius), err,
                  RSV_ERR_ARGUMENT, "VARIOGRAM_RADIUS must be >= 0 (got %g)", p->variogram_radius);
     RSV__FAIL_IF(p->leaf_mode && p->index != RSV_INDEX_OCTREE, err, RSV_ERR_ARGUMENT,
@@ -106,7 +107,7 @@ int rsv__simd_best(void)
     int b = atomic_load_explicit(&best, memory_order_relaxed);
     if (b < 0) {
         b = getenv("RSV_NO_AVX512") || !__builtin_cpu_supports("avx512f") ? RSV__SIMD_NONE
-                                                                           : RSV__SIMD_AVX512;
+                                                                          : RSV__SIMD_AVX512;
         atomic_store_explicit(&best, b, memory_order_relaxed);
     }
     return b;
@@ -128,9 +129,9 @@ typedef struct idw_acc {
     const rsv__interp *in;
     const double *q;
     rsv__idw_sums sums;
-    int test_radius;        /* 0 in leaf mode: every sample of the block counts */
-    float keep2;            /* the float pre-filter's bound (see rsv__prefilter_bound) */
-    size_t tested;          /* candidates handed over by the index */
+    int test_radius; /* 0 in leaf mode: every sample of the block counts */
+    float keep2;     /* the float pre-filter's bound (see rsv__prefilter_bound) */
+    size_t tested;   /* candidates handed over by the index */
 } idw_acc;
 
 /* One candidate: the exact test of conventions §3, then IDW's accumulator (estimate.h). */
@@ -146,7 +147,8 @@ static inline void idw_candidate(idw_acc *acc, const rsv__index *ix, size_t i)
 }
 
 #define PREFILTER_CHUNK 64
-#define PREFILTER_PASS (PREFILTER_CHUNK + 16) /* room for a whole vector's store past the survivors */
+#define PREFILTER_PASS                                                                             \
+    (PREFILTER_CHUNK + 16) /* room for a whole vector's store past the survivors */
 
 /* The float pre-filter of the candidates [base, base + n), n <= PREFILTER_CHUNK: writes to
  * pass the offsets (from base), in order, of those not certainly farther than r from qf —
@@ -194,8 +196,9 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
         const __mmask16 near = _mm512_mask_cmp_ps_mask(live, d2, bound, _CMP_LT_OQ);
         /* compressed in a register, then stored whole (a compress to memory is microcoded on
          * some cores); the lanes past the survivors are overwritten or ignored */
-        _mm512_storeu_si512(pass + m, _mm512_maskz_compress_epi32(
-                                          near, _mm512_add_epi32(lane, _mm512_set1_epi32((int)off))));
+        _mm512_storeu_si512(
+            pass + m,
+            _mm512_maskz_compress_epi32(near, _mm512_add_epi32(lane, _mm512_set1_epi32((int)off))));
         m += (unsigned)__builtin_popcount(near);
     }
     return m;
@@ -205,7 +208,7 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
 /* The candidates of a block: the pre-filter, then the exact test and weight of conventions §3 on
  * the survivors (every candidate in leaf mode, which has no radius). */
 #define IDW_VISIT(name, filter, attr)                                                              \
-    attr static void name(void *ctx, size_t start, size_t count)                                  \
+    attr static void name(void *ctx, size_t start, size_t count)                                   \
     {                                                                                              \
         /* a local copy, so the sums stay in registers (the intensity loads could alias them) */   \
         idw_acc local = *(idw_acc *)ctx, *acc = &local;                                            \
@@ -219,7 +222,7 @@ prefilter_avx512(const rsv__index *ix, size_t base, size_t n, const float qf[3],
             unsigned pass[PREFILTER_PASS];                                                         \
             for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {             \
                 const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base     \
-                                                                         : PREFILTER_CHUNK;        \
+                                                                        : PREFILTER_CHUNK;         \
                 const unsigned m = filter(ix, base, n, qf, acc->keep2, pass);                      \
                 for (unsigned k = 0; k < m; k++)                                                   \
                     idw_candidate(acc, ix, base + pass[k]);                                        \
@@ -247,7 +250,8 @@ static double idw_stream(const rsv__interp *in, rsv__scratch *s, const double q[
 #if RSV__HAVE_AVX512
                                      in->simd == RSV__SIMD_AVX512 ? idw_visit_avx512 :
 #endif
-                                     idw_visit, &acc);
+                                                                  idw_visit,
+                                     &acc);
     }
     if (s) {
         s->tested += acc.tested;
@@ -320,12 +324,13 @@ static void gather_visit(void *ctx, size_t start, size_t count)
     const float qf[3] = {(float)g->q[0], (float)g->q[1], (float)g->q[2]};
     unsigned pass[PREFILTER_PASS];
     for (size_t base = start; base < start + count; base += PREFILTER_CHUNK) {
-        const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base : PREFILTER_CHUNK;
+        const size_t n = start + count - base < PREFILTER_CHUNK ? start + count - base
+                                                                : PREFILTER_CHUNK;
         const unsigned m =
 #if RSV__HAVE_AVX512
             g->in->simd == RSV__SIMD_AVX512 ? prefilter_avx512(ix, base, n, qf, g->keep2, pass) :
 #endif
-                                              prefilter(ix, base, n, qf, g->keep2, pass);
+                                            prefilter(ix, base, n, qf, g->keep2, pass);
         for (unsigned k = 0; k < m; k++) {
             const size_t i = base + pass[k];
             const double d2 = rsv__dist2(ix->x[i], ix->y[i], ix->z[i], g->q);
@@ -337,7 +342,10 @@ static void gather_visit(void *ctx, size_t start, size_t count)
 
 size_t rsv__gather(const rsv__interp *in, rsv__scratch *s, const double q[3])
 {
-    gather_acc g = {.in = in, .s = s, .q = q, .test_radius = !in->leaf_mode,
+    gather_acc g = {.in = in,
+                    .s = s,
+                    .q = q,
+                    .test_radius = !in->leaf_mode,
                     .keep2 = rsv__prefilter_bound(in->r, in->ix->coord_max, q)};
     if (in->leaf_mode) {
         size_t start, count;
@@ -357,7 +365,8 @@ static double idw_gathered(const rsv__interp *in, const rsv__scratch *s, size_t 
 {
     rsv__idw_sums sums = {0};
     for (size_t i = 0; i < count; i++)
-        rsv__idw_add(in, &sums, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2], s->v[i]);
+        rsv__idw_add(in, &sums, s->d2[i], s->px[i] - q[0], s->py[i] - q[1], s->pz[i] - q[2],
+                     s->v[i]);
     return rsv__idw_value(&sums);
 }
 

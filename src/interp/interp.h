@@ -34,9 +34,9 @@ typedef struct rsv__scratch {
     size_t matrix_capacity;
     double *matrix, *rhs;
     int *pivots;
-    void *keep;               /* kriging's nearest-K selection */
+    void *keep; /* kriging's nearest-K selection */
     size_t keep_capacity;
-    uint64_t tested, within;  /* candidates tested against r, and those within r */
+    uint64_t tested, within; /* candidates tested against r, and those within r */
 } rsv__scratch;
 
 void rsv__scratch_free(rsv__scratch *s);

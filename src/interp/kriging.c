@@ -11,7 +11,11 @@
 /* Moves the K nearest of the gathered neighbours to the front, in rsv__nearer's order. */
 static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
 {
-    typedef struct { double d2; uint32_t order; uint32_t slot; } entry;
+    typedef struct {
+        double d2;
+        uint32_t order;
+        uint32_t slot;
+    } entry;
     /* working memory from the per-thread scratch: it grows, so a point allocates nothing
      * once the scratch has seen as many neighbours */
     const size_t need = count * sizeof(entry) + k * (5 * sizeof(double) + sizeof(uint32_t));
@@ -33,7 +37,8 @@ static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
         for (size_t i = gaps[g]; i < count; i++) {
             entry t = e[i];
             size_t j = i;
-            while (j >= gaps[g] && rsv__nearer(t.d2, t.order, e[j - gaps[g]].d2, e[j - gaps[g]].order)) {
+            while (j >= gaps[g] &&
+                   rsv__nearer(t.d2, t.order, e[j - gaps[g]].d2, e[j - gaps[g]].order)) {
                 e[j] = e[j - gaps[g]];
                 j -= gaps[g];
             }

@@ -154,13 +154,14 @@ rsv_status rsv__output_check(rsv__error *err, const char *target)
                  target);
     RSV__FAIL_IF(!S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode), err, RSV_ERR_IO,
                  "%s: is a %s, not a regular file: RSV writes regular files only", target,
-                 S_ISCHR(st.st_mode) ? "character device" : S_ISBLK(st.st_mode) ? "block device"
-                 : S_ISFIFO(st.st_mode) ? "pipe (FIFO)" : "socket");
+                 S_ISCHR(st.st_mode)    ? "character device"
+                 : S_ISBLK(st.st_mode)  ? "block device"
+                 : S_ISFIFO(st.st_mode) ? "pipe (FIFO)"
+                                        : "socket");
     return RSV_OK;
 }
 
-static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t size,
-                         int unnamed)
+static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t size, int unnamed)
 {
     char named[4200];
     RSV__TRY(temp_name(err, target, named, sizeof named));
@@ -177,13 +178,12 @@ static rsv_status create(rsv__error *err, const char *target, char *tmp, size_t 
     }
     mode_t mask = umask(0); /* (process-wide for an instant: only on this fallback path) */
     umask(mask);
-    RSV__FAIL_IF(strlen(named) >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long",
-                 target);
+    RSV__FAIL_IF(strlen(named) >= size, err, RSV_ERR_ARGUMENT, "%s: output path too long", target);
     strcpy(tmp, named);
     sweep_stale(target);
     fd = mkstemp(tmp);
-    RSV__FAIL_IF(fd < 0, err, RSV_ERR_IO, "%s: cannot create a file in that directory: %s",
-                 target, strerror(errno));
+    RSV__FAIL_IF(fd < 0, err, RSV_ERR_IO, "%s: cannot create a file in that directory: %s", target,
+                 strerror(errno));
     fchmod(fd, 0666 & ~mask); /* mkstemp makes 0600 files; outputs get the usual permissions */
     close(fd);
     remember(tmp);
@@ -221,8 +221,8 @@ static int name_it(const char *tmp, const char *target, char *named, size_t size
         return ENAMETOOLONG;
     size_t len = strlen(named);
     for (unsigned attempt = 0; attempt < 100; attempt++) {
-        snprintf(named + len - 6, 7, "%06x", (unsigned)((getpid() * 7919u + attempt * 104729u +
-                                                          (unsigned)fd) & 0xffffff));
+        snprintf(named + len - 6, 7, "%06x",
+                 (unsigned)((getpid() * 7919u + attempt * 104729u + (unsigned)fd) & 0xffffff));
         if (linkat(AT_FDCWD, tmp, AT_FDCWD, named, AT_SYMLINK_FOLLOW) == 0)
             return 0;
         if (errno != EEXIST)
@@ -247,8 +247,7 @@ rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const 
     close_unnamed(tmp);
     if (e != 0) {
         forget(tmp);
-        return rsv__fail(err, RSV_ERR_IO, "%s: cannot finish writing: %s", target,
-                         strerror(e));
+        return rsv__fail(err, RSV_ERR_IO, "%s: cannot finish writing: %s", target, strerror(e));
     }
     if (was_unnamed)
         remember(named); /* named now: a signal before the rename removes it */

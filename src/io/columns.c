@@ -8,7 +8,9 @@
 #include <strings.h>
 
 static const char *const role_names[RSV__COL_ROLES][5] = {
-    {"qx", NULL}, {"qy", NULL}, {"qz", NULL},
+    {"qx", NULL},
+    {"qy", NULL},
+    {"qz", NULL},
     {"intensity", "I", "data", "counts", NULL},
     {"frame", "frames", "frame_index", NULL},
 };
@@ -53,7 +55,8 @@ rsv_status rsv__columns_parse(const char *text, rsv__columns *out, rsv__error *e
         const long v = strtol(p, &end, 10);
         if (*end == '\0') {
             RSV__FAIL_IF(v < 0 || v > 9999, err, RSV_ERR_ARGUMENT,
-                         "--columns '%s': %ld is not a column number (0-based, 0 to 9999)", text, v);
+                         "--columns '%s': %ld is not a column number (0-based, 0 to 9999)", text,
+                         v);
             out->index[n] = (int)v;
         } else {
             out->index[n] = -1;
@@ -64,11 +67,16 @@ rsv_status rsv__columns_parse(const char *text, rsv__columns *out, rsv__error *e
     RSV__FAIL_IF(n != 4, err, RSV_ERR_ARGUMENT,
                  "--columns '%s': %s; expected four, Qx, Qy, Qz and I (names or 0-based numbers, "
                  "as qx,qy,qz,I or 0,1,2,3)",
-                 text, n > 4 ? "more than four columns" : n == 1 ? "one column" : n == 2 ? "two columns" : "three columns");
+                 text,
+                 n > 4    ? "more than four columns"
+                 : n == 1 ? "one column"
+                 : n == 2 ? "two columns"
+                          : "three columns");
     for (int a = 0; a < 4; a++)
         for (int b = 0; b < a; b++) {
-            const int same = out->index[a] >= 0 ? out->index[a] == out->index[b]
-                                                : out->index[b] < 0 && strcasecmp(out->name[a], out->name[b]) == 0;
+            const int same = out->index[a] >= 0
+                                 ? out->index[a] == out->index[b]
+                                 : out->index[b] < 0 && strcasecmp(out->name[a], out->name[b]) == 0;
             RSV__FAIL_IF(same, err, RSV_ERR_ARGUMENT,
                          "--columns '%s': %s and %s are the same column", text, role_labels[b],
                          role_labels[a]);

@@ -20,8 +20,18 @@ void rsv_settings_init(rsv_settings *s)
 }
 
 typedef enum key_kind {
-    K_DOUBLE, K_POSITIVE, K_INT, K_BOOL, K_VEC3, K_VEC9, K_RESOLUTION, K_FOLDER, K_INTERP,
-    K_STRUCTURE, K_NEIGHBOURS, K_SIZE
+    K_DOUBLE,
+    K_POSITIVE,
+    K_INT,
+    K_BOOL,
+    K_VEC3,
+    K_VEC9,
+    K_RESOLUTION,
+    K_FOLDER,
+    K_INTERP,
+    K_STRUCTURE,
+    K_NEIGHBOURS,
+    K_SIZE
 } key_kind;
 
 typedef struct config_key {
@@ -30,18 +40,30 @@ typedef struct config_key {
 } config_key;
 
 static const config_key keys[] = {
-    {"DEFAULT_FOLDER", K_FOLDER},         {"INTERPOLATION_RADIUS", K_POSITIVE},
-    {"RESOLUTION", K_RESOLUTION},         {"INTERPOLATION_MODE", K_INTERP},
-    {"NEIGHBOUR_MODE", K_NEIGHBOURS},     {"STEP_SIZE", K_POSITIVE},
-    {"ANISO_MATRIX", K_VEC9},             {"EYE_INITIAL", K_VEC3},
-    {"FORWARD_INITIAL", K_VEC3},          {"GRID_BASE", K_VEC3},
-    {"GRID_SPACING", K_POSITIVE},         {"VERBOSE", K_INT},
-    {"FILTERING_THRESHOLD", K_DOUBLE},    {"MEDIAN_FILTERING", K_BOOL},
-    {"NUM_THREADS", K_INT},               {"COLOR_BANDS", K_INT},
-    {"DATA_STRUCTURE", K_STRUCTURE},      {"STEP_FACTOR", K_DOUBLE},
-    {"STEP_LIMIT", K_DOUBLE},             {"OPACITY_THRESHOLD", K_DOUBLE},
-    {"THRESHOLD_MEDIAN_FILTER", K_DOUBLE}, {"VARIOGRAM_RADIUS", K_POSITIVE},
-    {"BATCH_SIZE", K_SIZE},               {"MEDIAN_RADIUS", K_POSITIVE},
+    {"DEFAULT_FOLDER", K_FOLDER},
+    {"INTERPOLATION_RADIUS", K_POSITIVE},
+    {"RESOLUTION", K_RESOLUTION},
+    {"INTERPOLATION_MODE", K_INTERP},
+    {"NEIGHBOUR_MODE", K_NEIGHBOURS},
+    {"STEP_SIZE", K_POSITIVE},
+    {"ANISO_MATRIX", K_VEC9},
+    {"EYE_INITIAL", K_VEC3},
+    {"FORWARD_INITIAL", K_VEC3},
+    {"GRID_BASE", K_VEC3},
+    {"GRID_SPACING", K_POSITIVE},
+    {"VERBOSE", K_INT},
+    {"FILTERING_THRESHOLD", K_DOUBLE},
+    {"MEDIAN_FILTERING", K_BOOL},
+    {"NUM_THREADS", K_INT},
+    {"COLOR_BANDS", K_INT},
+    {"DATA_STRUCTURE", K_STRUCTURE},
+    {"STEP_FACTOR", K_DOUBLE},
+    {"STEP_LIMIT", K_DOUBLE},
+    {"OPACITY_THRESHOLD", K_DOUBLE},
+    {"THRESHOLD_MEDIAN_FILTER", K_DOUBLE},
+    {"VARIOGRAM_RADIUS", K_POSITIVE},
+    {"BATCH_SIZE", K_SIZE},
+    {"MEDIAN_RADIUS", K_POSITIVE},
 };
 
 const char *rsv_config_keys(void)
@@ -285,11 +307,11 @@ static char *trim(char *p)
 rsv_status rsv__settings_read_stream(rsv_settings *s, FILE *f, const char *path, char *error,
                                      size_t size)
 {
-#define FAIL(status, ...)                              \
-    do {                                               \
-        if (error && size)                             \
-            snprintf(error, size, __VA_ARGS__);        \
-        return status;                                 \
+#define FAIL(status, ...)                                                                          \
+    do {                                                                                           \
+        if (error && size)                                                                         \
+            snprintf(error, size, __VA_ARGS__);                                                    \
+        return status;                                                                             \
     } while (0)
     char line[4096];
     size_t line_no = 0;

@@ -59,11 +59,14 @@ static int sample_is_finite(double x, double y, double z, double v)
 
 /* A finite intensity below the threshold drops its sample whatever the coordinates (so a
  * loader need not read the coordinates of a block that keeps nothing: intensity_keeps). */
-static int below_threshold(double v, double threshold) { return value_is_finite(v) && v < threshold; }
+static int below_threshold(double v, double threshold)
+{
+    return value_is_finite(v) && v < threshold;
+}
 
 size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, const double *qx,
-                                const double *qy, const double *qz, const double *in,
-                                double lo[3], double hi[3], size_t *nonfinite)
+                                const double *qy, const double *qz, const double *in, double lo[3],
+                                double hi[3], size_t *nonfinite)
 {
     size_t kept = 0, bad = 0;
     const double threshold = ds->options.threshold;
@@ -106,9 +109,9 @@ int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *in, in
     return 0;
 }
 
-rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,
-                                     const double *qx, const double *qy, const double *qz,
-                                     const double *in, const int32_t *frame)
+rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride, const double *qx,
+                                     const double *qy, const double *qz, const double *in,
+                                     const int32_t *frame)
 {
     RSV__FAIL_IF(ds->borrowed, &ds->err, RSV_ERR_ARGUMENT,
                  "cannot append to a dataset that borrows the caller's arrays");
@@ -163,7 +166,8 @@ rsv_status rsv__dataset_append_batch(rsv_dataset *ds, size_t n, size_t stride,
         ds->intensity[k] = (float)in[j];
         i_min = in[j] < i_min ? in[j] : i_min;
         i_max = in[j] > i_max ? in[j] : i_max;
-        if (ds->frames_known && (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frame[i]))
+        if (ds->frames_known &&
+            (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frame[i]))
             RSV__TRY(push_run(ds, frame[i], k));
         k++;
     }
@@ -222,8 +226,8 @@ rsv_status rsv_dataset_share_f32(rsv_dataset *ds, size_t count, const double ori
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     double i_min = INFINITY, i_max = -INFINITY;
     for (size_t i = 0; i < count; i++) {
-        RSV__FAIL_IF(!sample_is_finite(x[i], y[i], z[i], intensity[i]), &ds->err,
-                     RSV_ERR_ARGUMENT, "rsv_dataset_share_f32: sample %zu is not finite", i);
+        RSV__FAIL_IF(!sample_is_finite(x[i], y[i], z[i], intensity[i]), &ds->err, RSV_ERR_ARGUMENT,
+                     "rsv_dataset_share_f32: sample %zu is not finite", i);
         const double p[3] = {x[i], y[i], z[i]};
         for (int a = 0; a < 3; a++) {
             lo[a] = p[a] < lo[a] ? p[a] : lo[a];
@@ -258,7 +262,8 @@ rsv_status rsv_dataset_copy(rsv_dataset *ds, const rsv_dataset *src, double thre
                  "rsv_dataset_copy: a dataset is copied into another, not into itself");
     RSV__FAIL_IF(ds->count > 0 || ds->borrowed, &ds->err, RSV_ERR_ARGUMENT,
                  "rsv_dataset_copy: the dataset already holds samples");
-    RSV__FAIL_IF(isnan(threshold), &ds->err, RSV_ERR_ARGUMENT, "rsv_dataset_copy: the threshold is NaN");
+    RSV__FAIL_IF(isnan(threshold), &ds->err, RSV_ERR_ARGUMENT,
+                 "rsv_dataset_copy: the threshold is NaN");
     size_t kept = 0;
     for (size_t i = 0; i < src->count; i++)
         kept += src->intensity[i] >= threshold;

@@ -50,7 +50,8 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
             /* "FILE.h5:entry/data": an object path without its leading '/' */
             *sep = '\0';
             struct stat whole;
-            RSV__FAIL_IF(!has_text_extension(file) && stat(file, &whole) == 0 && S_ISREG(whole.st_mode),
+            RSV__FAIL_IF(!has_text_extension(file) && stat(file, &whole) == 0 &&
+                             S_ISREG(whole.st_mode),
                          &ds->err, RSV_ERR_ARGUMENT,
                          "%s: no such file; %s is one: an object in it is named from its root, "
                          "as %s:/%s",
@@ -68,8 +69,11 @@ rsv_status rsv_dataset_load(rsv_dataset *ds, const char *path)
         /* HDF5 seeks: a pipe or a device is read as text only */
         RSV__FAIL_IF(!S_ISREG(kind.st_mode) && (object || !has_text_extension(file)), &ds->err,
                      RSV_ERR_ARGUMENT, "%s: not a regular file (a %s): HDF5 input must be a file",
-                     file, S_ISCHR(kind.st_mode) ? "character device" : S_ISFIFO(kind.st_mode) ? "pipe"
-                                                 : S_ISBLK(kind.st_mode) ? "block device" : "socket");
+                     file,
+                     S_ISCHR(kind.st_mode)    ? "character device"
+                     : S_ISFIFO(kind.st_mode) ? "pipe"
+                     : S_ISBLK(kind.st_mode)  ? "block device"
+                                              : "socket");
     }
 
     rsv__dataset_mark mark;

@@ -18,7 +18,8 @@
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define RSV__PROBE_SANITIZED 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) ||                         \
+    __has_feature(memory_sanitizer)
 #define RSV__PROBE_SANITIZED 1
 #endif
 #endif
@@ -89,10 +90,11 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file, void (*body)(void 
         if ((double)(t.tv_sec - t0.tv_sec) + 1e-9 * (double)(t.tv_nsec - t0.tv_nsec) > seconds) {
             kill(pid, SIGKILL);
             waitpid(pid, &status, 0);
-            return rsv__fail(err, RSV_ERR_FORMAT,
-                             "%s: libhdf5 took over %.0f s to read the file's metadata and first "
-                             "rows (a damaged or hostile file; RSV_HDF5_PROBE_SECONDS sets the budget)",
-                             file, seconds);
+            return rsv__fail(
+                err, RSV_ERR_FORMAT,
+                "%s: libhdf5 took over %.0f s to read the file's metadata and first "
+                "rows (a damaged or hostile file; RSV_HDF5_PROBE_SECONDS sets the budget)",
+                file, seconds);
         }
         const struct timespec nap = {0, 5000000};
         nanosleep(&nap, NULL);
@@ -107,7 +109,8 @@ rsv_status rsv__hdf5_probe(rsv__error *err, const char *file, void (*body)(void 
         return rsv__fail(err, RSV_ERR_FORMAT,
                          "%s: libhdf5 %s reading the file's metadata and first rows (signal %d, "
                          "%s): a damaged or hostile file; nothing was read",
-                         file, sig == SIGXCPU || sig == SIGKILL ? "ran out of its budget" : "crashed",
+                         file,
+                         sig == SIGXCPU || sig == SIGKILL ? "ran out of its budget" : "crashed",
                          sig, strsignal(sig));
     }
     return RSV_OK;

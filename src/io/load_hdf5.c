@@ -188,17 +188,22 @@ static rsv_status load_detected(rsv__hdf5_source *src)
         const rsv__columns *want = &ds->columns;
         char hint[RSV__HDF5_NAME + 256];
         if (!want->given && table[0])
-            snprintf(hint, sizeof hint, "; say which columns of %s are Qx, Qy, Qz and I with --columns "
-                     "(0-based numbers, e.g. --columns 0,1,2,3)", table);
+            snprintf(hint, sizeof hint,
+                     "; say which columns of %s are Qx, Qy, Qz and I with --columns "
+                     "(0-based numbers, e.g. --columns 0,1,2,3)",
+                     table);
         else if (!want->given)
-            snprintf(hint, sizeof hint, "; say which datasets are Qx, Qy, Qz and I with --columns "
+            snprintf(hint, sizeof hint,
+                     "; say which datasets are Qx, Qy, Qz and I with --columns "
                      "(their names, e.g. --columns Q_par,Q_perp,Q_z,counts)");
         else if (!rsv__columns_any_named(want) && table[0])
-            snprintf(hint, sizeof hint, "; --columns takes column %d (0-based), but %s has columns "
-                     "0 to %llu (along its shorter axis)", rsv__columns_max_index(want), table,
-                     (unsigned long long)table_width - 1);
+            snprintf(hint, sizeof hint,
+                     "; --columns takes column %d (0-based), but %s has columns "
+                     "0 to %llu (along its shorter axis)",
+                     rsv__columns_max_index(want), table, (unsigned long long)table_width - 1);
         else if (!rsv__columns_any_named(want))
-            snprintf(hint, sizeof hint, "; --columns numbers name a 2-D dataset's columns, and the "
+            snprintf(hint, sizeof hint,
+                     "; --columns numbers name a 2-D dataset's columns, and the "
                      "file has none: name 1-D datasets instead");
         else
             snprintf(hint, sizeof hint, "; no group holds datasets named as --columns says");
@@ -213,11 +218,9 @@ static rsv_status load_detected(rsv__hdf5_source *src)
 
 /* Opens the file and reads what `object` names (NULL: what it holds), at most `max_rows` rows
  * of each dataset. */
-static rsv_status load_file(rsv_dataset *ds, const char *file, const char *object,
-                            hsize_t max_rows)
+static rsv_status load_file(rsv_dataset *ds, const char *file, const char *object, hsize_t max_rows)
 {
-    rsv__hdf5_source src = {.ds = ds, .file = file, .max_rows = max_rows, .q_scale = 1,
-                            .align = 1};
+    rsv__hdf5_source src = {.ds = ds, .file = file, .max_rows = max_rows, .q_scale = 1, .align = 1};
     src.fid = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (src.fid < 0)
         return rsv__hdf5_fail(&src, RSV_ERR_FORMAT, "cannot open as HDF5 (truncated or damaged?)");

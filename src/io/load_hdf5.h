@@ -43,19 +43,19 @@ typedef struct rsv__hdf5_source {
     rsv_dataset *ds;
     const char *file;
     hid_t fid;
-    hsize_t max_rows;  /* rows read of each dataset: all ((hsize_t)-1) but in the probe's child */
-    double q_scale;    /* the file's Q units to 1/angstrom (1, or 0.1 from 1/nm) */
-    hsize_t align;     /* reads take multiples of this many rows (the columns' slices) */
-    hsize_t width;     /* an (N, M) or (M, N) dataset: M, its columns */
-    int transposed;    /* 1: (M, N), a column a row */
-    int pick[4];       /* its columns that are Qx, Qy, Qz, I */
-    int sorted[4];     /* those columns in file order, and each role's place among them */
+    hsize_t max_rows; /* rows read of each dataset: all ((hsize_t)-1) but in the probe's child */
+    double q_scale;   /* the file's Q units to 1/angstrom (1, or 0.1 from 1/nm) */
+    hsize_t align;    /* reads take multiples of this many rows (the columns' slices) */
+    hsize_t width;    /* an (N, M) or (M, N) dataset: M, its columns */
+    int transposed;   /* 1: (M, N), a column a row */
+    int pick[4];      /* its columns that are Qx, Qy, Qz, I */
+    int sorted[4];    /* those columns in file order, and each role's place among them */
     int rank[4];
-    int in_order;      /* rank[a] == a: read straight into rows of (Qx, Qy, Qz, I) */
-    int side_by_side;  /* sorted[k] consecutive: one block (an (N, 4) dataset's case) */
-    double *scratch;   /* 4 values a row of a batch, when not in_order or transposed
+    int in_order;     /* rank[a] == a: read straight into rows of (Qx, Qy, Qz, I) */
+    int side_by_side; /* sorted[k] consecutive: one block (an (N, 4) dataset's case) */
+    double *scratch;  /* 4 values a row of a batch, when not in_order or transposed
                         * (rsv__hdf5_matrix_plan allocates it, rsv__hdf5_matrix_plan_free frees) */
-    char q_note[96];   /* what the conversion was, for the source line */
+    char q_note[96];  /* what the conversion was, for the source line */
 } rsv__hdf5_source;
 
 /* ---- load_hdf5_objects.c: listing the file, finding the columns ------------------------- */
@@ -108,9 +108,8 @@ rsv_status rsv__hdf5_read_matrix_rows(rsv__hdf5_source *src, hid_t d, const char
 
 /* Sets the dataset's origin from the kept bounds of the first rows (cols 1: d[0..3] are
  * columns; 4: d[0] is the matrix); buf holds `batch` rows. */
-rsv_status rsv__hdf5_prescan_origin(rsv__hdf5_source *src, const hid_t *d,
-                                    const char *const *paths, hsize_t cols, hsize_t total,
-                                    hsize_t batch, double *buf);
+rsv_status rsv__hdf5_prescan_origin(rsv__hdf5_source *src, const hid_t *d, const char *const *paths,
+                                    hsize_t cols, hsize_t total, hsize_t batch, double *buf);
 
 /* ---- load_hdf5_read.c: the samples into the dataset ------------------------------------ */
 

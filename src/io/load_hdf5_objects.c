@@ -110,7 +110,7 @@ int rsv__hdf5_group_columns(hid_t fid, const rsv__columns *want, const char *pat
         rsv__hdf5_read_string_attr(g, "signal", signal, sizeof signal);
         ok = 1;
         for (int a = 0; a < 4 && ok; a++) {
-            const int k = !want->given ? rsv__column_find(list, c->count, a, signal)
+            const int k = !want->given         ? rsv__column_find(list, c->count, a, signal)
                           : want->index[a] < 0 ? rsv__column_named(list, c->count, want->name[a])
                                                : -1;
             ok = k >= 0;

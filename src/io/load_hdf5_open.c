@@ -23,7 +23,8 @@ static rsv_status check_declared(rsv__hdf5_source *src, hid_t d, const char *pat
     rsv_dataset *ds = src->ds;
     hsize_t declared = rank > 0 ? 1 : 0;
     for (int i = 0; i < rank; i++)
-        declared = dims[i] && declared > ((hsize_t)1 << 62) / dims[i] ? ((hsize_t)1 << 62) : declared * dims[i];
+        declared = dims[i] && declared > ((hsize_t)1 << 62) / dims[i] ? ((hsize_t)1 << 62)
+                                                                      : declared * dims[i];
     /* written: every chunk of a chunked dataset (compressed ones never count as wholly
      * "allocated"), the storage of a contiguous one */
     H5D_space_status_t alloc = H5D_SPACE_STATUS_ERROR;
@@ -42,7 +43,8 @@ static rsv_status check_declared(rsv__hdf5_source *src, hid_t d, const char *pat
         if (all >= 0)
             H5Sclose(all);
         alloc = known >= 0 && written >= expected ? H5D_SPACE_STATUS_ALLOCATED
-              : written == 0 ? H5D_SPACE_STATUS_NOT_ALLOCATED : H5D_SPACE_STATUS_PART_ALLOCATED;
+                : written == 0                    ? H5D_SPACE_STATUS_NOT_ALLOCATED
+                                                  : H5D_SPACE_STATUS_PART_ALLOCATED;
     }
     if (dcpl >= 0)
         H5Pclose(dcpl);
@@ -61,10 +63,11 @@ static rsv_status check_declared(rsv__hdf5_source *src, hid_t d, const char *pat
                          alloc == H5D_SPACE_STATUS_NOT_ALLOCATED ? "none" : "only part");
     }
     if (declared > 0 && (double)declared * element > 4096.0 * (stored + 4096)) {
-        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                         "%s: dataset %s declares %llu values (%.3g bytes) in %.0f bytes of storage, "
-                         "more than any compression packs: a damaged or hostile file",
-                         src->file, path, (unsigned long long)declared, (double)declared * element, stored);
+        return rsv__fail(
+            &ds->err, RSV_ERR_FORMAT,
+            "%s: dataset %s declares %llu values (%.3g bytes) in %.0f bytes of storage, "
+            "more than any compression packs: a damaged or hostile file",
+            src->file, path, (unsigned long long)declared, (double)declared * element, stored);
     }
     return RSV_OK;
 }
@@ -90,8 +93,9 @@ rsv_status rsv__hdf5_open_numeric(rsv__hdf5_source *src, const char *path, int w
     if (rank > 0)
         H5Sget_simple_extent_dims(space, dims, NULL);
     H5Sclose(space);
-    static const char *const class_names[] = {"integer", "float", "time", "string", "bitfield",
-                                              "opaque", "compound", "reference", "enum",
+    static const char *const class_names[] = {"integer",         "float",     "time",
+                                              "string",          "bitfield",  "opaque",
+                                              "compound",        "reference", "enum",
                                               "variable-length", "array"};
     if (cls != H5T_INTEGER && cls != H5T_FLOAT) {
         H5Dclose(d);
@@ -102,8 +106,8 @@ rsv_status rsv__hdf5_open_numeric(rsv__hdf5_source *src, const char *path, int w
     }
     const int column_ok = want_rank == 1 && rank >= 1;
     const int matrix_ok = want_rank == 2 && rank == 2 &&
-                          rsv__hdf5_matrix_layout(&ds->columns, dims, &src->width,
-                                                  &src->transposed, src->pick);
+                          rsv__hdf5_matrix_layout(&ds->columns, dims, &src->width, &src->transposed,
+                                                  src->pick);
     if (!column_ok && !matrix_ok) {
         H5Dclose(d);
         char shape[128] = "";
@@ -119,20 +123,22 @@ rsv_status rsv__hdf5_open_numeric(rsv__hdf5_source *src, const char *path, int w
         if (want_rank == 2 && !ds->columns.given)
             snprintf(expected, sizeof expected, "(N, 4) or (4, N) with Qx, Qy, Qz, I%s",
                      rank == 2 ? "; say which of its columns are Qx, Qy, Qz and I with --columns "
-                                 "(0-based numbers, e.g. --columns 0,1,2,3)" : "");
+                                 "(0-based numbers, e.g. --columns 0,1,2,3)"
+                               : "");
         else if (want_rank == 2 && rsv__columns_any_named(&ds->columns))
-            snprintf(expected, sizeof expected, "a group whose datasets --columns names (a "
+            snprintf(expected, sizeof expected,
+                     "a group whose datasets --columns names (a "
                      "dataset's columns have no names: give 0-based numbers)");
         else if (want_rank == 2 && rank == 2)
-            snprintf(expected, sizeof expected, "a column %d for --columns, but its columns are 0 "
-                     "to %llu (along its shorter axis)", rsv__columns_max_index(&ds->columns),
-                     (unsigned long long)width - 1);
+            snprintf(expected, sizeof expected,
+                     "a column %d for --columns, but its columns are 0 "
+                     "to %llu (along its shorter axis)",
+                     rsv__columns_max_index(&ds->columns), (unsigned long long)width - 1);
         else if (want_rank == 2)
             snprintf(expected, sizeof expected, "(N, M) with M > %d for --columns",
                      rsv__columns_max_index(&ds->columns));
-        return rsv__fail(&ds->err, RSV_ERR_FORMAT,
-                         "%s: dataset %s has shape (%s); expected %s", src->file, path, shape,
-                         expected);
+        return rsv__fail(&ds->err, RSV_ERR_FORMAT, "%s: dataset %s has shape (%s); expected %s",
+                         src->file, path, shape, expected);
     }
     if (check_declared(src, d, path, rank, dims) != RSV_OK) {
         H5Dclose(d);

@@ -79,8 +79,10 @@ static rsv_status read_units(rsv__hdf5_source *src, hid_t d, const char *path)
     if (u == RSV_UNITS_NM)
         snprintf(src->q_note, sizeof src->q_note, "; Q in 1/nm%s, converted to 1/angstrom",
                  ds->options.units == RSV_UNITS_NM ? " (--units)" : "");
-    else if (ds->options.units == RSV_UNITS_ANGSTROM && have && rsv_q_units_parse(units) != RSV_UNITS_ANGSTROM)
-        snprintf(src->q_note, sizeof src->q_note, "; Q taken as 1/angstrom (--units; the file says '%.30s')", units);
+    else if (ds->options.units == RSV_UNITS_ANGSTROM && have &&
+             rsv_q_units_parse(units) != RSV_UNITS_ANGSTROM)
+        snprintf(src->q_note, sizeof src->q_note,
+                 "; Q taken as 1/angstrom (--units; the file says '%.30s')", units);
     snprintf(ds->units, sizeof ds->units, "1/angstrom");
     return RSV_OK;
 }
@@ -136,7 +138,8 @@ rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
         if (c == 3) {
             islice = sl;
             hid_t sp = H5Dget_space(d[3]);
-            axis_frames = ncols == 4 && ds->options.keep_frames && H5Sget_simple_extent_ndims(sp) >= 3;
+            axis_frames = ncols == 4 && ds->options.keep_frames &&
+                          H5Sget_simple_extent_ndims(sp) >= 3;
             H5Sclose(sp);
         }
     }
@@ -152,7 +155,8 @@ rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
         const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
         hsize_t batch = block >= align ? block - block % align : align;
         batch = total < batch ? total : batch;
-        double bytes_per_row = 0, intensity_per_row = total ? storage_bytes(d[3]) / (double)total : 0;
+        double bytes_per_row = 0,
+               intensity_per_row = total ? storage_bytes(d[3]) / (double)total : 0;
         for (int c = 0; c < ncols; c++)
             bytes_per_row += total ? storage_bytes(d[c]) / (double)total : 0;
         buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
@@ -220,7 +224,8 @@ rsv_status rsv__hdf5_read_matrix(rsv__hdf5_source *src, const char *path)
     const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
     const hsize_t batch = total < block ? total : block;
     /* the four columns' share of the storage */
-    const double bytes_per_row = total ? storage_bytes(d) / (double)total * 4 / (double)src->width : 0;
+    const double bytes_per_row = total ? storage_bytes(d) / (double)total * 4 / (double)src->width
+                                       : 0;
     double *buf = malloc((batch ? batch : 1) * 4 * sizeof(double));
     rsv_status st = RSV_OK;
     if (!buf)

@@ -60,7 +60,8 @@ rsv_status rsv__hdf5_matrix_plan(rsv__hdf5_source *src, hsize_t batch)
             if (src->sorted[k] == src->pick[a])
                 src->rank[a] = k;
         src->in_order = src->in_order && src->rank[a] == a;
-        src->side_by_side = src->side_by_side && (a == 0 || src->sorted[a] == src->sorted[a - 1] + 1);
+        src->side_by_side = src->side_by_side &&
+                            (a == 0 || src->sorted[a] == src->sorted[a - 1] + 1);
     }
     src->scratch = NULL;
     if (src->transposed || !src->in_order) {
@@ -115,9 +116,8 @@ rsv_status rsv__hdf5_read_matrix_rows(rsv__hdf5_source *src, hid_t d, const char
  * (re-reading them costs ~1/100 of a large file's load; a large first block cost more in page
  * faults, bench/RESULTS.md). `cols` 1: d[0..3] are the columns; 4: d[0] is the (N, 4) matrix.
  * buf holds `batch` rows. */
-rsv_status rsv__hdf5_prescan_origin(rsv__hdf5_source *src, const hid_t *d,
-                                    const char *const *paths, hsize_t cols, hsize_t total,
-                                    hsize_t batch, double *buf)
+rsv_status rsv__hdf5_prescan_origin(rsv__hdf5_source *src, const hid_t *d, const char *const *paths,
+                                    hsize_t cols, hsize_t total, hsize_t batch, double *buf)
 {
     rsv_dataset *ds = src->ds;
     if (ds->origin_set || ds->count > 0)
@@ -132,17 +132,19 @@ rsv_status rsv__hdf5_prescan_origin(rsv__hdf5_source *src, const hid_t *d,
     for (hsize_t start = 0; start < upto; start += batch) {
         const hsize_t n = upto - start < batch ? upto - start : batch;
         if (cols == 1) {
-            RSV__TRY(rsv__hdf5_read_rows(src, d[3], paths[3], start, n, H5T_NATIVE_DOUBLE,
-                                         buf + 3 * n));
+            RSV__TRY(
+                rsv__hdf5_read_rows(src, d[3], paths[3], start, n, H5T_NATIVE_DOUBLE, buf + 3 * n));
             if (!rsv__dataset_intensity_keeps(ds, n, buf + 3 * n, 0))
                 continue; /* nothing kept: the coordinates are not needed */
             for (int c = 0; c < 3; c++)
                 RSV__TRY(rsv__hdf5_read_rows(src, d[c], paths[c], start, n, H5T_NATIVE_DOUBLE,
                                              buf + c * n));
-            kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo, hi, NULL);
+            kept += rsv__dataset_kept_bounds(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, lo,
+                                             hi, NULL);
         } else {
             RSV__TRY(rsv__hdf5_read_matrix_rows(src, d[0], paths[0], start, n, buf));
-            kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi, NULL);
+            kept += rsv__dataset_kept_bounds(ds, n, 4, buf, buf + 1, buf + 2, buf + 3, lo, hi,
+                                             NULL);
         }
     }
     if (kept) {

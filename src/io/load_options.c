@@ -36,13 +36,13 @@ rsv_q_units rsv_q_units_parse(const char *name)
         }
     }
     k[n] = '\0';
-    static const char *const angstrom[] = {"1/angstrom", "1/angstroms", "1/a", "1/ang",
-                                           "angstrom^-1", "angstrom-1", "angstroms^-1", "a^-1",
-                                           "a-1", "ang^-1", "ang-1", "inverseangstrom",
-                                           "reciprocalangstrom", "angstrom**-1", "a**-1", NULL};
-    static const char *const nm[] = {"1/nm", "1/nanometer", "1/nanometers", "1/nanometre",
-                                     "nm^-1", "nm-1", "nanometer^-1", "nanometre^-1",
-                                     "inversenanometer", "reciprocalnanometer", "nm**-1", NULL};
+    static const char *const angstrom[] = {
+        "1/angstrom",         "1/angstroms",  "1/a",   "1/ang",  "angstrom^-1", "angstrom-1",
+        "angstroms^-1",       "a^-1",         "a-1",   "ang^-1", "ang-1",       "inverseangstrom",
+        "reciprocalangstrom", "angstrom**-1", "a**-1", NULL};
+    static const char *const nm[] = {
+        "1/nm",         "1/nanometer",  "1/nanometers",     "1/nanometre",         "nm^-1",  "nm-1",
+        "nanometer^-1", "nanometre^-1", "inversenanometer", "reciprocalnanometer", "nm**-1", NULL};
     for (int i = 0; angstrom[i]; i++)
         if (strcmp(k, angstrom[i]) == 0)
             return RSV_UNITS_ANGSTROM;

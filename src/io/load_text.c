@@ -168,8 +168,8 @@ static int header_find(char **names, char **bases, int n, const char *want, int 
 
 /* The units of Q from the header's Q names ("qx [1/nm]"): *scale 0.1 for 1/nm, 1 else, a
  * note for the source line; --units wins; units it does not know are an error. */
-static rsv_status header_units(rsv_dataset *ds, const char *file, char units[][64], const int pick[4],
-                               double *scale, char *note, size_t note_size)
+static rsv_status header_units(rsv_dataset *ds, const char *file, char units[][64],
+                               const int pick[4], double *scale, char *note, size_t note_size)
 {
     rsv_q_units u = RSV_UNITS_FILE;
     const char *said = NULL;
@@ -183,8 +183,9 @@ static rsv_status header_units(rsv_dataset *ds, const char *file, char units[][6
                      "%s: the header gives Q the units '%s', neither 1/angstrom nor 1/nm: say "
                      "which they are with --units 1/angstrom or --units 1/nm",
                      file, t);
-        RSV__FAIL_IF(u != RSV_UNITS_FILE && ua != u && ds->options.units == RSV_UNITS_FILE, &ds->err,
-                     RSV_ERR_FORMAT, "%s: the header gives Q two units ('%s' and '%s')", file, said, t);
+        RSV__FAIL_IF(u != RSV_UNITS_FILE && ua != u && ds->options.units == RSV_UNITS_FILE,
+                     &ds->err, RSV_ERR_FORMAT, "%s: the header gives Q two units ('%s' and '%s')",
+                     file, said, t);
         u = ua;
         said = t;
     }
@@ -195,7 +196,8 @@ static rsv_status header_units(rsv_dataset *ds, const char *file, char units[][6
         snprintf(note, note_size, "; Q in 1/nm (%s), converted to 1/angstrom",
                  ds->options.units == RSV_UNITS_NM ? "--units" : "the header");
     else if (ds->options.units == RSV_UNITS_ANGSTROM && said && u != RSV_UNITS_ANGSTROM)
-        snprintf(note, note_size, "; Q taken as 1/angstrom (--units; the header says '%.30s')", said);
+        snprintf(note, note_size, "; Q taken as 1/angstrom (--units; the header says '%.30s')",
+                 said);
     return RSV_OK;
 }
 
@@ -203,14 +205,16 @@ static rsv_status choose_named(rsv_dataset *ds, const char *file, size_t line_no
                                char **bases, int n, int fields, const char *header, int pick[4],
                                char *what, size_t what_size);
 
-static rsv_status choose_columns(rsv_dataset *ds, const char *file, size_t line_no,
-                                 char **names, int n, int fields, int pick[4], char *what,
-                                 size_t what_size, double *scale, char *note, size_t note_size)
+static rsv_status choose_columns(rsv_dataset *ds, const char *file, size_t line_no, char **names,
+                                 int n, int fields, int pick[4], char *what, size_t what_size,
+                                 double *scale, char *note, size_t note_size)
 {
     char header[320] = "";
     for (int i = 0; i < n && strlen(header) + 40 < sizeof header; i++)
-        snprintf(header + strlen(header), sizeof header - strlen(header), "%s%.32s", i ? ", " : "", names[i]);
-    char (*base)[64] = n ? calloc((size_t)n, 64) : NULL, (*units)[64] = n ? calloc((size_t)n, 64) : NULL;
+        snprintf(header + strlen(header), sizeof header - strlen(header), "%s%.32s", i ? ", " : "",
+                 names[i]);
+    char(*base)[64] = n ? calloc((size_t)n, 64) : NULL,
+    (*units)[64] = n ? calloc((size_t)n, 64) : NULL;
     char **bases = n ? calloc((size_t)n, sizeof *bases) : NULL;
     if (n && (!base || !units || !bases)) {
         free(base);
@@ -222,12 +226,14 @@ static rsv_status choose_columns(rsv_dataset *ds, const char *file, size_t line_
         name_parts(names[i], base[i], units[i], 64);
         bases[i] = base[i];
     }
-    rsv_status st = choose_named(ds, file, line_no, names, bases, n, fields, header, pick, what, what_size);
+    rsv_status st = choose_named(ds, file, line_no, names, bases, n, fields, header, pick, what,
+                                 what_size);
     if (st == RSV_OK && n) {
         st = header_units(ds, file, units, pick, scale, note, note_size);
     } else if (st == RSV_OK) { /* no header: only --units says */
         *scale = ds->options.units == RSV_UNITS_NM ? 0.1 : 1;
-        snprintf(note, note_size, "%s", *scale != 1 ? "; Q in 1/nm (--units), converted to 1/angstrom" : "");
+        snprintf(note, note_size, "%s",
+                 *scale != 1 ? "; Q in 1/nm (--units), converted to 1/angstrom" : "");
     }
     free(base);
     free(units);
@@ -266,9 +272,10 @@ static rsv_status choose_named(rsv_dataset *ds, const char *file, size_t line_no
                              roles[b], roles[a], pick[a]);
         const int top = pick[0] > pick[1] ? pick[0] : pick[1];
         const int top2 = pick[2] > pick[3] ? pick[2] : pick[3];
-        RSV__FAIL_IF((top > top2 ? top : top2) >= fields, &ds->err, RSV_ERR_FORMAT,
-                     "%s: line %zu: --columns takes field %d (0-based), but the line has %d (0 to %d)",
-                     file, line_no, top > top2 ? top : top2, fields, fields - 1);
+        RSV__FAIL_IF(
+            (top > top2 ? top : top2) >= fields, &ds->err, RSV_ERR_FORMAT,
+            "%s: line %zu: --columns takes field %d (0-based), but the line has %d (0 to %d)", file,
+            line_no, top > top2 ? top : top2, fields, fields - 1);
         char given[4 * RSV__COLUMN_NAME + 8];
         rsv__columns_text(c, given, sizeof given);
         snprintf(what, what_size, "columns %s (--columns)", given);
@@ -329,8 +336,8 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
         line_no++;
         ds->report.bytes_read += consumed;
         if (lr == LINE_IO) {
-            st = rsv__fail(&ds->err, RSV_ERR_IO, "%s: read error at line %zu: %s", file,
-                           line_no, strerror(errno));
+            st = rsv__fail(&ds->err, RSV_ERR_IO, "%s: read error at line %zu: %s", file, line_no,
+                           strerror(errno));
             break;
         }
         if (lr == LINE_BINARY) {
@@ -365,7 +372,7 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
             for (int t = 0; t < n; t++)
                 numeric += parse_number(tokens[t], &v);
             data_lines++;
-            if (numeric == 0) { /* a header of column names, kept for --columns */
+            if (numeric == 0) {                /* a header of column names, kept for --columns */
                 memcpy(header, line, len + 1); /* split already: the names point into it */
                 for (int t = 0; t < n; t++)
                     names[t] = header + (tokens[t] - line);
@@ -377,8 +384,8 @@ rsv_status rsv__load_text(rsv_dataset *ds, const char *file)
         if (fields < 0) {
             char what[4 * RSV__COLUMN_NAME + 64];
             char note[128];
-            st = choose_columns(ds, file, line_no, names, n_names, n, pick, what, sizeof what, &scale,
-                                note, sizeof note);
+            st = choose_columns(ds, file, line_no, names, n_names, n, pick, what, sizeof what,
+                                &scale, note, sizeof note);
             if (st != RSV_OK)
                 break;
             fields = n;

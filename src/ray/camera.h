@@ -93,7 +93,8 @@ RSV_HD static inline void rsv__ray_dir(const rsv__camera *c, int i, int j, doubl
 #define RSV__MASK_TILE 8
 RSV_HD static inline int rsv__mask_live(const unsigned char *live, int tiles_x, int i, int j)
 {
-    return !live || live[(size_t)(j / RSV__MASK_TILE) * (size_t)tiles_x + (size_t)(i / RSV__MASK_TILE)];
+    return !live ||
+           live[(size_t)(j / RSV__MASK_TILE) * (size_t)tiles_x + (size_t)(i / RSV__MASK_TILE)];
 }
 
 /* The inverse of rsv__ray_dir: the (fractional) pixel coordinates (*pi, *pj) whose ray passes
@@ -105,7 +106,8 @@ RSV_HD static inline int rsv__camera_project(const rsv__camera *c, const double 
     const double z = rsv__dot(v, c->f);
     if (!(z > 0))
         return 0;
-    const double x = rsv__dot(v, c->r) / (z * c->tan_half), y = rsv__dot(v, c->u) / (z * c->tan_half);
+    const double x = rsv__dot(v, c->r) / (z * c->tan_half),
+                 y = rsv__dot(v, c->u) / (z * c->tan_half);
     *pi = (x / c->aspect + 1.0) * 0.5 * c->width - 0.5;
     *pj = (1.0 - y) * 0.5 * c->height - 0.5;
     return 1;

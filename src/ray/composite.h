@@ -38,7 +38,7 @@ RSV_HD static inline void rsv__tf_eval(const double *x, const double (*rgba)[4],
         return;
     }
     int lo = 0, hi = n - 1; /* x[lo] <= s < x[hi] */
-    if (n <= 16) { /* the usual few points: counted without a branch on s (x increases) */
+    if (n <= 16) {          /* the usual few points: counted without a branch on s (x increases) */
         for (int k = 1; k < n - 1; k++)
             lo += x[k] <= s;
         hi = lo + 1;
@@ -161,8 +161,8 @@ RSV_HD static inline double rsv__ray_add(const rsv__compositing *cm, rsv__ray_ac
 /* rsv__ray_add for an estimate v (conventions §4's s computed here): a DVR point at or below
  * v_clear is transparent, which leaves C and A as they are, so neither s nor the TF is
  * evaluated for it; the ray's point count and legacy stride change as rsv__ray_add would. */
-RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__ray_acc *a, double v,
-                                               uint32_t nb)
+RSV_HD static inline double rsv__ray_add_value(const rsv__compositing *cm, rsv__ray_acc *a,
+                                               double v, uint32_t nb)
 {
     if (cm->mode != 0 || !(v <= cm->v_clear))
         return rsv__ray_add(cm, a, rsv__normalised(v, cm->inv_log_max), nb);

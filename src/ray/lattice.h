@@ -53,8 +53,9 @@ typedef struct rsv__ray {
 
 /* The ray from the eye along the unit direction d through the bounds [lo, hi]; 0 if it misses
  * them. */
-RSV_HD static inline int rsv__ray_begin_dir(const double d[3], const double eye[3], const double lo[3],
-                                            const double hi[3], double step, rsv__ray *ray)
+RSV_HD static inline int rsv__ray_begin_dir(const double d[3], const double eye[3],
+                                            const double lo[3], const double hi[3], double step,
+                                            rsv__ray *ray)
 {
     for (int a = 0; a < 3; a++) {
         ray->d[a] = d[a];
@@ -82,12 +83,12 @@ RSV_HD static inline int rsv__ray_begin(const rsv__camera *cam, int i, int j, co
  * the largest intensity of the samples within r of it (-1: none), from which a render
  * derives which cells are provably transparent for its transfer function and mode. */
 typedef struct rsv__macrocells {
-    double lo[3];   /* relative coordinates */
-    double size;    /* cell side */
+    double lo[3];    /* relative coordinates */
+    double size;     /* cell side */
     double inv_size; /* 1 / size: a point's cell is found by a product (a rounding's
                         difference at a face is covered by the cells' dilation) */
     int dims[3];
-    float *vmax;    /* dims[0] * dims[1] * dims[2] */
+    float *vmax;         /* dims[0] * dims[1] * dims[2] */
     unsigned char *skip; /* per render: 0 unless every estimate in the cell is transparent;
                             else the cell's reach h (1 .. RSV__SKIP_REACH): every cell
                             within h - 1 of it along each axis is skippable too */
@@ -99,8 +100,8 @@ typedef struct rsv__macrocells {
 } rsv__macrocells;
 
 #define RSV__SKIP_REACH 8 /* the largest reach kept */
-#define RSV__COARSE 4  /* cells a side of a block */
-#define RSV__COARSER 4 /* blocks a side of a super-block */
+#define RSV__COARSE 4     /* cells a side of a block */
+#define RSV__COARSER 4    /* blocks a side of a super-block */
 
 /* The entries of coarse_skip: the blocks, then the super-blocks (the first index of which is
  * the blocks' count). */
@@ -144,7 +145,8 @@ RSV_HD static inline double rsv__block_exit(const rsv__macrocells *mc, const int
  * if it does not meet the box again. The ray to the box's entry is in
  * skippable cells (a rounding's worth across the box's face is covered by the cells'
  * dilation, as at every cell's exit). */
-RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const rsv__ray *ray, double t)
+RSV_HD static inline double rsv__live_entry(const rsv__macrocells *mc, const rsv__ray *ray,
+                                            double t)
 {
     double lo[3], hi[3], tin, tout;
     if (mc->live_lo[0] > mc->live_hi[0])
@@ -181,14 +183,16 @@ RSV_HD static inline double rsv__skippable_until(const rsv__macrocells *mc, cons
     const int sb[3] = {b[0] / RSV__COARSER, b[1] / RSV__COARSER, b[2] / RSV__COARSER};
     const size_t super = rsv__coarse_blocks(mc) +
                          ((size_t)sb[2] * (size_t)mc->coarser_dims[1] + (size_t)sb[1]) *
-                             (size_t)mc->coarser_dims[0] + (size_t)sb[0];
+                             (size_t)mc->coarser_dims[0] +
+                         (size_t)sb[0];
     if (mc->coarse_skip[super]) {
         const int side = RSV__COARSE * RSV__COARSER;
         const int c0[3] = {sb[0] * side, sb[1] * side, sb[2] * side};
         return rsv__block_exit(mc, c0, side, ray);
     }
     const size_t block = ((size_t)b[2] * (size_t)mc->coarse_dims[1] + (size_t)b[1]) *
-                             (size_t)mc->coarse_dims[0] + (size_t)b[0];
+                             (size_t)mc->coarse_dims[0] +
+                         (size_t)b[0];
     if (mc->coarse_skip[block]) {
         const int c0[3] = {b[0] * RSV__COARSE, b[1] * RSV__COARSE, b[2] * RSV__COARSE};
         return rsv__block_exit(mc, c0, RSV__COARSE, ray);
@@ -221,7 +225,9 @@ RSV_HD static inline double rsv__skip_to(const rsv__ray *ray, double k, double t
     double k_next;
     if (texit > t1) {
         k_next = INFINITY;
-    } else if (x >= 0 && x < 4503599627370496.0 /* 2^52 */) { /* ceil by truncation (no SSE4.1 in the baseline) */
+    } else if (
+        x >= 0 &&
+        x < 4503599627370496.0 /* 2^52 */) { /* ceil by truncation (no SSE4.1 in the baseline) */
         k_next = (double)(int64_t)x;
         k_next += k_next < x;
     } else {

@@ -64,7 +64,7 @@ void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__col
                    const void *ctx, double i_max, const char *label)
 {
     cairo_pattern_t *ink = cairo_pattern_reference(cairo_get_source(cr)); /* text colour */
-    for (int py = 0; py < (int)h; py++) { /* top = s 1 */
+    for (int py = 0; py < (int)h; py++) {                                 /* top = s 1 */
         double s = 1 - (py + 0.5) / h, rgb[3];
         colour(ctx, s, rgb);
         cairo_set_source_rgb(cr, rgb[0], rgb[1], rgb[2]);
@@ -101,7 +101,8 @@ void rsv__colorbar(cairo_t *cr, double x, double y, double w, double h, rsv__col
 uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha)
 {
     cairo_surface_flush(surface);
-    const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
+    const int w = cairo_image_surface_get_width(surface),
+              h = cairo_image_surface_get_height(surface);
     const int stride = cairo_image_surface_get_stride(surface);
     const unsigned char *data = cairo_image_surface_get_data(surface);
     const int channels = alpha ? 4 : 3;
@@ -126,11 +127,13 @@ uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha)
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
                                   int alpha, const rsv__png_text *text)
 {
-    const int w = cairo_image_surface_get_width(surface), h = cairo_image_surface_get_height(surface);
+    const int w = cairo_image_surface_get_width(surface),
+              h = cairo_image_surface_get_height(surface);
     const int channels = alpha ? 4 : 3;
     uint8_t *rgb = rsv__surface_pixels(surface, alpha);
     RSV__FAIL_IF(!rgb, err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", w, h);
-    rsv_status st = rsv__png_write(err, path, w, h, channels, rgb, (size_t)w * (size_t)channels, text);
+    rsv_status st = rsv__png_write(err, path, w, h, channels, rgb, (size_t)w * (size_t)channels,
+                                   text);
     free(rgb);
     return st;
 }

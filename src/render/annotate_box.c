@@ -37,10 +37,10 @@ typedef struct layout {
 /* The part of one axis's edge that is drawn, ticked and named. */
 typedef struct edge_view {
     int ok;
-    double p0[3], p1[3]; /* the edge's ends, relative to the field's origin */
-    double t0, t1;       /* its visible part: p0 + t (p1 - p0), t in [t0, t1] */
+    double p0[3], p1[3];   /* the edge's ends, relative to the field's origin */
+    double t0, t1;         /* its visible part: p0 + t (p1 - p0), t in [t0, t1] */
     double x0, y0, x1, y1; /* that part on screen */
-    double nx, ny;       /* the side its labels go: away from the box's centre */
+    double nx, ny;         /* the side its labels go: away from the box's centre */
     double ticks[64];
     char text[64][32];
     double tw[64], th[64];
@@ -86,8 +86,10 @@ static int clip_segment(const rsv__camera *c, const double p0[3], const double p
     const double tx = c->tan_half * c->aspect, ty = c->tan_half;
     const double extent = fmax(fabs(a[2]), fabs(b[2])), near = 1e-9 * (extent > 0 ? extent : 1);
     /* g(t) <= 0 for: near - z, x - z tx, -x - z tx, y - z ty, -y - z ty */
-    const double g0[5] = {near - a[2], a[0] - a[2] * tx, -a[0] - a[2] * tx, a[1] - a[2] * ty, -a[1] - a[2] * ty};
-    const double g1[5] = {near - b[2], b[0] - b[2] * tx, -b[0] - b[2] * tx, b[1] - b[2] * ty, -b[1] - b[2] * ty};
+    const double g0[5] = {near - a[2], a[0] - a[2] * tx, -a[0] - a[2] * tx, a[1] - a[2] * ty,
+                          -a[1] - a[2] * ty};
+    const double g1[5] = {near - b[2], b[0] - b[2] * tx, -b[0] - b[2] * tx, b[1] - b[2] * ty,
+                          -b[1] - b[2] * ty};
     double lo = 0, hi = 1;
     for (int k = 0; k < 5; k++) {
         const double d = g1[k] - g0[k];
@@ -143,7 +145,8 @@ static rect text_rect(cairo_t *cr, double x, double y, double ax, double ay, con
 static int segment_meets(const double s[4], rect q)
 {
     const double dx = s[2] - s[0], dy = s[3] - s[1];
-    const double p[4] = {-dx, dx, -dy, dy}, v[4] = {s[0] - q.x0, q.x1 - s[0], s[1] - q.y0, q.y1 - s[1]};
+    const double p[4] = {-dx, dx, -dy, dy},
+                 v[4] = {s[0] - q.x0, q.x1 - s[0], s[1] - q.y0, q.y1 - s[1]};
     double lo = 0, hi = 1;
     for (int k = 0; k < 4; k++) {
         if (p[k] == 0) {
@@ -237,8 +240,8 @@ static int edge_ticks(double qa, double qb, int target, const double *base, int 
 
 /* The box's edge from corner b along axis a (bit a of b clear): its ends p0, p1 (relative),
  * the part of it in view (t0..t1) and that part on screen s = x0, y0, x1, y1; 0 if none. */
-static int visible_edge(const rsv_renderer *r, int b, int a, double p0[3], double p1[3],
-                        double *t0, double *t1, double s[4])
+static int visible_edge(const rsv_renderer *r, int b, int a, double p0[3], double p1[3], double *t0,
+                        double *t1, double s[4])
 {
     double q0[3], q1[3];
     corner(r, b, p0);
@@ -258,28 +261,35 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
     double best = -1, longest = 0;
     e->ok = 0;
     for (int pass = 0; pass < 2; pass++) /* the longest visible part first, then the choice */
-    for (int b = 0; b < 8; b++) { /* the four edges along axis a start at corners with bit a clear */
-        double p0[3], p1[3], t0, t1, sg[4];
-        if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
-            continue;
-        const double x0 = sg[0], y0 = sg[1], x1 = sg[2], y1 = sg[3];
-        const double len = hypot(x1 - x0, y1 - y0);
-        if (pass == 0) {
-            longest = len > longest ? len : longest;
-            continue;
-        }
-        /* of the edges at least a third as long as the longest on screen (not a sliver in a
+        for (int b = 0; b < 8;
+             b++) { /* the four edges along axis a start at corners with bit a clear */
+            double p0[3], p1[3], t0, t1, sg[4];
+            if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
+                continue;
+            const double x0 = sg[0], y0 = sg[1], x1 = sg[2], y1 = sg[3];
+            const double len = hypot(x1 - x0, y1 - y0);
+            if (pass == 0) {
+                longest = len > longest ? len : longest;
+                continue;
+            }
+            /* of the edges at least a third as long as the longest on screen (not a sliver in a
          * corner), the one farthest out */
-        if (len < MIN_EDGE_PX || len < longest / 3)
-            continue;
-        const double d = hypot(0.5 * (x0 + x1) - cx, 0.5 * (y0 + y1) - cy);
-        if (d > best) {
-            best = d;
-            *e = (edge_view){.ok = 1, .t0 = t0, .t1 = t1, .x0 = x0, .y0 = y0, .x1 = x1, .y1 = y1};
-            memcpy(e->p0, p0, sizeof p0);
-            memcpy(e->p1, p1, sizeof p1);
+            if (len < MIN_EDGE_PX || len < longest / 3)
+                continue;
+            const double d = hypot(0.5 * (x0 + x1) - cx, 0.5 * (y0 + y1) - cy);
+            if (d > best) {
+                best = d;
+                *e = (edge_view){.ok = 1,
+                                 .t0 = t0,
+                                 .t1 = t1,
+                                 .x0 = x0,
+                                 .y0 = y0,
+                                 .x1 = x1,
+                                 .y1 = y1};
+                memcpy(e->p0, p0, sizeof p0);
+                memcpy(e->p1, p1, sizeof p1);
+            }
         }
-    }
     if (!e->ok)
         return;
     const double len = hypot(e->x1 - e->x0, e->y1 - e->y0);
@@ -311,23 +321,25 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
 static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view *e)
 {
     char label[96];
-    snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r->field->units);
+    snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r -> field -> units);
     static const double along[5] = {0.5, 0.3, 0.7, 0.15, 0.85};
     const double gap = e->reach + 6 > 24 ? e->reach + 6 : 24;
     for (int cross = 0; cross < 2; cross++) /* off every edge if it can be, else over one */
-    for (int side = 1; side >= -1; side -= 2)
-        for (int k = 0; k < 5; k++) {
-            const double px = e->x0 + along[k] * (e->x1 - e->x0), py = e->y0 + along[k] * (e->y1 - e->y0);
-            const double nx = side * e->nx, ny = side * e->ny;
-            const double x = px + (side > 0 ? gap : 12) * nx, y = py + (side > 0 ? gap : 12) * ny;
-            const rect q = text_rect(L->cr, x, y, anchor(nx), anchor(ny), label);
-            if (!fits(L, q, "xyz"[a], cross))
-                continue;
-            halo_text(L->cr, x, y, anchor(nx), anchor(ny), label, 1, 0.9, 0.4);
-            const double seg[4] = {e->x0, e->y0, e->x1, e->y1};
-            place(L, q, L->names, "xyz"[a], label, NAN, seg, 4);
-            return;
-        }
+        for (int side = 1; side >= -1; side -= 2)
+            for (int k = 0; k < 5; k++) {
+                const double px = e->x0 + along[k] * (e->x1 - e->x0),
+                             py = e->y0 + along[k] * (e->y1 - e->y0);
+                const double nx = side * e->nx, ny = side * e->ny;
+                const double x = px + (side > 0 ? gap : 12) * nx,
+                             y = py + (side > 0 ? gap : 12) * ny;
+                const rect q = text_rect(L->cr, x, y, anchor(nx), anchor(ny), label);
+                if (!fits(L, q, "xyz"[a], cross))
+                    continue;
+                halo_text(L->cr, x, y, anchor(nx), anchor(ny), label, 1, 0.9, 0.4);
+                const double seg[4] = {e->x0, e->y0, e->x1, e->y1};
+                place(L, q, L->names, "xyz"[a], label, NAN, seg, 4);
+                return;
+            }
 }
 
 /* Tick marks on the edge's visible part and the labels that fit; returns how many labels. */
@@ -355,7 +367,7 @@ static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view 
         cairo_set_source_rgb(L->cr, 1, 1, 1);
         cairo_set_line_width(L->cr, 1);
         const double at[2] = {x, y};
-        place(L, q, L->ticks, "xyz"[a], e->text[k], e->ticks[k], at, 2);
+        place(L, q, L->ticks, "xyz"[a], e -> text[k], e -> ticks[k], at, 2);
         labelled++;
     }
     return labelled;
@@ -403,7 +415,8 @@ static void scale_bar(const rsv_renderer *r, layout *L, cJSON *record)
     char value[32], at[32], label[128];
     rsv__format_tick(step, step, value, sizeof value);
     snprintf(at, sizeof at, "%.3g", depth);
-    snprintf(label, sizeof label, "%s %s at %s %s from the eye", value, r->field->units, at, r->field->units);
+    snprintf(label, sizeof label, "%s %s at %s %s from the eye", value, r->field->units, at,
+             r->field->units);
     const rect q = text_rect(L->cr, x0, y - 8, 0, 1, label);
     halo_text(L->cr, x0, y - 8, 0, 1, label, 1, 1, 1);
     if (L->n < MAX_LABELS) {

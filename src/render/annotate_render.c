@@ -8,8 +8,8 @@
 #include <string.h>
 
 #include "annotate.h"
-#include "view_json.h"
 #include "renderer.h"
+#include "view_json.h"
 
 #define BAR_MARGIN 150 /* the colour bar's column, right of the image's margin */
 #define LINE_MARGIN 26 /* the settings line, below */

@@ -29,16 +29,16 @@ static int read_numbers(const char *line, double *v, int max)
     }
 }
 
-rsv_status rsv_camera_path_load(const char *path, rsv_camera_key **out, size_t *count,
-                                char *error, size_t size)
+rsv_status rsv_camera_path_load(const char *path, rsv_camera_key **out, size_t *count, char *error,
+                                size_t size)
 {
-#define FAIL(st, ...)                           \
-    do {                                        \
-        if (error && size)                      \
-            snprintf(error, size, __VA_ARGS__); \
-        free(keys);                             \
-        fclose(f);                              \
-        return st;                              \
+#define FAIL(st, ...)                                                                              \
+    do {                                                                                           \
+        if (error && size)                                                                         \
+            snprintf(error, size, __VA_ARGS__);                                                    \
+        free(keys);                                                                                \
+        fclose(f);                                                                                 \
+        return st;                                                                                 \
     } while (0)
     FILE *f = fopen(path, "r");
     if (!f) {
@@ -82,8 +82,8 @@ rsv_status rsv_camera_path_load(const char *path, rsv_camera_key **out, size_t *
         } else {
             if (got != 1 || v[0] != floor(v[0]) || v[0] < 0 || v[0] > 1e6)
                 FAIL(RSV_ERR_FORMAT,
-                     "%s: line %zu: expected the frame count to the next key (0 to 1000000)",
-                     path, line_no);
+                     "%s: line %zu: expected the frame count to the next key (0 to 1000000)", path,
+                     line_no);
             keys[n - 1].frames_to_next = (int)v[0];
         }
         want_key = !want_key;
@@ -120,7 +120,7 @@ static void slerp(const double a[3], const double b[3], double t, double out[3])
         memcpy(out, a, 3 * sizeof *a);
         return;
     }
-    double axis_b[3]; /* b's part orthogonal to a */
+    double axis_b[3];          /* b's part orthogonal to a */
     if (M_PI - angle < 1e-9) { /* opposite: turn about the camera's up vector */
         rsv__camera cam;
         const double zero[3] = {0, 0, 0};
@@ -180,10 +180,12 @@ void rsv_camera_orbit_about(const double centre[3], const double axis[3], const 
         for (int a = 0; a < 3; a++)
             k[a] /= n;
     }
-    const double angle = 2 * M_PI * frame / (frames > 0 ? frames : 1), c = cos(angle), s = sin(angle);
+    const double angle = 2 * M_PI * frame / (frames > 0 ? frames : 1), c = cos(angle),
+                 s = sin(angle);
     const double v[3] = {eye0[0] - centre[0], eye0[1] - centre[1], eye0[2] - centre[2]};
     const double kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
-    const double kxv[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]};
+    const double kxv[3] = {k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2],
+                           k[0] * v[1] - k[1] * v[0]};
     for (int a = 0; a < 3; a++) { /* Rodrigues' rotation */
         eye[a] = centre[a] + v[a] * c + kxv[a] * s + k[a] * kv * (1 - c);
         forward[a] = centre[a] - eye[a];

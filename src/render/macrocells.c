@@ -64,7 +64,8 @@ rsv_status rsv__macrocells_build(rsv__macrocells *mc, rsv__error *err, const rsv
         for (int z = c0[2]; z <= c1[2]; z++)
             for (int y = c0[1]; y <= c1[1]; y++)
                 for (int x = c0[0]; x <= c1[0]; x++) {
-                    size_t c = ((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x;
+                    size_t c = ((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] +
+                               (size_t)x;
                     if (ix->v[i] > mc->vmax[c])
                         mc->vmax[c] = ix->v[i];
                 }
@@ -98,11 +99,13 @@ void rsv__macrocells_mark(rsv__macrocells *mc, double clear, int exact, int boun
     for (int z = 0; z < mc->dims[2]; z++)
         for (int y = 0; y < mc->dims[1]; y++)
             for (int x = 0; x < mc->dims[0]; x++)
-                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] + (size_t)x]) {
+                if (!mc->skip[((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] +
+                              (size_t)x]) {
                     const int b[3] = {x / RSV__COARSE, y / RSV__COARSE, z / RSV__COARSE};
                     mc->coarse_skip[((size_t)b[2] * (size_t)cd[1] + (size_t)b[1]) * (size_t)cd[0] +
                                     (size_t)b[0]] = 0;
-                    super[((size_t)(b[2] / RSV__COARSER) * (size_t)sd[1] + (size_t)(b[1] / RSV__COARSER)) *
+                    super[((size_t)(b[2] / RSV__COARSER) * (size_t)sd[1] +
+                           (size_t)(b[1] / RSV__COARSER)) *
                               (size_t)sd[0] +
                           (size_t)(b[0] / RSV__COARSER)] = 0;
                     const int c[3] = {x, y, z};

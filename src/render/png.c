@@ -1,11 +1,11 @@
 /* png.c — PNG files through libpng. */
 #include <errno.h>
-#include <unistd.h>
 #include <png.h>
 #include <setjmp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "../io/atomic_file.h"
 #include "png.h"
@@ -123,12 +123,10 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
 rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
                           const uint8_t *pixels, size_t stride, const rsv__png_text *text)
 {
-    RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err,
-                 RSV_ERR_ARGUMENT, "%s: image size %dx%d is not 1 to 65535 a side", path, width,
-                 height);
-    RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err,
-                 RSV_ERR_ARGUMENT, "PNG: %d channels",
-                 channels);
+    RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err, RSV_ERR_ARGUMENT,
+                 "%s: image size %dx%d is not 1 to 65535 a side", path, width, height);
+    RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err, RSV_ERR_ARGUMENT,
+                 "PNG: %d channels", channels);
     if (strcmp(path, "-") == 0) { /* standard output: a pipe, written as it comes */
         const int fd = dup(STDOUT_FILENO);
         FILE *so = fd >= 0 ? fdopen(fd, "wb") : NULL;
@@ -138,9 +136,11 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
             return rsv__fail(err, RSV_ERR_IO, "standard output: cannot write: %s", strerror(errno));
         }
         png_failure failure = {""};
-        const int rc = write_stream(so, NULL, 6, width, height, channels, pixels, stride, text, &failure);
+        const int rc = write_stream(so, NULL, 6, width, height, channels, pixels, stride, text,
+                                    &failure);
         const int close_rc = fclose(so);
-        RSV__FAIL_IF(rc != 0 || close_rc != 0, err, RSV_ERR_IO, "standard output: writing the PNG failed: %s",
+        RSV__FAIL_IF(rc != 0 || close_rc != 0, err, RSV_ERR_IO,
+                     "standard output: writing the PNG failed: %s",
                      rc != 0 ? failure.message : strerror(errno));
         return RSV_OK;
     }
@@ -179,9 +179,9 @@ rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
     return RSV_OK;
 }
 
-rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pixels,
-                          size_t stride, int level, const char *key, const char *text,
-                          uint8_t **png, size_t *length, char *error, size_t size)
+rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pixels, size_t stride,
+                          int level, const char *key, const char *text, uint8_t **png,
+                          size_t *length, char *error, size_t size)
 {
     rsv__error err;
     rsv__error_clear(&err);
@@ -194,8 +194,8 @@ rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pi
     else if (channels != 3 && channels != 4)
         st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: %d channels (3: RGB, 4: RGBA)", channels);
     else if (!pixels || stride < (size_t)width * (size_t)channels)
-        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: rows %zu bytes apart hold fewer than %d pixels",
-                       stride, width);
+        st = rsv__fail(&err, RSV_ERR_ARGUMENT,
+                       "PNG: rows %zu bytes apart hold fewer than %d pixels", stride, width);
     else if (level < 0 || level > 9)
         st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: zlib level %d is not 0 to 9", level);
     else {
@@ -215,7 +215,7 @@ static int find_text(const png_text *t, int n, const char *key, char **out)
         if (strcmp(t[i].key, key) != 0)
             continue;
         const size_t len = t[i].compression >= PNG_ITXT_COMPRESSION_NONE ? t[i].itxt_length
-                                                                          : t[i].text_length;
+                                                                         : t[i].text_length;
         *out = malloc(len + 1);
         if (*out) {
             memcpy(*out, t[i].text, len);

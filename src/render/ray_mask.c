@@ -9,7 +9,8 @@
  * from orthonormal (which the projection assumes), scaled by the image's extent. */
 static double margin_of(const rsv__camera *c)
 {
-    double dev = fabs(rsv__dot(c->f, c->u)) + fabs(rsv__dot(c->f, c->r)) + fabs(rsv__dot(c->u, c->r));
+    double dev = fabs(rsv__dot(c->f, c->u)) + fabs(rsv__dot(c->f, c->r)) +
+                 fabs(rsv__dot(c->u, c->r));
     const double *axes[3] = {c->f, c->u, c->r};
     for (int a = 0; a < 3; a++)
         dev += fabs(rsv__dot(axes[a], axes[a]) - 1);
@@ -49,7 +50,8 @@ static size_t live_boxes(const box_level *l, size_t stop)
     for (int z = l->lo[2]; z <= l->hi[2]; z++)
         for (int y = l->lo[1]; y <= l->hi[1]; y++)
             for (int x = l->lo[0]; x <= l->hi[0]; x++) {
-                n += !l->flags[((size_t)z * (size_t)l->bd[1] + (size_t)y) * (size_t)l->bd[0] + (size_t)x];
+                n += !l->flags[((size_t)z * (size_t)l->bd[1] + (size_t)y) * (size_t)l->bd[0] +
+                               (size_t)x];
                 if (n > stop)
                     return n;
             }
@@ -97,7 +99,8 @@ static int mark_box(unsigned char *live, int tiles_x, const rsv__camera *cam, do
     if (!(imax >= 0 && jmax >= 0 && imin <= W - 1 && jmin <= H - 1))
         return 1; /* off the image */
     const int i0 = imin > 0 ? (int)imin : 0, j0 = jmin > 0 ? (int)jmin : 0;
-    const int i1 = imax < W - 1 ? (int)imax : (int)W - 1, j1 = jmax < H - 1 ? (int)jmax : (int)H - 1;
+    const int i1 = imax < W - 1 ? (int)imax : (int)W - 1,
+              j1 = jmax < H - 1 ? (int)jmax : (int)H - 1;
     for (int tj = j0 / RSV__MASK_TILE; tj <= j1 / RSV__MASK_TILE; tj++)
         memset(live + (size_t)tj * (size_t)tiles_x + (size_t)(i0 / RSV__MASK_TILE), 1,
                (size_t)(i1 / RSV__MASK_TILE - i0 / RSV__MASK_TILE + 1));
@@ -143,7 +146,8 @@ void rsv__ray_mask_build(rsv__ray_mask *m, const rsv__macrocells *mc, const rsv_
     for (int z = l.lo[2]; z <= l.hi[2]; z++)
         for (int y = l.lo[1]; y <= l.hi[1]; y++)
             for (int x = l.lo[0]; x <= l.hi[0]; x++) {
-                if (l.flags[((size_t)z * (size_t)l.bd[1] + (size_t)y) * (size_t)l.bd[0] + (size_t)x])
+                if (l.flags[((size_t)z * (size_t)l.bd[1] + (size_t)y) * (size_t)l.bd[0] +
+                            (size_t)x])
                     continue;
                 const int b[3] = {x, y, z};
                 double lo[3], hi[3];

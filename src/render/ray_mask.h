@@ -16,15 +16,15 @@
 
 #include "../ray/lattice.h"
 
-#define RSV__MASK_BOXES (1 << 16)  /* the most boxes projected for one mask */
+#define RSV__MASK_BOXES (1 << 16) /* the most boxes projected for one mask */
 
 typedef struct rsv__ray_mask {
     const unsigned char *live; /* tiles_x * tiles_y flags, row-major (rsv__mask_live), or NULL:
                                   every ray is live */
     int tiles_x, tiles_y;
-    unsigned char *buf;  /* live's memory, kept between masks */
+    unsigned char *buf; /* live's memory, kept between masks */
     size_t capacity;
-    int box_cells;       /* the boxes' side in macrocells (RSV__COARSE or a super-block's; 0:
+    int box_cells; /* the boxes' side in macrocells (RSV__COARSE or a super-block's; 0:
                             none projected) */
 } rsv__ray_mask;
 

@@ -1,8 +1,8 @@
 /* renderer.c — a renderer's set-up (conventions §5-§6): its parameters checked, the camera,
  * the macrocells of exact empty-space skipping marked for the TF and mode, the device it
  * renders on; the ray trace and the PNG it writes. The rays and images: march.c. */
-#include <errno.h>
 #include <cjson/cJSON.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,10 +13,10 @@
 
 #include <pthread.h>
 
-#include "../gpu/gpu.h"
 #include "../gpu/device_field.h"
-#include "gpu_scene.h"
+#include "../gpu/gpu.h"
 #include "../io/atomic_file.h"
+#include "gpu_scene.h"
 #include "png.h"
 #include "ray_lists.h"
 #include "renderer.h"
@@ -165,7 +165,8 @@ static double clear_intensity(const rsv_tf *tf, double inv_log_max)
     if (s0 >= 1)
         return INFINITY;
     double v = exp(s0 / inv_log_max) * (1 - 1e-9);
-    for (int tries = 0; v > 1 && rsv__tf_max_alpha(tf, 0, rsv__normalised(v, inv_log_max)) != 0; tries++)
+    for (int tries = 0; v > 1 && rsv__tf_max_alpha(tf, 0, rsv__normalised(v, inv_log_max)) != 0;
+         tries++)
         v = tries < 64 ? v * (1 - 1e-9) : 1;
     return v > 1 ? v : 1; /* values <= 1 have s = 0 */
 }
@@ -237,7 +238,8 @@ static rsv_status choose_device(rsv_renderer *r)
         if (st == RSV_OK)
             st = rsv__gpu_prepare(r->gpu, &r->err, &sc, samples, r->marking);
         /* AUTO: the first GPU set-up of the process is checked against the CPU */
-        if (st == RSV_OK && (r->p.device == RSV_DEVICE_CUDA || rsv__gpu_check(r, why, sizeof why))) {
+        if (st == RSV_OK &&
+            (r->p.device == RSV_DEVICE_CUDA || rsv__gpu_check(r, why, sizeof why))) {
             d->device = RSV_DEVICE_CUDA;
             rsv_cuda_available(d->name, sizeof d->name);
             rsv__gpu_samples_stats(samples, &d->upload_bytes, &d->upload_seconds);
@@ -247,7 +249,8 @@ static rsv_status choose_device(rsv_renderer *r)
             snprintf(why, sizeof why, "%s", r->err.message);
     }
     if (r->p.device == RSV_DEVICE_CUDA)
-        return rsv__fail(&r->err, st == RSV_ERR_NOMEM || st == RSV_ERR_DEVICE ? st : RSV_ERR_UNSUPPORTED,
+        return rsv__fail(&r->err,
+                         st == RSV_ERR_NOMEM || st == RSV_ERR_DEVICE ? st : RSV_ERR_UNSUPPORTED,
                          "cannot render on the GPU: %s", why);
     rsv__error_clear(&r->err);
     static const char tail[] = "; rendering on the CPU"; /* kept whatever the reason's length */
@@ -281,17 +284,24 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS && params->step > 0, &r->err,
                  RSV_ERR_ARGUMENT,
                  "STEP_SIZE %g is too small for the data: %.3g points along the bounds' diagonal "
-                 "(at most %.3g)", r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
+                 "(at most %.3g)",
+                 r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS);
     RSV__FAIL_IF(diagonal / r->step > RSV__MAX_RAY_POINTS, &r->err, RSV_ERR_ARGUMENT,
                  "the radius %g is too small for the data: its step (radius / 2 = %g) puts %.3g "
                  "points along the bounds' diagonal (at most %.3g; a radius of at least %.3g)",
                  field->params.radius, r->step, diagonal / r->step, (double)RSV__MAX_RAY_POINTS,
                  2 * diagonal / RSV__MAX_RAY_POINTS);
     r->inv_log_max = field->i_max > 1 ? 1 / log(field->i_max) : 0;
-    r->comp = (rsv__compositing){(int)params->mode, params->skip == RSV_SKIP_LEGACY,
-                                 params->opacity_threshold, params->step_factor,
-                                 params->step_limit, tf->n, tf->x, (const double(*)[4])tf->rgba,
-                                 r->inv_log_max, clear_intensity(tf, r->inv_log_max)};
+    r->comp = (rsv__compositing){(int)params->mode,
+                                 params->skip == RSV_SKIP_LEGACY,
+                                 params->opacity_threshold,
+                                 params->step_factor,
+                                 params->step_limit,
+                                 tf->n,
+                                 tf->x,
+                                 (const double(*)[4])tf->rgba,
+                                 r->inv_log_max,
+                                 clear_intensity(tf, r->inv_log_max)};
     for (int a = 0; a < 3; a++) {
         r->lo[a] = field->lo[a] - field->origin[a];
         r->hi[a] = field->hi[a] - field->origin[a];
@@ -334,15 +344,16 @@ rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const d
         rel[a] = eye[a] - r->field->origin[a];
     }
     if (r->cam.width == r->p.width && r->cam.height == r->p.height && fov_deg == r->p.fov_deg &&
-        memcmp(rel, r->cam.eye, sizeof rel) == 0 && memcmp(forward, r->forward, sizeof r->forward) == 0) {
+        memcmp(rel, r->cam.eye, sizeof rel) == 0 &&
+        memcmp(forward, r->forward, sizeof r->forward) == 0) {
         /* the view rsv_renderer_camera reports: kept as it is (normalising its unit forward
          * vector again could move it by an ulp), and computed anew at the next render */
         invalidate_view(r);
         return RSV_OK;
     }
     rsv__camera cam;
-    RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height),
-                 &r->err, RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
+    RSV__FAIL_IF(!rsv__camera_init(&cam, rel, forward, fov_deg, r->p.width, r->p.height), &r->err,
+                 RSV_ERR_ARGUMENT, "the forward vector is zero: the camera looks nowhere");
     r->cam = cam;
     invalidate_view(r);
     memcpy(r->eye, eye, sizeof r->eye);
@@ -396,4 +407,3 @@ rsv_status rsv_renderer_write_png(rsv_renderer *r, const uint8_t *rgba, const ch
     cJSON_free(view);
     return st;
 }
-

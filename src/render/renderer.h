@@ -5,9 +5,9 @@
 #include <stdatomic.h>
 
 #include "../interp/field.h"
+#include "../ray/walk.h"
 #include "macrocells.h"
 #include "ray_mask.h"
-#include "../ray/walk.h"
 #include "tf.h"
 
 /* What comparisons and tests change of a renderer, in one place, read from the environment
@@ -15,10 +15,10 @@
  * RSV_LISTS=0 marches always, RSV_LISTS=1 takes the image-order lists wherever they serve
  * (any image size); RSV_TF_LUT=0 computes DVR's colours from log and the TF, not the table. */
 typedef struct rsv__render_debug {
-    int lists;       /* -1 the lists where they pay (the default), 0 never, 1 wherever usable */
-    int tf_lut;      /* 1 the table of DVR colours where it holds (the default), 0 never */
-    int mask;        /* 1 the ray mask (the default), 0 every ray marched as if it were live */
-    int lists_fault; /* 0, or the lists' second tile fails (1 out of memory, 2 too big), or
+    int lists;          /* -1 the lists where they pay (the default), 0 never, 1 wherever usable */
+    int tf_lut;         /* 1 the table of DVR colours where it holds (the default), 0 never */
+    int mask;           /* 1 the ray mask (the default), 0 every ray marched as if it were live */
+    int lists_fault;    /* 0, or the lists' second tile fails (1 out of memory, 2 too big), or
                         3: finding the samples exact skipping keeps runs out of memory */
     int lists_used;     /* out: 1 if the last level rendered came from the lists */
     int lists_lut_used; /* out: 1 if its DVR colours came from the table (tf_lut.h) */
@@ -40,21 +40,21 @@ struct rsv_renderer {
     rsv__macrocells mc;
     uint64_t mc_field; /* the field build (rsv_field.id) and step the macrocells are of */
     double mc_step;
-    struct {           /* what the macrocells' skip flags were marked for (mark_skippable) */
+    struct { /* what the macrocells' skip flags were marked for (mark_skippable) */
         int valid, skip, mode, tf_n;
         double tf[RSV_TF_MAX_POINTS][2]; /* the TF's x and alpha: its colours do not matter */
     } marked;
-    uint64_t marking;      /* the skip flags' generation: + 1 at each marking (the GPU's copy
+    uint64_t marking;         /* the skip flags' generation: + 1 at each marking (the GPU's copy
                               is of one; a new view that keeps the flags sends none) */
-    rsv__ray_mask mask;    /* the pixels whose rays can meet a cell not skippable */
-    int mask_valid;        /* 0 (and mask.live NULL) after a new camera, setup or
+    rsv__ray_mask mask;       /* the pixels whose rays can meet a cell not skippable */
+    int mask_valid;           /* 0 (and mask.live NULL) after a new camera, setup or
                               rsv__renderer_use_mask: built before the next render */
     struct rsv__lists *lists; /* lists/'s samples of the current view (NULL until used) */
     rsv__render_debug debug;
-    char *view_note;       /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
+    char *view_note; /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
     atomic_int cancel;
     int ready;
-    struct rsv__gpu *gpu;  /* the CUDA backend, opened at the first setup that uses it */
+    struct rsv__gpu *gpu;   /* the CUDA backend, opened at the first setup that uses it */
     rsv_device_info device; /* .device: where this setup renders */
 };
 

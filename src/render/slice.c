@@ -27,8 +27,8 @@ static rsv_status check_slice(rsv__error *err, const rsv_slice_params *p)
 {
     RSV__FAIL_IF(p->width < 1 || p->height < 1 || p->width > SLICE_MAX_SIDE ||
                      p->height > SLICE_MAX_SIDE,
-                 err, RSV_ERR_ARGUMENT, "slice size %dx%d: each side must be 1 to %d",
-                 p->width, p->height, SLICE_MAX_SIDE);
+                 err, RSV_ERR_ARGUMENT, "slice size %dx%d: each side must be 1 to %d", p->width,
+                 p->height, SLICE_MAX_SIDE);
     double nu = 0, nv = 0;
     for (int a = 0; a < 3; a++) {
         RSV__FAIL_IF(!isfinite(p->origin[a]) || !isfinite(p->u[a]) || !isfinite(p->v[a]), err,
@@ -154,7 +154,8 @@ cairo_surface_t *rsv__slice_figure(rsv_field *f, const rsv_slice_params *p, cons
     const int zoom = big >= 400 ? 1 : (400 + big - 1) / big; /* small slices drawn larger */
     const int w = p->width * zoom, h = p->height * zoom;
     const int left = 100, right = 150, top = 56, bottom = 64;
-    cairo_surface_t *field_img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, p->width, p->height);
+    cairo_surface_t *field_img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, p->width,
+                                                            p->height);
     cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w + left + right,
                                                       h + top + bottom);
     if (cairo_surface_status(field_img) != CAIRO_STATUS_SUCCESS ||

@@ -7,11 +7,11 @@
 #include <string.h>
 
 #include "../io/atomic_file.h"
-#include "colormap.h"
+#include "../io/settings.h"
 #include "../ray/composite.h"
+#include "colormap.h"
 #include "rsv.h"
 #include "tf.h"
-#include "../io/settings.h"
 
 #define RAMP_START 0.15
 #define COLORMAP_POINTS 65
@@ -37,8 +37,8 @@ static rsv_status validate(rsv__error *err, const char *where, int n, const doub
         RSV__FAIL_IF(!(x[k] >= 0 && x[k] <= 1), err, RSV_ERR_ARGUMENT,
                      "%s: point %d: x = %g is outside [0, 1]", where, k + 1, x[k]);
         RSV__FAIL_IF(k > 0 && !(x[k] > x[k - 1]), err, RSV_ERR_ARGUMENT,
-                     "%s: point %d: x = %g is not greater than the previous %g", where, k + 1,
-                     x[k], x[k - 1]);
+                     "%s: point %d: x = %g is not greater than the previous %g", where, k + 1, x[k],
+                     x[k - 1]);
         for (int c = 0; c < 4; c++)
             RSV__FAIL_IF(!(rgba[k][c] >= 0 && rgba[k][c] <= 1), err, RSV_ERR_ARGUMENT,
                          "%s: point %d: channel %d = %g is outside [0, 1]", where, k + 1, c + 1,
@@ -156,7 +156,8 @@ rsv_status rsv_tf_parse(rsv_tf *tf, const char *text, size_t length, const char 
         name = "color.txt";
     RSV__FAIL_IF(length == 0, &tf->err, RSV_ERR_FORMAT, "%s: no colour lines", name);
     FILE *f = fmemopen((void *)text, length, "r");
-    RSV__FAIL_IF(!f, &tf->err, RSV_ERR_NOMEM, "%s: cannot read the text: %s", name, strerror(errno));
+    RSV__FAIL_IF(!f, &tf->err, RSV_ERR_NOMEM, "%s: cannot read the text: %s", name,
+                 strerror(errno));
     rsv_status st = rsv__tf_read_stream(tf, f, name, color_bands);
     fclose(f);
     return st;
@@ -205,10 +206,12 @@ rsv_status rsv__tf_read_stream(rsv_tf *tf, FILE *f, const char *path, int color_
         if (count != 4 && count != 5) {
             st = count > 5 ? rsv__fail(&tf->err, RSV_ERR_FORMAT,
                                        "%s: line %zu: expected 'x r g b a' or 'r g b a', found "
-                                       "more than 5 numbers", path, line_no)
+                                       "more than 5 numbers",
+                                       path, line_no)
                            : rsv__fail(&tf->err, RSV_ERR_FORMAT,
                                        "%s: line %zu: expected 'x r g b a' or 'r g b a', found "
-                                       "%d numbers", path, line_no, count);
+                                       "%d numbers",
+                                       path, line_no, count);
             break;
         }
         if (form == 0)
@@ -244,8 +247,8 @@ rsv_status rsv__tf_read_stream(rsv_tf *tf, FILE *f, const char *path, int color_
             break;
         }
         if (count == 5 && !(px[n] >= 0 && px[n] <= 1)) {
-            st = rsv__fail(&tf->err, RSV_ERR_FORMAT, "%s: line %zu: x = %g is outside [0, 1]",
-                           path, line_no, px[n]);
+            st = rsv__fail(&tf->err, RSV_ERR_FORMAT, "%s: line %zu: x = %g is outside [0, 1]", path,
+                           line_no, px[n]);
             break;
         }
         n++;
@@ -254,8 +257,8 @@ rsv_status rsv__tf_read_stream(rsv_tf *tf, FILE *f, const char *path, int color_
         st = rsv__fail(&tf->err, RSV_ERR_FORMAT, "%s: no colour lines", path);
     if (st == RSV_OK && form == 4) {
         if (color_bands > 0 && n != color_bands)
-            st = rsv__fail(&tf->err, RSV_ERR_FORMAT,
-                           "%s: %d colour lines, but COLOR_BANDS is %d", path, n, color_bands);
+            st = rsv__fail(&tf->err, RSV_ERR_FORMAT, "%s: %d colour lines, but COLOR_BANDS is %d",
+                           path, n, color_bands);
         for (int k = 0; k < n; k++)
             px[k] = n > 1 ? (double)k / (n - 1) : 0;
     }

@@ -42,9 +42,12 @@ static double bound_for(const rsv__compositing *cm, int bits, double L)
         double kx[RSV_TF_MAX_POINTS + 1], kd[RSV_TF_MAX_POINTS + 1], steepest = 0;
         int m = 0;
         for (int k = 0; k < n; k++) {
-            const double left = k > 0 ? (cm->tf_rgba[k][c] - cm->tf_rgba[k - 1][c]) / (cm->tf_x[k] - cm->tf_x[k - 1]) : 0;
-            const double right =
-                k + 1 < n ? (cm->tf_rgba[k + 1][c] - cm->tf_rgba[k][c]) / (cm->tf_x[k + 1] - cm->tf_x[k]) : 0;
+            const double left = k > 0 ? (cm->tf_rgba[k][c] - cm->tf_rgba[k - 1][c]) /
+                                            (cm->tf_x[k] - cm->tf_x[k - 1])
+                                      : 0;
+            const double right = k + 1 < n ? (cm->tf_rgba[k + 1][c] - cm->tf_rgba[k][c]) /
+                                                 (cm->tf_x[k + 1] - cm->tf_x[k])
+                                           : 0;
             steepest = fmax(steepest, fabs(right));
             if (cm->tf_x[k] > 0 && cm->tf_x[k] < 1) {
                 kx[m] = cm->tf_x[k];
@@ -55,7 +58,8 @@ static double bound_for(const rsv__compositing *cm, int bits, double L)
         double at_one = 0;
         for (int k = 0; k + 1 < n; k++)
             if (cm->tf_x[k] < 1 && cm->tf_x[k + 1] >= 1)
-                at_one = (cm->tf_rgba[k + 1][c] - cm->tf_rgba[k][c]) / (cm->tf_x[k + 1] - cm->tf_x[k]);
+                at_one = (cm->tf_rgba[k + 1][c] - cm->tf_rgba[k][c]) /
+                         (cm->tf_x[k + 1] - cm->tf_x[k]);
         kx[m] = 1;
         kd[m++] = fabs(at_one);
         /* the most slope change within any window of one cell's width */
@@ -128,7 +132,8 @@ int rsv__tf_lut_prepare(rsv__tf_lut *L, const rsv__compositing *cm)
         L->cap = cells + 1;
     }
     for (size_t i = 0; i <= cells; i++) {
-        const double v = bits_float((one + (uint32_t)i) << shift), s = rsv__normalised(v, cm->inv_log_max);
+        const double v = bits_float((one + (uint32_t)i) << shift),
+                     s = rsv__normalised(v, cm->inv_log_max);
         double rgba[4];
         rsv__tf_eval(cm->tf_x, cm->tf_rgba, cm->tf_n, s, rgba);
         for (int c = 0; c < 4; c++)

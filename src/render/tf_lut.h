@@ -21,13 +21,13 @@
 #define RSV__TF_LUT_MAX_BITS 12
 
 typedef struct rsv__tf_lut {
-    int ready;    /* 1: built for the compositing below; 0: none (too steep, or not built) */
-    int bits;     /* the mantissa bits of a cell */
+    int ready; /* 1: built for the compositing below; 0: none (too steep, or not built) */
+    int bits;  /* the mantissa bits of a cell */
     uint32_t key_one, cells; /* the key (bits >> (23 - bits)) of v = 1; the cells from it */
     float inv_cell;          /* 1 / 2^(23 - bits): a cell's remaining mantissa as a fraction */
     double v_top;            /* I_max: at and above it, s = 1 */
     double rgba_zero[4], rgba_top[4]; /* TF(0) (v <= 1) and TF(1) */
-    float (*rgba)[4];        /* cells + 1 entries: the colour at each cell's lower end */
+    float (*rgba)[4];                 /* cells + 1 entries: the colour at each cell's lower end */
     size_t cap;
     double bound; /* the error bound of the table, in channel units ([0, 1]) */
     /* what it was built for (rsv__tf_lut_prepare compares) */
@@ -65,8 +65,8 @@ static inline void rsv__tf_lut_eval(const rsv__tf_lut *L, double v, double out[4
 
 /* rsv__ray_add_value for a DVR render without legacy skipping, the colour from the table:
  * returns 0 when the ray has become opaque enough to end, else 1. */
-static inline int rsv__ray_add_value_lut(const rsv__compositing *cm, const rsv__tf_lut *L, rsv__ray_acc *a,
-                                         double v)
+static inline int rsv__ray_add_value_lut(const rsv__compositing *cm, const rsv__tf_lut *L,
+                                         rsv__ray_acc *a, double v)
 {
     a->points++;
     if (v <= cm->v_clear)

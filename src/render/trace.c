@@ -38,8 +38,8 @@ static void relay_point(void *ctx, double t, const double q[3], double value, do
     }
 }
 
-rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on_point,
-                                  void *user, double result[4])
+rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on_point, void *user,
+                                  double result[4])
 {
     rsv__error_clear(&r->err);
     RSV__TRY(rsv__renderer_check_ready(r));

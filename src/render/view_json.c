@@ -15,7 +15,7 @@ static cJSON *exact(double v)
 {
     char text[40];
     if (!isfinite(v))
-        return cJSON_CreateNull(); /* JSON has no NaN or infinity */
+        return cJSON_CreateNull();                  /* JSON has no NaN or infinity */
     for (int digits = 15; digits <= 17; digits++) { /* the shortest that reads back the same */
         snprintf(text, sizeof text, "%.*g", digits, v);
         if (strtod(text, NULL) == v)
@@ -80,7 +80,8 @@ char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figur
 {
     if (!r->ready)
         return NULL;
-    static const char *const modes[] = {"dvr", "mip", "sum"}, *const skips[] = {"exact", "legacy", "none"};
+    static const char *const modes[] = {"dvr", "mip", "sum"}, *const skips[] = {"exact", "legacy",
+                                                                                "none"};
     const rsv_field_params *fp = &r->field->params;
     cJSON *o = cJSON_CreateObject();
     if (!o)

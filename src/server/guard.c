@@ -47,7 +47,8 @@ int rsv__guard_refuse(const rsv_server *s, struct MHD_Connection *c, const char 
     if (s->loopback) {
         /* a page of another site, its name pointed at 127.0.0.1, may not read or drive us */
         if (!host || !our_name(host, s->port)) {
-            snprintf(why, size, "Host '%.60s' is not a name of this server (127.0.0.1:%d or "
+            snprintf(why, size,
+                     "Host '%.60s' is not a name of this server (127.0.0.1:%d or "
                      "localhost:%d): refused, as a page of another site would send it",
                      host ? host : "", s->port, s->port);
             return 403;
@@ -55,16 +56,20 @@ int rsv__guard_refuse(const rsv_server *s, struct MHD_Connection *c, const char 
         if (origin && strcmp(origin, "null") != 0) {
             const char *p = strncmp(origin, "http://", 7) == 0 ? origin + 7 : NULL;
             if (!p || !our_name(p, s->port)) {
-                snprintf(why, size, "a request from the page of '%.60s' (its Origin) is refused: "
-                         "only this server's own page may use the API", origin);
+                snprintf(why, size,
+                         "a request from the page of '%.60s' (its Origin) is refused: "
+                         "only this server's own page may use the API",
+                         origin);
                 return 403;
             }
         }
     } else if (origin && host) { /* the token guards; a page of another origin still may not */
         const char *p = strncmp(origin, "http://", 7) == 0 ? origin + 7 : origin;
         if (strcasecmp(p, host) != 0) {
-            snprintf(why, size, "a request from the page of '%.60s' (its Origin) is refused: "
-                     "only this server's own page may use the API", origin);
+            snprintf(why, size,
+                     "a request from the page of '%.60s' (its Origin) is refused: "
+                     "only this server's own page may use the API",
+                     origin);
             return 403;
         }
     }
@@ -72,8 +77,10 @@ int rsv__guard_refuse(const rsv_server *s, struct MHD_Connection *c, const char 
         const char *type = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Type");
         if (!type || strncasecmp(type, "application/json", 16) != 0 ||
             (type[16] != '\0' && type[16] != ';' && type[16] != ' ')) {
-            snprintf(why, size, "a POST body must be JSON (Content-Type: application/json), "
-                     "not '%.60s'", type ? type : "(none)");
+            snprintf(why, size,
+                     "a POST body must be JSON (Content-Type: application/json), "
+                     "not '%.60s'",
+                     type ? type : "(none)");
             return 415;
         }
     }
@@ -84,8 +91,10 @@ int rsv__guard_refuse(const rsv_server *s, struct MHD_Connection *c, const char 
 
 static int hex(int ch)
 {
-    return ch >= '0' && ch <= '9' ? ch - '0' : ch >= 'a' && ch <= 'f' ? ch - 'a' + 10
-         : ch >= 'A' && ch <= 'F' ? ch - 'A' + 10 : -1;
+    return ch >= '0' && ch <= '9'   ? ch - '0'
+           : ch >= 'a' && ch <= 'f' ? ch - 'a' + 10
+           : ch >= 'A' && ch <= 'F' ? ch - 'A' + 10
+                                    : -1;
 }
 
 size_t rsv__guard_unescape(void *cls, struct MHD_Connection *c, char *text)
@@ -94,8 +103,10 @@ size_t rsv__guard_unescape(void *cls, struct MHD_Connection *c, char *text)
     (void)c;
     char *out = text;
     for (const char *p = text; *p; p++) {
-        const int hi = p[0] == '%' ? hex((unsigned char)p[1]) : -1, lo = hi >= 0 ? hex((unsigned char)p[2]) : -1;
-        if (hi >= 0 && lo >= 0 && (hi | lo) != 0) { /* %00 stays as it is: "/app.js%00.png" is not app.js */
+        const int hi = p[0] == '%' ? hex((unsigned char)p[1]) : -1,
+                  lo = hi >= 0 ? hex((unsigned char)p[2]) : -1;
+        if (hi >= 0 && lo >= 0 &&
+            (hi | lo) != 0) { /* %00 stays as it is: "/app.js%00.png" is not app.js */
             *out++ = (char)(16 * hi + lo);
             p += 2;
         } else if (*p == '+') {
@@ -124,11 +135,14 @@ void rsv__guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
     rsv__guard *g = &s->guard;
     pthread_mutex_lock(&g->lock);
     if (toe == MHD_CONNECTION_NOTIFY_STARTED) {
-        const union MHD_ConnectionInfo *info = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
+        const union MHD_ConnectionInfo *info =
+            MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
         *socket_context = NULL;
         for (int k = 0; info && k < RSV__GUARD_SLOTS; k++)
             if (!g->slot[k].used) {
-                g->slot[k] = (rsv__guard_slot){.used = 1, .fd = info->connect_fd, .since = now(),
+                g->slot[k] = (rsv__guard_slot){.used = 1,
+                                               .fd = info->connect_fd,
+                                               .since = now(),
                                                .stage = RSV__WAIT_HEADERS};
                 *socket_context = &g->slot[k];
                 break;
@@ -142,7 +156,8 @@ void rsv__guard_notify(void *cls, struct MHD_Connection *c, void **socket_contex
 
 void rsv__guard_stage(rsv_server *s, struct MHD_Connection *c, int stage)
 {
-    const union MHD_ConnectionInfo *info = MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+    const union MHD_ConnectionInfo *info =
+        MHD_get_connection_info(c, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
     rsv__guard_slot *slot = info ? info->socket_context : NULL;
     if (!slot)
         return;
@@ -164,7 +179,8 @@ static void *watch(void *arg)
         for (int k = 0; k < RSV__GUARD_SLOTS; k++) {
             rsv__guard_slot *q = &g->slot[k];
             const double limit = q->stage == RSV__WAIT_HEADERS ? g->header_deadline
-                               : q->stage == RSV__WAIT_BODY ? g->body_deadline : INFINITY;
+                                 : q->stage == RSV__WAIT_BODY  ? g->body_deadline
+                                                               : INFINITY;
             if (q->used && !q->shut && t - q->since > limit) {
                 shutdown(q->fd, SHUT_RDWR);
                 q->shut = 1;

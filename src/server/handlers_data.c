@@ -125,8 +125,8 @@ void rsv__handle_histogram(rsv_server *s, const rsv__request *q, rsv_http_respon
 #define COLORMAPS_MAX 32
 
 /* The slice a request asks for: 0, or -1 with msg set. */
-static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_params *sp,
-                       char *msg, size_t size)
+static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_params *sp, char *msg,
+                       size_t size)
 {
     rsv_slice_params_init(sp);
     double w = 256, h = 256;

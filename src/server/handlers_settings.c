@@ -16,9 +16,11 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
         return;
     const cJSON *config = cJSON_GetObjectItemCaseSensitive(j, "config");
     const cJSON *color = cJSON_GetObjectItemCaseSensitive(j, "color");
-    if ((config && !cJSON_IsString(config)) || (color && !cJSON_IsString(color)) || (!config && !color)) {
+    if ((config && !cJSON_IsString(config)) || (color && !cJSON_IsString(color)) ||
+        (!config && !color)) {
         cJSON_Delete(j);
-        rsv__respond_error(r, 400, "fields 'config' and/or 'color' must be strings (file contents)");
+        rsv__respond_error(r, 400,
+                           "fields 'config' and/or 'color' must be strings (file contents)");
         return;
     }
     rsv_settings st = s->defaults;
@@ -69,15 +71,16 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
  * comments, not lost. */
 static void config_text(const rsv__view *v, char *config, size_t size)
 {
-    int used = snprintf(config, size,
-             "# RSV viewer settings (legacy config.txt)\nINTERPOLATION_RADIUS=%.9g\nRESOLUTION=%dx%d\n"
-             "INTERPOLATION_MODE=%d\nSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
-             "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=%d\n"
-             "# field of view %.6g deg: the legacy config has no key for it (rsv render --fov %.6g)\n",
-             v->key.radius, v->width, v->height,
-             v->key.method == RSV_INTERP_KRIGING ? 0 : (int)v->key.power, v->step, v->eye[0],
-             v->eye[1], v->eye[2], v->forward[0], v->forward[1], v->forward[2], v->key.threshold,
-             LEGACY_BANDS, v->fov, v->fov);
+    int used = snprintf(
+        config, size,
+        "# RSV viewer settings (legacy config.txt)\nINTERPOLATION_RADIUS=%.9g\nRESOLUTION=%dx%d\n"
+        "INTERPOLATION_MODE=%d\nSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
+        "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=%d\n"
+        "# field of view %.6g deg: the legacy config has no key for it (rsv render --fov %.6g)\n",
+        v->key.radius, v->width, v->height,
+        v->key.method == RSV_INTERP_KRIGING ? 0 : (int)v->key.power, v->step, v->eye[0], v->eye[1],
+        v->eye[2], v->forward[0], v->forward[1], v->forward[2], v->key.threshold, LEGACY_BANDS,
+        v->fov, v->fov);
     if (v->mode != RSV_MODE_DVR && used > 0 && (size_t)used < size)
         snprintf(config + used, size - (size_t)used,
                  "# mode %s: the legacy config has no key for it (rsv render --mode %s)\n",
@@ -98,13 +101,14 @@ static char *color_text(const rsv__view *v)
         rsv_tf_free(tf);
         return NULL;
     }
-    size_t off = (size_t)snprintf(color, size,
-                                  "# legacy RSV color.txt: %d bands 'r g b a' (0-255) at evenly spaced "
-                                  "s = k/%d (COLOR_BANDS=%d):\n# the viewer's transfer function sampled "
-                                  "there. The bands cannot hold control points between them;\n# the exact "
-                                  "points are the '#' lines 'x r g b a' at the end (rsv render --tf takes\n"
-                                  "# them without the '# ').\n",
-                                  LEGACY_BANDS, LEGACY_BANDS - 1, LEGACY_BANDS);
+    size_t off = (size_t)
+        snprintf(color, size,
+                 "# legacy RSV color.txt: %d bands 'r g b a' (0-255) at evenly spaced "
+                 "s = k/%d (COLOR_BANDS=%d):\n# the viewer's transfer function sampled "
+                 "there. The bands cannot hold control points between them;\n# the exact "
+                 "points are the '#' lines 'x r g b a' at the end (rsv render --tf takes\n"
+                 "# them without the '# ').\n",
+                 LEGACY_BANDS, LEGACY_BANDS - 1, LEGACY_BANDS);
     for (int k = 0; k < LEGACY_BANDS && off < size; k++) {
         double c[4];
         rsv_tf_eval(tf, (double)k / (LEGACY_BANDS - 1), c);
@@ -113,8 +117,8 @@ static char *color_text(const rsv__view *v)
                                 (int)lround(255 * c[3]));
     }
     for (int k = 0; k < v->tf_n && off < size; k++)
-        off += (size_t)snprintf(color + off, size - off, "# %.6f %.3f %.3f %.3f %.3f\n",
-                                v->tf_x[k], 255 * v->tf_rgba[k][0], 255 * v->tf_rgba[k][1],
+        off += (size_t)snprintf(color + off, size - off, "# %.6f %.3f %.3f %.3f %.3f\n", v->tf_x[k],
+                                255 * v->tf_rgba[k][0], 255 * v->tf_rgba[k][1],
                                 255 * v->tf_rgba[k][2], 255 * v->tf_rgba[k][3]);
     rsv_tf_free(tf);
     return color;

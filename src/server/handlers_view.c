@@ -47,12 +47,14 @@ void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *
     long level = rsv__query_value(query, "level", buf, sizeof buf) ? strtol(buf, NULL, 10) : -1;
     struct timespec until;
     clock_gettime(CLOCK_REALTIME, &until);
-    double wait = s->params.frame_wait >= 0 && s->params.frame_wait <= 3600 ? s->params.frame_wait : 10;
+    double wait = s->params.frame_wait >= 0 && s->params.frame_wait <= 3600 ? s->params.frame_wait
+                                                                            : 10;
     long long ns = until.tv_nsec + (long long)(1e9 * (wait - floor(wait)));
     until.tv_sec += (time_t)floor(wait) + (time_t)(ns / 1000000000);
     until.tv_nsec = (long)(ns % 1000000000);
     pthread_mutex_lock(&ss->lock);
-    while ((!ss->png || ss->result_seq < seq || (ss->result_seq == seq && ss->result_level <= level)) &&
+    while ((!ss->png || ss->result_seq < seq ||
+            (ss->result_seq == seq && ss->result_level <= level)) &&
            !(seq > 0 && ss->error_seq == seq)) {
         if (pthread_cond_timedwait(&ss->changed, &ss->lock, &until) != 0)
             break;
@@ -62,10 +64,12 @@ void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *
         snprintf(msg, sizeof msg, "%s", ss->error);
         pthread_mutex_unlock(&ss->lock);
         rsv__session_release(s, ss);
-        rsv__respond_error(r, 400, "view %llu cannot be rendered: %s", (unsigned long long)seq, msg);
+        rsv__respond_error(r, 400, "view %llu cannot be rendered: %s", (unsigned long long)seq,
+                           msg);
         return;
     }
-    int ready = ss->png && (ss->result_seq > seq || (ss->result_seq == seq && ss->result_level > level));
+    int ready = ss->png &&
+                (ss->result_seq > seq || (ss->result_seq == seq && ss->result_level > level));
     if (ready) {
         rsv__respond(r, 200, "image/png", ss->png, ss->png_len);
         snprintf(r->headers, sizeof r->headers,
@@ -141,8 +145,9 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
     if (st == RSV_OK) {
         st = rsv_renderer_trace_ray(rr, px[0], px[1], collect_point, points, NULL);
         if (st != RSV_OK) /* cancelled: collect_point ran out of memory */
-            rsv__fail(&err, st, "%s", st == RSV_ERR_CANCELLED ? "out of memory for the trace's points"
-                                                              : rsv_renderer_error(rr));
+            rsv__fail(&err, st, "%s",
+                      st == RSV_ERR_CANCELLED ? "out of memory for the trace's points"
+                                              : rsv_renderer_error(rr));
     }
     if (st == RSV_OK) {
         cJSON *out = cJSON_CreateObject();

@@ -2,10 +2,10 @@
  * (long polls block), connection limits and timeouts, request bodies collected up to the
  * limit, the access token for non-loopback addresses. */
 #include <arpa/inet.h>
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
-#include <cjson/cJSON.h>
 #include <microhttpd.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -169,7 +169,8 @@ static enum MHD_Result queue_error(struct MHD_Connection *c, int status, const c
     cJSON_Delete(o);
     if (!text)
         return MHD_NO;
-    struct MHD_Response *resp = MHD_create_response_from_buffer(strlen(text), text, MHD_RESPMEM_MUST_COPY);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(strlen(text), text,
+                                                                MHD_RESPMEM_MUST_COPY);
     cJSON_free(text);
     if (!resp)
         return MHD_NO;
@@ -186,7 +187,8 @@ static enum MHD_Result queue_too_big(const rsv_server *s, struct MHD_Connection 
     char msg[128];
     int n = snprintf(msg, sizeof msg, "{\"error\":\"the body is over the limit of %zu bytes\"}",
                      s->params.max_body);
-    struct MHD_Response *resp = MHD_create_response_from_buffer((size_t)n, msg, MHD_RESPMEM_MUST_COPY);
+    struct MHD_Response *resp = MHD_create_response_from_buffer((size_t)n, msg,
+                                                                MHD_RESPMEM_MUST_COPY);
     if (!resp)
         return MHD_NO;
     MHD_add_response_header(resp, "Content-Type", "application/json");
@@ -214,8 +216,9 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
             st->too_big = 2; /* answered: its body, if any, is dropped unread */
             return queue_error(c, refused, why);
         }
-        rsv__guard_stage(s, c, strcmp(method, "POST") == 0 || strcmp(method, "PUT") == 0 ? RSV__WAIT_BODY
-                                                                                       : RSV__HANDLING);
+        rsv__guard_stage(s, c,
+                         strcmp(method, "POST") == 0 || strcmp(method, "PUT") == 0 ? RSV__WAIT_BODY
+                                                                                   : RSV__HANDLING);
         /* A declared body over the limit is refused before it is read. */
         const char *cl = MHD_lookup_connection_value(c, MHD_HEADER_KIND, "Content-Length");
         if (cl && strtoull(cl, NULL, 10) > s->params.max_body) {
@@ -249,7 +252,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         return MHD_YES;
     }
     if (st->too_big == 2)
-        return MHD_YES; /* refused: answered */
+        return MHD_YES;                    /* refused: answered */
     rsv__guard_stage(s, c, RSV__HANDLING); /* the body is in: a long poll may wait */
     query_build q = {"", 0};
     MHD_get_connection_values(c, MHD_GET_ARGUMENT_KIND, collect_arg, &q);
@@ -260,7 +263,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
         return queue_too_big(s, c);
     rsv_http_response r;
     rsv_server_handle(s, method, url, q.buf, token, st->body, st->len, &r);
-    struct MHD_Response *resp = MHD_create_response_from_buffer(r.length, r.body, MHD_RESPMEM_MUST_FREE);
+    struct MHD_Response *resp = MHD_create_response_from_buffer(r.length, r.body,
+                                                                MHD_RESPMEM_MUST_FREE);
     if (!resp) {
         free(r.body);
         return MHD_NO;
@@ -268,7 +272,8 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     MHD_add_response_header(resp, "Content-Type", r.content_type ? r.content_type : "text/plain");
     MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
     MHD_add_response_header(resp, "Access-Control-Expose-Headers",
-                            "X-RSV-Seq, X-RSV-Level, X-RSV-Stride, X-RSV-Final, X-RSV-Seconds, X-RSV-Rays, X-RSV-Device");
+                            "X-RSV-Seq, X-RSV-Level, X-RSV-Stride, X-RSV-Final, X-RSV-Seconds, "
+                            "X-RSV-Rays, X-RSV-Device");
     add_headers(resp, r.headers);
     enum MHD_Result ret = MHD_queue_response(c, (unsigned)r.status, resp);
     MHD_destroy_response(resp);
@@ -279,7 +284,8 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
                          enum MHD_RequestTerminationCode toe)
 {
     (void)toe;
-    rsv__guard_stage(cls, c, RSV__WAIT_HEADERS); /* the next request's headers, on a kept-alive connection */
+    rsv__guard_stage(
+        cls, c, RSV__WAIT_HEADERS); /* the next request's headers, on a kept-alive connection */
     request_state *st = *con_cls;
     if (st) {
         free(st->body);
@@ -343,16 +349,15 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
     atomic_store(&s->starting, 1);
     struct MHD_Daemon *d = MHD_start_daemon(
         MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_ERROR_LOG,
-        (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log, s,
-        MHD_OPTION_SOCK_ADDR, &addr,
-        MHD_OPTION_NOTIFY_COMPLETED, on_completed, s, MHD_OPTION_CONNECTION_TIMEOUT,
-        (unsigned)s->params.timeout, MHD_OPTION_CONNECTION_LIMIT, (unsigned)256,
+        (uint16_t)s->params.port, NULL, NULL, on_request, s, MHD_OPTION_EXTERNAL_LOGGER, on_mhd_log,
+        s, MHD_OPTION_SOCK_ADDR, &addr, MHD_OPTION_NOTIFY_COMPLETED, on_completed, s,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)s->params.timeout, MHD_OPTION_CONNECTION_LIMIT,
+        (unsigned)256,
         /* off loopback, one address may hold a quarter of the connections (on loopback every
          * client is 127.0.0.1: the deadlines guard there) */
         MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned)(s->loopback ? 0 : 64),
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)65536,
-        MHD_OPTION_NOTIFY_CONNECTION, rsv__guard_notify, s,
-        MHD_OPTION_UNESCAPE_CALLBACK, rsv__guard_unescape, s, MHD_OPTION_END);
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)65536, MHD_OPTION_NOTIFY_CONNECTION,
+        rsv__guard_notify, s, MHD_OPTION_UNESCAPE_CALLBACK, rsv__guard_unescape, s, MHD_OPTION_END);
     const int saved = errno;
     atomic_store(&s->starting, 0); /* (from here on, every message goes to stderr) */
     if (!d) {
@@ -371,7 +376,8 @@ rsv_status rsv_server_start(rsv_server *s, char *error, size_t size)
     /* every address: a browser needs one of them (the machine's name) */
     char name[128] = "";
     const char *shown = s->params.host;
-    if (addr.sin_addr.s_addr == htonl(INADDR_ANY) && gethostname(name, sizeof name - 1) == 0 && name[0])
+    if (addr.sin_addr.s_addr == htonl(INADDR_ANY) && gethostname(name, sizeof name - 1) == 0 &&
+        name[0])
         shown = name;
     snprintf(s->url, sizeof s->url, "http://%s:%d/%s%s", shown, port, s->token[0] ? "?token=" : "",
              s->token);

@@ -97,7 +97,9 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         snprintf(msg, size, "the body must be a JSON object");
         return -1;
     }
-    int mode = v->mode, interp = v->key.method == RSV_INTERP_KRIGING ? 2 : v->key.power == 2 ? 1 : 0;
+    int mode = v->mode, interp = v->key.method == RSV_INTERP_KRIGING ? 2
+                                 : v->key.power == 2                 ? 1
+                                                                     : 0;
     if (rsv__get_number(obj, "width", 1, RSV__VIEW_MAX_SIDE, 0, &w, msg, size) ||
         rsv__get_number(obj, "height", 1, RSV__VIEW_MAX_SIDE, 0, &h, msg, size) ||
         rsv__get_vec3(obj, "eye", 1, v->eye, msg, size) ||
@@ -160,8 +162,8 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
             const cJSON *e = cJSON_GetArrayItem(pt, c);
             double hi = c == 0 ? 1 : 255;
             if (!cJSON_IsNumber(e) || !(e->valuedouble >= 0 && e->valuedouble <= hi)) {
-                snprintf(msg, size, "field 'tf': point %d: value %d must be a number in [0, %g]", k + 1,
-                         c + 1, hi);
+                snprintf(msg, size, "field 'tf': point %d: value %d must be a number in [0, %g]",
+                         k + 1, c + 1, hi);
                 return -1;
             }
             vals[c] = e->valuedouble;
@@ -246,7 +248,8 @@ rsv__session *rsv__session_of(rsv_server *s, const cJSON *obj, const char *query
     if (!ss)
         rsv__respond_error(r, create ? 503 : 404,
                            create ? "cannot start a session: every session is busy (try again)"
-                                  : "no session '%s'", id);
+                                  : "no session '%s'",
+                           id);
     return ss;
 }
 

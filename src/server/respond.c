@@ -22,8 +22,10 @@ static int utf8_sequence(const unsigned char *p)
 {
     if (p[0] < 0x80)
         return 1;
-    int n = p[0] >= 0xc2 && p[0] <= 0xdf ? 2 : p[0] >= 0xe0 && p[0] <= 0xef ? 3
-            : p[0] >= 0xf0 && p[0] <= 0xf4 ? 4 : 0;
+    int n = p[0] >= 0xc2 && p[0] <= 0xdf   ? 2
+            : p[0] >= 0xe0 && p[0] <= 0xef ? 3
+            : p[0] >= 0xf0 && p[0] <= 0xf4 ? 4
+                                           : 0;
     for (int k = 1; k < n; k++)
         if ((p[k] & 0xc0) != 0x80)
             return 0;

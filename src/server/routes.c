@@ -65,8 +65,7 @@ static void serve_static(const char *path, rsv_http_response *r)
 }
 
 void rsv_server_handle(rsv_server *s, const char *method, const char *path, const char *query,
-                       const char *token, const uint8_t *body, size_t length,
-                       rsv_http_response *r)
+                       const char *token, const uint8_t *body, size_t length, rsv_http_response *r)
 {
     memset(r, 0, sizeof *r);
     if (length > s->params.max_body) {

@@ -54,8 +54,8 @@ typedef struct rsv__session {
     pthread_cond_t changed;
     rsv__view pending;
     int has_pending;
-    uint64_t seq;              /* the latest view asked for */
-    rsv_renderer *renderer;    /* used by the session's thread only (cancel from any) */
+    uint64_t seq;           /* the latest view asked for */
+    rsv_renderer *renderer; /* used by the session's thread only (cancel from any) */
     /* the latest finished level */
     uint64_t result_seq;
     int result_level, result_stride, result_final;
@@ -63,11 +63,11 @@ typedef struct rsv__session {
     size_t png_len;
     double seconds;
     uint64_t rays, estimates;
-    rsv_device device;          /* where the last view was rendered */
-    double lo[3], hi[3];       /* the bounds and count of the samples the last view kept */
+    rsv_device device;   /* where the last view was rendered */
+    double lo[3], hi[3]; /* the bounds and count of the samples the last view kept */
     size_t samples;
-    int users;                 /* requests holding the session (under the server's lock) */
-    uint64_t error_seq;        /* the view that failed, and why */
+    int users;          /* requests holding the session (under the server's lock) */
+    uint64_t error_seq; /* the view that failed, and why */
     char error[256];
     uint64_t last_used;
 } rsv__session;
@@ -110,25 +110,25 @@ struct rsv_server {
     rsv_server_params params;
     const rsv_dataset *dataset;
     rsv_settings defaults;
-    rsv_tf *tf;                /* the initial transfer function */
-    char token[40];            /* "" when not required */
+    rsv_tf *tf;     /* the initial transfer function */
+    char token[40]; /* "" when not required */
     char url[256];
-    void *daemon;              /* struct MHD_Daemon * */
-    char start_error[160];     /* libmicrohttpd's message while starting (else not kept) */
-    atomic_int starting;       /* 1 during MHD_start_daemon; its threads log after, and read it */
-    pthread_t starter;         /* the thread in MHD_start_daemon (its messages are the error) */
-    pthread_mutex_t lock;      /* sessions and the field cache */
+    void *daemon;               /* struct MHD_Daemon * */
+    char start_error[160];      /* libmicrohttpd's message while starting (else not kept) */
+    atomic_int starting;        /* 1 during MHD_start_daemon; its threads log after, and read it */
+    pthread_t starter;          /* the thread in MHD_start_daemon (its messages are the error) */
+    pthread_mutex_t lock;       /* sessions and the field cache */
     pthread_mutex_t slice_lock; /* slices write the shared field's error and counters */
     rsv__session *sessions[64];
     int session_count;
     rsv__cached_field cache[RSV__FIELD_CACHE];
     uint64_t clock;
-    double histogram[64];      /* rsv__server_histogram of every sample */
-    size_t memory_used;        /* bytes the views' images hold now (under lock) */
-    size_t memory_peak;        /* the most they held at once */
+    double histogram[64]; /* rsv__server_histogram of every sample */
+    size_t memory_used;   /* bytes the views' images hold now (under lock) */
+    size_t memory_peak;   /* the most they held at once */
     pthread_cond_t memory_freed;
-    int loopback;              /* bound to a loopback address: Host and Origin are checked */
-    int port;                  /* the port listened on */
+    int loopback; /* bound to a loopback address: Host and Origin are checked */
+    int port;     /* the port listened on */
     rsv__guard guard;
 };
 

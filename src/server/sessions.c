@@ -76,7 +76,8 @@ rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key
             victim->field = rsv_field_create();
             st = victim->field ? rsv_field_build(victim->field, ds, &p) : RSV_ERR_NOMEM;
             if (st != RSV_OK)
-                rsv__fail(err, st, "%s", victim->field ? rsv_field_error(victim->field) : "out of memory");
+                rsv__fail(err, st, "%s",
+                          victim->field ? rsv_field_error(victim->field) : "out of memory");
         }
         if (st != RSV_OK) {
             drop_cached(victim);
@@ -157,9 +158,10 @@ static int on_level(void *user, int level, int stride, const uint8_t *rgba)
     uint8_t *png = NULL;
     size_t len = 0;
     char *view = stride == 1 ? rsv_renderer_view(c->r) : NULL; /* the final image's view */
-    rsv_status st = stride != 1 || view ? rsv_png_encode(w, h, 3, c->small, (size_t)w * 3, 1,
-                                                         RSV_VIEW_PNG_KEY, view, &png, &len, NULL, 0)
-                                        : RSV_ERR_NOMEM;
+    rsv_status st = stride != 1 || view
+                        ? rsv_png_encode(w, h, 3, c->small, (size_t)w * 3, 1, RSV_VIEW_PNG_KEY,
+                                         view, &png, &len, NULL, 0)
+                        : RSV_ERR_NOMEM;
     free(view);
     if (st != RSV_OK) {
         c->encode_failed = 1;
@@ -260,7 +262,8 @@ static void *session_main(void *arg)
         rsv_status status = RSV_ERR_NOMEM;
         rsv_render_stats st = {0};
         if (cf && rgba && small &&
-            (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, 0, &err)) == RSV_OK) {
+            (status = rsv__view_setup(ss->server, ss->renderer, tf, cf->field, &v, 0, &err)) ==
+                RSV_OK) {
             rsv_device_info di;
             rsv_renderer_device_info(ss->renderer, &di);
             const rsv_dataset *kept = cf->filtered ? cf->filtered : ss->server->dataset;
@@ -289,7 +292,8 @@ static void *session_main(void *arg)
             ss->has_pending = 1;
         } else if (status != RSV_OK && status != RSV_ERR_CANCELLED) {
             ss->error_seq = seq; /* the page gets the reason instead of waiting */
-            snprintf(ss->error, sizeof ss->error, "%s", err.message[0] ? err.message : "out of memory");
+            snprintf(ss->error, sizeof ss->error, "%s",
+                     err.message[0] ? err.message : "out of memory");
             pthread_cond_broadcast(&ss->changed);
         }
         pthread_mutex_unlock(&ss->lock);

@@ -109,7 +109,8 @@ static double crystal(const rsv_sim_params *p, const double u[3][3], const doubl
  * multiplicity, 1/|G|^2 (the ring spreads over its sphere) and Debye-Waller damping. */
 static const struct {
     int h, k, l, multiplicity;
-} fcc_rings[] = {{1, 1, 1, 8}, {2, 0, 0, 6}, {2, 2, 0, 12}, {3, 1, 1, 24}, {2, 2, 2, 8}, {4, 0, 0, 6}};
+} fcc_rings[] = {{1, 1, 1, 8},  {2, 0, 0, 6}, {2, 2, 0, 12},
+                 {3, 1, 1, 24}, {2, 2, 2, 8}, {4, 0, 0, 6}};
 
 static double powder(const rsv_sim_params *p, const double q[3])
 {

@@ -126,9 +126,11 @@ static void crystal(rsv_sim_params *p)
 static const struct {
     const char *name;
     void (*fill)(rsv_sim_params *);
-} presets[] = {
-    {"film", film}, {"film-small", film_small}, {"sparse", sparse}, {"powder", powder},
-    {"crystal", crystal}};
+} presets[] = {{"film", film},
+               {"film-small", film_small},
+               {"sparse", sparse},
+               {"powder", powder},
+               {"crystal", crystal}};
 
 rsv_status rsv_sim_params_init(rsv_sim_params *params, const char *preset)
 {

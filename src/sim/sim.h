@@ -16,13 +16,13 @@
 struct rsv_simulator {
     rsv__error err;
     rsv_sim_params p;
-    double k;          /* 2 pi / wavelength */
-    size_t pixels;     /* active pixels (samples per frame) */
-    int32_t *col, *row;/* detector pixel of each active pixel */
-    double *q_lab;     /* Q of each active pixel in the lab frame, xyz interleaved */
-    size_t *hot;       /* active-pixel indices of the hot pixels, sorted */
+    double k;           /* 2 pi / wavelength */
+    size_t pixels;      /* active pixels (samples per frame) */
+    int32_t *col, *row; /* detector pixel of each active pixel */
+    double *q_lab;      /* Q of each active pixel in the lab frame, xyz interleaved */
+    size_t *hot;        /* active-pixel indices of the hot pixels, sorted */
     int hot_count;
-    double scale;      /* model units -> counts */
+    double scale; /* model units -> counts */
     double orientation[3][3];
 };
 

@@ -19,8 +19,8 @@ int rsv__sim_in_gap(int col, int row)
 void rsv__sim_pixel_direction(const rsv_sim_params *p, int col, int row, double d[3])
 {
     const double tth = p->two_theta_deg * DEG;
-    const double arm[3] = {cos(tth), 0, sin(tth)};     /* sample -> detector centre */
-    const double e_col[3] = {-sin(tth), 0, cos(tth)};  /* increasing two-theta */
+    const double arm[3] = {cos(tth), 0, sin(tth)};    /* sample -> detector centre */
+    const double e_col[3] = {-sin(tth), 0, cos(tth)}; /* increasing two-theta */
     const double e_row[3] = {0, 1, 0};
     const double u = (col - p->centre_col) * p->pixel_mm, v = (row - p->centre_row) * p->pixel_mm;
     double n = 0;
@@ -44,12 +44,12 @@ void rsv__sim_to_sample(double omega, const double lab[3], double out[3])
 /* Checks the parameters; writes the first problem into buf. */
 static int params_valid(const rsv_sim_params *p, char *buf, size_t size)
 {
-#define CHECK(cond, ...)                     \
-    do {                                     \
-        if (!(cond)) {                       \
-            snprintf(buf, size, __VA_ARGS__); \
-            return 0;                        \
-        }                                    \
+#define CHECK(cond, ...)                                                                           \
+    do {                                                                                           \
+        if (!(cond)) {                                                                             \
+            snprintf(buf, size, __VA_ARGS__);                                                      \
+            return 0;                                                                              \
+        }                                                                                          \
     } while (0)
     CHECK(p->model >= RSV_MODEL_THIN_FILM && p->model <= RSV_MODEL_POWDER, "unknown model %d",
           (int)p->model);
@@ -71,7 +71,8 @@ static int params_valid(const rsv_sim_params *p, char *buf, size_t size)
     CHECK(isfinite(p->peak_counts) && p->peak_counts >= 0, "peak counts must be >= 0");
     CHECK(isfinite(p->background) && p->background >= 0, "background must be >= 0");
     CHECK(p->hot_pixels >= 0 && p->hot_pixels <= 1000, "hot pixels must be 0 to 1000");
-    CHECK(isfinite(p->min_counts) && p->min_counts >= 0, "the smallest counts written must be >= 0");
+    CHECK(isfinite(p->min_counts) && p->min_counts >= 0,
+          "the smallest counts written must be >= 0");
     if (p->model == RSV_MODEL_THIN_FILM) {
         CHECK(p->substrate_a_A > 0 && p->film_c_A > 0, "lattice spacings must be positive");
         CHECK(p->film_cells >= 1 && p->film_cells <= 1e5, "film thickness: 1 to 1e5 cells");

@@ -90,11 +90,14 @@ static herr_t write_metadata(hid_t entry, const rsv_simulator *sim)
         const hsize_t dims[2] = {3, 3};
         hid_t space = H5Screate_simple(2, dims, NULL);
         hid_t d = space >= 0 ? H5Dcreate2(smp, "ub_matrix", H5T_IEEE_F64LE, space, H5P_DEFAULT,
-                                          H5P_DEFAULT, H5P_DEFAULT) : -1;
+                                          H5P_DEFAULT, H5P_DEFAULT)
+                             : -1;
         st = d >= 0 ? H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, ub) : -1;
         st = st < 0 ? st : rsv__hdf5_write_string_attr(d, "units", "1/angstrom");
-        st = st < 0 ? st : rsv__hdf5_write_string_attr(
-                               d, "description", "sample-frame Q of reflection (h, k, l) = UB (h, k, l)");
+        st = st < 0
+                 ? st
+                 : rsv__hdf5_write_string_attr(
+                       d, "description", "sample-frame Q of reflection (h, k, l) = UB (h, k, l)");
         st = st < 0 ? st : write_scalar(smp, "peak_width", p->peak_width, "1/angstrom");
         st = st < 0 ? st : write_scalar(smp, "background", p->background, "counts");
         if (d >= 0)
@@ -178,8 +181,8 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
     for (int c = 0; c < 5; c++) {
         cols[c].id = H5Dcreate2(data, cols[c].name, cols[c].file_type, fspace, H5P_DEFAULT, dcpl,
                                 H5P_DEFAULT);
-        if (cols[c].id < 0 || (cols[c].units &&
-                               rsv__hdf5_write_string_attr(cols[c].id, "units", cols[c].units) < 0)) {
+        if (cols[c].id < 0 || (cols[c].units && rsv__hdf5_write_string_attr(cols[c].id, "units",
+                                                                            cols[c].units) < 0)) {
             st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: cannot create dataset %s", path,
                            cols[c].name);
             goto done;
@@ -223,7 +226,8 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
         if (sparse) {
             for (int c = 0; c < 5 && st == RSV_OK; c++)
                 if (H5Dset_extent(cols[c].id, &written) < 0)
-                    st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: growing %s failed", path, cols[c].name);
+                    st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: growing %s failed", path,
+                                   cols[c].name);
             H5Sclose(fspace);
             fspace = H5Screate_simple(1, &written, &unlimited);
         }
@@ -234,8 +238,8 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
             if (H5Dwrite(cols[c].id, cols[c].mem_type, mspace, fspace, H5P_DEFAULT, bufs[c]) < 0) {
                 char detail[256];
                 rsv__hdf5_detail(detail, sizeof detail);
-                st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: writing frame %d of %s failed: %s",
-                               path, f, cols[c].name, detail);
+                st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: writing frame %d of %s failed: %s", path,
+                               f, cols[c].name, detail);
             }
         H5Sclose(mspace);
     }
@@ -269,7 +273,8 @@ done:
     if (entry >= 0)
         H5Gclose(entry);
     if (file >= 0 && H5Fclose(file) < 0 && st == RSV_OK)
-        st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: closing the HDF5 file failed (disk full?)", path);
+        st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: closing the HDF5 file failed (disk full?)",
+                       path);
     free(q);
     free(in);
     free(fr);

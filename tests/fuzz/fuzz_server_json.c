@@ -45,11 +45,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static const struct {
         const char *method, *path;
         int json; /* the 200 answer is JSON */
-    } routes[] = {{"POST", "/api/view", 1},          {"GET", "/api/frame", 0},
-                  {"POST", "/api/trace", 1},         {"POST", "/api/slice", 0},
-                  {"POST", "/api/settings/parse", 1}, {"POST", "/api/settings/export", 1},
-                  {"GET", "/api/info", 1},           {"GET", "/index.html", 0},
-                  {"POST", "/api/info", 1},          {"GET", "/api/nothing", 1}};
+    } routes[] = {{"POST", "/api/view", 1},
+                  {"GET", "/api/frame", 0},
+                  {"POST", "/api/trace", 1},
+                  {"POST", "/api/slice", 0},
+                  {"POST", "/api/settings/parse", 1},
+                  {"POST", "/api/settings/export", 1},
+                  {"GET", "/api/info", 1},
+                  {"GET", "/index.html", 0},
+                  {"POST", "/api/info", 1},
+                  {"GET", "/api/nothing", 1}};
     if (size < 1)
         return 0;
     if (!server)
@@ -64,7 +69,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rsv_http_response r;
     rsv_server_handle(server, routes[route].method, routes[route].path, post ? NULL : query, NULL,
                       post ? data + 1 : NULL, post ? size - 1 : 0, &r);
-    static const int known[] = {200, 204, 400, 404, 405, 500, 503}; /* what the handlers (src/server/) answer */
+    static const int known[] = {200, 204, 400, 404,
+                                405, 500, 503}; /* what the handlers (src/server/) answer */
     int ok = 0;
     for (size_t k = 0; k < sizeof known / sizeof *known; k++)
         ok |= r.status == known[k];

@@ -19,7 +19,8 @@ void rsv__scene_render_host(const rsv__scene *sc, uint8_t *rgba, int width, int 
         for (long n = 0; n < count; n++) {
             int i, j;
             if (rsv__level_pixel(width, height, stride, skip_coarser, n, &i, &j))
-                rsv__scene_pixel(sc, paths, i, j, rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
+                rsv__scene_pixel(sc, paths, i, j,
+                                 rgba + 4 * ((size_t)j * (size_t)width + (size_t)i), &mine);
         }
 #pragma omp critical(rsv_scene_counts)
         rsv__ray_counts_sum(cnt, &mine);

@@ -36,7 +36,8 @@ void rsv__lists_level_hits(const rsv_renderer *r, lists_level *lv)
 /* The tiles of the level's pixels (every stride-th of each row and column: level pixel (a,
  * b) is image pixel (a stride, b stride)) that sample k's disc touches: [box[0], box[1]] x
  * [box[2], box[3]] (box[0] > box[1]: none). */
-static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_x, int tiles_y, int box[4])
+static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_x, int tiles_y,
+                     int box[4])
 {
     const double pi = c->pi, pj = c->pj, rp = c->rp; /* (in double, as build_tile) */
     const double i0 = (pi - rp) * inv, i1 = (pi + rp) * inv;
@@ -56,7 +57,8 @@ static void tiles_of(const lists_sample *c, double inv, int W, int H, int tiles_
  * their own rows of `per`, whose prefix over (tile, thread) places each thread's items of a
  * tile after those of the threads before it: the order is the samples'. Returns -1 out of
  * memory, 1 if the items are too many to count in 32 bits. */
-int rsv__lists_bin(lists_samples *s, int threads, int stride, int W, int H, int tiles_x, int tiles_y)
+int rsv__lists_bin(lists_samples *s, int threads, int stride, int W, int H, int tiles_x,
+                   int tiles_y)
 {
     const size_t tiles = (size_t)tiles_x * (size_t)tiles_y, n = s->n;
     const double inv = 1.0 / stride;
@@ -85,7 +87,8 @@ int rsv__lists_bin(lists_samples *s, int threads, int stride, int W, int H, int 
                 first[t] = (uint32_t)total;
                 for (int th = 0; th < threads; th++) {
                     const uint64_t c = per[(size_t)th * tiles + t];
-                    per[(size_t)th * tiles + t] = (uint32_t)total; /* where its items of tile t go */
+                    per[(size_t)th * tiles + t] = (uint32_t)
+                        total; /* where its items of tile t go */
                     total += c;
                 }
             }

@@ -234,7 +234,8 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
      * each thread's samples of a bucket after those of the threads before it (one region:
      * the two loops' static schedules give each thread the same samples) */
     const int sorters = (double)buckets * threads <= (double)(1u << 22) ? threads : 1;
-    if (grow(&s->bucket_first, &s->bucket_cap, (size_t)sorters * buckets, sizeof *s->bucket_first) ||
+    if (grow(&s->bucket_first, &s->bucket_cap, (size_t)sorters * buckets,
+             sizeof *s->bucket_first) ||
         grow(&s->sm, &s->sm_cap, count ? count : 1, sizeof *s->sm))
         return -1;
     uint32_t *per = s->bucket_first;
@@ -266,12 +267,19 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
             const double w[3] = {ix->x[i] - e[0], ix->y[i] - e[1], ix->z[i] - e[2]};
             double pi, pj, rp;
             wide |= !rsv__lists_footprint(&r->cam, w, rad, &pi, &pj, &rp);
-            *c = (lists_sample){ix->x[i], ix->y[i], ix->z[i], ix->v[i], (float)pi, (float)pj,
-                                rsv__lists_disc_float(pi, pj, rp), 0};
+            *c = (lists_sample){ix->x[i],
+                                ix->y[i],
+                                ix->z[i],
+                                ix->v[i],
+                                (float)pi,
+                                (float)pj,
+                                rsv__lists_disc_float(pi, pj, rp),
+                                0};
             pairs += rp * rp;
         }
     }
     s->n = count;
-    s->usable = !wide && M_PI * pairs <= LISTS_PAIRS * (double)r->p.width * (double)r->p.height + 1e6;
+    s->usable = !wide &&
+                M_PI * pairs <= LISTS_PAIRS * (double)r->p.width * (double)r->p.height + 1e6;
     return 0;
 }

@@ -22,8 +22,8 @@ void rsv__lists_free_tile(lists_tile *tb)
 int rsv__lists_usable(const rsv_renderer *r, int stride)
 {
     const rsv__interp *in = &r->field->in;
-    if (r->debug.lists == 0 || !(in->method == RSV_INTERP_IDW && !in->anisotropic && !in->leaf_mode &&
-                                 r->p.skip != RSV_SKIP_LEGACY))
+    if (r->debug.lists == 0 || !(in->method == RSV_INTERP_IDW && !in->anisotropic &&
+                                 !in->leaf_mode && r->p.skip != RSV_SKIP_LEGACY))
         return 0;
     if (r->debug.lists == 1)
         return 1;
@@ -38,7 +38,8 @@ int rsv__lists_usable(const rsv_renderer *r, int stride)
 /* ---- the image --------------------------------------------------------------------------- */
 
 /* The lists of the current view, chosen anew when the cache is not valid. */
-static int current_samples(rsv_renderer *r, int exact, double clear, int threads, lists_samples **out)
+static int current_samples(rsv_renderer *r, int exact, double clear, int threads,
+                           lists_samples **out)
 {
     if (!r->lists) {
         r->lists = calloc(1, sizeof *r->lists);
@@ -77,8 +78,13 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     if (r->p.mode == RSV_MODE_DVR && r->comp.opacity_threshold >= 0.99 && r->debug.tf_lut &&
         rsv__tf_lut_prepare(&s->lut, &r->comp) == 0 && s->lut.ready)
         lut = &s->lut;
-    lists_level lv = {stride, (r->p.width + stride - 1) / stride, (r->p.height + stride - 1) / stride,
-                      0, 0, 1.0 / stride, {0, 0, 0, 0}};
+    lists_level lv = {stride,
+                      (r->p.width + stride - 1) / stride,
+                      (r->p.height + stride - 1) / stride,
+                      0,
+                      0,
+                      1.0 / stride,
+                      {0, 0, 0, 0}};
     lv.tiles_x = (lv.W + LT - 1) / LT;
     lv.tiles_y = (lv.H + LT - 1) / LT;
     rsv__lists_level_hits(r, &lv);
@@ -124,12 +130,15 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
             if (atomic_load_explicit(&failed, memory_order_relaxed) ||
                 atomic_load_explicit(&r->cancel, memory_order_relaxed))
                 continue;
-            const int built = t == 1 && r->debug.lists_fault ? (r->debug.lists_fault == 1 ? -1 : 1) /* (tests) */
+            const int built = t == 1 && r->debug.lists_fault
+                                  ? (r->debug.lists_fault == 1 ? -1 : 1) /* (tests) */
                               :
 #if RSV__HAVE_AVX512
-                              in->simd == RSV__SIMD_AVX512 ? rsv__lists_tile_avx512(r, s, &job, t, tb, &mine) :
+                              in->simd == RSV__SIMD_AVX512
+                                  ? rsv__lists_tile_avx512(r, s, &job, t, tb, &mine)
+                                  :
 #endif
-                                                           rsv__lists_tile_c(r, s, &job, t, tb, &mine);
+                                  rsv__lists_tile_c(r, s, &job, t, tb, &mine);
             if (built) {
                 atomic_store(&failed, built < 0 ? 1 : 2);
                 continue;
@@ -153,7 +162,8 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     /* a thread's tile buffers are kept for the next view, unless one hot tile made them big */
     for (int t = 0; t < s->tiles_n; t++) {
         const lists_tile *tb = s->tiles[t];
-        if (tb && tb->cap * (sizeof *tb->t + sizeof *tb->h2 + sizeof *tb->v) + tb->span_cap * sizeof *tb->span >
+        if (tb && tb->cap * (sizeof *tb->t + sizeof *tb->h2 + sizeof *tb->v) +
+                          tb->span_cap * sizeof *tb->span >
                       LISTS_KEEP_BYTES) {
             rsv__lists_free_tile(s->tiles[t]);
             s->tiles[t] = NULL;
@@ -162,4 +172,3 @@ int rsv__lists_render(rsv_renderer *r, uint8_t *rgba, int stride, int skip_coars
     r->debug.lists_lut_used = f == 0 && lut != NULL;
     return f == 1 ? -1 : f == 2 ? 1 : 0;
 }
-

@@ -14,7 +14,8 @@
 #include "../ray_lists.h"
 #include "../tf_lut.h"
 
-#define LT 24 /* pixels a side of a tile: its lists are built and used by one thread (bench/RESULTS:
+#define LT                                                                                         \
+    24 /* pixels a side of a tile: its lists are built and used by one thread (bench/RESULTS:
                24 against 16 and 32, film and the Au(111) close-up) */
 #define LANES RSV__IDW_LANES /* the estimate's sums, kept per lane (estimate.h) */
 #define MAX_BUCKETS ((size_t)1 << 26)
@@ -39,19 +40,20 @@ struct lists_tile;
  * kept from one to the next (grow only: a view's first touch of megabytes costs page
  * faults, and the viewer renders views one after another). */
 struct rsv__lists {
-    int valid;   /* for the renderer's current camera, set-up and marking */
-    int usable;  /* 0: this view needs the march (see choose) */
+    int valid;  /* for the renderer's current camera, set-up and marking */
+    int usable; /* 0: this view needs the march (see choose) */
     size_t n;
     lists_sample *sm;
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
     size_t sm_cap, rho_cap, bucket_cap, first_cap, per_cap, items_cap;
-    double *rho;            /* choose: each index sample's eye distance */
-    unsigned char *needed;  /* exact skipping: the index samples an estimate may need (needed_samples) */
+    double *rho; /* choose: each index sample's eye distance */
+    unsigned char
+        *needed; /* exact skipping: the index samples an estimate may need (needed_samples) */
     size_t needed_cap;
-    uint64_t needed_marking; /* the renderer's marking they are for (0: none yet) */
-    uint32_t *bucket_first; /* choose: the counting sort's offsets */
-    uint32_t *first, *items; /* bin: the tiles' samples */
-    uint32_t *per;          /* bin: the threads' counts, then offsets */
+    uint64_t needed_marking;   /* the renderer's marking they are for (0: none yet) */
+    uint32_t *bucket_first;    /* choose: the counting sort's offsets */
+    uint32_t *first, *items;   /* bin: the tiles' samples */
+    uint32_t *per;             /* bin: the threads' counts, then offsets */
     struct lists_tile **tiles; /* a tile's lists, one a thread */
     int tiles_n;
     rsv__tf_lut lut; /* DVR's colours of estimates (kept while the TF and I_max are) */
@@ -84,8 +86,14 @@ static inline int grow_as(void *p, size_t *cap, size_t need, size_t size, int al
     return 0;
 }
 
-static inline int grow(void *p, size_t *cap, size_t need, size_t size) { return grow_as(p, cap, need, size, 0); }
-static inline int grow_aligned(void *p, size_t *cap, size_t need, size_t size) { return grow_as(p, cap, need, size, 1); }
+static inline int grow(void *p, size_t *cap, size_t need, size_t size)
+{
+    return grow_as(p, cap, need, size, 0);
+}
+static inline int grow_aligned(void *p, size_t *cap, size_t need, size_t size)
+{
+    return grow_as(p, cap, need, size, 1);
+}
 
 /* A level of the image: its pixels (a, b) are the image's (a stride, b stride), W x H of
  * them, in tiles of LT x LT. */
@@ -107,7 +115,8 @@ static inline void bounds_corner(const rsv_renderer *r, int c, double p[3])
  * and the sample k, in one word (one store in the counting pass): k | j << 32 | a << 40 | b
  * << 48. */
 typedef uint64_t disc_span;
-#define SPAN(k, j, a, b) ((uint64_t)(k) | (uint64_t)(j) << 32 | (uint64_t)(a) << 40 | (uint64_t)(b) << 48)
+#define SPAN(k, j, a, b)                                                                           \
+    ((uint64_t)(k) | (uint64_t)(j) << 32 | (uint64_t)(a) << 40 | (uint64_t)(b) << 48)
 #define SPAN_K(s) ((uint32_t)(s))
 #define SPAN_J(s) ((int)((s) >> 32 & 0xFF))
 #define SPAN_A(s) ((int)((s) >> 40 & 0xFF))
@@ -118,10 +127,10 @@ _Static_assert(LT <= 255, "a disc span's row and columns take 8 bits");
  * along the pixel's ray), h2 (the square of its distance from the ray) and v. */
 struct lists_tile {
     double dx[LT * LT], dy[LT * LT], dz[LT * LT]; /* the pixels' ray directions */
-    double t0[LT * LT];   /* where each pixel's ray enters the bounds (rsv__ray_begin) */
+    double t0[LT * LT];    /* where each pixel's ray enters the bounds (rsv__ray_begin) */
     int32_t npts[LT * LT]; /* its lattice points (rsv__ray_end), -1 if it misses them */
     uint32_t start[LT * LT + 1], fill[LT * LT];
-    int32_t rows[LT][LT + 1]; /* build_tile's counts, as differences */
+    int32_t rows[LT][LT + 1];  /* build_tile's counts, as differences */
     uint32_t nbright[LT * LT]; /* the entries of each list above `clear` */
     size_t cap, h2_cap, v_cap;
     double *t, *h2;
@@ -150,19 +159,21 @@ typedef struct tile_job {
 void rsv__lists_level_hits(const rsv_renderer *r, lists_level *lv);
 
 /* The samples of the current view, chosen into s (choose.c); 0, or -1 out of memory. */
-int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int threads, lists_samples *s);
+int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int threads,
+                      lists_samples *s);
 
 /* The tiles each chosen sample's disc touches (bin.c); 0, 1 when the view must be marched, or
  * -1 out of memory. */
-int rsv__lists_bin(lists_samples *s, int threads, int stride, int W, int H, int tiles_x, int tiles_y);
+int rsv__lists_bin(lists_samples *s, int threads, int stride, int W, int H, int tiles_x,
+                   int tiles_y);
 
 /* Builds tile t's lists and renders its pixels: portable (tile.c) and AVX-512F
  * (tile_avx512.c), the same pixels. */
 int rsv__lists_tile_c(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t,
                       lists_tile *tb, rsv__ray_counts *mine);
 #if RSV__HAVE_AVX512
-int rsv__lists_tile_avx512(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t,
-                           lists_tile *tb, rsv__ray_counts *mine);
+int rsv__lists_tile_avx512(const rsv_renderer *r, const lists_samples *s, const tile_job *job,
+                           long t, lists_tile *tb, rsv__ray_counts *mine);
 #endif
 
 /* A thread's tile buffers, freed (lists.c). */

@@ -11,9 +11,10 @@
 /* tile_c compiled for AVX-512F: its scalar code VEX-encoded, floor and ceil instructions
  * (no contraction: the same values), and the AVX-512 kernels (rays, estimates, bright
  * intervals) called from it */
-__attribute__((target("avx512f"))) int rsv__lists_tile_avx512(const rsv_renderer *r, const lists_samples *s,
-                                                         const tile_job *job, long t, lists_tile *tb,
-                                                         rsv__ray_counts *mine)
+__attribute__((target("avx512f"))) int rsv__lists_tile_avx512(const rsv_renderer *r,
+                                                              const lists_samples *s,
+                                                              const tile_job *job, long t,
+                                                              lists_tile *tb, rsv__ray_counts *mine)
 {
     return tile_body(r, s, job, t, tb, mine, 1);
 }

@@ -24,8 +24,8 @@ static inline int iceil(double x)
 /* The second pass of build_tile: each span's pixels get the sample in their lists when its
  * ray passes within r of it (h2 < r^2; t <= 0 would put it farther than |w| >= 4 r from the
  * ray's points), counted in nbright too when v > clear. */
-TILE_PART void fill_pass(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3], double r2,
-                         double clear)
+TILE_PART void fill_pass(const lists_samples *s, lists_tile *tb, size_t spans, const double e[3],
+                         double r2, double clear)
 {
     const lists_sample *restrict sm = s->sm;
     double *restrict ot = tb->t, *restrict oh2 = tb->h2;
@@ -80,7 +80,7 @@ static void ray_c(const rsv_renderer *r, int stride, int i, int j, lists_tile *t
  * lane with a direction not finite or an axis it runs along (d = 0), or whose point count
  * needs more than 4 steps back, is done by ray_c. */
 __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r, int stride, int i,
-                                                          int j, lists_tile *tb, int p)
+                                                           int j, lists_tile *tb, int p)
 {
     const rsv__camera *c = &r->cam;
     const __m512d ONE = _mm512_set1_pd(1.0), TWO = _mm512_set1_pd(2.0), ZERO = _mm512_setzero_pd();
@@ -90,20 +90,22 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
     const __m512d I = _mm512_loadu_pd(cols);
     /* x = (2 (i + 0.5) / W - 1) a, y = 1 - 2 (j + 0.5) / H */
     const __m512d twice = _mm512_mul_pd(TWO, _mm512_add_pd(I, _mm512_set1_pd(0.5)));
-    const __m512d x = _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(twice, _mm512_set1_pd(c->width)), ONE),
+    const __m512d x = _mm512_mul_pd(_mm512_sub_pd(_mm512_div_pd(twice, _mm512_set1_pd(c->width)),
+                                                  ONE),
                                     _mm512_set1_pd(c->aspect));
     const double y = 1.0 - 2.0 * (j * stride + 0.5) / c->height;
     const __m512d Y = _mm512_set1_pd(y), TH = _mm512_set1_pd(c->tan_half);
     __m512d d[3];
     for (int a = 0; a < 3; a++)
-        d[a] = _mm512_add_pd(_mm512_set1_pd(c->f[a]),
-                             _mm512_mul_pd(TH, _mm512_add_pd(_mm512_mul_pd(x, _mm512_set1_pd(c->r[a])),
-                                                             _mm512_mul_pd(Y, _mm512_set1_pd(c->u[a])))));
+        d[a] = _mm512_add_pd(
+            _mm512_set1_pd(c->f[a]),
+            _mm512_mul_pd(TH, _mm512_add_pd(_mm512_mul_pd(x, _mm512_set1_pd(c->r[a])),
+                                            _mm512_mul_pd(Y, _mm512_set1_pd(c->u[a])))));
     /* rsv__normalize: by the largest component, then by the length */
     const __m512d a0 = _mm512_abs_pd(d[0]), a1 = _mm512_abs_pd(d[1]), a2 = _mm512_abs_pd(d[2]);
-    __mmask8 odd = (__mmask8)~(_mm512_cmp_pd_mask(a0, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
-                              _mm512_cmp_pd_mask(a1, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
-                              _mm512_cmp_pd_mask(a2, _mm512_set1_pd(INFINITY), _CMP_LT_OQ));
+    __mmask8 odd = (__mmask8) ~(_mm512_cmp_pd_mask(a0, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
+                                _mm512_cmp_pd_mask(a1, _mm512_set1_pd(INFINITY), _CMP_LT_OQ) &
+                                _mm512_cmp_pd_mask(a2, _mm512_set1_pd(INFINITY), _CMP_LT_OQ));
     __m512d m = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a0, a1, _CMP_GT_OQ), a1, a0);
     m = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(a2, m, _CMP_GT_OQ), m, a2);
     odd |= (__mmask8)~_mm512_cmp_pd_mask(m, ZERO, _CMP_GT_OQ);
@@ -125,7 +127,8 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
         __m512d ta = _mm512_mul_pd(_mm512_sub_pd(_mm512_set1_pd(r->lo[a]), o), inv);
         __m512d tb2 = _mm512_mul_pd(_mm512_sub_pd(_mm512_set1_pd(r->hi[a]), o), inv);
         const __mmask8 swap = _mm512_cmp_pd_mask(ta, tb2, _CMP_GT_OQ);
-        const __m512d lo = _mm512_mask_blend_pd(swap, ta, tb2), hi = _mm512_mask_blend_pd(swap, tb2, ta);
+        const __m512d lo = _mm512_mask_blend_pd(swap, ta, tb2),
+                      hi = _mm512_mask_blend_pd(swap, tb2, ta);
         tn = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(lo, tn, _CMP_GT_OQ), tn, lo);
         tf = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(hi, tf, _CMP_LT_OQ), tf, hi);
     }
@@ -140,12 +143,14 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
     __mmask8 back = hit;
     for (int it = 0; it < 4 && back; it++) {
         const __m512d last = _mm512_add_pd(tn, _mm512_mul_pd(_mm512_sub_pd(k, ONE), step));
-        back &= _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) & (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
+        back &= _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) &
+                (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
         k = _mm512_mask_sub_pd(k, back, k, ONE);
     }
     if (back) { /* one more step back would be needed: recomputed below */
         const __m512d last = _mm512_add_pd(tn, _mm512_mul_pd(_mm512_sub_pd(k, ONE), step));
-        odd |= hit & _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) & (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
+        odd |= hit & _mm512_cmp_pd_mask(k, ZERO, _CMP_GT_OQ) &
+               (__mmask8)~_mm512_cmp_pd_mask(last, tf, _CMP_LE_OQ);
     }
     _mm512_storeu_pd(tb->t0 + p, tn);
     int32_t kk[8];
@@ -162,8 +167,8 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
  * y0 .. y1 - 1) as spans, and the slots each pixel's list may need, counted as differences
  * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. `round`: floor and
  * ceil as instructions (SSE4.1), else by truncation: the same integers. */
-TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *items, size_t count, double inv,
-                            int x0, int x1, int y0, int y1, lists_tile *tb, int round)
+TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *items, size_t count,
+                            double inv, int x0, int x1, int y0, int y1, lists_tile *tb, int round)
 {
 #define FLOOR(x) (round ? (int)floor(x) : ifloor(x))
 #define CEIL(x) (round ? (int)ceil(x) : iceil(x))
@@ -206,8 +211,8 @@ TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *ite
  * memory, 1 if they would hold more than LISTS_TILE_MAX entries (the view is marched). */
 #define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
 TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
-                         const uint32_t *items, size_t count, int tx, int ty, double clear, int simd,
-                         lists_tile *tb)
+                         const uint32_t *items, size_t count, int tx, int ty, double clear,
+                         int simd, lists_tile *tb)
 {
     const int x0 = tx * LT, y0 = ty * LT;
     const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
@@ -217,7 +222,8 @@ TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const li
     uint32_t *restrict start = tb->start;
     if (count > LISTS_TILE_MAX) /* (so that no pixel's count below can overflow either) */
         return 1;
-    if (count == 0 && (x1 - 1 < lv->hit[0] || x0 > lv->hit[1] || y1 - 1 < lv->hit[2] || y0 > lv->hit[3])) {
+    if (count == 0 &&
+        (x1 - 1 < lv->hit[0] || x0 > lv->hit[1] || y1 - 1 < lv->hit[2] || y0 > lv->hit[3])) {
         /* no sample, and every ray misses the bounds (level_hits): no list, no ray */
         for (int p = 0; p < LT * LT; p++)
             tb->npts[p] = -1;
@@ -239,7 +245,7 @@ TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const li
             start[j * LT + i + 1] = (uint32_t)c;
         }
     }
-    uint64_t sum = 0; /* (in 64 bits: a tile's lists are capped below) */
+    uint64_t sum = 0;                   /* (in 64 bits: a tile's lists are capped below) */
     for (int p = 0; p < LT * LT; p++) { /* each list starts at a whole vector (LANES) */
         sum += ((uint64_t)start[p + 1] + LANES - 1) & ~(uint64_t)(LANES - 1);
         start[p + 1] = (uint32_t)sum;
@@ -372,7 +378,8 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
                     a.sz += vs[base + (size_t)l];
                 }
         const __m256 f = _mm256_max_ps(_mm512_cvtpd_ps(d2), TINY);
-        const __m256 w = power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f)) : _mm256_div_ps(ONE, f);
+        const __m256 w = power_kind == 1 ? _mm256_div_ps(ONE, _mm256_sqrt_ps(f))
+                                         : _mm256_div_ps(ONE, f);
         const __m512d wd = _mm512_cvtps_pd(w);
         const __m512d v = _mm512_cvtps_pd(_mm256_load_ps(vs + base));
         const __mmask8 add = in & (__mmask8)~zero;
@@ -392,8 +399,8 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
  * beyond the estimate's own test's rounding). Returns m, their number; lo and hi have room
  * for n rounded up to a vector. */
 #define MARK_CHUNK 64
-static size_t bright_intervals_c(const double *ts, const double *h2, const float *v, size_t n, double clear,
-                                 double r, double t0, double *lo, double *hi)
+static size_t bright_intervals_c(const double *ts, const double *h2, const float *v, size_t n,
+                                 double clear, double r, double t0, double *lo, double *hi)
 {
     const double r2 = r * r, m = 1e-9 * r;
     size_t k = 0;
@@ -408,25 +415,25 @@ static size_t bright_intervals_c(const double *ts, const double *h2, const float
 
 #if RSV__LISTS_AVX512
 /* bright_intervals_c, 8 entries a vector: the same operations. */
-__attribute__((target("avx512f"))) static size_t bright_intervals_avx512(const double *ts, const double *h2,
-                                                                        const float *v, size_t n,
-                                                                        double clear, double r,
-                                                                        double t0, double *lo,
-                                                                        double *hi)
+__attribute__((target("avx512f"))) static size_t
+bright_intervals_avx512(const double *ts, const double *h2, const float *v, size_t n, double clear,
+                        double r, double t0, double *lo, double *hi)
 {
-    const __m512d R2 = _mm512_set1_pd(r * r), M = _mm512_set1_pd(1e-9 * r), E = _mm512_set1_pd(1e-14),
-                  T0 = _mm512_set1_pd(fabs(t0)), C = _mm512_set1_pd(clear);
+    const __m512d R2 = _mm512_set1_pd(r * r), M = _mm512_set1_pd(1e-9 * r),
+                  E = _mm512_set1_pd(1e-14), T0 = _mm512_set1_pd(fabs(t0)),
+                  C = _mm512_set1_pd(clear);
     size_t k = 0;
     for (size_t i = 0; i < n; i += 8) {
         const __mmask8 live = n - i >= 8 ? (__mmask8)0xFF : (__mmask8)((1u << (n - i)) - 1);
-        const __m512d val = _mm512_cvtps_pd(_mm512_castps512_ps256(
-            _mm512_maskz_loadu_ps((__mmask16)live, v + i)));
+        const __m512d val = _mm512_cvtps_pd(
+            _mm512_castps512_ps256(_mm512_maskz_loadu_ps((__mmask16)live, v + i)));
         const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, val, C, _CMP_GT_OQ);
         if (!keep)
             continue;
         const __m512d t = _mm512_maskz_loadu_pd(keep, ts + i);
         const __m512d hw = _mm512_add_pd(
-            _mm512_add_pd(_mm512_sqrt_pd(_mm512_sub_pd(R2, _mm512_maskz_loadu_pd(keep, h2 + i))), M),
+            _mm512_add_pd(_mm512_sqrt_pd(_mm512_sub_pd(R2, _mm512_maskz_loadu_pd(keep, h2 + i))),
+                          M),
             _mm512_mul_pd(E, _mm512_add_pd(_mm512_abs_pd(t), T0)));
         _mm512_storeu_pd(lo + k, _mm512_maskz_compress_pd(keep, _mm512_sub_pd(t, hw)));
         _mm512_storeu_pd(hi + k, _mm512_maskz_compress_pd(keep, _mm512_add_pd(t, hw)));
@@ -438,8 +445,8 @@ __attribute__((target("avx512f"))) static size_t bright_intervals_avx512(const d
 
 /* Counts the lattice points of [a, b] (a t-interval) in diff[]: + 1 at the first, - 1 after
  * the last, and widens [*lo, *hi] to them. */
-static inline void count_run(double a, double b, const rsv__ray *ray, int npts, int32_t *diff, int *lo,
-                             int *hi)
+static inline void count_run(double a, double b, const rsv__ray *ray, int npts, int32_t *diff,
+                             int *lo, int *hi)
 {
     double x0 = (a - ray->t0) * ray->inv_step, x1 = (b - ray->t0) * ray->inv_step;
     x0 = x0 < 0 ? 0 : x0;
@@ -464,10 +471,10 @@ static inline void count_run(double a, double b, const rsv__ray *ray, int npts, 
  * entries come nearly in order along the ray) and each union's points counted once: the
  * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
  * lo > hi). */
-TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r, double clear,
-                          int simd, int32_t *diff, int *lo, int *hi)
+TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
+                           double clear, int simd, int32_t *diff, int *lo, int *hi)
 {
-    double a = 1, b = 0; /* the union being merged (none while a > b) */
+    double a = 1, b = 0;                             /* the union being merged (none while a > b) */
     double ilo[MARK_CHUNK + 8], ihi[MARK_CHUNK + 8]; /* (a vector's slack) */
     *lo = npts;
     *hi = -1;
@@ -475,9 +482,12 @@ TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int
         const size_t n = tb->fill[p] - q < MARK_CHUNK ? tb->fill[p] - q : MARK_CHUNK;
         const size_t m =
 #if RSV__LISTS_AVX512
-            simd ? bright_intervals_avx512(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo, ihi) :
+            simd ? bright_intervals_avx512(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0,
+                                           ilo, ihi)
+                 :
 #endif
-                 bright_intervals_c(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo, ihi);
+                 bright_intervals_c(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo,
+                                    ihi);
         for (size_t i = 0; i < m; i++) {
             if (ilo[i] <= b && ihi[i] >= a) { /* overlaps: the usual case */
                 a = ilo[i] < a ? ilo[i] : a;
@@ -499,8 +509,9 @@ TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int
 
 /* Marches the ray of the tile's pixel p (which meets the bounds) over its list: out as
  * rsv__march's. Returns -1 out of memory. */
-TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear, double margin,
-                          int simd, const rsv__tf_lut *lut, double out[4], rsv__ray_counts *st)
+TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all, double clear,
+                          double margin, int simd, const rsv__tf_lut *lut, double out[4],
+                          rsv__ray_counts *st)
 {
     const rsv__interp *in = &r->field->in;
     const rsv__compositing *comp = &r->comp;
@@ -511,8 +522,9 @@ TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all,
     ray.inv_step = 1.0 / r->step;
     rsv__ray_acc_init(&acc);
     const int npts = tb->npts[p];
-    window wn = {tb->t, tb->h2, tb->v, tb->start[p], tb->start[p], tb->fill[p], in->r, in->r2, margin,
-                 rsv__idw_single_kind(in), in->power};
+    window wn = {tb->t,       tb->h2, tb->v,  tb->start[p], tb->start[p],
+                 tb->fill[p], in->r,  in->r2, margin,       rsv__idw_single_kind(in),
+                 in->power};
     int lo = 0, hi = npts - 1;
     if (!all) {
         if (tb->diff_cap < (size_t)npts + 2) { /* new counts start at zero */
@@ -521,7 +533,8 @@ TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all,
                 return -1;
             memset(tb->diff + had, 0, (tb->diff_cap - had) * sizeof *tb->diff);
         }
-        mark_needed(tb, p, &ray, npts, in->r, clear, in->simd == RSV__SIMD_AVX512, tb->diff, &lo, &hi);
+        mark_needed(tb, p, &ray, npts, in->r, clear, in->simd == RSV__SIMD_AVX512, tb->diff, &lo,
+                    &hi);
     }
     int k = 0; /* the first point not yet passed */
     int ended = 0, depth = 0;
@@ -570,8 +583,8 @@ TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all,
 
 /* Builds tile t's lists and renders its pixels. Returns build_tile's status, or -1 out of
  * memory for a pixel's marks. `build_simd`: the lists built with AVX-512F. */
-TILE_PART int tile_body(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t, lists_tile *tb,
-                        rsv__ray_counts *mine, int build_simd)
+TILE_PART int tile_body(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t,
+                        lists_tile *tb, rsv__ray_counts *mine, int build_simd)
 {
     const lists_level *lv = job->lv;
     const int all = job->all, stride = lv->stride;
@@ -587,7 +600,8 @@ TILE_PART int tile_body(const rsv_renderer *r, const lists_samples *s, const til
             if (job->skip_coarser && i % 2 == 0 && j % 2 == 0)
                 continue;
             const int p = (j - y0) * LT + (i - x0);
-            uint8_t *px = job->rgba + 4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
+            uint8_t *px = job->rgba +
+                          4 * ((size_t)(j * stride) * (size_t)r->p.width + (size_t)(i * stride));
             mine->rays++;
             if (tb->npts[p] < 0) { /* the ray misses the bounds */
                 memcpy(px, job->missed, 4);
