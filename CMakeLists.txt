@@ -107,6 +107,7 @@ set(RSV_SOURCES
   src/interp/interp.c
   src/interp/kriging.c
   src/interp/field.c
+  src/interp/names.c
   src/filter/median.c
   src/render/colormap.c
   src/render/colormap_tables.c

@@ -152,22 +152,11 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
 
 static int parse_interp(const char *cmd, const char *arg, rsv_field_params *p)
 {
-    if (strcmp(arg, "idw1") == 0 || strcmp(arg, "idw") == 0) {
-        p->method = RSV_INTERP_IDW;
-        p->power = 1;
-    } else if (strcmp(arg, "idw2") == 0) {
-        p->method = RSV_INTERP_IDW;
-        p->power = 2;
-    } else if (strncmp(arg, "idw:", 4) == 0) {
-        p->method = RSV_INTERP_IDW;
-        return opt_double(cmd, "--interp idw:U", arg + 4, 1e-6, 64, &p->power);
-    } else if (strcmp(arg, "kriging") == 0) {
-        p->method = RSV_INTERP_KRIGING;
-    } else {
-        fprintf(stderr, "rsv %s: --interp: '%s' is not idw1, idw2, idw:U or kriging\n", cmd, arg);
-        return -1;
-    }
-    return 0;
+    char why[160];
+    if (rsv_interp_parse(p, arg, why, sizeof why) == RSV_OK)
+        return 0;
+    fprintf(stderr, "rsv %s: --interp: %s\n", cmd, why);
+    return -1;
 }
 
 int field_option(const char *cmd, int c, const char *arg, field_options *o)

@@ -191,21 +191,9 @@ static void read_field(view_reader *v, field_options *fo)
         s->threshold_set = 1;
     const char *interp = get_string(v, "interp");
     if (interp) {
-        if (strcmp(interp, "idw1") == 0 || strcmp(interp, "idw2") == 0) {
-            fp->method = RSV_INTERP_IDW;
-            fp->power = interp[3] - '0';
-        } else if (strcmp(interp, "kriging") == 0) {
-            fp->method = RSV_INTERP_KRIGING;
-        } else if (strncmp(interp, "idw:", 4) == 0) {
-            char *end;
-            const double u = strtod(interp + 4, &end);
-            if (*end || !(u >= 1e-6 && u <= 64))
-                fail(v, "interp", "is not idw1, idw2, idw:U (0 < U <= 64) or kriging");
-            fp->method = RSV_INTERP_IDW;
-            fp->power = u;
-        } else {
-            fail(v, "interp", "is not idw1, idw2, idw:U or kriging");
-        }
+        char why[160];
+        if (rsv_interp_parse(fp, interp, why, sizeof why) != RSV_OK)
+            fail(v, "interp", why);
     }
     get_number(v, "variogram_radius", 0, 1e300, &fp->variogram_radius);
     double k;

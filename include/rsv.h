@@ -315,6 +315,16 @@ RSV_API rsv_status rsv_field_build(rsv_field *field, const rsv_dataset *dataset,
  * NULL). */
 RSV_API rsv_status rsv_field_params_check(const rsv_field_params *params, char *error, size_t size);
 
+/* The name of an interpolation, as --interp, the view JSON and the viewer's API write it:
+ * "idw1", "idw2", "idw:U" for any other power U (%.17g: read back exactly), "kriging".
+ * Returns the length snprintf would write (the name is cut to fit size). */
+RSV_API int rsv_interp_format(const rsv_field_params *params, char *name, size_t size);
+
+/* Sets params->method and params->power from such a name ("idw" is idw1; U in [1e-6, 64]).
+ * RSV_ERR_ARGUMENT otherwise, with a message naming the accepted forms in error. */
+RSV_API rsv_status rsv_interp_parse(rsv_field_params *params, const char *name, char *error,
+                                    size_t size);
+
 /* Estimates the field (raw intensity, conventions §3) at n points (absolute coordinates, xyz
  * interleaved) into values[n]; neighbours[n] (may be NULL) gets the neighbour counts used.
  * Runs on params.threads threads; the result does not depend on the thread count. */

@@ -306,6 +306,45 @@ static void test_colormaps(void)
     rsv_tf_free(tf);
 }
 
+/* The interpolations' names: every power written by rsv_interp_format reads back exactly,
+ * the short forms mean what --interp says, and a bad name is refused naming the forms. */
+static void test_interp_names(void)
+{
+    const double powers[] = {1, 2, 1.5, 0.1, 1.0 / 3.0, 64, 1e-6, 2.0000000000000004};
+    for (size_t k = 0; k < sizeof powers / sizeof *powers; k++) {
+        rsv_field_params p, q;
+        rsv_field_params_init(&p);
+        rsv_field_params_init(&q);
+        p.power = powers[k];
+        char name[40], why[160];
+        CHECK(rsv_interp_format(&p, name, sizeof name) > 0);
+        CHECK_MSG(rsv_interp_parse(&q, name, why, sizeof why) == RSV_OK &&
+                      q.method == RSV_INTERP_IDW && q.power == p.power,
+                  "power %.17g: '%s' read back as %.17g", p.power, name, q.power);
+        CHECK(strcmp(name, powers[k] == 1 ? "idw1" : powers[k] == 2 ? "idw2" : name) == 0);
+    }
+    rsv_field_params p;
+    rsv_field_params_init(&p);
+    p.method = RSV_INTERP_KRIGING;
+    char name[40], why[160];
+    CHECK(rsv_interp_format(&p, name, sizeof name) == 7 && strcmp(name, "kriging") == 0);
+    rsv_field_params_init(&p);
+    CHECK(rsv_interp_parse(&p, "kriging", why, sizeof why) == RSV_OK &&
+          p.method == RSV_INTERP_KRIGING);
+    CHECK(rsv_interp_parse(&p, "idw", why, sizeof why) == RSV_OK && p.method == RSV_INTERP_IDW &&
+          p.power == 1);
+    CHECK(rsv_interp_parse(&p, "idw2", why, sizeof why) == RSV_OK && p.power == 2);
+    const char *bad[] = {"spline", "idw3",   "IDW1",   "",       "idw:",
+                         "idw:0",  "idw:65", "idw:2x", "idw:nan"};
+    for (size_t k = 0; k < sizeof bad / sizeof *bad; k++) {
+        rsv_field_params_init(&p);
+        p.power = 7;
+        CHECK_MSG(rsv_interp_parse(&p, bad[k], why, sizeof why) == RSV_ERR_ARGUMENT &&
+                      strstr(why, "idw:U") && p.power == 7 && p.method == RSV_INTERP_IDW,
+                  "'%s' accepted or unnamed: %s", bad[k], why);
+    }
+}
+
 int main(void)
 {
     char dir[] = "/tmp/rsv-test-public-io-XXXXXX";
@@ -316,6 +355,7 @@ int main(void)
     test_slice_encode(ds, dir);
     test_parsers(dir);
     test_colormaps();
+    test_interp_names();
     rsv_dataset_free(ds);
     rmdir(dir);
     return check_report("test_public_io");

@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "../src/server/handlers.h"
 #include "check.h"
 #include "rsv.h"
 
@@ -239,6 +240,43 @@ static void colormaps(rsv_server *s)
     rsv_http_response_free(&r);
 }
 
+/* A server whose field is IDW with u = 1.5: /api/info's view says idw:1.5, and a view that
+ * names no interpolation keeps it (the API once read it back as idw1). */
+static void interp_power(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    set.field.power = 1.5;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    char why[256];
+    rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK_MSG(s != NULL, "%s", why);
+    rsv_http_response r;
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 &&
+          error_has(&r, "\"interp\":\"idw:1.5\""));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/view", NULL, NULL,
+               "{\"session\":\"p\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"idw:1.5\"}",
+               &r) == 200);
+    rsv_http_response_free(&r);
+    static rsv__view v; /* (large) */
+    char msg[256];
+    const char *bodies[3] = {"{\"eye\":[0,0,1],\"forward\":[1,0,0]}",
+                             "{\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"idw2\"}",
+                             "{\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"kriging\"}"};
+    const double want[3] = {1.5, 2, 1.5};
+    for (int k = 0; k < 3; k++) {
+        cJSON *j = cJSON_Parse(bodies[k]);
+        CHECK_MSG(rsv__parse_view(s, j, &v, msg, sizeof msg) == 0 && v.key.power == want[k] &&
+                      v.key.method == (k == 2 ? RSV_INTERP_KRIGING : RSV_INTERP_IDW),
+                  "view %d: power %g method %d (%s)", k, v.key.power, (int)v.key.method, msg);
+        cJSON_Delete(j);
+    }
+    rsv_server_free(s);
+}
+
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
@@ -297,6 +335,15 @@ static void handlers(rsv_dataset *ds)
         {"POST", "/api/view",
          "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"mode\":\"xray\"}", 400,
          "'mode' must be one of dvr, mip, sum"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"spline\"}", 400,
+         "'interp' 'spline' is not idw1, idw2, idw:U or kriging"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"idw:99\"}", 400,
+         "idw:U needs a power U"},
+        {"POST", "/api/view",
+         "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":2}", 400,
+         "'interp' must be a string"},
         {"POST", "/api/view",
          "{\"session\":\"a\",\"eye\":[0,0,1],\"forward\":[1,0,0],\"tf\":[[0,0,0,0,0],[0,1,1,1,1]]}",
          400, "point 2: x = 0 is not greater"},
@@ -585,6 +632,7 @@ int main(void)
 {
     rsv_dataset *ds = make_dataset();
     handlers(ds);
+    interp_power(ds);
     tf_cap(ds);
     over_http(ds);
     rsv_dataset_free(ds);

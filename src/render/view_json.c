@@ -62,12 +62,7 @@ static void add_vec(cJSON *o, const char *key, const double *v, int n)
 static void add_interp(cJSON *o, const rsv_field_params *p)
 {
     char name[40];
-    if (p->method == RSV_INTERP_KRIGING)
-        snprintf(name, sizeof name, "kriging");
-    else if (p->power == 1 || p->power == 2)
-        snprintf(name, sizeof name, "idw%g", p->power);
-    else
-        snprintf(name, sizeof name, "idw:%.17g", p->power);
+    rsv_interp_format(p, name, sizeof name);
     cJSON_AddStringToObject(o, "interp", name);
     if (p->method == RSV_INTERP_KRIGING) {
         add_num(o, "variogram_radius", p->variogram_radius);

@@ -32,8 +32,6 @@ void rsv__respond_error(rsv_http_response *r, int status, const char *fmt, ...)
 
 /* The names the API gives the render modes, by rsv_render_mode ("dvr", "mip", "sum"). */
 extern const char *const rsv__mode_names[3];
-/* The name the API gives an interpolation: "kriging", else "idw2" for power 2, else "idw1". */
-const char *rsv__interp_name(rsv_interp_method method, double power);
 
 /* A number field in [lo, hi]: 0, or -1 with msg naming the field and what is wrong. Absent: -1
  * if `required`, else 0 with *out kept (its default). */

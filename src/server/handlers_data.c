@@ -40,7 +40,9 @@ static void add_default_view(const rsv_server *s, cJSON *j)
     cJSON_AddNumberToObject(v, "step", d->render.step > 0 ? d->render.step : d->field.radius / 2);
     cJSON_AddNumberToObject(v, "threshold", d->load.threshold);
     cJSON_AddStringToObject(v, "mode", rsv__mode_names[d->render.mode]);
-    cJSON_AddStringToObject(v, "interp", rsv__interp_name(d->field.method, d->field.power));
+    char interp[40];
+    rsv_interp_format(&d->field, interp, sizeof interp);
+    cJSON_AddStringToObject(v, "interp", interp);
     cJSON_AddItemToObject(v, "tf", rsv__tf_json(s->tf));
 }
 

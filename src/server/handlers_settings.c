@@ -51,7 +51,9 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
         if (st.render.step > 0)
             cJSON_AddNumberToObject(v, "step", st.render.step);
         cJSON_AddNumberToObject(v, "threshold", st.load.threshold);
-        cJSON_AddStringToObject(v, "interp", rsv__interp_name(st.field.method, st.field.power));
+        char interp[40];
+        rsv_interp_format(&st.field, interp, sizeof interp);
+        cJSON_AddStringToObject(v, "interp", interp);
         if (st.eye_set)
             cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(st.render.eye, 3));
         if (st.forward_set)

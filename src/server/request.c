@@ -9,13 +9,6 @@
 #include "handlers.h"
 
 const char *const rsv__mode_names[3] = {"dvr", "mip", "sum"};
-static const char *const interp_names[3] = {"idw1", "idw2", "kriging"};
-
-const char *rsv__interp_name(rsv_interp_method method, double power)
-{
-    return interp_names[method == RSV_INTERP_KRIGING ? 2 : power == 2 ? 1 : 0];
-}
-
 int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, int required,
                     double *out, char *msg, size_t size)
 {
@@ -97,9 +90,7 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         snprintf(msg, size, "the body must be a JSON object");
         return -1;
     }
-    int mode = v->mode, interp = v->key.method == RSV_INTERP_KRIGING ? 2
-                                 : v->key.power == 2                 ? 1
-                                                                     : 0;
+    int mode = v->mode;
     if (rsv__get_number(obj, "width", 1, RSV__VIEW_MAX_SIDE, 0, &w, msg, size) ||
         rsv__get_number(obj, "height", 1, RSV__VIEW_MAX_SIDE, 0, &h, msg, size) ||
         rsv__get_vec3(obj, "eye", 1, v->eye, msg, size) ||
@@ -110,9 +101,25 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         rsv__get_number(obj, "threshold", d->load.threshold, 1e30, 0, &v->key.threshold, msg,
                         size) ||
         rsv__get_vec3(obj, "background", 0, v->background, msg, size) ||
-        rsv__get_choice(obj, "mode", rsv__mode_names, 3, &mode, msg, size) ||
-        rsv__get_choice(obj, "interp", interp_names, 3, &interp, msg, size))
+        rsv__get_choice(obj, "mode", rsv__mode_names, 3, &mode, msg, size))
         return -1;
+    const cJSON *interp = cJSON_GetObjectItemCaseSensitive(obj, "interp");
+    if (interp) { /* absent: the server's own (any IDW power) */
+        rsv_field_params fp;
+        rsv_field_params_init(&fp);
+        fp.method = v->key.method;
+        fp.power = v->key.power; /* (kriging leaves it) */
+        char why[160];
+        if (!cJSON_IsString(interp) ||
+            rsv_interp_parse(&fp, interp->valuestring, why, sizeof why)) {
+            snprintf(msg, size, "field 'interp' %s",
+                     cJSON_IsString(interp) ? why
+                                            : "must be a string: idw1, idw2, idw:U or kriging");
+            return -1;
+        }
+        v->key.method = fp.method;
+        v->key.power = fp.power;
+    }
     if (w != floor(w) || h != floor(h)) {
         snprintf(msg, size, "fields 'width' and 'height' must be whole numbers");
         return -1;
@@ -129,8 +136,6 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
     v->width = (int)w;
     v->height = (int)h;
     v->mode = (rsv_render_mode)mode;
-    v->key.method = interp == 2 ? RSV_INTERP_KRIGING : RSV_INTERP_IDW;
-    v->key.power = interp == 1 ? 2 : 1;
     if (v->step <= 0)
         v->step = v->key.radius / 2;
     /* the transfer function: [[x, r, g, b, a], ...], channels 0-255 */
