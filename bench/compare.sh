@@ -28,14 +28,14 @@ cases=(
   "film 1024² all samples (march)|$film --threshold 0 --radius 0.0036 --step 0.0018 --tf $tf --device cpu --size 1024x1024"
   "film 128² preview|${common[*]/1024x1024/128x128}"
   "Au(111) 512² default|$au --device cpu --size 512"
-  "Au(111) 160² kriging|$au --device cpu --size 160 --interp kriging"
+  "Au(111) 64² kriging|$au --device cpu --size 64 --interp kriging"
 )
 declare -A T
 one() { # BIN ARGS -> median ms
   local bin=$1 args=$2 env=()
   case $args in *MARCH) env=(RSV_LISTS=0); args=${args% MARCH} ;; esac
   # shellcheck disable=SC2086
-  env "${env[@]}" "$bin" render $args -o "$work/c.png" --quiet --repeat 5 2>/dev/null |
+  env "${env[@]}" "$bin" render $args -o "$work/c.png" --repeat 5 2>/dev/null |
     sed -n 's/^repeat: .* median \([0-9.]*\) ms.*/\1/p'
 }
 echo "bench/compare: $(nproc) cores, $(date -u +%F), $rounds rounds alternating old and new"

@@ -1,4 +1,4 @@
-/* test_ray_lists.c — the CPU's image-order path for IDW (src/render/ray_lists.c) against
+/* test_ray_lists.c — the CPU's image-order path for IDW (src/render/lists/) against
  * the march it stands in for, and its parts against brute force:
  *  - images and counters against the march: several views, DVR / MIP / sum, exact and no
  *    skipping, IDW powers 1, 2, 1.5 and 16, one pass and progressive, rays ended early;

@@ -95,7 +95,7 @@ static void check_mode(rsv_field *field, rsv_tf *tf, rsv_render_mode mode, doubl
     CHECK(rsv_renderer_render(r, rgba, NULL, NULL, NULL) == RSV_OK);
     const double step = p.step > 0 ? p.step : 0.0025 / 2;
     static traced t;
-    const int lists = 2 * width * height >= 4000; /* the image-order path (ray_lists.c's rule) */
+    const int lists = 2 * width * height >= 4000; /* the image-order path (lists/lists.c's rule) */
     int pixels_off = 0, pixels_bad = 0, points_bad = 0, values_bad = 0, results_bad = 0,
         rays_hit = 0, rays_seen = 0;
     for (int j = 0; j < p.height; j++)

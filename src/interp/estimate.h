@@ -1,5 +1,5 @@
 /* estimate.h — the per-point math of the field estimate (conventions §3), in one place for every
- * path: the CPU's march (interp.c, kriging.c), the image-order lists (render/ray_lists.c)
+ * path: the CPU's march (interp.c, kriging.c), the image-order lists (render/lists/)
  * and the GPU's kernels (gpu/scene.h). RSV_HD static inline functions over plain data, so
  * the CPU tests check what the GPU runs: the anisotropic metric, IDW's weight and its
  * accumulator, the float pre-filter's bound, the exponential variogram, the order of the
@@ -81,7 +81,7 @@ RSV_HD static inline float rsv__prefilter_bound(double r, double coord_max, cons
 }
 
 
-/* The IDW weight the image-order lists use (render/ray_lists.c), for a neighbour at squared
+/* The IDW weight the image-order lists use (render/lists/), for a neighbour at squared
  * distance d2 > 0: for the powers 1 and 2 in single precision (IEEE square root and
  * division, the same on every CPU; the sums stay in double), any other power_kind (0: see
  * rsv__idw_single_kind) in double, as rsv__idw_weight computes it. Isotropic only. */

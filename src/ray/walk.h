@@ -1,6 +1,6 @@
 /* walk.h — the ray stepper every marching path takes (the CPU's rsv__march, the GPU's
  * kernels): entry, lattice, exact skipping's jumps and their counts, compositing, early
- * termination. RSV_HD. The image-order lists (render/ray_lists.c) use the same lattice and
+ * termination. RSV_HD. The image-order lists (render/lists/) use the same lattice and
  * compositing with their own order of points. */
 #ifndef RSV_RAY_WALK_H
 #define RSV_RAY_WALK_H
