@@ -10,4 +10,13 @@
 #define RSV_HD
 #endif
 
+/* RSV_HOT asks the C compiler to inline a function of the per-point hot path wherever it is
+ * called (as it did when these functions lived in the file that calls them: the march's
+ * two interleaved rays overlap only when their steps are inlined). nvcc decides alone. */
+#if defined(__GNUC__) && !defined(__CUDACC__)
+#define RSV_HOT __attribute__((always_inline))
+#else
+#define RSV_HOT
+#endif
+
 #endif
