@@ -35,8 +35,8 @@ RSV_HD static inline void rsv__ray_pass_all(const rsv__ray *ray, rsv__ray_acc *a
  * covers: each has alpha 0 in DVR, s = 0 otherwise) in the ray's points and *skipped, and
  * returns 1; else 0. */
 RSV_HD RSV_HOT static inline int rsv__ray_skip(const rsv__macrocells *mc, const double q[3],
-                                       const rsv__ray *ray, double *k, rsv__ray_acc *acc,
-                                       uint64_t *skipped)
+                                               const rsv__ray *ray, double *k, rsv__ray_acc *acc,
+                                               uint64_t *skipped)
 {
     const double texit = rsv__skippable_until(mc, q, ray, ray->t0 + *k * ray->step);
     if (!(texit > -INFINITY))
@@ -73,9 +73,9 @@ enum { RSV__WALK_END = 0, RSV__WALK_SKIPPED = 1, RSV__WALK_POINT = 2 };
  * ray the ray mask has not live passes skippable cells only: all its points are passed over
  * at once and the walk has ended (it returns 1: the ray has a result). */
 RSV_HD RSV_HOT static inline int rsv__walk_begin(rsv__walk *w, const rsv__camera *cam, int i, int j,
-                                         const double lo[3], const double hi[3], double step,
-                                         int exact, const unsigned char *mask, int mask_tiles_x,
-                                         rsv__ray_counts *cnt)
+                                                 const double lo[3], const double hi[3],
+                                                 double step, int exact, const unsigned char *mask,
+                                                 int mask_tiles_x, rsv__ray_counts *cnt)
 {
     cnt->rays++;
     rsv__ray_acc_init(&w->acc);
@@ -93,7 +93,7 @@ RSV_HD RSV_HOT static inline int rsv__walk_begin(rsv__walk *w, const rsv__camera
  * RSV__WALK_SKIPPED after a jump over provably transparent space (exact skipping), or
  * RSV__WALK_POINT with the point to estimate in w->t, w->q. */
 RSV_HD RSV_HOT static inline int rsv__walk_next(rsv__walk *w, const rsv__macrocells *mc, int exact,
-                                        rsv__ray_counts *cnt)
+                                                rsv__ray_counts *cnt)
 {
     const rsv__ray *ray = &w->ray;
     const double t = ray->t0 + w->k * ray->step;
@@ -113,7 +113,7 @@ RSV_HD RSV_HOT static inline int rsv__walk_next(rsv__walk *w, const rsv__macroce
 /* Composites the estimate v (from nb neighbours) of the current point and moves to the next;
  * returns 0 when the ray has become opaque enough to end (early termination). */
 RSV_HD RSV_HOT static inline int rsv__walk_add(rsv__walk *w, const rsv__compositing *cm, double v,
-                                       uint32_t nb, rsv__ray_counts *cnt)
+                                               uint32_t nb, rsv__ray_counts *cnt)
 {
     cnt->estimates++;
     const double steps = rsv__ray_add_value(cm, &w->acc, v, nb);
