@@ -35,24 +35,28 @@ RSV_HD static inline void rsv__grid_walk_init(rsv__grid_walk *w, const rsv__cell
 
 /* The next block [*start, *end) (with the dense table, a row's, which may be empty);
  * 0 when the range is done. */
-RSV_HD static inline int rsv__grid_walk_next(rsv__grid_walk *w, size_t *start, size_t *end)
+RSV_HD RSV_HOT static inline int rsv__grid_walk_next(rsv__grid_walk *w, size_t *start, size_t *end)
 {
     const rsv__cell_grid *g = w->g;
-    while (w->k <= w->hi[2]) {
-        const int64_t i = w->i, j = w->j, k = w->k;
-        if (g->first) {
-            rsv__grid_row(g, w->lo[0], w->hi[0], j, k, start, end);
+    if (g->first) { /* the dense table: a row's cells are one block */
+        if (w->k > w->hi[2])
+            return 0;
+        rsv__grid_row(g, w->lo[0], w->hi[0], w->j, w->k, start, end);
+        if (++w->j > w->hi[1]) {
+            w->j = w->lo[1];
+            w->k++;
         }
-        if (g->first || ++w->i > w->hi[0]) { /* the row is done */
+        return 1;
+    }
+    while (w->k <= w->hi[2]) { /* the hash: each occupied cell's block */
+        const uint32_t c = rsv__grid_find(g, w->i, w->j, w->k);
+        if (++w->i > w->hi[0]) {
             w->i = w->lo[0];
             if (++w->j > w->hi[1]) {
                 w->j = w->lo[1];
                 w->k++;
             }
         }
-        if (g->first)
-            return 1;
-        const uint32_t c = rsv__grid_find(g, i, j, k);
         if (c != RSV__NO_CELL) {
             *start = g->start[c];
             *end = g->start[c + 1];
@@ -95,7 +99,8 @@ RSV_HD static inline void rsv__octree_walk_query(rsv__octree_walk *w, const rsv_
 }
 
 /* The next leaf's block [*start, *start + *count) (not empty); 0 when the walk is done. */
-RSV_HD static inline int rsv__octree_walk_next(rsv__octree_walk *w, size_t *start, size_t *count)
+RSV_HD RSV_HOT static inline int rsv__octree_walk_next(rsv__octree_walk *w, size_t *start,
+                                                       size_t *count)
 {
     while (w->top > 0) {
         const rsv__octree_node *nd = &w->nodes[w->stack[--w->top]];
