@@ -230,8 +230,10 @@ int field_open(const char *cmd, const char *input, field_options *o, rsv_dataset
     return field_open_many(cmd, &input, 1, o, ds_out, field_out);
 }
 
-/* The mean number of samples within r of 16 samples spread over the data (counted on at
- * most ~10^6 of them, scaled up). */
+/* The mean number of samples within r of 16 samples spread over the data, counted on at
+ * most ~2^16 of them and scaled up: ~10^6 distances whatever the data's size (a warning
+ * should not cost the set-up time, issue #24); at the warning's 50,000 neighbours a point
+ * counts >= 50000 / stride of them in the subsample, a few per cent off at worst. */
 static double mean_neighbours(const rsv_dataset *ds, double r)
 {
     const size_t n = rsv_dataset_count(ds);
@@ -239,7 +241,8 @@ static double mean_neighbours(const rsv_dataset *ds, double r)
         return 0;
     const float *x, *y, *z, *in;
     rsv_dataset_columns(ds, &x, &y, &z, &in);
-    const size_t stride = n > 1000000 ? (n + 999999) / 1000000 : 1;
+    const size_t most = (size_t)1 << 16;
+    const size_t stride = n > most ? (n + most - 1) / most : 1;
     const double r2 = r * r;
     double total = 0;
     for (int k = 0; k < 16; k++) {

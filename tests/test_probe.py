@@ -147,6 +147,19 @@ bad = [
     (["slice", film, "--radius", "0.01"], 2, "-o slice.png"),
     (["slice", film, "--radius", "0.01", "-o", os.path.join(d, "no", "dir", "x.png")], 1, "no/dir"),
 ]
+# The wide-radius warning: a radius holding every sample (143 k, all kept) is said to be
+# slow, naming the count; the test's own radius is not.
+one = os.path.join(d, "one.csv")
+np.savetxt(one, pts[:1], delimiter=",", fmt="%.17g")
+rc, out, err = run("probe", film, "--points", one, "--threshold", "0", "--radius", "10")
+check(rc == 0 and "warning: the radius 10 holds ~" in err and "which is slow" in err,
+      f"no wide-radius warning: rc {rc}, {err[-300:]}")
+n_all = 6 * 23912
+m = float(err.split("holds ~")[1].split()[0]) if "holds ~" in err else 0
+check(abs(m - n_all) <= 0.05 * n_all, f"the warning's count {m} is not ~{n_all}")
+rc, out, err = run("probe", film, "--points", one, "--threshold", "0", "--radius", str(R))
+check(rc == 0 and "warning" not in err, f"a warning at radius {R}: {err[-300:]}")
+
 for name, text, part in (("two.csv", "1,2,3\n4,5\n", "line 2: expected 3 numbers"),
                          ("word.csv", "1,2,3\n4,5,zz\n", "line 2: not a number"),
                          ("four.csv", "1,2,3,4\n", "line 1: expected 3 numbers (x y z), found more"),
