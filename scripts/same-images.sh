@@ -12,7 +12,8 @@
 # image-order lists with a threshold, the march with all samples kept), transparency,
 # figures (--annotate), slices with their CSV, probes, ray traces and movie frames, on the
 # simulator's film-small and crystal presets and on the real data in ../shared/data (or the
-# repository's crops in data/). Outputs go to $WORK/out-old and $WORK/out-new; the script
+# repository's crops in data/); RSV_NO_AVX512=1 in the environment compares the portable loops.
+# Outputs go to $WORK/out-old and $WORK/out-new; the script
 # prints one line a case and exits 1 if any output differs.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)

@@ -34,6 +34,10 @@ set_tests_properties(test_internal_no_links PROPERTIES
 rsv_c_test(test_field)
 rsv_c_test(test_render ${CMAKE_CURRENT_BINARY_DIR})
 rsv_c_test(test_ray_lists)
+# ... and on the portable candidate loops and tile code (src/render/lists/tile.c), which a CPU
+# with AVX-512F never runs otherwise
+add_test(NAME test_ray_lists_portable COMMAND test_ray_lists)
+set_tests_properties(test_ray_lists_portable PROPERTIES ENVIRONMENT "RSV_NO_AVX512=1")
 rsv_c_test(test_tf_lut)
 rsv_c_test(test_gpu_scene)
 target_sources(test_gpu_scene PRIVATE support/scene_host.c) # the GPU code run on the host

@@ -34,7 +34,7 @@ rsv_field *rsv_field_create(void)
 }
 
 /* The device's copy is of the index: it goes when the index does. */
-static void drop_gpu_copy(rsv_field *f)
+static void drop_device_copy(rsv_field *f)
 {
     rsv__device_copy *d = &f->device;
     pthread_mutex_lock(&d->lock);
@@ -49,7 +49,7 @@ void rsv_field_free(rsv_field *f)
 {
     if (!f)
         return;
-    drop_gpu_copy(f);
+    drop_device_copy(f);
     pthread_mutex_destroy(&f->device.lock);
     rsv__index_free(&f->ix);
     free(f);
@@ -75,7 +75,7 @@ rsv_status rsv_field_build(rsv_field *f, const rsv_dataset *ds, const rsv_field_
     rsv__interp probe_in;
     RSV__TRY(rsv__interp_init(&probe_in, &f->err, NULL, p)); /* validate before building */
     RSV__FAIL_IF(ds->count == 0, &f->err, RSV_ERR_EMPTY, "the dataset holds no samples");
-    drop_gpu_copy(f);
+    drop_device_copy(f);
     rsv__index_free(&f->ix);
     f->built = 0;
     /* Grid cells of side 2r across, r / 2 along x (where the dense table allows): a query

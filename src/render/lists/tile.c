@@ -7,5 +7,5 @@
 int rsv__lists_tile_c(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t,
                       lists_tile *tb, rsv__ray_counts *mine)
 {
-    return tile_body(r, s, job, t, tb, mine, 0);
+    return tile_body(r, s, job, t, tb, mine);
 }

@@ -16,6 +16,6 @@ __attribute__((target("avx512f"))) int rsv__lists_tile_avx512(const rsv_renderer
                                                               const tile_job *job, long t,
                                                               lists_tile *tb, rsv__ray_counts *mine)
 {
-    return tile_body(r, s, job, t, tb, mine, 1);
+    return tile_body(r, s, job, t, tb, mine);
 }
 #endif

@@ -163,13 +163,13 @@ __attribute__((target("avx512f"))) static void rays_avx512(const rsv_renderer *r
 
 /* The first pass of build_tile: the rows of each item's disc within the tile (x0 .. x1 - 1,
  * y0 .. y1 - 1) as spans, and the slots each pixel's list may need, counted as differences
- * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. `round`: floor and
- * ceil as instructions (SSE4.1), else by truncation: the same integers. */
+ * along tb->rows. Returns the spans' number, SIZE_MAX out of memory. Floor and ceil as
+ * instructions in the AVX-512F build (SSE4.1's), else by truncation: the same integers. */
 TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *items, size_t count,
-                            double inv, int x0, int x1, int y0, int y1, lists_tile *tb, int round)
+                            double inv, int x0, int x1, int y0, int y1, lists_tile *tb)
 {
-#define FLOOR(x) (round ? (int)floor(x) : ifloor(x))
-#define CEIL(x) (round ? (int)ceil(x) : iceil(x))
+#define FLOOR(x) (RSV__LISTS_AVX512 ? (int)floor(x) : ifloor(x))
+#define CEIL(x) (RSV__LISTS_AVX512 ? (int)ceil(x) : iceil(x))
     size_t spans = 0;
     for (size_t q = 0; q < count; q++) {
         const uint32_t k = items[q];
@@ -210,7 +210,7 @@ TILE_PART size_t count_pass(const lists_sample *restrict sm, const uint32_t *ite
 #define LISTS_TILE_MAX ((uint64_t)1 << 27) /* ~2.7 GB of a thread's lists */
 TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const lists_level *lv,
                          const uint32_t *items, size_t count, int tx, int ty, double clear,
-                         int simd, lists_tile *tb)
+                         lists_tile *tb)
 {
     const int x0 = tx * LT, y0 = ty * LT;
     const int x1 = x0 + LT < lv->W ? x0 + LT : lv->W;
@@ -232,7 +232,7 @@ TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const li
     start[0] = 0;
     /* the discs' rows within the tile, and the slots each pixel's list may need (floor and
      * ceil as instructions in tile_avx512) */
-    const size_t spans = count_pass(sm, items, count, inv, x0, x1, y0, y1, tb, simd);
+    const size_t spans = count_pass(sm, items, count, inv, x0, x1, y0, y1, tb);
     if (spans == SIZE_MAX)
         return -1;
     /* the rows' differences into counts (start[p + 1]: pixel p's), then into offsets */
@@ -259,9 +259,8 @@ TILE_PART int build_tile(const rsv_renderer *r, const lists_samples *s, const li
     for (int j = y0; j < y1; j++) {
         int i = x0;
 #if RSV__LISTS_AVX512
-        if (simd)
-            for (; i + 8 <= x1; i += 8)
-                rays_avx512(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
+        for (; i + 8 <= x1; i += 8)
+            rays_avx512(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));
 #endif
         for (; i < x1; i++)
             ray_c(r, lv->stride, i, j, tb, (j - y0) * LT + (i - x0));

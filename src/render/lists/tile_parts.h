@@ -11,16 +11,16 @@
 #include "tile_pixel.h"
 
 /* Builds tile t's lists and renders its pixels. Returns build_tile's status, or -1 out of
- * memory for a pixel's marks. `build_simd`: the lists built with AVX-512F. */
+ * memory for a pixel's marks. */
 TILE_PART int tile_body(const rsv_renderer *r, const lists_samples *s, const tile_job *job, long t,
-                        lists_tile *tb, rsv__ray_counts *mine, int build_simd)
+                        lists_tile *tb, rsv__ray_counts *mine)
 {
     const lists_level *lv = job->lv;
     const int all = job->all, stride = lv->stride;
     const int tx = (int)(t % lv->tiles_x), ty = (int)(t / lv->tiles_x);
     const uint32_t *items = job->items + job->first[t];
     const int built = build_tile(r, s, lv, items, job->first[t + 1] - job->first[t], tx, ty,
-                                 all ? INFINITY : job->clear, build_simd, tb);
+                                 all ? INFINITY : job->clear, tb);
     if (built)
         return built;
     const int x0 = tx * LT, y0 = ty * LT;

@@ -124,8 +124,9 @@ __attribute__((target("avx512f"))) static double estimate_avx512(window *wn, dou
  * beyond the estimate's own test's rounding). Returns m, their number; lo and hi have room
  * for n rounded up to a vector. */
 #define MARK_CHUNK 64
-static size_t bright_intervals_c(const double *ts, const double *h2, const float *v, size_t n,
-                                 double clear, double r, double t0, double *lo, double *hi)
+static inline size_t bright_intervals_c(const double *ts, const double *h2, const float *v,
+                                        size_t n, double clear, double r, double t0, double *lo,
+                                        double *hi)
 {
     const double r2 = r * r, m = 1e-9 * r;
     size_t k = 0;
@@ -197,7 +198,7 @@ static inline void count_run(double a, double b, const rsv__ray *ray, int npts, 
  * points of a union are those of its intervals. [*lo, *hi] gets the points counted (empty:
  * lo > hi). */
 TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int npts, double r,
-                           double clear, int simd, int32_t *diff, int *lo, int *hi)
+                           double clear, int32_t *diff, int *lo, int *hi)
 {
     double a = 1, b = 0;                             /* the union being merged (none while a > b) */
     double ilo[MARK_CHUNK + 8], ihi[MARK_CHUNK + 8]; /* (a vector's slack) */
@@ -207,12 +208,11 @@ TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int
         const size_t n = tb->fill[p] - q < MARK_CHUNK ? tb->fill[p] - q : MARK_CHUNK;
         const size_t m =
 #if RSV__LISTS_AVX512
-            simd ? bright_intervals_avx512(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0,
-                                           ilo, ihi)
-                 :
-#endif
-                 bright_intervals_c(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo,
+            bright_intervals_avx512(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo,
                                     ihi);
+#else
+            bright_intervals_c(tb->t + q, tb->h2 + q, tb->v + q, n, clear, r, ray->t0, ilo, ihi);
+#endif
         for (size_t i = 0; i < m; i++) {
             if (ilo[i] <= b && ihi[i] >= a) { /* overlaps: the usual case */
                 a = ilo[i] < a ? ilo[i] : a;
@@ -225,7 +225,6 @@ TILE_PART void mark_needed(const lists_tile *tb, int p, const rsv__ray *ray, int
             b = ihi[i];
         }
     }
-    (void)simd;
     if (a <= b)
         count_run(a, b, ray, npts, diff, lo, hi);
 }
@@ -258,8 +257,7 @@ TILE_PART int march_pixel(const rsv_renderer *r, lists_tile *tb, int p, int all,
                 return -1;
             memset(tb->diff + had, 0, (tb->diff_cap - had) * sizeof *tb->diff);
         }
-        mark_needed(tb, p, &ray, npts, in->r, clear, in->simd == RSV__SIMD_AVX512, tb->diff, &lo,
-                    &hi);
+        mark_needed(tb, p, &ray, npts, in->r, clear, tb->diff, &lo, &hi);
     }
     int k = 0; /* the first point not yet passed */
     int ended = 0, depth = 0;
