@@ -115,9 +115,9 @@ for command in commands:
     if out and p.returncode == 0:
         path = os.path.join(scratch, out)
         check(os.path.exists(path) and os.path.getsize(path) > 0, f"README: `{command}` wrote no {out}")
-# its links (docs/architecture.md comes from another branch: checked once it is there)
+# its links
 for link in re.findall(r"\]\(([^)#]+)", readme):
-    if "://" in link or (link == "docs/architecture.md" and not os.path.exists(os.path.join(ROOT, link))):
+    if "://" in link:
         continue
     check(os.path.exists(os.path.join(ROOT, link)), f"README links {link}, which does not exist")
 finish("test_crops")

@@ -31,26 +31,31 @@ def main():
         if copy != real:
             sys.exit("the copy's result differs from the tree's:\n%s\n---\n%s" % (copy, real))
 
-        victim = "src/core/select.c"
-        path = os.path.join(tmp, victim)
-        with open(path) as fh:
-            lines = fh.readlines()
-        planted = '#include "../render/renderer.h"\n'
-        lines.insert(1, planted)  # as line 2 (the checker reads no comments or #ifs)
-        with open(path, "w") as fh:
-            fh.writelines(lines)
-        status, out = run(script, tmp)
-        want = '%s:2: #include "../render/renderer.h": core -> render' % victim
-        hits = [l for l in out if l.startswith(want)]
-        if status != 1 or len(hits) != 1:
-            sys.exit("planted include not reported (exit %d, want a line starting %r):\n%s"
-                     % (status, want, "\n".join(out)))
-        rest = [l for l in out if l not in hits]
-        if rest != real[1]:
-            sys.exit("planting changed the other lines:\n%s\n---\n%s"
-                     % ("\n".join(rest), "\n".join(real[1])))
-    print("ok: planted %s:2 reported (%s); the copy's result equals the tree's (exit %d, %d lines)"
-          % (victim, hits[0].split(": ", 2)[-1], real[0], len(real[1])))
+        # the rank rule (core below render) and the allow-list rule (the server on the public
+        # API): each planted include reported once, nothing else changed
+        plants = (("src/core/select.c", "core -> render"),
+                  ("src/server/routes.c", "server -> render (server may include only"))
+        hits = []
+        for victim, why in plants:
+            path = os.path.join(tmp, victim)
+            with open(path) as fh:
+                lines = fh.readlines()
+            lines.insert(1, '#include "../render/renderer.h"\n')  # as line 2
+            with open(path, "w") as fh:
+                fh.writelines(lines)
+            status, out = run(script, tmp)
+            want = '%s:2: #include "../render/renderer.h": %s' % (victim, why)
+            mine = [l for l in out if l.startswith(want)]
+            if status != 1 or len(mine) != 1:
+                sys.exit("planted include not reported (exit %d, want a line starting %r):\n%s"
+                         % (status, want, "\n".join(out)))
+            hits += mine
+            rest = [l for l in out if l not in hits]
+            if rest != real[1]:
+                sys.exit("planting changed the other lines:\n%s\n---\n%s"
+                         % ("\n".join(rest), "\n".join(real[1])))
+    print("ok: %d planted includes reported (%s); the copy's result equals the tree's (exit %d, %d lines)"
+          % (len(hits), "; ".join(h.split(": ", 2)[-1] for h in hits), real[0], len(real[1])))
 
 
 if __name__ == "__main__":

@@ -321,7 +321,10 @@ static void test_interp_names(void)
         CHECK_MSG(rsv_interp_parse(&q, name, why, sizeof why) == RSV_OK &&
                       q.method == RSV_INTERP_IDW && q.power == p.power,
                   "power %.17g: '%s' read back as %.17g", p.power, name, q.power);
-        CHECK(strcmp(name, powers[k] == 1 ? "idw1" : powers[k] == 2 ? "idw2" : name) == 0);
+        CHECK_MSG(powers[k] == 1   ? strcmp(name, "idw1") == 0
+                  : powers[k] == 2 ? strcmp(name, "idw2") == 0
+                                   : strncmp(name, "idw:", 4) == 0,
+                  "power %.17g named '%s'", powers[k], name);
     }
     rsv_field_params p;
     rsv_field_params_init(&p);

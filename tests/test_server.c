@@ -274,7 +274,23 @@ static void interp_power(rsv_dataset *ds)
                   "view %d: power %g method %d (%s)", k, v.key.power, (int)v.key.method, msg);
         cJSON_Delete(j);
     }
+    /* the legacy config.txt has INTERPOLATION_MODE for kriging, idw1 and idw2 only: u = 1.5
+     * is said in a comment, not written as a mode it is not (or one config.txt refuses) */
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL,
+               "{\"eye\":[0,0,1],\"forward\":[1,0,0]}", &r) == 200 &&
+          !body_has(&r, "INTERPOLATION_MODE") &&
+          error_has(&r, "# interp idw:1.5: the legacy config has no key for it"));
+    rsv_http_response_free(&r);
+    CHECK(call(s, "POST", "/api/settings/export", NULL, NULL,
+               "{\"eye\":[0,0,1],\"forward\":[1,0,0],\"interp\":\"idw2\"}", &r) == 200 &&
+          error_has(&r, "INTERPOLATION_MODE=2") && !body_has(&r, "# interp"));
+    rsv_http_response_free(&r);
     rsv_server_free(s);
+    /* a library failure's HTTP status: the request's fault 400, the server's 500, busy 503 */
+    CHECK(rsv__http_status(RSV_ERR_ARGUMENT) == 400 && rsv__http_status(RSV_ERR_EMPTY) == 400 &&
+          rsv__http_status(RSV_ERR_FORMAT) == 400 && rsv__http_status(RSV_ERR_NOMEM) == 500 &&
+          rsv__http_status(RSV_ERR_CANCELLED) == 500 && rsv__http_status(RSV_ERR_IO) == 500 &&
+          rsv__http_status(RSV_ERR_UNSUPPORTED) == 503);
 }
 
 static void handlers(rsv_dataset *ds)

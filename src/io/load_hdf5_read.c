@@ -132,8 +132,11 @@ rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
     for (int c = 0; c < ncols && st == RSV_OK; c++) {
         const hsize_t sl = slice_size(d[c]);
         const hsize_t g = gcd(align, sl);
-        RSV__FAIL_IF(align / g > ((hsize_t)1 << 40) / sl, &ds->err, RSV_ERR_FORMAT,
-                     "%s: the columns' shapes have no common read size", src->file);
+        if (align / g > ((hsize_t)1 << 40) / sl) { /* (the columns are closed below) */
+            st = rsv__fail(&ds->err, RSV_ERR_FORMAT,
+                           "%s: the columns' shapes have no common read size", src->file);
+            break;
+        }
         align = align / g * sl;
         if (c == 3) {
             islice = sl;

@@ -128,6 +128,7 @@ rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int heig
     RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err, RSV_ERR_ARGUMENT,
                  "PNG: %d channels", channels);
     if (strcmp(path, "-") == 0) { /* standard output: a pipe, written as it comes */
+        fflush(stdout);           /* what stdio holds goes first, not after the image */
         const int fd = dup(STDOUT_FILENO);
         FILE *so = fd >= 0 ? fdopen(fd, "wb") : NULL;
         if (!so) {

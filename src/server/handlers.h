@@ -24,6 +24,11 @@ void rsv__respond(rsv_http_response *r, int status, const char *type, const void
 /* The response `status` with json as its body (bytes not valid UTF-8 replaced by '?'); json is
  * freed. A 500 if it cannot be printed. */
 void rsv__respond_json(rsv_http_response *r, int status, cJSON *json);
+/* The HTTP status of a library failure: 500 for what the server could not do (out of
+ * memory, I/O, the device, a cancel by its own limits, a bug), 503 for RSV_ERR_UNSUPPORTED
+ * (every cached field in use: try again), 400 for what the request asked (a bad argument,
+ * no sample left). */
+int rsv__http_status(rsv_status st);
 /* The response `status` with the body {"error": "<the message>"}. */
 void rsv__respond_error(rsv_http_response *r, int status, const char *fmt, ...)
     __attribute__((format(printf, 3, 4)));

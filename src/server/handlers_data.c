@@ -169,9 +169,10 @@ void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *
         return;
     }
     rsv__error err = {""};
-    rsv__cached_field *cf = rsv__field_acquire(s, &v.key, &err);
-    if (!cf) {
-        rsv__respond_error(r, 400, "%s", err.message);
+    rsv__cached_field *cf;
+    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
+    if (got != RSV_OK) {
+        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
         return;
     }
     const size_t n = (size_t)sp.width * sp.height;
@@ -198,7 +199,7 @@ void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *
         r->body = png;
         r->length = png_len;
     } else {
-        rsv__respond_error(r, st == RSV_ERR_NOMEM ? 500 : 400, "%s", why);
+        rsv__respond_error(r, rsv__http_status(st), "%s", why);
     }
     free(values);
     free(counts);

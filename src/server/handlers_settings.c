@@ -73,16 +73,26 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
  * comments, not lost. */
 static void config_text(const rsv__view *v, char *config, size_t size)
 {
+    /* INTERPOLATION_MODE: 0 kriging, 1 and 2 IDW's powers; any other power has no key */
+    const int legacy_power = v->key.power == 1 || v->key.power == 2;
+    char mode[96];
+    if (v->key.method == RSV_INTERP_KRIGING || legacy_power)
+        snprintf(mode, sizeof mode, "INTERPOLATION_MODE=%d\n",
+                 v->key.method == RSV_INTERP_KRIGING ? 0 : (int)v->key.power);
+    else
+        snprintf(mode, sizeof mode,
+                 "# interp idw:%.17g: the legacy config has no key for it (rsv render --interp "
+                 "idw:%.17g)\n",
+                 v->key.power, v->key.power);
     int used = snprintf(
         config, size,
         "# RSV viewer settings (legacy config.txt)\nINTERPOLATION_RADIUS=%.9g\nRESOLUTION=%dx%d\n"
-        "INTERPOLATION_MODE=%d\nSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
+        "%sSTEP_SIZE=%.9g\nEYE_INITIAL=%.9g %.9g %.9g\n"
         "FORWARD_INITIAL=%.9g %.9g %.9g\nFILTERING_THRESHOLD=%.9g\nCOLOR_BANDS=%d\n"
         "# field of view %.6g deg: the legacy config has no key for it (rsv render --fov %.6g)\n",
-        v->key.radius, v->width, v->height,
-        v->key.method == RSV_INTERP_KRIGING ? 0 : (int)v->key.power, v->step, v->eye[0], v->eye[1],
-        v->eye[2], v->forward[0], v->forward[1], v->forward[2], v->key.threshold, LEGACY_BANDS,
-        v->fov, v->fov);
+        v->key.radius, v->width, v->height, mode, v->step, v->eye[0], v->eye[1], v->eye[2],
+        v->forward[0], v->forward[1], v->forward[2], v->key.threshold, LEGACY_BANDS, v->fov,
+        v->fov);
     if (v->mode != RSV_MODE_DVR && used > 0 && (size_t)used < size)
         snprintf(config + used, size - (size_t)used,
                  "# mode %s: the legacy config has no key for it (rsv render --mode %s)\n",

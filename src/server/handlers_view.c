@@ -135,12 +135,14 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
         return;
     }
     rsv__error err = {""};
-    rsv__cached_field *cf = rsv__field_acquire(s, &v.key, &err);
+    rsv__cached_field *cf;
+    rsv_status st = rsv__field_acquire(s, &v.key, &cf, &err);
     rsv_renderer *rr = rsv_renderer_create();
     rsv_tf *tf = rsv_tf_create();
     cJSON *points = cJSON_CreateArray();
-    rsv_status st = cf ? RSV_ERR_NOMEM : RSV_ERR_ARGUMENT; /* (no field: err says why) */
-    if (cf && rr && tf && points) /* on the CPU: one ray, which a GPU would not speed up */
+    if (st == RSV_OK && !(rr && tf && points))
+        st = rsv__fail(&err, RSV_ERR_NOMEM, "out of memory for the trace");
+    if (st == RSV_OK) /* on the CPU: one ray, which a GPU would not speed up */
         st = rsv__view_setup(s, rr, tf, cf->field, &v, 1, &err);
     if (st == RSV_OK) {
         st = rsv_renderer_trace_ray(rr, px[0], px[1], collect_point, points, NULL);
@@ -156,8 +158,7 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
         points = NULL;
         rsv__respond_json(r, 200, out);
     } else {
-        const int nomem = st == RSV_ERR_NOMEM || st == RSV_ERR_CANCELLED;
-        rsv__respond_error(r, nomem ? 500 : 400, "%s",
+        rsv__respond_error(r, rsv__http_status(st), "%s",
                            err.message[0] ? err.message : "out of memory");
     }
     cJSON_Delete(points);

@@ -246,7 +246,8 @@ rsv__session *rsv__session_of(rsv_server *s, const cJSON *obj, const char *query
     else if (!obj)
         rsv__query_value(query, "session", id, sizeof id);
     if (!valid_session_id(id)) {
-        rsv__respond_error(r, 400, "field 'session' must be 1 to 39 letters, digits, '-' or '_'");
+        rsv__respond_error(r, 400, "field 'session' must be 1 to %d letters, digits, '-' or '_'",
+                           RSV__SESSION_ID_MAX - 1);
         return NULL;
     }
     rsv__session *ss = rsv__session_get(s, id, create);

@@ -62,6 +62,17 @@ void rsv__respond_json(rsv_http_response *r, int status, cJSON *json)
     cJSON_Delete(json);
 }
 
+int rsv__http_status(rsv_status st)
+{
+    switch (st) {
+    case RSV_ERR_ARGUMENT:
+    case RSV_ERR_FORMAT:
+    case RSV_ERR_EMPTY: return 400;
+    case RSV_ERR_UNSUPPORTED: return 503;
+    default: return 500;
+    }
+}
+
 void rsv__respond_error(rsv_http_response *r, int status, const char *fmt, ...)
 {
     char msg[600];

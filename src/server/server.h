@@ -140,9 +140,11 @@ void rsv__session_release(struct rsv_server *s, rsv__session *ss);
 void rsv__session_view(rsv__session *ss, const rsv__view *v);
 void rsv__sessions_free(struct rsv_server *s);
 
-/* The field for key, built if needed, with a reference taken; NULL with err set. */
-rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
-                                      rsv__error *err);
+/* The field for key into *out, built if needed, with a reference taken; else *out NULL and
+ * the status (RSV_ERR_UNSUPPORTED: every cached field is in use; a build's own failure, e.g.
+ * RSV_ERR_NOMEM or RSV_ERR_EMPTY) with err set. */
+rsv_status rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
+                              rsv__cached_field **out, rsv__error *err);
 void rsv__field_release(struct rsv_server *s, rsv__cached_field *c);
 
 /* Sets a renderer up for a view over a field, on the server's device (on the CPU with

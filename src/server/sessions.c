@@ -35,9 +35,10 @@ static rsv_status filtered_copy(const rsv_dataset *ds, double threshold, rsv__ca
     return st == RSV_OK ? RSV_OK : rsv__fail(err, st, "%s", rsv_dataset_error(c->filtered));
 }
 
-rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
-                                      rsv__error *err)
+rsv_status rsv__field_acquire(struct rsv_server *s, const rsv__field_key *key,
+                              rsv__cached_field **out, rsv__error *err)
 {
+    *out = NULL;
     pthread_mutex_lock(&s->lock);
     rsv__cached_field *hit = NULL, *victim = NULL;
     for (int i = 0; i < RSV__FIELD_CACHE; i++) {
@@ -55,8 +56,7 @@ rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key
         }
     if (!hit && !victim) {
         pthread_mutex_unlock(&s->lock);
-        rsv__fail(err, RSV_ERR_UNSUPPORTED, "every cached field is in use; try again");
-        return NULL;
+        return rsv__fail(err, RSV_ERR_UNSUPPORTED, "every cached field is in use; try again");
     }
     if (!hit) { /* build while holding the lock: one build at a time, never twice */
         drop_cached(victim);
@@ -82,14 +82,15 @@ rsv__cached_field *rsv__field_acquire(struct rsv_server *s, const rsv__field_key
         if (st != RSV_OK) {
             drop_cached(victim);
             pthread_mutex_unlock(&s->lock);
-            return NULL;
+            return st;
         }
         hit = victim;
     }
     hit->users++;
     hit->last_used = ++s->clock;
     pthread_mutex_unlock(&s->lock);
-    return hit;
+    *out = hit;
+    return RSV_OK;
 }
 
 void rsv__field_release(struct rsv_server *s, rsv__cached_field *c)
@@ -256,7 +257,9 @@ static void *session_main(void *arg)
         const size_t need = (size_t)v.width * (size_t)v.height * VIEW_BYTES_PER_PIXEL;
         if (!memory_take(ss, need))
             continue; /* superseded or quitting while it waited */
-        rsv__cached_field *cf = tf ? rsv__field_acquire(ss->server, &v.key, &err) : NULL;
+        rsv__cached_field *cf = NULL;
+        if (tf)
+            rsv__field_acquire(ss->server, &v.key, &cf, &err);
         uint8_t *rgba = malloc((size_t)v.width * v.height * 4);
         uint8_t *small = malloc((size_t)v.width * v.height * 3);
         rsv_status status = RSV_ERR_NOMEM;
