@@ -85,6 +85,7 @@ find_package(PNG REQUIRED)
 # ---- the library: one object build, static and shared from it ----------------------------
 set(RSV_SOURCES
   src/core/status.c
+  src/core/big_alloc.c
   src/core/select.c
   src/io/dataset.c
   src/io/dataset_append.c
@@ -102,6 +103,7 @@ set(RSV_SOURCES
   src/io/atomic_file.c
   src/io/config.c
   src/index/cell_grid.c
+  src/index/cell_sort.c
   src/index/index.c
   src/index/knn.c
   src/interp/interp.c

@@ -26,6 +26,8 @@ static const char *const render_help_head =
     "  --repeat N             benchmark: after one warm-up render, render N more times, each\n"
     "                         as a new view (the camera set again), and print the median and\n"
     "                         fastest (and on a GPU the kernels' time)\n"
+    "  --timings              print where the time went: load, analysis, index, renderer\n"
+    "                         set-up (skipping's macrocells), rays, PNG, and the whole\n"
     "  --quiet                no progress bar\n"
     "  -h, --help             this help\n\n";
 
@@ -101,19 +103,40 @@ static rsv_status repeat_renders(rsv_renderer *r, uint8_t *rgba, int n, int quie
     return s;
 }
 
+/* --timings: the whole command's parts. The load, the analysis and the index report their
+ * own times; "other" is what the field's opening spent besides them (the wide-radius check,
+ * the threshold chosen after the load). */
+static void print_timings(const rsv_dataset *ds, const rsv_field *f, const field_options *fo,
+                          double open_s, double setup_s, double rays_s, double png_s,
+                          double whole_s)
+{
+    rsv_load_report rep;
+    rsv_field_stats fs;
+    rsv_dataset_report(ds, &rep);
+    rsv_field_stats_get(f, &fs);
+    const double analysis_s = fo->have_sug ? fo->sug.seconds : 0;
+    printf("timings: load %.3f s, analysis %.3f s, index %.3f s, other %.3f s, renderer set-up "
+           "%.3f s, rays %.3f s, PNG %.3f s; whole %.3f s (%zu samples)\n",
+           rep.seconds, analysis_s, fs.build_seconds,
+           fmax(0, open_s - rep.seconds - analysis_s - fs.build_seconds), setup_s, rays_s, png_s,
+           whole_s, fs.samples);
+}
+
 int cmd_render(int argc, char **argv)
 {
     static const struct option own[] = {
         {"output", required_argument, 0, 'o'},    {"annotate", no_argument, 0, 'A'},
         {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
         {"quiet", no_argument, 0, 'q'},           {"help", no_argument, 0, 'h'},
-        {"repeat", required_argument, 0, 'R'},    {0, 0, 0, 0}};
+        {"repeat", required_argument, 0, 'R'},    {"timings", no_argument, 0, 'M'},
+        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
     const char *out = NULL, *trace_file = NULL;
-    int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, repeat = 0, c;
+    int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, repeat = 0, timings = 0, c;
+    const double t_start = wall();
     int rc = command_begin("render", shortopts, argc, argv, own, longopts, 96, &fo, &ro);
     if (rc != 0)
         return rc;
@@ -122,6 +145,7 @@ int cmd_render(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'A': annotate = 1; break;
         case 'q': quiet = 1; break;
+        case 'M': timings = 1; break;
         case 'F': trace_file = optarg; break;
         case 'R':
             if (opt_int("render", "--repeat", optarg, 1, 1000, &repeat))
@@ -171,8 +195,10 @@ int cmd_render(int argc, char **argv)
         rsv_tf_free(tf);
         return rc;
     }
+    const double t_field = wall();
     rsv_renderer *r = rsv_renderer_create();
     rc = render_setup("render", r, ds, f, tf, &fo, &ro);
+    const double t_setup = wall();
     uint8_t *rgba = NULL;
     if (rc == 0) {
         const rsv_render_params *p = &fo.s.render;
@@ -191,12 +217,16 @@ int cmd_render(int argc, char **argv)
             fputc('\n', stderr);
         if (s == RSV_OK && repeat > 0)
             s = repeat_renders(r, rgba, repeat, quiet);
+        const double t_png = wall();
         if (s == RSV_OK)
             s = annotate
                     ? rsv_renderer_write_annotated_png(r, rgba, out,
                                                        fo.s.grid_base_set ? fo.s.grid_base : NULL,
                                                        fo.s.grid_spacing)
                     : rsv_renderer_write_png(r, rgba, out);
+        if (s == RSV_OK && timings)
+            print_timings(ds, f, &fo, t_field - t_start, t_setup - t_field, st.seconds,
+                          wall() - t_png, wall() - t_start);
         if (s == RSV_OK && trace) {
             char name[4200];
             if (!trace_file) {

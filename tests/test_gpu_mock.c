@@ -57,11 +57,12 @@ static size_t upload_bytes(const rsv_field *f)
     size_t b = 4 * ix->n * sizeof(float);
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
-        b += (g->cells + 1) * sizeof *g->start +
-             (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
-        if (g->first)
+        if (g->first) /* the dense table's rows alone */
             b += ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) *
                  sizeof *g->first;
+        else
+            b += (g->cells + 1) * sizeof *g->start +
+                 (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
     } else {
         b += ix->octree.node_count * sizeof *ix->octree.nodes;
     }

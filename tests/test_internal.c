@@ -1,5 +1,6 @@
 /* test_internal.c — internal pieces: the k-NN grid against brute force, Poisson deviates,
- * the simulator's geometry helpers, atomic output files. */
+ * the sort by cell and the grid's order, the simulator's geometry helpers, atomic output
+ * files. */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -149,6 +150,117 @@ static void note_block(void *ctx, size_t start, size_t count)
     b->last_end = start + count;
     for (size_t i = start; i < start + count && i < b->n; i++)
         b->in[i] = 1;
+}
+
+/* The sort by cell against a stable reference (qsort of key, then place): keys of 1 to 63
+ * bits (no low pass, one, several, an even number), all in one bucket or spread, few and
+ * enough for the threads (>= 65536). */
+typedef struct keyed {
+    uint64_t key;
+    uint32_t at;
+} keyed;
+
+static int cmp_keyed(const void *a, const void *b)
+{
+    const keyed *p = a, *q = b;
+    return p->key < q->key ? -1 : p->key > q->key ? 1 : p->at < q->at ? -1 : p->at > q->at;
+}
+
+static void check_cell_sort(void)
+{
+    const int widths[] = {1, 12, 16, 17, 27, 38, 49, 63};
+    const size_t sizes[] = {1, 1000, 200000};
+    rsv__rng g = rsv__rng_for(29, 0, 0);
+    for (size_t si = 0; si < 3; si++)
+        for (int wi = 0; wi < 8; wi++)
+            for (int skew = 0; skew < 2; skew++) {
+                const size_t n = sizes[si];
+                const uint64_t max = widths[wi] == 64 ? UINT64_MAX
+                                                      : ((uint64_t)1 << widths[wi]) - 1;
+                uint64_t *keys = malloc(n * sizeof *keys), *sorted = malloc(n * sizeof *sorted);
+                uint32_t *order = malloc(n * sizeof *order);
+                keyed *ref = malloc(n * sizeof *ref);
+                for (size_t i = 0; i < n; i++) {
+                    /* skewed: a handful of keys in the top bucket, many repeats */
+                    const double u = rsv__uniform(&g);
+                    uint64_t k = skew ? max - (uint64_t)(u * 5) % (max + 1)
+                                      : (uint64_t)(u * (double)max);
+                    k = k > max ? max : k;
+                    keys[i] = k;
+                    ref[i] = (keyed){k, (uint32_t)i};
+                }
+                qsort(ref, n, sizeof *ref, cmp_keyed);
+                CHECK(rsv__cell_sort(keys, n, max, sorted, order) == 0);
+                size_t bad = 0;
+                for (size_t i = 0; i < n; i++)
+                    bad += sorted[i] != ref[i].key || order[i] != ref[i].at;
+                CHECK_MSG(bad == 0, "cell sort: %zu samples, %d-bit keys, skew %d: %zu misplaced",
+                          n, widths[wi], skew, bad);
+                free(keys);
+                free(sorted);
+                free(order);
+                free(ref);
+            }
+}
+
+/* The grid's order, with the dense table and with the hash, on enough samples for every
+ * thread: the samples by cell in row order and within a cell in the caller's order, the
+ * copy equal to the samples in that order, first[] and the hash's cells equal to a count. */
+static void check_grid_order(void)
+{
+    const size_t n = 150000;
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z),
+          *v = malloc(n * sizeof *v);
+    rsv__rng g = rsv__rng_for(31, 0, 0);
+    for (int far = 0; far < 2; far++) { /* far: a second cluster 1e3 away, no dense table */
+        for (size_t i = 0; i < n; i++) {
+            const double off = far ? 1e3 * (double)(i % 2) : 0;
+            x[i] = (float)(off + 0.05 * rsv__uniform(&g));
+            y[i] = (float)(off + 0.05 * rsv__uniform(&g));
+            z[i] = (float)(off + 0.01 * (double)(int)(20 * rsv__uniform(&g)) / 20); /* layers */
+            v[i] = (float)i;
+        }
+        rsv__index ix;
+        rsv__error err;
+        CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, v, 0.001, 0.002, 4) ==
+              RSV_OK);
+        const rsv__cell_grid *gr = &ix.grid;
+        CHECK_MSG((gr->first != NULL) == !far, "far %d: dense table %d", far, gr->first != NULL);
+        unsigned char *seen = calloc(n, 1);
+        size_t bad = 0, cells = 0, prev_cell = 0;
+        for (size_t d = 0; d < n; d++) {
+            const uint32_t s = ix.perm[d];
+            const size_t cell = rsv__grid_linear(gr, rsv__grid_axis(gr, 0, x[s]),
+                                                 rsv__grid_axis(gr, 1, y[s]),
+                                                 rsv__grid_axis(gr, 2, z[s]));
+            bad += s >= n || seen[s] || ix.x[d] != x[s] || ix.y[d] != y[s] || ix.z[d] != z[s] ||
+                   ix.v[d] != v[s];
+            if (s < n)
+                seen[s] = 1;
+            if (d > 0)
+                bad += cell < prev_cell || (cell == prev_cell && s < ix.perm[d - 1]);
+            if (d == 0 || cell != prev_cell) {
+                if (gr->first)
+                    bad += gr->first[cell] != d || (d > 0 && gr->first[prev_cell + 1] != d);
+                else {
+                    const uint32_t c = rsv__grid_find(gr, rsv__grid_axis(gr, 0, x[s]),
+                                                      rsv__grid_axis(gr, 1, y[s]),
+                                                      rsv__grid_axis(gr, 2, z[s]));
+                    bad += c != cells || gr->start[c] != d;
+                }
+                cells++;
+            }
+            prev_cell = cell;
+        }
+        CHECK_MSG(bad == 0 && cells == gr->cells, "far %d: %zu wrong places, %zu cells of %zu",
+                  far, bad, cells, gr->cells);
+        free(seen);
+        rsv__index_free(&ix);
+    }
+    free(x);
+    free(y);
+    free(z);
+    free(v);
 }
 
 static void check_rows(void)
@@ -487,6 +599,8 @@ int main(int argc, char **argv)
     check_knn(3000, 0.5, 1);   /* coarse cells, flat clustered data */
     check_knn(3000, 0.002, 1); /* fine cells: long ring searches */
     check_box();
+    check_cell_sort();
+    check_grid_order();
     check_rows();
     check_poisson(0.3);
     check_poisson(4.5);

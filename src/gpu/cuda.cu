@@ -268,19 +268,22 @@ extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error
         st = upload(&s->v, err, ix->v, n * sizeof(float), "intensities", &bytes, 0);
     if (st == RSV_OK && ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *gr = &ix->grid;
-        st = upload(&s->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start, "grid cells",
-                    &bytes, 0);
-        if (st == RSV_OK && gr->first)
+        if (gr->first) /* the dense table: the rows need nothing else */
             st = upload(&s->first, err, gr->first,
                         ((size_t)gr->dims[0] * (size_t)gr->dims[1] * (size_t)gr->dims[2] + 1) *
                             sizeof *gr->first,
                         "grid rows", &bytes, 0);
-        if (st == RSV_OK)
-            st = upload(&s->slot_key, err, gr->slot_key, (gr->slot_mask + 1) * sizeof *gr->slot_key,
-                        "grid hash keys", &bytes, 0);
-        if (st == RSV_OK)
-            st = upload(&s->slot_cell, err, gr->slot_cell,
-                        (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes, 0);
+        else {
+            st = upload(&s->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start,
+                        "grid cells", &bytes, 0);
+            if (st == RSV_OK)
+                st = upload(&s->slot_key, err, gr->slot_key,
+                            (gr->slot_mask + 1) * sizeof *gr->slot_key, "grid hash keys", &bytes, 0);
+            if (st == RSV_OK)
+                st = upload(&s->slot_cell, err, gr->slot_cell,
+                            (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes,
+                            0);
+        }
     } else if (st == RSV_OK) {
         st = upload(&s->nodes, err, ix->octree.nodes,
                     ix->octree.node_count * sizeof *ix->octree.nodes, "octree nodes", &bytes, 0);

@@ -1,47 +1,13 @@
-/* cell_grid.c — building the row-ordered grid. */
+/* cell_grid.c — building the row-ordered grid (the sort by cell: cell_sort.c). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
+#include "../core/big_alloc.h"
 #include "cell_grid.h"
-
-int rsv__radix_sort(uint64_t *keys, uint32_t *values, size_t n)
-{
-    uint64_t all = 0;
-    for (size_t i = 0; i < n; i++)
-        all |= keys[i];
-    uint64_t *k2 = malloc(n * sizeof *k2);
-    uint32_t *v2 = malloc(n * sizeof *v2);
-    size_t *count = malloc(65536 * sizeof *count);
-    if (!k2 || !v2 || !count) {
-        free(k2);
-        free(v2);
-        free(count);
-        return -1;
-    }
-    for (int shift = 0; shift < 64 && (all >> shift) != 0; shift += 16) {
-        memset(count, 0, 65536 * sizeof *count);
-        for (size_t i = 0; i < n; i++)
-            count[(keys[i] >> shift) & 0xFFFF]++;
-        size_t sum = 0;
-        for (size_t b = 0; b < 65536; b++) {
-            size_t c = count[b];
-            count[b] = sum;
-            sum += c;
-        }
-        for (size_t i = 0; i < n; i++) { /* stable: equal keys keep their order */
-            size_t dst = count[(keys[i] >> shift) & 0xFFFF]++;
-            k2[dst] = keys[i];
-            v2[dst] = values[i];
-        }
-        memcpy(keys, k2, n * sizeof *keys);
-        memcpy(values, v2, n * sizeof *values);
-    }
-    free(k2);
-    free(v2);
-    free(count);
-    return 0;
-}
 
 /* The dense table's size limit: 4 bytes a cell, at most ~32 bytes a sample (or 4 MiB). */
 static int dense_affordable(const int64_t dims[3], size_t n)
@@ -70,75 +36,43 @@ static void grid_shape(rsv__cell_grid *g, const double lo[3], const double hi[3]
     }
 }
 
-rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
-                           const float *y, const float *z, double cell, int fine)
+/* The bounds of the samples, on every core. */
+static void bounds_of(size_t n, const float *const c3[4], double lo[3], double hi[3])
 {
-    memset(g, 0, sizeof *g);
-    RSV__FAIL_IF(n == 0 || n >= UINT32_MAX, err, RSV_ERR_ARGUMENT,
-                 "spatial grid: %zu samples (1 to 4294967294 supported)", n);
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    const float *c3[3] = {x, y, z};
-    for (int a = 0; a < 3; a++)
+    for (int a = 0; a < 3; a++) {
+        const float *c = c3[a];
+        float l = INFINITY, h = -INFINITY;
+#pragma omp parallel for reduction(min : l) reduction(max : h) if (n >= 65536)
         for (size_t i = 0; i < n; i++) {
-            lo[a] = c3[a][i] < lo[a] ? c3[a][i] : lo[a];
-            hi[a] = c3[a][i] > hi[a] ? c3[a][i] : hi[a];
+            l = c[i] < l ? c[i] : l;
+            h = c[i] > h ? c[i] : h;
         }
-    const int dense = fine >= 1; /* fine 0: cubic cells and the hash alone (k-NN grids) */
-    grid_shape(g, lo, hi, cell, dense ? fine : 1);
-    if (fine > 1 && !dense_affordable(g->dims, n)) /* narrow cells only with the dense table */
-        grid_shape(g, lo, hi, cell, 1);
-    g->n = n;
-    uint64_t *keys = malloc(n * sizeof *keys);
-    g->order = malloc(n * sizeof *g->order);
-    if (!keys || !g->order)
-        goto nomem;
-    for (size_t i = 0; i < n; i++) {
-        keys[i] = rsv__grid_pack(rsv__grid_axis(g, 0, x[i]), rsv__grid_axis(g, 1, y[i]),
-                                 rsv__grid_axis(g, 2, z[i]));
-        g->order[i] = (uint32_t)i;
+        lo[a] = l;
+        hi[a] = h;
     }
-    if (rsv__radix_sort(keys, g->order, n) != 0) /* stable: a cell keeps the caller's order */
-        goto nomem;
-    size_t cells = 0;
-    for (size_t i = 0; i < n; i++)
-        cells += i == 0 || keys[i] != keys[i - 1];
-    g->cells = cells;
-    g->start = malloc((cells + 1) * sizeof *g->start);
+}
+
+/* The hash of the occupied cells and each one's first sample (grids without the dense
+ * table: the k-NN queries' and those of boxes too large for it). */
+static int fill_hash(rsv__cell_grid *g, const uint64_t *sorted, size_t n)
+{
     size_t slots = 16;
     int bits = 4;
-    while (slots < 2 * cells) {
+    while (slots < 2 * g->cells) {
         slots *= 2;
         bits++;
     }
     g->slot_mask = slots - 1;
     g->slot_shift = 64 - bits;
+    g->start = malloc((g->cells + 1) * sizeof *g->start);
     g->slot_key = calloc(slots, sizeof *g->slot_key);
     g->slot_cell = malloc(slots * sizeof *g->slot_cell);
     if (!g->start || !g->slot_key || !g->slot_cell)
-        goto nomem;
-    if (dense && dense_affordable(g->dims, n)) {
-        const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
-        g->first = malloc((total + 1) * sizeof *g->first);
-        if (!g->first)
-            goto nomem;
-        /* first[l]: the samples before cell l (its first sample when it holds any) */
-        size_t l = 0;
-        for (size_t i = 0; i < n; i++) {
-            const uint64_t key = keys[i];
-            const size_t cell_l = rsv__grid_linear(g, (int64_t)(key & (RSV__GRID_AXIS_CELLS - 1)),
-                                                   (int64_t)(key >> RSV__GRID_AXIS_BITS &
-                                                             (RSV__GRID_AXIS_CELLS - 1)),
-                                                   (int64_t)(key >> (2 * RSV__GRID_AXIS_BITS)));
-            while (l <= cell_l)
-                g->first[l++] = (uint32_t)i;
-        }
-        while (l <= total)
-            g->first[l++] = (uint32_t)n;
-    }
+        return -1;
     size_t c = 0;
     for (size_t i = 0; i < n; i++)
-        if (i == 0 || keys[i] != keys[i - 1]) {
-            const uint64_t key = keys[i] + 1;
+        if (i == 0 || sorted[i] != sorted[i - 1]) {
+            const uint64_t key = sorted[i] + 1;
             size_t s = (size_t)((key * 0x9E3779B97F4A7C15ull) >> g->slot_shift);
             while (g->slot_key[s] != 0)
                 s = (s + 1) & g->slot_mask;
@@ -146,11 +80,138 @@ rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const f
             g->slot_cell[s] = (uint32_t)c;
             g->start[c++] = i;
         }
-    g->start[cells] = n;
+    g->start[g->cells] = n;
+    return 0;
+}
+
+/* Sample i copied to place d of the grid order: order[] and out[] (v NULL: intensity 0). */
+static void copy_samples(const float *const in[4], float *const out[4], uint32_t *order, size_t i,
+                         size_t d)
+{
+    order[d] = (uint32_t)i;
+    out[0][d] = in[0][i];
+    out[1][d] = in[1][i];
+    out[2][d] = in[2][i];
+    out[3][d] = in[3] ? in[3][i] : 0.0f;
+}
+
+/* The dense table's grid: a counting sort by cell straight into the outputs. Each thread
+ * counts its contiguous share of the samples per cell; the counts' prefix over (cell,
+ * thread) is each thread's place in each cell (equal cells keep the caller's order) and
+ * thread 0's is first[]; each thread then writes its share. Two passes over the samples,
+ * nothing sorted twice, no copy after. The threads' counts take threads x cells x 4 bytes:
+ * as many threads as keep them within 2 x 4 bytes a sample (one at least). */
+static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], float *const out[4])
+{
+    const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
+    int threads = 1;
+#ifdef _OPENMP
+    if (n >= 65536) {
+        threads = omp_get_max_threads();
+        const size_t afford = 2 * n / (total + 1);
+        threads = (size_t)threads > afford ? (afford ? (int)afford : 1) : threads;
+    }
+#endif
+    uint32_t *key = rsv__alloc_big(n * sizeof *key);
+    uint32_t *count = calloc((size_t)threads * total, sizeof *count);
+    g->first = rsv__alloc_big((total + 1) * sizeof *g->first);
+    if (!key || !count || !g->first) {
+        free(key);
+        free(count);
+        return -1;
+    }
+    size_t cells = 0;
+#pragma omp parallel num_threads(threads)
+    {
+        int t = 0;
+#ifdef _OPENMP
+        t = omp_get_thread_num();
+#endif
+        const size_t a = n * (size_t)t / (size_t)threads, b = n * (size_t)(t + 1) / (size_t)threads;
+        uint32_t *c = count + (size_t)t * total;
+        for (size_t i = a; i < b; i++) {
+            const uint32_t l = (uint32_t)rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]),
+                                                          rsv__grid_axis(g, 1, in[1][i]),
+                                                          rsv__grid_axis(g, 2, in[2][i]));
+            key[i] = l;
+            c[l]++;
+        }
+#pragma omp barrier
+#pragma omp single
+        {
+            uint32_t sum = 0;
+            for (size_t l = 0; l < total; l++) {
+                g->first[l] = sum;
+                const uint32_t before = sum;
+                for (int u = 0; u < threads; u++) {
+                    const uint32_t k = count[(size_t)u * total + l];
+                    count[(size_t)u * total + l] = sum;
+                    sum += k;
+                }
+                cells += sum != before;
+            }
+            g->first[total] = sum;
+        }
+        for (size_t i = a; i < b; i++)
+            copy_samples(in, out, g->order, i, c[key[i]]++);
+    }
+    g->cells = cells;
+    free(key);
+    free(count);
+    return 0;
+}
+
+/* The hash's grid: the sort by cell (cell_sort.c), then the copy in that order. */
+static int build_hashed(rsv__cell_grid *g, size_t n, const float *const in[4], float *const out[4])
+{
+    const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
+    uint64_t *keys = rsv__alloc_big(n * sizeof *keys), *sorted = rsv__alloc_big(n * sizeof *sorted);
+    uint32_t *from = rsv__alloc_big(n * sizeof *from);
+    int rc = -1;
+    if (!keys || !sorted || !from)
+        goto done;
+#pragma omp parallel for schedule(static) if (n >= 65536)
+    for (size_t i = 0; i < n; i++)
+        keys[i] = rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]), rsv__grid_axis(g, 1, in[1][i]),
+                                   rsv__grid_axis(g, 2, in[2][i]));
+    if (rsv__cell_sort(keys, n, (uint64_t)total - 1, sorted, from) != 0) /* stable */
+        goto done;
     free(keys);
-    return RSV_OK;
-nomem:
+    keys = NULL;
+    size_t cells = 0;
+#pragma omp parallel for schedule(static) reduction(+ : cells) if (n >= 65536)
+    for (size_t d = 0; d < n; d++) {
+        cells += d == 0 || sorted[d] != sorted[d - 1];
+        copy_samples(in, out, g->order, from[d], d);
+    }
+    g->cells = cells;
+    rc = fill_hash(g, sorted, n);
+done:
     free(keys);
+    free(sorted);
+    free(from);
+    return rc;
+}
+
+rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
+                           const float *y, const float *z, const float *v, double cell, int fine,
+                           float *const out[4])
+{
+    memset(g, 0, sizeof *g);
+    RSV__FAIL_IF(n == 0 || n >= UINT32_MAX, err, RSV_ERR_ARGUMENT,
+                 "spatial grid: %zu samples (1 to 4294967294 supported)", n);
+    double lo[3], hi[3];
+    const float *const in[4] = {x, y, z, v};
+    bounds_of(n, in, lo, hi);
+    const int dense = fine >= 1; /* fine 0: cubic cells and the hash alone (k-NN grids) */
+    grid_shape(g, lo, hi, cell, dense ? fine : 1);
+    if (fine > 1 && !dense_affordable(g->dims, n)) /* narrow cells only with the dense table */
+        grid_shape(g, lo, hi, cell, 1);
+    g->n = n;
+    g->order = rsv__alloc_big(n * sizeof *g->order);
+    if (g->order && (dense && dense_affordable(g->dims, n) ? build_dense(g, n, in, out)
+                                                           : build_hashed(g, n, in, out)) == 0)
+        return RSV_OK;
     rsv__grid_free(g);
     return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for a spatial grid of %zu samples", n);
 }
@@ -170,6 +231,7 @@ size_t rsv__grid_memory(const rsv__cell_grid *g)
     const size_t dense = g->first
                              ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1)
                              : 0;
-    return (g->cells + 1) * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
-           (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);
+    const size_t hash = g->slot_key ? g->slot_mask + 1 : 0, starts = g->start ? g->cells + 1 : 0;
+    return starts * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
+           hash * (sizeof *g->slot_key + sizeof *g->slot_cell);
 }

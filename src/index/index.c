@@ -3,6 +3,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/big_alloc.h"
 #include "index.h"
 #include "walk.h"
 
@@ -211,37 +212,43 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
     ix->kind = kind;
     ix->radius = r;
     ix->n = n;
-    rsv_status st;
-    if (kind == RSV_INDEX_GRID) {
-        st = rsv__grid_build(&ix->grid, err, n, x, y, z, cell > 0 ? cell : r, fine);
+    ix->x = rsv__alloc_big(n * sizeof *ix->x);
+    ix->y = rsv__alloc_big(n * sizeof *ix->y);
+    ix->z = rsv__alloc_big(n * sizeof *ix->z);
+    ix->v = rsv__alloc_big(n * sizeof *ix->v);
+    rsv_status st = RSV_OK;
+    if (!ix->x || !ix->y || !ix->z || !ix->v)
+        st = rsv__fail(err, RSV_ERR_NOMEM, "out of memory copying %zu samples into the index", n);
+    else if (kind == RSV_INDEX_GRID) { /* the grid writes the copy as it sorts */
+        float *const out[4] = {ix->x, ix->y, ix->z, ix->v};
+        st = rsv__grid_build(&ix->grid, err, n, x, y, z, v, cell > 0 ? cell : r, fine, out);
         if (st == RSV_OK)
             ix->perm = ix->grid.order; /* shared: freed with the grid */
     } else {
         ix->perm = malloc(n * sizeof *ix->perm);
         st = ix->perm ? build_octree(ix, err, x, y, z)
                       : rsv__fail(err, RSV_ERR_NOMEM, "out of memory for an octree");
-    }
-    if (st == RSV_OK) {
-        ix->x = malloc(n * sizeof *ix->x);
-        ix->y = malloc(n * sizeof *ix->y);
-        ix->z = malloc(n * sizeof *ix->z);
-        ix->v = malloc(n * sizeof *ix->v);
-        if (!ix->x || !ix->y || !ix->z || !ix->v)
-            st = rsv__fail(err, RSV_ERR_NOMEM, "out of memory copying %zu samples into the index",
-                           n);
+        if (st == RSV_OK) /* the copy in leaf order */
+            for (size_t i = 0; i < n; i++) {
+                const uint32_t s = ix->perm[i];
+                ix->x[i] = x[s];
+                ix->y[i] = y[s];
+                ix->z[i] = z[s];
+                ix->v[i] = v ? v[s] : 0.0f;
+            }
     }
     if (st != RSV_OK) {
         rsv__index_free(ix);
         return st;
     }
-    for (size_t i = 0; i < n; i++) {
-        uint32_t s = ix->perm[i];
-        ix->x[i] = x[s];
-        ix->y[i] = y[s];
-        ix->z[i] = z[s];
-        ix->v[i] = v ? v[s] : 0.0f;
-        const double m = fmax(fabs((double)x[s]), fmax(fabs((double)y[s]), fabs((double)z[s])));
-        ix->coord_max = m > ix->coord_max ? m : ix->coord_max;
+    /* the largest |coordinate|: that of a bound */
+    for (int a = 0; a < 3; a++) {
+        const float *c = a == 0 ? ix->x : a == 1 ? ix->y : ix->z;
+        float m = 0;
+#pragma omp parallel for reduction(max : m) if (n >= 65536)
+        for (size_t i = 0; i < n; i++)
+            m = fabsf(c[i]) > m ? fabsf(c[i]) : m;
+        ix->coord_max = (double)m > ix->coord_max ? (double)m : ix->coord_max;
     }
     return RSV_OK;
 }

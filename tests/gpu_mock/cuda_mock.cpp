@@ -438,12 +438,16 @@ static void rsv__mock_check_launch(const rsv__scene *sc, const void *image, size
     check_null("scene grid order (host only)", ix->grid.order);
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
-        check_device("scene grid cells", g->start, (g->cells + 1) * sizeof *g->start);
-        if (g->first)
+        if (g->first) { /* the dense table: rows only */
             check_device("scene grid rows", g->first,
                          ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) * sizeof *g->first);
-        check_device("scene grid hash keys", g->slot_key, (g->slot_mask + 1) * sizeof *g->slot_key);
-        check_device("scene grid hash cells", g->slot_cell, (g->slot_mask + 1) * sizeof *g->slot_cell);
+            check_null("scene grid cells (a dense grid)", g->start);
+            check_null("scene grid hash (a dense grid)", g->slot_key);
+        } else {
+            check_device("scene grid cells", g->start, (g->cells + 1) * sizeof *g->start);
+            check_device("scene grid hash keys", g->slot_key, (g->slot_mask + 1) * sizeof *g->slot_key);
+            check_device("scene grid hash cells", g->slot_cell, (g->slot_mask + 1) * sizeof *g->slot_cell);
+        }
         check_null("scene octree nodes (a grid scene)", ix->octree.nodes);
     } else {
         check_device("scene octree nodes", ix->octree.nodes, ix->octree.node_count * sizeof *ix->octree.nodes);
