@@ -124,12 +124,15 @@ static void print_timings(const rsv_dataset *ds, const rsv_field *f, const field
 
 int cmd_render(int argc, char **argv)
 {
-    static const struct option own[] = {
-        {"output", required_argument, 0, 'o'},    {"annotate", no_argument, 0, 'A'},
-        {"trace-ray", required_argument, 0, 'T'}, {"trace-file", required_argument, 0, 'F'},
-        {"quiet", no_argument, 0, 'q'},           {"help", no_argument, 0, 'h'},
-        {"repeat", required_argument, 0, 'R'},    {"timings", no_argument, 0, 'M'},
-        {0, 0, 0, 0}};
+    static const struct option own[] = {{"output", required_argument, 0, 'o'},
+                                        {"annotate", no_argument, 0, 'A'},
+                                        {"trace-ray", required_argument, 0, 'T'},
+                                        {"trace-file", required_argument, 0, 'F'},
+                                        {"quiet", no_argument, 0, 'q'},
+                                        {"help", no_argument, 0, 'h'},
+                                        {"repeat", required_argument, 0, 'R'},
+                                        {"timings", no_argument, 0, 'M'},
+                                        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;

@@ -252,8 +252,8 @@ static void check_grid_order(void)
             }
             prev_cell = cell;
         }
-        CHECK_MSG(bad == 0 && cells == gr->cells, "far %d: %zu wrong places, %zu cells of %zu",
-                  far, bad, cells, gr->cells);
+        CHECK_MSG(bad == 0 && cells == gr->cells, "far %d: %zu wrong places, %zu cells of %zu", far,
+                  bad, cells, gr->cells);
         free(seen);
         rsv__index_free(&ix);
     }

@@ -278,7 +278,8 @@ extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error
                         "grid cells", &bytes, 0);
             if (st == RSV_OK)
                 st = upload(&s->slot_key, err, gr->slot_key,
-                            (gr->slot_mask + 1) * sizeof *gr->slot_key, "grid hash keys", &bytes, 0);
+                            (gr->slot_mask + 1) * sizeof *gr->slot_key, "grid hash keys", &bytes,
+                            0);
             if (st == RSV_OK)
                 st = upload(&s->slot_cell, err, gr->slot_cell,
                             (gr->slot_mask + 1) * sizeof *gr->slot_cell, "grid hash cells", &bytes,

@@ -172,8 +172,8 @@ static int build_hashed(rsv__cell_grid *g, size_t n, const float *const in[4], f
         goto done;
 #pragma omp parallel for schedule(static) if (n >= 65536)
     for (size_t i = 0; i < n; i++)
-        keys[i] = rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]), rsv__grid_axis(g, 1, in[1][i]),
-                                   rsv__grid_axis(g, 2, in[2][i]));
+        keys[i] = rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]),
+                                   rsv__grid_axis(g, 1, in[1][i]), rsv__grid_axis(g, 2, in[2][i]));
     if (rsv__cell_sort(keys, n, (uint64_t)total - 1, sorted, from) != 0) /* stable */
         goto done;
     free(keys);

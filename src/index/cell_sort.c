@@ -63,7 +63,7 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
     int failed = !tk || !tv || !hist;
     if (failed)
         goto done;
-    /* 1. each thread's counts of the top digit over its share, then every thread's place
+        /* 1. each thread's counts of the top digit over its share, then every thread's place
      * in every bucket (bucket by bucket, thread by thread: stable) */
 #pragma omp parallel num_threads(threads)
     {
@@ -95,7 +95,8 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
     /* 2. each bucket by its low bits, the buckets shared among the threads: after the
      * scatter, the last thread's place in bucket d is where bucket d ends */
     const int passes = (shift + LOW_BITS - 1) / LOW_BITS;
-    size_t *bstart = malloc((buckets + 1) * sizeof *bstart); /* bucket d: [bstart[d], bstart[d + 1]) */
+    size_t *bstart = malloc((buckets + 1) *
+                            sizeof *bstart); /* bucket d: [bstart[d], bstart[d + 1]) */
     if (!bstart) {
         failed = 1;
         goto done;
