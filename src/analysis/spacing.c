@@ -7,6 +7,7 @@
 #include <omp.h>
 #endif
 
+#include "../core/big_alloc.h"
 #include "../index/knn.h"
 #include "../io/dataset.h"
 #include "analysis.h"
@@ -220,15 +221,17 @@ static rsv_status near_probes(const rsv_dataset *ds, const int32_t *frame_of, si
         free(h.key);
         return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for %zu samples", ds->count);
     }
-    for (size_t i = 0; i < ds->count; i++) {
-        const uint64_t k = cell_key(ds->x, ds->y, ds->z, i, reach);
+    const long count = (long)ds->count;
+#pragma omp parallel for schedule(static) reduction(+ : m) if (count >= 65536)
+    for (long i = 0; i < count; i++) {
+        const uint64_t k = cell_key(ds->x, ds->y, ds->z, (size_t)i, reach);
         in[i] = h.key[cell_slot(&h, k)] == k;
         m += in[i];
     }
     free(h.key);
-    float *x = malloc(m * sizeof *x), *y = malloc(m * sizeof *y), *z = malloc(m * sizeof *z);
-    float *v = malloc(m * sizeof *v);
-    int32_t *fr = frame_of ? malloc(m * sizeof *fr) : NULL;
+    float *x = rsv__alloc_big(m * sizeof *x), *y = rsv__alloc_big(m * sizeof *y),
+          *z = rsv__alloc_big(m * sizeof *z), *v = rsv__alloc_big(m * sizeof *v);
+    int32_t *fr = frame_of ? rsv__alloc_big(m * sizeof *fr) : NULL;
     if (!x || !y || !z || !v || (frame_of && !fr)) {
         free(x), free(y), free(z), free(v), free(fr), free(in);
         return rsv__fail(err, RSV_ERR_NOMEM, "out of memory for %zu samples", m);
@@ -309,8 +312,9 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
 #endif
     int32_t *frame_of = NULL;
     if (rsv_dataset_has_frames(ds)) {
-        frame_of = malloc(ds->count * sizeof *frame_of);
+        frame_of = rsv__alloc_big(ds->count * sizeof *frame_of);
         RSV__FAIL_IF(!frame_of, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
+#pragma omp parallel for schedule(dynamic, 64)
         for (size_t r = 0; r < ds->run_count; r++) {
             size_t end = r + 1 < ds->run_count ? ds->run_start[r + 1] : ds->count;
             for (size_t i = ds->run_start[r]; i < end; i++)
@@ -341,8 +345,10 @@ rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes,
             if (st != RSV_OK)
                 break;
         }
+        /* cubic cells, with the dense table where it is small (its counting sort is the
+         * fastest set-up) */
         st = rsv__index_build(&g, &ds->err, RSV_INDEX_GRID, set.n, set.x, set.y, set.z, NULL, cell,
-                              cell, 0);
+                              cell, 1);
         if (st != RSV_OK) {
             set_free(&set, ds);
             break;

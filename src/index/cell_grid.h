@@ -87,6 +87,27 @@ RSV_HD static inline uint32_t rsv__grid_find(const rsv__cell_grid *g, int64_t i,
     }
 }
 
+/* The samples [*start, *end) of cell (i, j, k), through the dense table or the hash; 0 if
+ * it is outside the grid or holds none. */
+RSV_HD static inline int rsv__grid_cell(const rsv__cell_grid *g, int64_t i, int64_t j, int64_t k,
+                                        size_t *start, size_t *end)
+{
+    if (i < 0 || j < 0 || k < 0 || i >= g->dims[0] || j >= g->dims[1] || k >= g->dims[2])
+        return 0;
+    if (g->first) {
+        const size_t l = rsv__grid_linear(g, i, j, k);
+        *start = g->first[l];
+        *end = g->first[l + 1];
+        return *end > *start;
+    }
+    const uint32_t c = rsv__grid_find(g, i, j, k);
+    if (c == RSV__NO_CELL)
+        return 0;
+    *start = g->start[c];
+    *end = g->start[c + 1];
+    return 1;
+}
+
 /* The samples [*start, *end) of the cells i0..i1 of row (j, k), in grid order: one block
  * (empty cells hold none). Needs the dense table. */
 RSV_HD static inline void rsv__grid_row(const rsv__cell_grid *g, int64_t i0, int64_t i1, int64_t j,

@@ -18,11 +18,11 @@ static void keep_best(rsv__knn_result *out, int *found, int k, const rsv__knn_re
     out[pos] = *cand;
 }
 
-static void scan_cell(const rsv__index *ix, uint32_t c, const double q[3], size_t self, int k,
-                      rsv__knn_accept accept, const void *ctx, rsv__knn_result *out, int *found)
+static void scan_cell(const rsv__index *ix, size_t start, size_t end, const double q[3],
+                      size_t self, int k, rsv__knn_accept accept, const void *ctx,
+                      rsv__knn_result *out, int *found)
 {
-    const rsv__cell_grid *g = &ix->grid;
-    for (size_t i = g->start[c]; i < g->start[c + 1]; i++) {
+    for (size_t i = start; i < end; i++) {
         rsv__knn_result cand = {.index = ix->perm[i]};
         if (cand.index == self)
             continue;
@@ -56,9 +56,9 @@ int rsv__knn_query(const rsv__index *ix, const double q[3], size_t self, int k, 
             for (int64_t dy = -ring; dy <= ring; dy++) {
                 int edge = ring == 0 || dz == -ring || dz == ring || dy == -ring || dy == ring;
                 for (int64_t dx = -ring; dx <= ring; dx += edge ? 1 : 2 * ring) {
-                    uint32_t c = rsv__grid_find(g, home[0] + dx, home[1] + dy, home[2] + dz);
-                    if (c != RSV__NO_CELL)
-                        scan_cell(ix, c, q, self, k, accept, ctx, out, &found);
+                    size_t s, e;
+                    if (rsv__grid_cell(g, home[0] + dx, home[1] + dy, home[2] + dz, &s, &e))
+                        scan_cell(ix, s, e, q, self, k, accept, ctx, out, &found);
                 }
             }
         if (found == k && out[k - 1].dist2 <= (double)ring * g->cell * (double)ring * g->cell)

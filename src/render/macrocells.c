@@ -3,6 +3,9 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "macrocells.h"
 
@@ -14,6 +17,26 @@ void rsv__macrocells_free(rsv__macrocells *mc)
     free(mc->skip);
     free(mc->coarse_skip);
     memset(mc, 0, sizeof *mc);
+}
+
+/* The first sample of a grid index whose cell along z is at or above that of z = t (the
+ * samples are in order of it): every sample at z >= t is at or after it, every one before
+ * it below t. */
+static size_t first_at_or_above(const rsv__index *ix, double t)
+{
+    const rsv__cell_grid *g = &ix->grid;
+    if (!((t - g->lo[2]) * g->inv_side[2] < (double)g->dims[2]))
+        return ix->n; /* above the grid */
+    const int64_t k = rsv__grid_axis(g, 2, t);
+    size_t lo = 0, hi = ix->n;
+    while (lo < hi) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (rsv__grid_axis(&ix->grid, 2, ix->z[mid]) < k)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
 }
 
 rsv_status rsv__macrocells_build(rsv__macrocells *mc, rsv__error *err, const rsv__index *ix,
@@ -52,23 +75,47 @@ rsv_status rsv__macrocells_build(rsv__macrocells *mc, rsv__error *err, const rsv
     for (size_t c = 0; c < total; c++)
         mc->vmax[c] = -1;
     const double pad = rad * (1 + 1e-6);
-    for (size_t i = 0; i < ix->n; i++) {
-        const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        int c0[3], c1[3];
-        for (int a = 0; a < 3; a++) {
-            c0[a] = (int)floor((p[a] - pad - mc->lo[a]) / size);
-            c1[a] = (int)floor((p[a] + pad - mc->lo[a]) / size);
-            c0[a] = c0[a] < 0 ? 0 : c0[a];
-            c1[a] = c1[a] >= mc->dims[a] ? mc->dims[a] - 1 : c1[a];
+    /* the rows of macrocells along z in chunks, each chunk's maxima from the samples that
+     * reach it: with the grid, its samples are in order of their cell's k (a z slab), so a
+     * chunk's are one run, found by bisection; each thread writes its own chunks' rows
+     * alone (the same maxima as one thread's, in any order) */
+    int chunks = 1;
+#ifdef _OPENMP
+    if (ix->kind == RSV_INDEX_GRID && ix->n >= 65536)
+        chunks = 8 * omp_get_max_threads();
+#endif
+    chunks = chunks > mc->dims[2] ? mc->dims[2] : chunks;
+#pragma omp parallel for schedule(dynamic, 1) if (chunks > 1)
+    for (int ch = 0; ch < chunks; ch++) {
+        const int z0 = (int)((long)mc->dims[2] * ch / chunks),
+                  z1 = (int)((long)mc->dims[2] * (ch + 1) / chunks); /* rows [z0, z1) */
+        size_t a = 0, b = ix->n;
+        if (chunks > 1) {
+            /* before a: z < the bottom of row z0 - pad; from b: z - pad above the top of
+             * row z1 - 1 (b's cell may begin a grid cell's side below its bound) */
+            a = first_at_or_above(ix, mc->lo[2] + z0 * size - pad - 1e-3 * size);
+            b = first_at_or_above(ix, mc->lo[2] + z1 * size + pad + ix->grid.side[2]);
         }
-        for (int z = c0[2]; z <= c1[2]; z++)
-            for (int y = c0[1]; y <= c1[1]; y++)
-                for (int x = c0[0]; x <= c1[0]; x++) {
-                    size_t c = ((size_t)z * (size_t)mc->dims[1] + (size_t)y) * (size_t)mc->dims[0] +
-                               (size_t)x;
-                    if (ix->v[i] > mc->vmax[c])
-                        mc->vmax[c] = ix->v[i];
+        for (size_t i = a; i < b; i++) {
+            const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+            int c0[3], c1[3];
+            for (int ax = 0; ax < 3; ax++) {
+                c0[ax] = (int)floor((p[ax] - pad - mc->lo[ax]) / size);
+                c1[ax] = (int)floor((p[ax] + pad - mc->lo[ax]) / size);
+                c0[ax] = c0[ax] < 0 ? 0 : c0[ax];
+                c1[ax] = c1[ax] >= mc->dims[ax] ? mc->dims[ax] - 1 : c1[ax];
+            }
+            c0[2] = c0[2] < z0 ? z0 : c0[2];
+            c1[2] = c1[2] >= z1 ? z1 - 1 : c1[2];
+            const float v = ix->v[i];
+            for (int z = c0[2]; z <= c1[2]; z++)
+                for (int y = c0[1]; y <= c1[1]; y++) {
+                    float *row = mc->vmax + ((size_t)z * (size_t)mc->dims[1] + (size_t)y) *
+                                                (size_t)mc->dims[0];
+                    for (int x = c0[0]; x <= c1[0]; x++)
+                        row[x] = v > row[x] ? v : row[x];
                 }
+        }
     }
     return RSV_OK;
 }
