@@ -203,21 +203,32 @@ static void check_cell_sort(void)
             }
 }
 
-/* The grid's order, with the dense table and with the hash, on enough samples for every
- * thread: the samples by cell in row order and within a cell in the caller's order, the
- * copy equal to the samples in that order, first[] and the hash's cells equal to a count. */
+/* The grid's order, with the dense table (of a few cells, and of over 2^22, more than the
+ * caches hold) and with the hash, on enough samples for every thread: the
+ * samples by cell in row order and within a cell in the caller's order, the copy equal to
+ * the samples in that order, first[] and the hash's cells equal to a count. */
 static void check_grid_order(void)
 {
-    const size_t n = 150000;
-    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z),
-          *v = malloc(n * sizeof *v);
+    const size_t most = 600000;
+    float *x = malloc(most * sizeof *x), *y = malloc(most * sizeof *y),
+          *z = malloc(most * sizeof *z), *v = malloc(most * sizeof *v);
     rsv__rng g = rsv__rng_for(31, 0, 0);
-    for (int far = 0; far < 2; far++) { /* far: a second cluster 1e3 away, no dense table */
+    /* far: a second cluster 1e3 away, no dense table; the third box: 1000 x 100 x 45 cells */
+    const struct {
+        size_t n;
+        int far;
+        double side[3];
+    } cases[] = {{150000, 0, {0.05, 0.05, 0.01}},
+                 {150000, 1, {0.05, 0.05, 0.01}},
+                 {most, 0, {0.4995, 0.1995, 0.0895}}};
+    for (int c = 0; c < 3; c++) {
+        const size_t n = cases[c].n;
+        const int far = cases[c].far;
         for (size_t i = 0; i < n; i++) {
             const double off = far ? 1e3 * (double)(i % 2) : 0;
-            x[i] = (float)(off + 0.05 * rsv__uniform(&g));
-            y[i] = (float)(off + 0.05 * rsv__uniform(&g));
-            z[i] = (float)(off + 0.01 * (double)(int)(20 * rsv__uniform(&g)) / 20); /* layers */
+            x[i] = (float)(off + cases[c].side[0] * rsv__uniform(&g));
+            y[i] = (float)(off + cases[c].side[1] * rsv__uniform(&g));
+            z[i] = (float)(off + cases[c].side[2] * (double)(int)(20 * rsv__uniform(&g)) / 20);
             v[i] = (float)i;
         }
         rsv__index ix;
@@ -225,7 +236,9 @@ static void check_grid_order(void)
         CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, v, 0.001, 0.002, 4) ==
               RSV_OK);
         const rsv__cell_grid *gr = &ix.grid;
-        CHECK_MSG((gr->first != NULL) == !far, "far %d: dense table %d", far, gr->first != NULL);
+        const size_t total = (size_t)gr->dims[0] * (size_t)gr->dims[1] * (size_t)gr->dims[2];
+        CHECK_MSG((gr->first != NULL) == !far && (c < 2 || total > ((size_t)1 << 22)),
+                  "case %d: dense table %d, %zu cells", c, gr->first != NULL, total);
         unsigned char *seen = calloc(n, 1);
         size_t bad = 0, cells = 0, prev_cell = 0;
         for (size_t d = 0; d < n; d++) {
@@ -252,7 +265,7 @@ static void check_grid_order(void)
             }
             prev_cell = cell;
         }
-        CHECK_MSG(bad == 0 && cells == gr->cells, "far %d: %zu wrong places, %zu cells of %zu", far,
+        CHECK_MSG(bad == 0 && cells == gr->cells, "case %d: %zu wrong places, %zu cells of %zu", c,
                   bad, cells, gr->cells);
         free(seen);
         rsv__index_free(&ix);
