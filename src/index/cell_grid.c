@@ -100,7 +100,8 @@ static void copy_samples(const float *const in[4], float *const out[4], uint32_t
  * thread) is each thread's place in each cell (equal cells keep the caller's order) and
  * thread 0's is first[]; each thread then writes its share. Two passes over the samples,
  * nothing sorted twice, no copy after. The threads' counts take threads x cells x 4 bytes:
- * as many threads as keep them within 2 x 4 bytes a sample (one at least). */
+ * as many threads as keep them within 2 x 4 bytes a sample; one thread alone (a table of
+ * more cells than a quarter of the samples) counts in first[] itself. */
 static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], float *const out[4])
 {
     const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
@@ -113,11 +114,14 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
     }
 #endif
     uint32_t *key = rsv__alloc_big(n * sizeof *key);
-    uint32_t *count = calloc((size_t)threads * total, sizeof *count);
-    g->first = rsv__alloc_big((total + 1) * sizeof *g->first);
+    g->first = threads == 1 ? calloc(total + 1, sizeof *g->first)
+                            : rsv__alloc_big((total + 1) * sizeof *g->first);
+    /* one thread counts into first[] itself (no second table of as many cells) */
+    uint32_t *count = threads == 1 ? g->first : calloc((size_t)threads * total, sizeof *count);
     if (!key || !count || !g->first) {
         free(key);
-        free(count);
+        if (count != g->first)
+            free(count);
         return -1;
     }
     size_t cells = 0;
@@ -141,7 +145,8 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
         {
             uint32_t sum = 0;
             for (size_t l = 0; l < total; l++) {
-                g->first[l] = sum;
+                if (threads > 1)
+                    g->first[l] = sum;
                 const uint32_t before = sum;
                 for (int u = 0; u < threads; u++) {
                     const uint32_t k = count[(size_t)u * total + l];
@@ -157,7 +162,11 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
     }
     g->cells = cells;
     free(key);
-    free(count);
+    if (threads == 1) { /* each cell's count moved to its end: its start is one cell on */
+        memmove(g->first + 1, g->first, total * sizeof *g->first);
+        g->first[0] = 0;
+    } else
+        free(count);
     return 0;
 }
 
