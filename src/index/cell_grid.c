@@ -7,6 +7,7 @@
 #endif
 
 #include "../core/big_alloc.h"
+#include "../core/share.h"
 #include "cell_grid.h"
 
 /* The dense table's size limit: 4 bytes a cell, at most ~32 bytes a sample (or 4 MiB). */
@@ -127,11 +128,8 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
     size_t cells = 0;
 #pragma omp parallel num_threads(threads)
     {
-        int t = 0;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-#endif
-        const size_t a = n * (size_t)t / (size_t)threads, b = n * (size_t)(t + 1) / (size_t)threads;
+        size_t a, b;
+        const int t = rsv__thread_share(n, threads, &a, &b);
         uint32_t *c = count + (size_t)t * total;
         for (size_t i = a; i < b; i++) {
             const uint32_t l = (uint32_t)rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]),

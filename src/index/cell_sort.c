@@ -12,6 +12,7 @@
 #include <omp.h>
 #endif
 
+#include "../core/share.h"
 #include "cell_grid.h"
 
 #define TOP_BITS 16
@@ -63,15 +64,13 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
     int failed = !tk || !tv || !hist;
     if (failed)
         goto done;
-        /* 1. each thread's counts of the top digit over its share, then every thread's place
-     * in every bucket (bucket by bucket, thread by thread: stable) */
+
 #pragma omp parallel num_threads(threads)
     {
-        int t = 0;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-#endif
-        const size_t a = n * (size_t)t / (size_t)threads, b = n * (size_t)(t + 1) / (size_t)threads;
+        /* 1. each thread's counts of the top digit over its share, then every thread's
+         * place in every bucket (bucket by bucket, thread by thread: stable) */
+        size_t a, b;
+        const int t = rsv__thread_share(n, threads, &a, &b);
         size_t *h = hist + (size_t)t * buckets;
         for (size_t i = a; i < b; i++)
             h[keys[i] >> shift]++;
