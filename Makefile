@@ -38,10 +38,10 @@ test-asan: e2e-deps
 
 # ThreadSanitizer (clang + LLVM's libomp): the renderer's tile threads, progressive rendering
 # and cancellation, the server's request and session threads, two GPU renderers of a field.
-TSAN_TESTS = test_render|test_ray_lists|test_server|test_server_abuse|test_field|test_gpu_mock
+TSAN_TESTS = test_render|test_ray_lists|test_server|test_server_abuse|test_field|test_gpu_mock|test_internal
 test-tsan: deps
 	@cmake -S . -B $(TSAN_BUILD) -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRSV_TSAN=ON >/dev/null
-	@cmake --build $(TSAN_BUILD) -j $(JOBS) --target rsv test_render test_ray_lists test_server test_field test_gpu_mock
+	@cmake --build $(TSAN_BUILD) -j $(JOBS) --target rsv test_render test_ray_lists test_server test_field test_gpu_mock test_internal
 	@cd $(TSAN_BUILD) && ctest --output-on-failure -j $(JOBS) -R '^($(TSAN_TESTS))$$'
 
 # libFuzzer runs (clang): scripts/fuzz.sh [-t SECONDS] [TARGET...]; FUZZ_SECONDS each (600)
