@@ -46,7 +46,8 @@ echo "| samples kept | frames | whole s | rays s | whole / sample |"
 echo "|---:|---:|---:|---:|---:|"
 pts_whole=""
 pts_rays=""
-for frames in 1 10 105 "$max_frames"; do
+frame_list=$(printf '%s\n' 1 10 105 1050 "$max_frames" | awk -v m="$max_frames" '$1 <= m' | sort -gu)
+for frames in $frame_list; do
   f=$work/film-$frames.h5
   [ -f "$f" ] || "$rsv" simulate --preset film --frames "$frames" -o "$f" >/dev/null 2>&1
   read -r whole rays n < <(median "$rsv" render "$f" "${common[@]}" --size 1024 -o "$work/s.png")
