@@ -58,8 +58,7 @@ static size_t upload_bytes(const rsv_field *f)
     if (ix->kind == RSV_INDEX_GRID) {
         const rsv__cell_grid *g = &ix->grid;
         if (g->first) /* the dense table's rows alone */
-            b += ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) *
-                 sizeof *g->first;
+            b += (rsv__grid_box_cells(g) + 1) * sizeof *g->first;
         else
             b += (g->cells + 1) * sizeof *g->start +
                  (g->slot_mask + 1) * (sizeof *g->slot_key + sizeof *g->slot_cell);

@@ -7,11 +7,15 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/time.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "../src/index/knn.h"
 #include "../src/interp/field.h"
@@ -175,8 +179,7 @@ static void check_cell_sort(void)
         for (int wi = 0; wi < 8; wi++)
             for (int skew = 0; skew < 2; skew++) {
                 const size_t n = sizes[si];
-                const uint64_t max = widths[wi] == 64 ? UINT64_MAX
-                                                      : ((uint64_t)1 << widths[wi]) - 1;
+                const uint64_t max = ((uint64_t)1 << widths[wi]) - 1;
                 uint64_t *keys = malloc(n * sizeof *keys), *sorted = malloc(n * sizeof *sorted);
                 uint32_t *order = malloc(n * sizeof *order);
                 keyed *ref = malloc(n * sizeof *ref);
@@ -236,7 +239,7 @@ static void check_grid_order(void)
         CHECK(rsv__index_build(&ix, &err, RSV_INDEX_GRID, n, x, y, z, v, 0.001, 0.002, 4) ==
               RSV_OK);
         const rsv__cell_grid *gr = &ix.grid;
-        const size_t total = (size_t)gr->dims[0] * (size_t)gr->dims[1] * (size_t)gr->dims[2];
+        const size_t total = rsv__grid_box_cells(gr);
         CHECK_MSG((gr->first != NULL) == !far && (c < 2 || total > ((size_t)1 << 22)),
                   "case %d: dense table %d, %zu cells", c, gr->first != NULL, total);
         unsigned char *seen = calloc(n, 1);
@@ -274,6 +277,87 @@ static void check_grid_order(void)
     free(y);
     free(z);
     free(v);
+}
+
+/* The index's build out of memory: under address-space limits from a little above what the
+ * process holds to enough, each build of a grid (dense and hashed) and an octree over 5 x 10^5
+ * samples either succeeds or fails with RSV_ERR_NOMEM and a message saying so, and frees
+ * what it took (the next, larger limit succeeds once there is room). In a child process;
+ * not under ASan, whose shadow memory needs more address space than any limit leaves. */
+static long address_space(void)
+{
+    FILE *f = fopen("/proc/self/statm", "r");
+    long pages = 0;
+    if (f) {
+        if (fscanf(f, "%ld", &pages) != 1)
+            pages = 0;
+        fclose(f);
+    }
+    return pages * sysconf(_SC_PAGESIZE);
+}
+
+static void check_index_nomem(void)
+{
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+    return;
+#else
+    fflush(stdout);
+    const pid_t pid = fork();
+    if (pid == 0) {
+#ifdef _OPENMP
+        omp_set_num_threads(1); /* no thread stacks to map under the limit */
+#endif
+        const size_t n = 500000;
+        float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+        rsv__rng g = rsv__rng_for(37, 0, 0);
+        for (size_t i = 0; i < n; i++) {
+            x[i] = (float)(0.1 * rsv__uniform(&g));
+            y[i] = (float)(0.1 * rsv__uniform(&g));
+            z[i] = (float)(0.1 * rsv__uniform(&g));
+        }
+        int bad = 0, nomem = 0, ok = 0;
+        for (int kind = 0; kind < 3; kind++) {
+            if (kind == 1) /* half the samples 10^3 away: no dense table */
+                for (size_t i = 0; i < n; i += 2)
+                    z[i] += 1e3f;
+            int last_ok = 0;
+            for (long extra = 1 << 20; extra <= 97L << 20; extra += 6 << 20) {
+                const long held = address_space();
+                struct rlimit rl = {(rlim_t)(held + extra), (rlim_t)(held + extra)}, none;
+                getrlimit(RLIMIT_AS, &none);
+                rl.rlim_max = none.rlim_max;
+                if (setrlimit(RLIMIT_AS, &rl) != 0)
+                    break;
+                rsv__index ix;
+                rsv__error err;
+                err.message[0] = 0;
+                const rsv_status st = rsv__index_build(&ix, &err,
+                                                       kind == 2 ? RSV_INDEX_OCTREE
+                                                                 : RSV_INDEX_GRID,
+                                                       n, x, y, z, NULL, 0.002, 0.004, 4);
+                rl.rlim_cur = none.rlim_cur;
+                setrlimit(RLIMIT_AS, &rl);
+                if (st == RSV_OK) {
+                    ok++;
+                    last_ok = 1;
+                    rsv__index_free(&ix);
+                } else {
+                    nomem++;
+                    bad += st != RSV_ERR_NOMEM || !strstr(err.message, "out of memory");
+                    if (bad)
+                        fprintf(stderr, "kind %d, %ld MiB more: status %d, '%s'\n", kind,
+                                extra >> 20, (int)st, err.message);
+                }
+            }
+            bad += !last_ok;
+        }
+        _exit(bad || nomem == 0 || ok == 0 ? 1 : 0);
+    }
+    int status = 0;
+    waitpid(pid, &status, 0);
+    CHECK_MSG(WIFEXITED(status) && WEXITSTATUS(status) == 0,
+              "the index out of memory: a build neither succeeded nor said so (status %d)", status);
+#endif
 }
 
 static void check_rows(void)
@@ -614,6 +698,7 @@ int main(int argc, char **argv)
     check_box();
     check_cell_sort();
     check_grid_order();
+    check_index_nomem();
     check_rows();
     check_poisson(0.3);
     check_poisson(4.5);

@@ -395,4 +395,18 @@ check(rc == 0 and "(64x64 points" in o, f"--size 64x64 keeps both sides: {o} {er
 rc, o, err = run("slice", film, "-o", sq, "--radius", "0.0072", "--threshold", "5", "--size", "100")
 check(rc == 0 and re.search(r"\((100x\d+|\d+x100) points", o), f"--size 100: the longer side 100: {o}")
 
+# --timings: one line whose parts lie within the whole, for the samples the field kept; the
+# image is the one rendered without it (timing changes nothing)
+timed = os.path.join(d, "timed.png")
+rc, o, err = run("render", film, "-o", timed, *base, "--timings")
+m = re.search(r"^timings: load ([0-9.]+) s, analysis ([0-9.]+) s, index ([0-9.]+) s, other ([0-9.]+) s, "
+              r"renderer set-up ([0-9.]+) s, rays ([0-9.]+) s, PNG ([0-9.]+) s; whole ([0-9.]+) s "
+              r"\((\d+) samples\)$", o, re.M)
+check(rc == 0 and m is not None, f"--timings line: {o!r} {err[-200:]}")
+if m:
+    parts, whole, samples = [float(v) for v in m.groups()[:7]], float(m.group(8)), int(m.group(9))
+    check(sum(parts) <= whole + 0.01 and whole > 0, f"--timings: parts {parts} sum past the whole {whole}")
+    check(samples == info["samples"]["kept"], f"--timings: {samples} samples, the load kept {info['samples']['kept']}")
+    check(open(timed, "rb").read() == before, "--timings changed the image")
+
 finish("test_render_cli")

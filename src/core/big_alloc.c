@@ -1,6 +1,8 @@
 /* big_alloc.c — huge pages for the arrays of samples, where the system offers them. */
 #define _GNU_SOURCE
+#include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
@@ -21,4 +23,14 @@ void *rsv__alloc_big(size_t bytes)
     }
 #endif
     return malloc(bytes ? bytes : 1);
+}
+
+void *rsv__calloc_big(size_t count, size_t size)
+{
+    if (size && count > SIZE_MAX / size)
+        return NULL;
+    void *p = rsv__alloc_big(count * size);
+    if (p)
+        memset(p, 0, count * size);
+    return p;
 }

@@ -10,4 +10,7 @@
  * issue #24). Freed with free(); NULL if out of memory. */
 void *rsv__alloc_big(size_t bytes);
 
+/* The same for count items of `size` bytes, zeroed (NULL also when the product overflows). */
+void *rsv__calloc_big(size_t count, size_t size);
+
 #endif

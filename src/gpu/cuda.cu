@@ -270,9 +270,7 @@ extern "C" rsv_status rsv__gpu_samples_upload(rsv__gpu_samples **out, rsv__error
         const rsv__cell_grid *gr = &ix->grid;
         if (gr->first) /* the dense table: the rows need nothing else */
             st = upload(&s->first, err, gr->first,
-                        ((size_t)gr->dims[0] * (size_t)gr->dims[1] * (size_t)gr->dims[2] + 1) *
-                            sizeof *gr->first,
-                        "grid rows", &bytes, 0);
+                        (rsv__grid_box_cells(gr) + 1) * sizeof *gr->first, "grid rows", &bytes, 0);
         else {
             st = upload(&s->start, err, gr->start, (gr->cells + 1) * sizeof *gr->start,
                         "grid cells", &bytes, 0);

@@ -37,22 +37,6 @@ static void grid_shape(rsv__cell_grid *g, const double lo[3], const double hi[3]
     }
 }
 
-/* The bounds of the samples, on every core. */
-static void bounds_of(size_t n, const float *const c3[4], double lo[3], double hi[3])
-{
-    for (int a = 0; a < 3; a++) {
-        const float *c = c3[a];
-        float l = INFINITY, h = -INFINITY;
-#pragma omp parallel for reduction(min : l) reduction(max : h) if (n >= 65536)
-        for (size_t i = 0; i < n; i++) {
-            l = c[i] < l ? c[i] : l;
-            h = c[i] > h ? c[i] : h;
-        }
-        lo[a] = l;
-        hi[a] = h;
-    }
-}
-
 /* The hash of the occupied cells and each one's first sample (grids without the dense
  * table: the k-NN queries' and those of boxes too large for it). */
 static int fill_hash(rsv__cell_grid *g, const uint64_t *sorted, size_t n)
@@ -85,11 +69,9 @@ static int fill_hash(rsv__cell_grid *g, const uint64_t *sorted, size_t n)
     return 0;
 }
 
-/* Sample i copied to place d of the grid order: order[] and out[] (v NULL: intensity 0). */
-static void copy_samples(const float *const in[4], float *const out[4], uint32_t *order, size_t i,
-                         size_t d)
+/* Sample i copied to place d of the grid order (v NULL: intensity 0). */
+static void copy_sample(const float *const in[4], float *const out[4], size_t i, size_t d)
 {
-    order[d] = (uint32_t)i;
     out[0][d] = in[0][i];
     out[1][d] = in[1][i];
     out[2][d] = in[2][i];
@@ -105,7 +87,7 @@ static void copy_samples(const float *const in[4], float *const out[4], uint32_t
  * more cells than a quarter of the samples) counts in first[] itself. */
 static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], float *const out[4])
 {
-    const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
+    const size_t total = rsv__grid_box_cells(g);
     int threads = 1;
 #ifdef _OPENMP
     if (n >= 65536) {
@@ -115,10 +97,10 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
     }
 #endif
     uint32_t *key = rsv__alloc_big(n * sizeof *key);
-    g->first = threads == 1 ? calloc(total + 1, sizeof *g->first)
-                            : rsv__alloc_big((total + 1) * sizeof *g->first);
+    g->first = rsv__calloc_big(total + 1, sizeof *g->first);
     /* one thread counts into first[] itself (no second table of as many cells) */
-    uint32_t *count = threads == 1 ? g->first : calloc((size_t)threads * total, sizeof *count);
+    uint32_t *count = threads == 1 ? g->first
+                                   : rsv__calloc_big((size_t)threads * total, sizeof *count);
     if (!key || !count || !g->first) {
         free(key);
         if (count != g->first)
@@ -155,8 +137,11 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
             }
             g->first[total] = sum;
         }
-        for (size_t i = a; i < b; i++)
-            copy_samples(in, out, g->order, i, c[key[i]]++);
+        for (size_t i = a; i < b; i++) {
+            const uint32_t d = c[key[i]]++;
+            g->order[d] = (uint32_t)i;
+            copy_sample(in, out, i, d);
+        }
     }
     g->cells = cells;
     free(key);
@@ -171,45 +156,42 @@ static int build_dense(rsv__cell_grid *g, size_t n, const float *const in[4], fl
 /* The hash's grid: the sort by cell (cell_sort.c), then the copy in that order. */
 static int build_hashed(rsv__cell_grid *g, size_t n, const float *const in[4], float *const out[4])
 {
-    const size_t total = (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
+    const size_t total = rsv__grid_box_cells(g);
     uint64_t *keys = rsv__alloc_big(n * sizeof *keys), *sorted = rsv__alloc_big(n * sizeof *sorted);
-    uint32_t *from = rsv__alloc_big(n * sizeof *from);
     int rc = -1;
-    if (!keys || !sorted || !from)
+    if (!keys || !sorted)
         goto done;
 #pragma omp parallel for schedule(static) if (n >= 65536)
     for (size_t i = 0; i < n; i++)
         keys[i] = rsv__grid_linear(g, rsv__grid_axis(g, 0, in[0][i]),
                                    rsv__grid_axis(g, 1, in[1][i]), rsv__grid_axis(g, 2, in[2][i]));
-    if (rsv__cell_sort(keys, n, (uint64_t)total - 1, sorted, from) != 0) /* stable */
+    if (rsv__cell_sort(keys, n, (uint64_t)total - 1, sorted, g->order) != 0) /* stable */
         goto done;
     free(keys);
     keys = NULL;
     size_t cells = 0;
+    const uint32_t *from = g->order;
 #pragma omp parallel for schedule(static) reduction(+ : cells) if (n >= 65536)
     for (size_t d = 0; d < n; d++) {
         cells += d == 0 || sorted[d] != sorted[d - 1];
-        copy_samples(in, out, g->order, from[d], d);
+        copy_sample(in, out, from[d], d);
     }
     g->cells = cells;
     rc = fill_hash(g, sorted, n);
 done:
     free(keys);
     free(sorted);
-    free(from);
     return rc;
 }
 
 rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
-                           const float *y, const float *z, const float *v, double cell, int fine,
-                           float *const out[4])
+                           const float *y, const float *z, const float *v, const double lo[3],
+                           const double hi[3], double cell, int fine, float *const out[4])
 {
     memset(g, 0, sizeof *g);
     RSV__FAIL_IF(n == 0 || n >= UINT32_MAX, err, RSV_ERR_ARGUMENT,
                  "spatial grid: %zu samples (1 to 4294967294 supported)", n);
-    double lo[3], hi[3];
     const float *const in[4] = {x, y, z, v};
-    bounds_of(n, in, lo, hi);
     const int dense = fine >= 1; /* fine 0: cubic cells and the hash alone (k-NN grids) */
     grid_shape(g, lo, hi, cell, dense ? fine : 1);
     if (fine > 1 && !dense_affordable(g->dims, n)) /* narrow cells only with the dense table */
@@ -235,9 +217,7 @@ void rsv__grid_free(rsv__cell_grid *g)
 
 size_t rsv__grid_memory(const rsv__cell_grid *g)
 {
-    const size_t dense = g->first
-                             ? ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1)
-                             : 0;
+    const size_t dense = g->first ? (rsv__grid_box_cells(g) + 1) : 0;
     const size_t hash = g->slot_key ? g->slot_mask + 1 : 0, starts = g->start ? g->cells + 1 : 0;
     return starts * sizeof *g->start + dense * sizeof *g->first + g->n * sizeof *g->order +
            hash * (sizeof *g->slot_key + sizeof *g->slot_cell);

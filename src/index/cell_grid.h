@@ -39,14 +39,15 @@ typedef struct rsv__cell_grid {
     int slot_shift; /* 64 - log2(slots): Fibonacci hashing keeps the product's top bits */
 } rsv__cell_grid;
 
-/* Builds the grid over n points with cells of side `cell`, narrowed along x by the factor
- * `fine` >= 1 where the dense table stays small (all sides enlarged, as little as needed,
- * if the box would need more than 2^21 cells an axis). fine = 0: cubic cells found through
- * the hash alone (the k-NN queries need nothing else). Writes the samples in grid order to
- * out[0..3] (x, y, z, v; v NULL: intensities 0), n floats each, on every core. */
+/* Builds the grid over n points within the bounds [lo, hi] (theirs), with cells of side
+ * `cell`, narrowed along x by the factor `fine` >= 1 where the dense table stays small (all
+ * sides enlarged, as little as needed, if the box would need more than 2^21 cells an axis).
+ * fine = 0: cubic cells found through the hash alone (the k-NN queries need nothing else).
+ * Writes the samples in grid order to out[0..3] (x, y, z, v; v NULL: intensities 0), n
+ * floats each, on every core. */
 rsv_status rsv__grid_build(rsv__cell_grid *g, rsv__error *err, size_t n, const float *x,
-                           const float *y, const float *z, const float *v, double cell, int fine,
-                           float *const out[4]);
+                           const float *y, const float *z, const float *v, const double lo[3],
+                           const double hi[3], double cell, int fine, float *const out[4]);
 void rsv__grid_free(rsv__cell_grid *g);
 size_t rsv__grid_memory(const rsv__cell_grid *g);
 
@@ -67,6 +68,12 @@ RSV_HD static inline size_t rsv__grid_linear(const rsv__cell_grid *g, int64_t i,
                                              int64_t k)
 {
     return ((size_t)k * (size_t)g->dims[1] + (size_t)j) * (size_t)g->dims[0] + (size_t)i;
+}
+
+/* The cells of the grid's box, occupied or not (the dense table has one entry more). */
+RSV_HD static inline size_t rsv__grid_box_cells(const rsv__cell_grid *g)
+{
+    return (size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2];
 }
 
 /* The occupied cell with coordinates (i, j, k), or RSV__NO_CELL (grids without the dense

@@ -60,8 +60,9 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
 #endif
     uint64_t *tk = malloc(n * sizeof *tk);
     uint32_t *tv = malloc(n * sizeof *tv);
-    size_t *hist = calloc((size_t)threads * buckets + 1, sizeof *hist);
-    int failed = !tk || !tv || !hist;
+    size_t *hist = calloc((size_t)threads * buckets, sizeof *hist);
+    size_t *bstart = malloc((buckets + 1) * sizeof *bstart); /* bucket d: [bstart[d], [d + 1]) */
+    const int failed = !tk || !tv || !hist || !bstart;
     if (failed)
         goto done;
 
@@ -94,25 +95,16 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
     /* 2. each bucket by its low bits, the buckets shared among the threads: after the
      * scatter, the last thread's place in bucket d is where bucket d ends */
     const int passes = (shift + LOW_BITS - 1) / LOW_BITS;
-    size_t *bstart = malloc((buckets + 1) *
-                            sizeof *bstart); /* bucket d: [bstart[d], bstart[d + 1]) */
-    if (!bstart) {
-        failed = 1;
-        goto done;
-    }
     bstart[0] = 0;
     for (size_t d = 0; d < buckets; d++)
         bstart[d + 1] = hist[(size_t)(threads - 1) * buckets + d];
-    int nomem = 0;
-#pragma omp parallel num_threads(threads) reduction(| : nomem)
+#pragma omp parallel num_threads(threads)
     {
-        size_t *count = malloc(((size_t)1 << LOW_BITS) * sizeof *count);
-        if (!count)
-            nomem = 1;
+        size_t count[(size_t)1 << LOW_BITS]; /* a low pass's counts (16 KiB) */
 #pragma omp for schedule(dynamic, 64)
         for (long d = 0; d < (long)buckets; d++) {
             const size_t s = bstart[d], m = bstart[d + 1] - s;
-            if (m == 0 || !count)
+            if (m == 0)
                 continue;
             if (passes == 0 || m == 1) {
                 memcpy(sorted + s, tk + s, m * sizeof *sorted);
@@ -136,13 +128,11 @@ int rsv__cell_sort(const uint64_t *keys, size_t n, uint64_t key_max, uint64_t *s
                 memcpy(order + s, va, m * sizeof *order);
             }
         }
-        free(count);
     }
-    free(bstart);
-    failed = nomem;
 done:
     free(tk);
     free(tv);
     free(hist);
+    free(bstart);
     return failed ? -1 : 0;
 }

@@ -98,7 +98,7 @@ static int octree_depth(const float lo[3], const float hi[3], double r)
 }
 
 static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, const float *y,
-                               const float *z)
+                               const float *z, const double lo[3], const double hi[3])
 {
     rsv__octree *t = &ix->octree;
     uint32_t *tmp = malloc(ix->n * sizeof *tmp);
@@ -110,14 +110,9 @@ static rsv_status build_octree(rsv__index *ix, rsv__error *err, const float *x, 
     t->node_capacity = 1024;
     t->node_count = 1;
     rsv__octree_node *root = &t->nodes[0];
-    const float *c3[3] = {x, y, z};
-    for (int a = 0; a < 3; a++) {
-        root->lo[a] = INFINITY;
-        root->hi[a] = -INFINITY;
-        for (size_t i = 0; i < ix->n; i++) {
-            root->lo[a] = c3[a][i] < root->lo[a] ? c3[a][i] : root->lo[a];
-            root->hi[a] = c3[a][i] > root->hi[a] ? c3[a][i] : root->hi[a];
-        }
+    for (int a = 0; a < 3; a++) { /* the samples' bounds, floats themselves */
+        root->lo[a] = (float)lo[a];
+        root->hi[a] = (float)hi[a];
     }
     t->max_depth = octree_depth(root->lo, root->hi, ix->radius);
     for (size_t i = 0; i < ix->n; i++)
@@ -198,6 +193,22 @@ static void grid_candidates(const rsv__index *ix, const double q[3], double r, r
 
 /* ---- common ------------------------------------------------------------------------------ */
 
+/* The bounds of the samples, on every core. */
+static void bounds_of(size_t n, const float *const c3[3], double lo[3], double hi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        const float *c = c3[a];
+        float l = INFINITY, h = -INFINITY;
+#pragma omp parallel for reduction(min : l) reduction(max : h) if (n >= 65536)
+        for (size_t i = 0; i < n; i++) {
+            l = c[i] < l ? c[i] : l;
+            h = c[i] > h ? c[i] : h;
+        }
+        lo[a] = l;
+        hi[a] = h;
+    }
+}
+
 rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind, size_t n,
                             const float *x, const float *y, const float *z, const float *v,
                             double r, double cell, int fine)
@@ -212,6 +223,10 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
     ix->kind = kind;
     ix->radius = r;
     ix->n = n;
+    double lo[3], hi[3];
+    bounds_of(n, (const float *const[3]){x, y, z}, lo, hi);
+    for (int a = 0; a < 3; a++) /* the largest |coordinate|: that of a bound */
+        ix->coord_max = fmax(ix->coord_max, fmax(fabs(lo[a]), fabs(hi[a])));
     ix->x = rsv__alloc_big(n * sizeof *ix->x);
     ix->y = rsv__alloc_big(n * sizeof *ix->y);
     ix->z = rsv__alloc_big(n * sizeof *ix->z);
@@ -221,12 +236,12 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
         st = rsv__fail(err, RSV_ERR_NOMEM, "out of memory copying %zu samples into the index", n);
     else if (kind == RSV_INDEX_GRID) { /* the grid writes the copy as it sorts */
         float *const out[4] = {ix->x, ix->y, ix->z, ix->v};
-        st = rsv__grid_build(&ix->grid, err, n, x, y, z, v, cell > 0 ? cell : r, fine, out);
+        st = rsv__grid_build(&ix->grid, err, n, x, y, z, v, lo, hi, cell > 0 ? cell : r, fine, out);
         if (st == RSV_OK)
             ix->perm = ix->grid.order; /* shared: freed with the grid */
     } else {
         ix->perm = malloc(n * sizeof *ix->perm);
-        st = ix->perm ? build_octree(ix, err, x, y, z)
+        st = ix->perm ? build_octree(ix, err, x, y, z, lo, hi)
                       : rsv__fail(err, RSV_ERR_NOMEM, "out of memory for an octree");
         if (st == RSV_OK) /* the copy in leaf order */
             for (size_t i = 0; i < n; i++) {
@@ -240,15 +255,6 @@ rsv_status rsv__index_build(rsv__index *ix, rsv__error *err, rsv_index_kind kind
     if (st != RSV_OK) {
         rsv__index_free(ix);
         return st;
-    }
-    /* the largest |coordinate|: that of a bound */
-    for (int a = 0; a < 3; a++) {
-        const float *c = a == 0 ? ix->x : a == 1 ? ix->y : ix->z;
-        float m = 0;
-#pragma omp parallel for reduction(max : m) if (n >= 65536)
-        for (size_t i = 0; i < n; i++)
-            m = fabsf(c[i]) > m ? fabsf(c[i]) : m;
-        ix->coord_max = (double)m > ix->coord_max ? (double)m : ix->coord_max;
     }
     return RSV_OK;
 }

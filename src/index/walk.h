@@ -49,7 +49,7 @@ RSV_HD RSV_HOT static inline int rsv__grid_walk_next(rsv__grid_walk *w, size_t *
         return 1;
     }
     while (w->k <= w->hi[2]) { /* the hash: each occupied cell's block */
-        const uint32_t c = rsv__grid_find(g, w->i, w->j, w->k);
+        const int found = rsv__grid_cell(g, w->i, w->j, w->k, start, end);
         if (++w->i > w->hi[0]) {
             w->i = w->lo[0];
             if (++w->j > w->hi[1]) {
@@ -57,11 +57,8 @@ RSV_HD RSV_HOT static inline int rsv__grid_walk_next(rsv__grid_walk *w, size_t *
                 w->k++;
             }
         }
-        if (c != RSV__NO_CELL) {
-            *start = g->start[c];
-            *end = g->start[c + 1];
+        if (found)
             return 1;
-        }
     }
     return 0;
 }

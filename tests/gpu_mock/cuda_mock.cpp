@@ -440,7 +440,7 @@ static void rsv__mock_check_launch(const rsv__scene *sc, const void *image, size
         const rsv__cell_grid *g = &ix->grid;
         if (g->first) { /* the dense table: rows only */
             check_device("scene grid rows", g->first,
-                         ((size_t)g->dims[0] * (size_t)g->dims[1] * (size_t)g->dims[2] + 1) * sizeof *g->first);
+                         (rsv__grid_box_cells(g) + 1) * sizeof *g->first);
             check_null("scene grid cells (a dense grid)", g->start);
             check_null("scene grid hash (a dense grid)", g->slot_key);
         } else {
