@@ -33,6 +33,22 @@ int usage_error(const char *cmd, const char *fmt, ...)
     return EXIT_USAGE;
 }
 
+int opt_choice(const char *cmd, const char *flag, const char *text, const char *const *names,
+               int *out)
+{
+    int count = 0;
+    for (; names[count]; count++)
+        if (strcmp(text, names[count]) == 0) {
+            *out = count;
+            return 0;
+        }
+    fprintf(stderr, "rsv %s: %s: '%s' is not ", cmd, flag, text);
+    for (int i = 0; i < count; i++)
+        fprintf(stderr, "%s%s", i == 0 ? "" : i + 1 < count ? ", " : " or ", names[i]);
+    fputc('\n', stderr);
+    return -1;
+}
+
 int opt_double(const char *cmd, const char *flag, const char *text, double lo, double hi,
                double *out)
 {

@@ -10,6 +10,10 @@
 #define EXIT_USAGE 2
 
 /* Each returns 0 on success; on failure prints "rsv CMD: --flag: ..." and returns -1. */
+/* One of the NULL-terminated names: 0 with its index in *out, or -1 after printing
+ * "rsv CMD: FLAG: 'TEXT' is not a, b or c". */
+int opt_choice(const char *cmd, const char *flag, const char *text, const char *const *names,
+               int *out);
 int opt_double(const char *cmd, const char *flag, const char *text, double lo, double hi,
                double *out);
 int opt_int(const char *cmd, const char *flag, const char *text, long lo, long hi, int *out);

@@ -139,33 +139,21 @@ int render_option(const char *cmd, int c, const char *arg, field_options *fo, re
         break;
     }
     case OPT_STEP: rc = opt_double(cmd, "--step", arg, 1e-300, 1e300, &p->step); break;
-    case OPT_MODE:
-        if (strcmp(arg, "dvr") == 0)
-            p->mode = RSV_MODE_DVR;
-        else if (strcmp(arg, "mip") == 0)
-            p->mode = RSV_MODE_MIP;
-        else if (strcmp(arg, "sum") == 0)
-            p->mode = RSV_MODE_SUM;
-        else {
-            fprintf(stderr, "rsv %s: --mode: '%s' is not dvr, mip or sum\n", cmd, arg);
-            rc = -1;
-        }
+    case OPT_MODE: {
+        int mode = 0;
+        if ((rc = opt_choice(cmd, "--mode", arg, rsv_render_mode_names(), &mode)) == 0)
+            p->mode = (rsv_render_mode)mode;
         break;
+    }
     case OPT_OPACITY:
         rc = opt_double(cmd, "--opacity-threshold", arg, 1e-9, 1, &p->opacity_threshold);
         break;
-    case OPT_SKIP:
-        if (strcmp(arg, "exact") == 0)
-            p->skip = RSV_SKIP_EXACT;
-        else if (strcmp(arg, "legacy") == 0)
-            p->skip = RSV_SKIP_LEGACY;
-        else if (strcmp(arg, "none") == 0)
-            p->skip = RSV_SKIP_NONE;
-        else {
-            fprintf(stderr, "rsv %s: --skip: '%s' is not exact, legacy or none\n", cmd, arg);
-            rc = -1;
-        }
+    case OPT_SKIP: {
+        int skip = 0;
+        if ((rc = opt_choice(cmd, "--skip", arg, rsv_skip_method_names(), &skip)) == 0)
+            p->skip = (rsv_skip_method)skip;
         break;
+    }
     case OPT_STEP_FACTOR:
         rc = opt_double(cmd, "--step-factor", arg, 1, 1e6, &p->step_factor);
         break;
@@ -352,7 +340,7 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
         hi = fo->sug.tf_high;
         /* the features' depth in the steps in use (the user's step or radius, if given), in
          * the analysis's bounds [1, 64] */
-        const double step = fo->s.render.step > 0 ? fo->s.render.step : fo->s.field.radius / 2;
+        const double step = rsv_render_step(fo->s.render.step, fo->s.field.radius);
         steps = step > 0 && fo->sug.feature_size > 0
                     ? fmin(64, fmax(1, fo->sug.feature_size / step))
                     : fo->sug.feature_steps;

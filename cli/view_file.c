@@ -256,9 +256,7 @@ static void read_render(view_reader *v, field_options *fo, render_options *ro)
     if (get_number(v, "fov", 1e-9, 180 - 1e-9, &fov))
         p->fov_deg = fov;
     get_number(v, "step", 1e-300, 1e300, &p->step);
-    static const char *const modes[] = {"dvr", "mip", "sum", NULL}, *const skips[] = {"exact",
-                                                                                      "legacy",
-                                                                                      "none", NULL};
+    const char *const *modes = rsv_render_mode_names(), *const *skips = rsv_skip_method_names();
     const int mode = get_choice(v, "mode", modes), skip = get_choice(v, "skip", skips);
     if (mode >= 0)
         p->mode = (rsv_render_mode)mode;

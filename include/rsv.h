@@ -473,6 +473,12 @@ typedef enum rsv_skip_method {
     RSV_SKIP_NONE = 2
 } rsv_skip_method;
 
+/* The names of the modes and skip methods, indexed by value, NULL after the last: "dvr",
+ * "mip", "sum" and "exact", "legacy", "none" (what --mode, --skip, a view's JSON and the
+ * viewer's API spell). */
+RSV_API const char *const *rsv_render_mode_names(void);
+RSV_API const char *const *rsv_skip_method_names(void);
+
 /* Where rays are cast. AUTO (the default) uses a CUDA GPU when one is found and the
  * settings fit it, else the CPU, saying why in rsv_device_info.note. */
 typedef enum rsv_device {
@@ -499,6 +505,9 @@ typedef struct rsv_render_params {
 } rsv_render_params;
 
 RSV_API void rsv_render_params_init(rsv_render_params *params);
+
+/* The ray step a render takes: STEP_SIZE `step` where given (> 0), else radius / 2. */
+RSV_API double rsv_render_step(double step, double radius);
 
 typedef struct rsv_render_stats {
     double seconds;

@@ -285,6 +285,18 @@ static void test_parsers(const char *dir)
     rsv_tf_free(b);
 }
 
+/* The names of the modes and skip methods, by value, and the default step rule. */
+static void test_render_names(void)
+{
+    const char *const *m = rsv_render_mode_names(), *const *k = rsv_skip_method_names();
+    CHECK(strcmp(m[RSV_MODE_DVR], "dvr") == 0 && strcmp(m[RSV_MODE_MIP], "mip") == 0 &&
+          strcmp(m[RSV_MODE_SUM], "sum") == 0 && m[RSV_MODE_SUM + 1] == NULL);
+    CHECK(strcmp(k[RSV_SKIP_EXACT], "exact") == 0 && strcmp(k[RSV_SKIP_LEGACY], "legacy") == 0 &&
+          strcmp(k[RSV_SKIP_NONE], "none") == 0 && k[RSV_SKIP_NONE + 1] == NULL);
+    CHECK(rsv_render_step(0, 0.01) == 0.005 && rsv_render_step(0.002, 0.01) == 0.002 &&
+          rsv_render_step(-1, 0.01) == 0.005);
+}
+
 static void test_colormaps(void)
 {
     const int n = rsv_colormap_count();
@@ -358,6 +370,7 @@ int main(void)
     test_slice_encode(ds, dir);
     test_parsers(dir);
     test_colormaps();
+    test_render_names();
     test_interp_names();
     rsv_dataset_free(ds);
     rmdir(dir);

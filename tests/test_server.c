@@ -379,6 +379,12 @@ static void handlers(rsv_dataset *ds)
          "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[2,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,"
          "0,0]}}",
          400, "parallel"},
+        /* the plane is checked before a field is built for it: a threshold no sample passes
+         * would fail the build, but the parallel u, v are said first */
+        {"POST", "/api/slice",
+         "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[2,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,"
+         "0,0],\"threshold\":1e29}}",
+         400, "parallel"},
         {"POST", "/api/slice",
          "{\"origin\":[0,0,0],\"u\":[1,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400,
          "'v' is missing"},

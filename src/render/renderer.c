@@ -37,6 +37,20 @@ void rsv_render_params_init(rsv_render_params *p)
     p->device = RSV_DEVICE_AUTO;
 }
 
+const char *const *rsv_render_mode_names(void)
+{
+    static const char *const names[] = {"dvr", "mip", "sum", NULL};
+    return names;
+}
+
+const char *const *rsv_skip_method_names(void)
+{
+    static const char *const names[] = {"exact", "legacy", "none", NULL};
+    return names;
+}
+
+double rsv_render_step(double step, double radius) { return step > 0 ? step : 0.5 * radius; }
+
 rsv_renderer *rsv_renderer_create(void)
 {
     rsv_renderer *r = calloc(1, sizeof *r);
@@ -276,7 +290,7 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     r->field = field;
     r->tf = tf;
     r->p = *params;
-    r->step = params->step > 0 ? params->step : 0.5 * field->params.radius;
+    r->step = rsv_render_step(params->step, field->params.radius);
     double diagonal = 0;
     for (int a = 0; a < 3; a++)
         diagonal += (field->hi[a] - field->lo[a]) * (field->hi[a] - field->lo[a]);

@@ -75,8 +75,7 @@ char *rsv__view_json(const rsv_renderer *r, const int offset[2], const int figur
 {
     if (!r->ready)
         return NULL;
-    static const char *const modes[] = {"dvr", "mip", "sum"}, *const skips[] = {"exact", "legacy",
-                                                                                "none"};
+    const char *const *modes = rsv_render_mode_names(), *const *skips = rsv_skip_method_names();
     const rsv_field_params *fp = &r->field->params;
     cJSON *o = cJSON_CreateObject();
     if (!o)

@@ -35,9 +35,6 @@ void rsv__respond_error(rsv_http_response *r, int status, const char *fmt, ...)
 
 /* ---- a request's fields (request.c) -------------------------------------------------------- */
 
-/* The names the API gives the render modes, by rsv_render_mode ("dvr", "mip", "sum"). */
-extern const char *const rsv__mode_names[3];
-
 /* A number field in [lo, hi]: 0, or -1 with msg naming the field and what is wrong. Absent: -1
  * if `required`, else 0 with *out kept (its default). */
 int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, int required,
@@ -66,6 +63,10 @@ rsv__session *rsv__session_of(rsv_server *s, const cJSON *obj, const char *query
 
 /* A transfer function as the API writes it: [[x, r, g, b, a], ...], channels 0-255. */
 cJSON *rsv__tf_json(const rsv_tf *tf);
+
+/* The view of settings as POST /api/view takes it: all of it, with the step resolved (the
+ * start-up view), or with only_given what a config.txt gave (POST /api/settings/parse). */
+void rsv__settings_view_json(cJSON *v, const rsv_settings *st, int only_given);
 
 /* ---- the handlers: each answers the route routes.c gives it -------------------------------- */
 

@@ -30,19 +30,7 @@ static void add_colormaps(cJSON *j)
 static void add_default_view(const rsv_server *s, cJSON *j)
 {
     cJSON *v = cJSON_AddObjectToObject(j, "view");
-    const rsv_settings *d = &s->defaults;
-    cJSON_AddNumberToObject(v, "width", d->render.width);
-    cJSON_AddNumberToObject(v, "height", d->render.height);
-    cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(d->render.eye, 3));
-    cJSON_AddItemToObject(v, "forward", cJSON_CreateDoubleArray(d->render.forward, 3));
-    cJSON_AddNumberToObject(v, "fov", d->render.fov_deg);
-    cJSON_AddNumberToObject(v, "radius", d->field.radius);
-    cJSON_AddNumberToObject(v, "step", d->render.step > 0 ? d->render.step : d->field.radius / 2);
-    cJSON_AddNumberToObject(v, "threshold", d->load.threshold);
-    cJSON_AddStringToObject(v, "mode", rsv__mode_names[d->render.mode]);
-    char interp[40];
-    rsv_interp_format(&d->field, interp, sizeof interp);
-    cJSON_AddStringToObject(v, "interp", interp);
+    rsv__settings_view_json(v, &s->defaults, 0);
     cJSON_AddItemToObject(v, "tf", rsv__tf_json(s->tf));
 }
 
@@ -126,12 +114,12 @@ void rsv__handle_histogram(rsv_server *s, const rsv__request *q, rsv_http_respon
 
 #define COLORMAPS_MAX 32
 
-/* The slice a request asks for: 0, or -1 with msg set. */
+/* The slice a request asks for, checked: 0, or -1 with msg set. */
 static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_params *sp, char *msg,
                        size_t size)
 {
     rsv_slice_params_init(sp);
-    double w = 256, h = 256;
+    double w = sp->width, h = sp->height;
     const char *maps[COLORMAPS_MAX];
     int map_count = 0, map = 0;
     for (; map_count < COLORMAPS_MAX && rsv_colormap_name(map_count); map_count++)
@@ -142,15 +130,13 @@ static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_pa
         rsv__get_vec3(j, "u", 1, sp->u, msg, size) || rsv__get_vec3(j, "v", 1, sp->v, msg, size) ||
         rsv__get_number(j, "width", 1, 2048, 0, &w, msg, size) ||
         rsv__get_number(j, "height", 1, 2048, 0, &h, msg, size) ||
-        rsv__get_choice(j, "colormap", maps, map_count, &map, msg, size)) {
-        if (!msg[0])
-            snprintf(msg, size, "bad slice request");
+        rsv__get_choice(j, "colormap", maps, map_count, &map, msg, size))
         return -1;
-    }
     sp->width = (int)w;
     sp->height = (int)h;
     sp->colormap = maps[map];
-    return 0;
+    /* the plane checked before any field is built for it (a build holds the sessions' lock) */
+    return rsv_slice_params_check(sp, msg, size) == RSV_OK ? 0 : -1;
 }
 
 /* POST /api/slice: the field on a plane patch, drawn as rsv slice draws it. */

@@ -43,22 +43,8 @@ void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_r
         return;
     }
     cJSON *v = cJSON_CreateObject();
-    if (config) {
-        cJSON_AddNumberToObject(v, "width", st.render.width);
-        cJSON_AddNumberToObject(v, "height", st.render.height);
-        if (st.radius_set)
-            cJSON_AddNumberToObject(v, "radius", st.field.radius);
-        if (st.render.step > 0)
-            cJSON_AddNumberToObject(v, "step", st.render.step);
-        cJSON_AddNumberToObject(v, "threshold", st.load.threshold);
-        char interp[40];
-        rsv_interp_format(&st.field, interp, sizeof interp);
-        cJSON_AddStringToObject(v, "interp", interp);
-        if (st.eye_set)
-            cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(st.render.eye, 3));
-        if (st.forward_set)
-            cJSON_AddItemToObject(v, "forward", cJSON_CreateDoubleArray(st.render.forward, 3));
-    }
+    if (config)
+        rsv__settings_view_json(v, &st, 1);
     if (color)
         cJSON_AddItemToObject(v, "tf", rsv__tf_json(tf));
     rsv_tf_free(tf);
@@ -96,7 +82,7 @@ static void config_text(const rsv__view *v, char *config, size_t size)
     if (v->mode != RSV_MODE_DVR && used > 0 && (size_t)used < size)
         snprintf(config + used, size - (size_t)used,
                  "# mode %s: the legacy config has no key for it (rsv render --mode %s)\n",
-                 rsv__mode_names[v->mode], rsv__mode_names[v->mode]);
+                 rsv_render_mode_names()[v->mode], rsv_render_mode_names()[v->mode]);
 }
 
 /* The legacy color.txt of a view's TF, malloc'ed (NULL: out of memory): the form the 2012

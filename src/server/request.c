@@ -8,7 +8,6 @@
 
 #include "handlers.h"
 
-const char *const rsv__mode_names[3] = {"dvr", "mip", "sum"};
 int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, int required,
                     double *out, char *msg, size_t size)
 {
@@ -101,7 +100,7 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
         rsv__get_number(obj, "threshold", d->load.threshold, 1e30, 0, &v->key.threshold, msg,
                         size) ||
         rsv__get_vec3(obj, "background", 0, v->background, msg, size) ||
-        rsv__get_choice(obj, "mode", rsv__mode_names, 3, &mode, msg, size))
+        rsv__get_choice(obj, "mode", rsv_render_mode_names(), RSV_MODE_SUM + 1, &mode, msg, size))
         return -1;
     const cJSON *interp = cJSON_GetObjectItemCaseSensitive(obj, "interp");
     if (interp) { /* absent: the server's own (any IDW power) */
@@ -136,8 +135,7 @@ int rsv__parse_view(const rsv_server *s, const cJSON *obj, rsv__view *v, char *m
     v->width = (int)w;
     v->height = (int)h;
     v->mode = (rsv_render_mode)mode;
-    if (v->step <= 0)
-        v->step = v->key.radius / 2;
+    v->step = rsv_render_step(v->step, v->key.radius);
     /* the transfer function: [[x, r, g, b, a], ...], channels 0-255 */
     const cJSON *tf = cJSON_GetObjectItemCaseSensitive(obj, "tf");
     if (!tf) { /* the server's own, whole: it never has more points than a view holds */
@@ -257,6 +255,28 @@ rsv__session *rsv__session_of(rsv_server *s, const cJSON *obj, const char *query
                                   : "no session '%s'",
                            id);
     return ss;
+}
+
+void rsv__settings_view_json(cJSON *v, const rsv_settings *st, int only_given)
+{
+    cJSON_AddNumberToObject(v, "width", st->render.width);
+    cJSON_AddNumberToObject(v, "height", st->render.height);
+    if (!only_given || st->eye_set)
+        cJSON_AddItemToObject(v, "eye", cJSON_CreateDoubleArray(st->render.eye, 3));
+    if (!only_given || st->forward_set)
+        cJSON_AddItemToObject(v, "forward", cJSON_CreateDoubleArray(st->render.forward, 3));
+    if (!only_given) {
+        cJSON_AddNumberToObject(v, "fov", st->render.fov_deg);
+        cJSON_AddStringToObject(v, "mode", rsv_render_mode_names()[st->render.mode]);
+    }
+    if (!only_given || st->radius_set)
+        cJSON_AddNumberToObject(v, "radius", st->field.radius);
+    if (!only_given || st->render.step > 0)
+        cJSON_AddNumberToObject(v, "step", rsv_render_step(st->render.step, st->field.radius));
+    cJSON_AddNumberToObject(v, "threshold", st->load.threshold);
+    char interp[40];
+    rsv_interp_format(&st->field, interp, sizeof interp);
+    cJSON_AddStringToObject(v, "interp", interp);
 }
 
 cJSON *rsv__tf_json(const rsv_tf *tf)
