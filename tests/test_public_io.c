@@ -95,6 +95,47 @@ static void test_copy(const rsv_dataset *ds)
     rsv_dataset_free(c);
 }
 
+/* The selection behind rsv_dataset_copy and rsv_dataset_threshold on frames that come back
+ * (0, 1, 0, 2, 0, ...: the frames between two runs of frame 0 are dropped, and the runs of
+ * 0 join): every sample keeps its frame; and a copy of a dataset without frames has none. */
+static void test_select_frames(void)
+{
+    enum { M = 400 };
+    double x[M], y[M], z[M], v[M];
+    int32_t f[M];
+    for (int i = 0; i < M; i++) {
+        x[i] = 0.01 * i;
+        y[i] = 0.02 * (i % 9);
+        z[i] = 0.03 * (i % 5);
+        f[i] = i / 20 % 2 ? i / 40 + 1 : 0;   /* runs of 20: 0, 1, 0, 2, 0, 3, ... */
+        v[i] = f[i] ? 1 + i % 3 : 10 + i % 7; /* the odd runs all below 5 */
+    }
+    rsv_dataset *ds = rsv_dataset_create(NULL), *c = rsv_dataset_create(NULL);
+    CHECK(rsv_dataset_append(ds, M, x, y, z, v, f) == RSV_OK);
+    CHECK(rsv_dataset_copy(c, ds, 2.5) == RSV_OK); /* keeps a third of the odd runs too */
+    CHECK(rsv_dataset_threshold(ds, 5) == RSV_OK && rsv_dataset_count(ds) == M / 2);
+    int bad_copy = 0, bad_threshold = 0;
+    size_t k = 0, kc = 0;
+    for (int i = 0; i < M; i++) {
+        if (v[i] >= 2.5)
+            bad_copy += rsv_dataset_frame(c, kc++) != f[i];
+        if (v[i] >= 5)
+            bad_threshold += rsv_dataset_frame(ds, k++) != f[i];
+    }
+    CHECK_MSG(bad_copy == 0 && bad_threshold == 0 && kc == rsv_dataset_count(c),
+              "frames after the selection: %d wrong in the copy, %d after the threshold", bad_copy,
+              bad_threshold);
+    rsv_dataset_free(c);
+    rsv_dataset_free(ds);
+    ds = rsv_dataset_create(NULL);
+    c = rsv_dataset_create(NULL);
+    CHECK(rsv_dataset_append(ds, M, x, y, z, v, NULL) == RSV_OK);
+    CHECK(rsv_dataset_copy(c, ds, 5) == RSV_OK && rsv_dataset_count(c) == M / 2 &&
+          !rsv_dataset_has_frames(c) && rsv_dataset_frame(c, 0) == -1);
+    rsv_dataset_free(c);
+    rsv_dataset_free(ds);
+}
+
 /* libpng's decoding of a PNG in memory into RGBA, malloc'ed; NULL if it fails. */
 static uint8_t *decode(const uint8_t *png, size_t len, int *w, int *h)
 {
@@ -371,6 +412,7 @@ int main(void)
     test_parsers(dir);
     test_colormaps();
     test_render_names();
+    test_select_frames();
     test_interp_names();
     rsv_dataset_free(ds);
     rmdir(dir);

@@ -105,7 +105,7 @@ rsv_status rsv_dataset_median_filter(rsv_dataset *ds, double radius, double sigm
     for (size_t i = 0; st == RSV_OK && i < ds->count; i++)
         removed += drop[i];
     if (st == RSV_OK && removed)
-        st = rsv__dataset_compact(ds, drop);
+        rsv__dataset_select(ds, ds, drop, -INFINITY);
     free(drop);
     if (st == RSV_OK) {
         ds->report.dropped_median += removed;

@@ -156,38 +156,34 @@ void rsv__dataset_update_ranges(rsv_dataset *ds)
     }
 }
 
-/* Rebuilds bounds, intensity range and frame runs after samples were removed. */
-rsv_status rsv__dataset_compact(rsv_dataset *ds, const unsigned char *drop)
+size_t rsv__dataset_select(rsv_dataset *dst, const rsv_dataset *src, const unsigned char *drop,
+                           double threshold)
 {
-    int32_t *frames = NULL;
-    if (ds->frames_known) {
-        frames = malloc(ds->count * sizeof *frames);
-        RSV__FAIL_IF(!frames, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
-        for (size_t i = 0; i < ds->count; i++)
-            frames[i] = rsv_dataset_frame(ds, i);
-    }
-    size_t k = 0;
-    ds->run_count = 0;
-    for (size_t i = 0; i < ds->count; i++) {
-        if (drop[i])
+    const int frames = rsv_dataset_has_frames(src);
+    const size_t count = src->count, runs = src->run_count;
+    size_t k = 0, r = 0, kept_runs = 0;
+    for (size_t i = 0; i < count; i++) {
+        while (frames && r + 1 < runs && src->run_start[r + 1] <= i)
+            r++; /* the run of sample i: a cursor, never a search */
+        if ((drop && drop[i]) || !(src->intensity[i] >= threshold))
             continue;
-        ds->x[k] = ds->x[i];
-        ds->y[k] = ds->y[i];
-        ds->z[k] = ds->z[i];
-        ds->intensity[k] = ds->intensity[i];
-        if (frames) {
-            frames[k] = frames[i];
-            if (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frames[k]) {
-                ds->run_frame[ds->run_count] = frames[k]; /* never more runs than before */
-                ds->run_start[ds->run_count++] = k;
-            }
+        dst->x[k] = src->x[i];
+        dst->y[k] = src->y[i];
+        dst->z[k] = src->z[i];
+        dst->intensity[k] = src->intensity[i];
+        /* in place, the new run kept_runs <= r: what is overwritten was read already */
+        const int32_t frame = frames ? src->run_frame[r] : 0;
+        if (frames && (kept_runs == 0 || dst->run_frame[kept_runs - 1] != frame)) {
+            dst->run_frame[kept_runs] = frame;
+            dst->run_start[kept_runs++] = k;
         }
         k++;
     }
-    free(frames);
-    ds->count = k;
-    rsv__dataset_update_ranges(ds);
-    return RSV_OK;
+    dst->run_count = kept_runs;
+    dst->frames_known = frames;
+    dst->count = k;
+    rsv__dataset_update_ranges(dst);
+    return k;
 }
 
 rsv_status rsv_dataset_threshold(rsv_dataset *ds, double threshold)
@@ -201,17 +197,10 @@ rsv_status rsv_dataset_threshold(rsv_dataset *ds, double threshold)
         removed += ds->intensity[i] < threshold;
     if (removed == 0)
         return RSV_OK;
-    unsigned char *drop = malloc(ds->count);
-    RSV__FAIL_IF(!drop, &ds->err, RSV_ERR_NOMEM, "out of memory for the threshold");
-    for (size_t i = 0; i < ds->count; i++)
-        drop[i] = ds->intensity[i] < threshold;
-    rsv_status st = rsv__dataset_compact(ds, drop);
-    free(drop);
-    if (st == RSV_OK) {
-        ds->report.dropped_threshold += removed;
-        ds->report.kept -= removed;
-        if (threshold > ds->options.threshold)
-            ds->options.threshold = threshold;
-    }
-    return st;
+    rsv__dataset_select(ds, ds, NULL, threshold);
+    ds->report.dropped_threshold += removed;
+    ds->report.kept -= removed;
+    if (threshold > ds->options.threshold)
+        ds->options.threshold = threshold;
+    return RSV_OK;
 }

@@ -95,9 +95,11 @@ size_t rsv__dataset_kept_bounds(const rsv_dataset *ds, size_t n, size_t stride, 
  * 1 if the batch needs rsv__dataset_append_batch. */
 int rsv__dataset_intensity_keeps(rsv_dataset *ds, size_t n, const double *intensity, int account);
 
-/* Keeps the samples with drop[i] == 0, in order, and rebuilds the bounds, the intensity
- * range and the frame runs. */
-rsv_status rsv__dataset_compact(rsv_dataset *ds, const unsigned char *drop);
+/* Keeps the samples of src with I >= threshold and (drop non-NULL) drop[i] == 0, in order,
+ * in dst (src itself, or a dataset with room for them and for src's runs), and rebuilds
+ * dst's bounds, intensity range and frame runs. Returns the samples kept. */
+size_t rsv__dataset_select(rsv_dataset *dst, const rsv_dataset *src, const unsigned char *drop,
+                           double threshold);
 
 /* The bounds and intensity range of the kept samples, computed again from scratch. */
 void rsv__dataset_update_ranges(rsv_dataset *ds);

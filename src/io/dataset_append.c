@@ -28,19 +28,26 @@ static rsv_status reserve_samples(rsv_dataset *ds, size_t needed)
     return RSV_OK;
 }
 
+/* Grows the frame runs' arrays to hold at least `needed` runs. */
+static rsv_status reserve_runs(rsv_dataset *ds, size_t needed)
+{
+    if (needed <= ds->run_capacity)
+        return RSV_OK;
+    int32_t *f = realloc(ds->run_frame, needed * sizeof *f);
+    if (f)
+        ds->run_frame = f;
+    size_t *s = realloc(ds->run_start, needed * sizeof *s);
+    if (s)
+        ds->run_start = s;
+    RSV__FAIL_IF(!f || !s, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
+    ds->run_capacity = needed;
+    return RSV_OK;
+}
+
 static rsv_status push_run(rsv_dataset *ds, int32_t frame, size_t start)
 {
-    if (ds->run_count == ds->run_capacity) {
-        size_t cap = ds->run_capacity ? 2 * ds->run_capacity : 64;
-        int32_t *f = realloc(ds->run_frame, cap * sizeof *f);
-        if (f)
-            ds->run_frame = f;
-        size_t *s = realloc(ds->run_start, cap * sizeof *s);
-        if (s)
-            ds->run_start = s;
-        RSV__FAIL_IF(!f || !s, &ds->err, RSV_ERR_NOMEM, "out of memory for frame indices");
-        ds->run_capacity = cap;
-    }
+    if (ds->run_count == ds->run_capacity)
+        RSV__TRY(reserve_runs(ds, ds->run_capacity ? 2 * ds->run_capacity : 64));
     ds->run_frame[ds->run_count] = frame;
     ds->run_start[ds->run_count] = start;
     ds->run_count++;
@@ -270,31 +277,10 @@ rsv_status rsv_dataset_copy(rsv_dataset *ds, const rsv_dataset *src, double thre
     RSV__FAIL_IF(kept == 0, &ds->err, RSV_ERR_EMPTY, "no sample has I >= %g (of %zu in %s)",
                  threshold, src->count, src->source);
     RSV__TRY(reserve_samples(ds, kept));
-    ds->run_count = 0;
-    const int frames = rsv_dataset_has_frames(src);
-    size_t k = 0;
-    for (size_t i = 0; i < src->count; i++) {
-        if (!(src->intensity[i] >= threshold))
-            continue;
-        ds->x[k] = src->x[i];
-        ds->y[k] = src->y[i];
-        ds->z[k] = src->z[i];
-        ds->intensity[k] = src->intensity[i];
-        const int32_t frame = frames ? rsv_dataset_frame(src, i) : 0;
-        if (frames && (ds->run_count == 0 || ds->run_frame[ds->run_count - 1] != frame)) {
-            const rsv_status st = push_run(ds, frame, k);
-            if (st != RSV_OK) {
-                ds->run_count = 0; /* empty again, as on any failure */
-                return st;
-            }
-        }
-        k++;
-    }
+    RSV__TRY(reserve_runs(ds, src->run_count)); /* never more runs than the source's */
     memcpy(ds->origin, src->origin, sizeof ds->origin);
     ds->origin_set = 1;
-    ds->count = k;
-    ds->frames_known = frames;
-    rsv__dataset_update_ranges(ds);
+    const size_t k = rsv__dataset_select(ds, src, NULL, threshold);
     ds->options.threshold = threshold > src->options.threshold ? threshold : src->options.threshold;
     memcpy(ds->units, src->units, sizeof ds->units);
     memcpy(ds->source, src->source, sizeof ds->source);
