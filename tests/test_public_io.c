@@ -204,6 +204,16 @@ static void test_png_encode(const char *dir)
     CHECK(rsv_png_encode(W, H, 3, pix, STRIDE, 10, NULL, NULL, &png, &len, why, sizeof why) ==
               RSV_ERR_ARGUMENT &&
           strstr(why, "level 10"));
+    /* no pixels, a side over 65535, and the writer's own RGBX layout (5) are refused too */
+    CHECK(rsv_png_encode(W, H, 3, NULL, STRIDE, 6, NULL, NULL, &png, &len, why, sizeof why) ==
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "rows") && png == NULL);
+    CHECK(rsv_png_encode(W, 65536, 3, pix, STRIDE, 6, NULL, NULL, &png, &len, why, sizeof why) ==
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "65535"));
+    CHECK(rsv_png_encode(W, H, 5, pix, STRIDE, 6, NULL, NULL, &png, &len, why, sizeof why) ==
+              RSV_ERR_ARGUMENT &&
+          strstr(why, "5 channels"));
 }
 
 static uint8_t *read_all(const char *path, size_t *len)
@@ -257,6 +267,19 @@ static void test_slice_encode(const rsv_dataset *ds, const char *dir)
     free(values);
     free(nb);
     rsv_field_free(f);
+    /* a field never built: said, nothing encoded */
+    rsv_field *unbuilt = rsv_field_create();
+    double v1 = 0;
+    uint32_t n1 = 0;
+    png = (uint8_t *)1;
+    len = 1;
+    rsv_slice_params one;
+    rsv_slice_params_init(&one);
+    one.u[0] = one.v[1] = 1;
+    one.width = one.height = 1;
+    CHECK(rsv_field_slice_png_encode(unbuilt, &one, &v1, &n1, &png, &len) == RSV_ERR_ARGUMENT &&
+          png == NULL && len == 0 && strstr(rsv_field_error(unbuilt), "not built"));
+    rsv_field_free(unbuilt);
 }
 
 static void write_text(const char *path, const char *text)
@@ -384,6 +407,9 @@ static void test_interp_names(void)
     p.method = RSV_INTERP_KRIGING;
     char name[40], why[160];
     CHECK(rsv_interp_format(&p, name, sizeof name) == 7 && strcmp(name, "kriging") == 0);
+    /* too small a buffer: the name cut to fit, the length it needs returned */
+    char small[4];
+    CHECK(rsv_interp_format(&p, small, sizeof small) == 7 && strcmp(small, "kri") == 0);
     rsv_field_params_init(&p);
     CHECK(rsv_interp_parse(&p, "kriging", why, sizeof why) == RSV_OK &&
           p.method == RSV_INTERP_KRIGING);

@@ -104,6 +104,11 @@ static void check_mode(rsv_field *field, rsv_tf *tf, rsv_render_mode mode, doubl
             t.stop_after = 0;
             double res[4];
             CHECK(rsv_renderer_trace_ray(r, i, j, keep_point, &t, res) == RSV_OK);
+            if ((i + j) % 9 == 0) { /* without a callback: the same result alone */
+                double alone[4];
+                CHECK(rsv_renderer_trace_ray(r, i, j, NULL, NULL, alone) == RSV_OK &&
+                      memcmp(alone, res, sizeof res) == 0);
+            }
             CHECK(t.n <= MAX_POINTS);
             rays_hit += t.n > 0;
             rays_seen += res[3] > 0.05;

@@ -31,6 +31,17 @@ static herr_t keep_innermost(unsigned n, const H5E_error2_t *e, void *data)
     return 0;
 }
 
+void rsv__hdf5_dims_text(const hsize_t *dims, int rank, char *buf, size_t size)
+{
+    if (size == 0)
+        return;
+    snprintf(buf, size, "%s", rank <= 0 ? "scalar" : "");
+    for (int i = 0; i < rank; i++) {
+        const size_t len = strlen(buf);
+        snprintf(buf + len, size - len, "%s%llu", i ? " x " : "", (unsigned long long)dims[i]);
+    }
+}
+
 void rsv__hdf5_detail(char *buf, size_t size)
 {
     if (size == 0)

@@ -7,6 +7,9 @@
 
 #include "../core/error.h"
 
+/* A dataset's shape as the messages write it: "10 x 4", "scalar" for rank 0. */
+void rsv__hdf5_dims_text(const hsize_t *dims, int rank, char *buf, size_t size);
+
 /* Turns off HDF5's printing of its error stack (RSV reports errors itself). */
 void rsv__hdf5_quiet(void);
 

@@ -51,15 +51,12 @@ herr_t rsv__hdf5_list_object(hid_t root, const char *name, const H5L_info_t *inf
 
 void rsv__hdf5_describe_object(const rsv__hdf5_object *e, char *buf, size_t size)
 {
-    if (e->is_group)
-        snprintf(buf, size, "%s (group)", e->path);
-    else if (e->rank == 1)
-        snprintf(buf, size, "%s (%llu)", e->path, (unsigned long long)e->dims[0]);
-    else if (e->rank == 2)
-        snprintf(buf, size, "%s (%llu x %llu)", e->path, (unsigned long long)e->dims[0],
-                 (unsigned long long)e->dims[1]);
+    char shape[96];
+    if (e->rank <= 3) /* the dims kept */
+        rsv__hdf5_dims_text(e->dims, e->rank, shape, sizeof shape);
     else
-        snprintf(buf, size, "%s (rank %d)", e->path, e->rank);
+        snprintf(shape, sizeof shape, "rank %d", e->rank);
+    snprintf(buf, size, "%s (%s)", e->path, e->is_group ? "group" : shape);
 }
 
 /* Appends ", item" to a bounded list text. */

@@ -110,14 +110,8 @@ rsv_status rsv__hdf5_open_numeric(rsv__hdf5_source *src, const char *path, int w
                                                   src->pick);
     if (!column_ok && !matrix_ok) {
         H5Dclose(d);
-        char shape[128] = "";
-        for (int i = 0; i < rank && i < 4; i++) {
-            size_t len = strlen(shape);
-            snprintf(shape + len, sizeof shape - len, "%s%llu", i ? " x " : "",
-                     (unsigned long long)dims[i]);
-        }
-        if (rank == 0)
-            strcpy(shape, "scalar");
+        char shape[128];
+        rsv__hdf5_dims_text(dims, rank, shape, sizeof shape);
         char expected[160] = "a column (any shape)";
         const hsize_t width = rank == 2 ? (dims[0] < dims[1] ? dims[0] : dims[1]) : 0;
         if (want_rank == 2 && !ds->columns.given)

@@ -37,13 +37,9 @@ static void shape_text(hid_t d, char *buf, size_t size)
     if (rank > 0)
         H5Sget_simple_extent_dims(space, dims, NULL);
     H5Sclose(space);
-    snprintf(buf, size, "(");
-    for (int i = 0; i < rank; i++) {
-        const size_t len = strlen(buf);
-        snprintf(buf + len, size - len, "%s%llu", i ? " x " : "", (unsigned long long)dims[i]);
-    }
-    const size_t len = strlen(buf);
-    snprintf(buf + len, size - len, ")");
+    char shape[128];
+    rsv__hdf5_dims_text(dims, rank, shape, sizeof shape);
+    snprintf(buf, size, "(%s)", shape);
 }
 
 static hsize_t gcd(hsize_t a, hsize_t b)

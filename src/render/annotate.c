@@ -124,6 +124,21 @@ uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha)
     return rgb;
 }
 
+rsv_status rsv__surface_encode_png(rsv__error *err, cairo_surface_t *surface, int alpha,
+                                   uint8_t **png, size_t *length)
+{
+    const int w = cairo_image_surface_get_width(surface),
+              h = cairo_image_surface_get_height(surface);
+    const int channels = alpha ? 4 : 3;
+    uint8_t *rgb = rsv__surface_pixels(surface, alpha);
+    RSV__FAIL_IF(!rgb, err, RSV_ERR_NOMEM, "out of memory for a %dx%d image", w, h);
+    /* level 6, as rsv__png_write: the bytes of the file rsv__surface_write_png writes */
+    rsv_status st = rsv__png_encode(err, w, h, channels, rgb, (size_t)w * (size_t)channels, 6, NULL,
+                                    png, length);
+    free(rgb);
+    return st;
+}
+
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
                                   int alpha, const rsv__png_text *text)
 {

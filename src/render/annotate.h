@@ -45,14 +45,11 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
 rsv_status rsv__surface_write_png(rsv__error *err, cairo_surface_t *surface, const char *path,
                                   int alpha, const rsv__png_text *text);
 
+/* The same PNG's bytes (without a text chunk) in *png (malloc'ed), *length of them. */
+rsv_status rsv__surface_encode_png(rsv__error *err, cairo_surface_t *surface, int alpha,
+                                   uint8_t **png, size_t *length);
+
 /* The RGB(A) bytes of a Cairo ARGB32 surface (malloc'ed), colour un-premultiplied. */
 uint8_t *rsv__surface_pixels(cairo_surface_t *surface, int alpha);
-
-/* The slice figure of rsv_field_slice_png() as a surface (slice.c); NULL if out of memory.
- * rsv__slice_check() validates the parameters first. */
-struct rsv_field;
-cairo_surface_t *rsv__slice_figure(struct rsv_field *f, const rsv_slice_params *p,
-                                   const double *values, const uint32_t *neighbours);
-rsv_status rsv__slice_check(struct rsv_field *f, const rsv_slice_params *p);
 
 #endif

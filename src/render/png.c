@@ -120,13 +120,22 @@ static int write_stream(FILE *out, png_memory *memory, int level, int width, int
     return 0;
 }
 
+/* The image's size and channels as a PNG holds them (`where` names it in the message):
+ * 1 to 65535 a side, 3 or 4 channels (or RSV__PNG_RGBX where rgbx allows). */
+static rsv_status check_image(rsv__error *err, const char *where, int width, int height,
+                              int channels, int rgbx)
+{
+    RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err, RSV_ERR_ARGUMENT,
+                 "%s: image size %dx%d is not 1 to 65535 a side", where, width, height);
+    RSV__FAIL_IF(channels != 3 && channels != 4 && !(rgbx && channels == RSV__PNG_RGBX), err,
+                 RSV_ERR_ARGUMENT, "%s: %d channels (3: RGB, 4: RGBA)", where, channels);
+    return RSV_OK;
+}
+
 rsv_status rsv__png_write(rsv__error *err, const char *path, int width, int height, int channels,
                           const uint8_t *pixels, size_t stride, const rsv__png_text *text)
 {
-    RSV__FAIL_IF(width < 1 || height < 1 || width > 65535 || height > 65535, err, RSV_ERR_ARGUMENT,
-                 "%s: image size %dx%d is not 1 to 65535 a side", path, width, height);
-    RSV__FAIL_IF(channels != 3 && channels != 4 && channels != RSV__PNG_RGBX, err, RSV_ERR_ARGUMENT,
-                 "PNG: %d channels", channels);
+    RSV__TRY(check_image(err, path, width, height, channels, 1));
     if (strcmp(path, "-") == 0) { /* standard output: a pipe, written as it comes */
         fflush(stdout);           /* what stdio holds goes first, not after the image */
         const int fd = dup(STDOUT_FILENO);
@@ -180,30 +189,30 @@ rsv_status rsv__png_encode(rsv__error *err, int width, int height, int channels,
     return RSV_OK;
 }
 
+static rsv_status encode_checked(rsv__error *err, int width, int height, int channels,
+                                 const uint8_t *pixels, size_t stride, int level, const char *key,
+                                 const char *text, uint8_t **png, size_t *length)
+{
+    RSV__TRY(check_image(err, "PNG", width, height, channels, 0));
+    RSV__FAIL_IF(!pixels || stride < (size_t)width * (size_t)channels, err, RSV_ERR_ARGUMENT,
+                 "PNG: rows %zu bytes apart hold fewer than %d pixels", stride, width);
+    RSV__FAIL_IF(level < 0 || level > 9, err, RSV_ERR_ARGUMENT, "PNG: zlib level %d is not 0 to 9",
+                 level);
+    const rsv__png_text chunk = {key, text};
+    return rsv__png_encode(err, width, height, channels, pixels, stride, level,
+                           key && text ? &chunk : NULL, png, length);
+}
+
 rsv_status rsv_png_encode(int width, int height, int channels, const uint8_t *pixels, size_t stride,
                           int level, const char *key, const char *text, uint8_t **png,
                           size_t *length, char *error, size_t size)
 {
     rsv__error err;
     rsv__error_clear(&err);
-    rsv_status st = RSV_OK;
     *png = NULL;
     *length = 0;
-    if (width < 1 || height < 1 || width > 65535 || height > 65535)
-        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: image size %dx%d is not 1 to 65535 a side",
-                       width, height);
-    else if (channels != 3 && channels != 4)
-        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: %d channels (3: RGB, 4: RGBA)", channels);
-    else if (!pixels || stride < (size_t)width * (size_t)channels)
-        st = rsv__fail(&err, RSV_ERR_ARGUMENT,
-                       "PNG: rows %zu bytes apart hold fewer than %d pixels", stride, width);
-    else if (level < 0 || level > 9)
-        st = rsv__fail(&err, RSV_ERR_ARGUMENT, "PNG: zlib level %d is not 0 to 9", level);
-    else {
-        const rsv__png_text chunk = {key, text};
-        st = rsv__png_encode(&err, width, height, channels, pixels, stride, level,
-                             key && text ? &chunk : NULL, png, length);
-    }
+    const rsv_status st = encode_checked(&err, width, height, channels, pixels, stride, level, key,
+                                         text, png, length);
     if (error && size)
         snprintf(error, size, "%s", st == RSV_OK ? "" : err.message);
     return st;

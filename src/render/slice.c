@@ -146,8 +146,8 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
 }
 
 /* Draws the slice figure; NULL when out of memory. */
-cairo_surface_t *rsv__slice_figure(rsv_field *f, const rsv_slice_params *p, const double *values,
-                                   const uint32_t *neighbours)
+static cairo_surface_t *slice_figure(rsv_field *f, const rsv_slice_params *p, const double *values,
+                                     const uint32_t *neighbours)
 {
     const unsigned char(*table)[3] = rsv__colormap_find(p->colormap);
     const int big = p->width > p->height ? p->width : p->height;
@@ -215,14 +215,23 @@ cairo_surface_t *rsv__slice_figure(rsv_field *f, const rsv_slice_params *p, cons
     return fig;
 }
 
-rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const double *values,
-                               const uint32_t *neighbours, const char *path)
+/* The slice's figure in *fig, its parameters checked first. */
+static rsv_status checked_figure(rsv_field *f, const rsv_slice_params *p, const double *values,
+                                 const uint32_t *neighbours, cairo_surface_t **fig)
 {
     rsv__error_clear(&f->err);
     RSV__TRY(check_params(f, p));
-    cairo_surface_t *fig = rsv__slice_figure(f, p, values, neighbours);
-    RSV__FAIL_IF(!fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
+    *fig = slice_figure(f, p, values, neighbours);
+    RSV__FAIL_IF(!*fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
                  p->height);
+    return RSV_OK;
+}
+
+rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const double *values,
+                               const uint32_t *neighbours, const char *path)
+{
+    cairo_surface_t *fig;
+    RSV__TRY(checked_figure(f, p, values, neighbours, &fig));
     rsv_status st = rsv__surface_write_png(&f->err, fig, path, 0, NULL);
     cairo_surface_destroy(fig);
     return st;
@@ -231,25 +240,14 @@ rsv_status rsv_field_slice_png(rsv_field *f, const rsv_slice_params *p, const do
 rsv_status rsv_field_slice_png_encode(rsv_field *f, const rsv_slice_params *p, const double *values,
                                       const uint32_t *neighbours, uint8_t **png, size_t *length)
 {
-    rsv__error_clear(&f->err);
     *png = NULL;
     *length = 0;
-    RSV__TRY(check_params(f, p));
-    cairo_surface_t *fig = rsv__slice_figure(f, p, values, neighbours);
-    RSV__FAIL_IF(!fig, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", p->width,
-                 p->height);
-    const int w = cairo_image_surface_get_width(fig), h = cairo_image_surface_get_height(fig);
-    uint8_t *rgb = rsv__surface_pixels(fig, 0);
+    cairo_surface_t *fig;
+    RSV__TRY(checked_figure(f, p, values, neighbours, &fig));
+    rsv_status st = rsv__surface_encode_png(&f->err, fig, 0, png, length);
     cairo_surface_destroy(fig);
-    RSV__FAIL_IF(!rgb, &f->err, RSV_ERR_NOMEM, "out of memory for a %dx%d figure", w, h);
-    /* level 6, as rsv__png_write: the bytes of the file rsv_field_slice_png writes */
-    rsv_status st = rsv__png_encode(&f->err, w, h, 3, rgb, (size_t)w * 3, 6, NULL, png, length);
-    free(rgb);
     return st;
 }
-
-rsv_status rsv__slice_check(rsv_field *f, const rsv_slice_params *p) { return check_params(f, p); }
-
 
 rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const double *values,
                                const uint32_t *neighbours, const char *path)

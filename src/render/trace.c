@@ -38,13 +38,20 @@ static void relay_point(void *ctx, double t, const double q[3], double value, do
     }
 }
 
-rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on_point, void *user,
-                                  double result[4])
+/* A trace's renderer set up and pixel inside its image (its error cleared first). */
+static rsv_status check_pixel(rsv_renderer *r, int i, int j)
 {
     rsv__error_clear(&r->err);
     RSV__TRY(rsv__renderer_check_ready(r));
     RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
                  "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
+    return RSV_OK;
+}
+
+rsv_status rsv_renderer_trace_ray(rsv_renderer *r, int i, int j, rsv_trace_fn on_point, void *user,
+                                  double result[4])
+{
+    RSV__TRY(check_pixel(r, i, j));
     atomic_store(&r->cancel, 0);
     trace_relay relay = {on_point, user, r->field->origin, r, 0};
     rsv__scratch scratch = {0};
@@ -71,10 +78,7 @@ static int trace_line(void *user, const rsv_trace_point *p)
 
 rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
 {
-    rsv__error_clear(&r->err);
-    RSV__TRY(rsv__renderer_check_ready(r));
-    RSV__FAIL_IF(i < 0 || j < 0 || i >= r->p.width || j >= r->p.height, &r->err, RSV_ERR_ARGUMENT,
-                 "traced pixel %d,%d is outside the %dx%d image", i, j, r->p.width, r->p.height);
+    RSV__TRY(check_pixel(r, i, j));
     char tmp[4200];
     RSV__TRY(rsv__temp_create(&r->err, path, tmp, sizeof tmp));
     FILE *f = fopen(tmp, "w");

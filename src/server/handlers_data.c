@@ -80,9 +80,10 @@ size_t rsv__server_histogram(const rsv_dataset *ds, double threshold, double out
     size_t n = 0;
     memset(out, 0, 64 * sizeof *out);
     for (size_t i = 0; i < count; i++) {
-        const double v = intensity[i], sv = v > 1 ? log(v) * inv : 0;
+        const double v = intensity[i];
         if (!(v >= threshold))
             continue;
+        const double sv = v > 1 ? log(v) * inv : 0;
         const int b = (int)(sv * 64);
         out[b < 0 ? 0 : b > 63 ? 63 : b] += 1;
         n++;
