@@ -283,7 +283,19 @@ static void check_grid_order(void)
  * process holds to enough, each build of a grid (dense and hashed) and an octree over 5 x 10^5
  * samples either succeeds or fails with RSV_ERR_NOMEM and a message saying so, and frees
  * what it took (the next, larger limit succeeds once there is room). In a child process;
- * not under ASan, whose shadow memory needs more address space than any limit leaves. */
+ * not under ASan or TSan (gcc's and clang's spellings), whose shadow memory needs more
+ * address space than any limit here leaves. */
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define SANITIZED 1
+#endif
+#endif
+
+#ifdef SANITIZED
+static void check_index_nomem(void) {}
+#else
 static long address_space(void)
 {
     FILE *f = fopen("/proc/self/statm", "r");
@@ -298,9 +310,6 @@ static long address_space(void)
 
 static void check_index_nomem(void)
 {
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-    return;
-#else
     fflush(stdout);
     const pid_t pid = fork();
     if (pid == 0) {
@@ -357,8 +366,8 @@ static void check_index_nomem(void)
     waitpid(pid, &status, 0);
     CHECK_MSG(WIFEXITED(status) && WEXITSTATUS(status) == 0,
               "the index out of memory: a build neither succeeded nor said so (status %d)", status);
-#endif
 }
+#endif
 
 static void check_rows(void)
 {
