@@ -149,6 +149,8 @@ set(RSV_SOURCES
   src/analysis/stats.c
   src/analysis/spacing.c
   src/analysis/suggest.c
+  src/analysis/choose.c
+  src/analysis/info_json.c
   src/sim/presets.c
   src/sim/models.c
   src/sim/simulator.c
@@ -224,6 +226,55 @@ target_include_directories(rsv PRIVATE cli)
 target_link_libraries(rsv PRIVATE rsv_shared PkgConfig::CJSON m)
 set_target_properties(rsv PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# ---- the Python package (python/): `import rsv` with build/python on PYTHONPATH -----------
+# A CPython extension over the numpy C API (docs/python.md says why not cffi), linked with the
+# static library: the package needs no librsv.so at run time. Built when Debian's python3-dev
+# and python3-numpy are there (scripts/install-deps.sh installs them); RSV_PYTHON=OFF leaves
+# it out.
+option(RSV_PYTHON "Build the Python package (python/)" ON)
+if(RSV_PYTHON)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the package is built for")
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+endif()
+if(RSV_PYTHON AND Python3_Development.Module_FOUND AND Python3_NumPy_FOUND)
+  set(RSV_PY_DIR ${CMAKE_BINARY_DIR}/python/rsv)
+  Python3_add_library(rsv_python MODULE WITH_SOABI
+    python/src/module.c python/src/samples.c python/src/settings.c python/src/scene.c)
+  set_target_properties(rsv_python PROPERTIES OUTPUT_NAME _rsv LIBRARY_OUTPUT_DIRECTORY ${RSV_PY_DIR}
+                        C_VISIBILITY_PRESET hidden)
+  target_include_directories(rsv_python PRIVATE python/src)
+  target_link_libraries(rsv_python PRIVATE rsv_static Python3::NumPy)
+  # the pure-Python part, copied beside the extension whenever it changes
+  file(GLOB RSV_PY_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/rsv/*.py)
+  set(RSV_PY_COPIES)
+  foreach(f ${RSV_PY_FILES})
+    get_filename_component(n ${f} NAME)
+    add_custom_command(OUTPUT ${RSV_PY_DIR}/${n} COMMAND ${CMAKE_COMMAND} -E copy ${f} ${RSV_PY_DIR}/${n}
+                       DEPENDS ${f})
+    list(APPEND RSV_PY_COPIES ${RSV_PY_DIR}/${n})
+  endforeach()
+  add_custom_target(rsv_python_files ALL DEPENDS ${RSV_PY_COPIES})
+  add_dependencies(rsv_python rsv_python_files)
+  # make install: the package where Debian's /usr/bin/python3 looks (/usr/local/lib/python3.X/dist-packages)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c
+                  "import sysconfig; print(sysconfig.get_path('platlib', 'posix_local' if 'posix_local' in sysconfig.get_scheme_names() else 'posix_prefix', {'base': '${CMAKE_INSTALL_PREFIX}', 'platbase': '${CMAKE_INSTALL_PREFIX}'}))"
+                  OUTPUT_VARIABLE RSV_PY_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+  install(TARGETS rsv_python LIBRARY DESTINATION ${RSV_PY_INSTALL_DIR}/rsv)
+  install(FILES ${RSV_PY_FILES} DESTINATION ${RSV_PY_INSTALL_DIR}/rsv)
+  set(RSV_HAVE_PYTHON ON)
+  message(STATUS "RSV Python package: ${RSV_PY_DIR} (installs to ${RSV_PY_INSTALL_DIR}/rsv)")
+else()
+  set(RSV_HAVE_PYTHON OFF)
+  message(STATUS "RSV Python package: not built (python3-dev and python3-numpy are needed)")
+endif()
+
+# ---- make install: the tool, the library and its header --------------------------------------
+include(GNUInstallDirs)
+install(TARGETS rsv RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS rsv_shared rsv_static LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/rsv.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
 # ---- tests ----------------------------------------------------------------------------------
 enable_testing()
 add_subdirectory(tests)
@@ -235,3 +286,4 @@ add_executable(bench_suggest bench/bench_suggest.c)
 target_link_libraries(bench_suggest PRIVATE rsv_shared m)
 add_executable(png_compare bench/png_compare.c)
 target_link_libraries(png_compare PRIVATE PNG::PNG m)
+

@@ -1,5 +1,4 @@
 /* cmd_info.c — rsv info INPUT [--json]: what a file holds and how densely it is sampled. */
-#include <cjson/cJSON.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -102,76 +101,10 @@ static void print_text(const rsv_dataset *ds, const info_result *r)
     }
 }
 
-static cJSON *vec3(const double v[3]) { return cJSON_CreateDoubleArray(v, 3); }
-
-static int print_json(const rsv_dataset *ds, const info_result *r)
+static int print_json(rsv_dataset *ds, const info_result *r)
 {
-    const rsv_load_report *L = &r->load;
-    cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "source", rsv_dataset_source(ds));
-    cJSON_AddStringToObject(root, "units", rsv_dataset_units(ds));
-    cJSON *samples = cJSON_AddObjectToObject(root, "samples");
-    cJSON_AddNumberToObject(samples, "read", (double)L->read);
-    cJSON_AddNumberToObject(samples, "kept", (double)L->kept);
-    cJSON *dropped = cJSON_AddObjectToObject(samples, "dropped");
-    cJSON_AddNumberToObject(dropped, "threshold", (double)L->dropped_threshold);
-    cJSON_AddNumberToObject(dropped, "nonfinite", (double)L->dropped_nonfinite);
-    cJSON *load = cJSON_AddObjectToObject(root, "load");
-    cJSON_AddNumberToObject(load, "seconds", L->seconds);
-    cJSON_AddNumberToObject(load, "bytes_read", (double)L->bytes_read);
-    cJSON_AddNumberToObject(load, "batches", (double)L->batches);
-    cJSON_AddNumberToObject(load, "mb_per_s",
-                            L->seconds > 0 ? (double)L->bytes_read / 1e6 / L->seconds : 0.0);
-    cJSON_AddNumberToObject(root, "memory_bytes", (double)r->memory);
-    cJSON_AddBoolToObject(root, "frames_known", rsv_dataset_has_frames(ds));
-    cJSON *bounds = cJSON_AddObjectToObject(root, "bounds");
-    cJSON_AddItemToObject(bounds, "lo", vec3(r->lo));
-    cJSON_AddItemToObject(bounds, "hi", vec3(r->hi));
-    cJSON *in = cJSON_AddObjectToObject(root, "intensity");
-    cJSON_AddNumberToObject(in, "min", r->stats.min);
-    cJSON_AddNumberToObject(in, "max", r->stats.max);
-    cJSON_AddNumberToObject(in, "mean", r->stats.mean);
-    cJSON *pct = cJSON_AddObjectToObject(in, "percentiles");
-    for (int p = 0; p < RSV_PERCENTILE_COUNT; p++) {
-        char key[16];
-        snprintf(key, sizeof key, "p%g", rsv_percentile_levels()[p]);
-        cJSON_AddNumberToObject(pct, key, r->stats.percentile[p]);
-    }
-    if (r->have_spacing) {
-        cJSON *sp = cJSON_AddObjectToObject(root, "spacing");
-        cJSON_AddNumberToObject(sp, "in_layer", r->spacing.in_layer);
-        cJSON_AddNumberToObject(sp, "between_layer", r->spacing.between_layer);
-        cJSON_AddStringToObject(sp, "method",
-                                r->spacing.method == RSV_SPACING_FRAMES ? "frames" : "knn");
-        cJSON_AddNumberToObject(sp, "probes", (double)r->spacing.probes);
-        cJSON_AddNumberToObject(sp, "suggested_radius", r->spacing.suggested_radius);
-        cJSON_AddNumberToObject(sp, "suggested_step", r->spacing.suggested_step);
-    }
-    if (r->have_sug) {
-        const rsv_suggestion *g = &r->sug;
-        cJSON *c = cJSON_AddObjectToObject(root, "chosen");
-        cJSON_AddNumberToObject(c, "background", g->background);
-        cJSON_AddNumberToObject(c, "background_sigma", g->background_sigma);
-        cJSON_AddItemToObject(c, "frame_background",
-                              cJSON_CreateDoubleArray(g->frame_background, 2));
-        cJSON_AddNumberToObject(c, "threshold", g->threshold);
-        cJSON_AddNumberToObject(c, "signal", (double)g->signal);
-        cJSON_AddNumberToObject(c, "bright", g->bright);
-        cJSON_AddNumberToObject(c, "in_layer", g->spacing.in_layer);
-        cJSON_AddNumberToObject(c, "between_layer", g->spacing.between_layer);
-        cJSON_AddNumberToObject(c, "radius", g->radius);
-        cJSON_AddNumberToObject(c, "step", g->step);
-        cJSON_AddNumberToObject(c, "tf_low", g->tf_low);
-        cJSON_AddNumberToObject(c, "tf_high", g->tf_high);
-        cJSON_AddNumberToObject(c, "feature_size", g->feature_size);
-        cJSON_AddNumberToObject(c, "feature_steps", g->feature_steps);
-        cJSON *b = cJSON_AddObjectToObject(c, "signal_bounds");
-        cJSON_AddItemToObject(b, "lo", vec3(g->lo));
-        cJSON_AddItemToObject(b, "hi", vec3(g->hi));
-        cJSON_AddNumberToObject(c, "seconds", g->seconds);
-    }
-    char *text = cJSON_Print(root);
-    cJSON_Delete(root);
+    char *text = rsv_dataset_info_json(ds, &r->stats, r->have_spacing ? &r->spacing : NULL,
+                                       r->have_sug ? &r->sug : NULL);
     if (!text) {
         fprintf(stderr, "rsv info: out of memory writing JSON\n");
         return 1;

@@ -122,32 +122,29 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
         return 1;
     }
     const rsv_suggestion *g = &o->sug;
-    if (o->have_sug && !o->s.threshold_set && g->threshold > o->s.load.threshold) {
-        if (rsv_dataset_threshold(ds, g->threshold) != RSV_OK) {
+    if (o->s.radius_set && o->have_sug && o->s.field.radius < 0.5 * g->spacing.in_layer)
+        fprintf(stderr,
+                "rsv %s: warning: the radius %g is below half the samples' spacing "
+                "(%.3g in-layer, %.3g between layers where the signal is): most points "
+                "have no sample within r; --radius %.4g connects them\n",
+                cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer, g->radius);
+    unsigned chosen;
+    char why[200];
+    if (rsv_settings_choose(&o->s, o->have_sug ? g : NULL, &chosen, why, sizeof why) != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s: %s, %zu sample(s) kept; give --radius\n", cmd, input, why,
+                rsv_dataset_count(ds));
+        return 1;
+    }
+    if (chosen & RSV_CHOSE_THRESHOLD) {
+        if (rsv_dataset_threshold(ds, o->s.load.threshold) != RSV_OK) {
             fprintf(stderr, "rsv %s: %s\n", cmd, rsv_dataset_error(ds));
             return 1;
         }
-        o->s.load.threshold = g->threshold;
-        chosen_add(o, " --threshold %.4g", g->threshold);
+        chosen_add(o, " --threshold %.4g", o->s.load.threshold);
     }
-    if (o->s.radius_set) {
-        if (o->have_sug && o->s.field.radius < 0.5 * g->spacing.in_layer)
-            fprintf(stderr,
-                    "rsv %s: warning: the radius %g is below half the samples' spacing "
-                    "(%.3g in-layer, %.3g between layers where the signal is): most points "
-                    "have no sample within r; --radius %.4g connects them\n",
-                    cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer,
-                    g->radius);
-        return 0;
-    }
-    if (o->have_sug && g->radius > 0 && isfinite(g->radius)) {
-        o->s.field.radius = g->radius;
-        chosen_add(o, " --radius %.4g", g->radius);
-        return 0;
-    }
-    fprintf(stderr, "rsv %s: %s: cannot estimate a radius from %zu sample(s); give --radius\n", cmd,
-            input, rsv_dataset_count(ds));
-    return 1;
+    if (chosen & RSV_CHOSE_RADIUS)
+        chosen_add(o, " --radius %.4g", o->s.field.radius);
+    return 0;
 }
 
 static int parse_interp(const char *cmd, const char *arg, rsv_field_params *p)

@@ -1,5 +1,4 @@
 /* render_options.c — camera, step, mode, skipping and transfer-function flags. */
-#include <cjson/cJSON.h>
 #include <getopt.h>
 #include <math.h>
 #include <stdio.h>
@@ -335,36 +334,27 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
         hi = ro->view_tf_range[1];
         steps = ro->view_tf_range[2];
     } else if (fo->have_sug) {
-        lo = fo->s.threshold_set && fo->s.load.threshold > 1 ? fo->s.load.threshold
-                                                             : fo->sug.tf_low;
-        hi = fo->sug.tf_high;
-        /* the features' depth in the steps in use (the user's step or radius, if given), in
-         * the analysis's bounds [1, 64] */
-        const double step = rsv_render_step(fo->s.render.step, fo->s.field.radius);
-        steps = step > 0 && fo->sug.feature_size > 0
-                    ? fmin(64, fmax(1, fo->sug.feature_size / step))
-                    : fo->sug.feature_steps;
+        double range[3];
+        rsv_suggestion_tf_range(&fo->sug, fo->s.threshold_set ? fo->s.load.threshold : 0,
+                                rsv_render_step(fo->s.render.step, fo->s.field.radius), range);
+        lo = range[0];
+        hi = range[1];
+        steps = range[2];
     } else {
         return 0;
-    }
-    const double s_lo = rsv_normalised_intensity(lo, imax);
-    const double s_hi = hi >= imax ? 1 : rsv_normalised_intensity(hi, imax); /* 1, not 1 - 1e-16 */
-    if (!(s_lo < s_hi)) {
-        if (ro->tf_range_set || ro->view_tf_range_set) {
-            fprintf(
-                stderr,
-                "rsv %s: %s %g,%g: on the log scale of docs/conventions.md §4 (I_max %g) the range "
-                "is empty\n",
-                cmd, ro->tf_range_set ? "--tf-range" : "--view's tf_range", lo, hi, imax);
-            return EXIT_USAGE;
-        }
-        return 0; /* nothing stands above the background: the colormap as it is */
     }
     const char *name = ro->colormap           ? ro->colormap
                        : ro->view_colormap[0] ? ro->view_colormap
                                               : DEFAULT_COLORMAP;
-    if (rsv_tf_set_colormap_range(tf, name, s_lo, s_hi, steps) != RSV_OK) {
-        fprintf(stderr, "rsv %s: %s\n", cmd, rsv_tf_error(tf));
+    const rsv_status st = rsv_tf_set_colormap_counts(tf, name, lo, hi, steps, imax);
+    if (st == RSV_ERR_EMPTY && !ro->tf_range_set && !ro->view_tf_range_set)
+        return 0; /* nothing stands above the background: the colormap as it is */
+    if (st != RSV_OK) {
+        fprintf(stderr, "rsv %s: %s%s\n", cmd,
+                st != RSV_ERR_EMPTY ? ""
+                : ro->tf_range_set  ? "--tf-range "
+                                    : "--view's tf_range ",
+                rsv_tf_error(tf));
         return EXIT_USAGE;
     }
     if (!ro->tf_range_set && !ro->view_tf_range_set)
@@ -396,23 +386,16 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
     } else {
         rsv_dataset_bounds(ds, lo, hi);
     }
-    rsv_default_camera(lo, hi, p->fov_deg, p->width, p->height, eye, fwd);
-    if (s->eye_set)
-        memcpy(eye, p->eye, sizeof eye);
-    if (ro->look_at_set) {
-        for (int a = 0; a < 3; a++)
-            fwd[a] = ro->look_at[a] - eye[a];
-        if (fwd[0] == 0 && fwd[1] == 0 && fwd[2] == 0) {
-            fprintf(stderr,
-                    "rsv %s: --look-at %g,%g,%g is the eye itself: the camera looks nowhere\n", cmd,
-                    ro->look_at[0], ro->look_at[1], ro->look_at[2]);
-            return EXIT_USAGE;
-        }
-    } else if (s->forward_set) {
-        memcpy(fwd, p->forward, sizeof fwd);
-    } else {
-        for (int a = 0; a < 3; a++)
-            fwd[a] = 0.5 * (lo[a] + hi[a]) - eye[a];
+    char why[200];
+    if (rsv_camera_resolve(lo, hi, p->fov_deg, p->width, p->height, s->eye_set ? p->eye : NULL,
+                           s->forward_set && !ro->look_at_set ? p->forward : NULL,
+                           ro->look_at_set ? ro->look_at : NULL, eye, fwd, why,
+                           sizeof why) != RSV_OK) {
+        if (ro->look_at_set)
+            fprintf(stderr, "rsv %s: --look-at: %s\n", cmd, why);
+        else
+            fprintf(stderr, "rsv %s: %s\n", cmd, why);
+        return EXIT_USAGE;
     }
     if (!s->eye_set && !s->forward_set && !ro->look_at_set)
         chosen_add(fo, " --eye %.5g,%.5g,%.5g --look-at %.5g,%.5g,%.5g", eye[0], eye[1], eye[2],
@@ -422,39 +405,6 @@ int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_opt
     p->camera_set = 1;
     chosen_print(cmd, fo);
     return 0;
-}
-
-/* What the PNGs' view holds beyond the renderer's settings: the load's filtering, the
- * colormap's range, the input. */
-static rsv_status set_view_note(rsv_renderer *r, const rsv_dataset *ds, const field_options *fo)
-{
-    cJSON *o = cJSON_CreateObject();
-    if (!o)
-        return RSV_ERR_NOMEM;
-    char num[3][40]; /* numbers printed to read back exactly */
-    snprintf(num[0], sizeof num[0], "%.17g", fo->s.load.threshold);
-    cJSON_AddRawToObject(o, "threshold", num[0]);
-    if (fo->s.median) {
-        cJSON *m = cJSON_AddObjectToObject(o, "median");
-        snprintf(num[0], sizeof num[0], "%.17g", fo->s.median_radius);
-        snprintf(num[1], sizeof num[1], "%.17g", fo->s.median_sigma);
-        cJSON_AddRawToObject(m, "radius", num[0]);
-        cJSON_AddRawToObject(m, "sigma", num[1]);
-    }
-    if (fo->colormap[0]) {
-        cJSON_AddStringToObject(o, "colormap", fo->colormap);
-        cJSON *range = cJSON_AddArrayToObject(o, "tf_range");
-        for (int k = 0; k < 3; k++) {
-            snprintf(num[k], sizeof num[k], "%.17g", fo->tf_range[k]);
-            cJSON_AddItemToArray(range, cJSON_CreateRaw(num[k]));
-        }
-    }
-    cJSON_AddStringToObject(o, "input", rsv_dataset_source(ds));
-    char *text = cJSON_PrintUnformatted(o);
-    cJSON_Delete(o);
-    rsv_status st = text ? rsv_renderer_set_view_note(r, text) : RSV_ERR_NOMEM;
-    cJSON_free(text);
-    return st;
 }
 
 int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_field *f, rsv_tf *tf,
@@ -469,7 +419,8 @@ int render_setup(const char *cmd, rsv_renderer *r, const rsv_dataset *ds, rsv_fi
         return rc;
     rsv_status st = rsv_renderer_setup(r, f, tf, &fo->s.render);
     if (st == RSV_OK)
-        st = set_view_note(r, ds, fo);
+        st = rsv_renderer_note_inputs(r, ds, &fo->s, fo->colormap[0] ? fo->colormap : NULL,
+                                      fo->tf_range);
     if (st != RSV_OK) {
         fprintf(stderr, "rsv %s: %s\n", cmd, rsv_renderer_error(r));
         return st == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;

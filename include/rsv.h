@@ -257,6 +257,13 @@ RSV_API rsv_status rsv_dataset_suggest(rsv_dataset *dataset, int threads, rsv_su
  * thresholds). */
 RSV_API rsv_status rsv_dataset_threshold(rsv_dataset *dataset, double threshold);
 
+/* What `rsv info --json` prints about a loaded dataset, as one JSON object (pretty-printed,
+ * malloc'ed: free()): its source, units, load report, memory, frames, bounds and the
+ * intensity statistics *stats; the spacing (may be NULL) and the settings chosen from the
+ * data (sug, may be NULL) where given. NULL when out of memory. */
+RSV_API char *rsv_dataset_info_json(const rsv_dataset *dataset, const rsv_intensity_stats *stats,
+                                    const rsv_spacing *spacing, const rsv_suggestion *sug);
+
 /* ---------------------------------------------------------------------------------------
  * Field estimates (conventions §3): neighbours within r, IDW or kriging, anisotropic metric
  * ------------------------------------------------------------------------------------- */
@@ -440,6 +447,13 @@ RSV_API rsv_status rsv_tf_set_colormap_range(rsv_tf *tf, const char *name, doubl
  * log(v) / log(i_max) for v > 1, else 0, clamped to [0, 1]. */
 RSV_API double rsv_normalised_intensity(double v, double i_max);
 
+/* rsv_tf_set_colormap_range over intensities in counts: [low, high] of data whose largest
+ * intensity is i_max, through rsv_normalised_intensity (high >= i_max is s = 1). What
+ * --tf-range LOW,HIGH,STEPS sets. RSV_ERR_EMPTY when the range is empty on that log scale
+ * (e.g. high <= 1 count, or low >= high), RSV_ERR_ARGUMENT as rsv_tf_set_colormap_range. */
+RSV_API rsv_status rsv_tf_set_colormap_counts(rsv_tf *tf, const char *name, double low,
+                                              double high, double steps, double i_max);
+
 /* Sets n control points: x[k] strictly increasing in [0, 1], rgba[k] channels in [0, 1]. */
 RSV_API rsv_status rsv_tf_set_points(rsv_tf *tf, int n, const double *x, const double (*rgba)[4]);
 
@@ -546,6 +560,17 @@ RSV_API rsv_status rsv_renderer_setup(rsv_renderer *renderer, rsv_field *field, 
  * (1, -0.8, 0.5), at the distance where the bounding sphere fits the narrower field of view. */
 RSV_API void rsv_default_camera(const double lo[3], const double hi[3], double fov_deg, int width,
                                 int height, double eye[3], double forward[3]);
+
+/* The camera of a render from what was given (each may be NULL): the eye (else the default
+ * camera's over [lo, hi]) and the direction, forward or towards look_at (else towards the
+ * centre of [lo, hi]): what rsv render does with --eye, --forward, --look-at over the
+ * signal's box of the analysis. RSV_ERR_ARGUMENT (the reason in error, may be NULL) when
+ * look_at is the eye, both forward and look_at are given, or a vector is not finite. */
+RSV_API rsv_status rsv_camera_resolve(const double lo[3], const double hi[3], double fov_deg,
+                                      int width, int height, const double *eye,
+                                      const double *forward, const double *look_at,
+                                      double eye_out[3], double forward_out[3], char *error,
+                                      size_t size);
 
 /* Changes the camera (eye, forward, fov) without rebuilding anything. Setting the camera
  * rsv_renderer_camera reports keeps the view exactly as it is. */
@@ -661,6 +686,16 @@ RSV_API char *rsv_renderer_view(const rsv_renderer *renderer);
  * the renderer cannot know, such as the load's filtering), replacing the renderer's own of
  * the same name; NULL removes them. */
 RSV_API rsv_status rsv_renderer_set_view_note(rsv_renderer *renderer, const char *json);
+
+/* The view note rsv render sets (rsv_renderer_set_view_note): what shaped the image beyond
+ * the renderer's settings: settings->load.threshold, the median filter (settings->median),
+ * the colormap spread over tf_range (LOW, HIGH, STEPS in counts; colormap NULL: none) and
+ * the dataset's source ("input"). Programs that render as rsv render does (the Python
+ * package) set it to write the same PNG. */
+struct rsv_settings; /* below */
+RSV_API rsv_status rsv_renderer_note_inputs(rsv_renderer *renderer, const rsv_dataset *dataset,
+                                            const struct rsv_settings *settings,
+                                            const char *colormap, const double tf_range[3]);
 
 /* The keyword of the PNG chunk that holds a render's view (rsv_renderer_view). */
 #define RSV_VIEW_PNG_KEY "rsv:view"
@@ -785,6 +820,28 @@ RSV_API rsv_status rsv_settings_parse_config(rsv_settings *settings, const char 
 
 /* The names of the config keys RSV reads, separated by spaces. */
 RSV_API const char *rsv_config_keys(void);
+
+/* What rsv_settings_choose chose from the data (its *chosen, a bit set). */
+#define RSV_CHOSE_THRESHOLD 1u /* the analysis's threshold: settings->load.threshold raised */
+#define RSV_CHOSE_RADIUS 2u    /* the analysis's radius: settings->field.radius */
+
+/* The settings rsv render, movie, slice, probe and serve (and the Python package) choose from
+ * the data where *settings does not give them (threshold_set, radius_set), from the analysis
+ * *sug (rsv_dataset_suggest of the loaded samples; NULL: none was possible): the threshold,
+ * when the analysis's is above the load's, and the radius. Only decides: the caller drops
+ * the samples below the new settings->load.threshold (rsv_dataset_threshold or
+ * rsv_dataset_copy). *chosen (may be NULL) gets which were chosen. RSV_ERR_ARGUMENT when no
+ * radius is given and none can be chosen (the reason in error, may be NULL). */
+RSV_API rsv_status rsv_settings_choose(rsv_settings *settings, const rsv_suggestion *sug,
+                                       unsigned *chosen, char *error, size_t size);
+
+/* The transfer function's range a render chooses from the analysis *sug where none is given
+ * (docs/suggest.md): range[0] = the user's threshold where one above 1 count was given
+ * (`threshold`; 0: none), else sug->tf_low; range[1] = sug->tf_high; range[2] = the steps a
+ * typical feature spans at the ray step `step` (sug->feature_size / step in [1, 64];
+ * sug->feature_steps when step is 0). For rsv_tf_set_colormap_counts(). */
+RSV_API void rsv_suggestion_tf_range(const rsv_suggestion *sug, double threshold, double step,
+                                     double range[3]);
 
 /* ---------------------------------------------------------------------------------------
  * The viewer's server (rsv serve): a JSON API over HTTP (docs/api.md) and the page in web/

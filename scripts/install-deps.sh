@@ -17,6 +17,8 @@ packages=(
   liblapacke-dev libopenblas-dev        # kriging solves
   ffmpeg                                # rsv movie (H.264 MP4)
   python3 python3-numpy python3-h5py python3-scipy  # independent references in tests
+  python3-dev python3-setuptools python3-pytest   # the Python package (python/) and its tests
+  python3-xrayutilities python3-matplotlib python3-tqdm  # its example (examples/) and progress bar
 )
 
 missing=()

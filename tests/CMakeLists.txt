@@ -176,6 +176,26 @@ foreach(t ${RSV_FUZZ_TARGETS})
   endif()
 endforeach()
 
+# The Python package (python/): pytest over tests/python, the CLI's images to compare with. In
+# the ASan build the extension is instrumented and the interpreter is not: the runtime is
+# preloaded, and leak checking (of a whole interpreter) is left to the C tests.
+if(RSV_HAVE_PYTHON AND NOT RSV_TSAN)
+  set(RSV_PY_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "RSV_BIN=$<TARGET_FILE:rsv>"
+      "RSV_SHARED_DATA=${SHARED_DATA}" "RSV_DATA=${PROJECT_SOURCE_DIR}/data" "PYTHONDONTWRITEBYTECODE=1")
+  if(RSV_SANITIZE)
+    execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
+                    OUTPUT_VARIABLE RSV_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND RSV_PY_ENV "LD_PRELOAD=${RSV_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  add_test(NAME test_python COMMAND ${PY} -m pytest -q -p no:cacheprovider
+           --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(test_python PROPERTIES ENVIRONMENT "${RSV_PY_ENV}" TIMEOUT 900)
+  # the example of docs/python.md, run as a user runs it (xrayutilities, matplotlib)
+  add_test(NAME python_example COMMAND ${PY} ${PROJECT_SOURCE_DIR}/examples/xrayutilities_scan.py
+           --out ${CMAKE_CURRENT_BINARY_DIR}/python_example)
+  set_tests_properties(python_example PROPERTIES ENVIRONMENT "${RSV_PY_ENV}" TIMEOUT 600)
+endif()
+
 # ThreadSanitizer: the libomp runtime is not annotated (tests/tsan.supp explains).
 if(RSV_TSAN)
   find_library(RSV_ARCHER archer PATHS /usr/lib/llvm-14/lib /usr/lib/llvm-16/lib NO_DEFAULT_PATH)

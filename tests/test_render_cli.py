@@ -43,7 +43,7 @@ bad = [
     (["--step", "-1"], 2, "--step"),
     (["--fov", "0"], 2, "(0, 180)"),
     (["--fov", "180"], 2, "(0, 180)"),
-    (["--eye", "1,1,1", "--look-at", "1,1,1"], 2, "--look-at 1,1,1 is the eye itself: the camera looks nowhere"),
+    (["--eye", "1,1,1", "--look-at", "1,1,1"], 2, "--look-at: the look-at point 1,1,1 is the eye itself: the camera looks nowhere"),
     (["--forward", "0,0,0"], 2, "forward vector is zero"),
     (["--aniso", "1,2,0,2,1,0,0,0,1"], 2, "not positive definite"),
     (["--tf", os.path.join(d, "missing.txt")], 1, "missing.txt: cannot open"),

@@ -4,6 +4,9 @@
 
 #include "rsv.h"
 
+/* The most steps a typical feature is said to span (rsv_suggestion.feature_steps). */
+#define RSV__FEATURE_STEPS_MAX 64.0
+
 /* rsv_dataset_spacing over the probes chosen[0..probes) (dataset indices, ascending; NULL:
  * `probes` spread over the whole dataset, 0 meaning 4000). The neighbours within a layer are
  * every sample of the dataset; those of the next layer only the samples with I >= signal

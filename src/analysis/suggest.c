@@ -18,7 +18,6 @@
 #define LARGE_SET ((size_t)1 << 24)     /* samples above which 1000 probes are enough */
 #define BOUNDS_TAIL 0.005               /* robust bounds: 0.5 % of the signal cut at each end */
 #define CHORD_SAMPLES ((size_t)1 << 22) /* signal samples the feature size is measured on */
-#define FEATURE_STEPS_MAX 64.0
 
 static double now(void)
 {
@@ -211,7 +210,7 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
     RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
     out->feature_steps = out->step > 0 ? out->feature_size / out->step : 1;
     out->feature_steps = out->feature_steps < 1                   ? 1
-                         : out->feature_steps > FEATURE_STEPS_MAX ? FEATURE_STEPS_MAX
+                         : out->feature_steps > RSV__FEATURE_STEPS_MAX ? RSV__FEATURE_STEPS_MAX
                                                                   : out->feature_steps;
 
     /* 5. the camera frames the signal: its robust bounds, widened by the radius */

@@ -1,4 +1,5 @@
-/* camera_path.c — batch.txt camera keys (conventions §7) and orbits. */
+/* camera_path.c — batch.txt camera keys (conventions §7), orbits, and a render's camera from
+ * what was given (rsv_camera_resolve). */
 #include <ctype.h>
 #include <errno.h>
 #include <math.h>
@@ -190,4 +191,45 @@ void rsv_camera_orbit_about(const double centre[3], const double axis[3], const 
         eye[a] = centre[a] + v[a] * c + kxv[a] * s + k[a] * kv * (1 - c);
         forward[a] = centre[a] - eye[a];
     }
+}
+
+static int finite3(const double *v)
+{
+    return !v || (isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]));
+}
+
+rsv_status rsv_camera_resolve(const double lo[3], const double hi[3], double fov_deg, int width,
+                              int height, const double *eye, const double *forward,
+                              const double *look_at, double eye_out[3], double forward_out[3],
+                              char *error, size_t size)
+{
+    const char *bad = forward && look_at ? "give a forward vector or a look-at point, not both"
+                      : !finite3(eye) || !finite3(forward) || !finite3(look_at)
+                          ? "the eye, forward and look-at vectors must be finite"
+                      : !(fov_deg > 0 && fov_deg < 180)
+                          ? "the field of view must be in (0, 180) degrees"
+                          : NULL;
+    if (bad) {
+        if (error && size)
+            snprintf(error, size, "%s", bad);
+        return RSV_ERR_ARGUMENT;
+    }
+    double e[3], f[3];
+    rsv_default_camera(lo, hi, fov_deg, width, height, e, f);
+    if (eye)
+        memcpy(e, eye, sizeof e);
+    for (int a = 0; a < 3; a++)
+        f[a] = forward ? forward[a] : (look_at ? look_at[a] : 0.5 * (lo[a] + hi[a])) - e[a];
+    if (f[0] == 0 && f[1] == 0 && f[2] == 0) {
+        const double *at = look_at ? look_at : e;
+        if (error && size && forward)
+            snprintf(error, size, "the forward vector is zero: the camera looks nowhere");
+        else if (error && size)
+            snprintf(error, size, "%s %g,%g,%g is the eye itself: the camera looks nowhere",
+                     look_at ? "the look-at point" : "the data's centre", at[0], at[1], at[2]);
+        return RSV_ERR_ARGUMENT;
+    }
+    memcpy(eye_out, e, sizeof e);
+    memcpy(forward_out, f, sizeof f);
+    return RSV_OK;
 }

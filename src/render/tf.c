@@ -294,3 +294,16 @@ rsv_status rsv_tf_save(rsv_tf *tf, const char *path)
     snprintf(backup, sizeof backup, "%s~", path);
     return rsv__temp_commit_with_backup(&tf->err, tmp, path, backup);
 }
+
+rsv_status rsv_tf_set_colormap_counts(rsv_tf *tf, const char *name, double low, double high,
+                                      double steps, double i_max)
+{
+    rsv__error_clear(&tf->err);
+    const double s_low = rsv_normalised_intensity(low, i_max);
+    const double s_high = high >= i_max ? 1
+                                        : rsv_normalised_intensity(high, i_max); /* not 1-1e-16 */
+    RSV__FAIL_IF(!(s_low < s_high), &tf->err, RSV_ERR_EMPTY,
+                 "%g,%g: on the log scale of conventions §4 (I_max %g) the range is empty", low,
+                 high, i_max);
+    return rsv_tf_set_colormap_range(tf, name, s_low, s_high, steps);
+}

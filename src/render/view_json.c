@@ -156,3 +156,28 @@ rsv_status rsv_renderer_set_view_note(rsv_renderer *r, const char *json)
     r->view_note = copy;
     return RSV_OK;
 }
+
+rsv_status rsv_renderer_note_inputs(rsv_renderer *r, const rsv_dataset *ds,
+                                    const struct rsv_settings *s, const char *colormap,
+                                    const double tf_range[3])
+{
+    cJSON *o = cJSON_CreateObject();
+    RSV__FAIL_IF(!o, &r->err, RSV_ERR_NOMEM, "out of memory for the view note");
+    add_num(o, "threshold", s->load.threshold);
+    if (s->median) {
+        cJSON *m = cJSON_AddObjectToObject(o, "median");
+        add_num(m, "radius", s->median_radius);
+        add_num(m, "sigma", s->median_sigma);
+    }
+    if (colormap) {
+        cJSON_AddStringToObject(o, "colormap", colormap);
+        add_vec(o, "tf_range", tf_range, 3);
+    }
+    cJSON_AddStringToObject(o, "input", rsv_dataset_source(ds));
+    char *text = cJSON_PrintUnformatted(o);
+    cJSON_Delete(o);
+    RSV__FAIL_IF(!text, &r->err, RSV_ERR_NOMEM, "out of memory for the view note");
+    rsv_status st = rsv_renderer_set_view_note(r, text);
+    cJSON_free(text);
+    return st;
+}

@@ -1,0 +1,373 @@
+"""rsv — reciprocal space maps rendered from their samples, in Python.
+
+numpy arrays (or an RSV-readable file) in; images, field values and slices out. The package is
+a thin layer over librsv (the C library behind the ``rsv`` tool): the same loaders, the same
+settings chosen from the data, the same images, byte for byte::
+
+    import rsv
+    samples = rsv.Samples(qx, qy, qz, intensity)      # numpy arrays of any shape
+    rsv.render(samples, size=(512, 512))              # shows in a notebook
+
+docs/python.md describes every function and setting.
+"""
+
+import json as _json
+import os as _os
+import sys as _sys
+
+import numpy as _np
+
+from . import _rsv
+from ._rsv import (ArgumentError, EmptyError, Error, FileError, FormatError,  # noqa: F401
+                   OutOfMemory)
+
+__all__ = ["Samples", "load", "suggest", "Field", "Renderer", "Image", "render", "probe",
+           "slice", "colormaps", "version", "Error", "ArgumentError", "FileError",
+           "FormatError", "EmptyError", "OutOfMemory"]
+
+__version__ = _rsv.version()
+
+
+def version():
+    """The library's version, e.g. "0.3.0"."""
+    return _rsv.version()
+
+
+def colormaps():
+    """The named colormaps (``colormap=``), viridis first."""
+    return _rsv.colormaps()
+
+
+# ---- samples ---------------------------------------------------------------------------------
+
+def _column(a, what, n):
+    a = _np.asarray(a)
+    if a.dtype.kind not in "fiu" or a.dtype.kind == "b":
+        raise ArgumentError(f"{what}: needs real numbers, not {a.dtype}")
+    if a.size != n:
+        raise ArgumentError(f"{what}: {a.size} values where {n} were given for qx "
+                            f"(shapes {a.shape})")
+    return a.reshape(-1)  # a view where the layout allows
+
+
+class Samples:
+    """The kept samples (Qx, Qy, Qz, I) that RSV renders, in 1/angstrom.
+
+    ``Samples(qx, qy, qz, intensity, frame=None, threshold=None)`` takes numpy arrays (or
+    anything numpy reads) of one size and any shapes: xrayutilities returns 2-D and 3-D Q
+    arrays, which are raveled. Float32 arrays that are contiguous, finite and not thresholded
+    are shared without a copy (``.shared`` says so; keep them unchanged while the samples
+    live); anything else is copied once, non-finite samples dropped and counted, ``frame``
+    (integers, one per sample) kept. ``threshold`` drops samples with I < threshold and, as
+    the CLI's --threshold does, stops renders from choosing a threshold of their own.
+
+    ``rsv.load(path)`` reads a file instead. ``len()``, ``.bounds``, ``.info()``.
+    """
+
+    def __init__(self, qx, qy, qz, intensity, frame=None, threshold=None):
+        qx_arr = _np.asarray(qx)
+        n = qx_arr.size
+        cols = [_column(a, w, n) for a, w in
+                ((qx_arr, "qx"), (qy, "qy"), (qz, "qz"), (intensity, "intensity"))]
+        fr = None
+        if frame is not None:
+            fr = _np.asarray(frame)
+            if fr.dtype.kind not in "iu":
+                raise ArgumentError(f"frame: needs integers, not {fr.dtype}")
+            fr = _column(fr, "frame", n)
+            if fr.size and (fr.min() < -2**31 or fr.max() >= 2**31):
+                raise ArgumentError("frame: values outside 32-bit integers")
+            fr = _np.ascontiguousarray(fr, dtype=_np.int32)
+        self._ds = _rsv.Dataset(threshold=threshold)
+        shareable = (fr is None and threshold is None and
+                     all(c.dtype == _np.float32 and c.flags.c_contiguous for c in cols) and
+                     all(_np.isfinite(c).all() for c in cols))
+        if shareable:
+            self._ds.share(*cols)
+        else:
+            self._ds.append(*[_np.ascontiguousarray(c, dtype=_np.float64) for c in cols], fr)
+
+    @classmethod
+    def _wrap(cls, ds):
+        s = cls.__new__(cls)
+        s._ds = ds
+        return s
+
+    def __len__(self):
+        return len(self._ds)
+
+    def __repr__(self):
+        lo, hi = self.bounds
+        return (f"<rsv.Samples {len(self)} samples from {self.source!r}, "
+                f"Q in [{lo[0]:.4g}, {hi[0]:.4g}] x [{lo[1]:.4g}, {hi[1]:.4g}] x "
+                f"[{lo[2]:.4g}, {hi[2]:.4g}] {self.units}>")
+
+    @property
+    def bounds(self):
+        """((qx, qy, qz) lowest, (qx, qy, qz) highest) of the kept samples."""
+        return self._ds.bounds()
+
+    @property
+    def intensity_range(self):
+        """(smallest, largest) kept intensity."""
+        return self._ds.intensity_range()
+
+    @property
+    def source(self):
+        """Where the samples came from."""
+        return self._ds.source
+
+    @property
+    def units(self):
+        """The units of Q ("1/angstrom")."""
+        return self._ds.units
+
+    @property
+    def shared(self):
+        """True when the samples are the caller's float32 arrays, not a copy."""
+        return self._ds.shared
+
+    @property
+    def threshold(self):
+        """The threshold the samples were filtered with (0: none)."""
+        return self._ds.threshold
+
+    @property
+    def memory(self):
+        """Bytes held for the samples (0 when shared)."""
+        return self._ds.memory
+
+    def info(self, spacing=True, probes=0, threads=0):
+        """What ``rsv info --json`` prints: counts, bounds, intensity statistics, the sample
+        spacing and the settings chosen from the data (``spacing=False``: without the last
+        two, which take the analysis's time)."""
+        return _json.loads(self._ds.info_json(bool(spacing), int(probes), int(threads)))
+
+    def arrays(self):
+        """(qx, qy, qz, intensity): float64 copies of the kept samples."""
+        x, y, z, i, origin = self._ds.columns()
+        return (x.astype(_np.float64) + origin[0], y.astype(_np.float64) + origin[1],
+                z.astype(_np.float64) + origin[2], i.astype(_np.float64))
+
+    def frames(self):
+        """The frame of each kept sample (int32), or None when the input had none."""
+        return self._ds.frames()
+
+    def threshold_at(self, threshold):
+        """New samples: a copy of those with I >= threshold."""
+        return Samples._wrap(self._ds.copy(float(threshold)))
+
+
+def load(path, threshold=None, units=None, columns=None, batch_size=None):
+    """Reads a file as ``rsv`` does: FILE.h5 (NeXus NXdata, a group of qx, qy, qz, intensity
+    datasets, or an (N, 4) dataset), FILE.h5:/path, or text (.csv, .txt, .xyz, .dat).
+    ``threshold`` drops I < threshold while reading (and keeps renders from choosing one);
+    ``units`` "1/angstrom" or "1/nm" whatever the file says; ``columns`` which columns are
+    Qx, Qy, Qz, I ("qx,qy,qz,I" or "0,1,2,5"). Returns Samples."""
+    ds = _rsv.Dataset(threshold=threshold, units=units, columns=columns,
+                      batch_size=batch_size or 0)
+    ds.load(_os.fspath(path))
+    return Samples._wrap(ds)
+
+
+def suggest(samples):
+    """The settings the automatic analysis chooses (docs/suggest.md): background, threshold,
+    radius, step, tf_range (low, high in counts), feature size and steps, the signal's
+    bounds, the spacing where the signal is."""
+    return samples._ds.suggest()
+
+
+def _settings(kw):
+    return {k: v for k, v in kw.items() if v is not None}
+
+
+# ---- fields: probes and slices -------------------------------------------------------------
+
+def _points(points):
+    p = _np.asarray(points, dtype=_np.float64)
+    if p.ndim == 0 or p.shape[-1] != 3:
+        raise ArgumentError(f"points: needs an array of shape (..., 3), not {p.shape}")
+    return _np.ascontiguousarray(p.reshape(-1, 3)), p.shape[:-1]
+
+
+class Field:
+    """The field RSV estimates from the samples (neighbours within r, IDW or kriging), for
+    values at points and on planes. The settings are rsv.render's field settings (radius,
+    interp, aniso, threshold, median, index, ...); those not given are chosen from the data
+    as ``rsv probe`` chooses them. Built once, probed many times."""
+
+    def __init__(self, samples, **settings):
+        self._scene = _rsv.Scene(samples._ds, _settings(settings), False)
+
+    @property
+    def chosen(self):
+        """What was chosen from the data: {"threshold": ..., "radius": ...}."""
+        return self._scene.chosen
+
+    def describe(self):
+        """The settings and the index: radius, threshold, samples, memory, build time."""
+        return self._scene.describe()
+
+    def probe(self, points, empty=_np.nan, neighbours=False):
+        """The field at points (array of shape (..., 3), absolute Q): values of shape (...);
+        where no sample lies within r, ``empty`` (NaN). ``neighbours=True`` also returns the
+        neighbour count of each point."""
+        p, shape = _points(points)
+        v, n = self._scene.probe(p)
+        if empty is not None:
+            v[n == 0] = empty
+        v, n = v.reshape(shape), n.reshape(shape)
+        return (v, n) if neighbours else v
+
+    def slice(self, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False):
+        """The field on the plane patch origin + a u + b v, a and b in [0, 1): an array of
+        shape (height, width) whose [j, i] is at origin + i u / W + j v / H (row 0 at origin:
+        matplotlib's ``imshow(..., origin="lower")`` shows v up). Empty points: ``empty``."""
+        w, h = size
+        vals, n = self._scene.slice(origin, u, v, int(w), int(h))
+        if empty is not None:
+            vals[n == 0] = empty
+        return (vals, n) if neighbours else vals
+
+
+def probe(samples, points, empty=_np.nan, neighbours=False, **settings):
+    """``Field(samples, **settings).probe(points)``: the field at points, shape (..., 3)."""
+    return Field(samples, **settings).probe(points, empty=empty, neighbours=neighbours)
+
+
+def slice(samples, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False, **settings):
+    """``Field(samples, **settings).slice(origin, u, v, size)``: the field on a plane."""
+    return Field(samples, **settings).slice(origin, u, v, size, empty=empty,
+                                            neighbours=neighbours)
+
+
+# ---- images ------------------------------------------------------------------------------------
+
+class Image:
+    """A rendered image: ``np.asarray(img)`` is H x W x 4 uint8 (RGBA; alpha 255 unless
+    ``transparent=True``), ``img.view`` the view that made it (the JSON a PNG of ``rsv
+    render`` carries), ``img.stats`` the render's counts, ``img.save(path)`` the PNG ``rsv
+    render`` writes, byte for byte. A notebook shows it."""
+
+    def __init__(self, rgba, view, stats):
+        self._rgba = rgba
+        self._view = view
+        self.view = _json.loads(view)
+        self.stats = stats
+
+    @property
+    def width(self):
+        return self._rgba.shape[1]
+
+    @property
+    def height(self):
+        return self._rgba.shape[0]
+
+    def __array__(self, dtype=None):
+        return self._rgba if dtype is None else self._rgba.astype(dtype)
+
+    def __repr__(self):
+        return (f"<rsv.Image {self.width}x{self.height}, {self.view.get('mode', '?')}, "
+                f"{self.stats['seconds']:.3f} s>")
+
+    def png(self):
+        """The PNG's bytes (RGB, or RGBA when transparent), with the view in its
+        "rsv:view" chunk."""
+        channels = 4 if self.view.get("transparent") else 3
+        return _rsv.png_encode(self._rgba, channels, self._view)
+
+    def save(self, path):
+        """Writes the PNG to path (through a temporary and a rename)."""
+        _rsv.write_file(_os.fspath(path), self.png())
+
+    def _repr_png_(self):
+        return self.png()
+
+
+def _progress_fn(progress):
+    """The callable the render calls with the fraction done: progress itself, or for True a
+    tqdm bar (a line on stderr without tqdm)."""
+    if progress is None or progress is False:
+        return None, None
+    if callable(progress):
+        return progress, None
+    if progress is not True:
+        raise TypeError(f"progress={progress!r}: needs True, False, None or a callable(fraction)")
+    try:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=100, unit="%", desc="rsv render", leave=False)
+
+        def update(f):
+            bar.update(round(100 * f) - bar.n)
+        return update, bar
+    except ImportError:
+        def update(f):
+            _sys.stderr.write(f"\rrsv render: {100 * f:3.0f}%")
+            if f >= 1:
+                _sys.stderr.write("\n")
+        return update, None
+
+
+class Renderer:
+    """The index, transfer function and renderer of a data set, kept for many views::
+
+        r = rsv.Renderer(samples, size=(512, 512))
+        frames = [r.render(eye=e) for e in orbit]
+
+    Settings as rsv.render's; ``render()`` changes only the camera (eye, forward or look_at,
+    fov; what is not given is resolved as ``rsv render`` does: towards the signal's centre).
+    One render at a time per Renderer."""
+
+    def __init__(self, samples, **settings):
+        self._scene = _rsv.Scene(samples._ds, _settings(settings), True)
+
+    @property
+    def chosen(self):
+        """What was chosen from the data: threshold, radius, tf_range, eye, look_at."""
+        return self._scene.chosen
+
+    @property
+    def camera(self):
+        """{"eye": ..., "forward": ..., "fov": ...} in use."""
+        return self._scene.camera()
+
+    @property
+    def device(self):
+        """Where rays are cast: {"device": "cpu" or "cuda", "name", "note"}."""
+        return self._scene.device
+
+    @property
+    def view(self):
+        """The view the next image records (a dict)."""
+        return _json.loads(self._scene.view())
+
+    def describe(self):
+        """The field's settings and index."""
+        return self._scene.describe()
+
+    def render(self, eye=None, forward=None, look_at=None, fov=None, progress=None):
+        """An Image. Ctrl-C (KeyboardInterrupt) stops the render within a tile's time;
+        ``progress``: a callable(fraction), or True for a tqdm bar. The GIL is released while
+        the rays are cast."""
+        fn, bar = _progress_fn(progress)
+        try:
+            rgba, view, stats = self._scene.render(eye, forward, look_at, fov, fn)
+        finally:
+            if bar is not None:
+                bar.close()
+        return Image(rgba, view, stats)
+
+
+def render(samples, size=None, eye=None, forward=None, look_at=None, fov=None, progress=None,
+           **settings):
+    """Renders the samples as ``rsv render`` does, with the same defaults and the same settings
+    chosen from the data (threshold, radius, transfer function, camera), and returns an Image.
+
+    Settings (None: not given): size=(W, H), eye, forward or look_at, fov, radius, step,
+    interp ("idw1", "idw2", "idw:U", "kriging"), aniso (3x3), threshold, median, tf (a
+    color.txt path, or rows (x, r, g, b, a) with channels 0-255), colormap, tf_range=(low,
+    high[, steps]) in counts, mode ("dvr", "mip", "sum"), skip, opacity_threshold,
+    background, transparent, threads, device ("auto", "cpu", "cuda"), ... (docs/python.md)."""
+    r = Renderer(samples, size=size, eye=eye, forward=forward, look_at=look_at, fov=fov,
+                 **settings)
+    return r.render(progress=progress)
