@@ -8,7 +8,7 @@ TSAN_BUILD ?= build-tsan
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 DEMO_DIR   ?= demo
 
-.PHONY: all deps e2e-deps build demo test test-release test-asan test-tsan fuzz clean
+.PHONY: all deps e2e-deps build install demo test test-release test-asan test-tsan fuzz clean
 
 all: build
 
@@ -22,6 +22,14 @@ e2e-deps: deps
 build: deps
 	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
 	@cmake --build $(BUILD) -j $(JOBS)
+
+# make install [PREFIX=/usr/local]: the rsv tool, librsv, rsv.h and the Python package (where
+# /usr/bin/python3 finds it under PREFIX: lib/python3.X/dist-packages); DESTDIR=... stages it.
+PREFIX ?= /usr/local
+install: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX=$(PREFIX) >/dev/null
+	@cmake --build $(BUILD) -j $(JOBS)
+	@cmake --install $(BUILD)
 
 demo: build
 	@./scripts/demo.sh $(BUILD)/rsv $(DEMO_DIR)

@@ -263,8 +263,10 @@ class Image:
     def height(self):
         return self._rgba.shape[0]
 
-    def __array__(self, dtype=None):
-        return self._rgba if dtype is None else self._rgba.astype(dtype)
+    def __array__(self, dtype=None, copy=None):
+        if dtype is None or _np.dtype(dtype) == self._rgba.dtype:
+            return self._rgba.copy() if copy else self._rgba
+        return self._rgba.astype(dtype)
 
     def __repr__(self):
         return (f"<rsv.Image {self.width}x{self.height}, {self.view.get('mode', '?')}, "
