@@ -256,13 +256,13 @@ if(RSV_PYTHON AND Python3_Development.Module_FOUND AND Python3_NumPy_FOUND)
   add_custom_target(rsv_python_files ALL DEPENDS ${RSV_PY_COPIES})
   add_dependencies(rsv_python rsv_python_files)
   # make install: the package where Debian's /usr/bin/python3 looks (/usr/local/lib/python3.X/dist-packages)
-  execute_process(COMMAND ${Python3_EXECUTABLE} -c
-                  "import sysconfig; print(sysconfig.get_path('platlib', 'posix_local' if 'posix_local' in sysconfig.get_scheme_names() else 'posix_prefix', {'base': '${CMAKE_INSTALL_PREFIX}', 'platbase': '${CMAKE_INSTALL_PREFIX}'}))"
-                  OUTPUT_VARIABLE RSV_PY_INSTALL_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+  # (Debian's python3 reads PREFIX/lib/python3.X/dist-packages for PREFIX /usr/local)
+  set(RSV_PY_INSTALL_DIR
+      lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages) # under the prefix
   install(TARGETS rsv_python LIBRARY DESTINATION ${RSV_PY_INSTALL_DIR}/rsv)
   install(FILES ${RSV_PY_FILES} DESTINATION ${RSV_PY_INSTALL_DIR}/rsv)
   set(RSV_HAVE_PYTHON ON)
-  message(STATUS "RSV Python package: ${RSV_PY_DIR} (installs to ${RSV_PY_INSTALL_DIR}/rsv)")
+  message(STATUS "RSV Python package: ${RSV_PY_DIR} (installs to PREFIX/${RSV_PY_INSTALL_DIR}/rsv)")
 else()
   set(RSV_HAVE_PYTHON OFF)
   message(STATUS "RSV Python package: not built (python3-dev and python3-numpy are needed)")

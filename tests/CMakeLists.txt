@@ -181,11 +181,12 @@ endforeach()
 # preloaded, and leak checking (of a whole interpreter) is left to the C tests.
 if(RSV_HAVE_PYTHON AND NOT RSV_TSAN)
   set(RSV_PY_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "RSV_BIN=$<TARGET_FILE:rsv>"
-      "RSV_SHARED_DATA=${SHARED_DATA}" "RSV_DATA=${PROJECT_SOURCE_DIR}/data" "PYTHONDONTWRITEBYTECODE=1")
+      "RSV_SHARED_DATA=${SHARED_DATA}" "RSV_DATA=${PROJECT_SOURCE_DIR}/data" "PYTHONDONTWRITEBYTECODE=1"
+      "RSV_BUILD_DIR=${CMAKE_BINARY_DIR}")
   if(RSV_SANITIZE)
     execute_process(COMMAND ${CMAKE_C_COMPILER} -print-file-name=libasan.so
                     OUTPUT_VARIABLE RSV_LIBASAN OUTPUT_STRIP_TRAILING_WHITESPACE)
-    list(APPEND RSV_PY_ENV "LD_PRELOAD=${RSV_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0")
+    list(APPEND RSV_PY_ENV "LD_PRELOAD=${RSV_LIBASAN}" "ASAN_OPTIONS=detect_leaks=0" "RSV_SANITIZED=1")
   endif()
   add_test(NAME test_python COMMAND ${PY} -m pytest -q -p no:cacheprovider
            --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest ${CMAKE_CURRENT_SOURCE_DIR}/python)

@@ -281,8 +281,10 @@ def test_no_leak_over_1000_renders():
         one()
     grown = rss_mb() - before
     print(f"RSS grew {grown:.2f} MB over 1,000 renders")
-    # a leaked 64 x 64 image alone would be 16 MB; a leaked field, far more
-    assert grown < 4, f"RSS grew {grown:.1f} MB over 1,000 renders"
+    # a leaked 64 x 64 image alone would be 16 MB; a leaked field, far more. (ASan keeps
+    # freed blocks in quarantine: RSS grows there whatever happens, so it is not measured.)
+    if os.environ.get("RSV_SANITIZED") != "1":
+        assert grown < 4, f"RSS grew {grown:.1f} MB over 1,000 renders"
     assert [sys_refcount(a) for a in (q, i)] == refs
     del s
 
