@@ -451,8 +451,8 @@ RSV_API double rsv_normalised_intensity(double v, double i_max);
  * intensity is i_max, through rsv_normalised_intensity (high >= i_max is s = 1). What
  * --tf-range LOW,HIGH,STEPS sets. RSV_ERR_EMPTY when the range is empty on that log scale
  * (e.g. high <= 1 count, or low >= high), RSV_ERR_ARGUMENT as rsv_tf_set_colormap_range. */
-RSV_API rsv_status rsv_tf_set_colormap_counts(rsv_tf *tf, const char *name, double low,
-                                              double high, double steps, double i_max);
+RSV_API rsv_status rsv_tf_set_colormap_counts(rsv_tf *tf, const char *name, double low, double high,
+                                              double steps, double i_max);
 
 /* Sets n control points: x[k] strictly increasing in [0, 1], rgba[k] channels in [0, 1]. */
 RSV_API rsv_status rsv_tf_set_points(rsv_tf *tf, int n, const double *x, const double (*rgba)[4]);

@@ -1,5 +1,5 @@
 #!/bin/sh
-# check-format.sh — the C sources against .clang-format (clang-format 14): src/, cli/,
+# check-format.sh — the C sources against .clang-format (clang-format 14): src/, cli/, python/src/,
 # include/ (.c, .h, .cu) and the tests' C files. Exit 0 when clang-format would change
 # nothing; otherwise its warnings (file:line:col) and exit 1. Changes no file.
 #   scripts/check-format.sh            check
@@ -8,7 +8,7 @@
 cd "$(dirname "$0")/.." || exit 2
 CF=${CLANG_FORMAT:-$(command -v clang-format-14 || command -v clang-format)}
 [ -n "$CF" ] || { echo "check-format: no clang-format found" >&2; exit 2; }
-FILES=$(find src cli include -name '*.c' -o -name '*.h' -o -name '*.cu' | sort;
+FILES=$(find src cli include python/src -name '*.c' -o -name '*.h' -o -name '*.cu' | sort;
         ls tests/*.c tests/support/*.c tests/fuzz/*.c 2>/dev/null)
 if [ "$1" = "--count" ]; then
     total=0

@@ -14,8 +14,9 @@ rsv_status rsv_settings_choose(rsv_settings *s, const rsv_suggestion *g, unsigne
         *chosen = 0;
     if (!s->radius_set && !(g && g->radius > 0 && isfinite(g->radius))) {
         if (error && size)
-            snprintf(error, size, "cannot estimate a radius from the data (too few samples, or "
-                                  "none apart)");
+            snprintf(error, size,
+                     "cannot estimate a radius from the data (too few samples, or "
+                     "none apart)");
         return RSV_ERR_ARGUMENT;
     }
     if (g && !s->threshold_set && g->threshold > s->load.threshold) {

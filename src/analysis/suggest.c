@@ -209,9 +209,9 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
      * whether features are a few steps across (sparse spots) or hundreds (a dense peak) */
     RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
     out->feature_steps = out->step > 0 ? out->feature_size / out->step : 1;
-    out->feature_steps = out->feature_steps < 1                   ? 1
+    out->feature_steps = out->feature_steps < 1                        ? 1
                          : out->feature_steps > RSV__FEATURE_STEPS_MAX ? RSV__FEATURE_STEPS_MAX
-                                                                  : out->feature_steps;
+                                                                       : out->feature_steps;
 
     /* 5. the camera frames the signal: its robust bounds, widened by the radius */
     const size_t sstride = (signal + EXAMINED_MAX - 1) / EXAMINED_MAX;
