@@ -156,3 +156,17 @@ def test_load_errors(tmp_path):
     notes.write_text("# qx qy qz I\n0 0 0 1\n")
     with pytest.raises(rsv.EmptyError):
         rsv.render(rsv.load(notes, threshold=5))
+
+
+def test_shared_arrays_kept_alive_and_module_facts():
+    qx, qy, qz, i = (a.astype(np.float32) for a in scan(2000))
+    s = rsv.Samples(qx, qy, qz, i)
+    want = s.arrays()
+    del qx, qy, qz, i  # the samples hold the arrays: nothing dangles
+    for a, b in zip(want, s.arrays()):
+        np.testing.assert_array_equal(a, b)
+    img = rsv.render(s, size=(32, 32), radius=0.2)
+    assert np.asarray(img)[..., :3].max() > 0
+    assert rsv.colormaps()[0] == "viridis" and "magma" in rsv.colormaps()
+    assert rsv.version() == rsv.__version__ and rsv.version().count(".") == 2
+    assert "Samples" in repr(s) and str(len(s)) in repr(s)
