@@ -76,7 +76,6 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(OpenMP REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
-pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
@@ -169,6 +168,15 @@ add_custom_command(
 # or gpu_none.c; the tests also link the objects with a host emulation of the CUDA one
 # (tests/gpu_mock).
 add_library(rsv_objects OBJECT ${RSV_SOURCES})
+# glibc's vector math (libmvec) for kriging's exponentials, where the CPU is x86-64
+include(CheckLibraryExists)
+check_library_exists(mvec _ZGVbN2v_exp "" RSV_HAVE_LIBMVEC)
+if(RSV_HAVE_LIBMVEC AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_compile_definitions(rsv_objects PRIVATE RSV_HAVE_LIBMVEC=1)
+  set(RSV_MVEC mvec)
+endif()
+# kriging's exponents: sqrt without errno (never read), so that the loop vectorises
+set_source_files_properties(src/interp/kriging.c PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 if(RSV_HAVE_CUDA)
   add_library(rsv_gpu_backend OBJECT src/gpu/cuda.cu)
   # every warning an error, as for the C code; the scene's functions are checked by both
@@ -186,10 +194,10 @@ foreach(t rsv_objects rsv_gpu_backend)
   target_compile_definitions(${t} PRIVATE RSV_BUILDING_LIBRARY ${HDF5_C_DEFINITIONS})
   target_include_directories(${t} PUBLIC include PRIVATE ${HDF5_C_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/src/server)
 endforeach()
-target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads)
+target_link_libraries(rsv_objects PUBLIC OpenMP::OpenMP_C PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads)
 set(RSV_OBJECT_FILES $<TARGET_OBJECTS:rsv_objects> $<TARGET_OBJECTS:rsv_gpu_backend>)
 
-set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::LAPACKE PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads OpenMP::OpenMP_C m)
+set(RSV_LINK_LIBS ${HDF5_C_LIBRARIES} PkgConfig::CAIRO PkgConfig::MHD PkgConfig::CJSON PNG::PNG Threads::Threads OpenMP::OpenMP_C ${RSV_MVEC} m)
 set(RSV_HOST_LINK_LIBS ${RSV_LINK_LIBS}) # (for the tests' emulated GPU: no CUDA runtime)
 if(RSV_HAVE_CUDA)
   # the static runtime: librsv needs no libcudart at run time, and finds the driver itself

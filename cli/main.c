@@ -3,7 +3,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include "commands.h"
@@ -77,24 +76,8 @@ static void on_crash(int sig)
 }
 #endif
 
-/* OpenBLAS (Debian's pthread build) starts a thread per core as it loads, and each spins
- * until it can map a 128 MiB buffer: under an address-space limit (ulimit -v) that may never
- * succeed, and the process then hangs at exit. RSV's kriging solves are small, one per point
- * on RSV's own threads, so BLAS threads gain nothing: with such a limit set, rsv runs itself
- * again once with OPENBLAS_NUM_THREADS=1 (which makes OpenBLAS start none). */
-static void blas_single_threaded_under_limit(char **argv)
-{
-    struct rlimit rl;
-    if (getenv("OPENBLAS_NUM_THREADS") || getrlimit(RLIMIT_AS, &rl) != 0 ||
-        rl.rlim_cur == RLIM_INFINITY)
-        return;
-    if (setenv("OPENBLAS_NUM_THREADS", "1", 1) == 0)
-        execv("/proc/self/exe", argv); /* returns only on failure: go on as we are */
-}
-
 int main(int argc, char **argv)
 {
-    blas_single_threaded_under_limit(argv);
     const int fatal[] = {SIGINT, SIGTERM, SIGHUP, SIGXFSZ};
     for (int k = 0; k < 4; k++) { /* signals ignored by whoever started us stay ignored */
         struct sigaction old;

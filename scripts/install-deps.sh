@@ -14,7 +14,6 @@ packages=(
   chromium                              # the viewer's end-to-end test (headless, Playwright)
   libpng-dev                            # PNG output
   libcairo2-dev fonts-dejavu-core       # figure annotation (axes, colour bars, labels)
-  liblapacke-dev libopenblas-dev        # kriging solves
   ffmpeg                                # rsv movie (H.264 MP4)
   python3 python3-numpy python3-h5py python3-scipy  # independent references in tests
   python3-dev python3-setuptools python3-pytest   # the Python package (python/) and its tests

@@ -6,10 +6,10 @@
  * pointers address device memory when the CUDA backend runs it and host memory when the
  * host runs it (scene.c), so the tests run on the CPU the code the GPU runs. The functions
  * follow rsv__march and rsv__estimate step by step: the same candidates in the same order,
- * the same exact test, weights, skipping lattice and compositing (src/ray/). Only
- * kriging's solve differs: a Cholesky factorisation of the covariance form in double
- * instead of LAPACK's symmetric indefinite solver (the same weights, up to rounding), with
- * at most RSV__GPU_KRIGING_MAX neighbours.
+ * the same exact test, weights, skipping lattice and compositing (src/ray/), and kriging's
+ * system and solve (estimate.h: the covariance form, a Cholesky factorisation in double),
+ * with at most RSV__GPU_KRIGING_MAX neighbours kept by insertion (the CPU sorts: the same
+ * K) and exp() one at a time (the CPU takes libmvec's two at a time: a few ulp apart).
  *
  * Nothing here allocates, calls back or touches global state. */
 #ifndef RSV_GPU_SCENE_H
@@ -157,7 +157,7 @@ RSV_HD static inline int rsv__scene_krige(const rsv__scene *sc, const rsv__knn *
         pz[i] = ix->z[k->idx[i]];
         v[i] = ix->v[k->idx[i]];
     }
-    rsv__kriging_system(&sc->in, RSV__KRIGING_COVARIANCE, m, px, py, pz, q, L, 0, x);
+    rsv__kriging_system(&sc->in, m, px, py, pz, q, L, x);
     return rsv__kriging_solve_covariance(m, L, x, y, v, value);
 }
 

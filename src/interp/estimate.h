@@ -52,21 +52,6 @@ RSV_HD static inline double rsv__idw_weight(const rsv__interp *in, double d2, do
     }
 }
 
-/* The exponential variogram of conventions §3, gamma(h) = 1 - exp(-h / R), for an offset d. */
-RSV_HD static inline double rsv__variogram(const rsv__interp *in, double dx, double dy, double dz)
-{
-    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
-    return 1 - exp(-sqrt(h2) / in->variogram_r);
-}
-
-/* The covariance of that model, C(h) = 1 - gamma(h) = exp(-h / R), computed directly (1 -
- * gamma would cancel where h << R). */
-RSV_HD static inline double rsv__covariance(const rsv__interp *in, double dx, double dy, double dz)
-{
-    double h2 = in->anisotropic ? rsv__aniso2(in->a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
-    return exp(-sqrt(h2) / in->variogram_r);
-}
-
 /* The float pre-filter's bound: (r + margin)^2, the margin covering the rounding of the
  * float differences (a few float ulps of the largest coordinate in play). A candidate
  * whose float squared distance is not below it is certainly farther than r. */
@@ -196,84 +181,104 @@ RSV_HD static inline void rsv__knn_insert(rsv__knn *k, int k_max, double d2, uin
     k->idx[pos] = idx;
 }
 
-/* Where entry (i, j), i >= j, of a system's lower triangle is stored: column-major with
- * leading dimension lda (LAPACK's layout), or packed by rows when lda is 0. */
-RSV_HD static inline size_t rsv__lower_at(size_t lda, size_t i, size_t j)
+/* The exponents of kriging's covariance C(h) = 1 - gamma(h) = exp(-h / R) (computed directly:
+ * 1 - gamma would cancel where h << R) for the m neighbours at (px, py, pz) and the point q:
+ * A packed by rows (entry (i, j), i >= j, at i (i + 1) / 2 + j) gets -h(p_i - p_j) / R, its
+ * diagonal 0; rhs[j] gets -h(p_j - q) / R. Row by row, so that the inner loop runs over
+ * contiguous entries (the CPU's compiler vectorises it). */
+RSV_HD static inline void rsv__kriging_exponents(const rsv__interp *in, int m, const double *px,
+                                                 const double *py, const double *pz,
+                                                 const double q[3], double *A, double *rhs)
 {
-    return lda ? j * lda + i : i * (i + 1) / 2 + j;
+    const double inv_r = 1 / in->variogram_r;
+    const double *a = in->a;
+    for (int i = 0; i < m; i++) {
+        double *ai = &A[i * (i + 1) / 2];
+        const double xi = px[i], yi = py[i], zi = pz[i];
+        if (in->anisotropic) /* two loops, each without a branch: both vectorise */
+            for (int j = 0; j < i; j++) {
+                const double dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
+                ai[j] = -sqrt(rsv__aniso2(a, dx, dy, dz)) * inv_r;
+            }
+        else
+            for (int j = 0; j < i; j++) {
+                const double dx = xi - px[j], dy = yi - py[j], dz = zi - pz[j];
+                ai[j] = -sqrt(dx * dx + dy * dy + dz * dz) * inv_r;
+            }
+        ai[i] = 0;
+        const double dx = xi - q[0], dy = yi - q[1], dz = zi - q[2];
+        const double h2 =
+            in->anisotropic ? rsv__aniso2(a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
+        rhs[i] = -sqrt(h2) * inv_r;
+    }
 }
 
-enum { RSV__KRIGING_GAMMA = 0, RSV__KRIGING_COVARIANCE = 1 };
-
-/* The model entries of kriging's system for the m neighbours at (px, py, pz) and the point
- * q: A's lower triangle (entry (i, j): the model of p_i - p_j; the diagonal its value at 0)
- * and rhs (entry j: the model of p_j - q). form RSV__KRIGING_GAMMA gives conventions §3's
- * variogram gamma (the CPU's bordered system: the caller adds the row of ones);
- * RSV__KRIGING_COVARIANCE gives C = 1 - gamma computed directly (the GPU's positive definite
- * form). */
-RSV_HD static inline void rsv__kriging_system(const rsv__interp *in, int form, int m,
-                                              const double *px, const double *py, const double *pz,
-                                              const double q[3], double *A, size_t lda, double *rhs)
+/* Kriging's system in covariance form (positive definite): C packed by rows and c0 in rhs,
+ * the exponentials of rsv__kriging_exponents (the GPU's; the CPU takes them four at a time,
+ * kriging.c). */
+RSV_HD static inline void rsv__kriging_system(const rsv__interp *in, int m, const double *px,
+                                              const double *py, const double *pz, const double q[3],
+                                              double *A, double *rhs)
 {
-    for (int j = 0; j < m; j++) {
-        A[rsv__lower_at(lda, (size_t)j, (size_t)j)] = form == RSV__KRIGING_COVARIANCE ? 1.0 : 0.0;
-        for (int i = j + 1; i < m; i++) {
-            const double dx = px[i] - px[j], dy = py[i] - py[j], dz = pz[i] - pz[j];
-            A[rsv__lower_at(lda, (size_t)i, (size_t)j)] = form == RSV__KRIGING_COVARIANCE
-                                                              ? rsv__covariance(in, dx, dy, dz)
-                                                              : rsv__variogram(in, dx, dy, dz);
-        }
-        const double dx = px[j] - q[0], dy = py[j] - q[1], dz = pz[j] - q[2];
-        rhs[j] = form == RSV__KRIGING_COVARIANCE ? rsv__covariance(in, dx, dy, dz)
-                                                 : rsv__variogram(in, dx, dy, dz);
-    }
+    rsv__kriging_exponents(in, m, px, py, pz, q, A, rhs);
+    for (int e = 0; e < m * (m + 1) / 2; e++)
+        A[e] = exp(A[e]);
+    for (int j = 0; j < m; j++)
+        rhs[j] = exp(rhs[j]);
 }
 
 /* Solves the covariance form of m neighbours (intensities v) in double, as the GPU does:
- * with C packed by rows (rsv__kriging_system, lda 0) and x = c0 on entry, C x = c0 and
+ * with C packed by rows (rsv__kriging_system) and x = c0 on entry, C x = c0 and
  * C y = 1 by a Cholesky factorisation in place, then lambda = x - mu y with
  * mu = (1.x - 1) / 1.y: the weights of conventions §3's system [Gamma 1; 1^T 0]. y is scratch of
- * m entries. Returns 0 when C is singular (duplicate positions) or the value is not finite:
- * the caller uses IDW over the same neighbours, as the CPU does. */
+ * m entries (the factorisation's column k first). Returns 0 when C is singular (duplicate positions) or the value is not finite:
+ * the caller uses IDW over the same neighbours, as the CPU does. The factorisation and the
+ * substitutions are right-looking (each step updates what is left of the matrix or the
+ * right-hand sides): independent multiply-subtracts, not the long chains of dot products of
+ * the row-by-row form, which left the CPU waiting on each subtraction (issue #24). */
 RSV_HD static inline int rsv__kriging_solve_covariance(int m, double *L, double *x, double *y,
                                                        const double *v, double *value)
 {
+    for (int k = 0; k < m; k++) { /* Cholesky, column by column: L L^T = C */
+        double *lk = &L[k * (k + 1) / 2];
+        if (!(lk[k] > 1e-12)) /* the diagonal is 1: a pivot this small is a singular C */
+            return 0;
+        const double pivot = sqrt(lk[k]);
+        lk[k] = pivot;
+        for (int i = k + 1; i < m; i++) { /* column k, also into y (contiguous) */
+            double *lik = &L[i * (i + 1) / 2 + k];
+            *lik /= pivot;
+            y[i] = *lik;
+        }
+        for (int i = k + 1; i < m; i++) { /* the trailing matrix, row i: C_ij -= L_ik L_jk */
+            double *li = &L[i * (i + 1) / 2];
+            const double lik = y[i];
+            for (int j = k + 1; j <= i; j++)
+                li[j] -= lik * y[j];
+        }
+    }
     for (int i = 0; i < m; i++)
         y[i] = 1;
-    for (int i = 0; i < m; i++) { /* Cholesky, row by row: L L^T = C */
-        double *li = &L[i * (i + 1) / 2];
-        for (int j = 0; j <= i; j++) {
-            const double *lj = &L[j * (j + 1) / 2];
-            double s = li[j];
-            for (int t = 0; t < j; t++)
-                s -= li[t] * lj[t];
-            if (j < i) {
-                li[j] = s / lj[j];
-            } else {
-                if (!(s > 1e-12)) /* the diagonal is 1: a pivot this small is a singular C */
-                    return 0;
-                li[i] = sqrt(s);
-            }
+    for (int t = 0; t < m; t++) { /* forward: L u = b, both right-hand sides */
+        const double pivot = L[t * (t + 1) / 2 + t];
+        const double xt = x[t] / pivot, yt = y[t] / pivot;
+        x[t] = xt;
+        y[t] = yt;
+        for (int i = t + 1; i < m; i++) {
+            const double lit = L[i * (i + 1) / 2 + t];
+            x[i] -= lit * xt;
+            y[i] -= lit * yt;
         }
-    }
-    for (int i = 0; i < m; i++) { /* forward: L u = b, both right-hand sides */
-        const double *li = &L[i * (i + 1) / 2];
-        double sx = x[i], sy = y[i];
-        for (int t = 0; t < i; t++) {
-            sx -= li[t] * x[t];
-            sy -= li[t] * y[t];
-        }
-        x[i] = sx / li[i];
-        y[i] = sy / li[i];
     }
     for (int i = m - 1; i >= 0; i--) { /* backward: L^T w = u */
-        double sx = x[i], sy = y[i];
-        for (int t = i + 1; t < m; t++) {
-            sx -= L[t * (t + 1) / 2 + i] * x[t];
-            sy -= L[t * (t + 1) / 2 + i] * y[t];
+        const double *li = &L[i * (i + 1) / 2];
+        const double xi = x[i] / li[i], yi = y[i] / li[i];
+        x[i] = xi;
+        y[i] = yi;
+        for (int t = 0; t < i; t++) {
+            x[t] -= li[t] * xi;
+            y[t] -= li[t] * yi;
         }
-        x[i] = sx / L[i * (i + 1) / 2 + i];
-        y[i] = sy / L[i * (i + 1) / 2 + i];
     }
     double sum_x = 0, sum_y = 0;
     for (int i = 0; i < m; i++) {

@@ -21,8 +21,6 @@ void rsv__scratch_free(rsv__scratch *s)
     free(s->v);
     free(s->order);
     free(s->matrix);
-    free(s->rhs);
-    free(s->pivots);
     free(s->keep);
     memset(s, 0, sizeof *s);
 }

@@ -1,5 +1,5 @@
 /* interp.h — the CPU's field estimate at one point (conventions §3) over an index: the candidate
- * loops, the per-thread scratch, kriging's LAPACK solve (internal). The per-point math they
+ * loops, the per-thread scratch, kriging's solve (internal). The per-point math they
  * share with the GPU and the image-order path is estimate.h. */
 #ifndef RSV_INTERP_H
 #define RSV_INTERP_H
@@ -32,8 +32,7 @@ typedef struct rsv__scratch {
     double *d2, *px, *py, *pz, *v;
     uint32_t *order;
     size_t matrix_capacity;
-    double *matrix, *rhs;
-    int *pivots;
+    double *matrix; /* kriging's packed factor and right-hand sides */
     void *keep; /* kriging's nearest-K selection */
     size_t keep_capacity;
     uint64_t tested, within; /* candidates tested against r, and those within r */

@@ -1,12 +1,34 @@
 /* kriging.c — ordinary kriging (conventions §3): gamma(h) = 1 - exp(-h / R) with h the
- * anisotropic distance; [Gamma 1; 1^T 0][lambda; mu] = [gamma_0; 1], solved in double with
- * LAPACK's symmetric indefinite solver (the Lagrange row makes the system indefinite). */
-#include <lapacke.h>
+ * anisotropic distance; the weights of [Gamma 1; 1^T 0][lambda; mu] = [gamma_0; 1], from the
+ * positive definite covariance form C = 1 - Gamma solved by a Cholesky factorisation in
+ * double: estimate.h's system and solve, the very code the GPU runs. Against LAPACK's symmetric
+ * indefinite solver of the bordered system (dsytrf/dsytrs, before issue #24), whose calls
+ * cost more than the arithmetic on systems of ~15 to 64 unknowns: kriging's rays 1.6x
+ * faster, the same images (bench/RESULTS.md). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "interp.h"
+
+#if RSV_HAVE_LIBMVEC
+#include <emmintrin.h>
+/* glibc's vector exp (libmvec, SSE4 or SSE2 chosen at load time): two at a time, within 4
+ * ulp of exp() (glibc's manual), against ~40 cycles a call for the scalar one. */
+__m128d _ZGVbN2v_exp(__m128d x);
+#endif
+
+/* e[i] = exp(e[i]) for i < n. */
+static void exp_all(double *e, size_t n)
+{
+    size_t i = 0;
+#if RSV_HAVE_LIBMVEC
+    for (; i + 2 <= n; i += 2)
+        _mm_storeu_pd(e + i, _ZGVbN2v_exp(_mm_loadu_pd(e + i)));
+#endif
+    for (; i < n; i++)
+        e[i] = exp(e[i]);
+}
 
 /* Moves the K nearest of the gathered neighbours to the front, in rsv__nearer's order. */
 static int keep_nearest(rsv__scratch *s, size_t count, size_t k)
@@ -73,44 +95,18 @@ int rsv__kriging(const rsv__interp *in, rsv__scratch *s, size_t count, const dou
         if (keep_nearest(s, count, m) != 0)
             return 0;
     }
-    const size_t n = m + 1;
-    if (n * n > s->matrix_capacity) {
-        double *a = realloc(s->matrix, n * n * sizeof *a);
-        if (a)
-            s->matrix = a;
-        double *b = realloc(s->rhs, n * sizeof *b);
-        if (b)
-            s->rhs = b;
-        int *p = realloc(s->pivots, n * sizeof *p);
-        if (p)
-            s->pivots = p;
-        if (!a || !b || !p)
+    /* the packed factor and the two right-hand sides, from the per-thread scratch */
+    const size_t need = m * (m + 1) / 2 + 2 * m;
+    if (need > s->matrix_capacity) {
+        double *a = realloc(s->matrix, need * sizeof *a);
+        if (!a)
             return 0;
-        s->matrix_capacity = n * n;
+        s->matrix = a;
+        s->matrix_capacity = need;
     }
-    double *A = s->matrix, *b = s->rhs;
-    /* column-major; the lower triangle is what LAPACK reads; the Lagrange row of ones */
-    rsv__kriging_system(in, RSV__KRIGING_GAMMA, (int)m, s->px, s->py, s->pz, q, A, n, b);
-    for (size_t j = 0; j < m; j++)
-        A[j * n + m] = 1.0;
-    A[m * n + m] = 0.0;
-    b[m] = 1.0;
-    /* the factorisation and the solve called directly (LAPACKE_dsysv would query and
-     * allocate a workspace and scan for NaNs at every point): with a one-element workspace
-     * dsytrf runs unblocked, the size of these systems */
-    double work[1];
-    lapack_int info = LAPACKE_dsytrf_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, A, (lapack_int)n,
-                                          (lapack_int *)s->pivots, work, 1);
-    if (info == 0)
-        info = LAPACKE_dsytrs_work(LAPACK_COL_MAJOR, 'L', (lapack_int)n, 1, A, (lapack_int)n,
-                                   (const lapack_int *)s->pivots, b, (lapack_int)n);
-    if (info != 0)
-        return 0;
-    double v = 0;
-    for (size_t i = 0; i < m; i++)
-        v += b[i] * s->v[i];
-    if (!isfinite(v))
-        return 0;
-    *value = v;
-    return 1;
+    double *L = s->matrix, *x = L + m * (m + 1) / 2, *y = x + m;
+    /* the system's exponents, then their exponentials four at a time (L and x are one array) */
+    rsv__kriging_exponents(in, (int)m, s->px, s->py, s->pz, q, L, x);
+    exp_all(L, m * (m + 1) / 2 + m);
+    return rsv__kriging_solve_covariance((int)m, L, x, y, s->v, value);
 }
