@@ -11,6 +11,7 @@ settings chosen from the data, the same images, byte for byte::
 docs/python.md describes every function and setting.
 """
 
+import difflib as _difflib
 import json as _json
 import os as _os
 import sys as _sys
@@ -18,12 +19,12 @@ import sys as _sys
 import numpy as _np
 
 from . import _rsv
-from ._rsv import (ArgumentError, EmptyError, Error, FileError, FormatError,  # noqa: F401
-                   OutOfMemory)
+from ._rsv import (ArgumentError, DeviceError, EmptyError, Error, FileError,  # noqa: F401
+                   FormatError, OutOfMemory)
 
 __all__ = ["Samples", "load", "suggest", "Field", "Renderer", "Image", "render", "probe",
            "slice", "colormaps", "version", "Error", "ArgumentError", "FileError",
-           "FormatError", "EmptyError", "OutOfMemory"]
+           "FormatError", "EmptyError", "OutOfMemory", "DeviceError"]
 
 __version__ = _rsv.version()
 
@@ -36,6 +37,70 @@ def version():
 def colormaps():
     """The named colormaps (``colormap=``), viridis first."""
     return _rsv.colormaps()
+
+
+# ---- checks shared by the functions ---------------------------------------------------------
+
+def _number(x, what, allow_none=False, allow_nan=False):
+    """x as a float, or ArgumentError naming `what`."""
+    if x is None and allow_none:
+        return None
+    if isinstance(x, (bool, _np.bool_)) or not isinstance(x, (int, float, _np.integer,
+                                                                 _np.floating)):
+        raise ArgumentError(f"{what}={x!r}: needs a number")
+    x = float(x)
+    if x != x and not allow_nan:
+        raise ArgumentError(f"{what}=nan: needs a number, not NaN")
+    return x
+
+
+def _size(size, what="size"):
+    """(width, height) of whole numbers from 1 to 16384."""
+    try:
+        w, h = size
+    except (TypeError, ValueError):
+        raise ArgumentError(f"{what}={size!r}: needs (width, height)") from None
+    for v in (w, h):
+        if (isinstance(v, (bool, _np.bool_)) or not isinstance(v, (int, _np.integer, float))
+                or v != int(v) or not 1 <= v <= 16384):
+            raise ArgumentError(f"{what}={size!r}: needs (width, height), whole numbers from 1 "
+                                f"to 16384")
+    return int(w), int(h)
+
+
+def _samples(x, what="samples"):
+    """x if it is Samples; a path is loaded (rsv.load); anything else is a TypeError."""
+    if isinstance(x, Samples):
+        return x
+    if isinstance(x, (str, bytes, _os.PathLike)):
+        return load(x)
+    raise TypeError(f"{what}: needs rsv.Samples (rsv.load(path) or rsv.Samples(qx, qy, qz, "
+                    f"intensity)) or a path, not {type(x).__name__}")
+
+
+def _settings(kw, render):
+    """The settings given (None: not given), their names checked."""
+    known = _rsv.setting_names(render)
+    for k in kw:
+        if k not in known:
+            near = _difflib.get_close_matches(k, known, n=1)
+            hint = f"; did you mean '{near[0]}'?" if near else ""
+            if not render and k in _rsv.setting_names(True):
+                raise ArgumentError(f"'{k}' is a render setting: a field (probe, slice) does "
+                                    f"not take it")
+            raise ArgumentError(f"unknown setting '{k}'{hint} (the settings: "
+                                f"{', '.join(known)})")
+    if kw.get("size") is not None:
+        kw = dict(kw, size=_size(kw["size"]))
+    return {k: v for k, v in kw.items() if v is not None}
+
+
+def _empty_error(ds, what):
+    """EmptyError saying why nothing was kept (the library's words for a file)."""
+    r = ds.report()
+    return EmptyError(f"{what}: no sample left after filtering (read {r['read']}: "
+                      f"{r['dropped_threshold']} below threshold {ds.threshold:g}, "
+                      f"{r['dropped_nonfinite']} NaN/Inf)")
 
 
 # ---- samples ---------------------------------------------------------------------------------
@@ -65,10 +130,18 @@ class Samples:
     """
 
     def __init__(self, qx, qy, qz, intensity, frame=None, threshold=None):
+        threshold = _number(threshold, "threshold", allow_none=True)
+        given = (qx, qy, qz, intensity)
         qx_arr = _np.asarray(qx)
         n = qx_arr.size
         cols = [_column(a, w, n) for a, w in
-                ((qx_arr, "qx"), (qy, "qy"), (qz, "qz"), (intensity, "intensity"))]
+                zip(given, ("qx", "qy", "qz", "intensity"))]
+        # masked arrays (a detector's bad pixels): the masked samples are left out
+        masked = [_np.ma.getmaskarray(a).reshape(-1) for a in given if _np.ma.isMaskedArray(a)]
+        keep = None
+        if masked:
+            keep = ~_np.logical_or.reduce(masked)
+            cols = [_np.asarray(_np.ma.getdata(c))[keep] for c in cols]
         fr = None
         if frame is not None:
             fr = _np.asarray(frame)
@@ -77,7 +150,7 @@ class Samples:
             fr = _column(fr, "frame", n)
             if fr.size and (fr.min() < -2**31 or fr.max() >= 2**31):
                 raise ArgumentError("frame: values outside 32-bit integers")
-            fr = _np.ascontiguousarray(fr, dtype=_np.int32)
+            fr = _np.ascontiguousarray(fr if keep is None else fr[keep], dtype=_np.int32)
         self._ds = _rsv.Dataset(threshold=threshold)
         shareable = (fr is None and threshold is None and
                      all(c.dtype == _np.float32 and c.flags.c_contiguous for c in cols) and
@@ -86,6 +159,14 @@ class Samples:
             self._ds.share(*cols)
         else:
             self._ds.append(*[_np.ascontiguousarray(c, dtype=_np.float64) for c in cols], fr)
+        if len(self._ds) == 0:
+            raise _empty_error(self._ds, "Samples")
+
+    def __reduce__(self):
+        """Pickled as the kept samples themselves (float32 offsets, origin, frames)."""
+        x, y, z, i, origin = self._ds.columns()
+        return (_unpickle, (x.copy(), y.copy(), z.copy(), i.copy(), origin, self.frames(),
+                            self.threshold if self._ds.threshold_given else None))
 
     @classmethod
     def _wrap(cls, ds):
@@ -98,7 +179,8 @@ class Samples:
 
     def __repr__(self):
         lo, hi = self.bounds
-        return (f"<rsv.Samples {len(self)} samples from {self.source!r}, "
+        n = len(self)
+        return (f"<rsv.Samples {n} sample{'' if n == 1 else 's'} from {self.source!r}, "
                 f"Q in [{lo[0]:.4g}, {hi[0]:.4g}] x [{lo[1]:.4g}, {hi[1]:.4g}] x "
                 f"[{lo[2]:.4g}, {hi[2]:.4g}] {self.units}>")
 
@@ -155,7 +237,17 @@ class Samples:
 
     def threshold_at(self, threshold):
         """New samples: a copy of those with I >= threshold."""
-        return Samples._wrap(self._ds.copy(float(threshold)))
+        return Samples._wrap(self._ds.copy(_number(threshold, "threshold")))
+
+
+def _unpickle(x, y, z, i, origin, frames, threshold):
+    if frames is None:  # the very floats, shared by the new samples
+        s = Samples.__new__(Samples)
+        s._ds = _rsv.Dataset(threshold=threshold)
+        s._ds.share(x, y, z, i, origin)
+        return s
+    return Samples(x.astype(_np.float64) + origin[0], y.astype(_np.float64) + origin[1],
+                   z.astype(_np.float64) + origin[2], i, frame=frames, threshold=threshold)
 
 
 def load(path, threshold=None, units=None, columns=None, batch_size=None):
@@ -163,28 +255,40 @@ def load(path, threshold=None, units=None, columns=None, batch_size=None):
     datasets, or an (N, 4) dataset), FILE.h5:/path, or text (.csv, .txt, .xyz, .dat).
     ``threshold`` drops I < threshold while reading (and keeps renders from choosing one);
     ``units`` "1/angstrom" or "1/nm" whatever the file says; ``columns`` which columns are
-    Qx, Qy, Qz, I ("qx,qy,qz,I" or "0,1,2,5"). Returns Samples."""
+    Qx, Qy, Qz, I ("qx,qy,qz,I", "0,1,2,5" or a list of 4); ``batch_size`` samples read at a
+    time (default 10,000,000). Returns Samples; EmptyError when none is kept."""
+    threshold = _number(threshold, "threshold", allow_none=True)
+    if columns is not None and not isinstance(columns, str):
+        try:
+            columns = ",".join(str(c) for c in columns)
+        except TypeError:
+            raise ArgumentError(f"columns={columns!r}: needs \"qx,qy,qz,I\" or 4 names or "
+                                f"numbers") from None
+    if batch_size is not None and (isinstance(batch_size, bool) or
+                                   not isinstance(batch_size, (int, _np.integer))):
+        raise ArgumentError(f"batch_size={batch_size!r}: needs a whole number of samples")
     ds = _rsv.Dataset(threshold=threshold, units=units, columns=columns,
                       batch_size=batch_size or 0)
     ds.load(_os.fspath(path))
+    if len(ds) == 0:
+        raise _empty_error(ds, _os.fspath(path) if not isinstance(path, bytes) else path)
     return Samples._wrap(ds)
 
 
 def suggest(samples):
     """The settings the automatic analysis chooses (docs/suggest.md): background, threshold,
     radius, step, tf_range (low, high in counts), feature size and steps, the signal's
-    bounds, the spacing where the signal is."""
-    return samples._ds.suggest()
-
-
-def _settings(kw):
-    return {k: v for k, v in kw.items() if v is not None}
+    bounds, the spacing where the signal is. ``samples``: Samples or a path."""
+    return _samples(samples)._ds.suggest()
 
 
 # ---- fields: probes and slices -------------------------------------------------------------
 
 def _points(points):
-    p = _np.asarray(points, dtype=_np.float64)
+    p = _np.asarray(points)
+    if p.dtype.kind not in "fiu":
+        raise ArgumentError(f"points: needs real numbers, not {p.dtype}")
+    p = p.astype(_np.float64, copy=False)
     if p.ndim == 0 or p.shape[-1] != 3:
         raise ArgumentError(f"points: needs an array of shape (..., 3), not {p.shape}")
     return _np.ascontiguousarray(p.reshape(-1, 3)), p.shape[:-1]
@@ -197,7 +301,7 @@ class Field:
     as ``rsv probe`` chooses them. Built once, probed many times."""
 
     def __init__(self, samples, **settings):
-        self._scene = _rsv.Scene(samples._ds, _settings(settings), False)
+        self._scene = _rsv.Scene(_samples(samples)._ds, _settings(settings, False), False)
 
     @property
     def chosen(self):
@@ -213,6 +317,9 @@ class Field:
         where no sample lies within r, ``empty`` (NaN). ``neighbours=True`` also returns the
         neighbour count of each point."""
         p, shape = _points(points)
+        empty = _number(empty, "empty", allow_none=True, allow_nan=True)
+        if not isinstance(neighbours, (bool, _np.bool_)):
+            raise ArgumentError(f"neighbours={neighbours!r}: needs True or False")
         v, n = self._scene.probe(p)
         if empty is not None:
             v[n == 0] = empty
@@ -222,9 +329,13 @@ class Field:
     def slice(self, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False):
         """The field on the plane patch origin + a u + b v, a and b in [0, 1): an array of
         shape (height, width) whose [j, i] is at origin + i u / W + j v / H (row 0 at origin:
-        matplotlib's ``imshow(..., origin="lower")`` shows v up). Empty points: ``empty``."""
-        w, h = size
-        vals, n = self._scene.slice(origin, u, v, int(w), int(h))
+        matplotlib's ``imshow(..., origin="lower")`` shows v up), size (W, H) 256 x 256 unless
+        given. Empty points: ``empty``."""
+        w, h = _size(size)
+        empty = _number(empty, "empty", allow_none=True, allow_nan=True)
+        if not isinstance(neighbours, (bool, _np.bool_)):
+            raise ArgumentError(f"neighbours={neighbours!r}: needs True or False")
+        vals, n = self._scene.slice(origin, u, v, w, h)
         if empty is not None:
             vals[n == 0] = empty
         return (vals, n) if neighbours else vals
@@ -297,7 +408,8 @@ def _progress_fn(progress):
         raise TypeError(f"progress={progress!r}: needs True, False, None or a callable(fraction)")
     try:
         from tqdm.auto import tqdm
-        bar = tqdm(total=100, unit="%", desc="rsv render", leave=False)
+        bar = tqdm(total=100, desc="rsv render", leave=False,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]")
 
         def update(f):
             bar.update(round(100 * f) - bar.n)
@@ -321,7 +433,7 @@ class Renderer:
     One render at a time per Renderer."""
 
     def __init__(self, samples, **settings):
-        self._scene = _rsv.Scene(samples._ds, _settings(settings), True)
+        self._scene = _rsv.Scene(_samples(samples)._ds, _settings(settings, True), True)
 
     @property
     def chosen(self):

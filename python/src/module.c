@@ -5,7 +5,7 @@
 #include "pyrsv.h"
 
 PyObject *pyrsv_Error, *pyrsv_ArgumentError, *pyrsv_FileError, *pyrsv_FormatError,
-    *pyrsv_EmptyError, *pyrsv_MemoryError;
+    *pyrsv_EmptyError, *pyrsv_MemoryError, *pyrsv_DeviceError;
 
 extern PyTypeObject pyrsv_SceneType;
 
@@ -16,7 +16,8 @@ PyObject *pyrsv_raise(rsv_status status, const char *message)
                      : status == RSV_ERR_FORMAT ? pyrsv_FormatError
                      : status == RSV_ERR_EMPTY  ? pyrsv_EmptyError
                      : status == RSV_ERR_NOMEM  ? pyrsv_MemoryError
-                                                : pyrsv_Error;
+                     : status == RSV_ERR_UNSUPPORTED || status == RSV_ERR_DEVICE ? pyrsv_DeviceError
+                                                                                 : pyrsv_Error;
     PyErr_SetString(type, message && message[0] ? message : rsv_status_string(status));
     return NULL;
 }
@@ -119,7 +120,17 @@ static PyObject *m_write_file(PyObject *self, PyObject *args)
     Py_RETURN_NONE;
 }
 
+static PyObject *m_setting_names(PyObject *self, PyObject *args)
+{
+    (void)self;
+    int render = 1;
+    if (!PyArg_ParseTuple(args, "|p", &render))
+        return NULL;
+    return pyrsv_setting_names(render);
+}
+
 static PyMethodDef methods[] = {
+    {"setting_names", m_setting_names, METH_VARARGS, "The settings' keywords (render: all)."},
     {"version", m_version, METH_NOARGS, "The library's version."},
     {"colormaps", m_colormaps, METH_NOARGS, "The named colormaps."},
     {"cuda_available", m_cuda, METH_NOARGS, "(usable, info): the CUDA backend and its GPU."},
@@ -174,8 +185,12 @@ PyMODINIT_FUNC PyInit__rsv(void)
                                  "No samples (e.g. none left after filtering).");
     pyrsv_MemoryError = new_error(m, "OutOfMemory", PyTuple_Pack(2, pyrsv_Error, PyExc_MemoryError),
                                   "An allocation of the library failed.");
+    pyrsv_DeviceError = new_error(m, "DeviceError",
+                                  PyTuple_Pack(2, pyrsv_Error, PyExc_RuntimeError),
+                                  "A GPU asked for that this build or machine cannot serve, or "
+                                  "that failed.");
     if (!pyrsv_ArgumentError || !pyrsv_FileError || !pyrsv_FormatError || !pyrsv_EmptyError ||
-        !pyrsv_MemoryError)
+        !pyrsv_MemoryError || !pyrsv_DeviceError)
         return NULL;
     if (PyModule_AddObjectRef(m, "Dataset", (PyObject *)&pyrsv_SamplesType) < 0 ||
         PyModule_AddObjectRef(m, "Scene", (PyObject *)&pyrsv_SceneType) < 0)

@@ -19,7 +19,7 @@
 
 /* rsv.Error and its subclasses, created at import. */
 extern PyObject *pyrsv_Error, *pyrsv_ArgumentError, *pyrsv_FileError, *pyrsv_FormatError,
-    *pyrsv_EmptyError, *pyrsv_MemoryError;
+    *pyrsv_EmptyError, *pyrsv_MemoryError, *pyrsv_DeviceError;
 
 /* Raises the exception of status with message; returns NULL. */
 PyObject *pyrsv_raise(rsv_status status, const char *message);
@@ -67,6 +67,9 @@ typedef struct pyrsv_view {
  * ArgumentError naming the key for an unknown key or a bad value and returns -1; 0 if fine.
  * render: 0 refuses the render-only keys. */
 int pyrsv_settings_from_dict(PyObject *kw, int render, rsv_settings *s, pyrsv_view *v);
+
+/* The keywords pyrsv_settings_from_dict reads (render 0: the field's only), as a list. */
+PyObject *pyrsv_setting_names(int render);
 
 /* Reads a 3-vector (any sequence of 3 numbers) into out; -1 with ArgumentError naming `what`. */
 int pyrsv_vec(PyObject *o, int n, const char *what, double *out);

@@ -124,12 +124,15 @@ static PyArrayObject *column(PyObject *o, int type, npy_intp n, const char *what
     return (PyArrayObject *)o;
 }
 
-/* share(x, y, z, intensity): borrows four float32 1-D C-contiguous arrays (kept alive by
- * the dataset): no copy. Every value must be finite. */
+/* share(x, y, z, intensity, origin=None): borrows four float32 1-D C-contiguous arrays (kept
+ * alive by the dataset): no copy; sample i at origin + (x, y, z)[i]. Every value must be
+ * finite. */
 static PyObject *ds_share(pyrsv_samples *s, PyObject *args)
 {
-    PyObject *o[4];
-    if (!ready(s) || !PyArg_ParseTuple(args, "OOOO", &o[0], &o[1], &o[2], &o[3]) || !empty_now(s))
+    PyObject *o[4], *origin_o = Py_None;
+    double origin[3] = {0, 0, 0};
+    if (!ready(s) || !PyArg_ParseTuple(args, "OOOO|O", &o[0], &o[1], &o[2], &o[3], &origin_o) ||
+        !empty_now(s) || (origin_o != Py_None && pyrsv_vec(origin_o, 3, "origin", origin) < 0))
         return NULL;
     static const char *const what[4] = {"qx", "qy", "qz", "intensity"};
     npy_intp n = -1;
@@ -143,7 +146,7 @@ static PyObject *ds_share(pyrsv_samples *s, PyObject *args)
         c[k] = PyArray_DATA((PyArrayObject *)o[k]);
     pyrsv_lock(s->lock);
     PyThreadState *ts = PyEval_SaveThread();
-    const rsv_status st = rsv_dataset_share_f32(s->ds, (size_t)n, NULL, c[0], c[1], c[2], c[3]);
+    const rsv_status st = rsv_dataset_share_f32(s->ds, (size_t)n, origin, c[0], c[1], c[2], c[3]);
     PyEval_RestoreThread(ts);
     if (st == RSV_OK)
         s->owners = PyTuple_Pack(4, o[0], o[1], o[2], o[3]);
@@ -242,7 +245,7 @@ static PyObject *ds_suggest(pyrsv_samples *s, PyObject *args)
         return pyrsv_raise(RSV_ERR_EMPTY, s->sug_error);
     const rsv_spacing *sp = &g->spacing;
     return Py_BuildValue(
-        "{s:d,s:d,s:(dd),s:d,s:n,s:d,s:{s:d,s:d,s:d,s:d,s:s,s:n},s:d,s:d,s:(dd),s:d,s:d,"
+        "{s:d,s:d,s:(dd),s:d,s:n,s:d,s:{s:d,s:d,s:d,s:d,s:s,s:n},s:d,s:d,s:(ddd),s:d,s:d,"
         "s:(NN),s:n,s:d}",
         "background", g->background, "background_sigma", g->background_sigma, "frame_background",
         g->frame_background[0], g->frame_background[1], "threshold", g->threshold, "signal",
@@ -250,9 +253,9 @@ static PyObject *ds_suggest(pyrsv_samples *s, PyObject *args)
         "between_layer", sp->between_layer, "suggested_radius", sp->suggested_radius,
         "suggested_step", sp->suggested_step, "method",
         sp->method == RSV_SPACING_FRAMES ? "frames" : "knn", "probes", (Py_ssize_t)sp->probes,
-        "radius", g->radius, "step", g->step, "tf_range", g->tf_low, g->tf_high, "feature_size",
-        g->feature_size, "feature_steps", g->feature_steps, "signal_bounds", vec3(g->lo),
-        vec3(g->hi), "examined", (Py_ssize_t)g->examined, "seconds", g->seconds);
+        "radius", g->radius, "step", g->step, "tf_range", g->tf_low, g->tf_high, g->feature_steps,
+        "feature_size", g->feature_size, "feature_steps", g->feature_steps, "signal_bounds",
+        vec3(g->lo), vec3(g->hi), "examined", (Py_ssize_t)g->examined, "seconds", g->seconds);
 }
 
 /* info_json(spacing, probes, threads) -> str: what `rsv info --json` prints. */

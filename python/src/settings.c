@@ -41,8 +41,15 @@ static int get_double(PyObject *v, const char *key, double lo, double hi, double
         PyErr_Clear();
         return bad(key, "needs a number", v);
     }
-    if (!(d >= lo && d <= hi)) {
-        PyErr_Format(pyrsv_ArgumentError, "%s=%R: needs a number in [%g, %g]", key, v, lo, hi);
+    if (isnan(d))
+        return bad(key, "needs a number, not NaN", v);
+    if (!(d >= lo && d <= hi)) { /* (PyErr_Format has no %g) */
+        char range[120];
+        if (lo > 0 && lo < 1e-200)
+            snprintf(range, sizeof range, "a number > 0%s", hi < 1e300 ? "" : ", finite");
+        else
+            snprintf(range, sizeof range, "a number in [%g, %g]", lo, hi);
+        PyErr_Format(pyrsv_ArgumentError, "%s=%R: needs %s", key, v, range);
         return -1;
     }
     *out = d;
@@ -243,8 +250,13 @@ static int one(const char *key, PyObject *v, rsv_settings *s, pyrsv_view *w)
         s->resolution_set = 1;
         return 0;
     }
-    if (!strcmp(key, "fov"))
-        return get_double(v, key, 1e-9, 180 - 1e-9, &p->fov_deg);
+    if (!strcmp(key, "fov")) {
+        if (get_double(v, key, -INFINITY, INFINITY, &p->fov_deg))
+            return -1;
+        return p->fov_deg > 0 && p->fov_deg < 180
+                   ? 0
+                   : bad(key, "needs a number in (0, 180) degrees", v);
+    }
     if (!strcmp(key, "step"))
         return get_double(v, key, 1e-300, big, &p->step);
     if (!strcmp(key, "mode")) {
@@ -317,6 +329,8 @@ static int one(const char *key, PyObject *v, rsv_settings *s, pyrsv_view *w)
             PyErr_Clear();
             return bad(key, "needs (low, high) or (low, high, steps), in counts", v);
         }
+        if (!(w->tf_range[0] >= 0 && w->tf_range[0] < w->tf_range[1] && isfinite(w->tf_range[1])))
+            return bad(key, "needs 0 <= low < high, finite (counts)", v);
         if (!(w->tf_range[2] >= 1 && w->tf_range[2] <= 1e6))
             return bad(key, "steps must be 1 to 1e6", v);
         w->tf_range_set = 1;
@@ -324,6 +338,22 @@ static int one(const char *key, PyObject *v, rsv_settings *s, pyrsv_view *w)
     }
     PyErr_Format(pyrsv_ArgumentError, "unknown setting '%s'", key);
     return -1;
+}
+
+PyObject *pyrsv_setting_names(int render)
+{
+    PyObject *t = PyList_New(0);
+    for (int pass = 0; t && pass < 1 + (render != 0); pass++)
+        for (const char *const *k = pass ? render_keys : field_keys; *k; k++) {
+            PyObject *name = PyUnicode_FromString(*k);
+            if (!name || PyList_Append(t, name) < 0) {
+                Py_XDECREF(name);
+                Py_DECREF(t);
+                return NULL;
+            }
+            Py_DECREF(name);
+        }
+    return t;
 }
 
 int pyrsv_settings_from_dict(PyObject *kw, int render, rsv_settings *s, pyrsv_view *w)

@@ -163,7 +163,18 @@ def test_renderer_views_equal_one_shot_renders(tmp_path, film):
     (dict(aniso=[1, 2]), rsv.ArgumentError, "3x3"),
     (dict(tf="/nonexistent/tf.txt"), rsv.FileError, "/nonexistent/tf.txt"),
     (dict(tf=[(0, 0, 0)]), rsv.ArgumentError, "rows"),
-    (dict(tf_range=(5000, 10)), rsv.ArgumentError, "empty"),
+    (dict(tf_range=(5000, 10)), rsv.ArgumentError, "low < high"),
+    (dict(tf_range=(float("nan"), 10)), rsv.ArgumentError, "low < high"),
+    (dict(tf_range=(-5, 1e5)), rsv.ArgumentError, "0 <= low"),
+    (dict(tf_range=(1, float("inf"))), rsv.ArgumentError, "finite"),
+    (dict(tf_range=(0.5, 1)), rsv.ArgumentError, "empty"),
+    (dict(fov=0), rsv.ArgumentError, r"fov=0: needs a number in \(0, 180\) degrees"),
+    (dict(radius=0), rsv.ArgumentError, "radius=0: needs a number > 0"),
+    (dict(threshold=float("nan")), rsv.ArgumentError, "not NaN"),
+    (dict(step=-1), rsv.ArgumentError, "step=-1: needs a number > 0"),
+    (dict(size=(True, True)), rsv.ArgumentError, "whole numbers"),
+    (dict(size=(64.5, 64)), rsv.ArgumentError, "whole numbers"),
+    (dict(sise=(8, 8)), rsv.ArgumentError, "did you mean 'size'"),
     (dict(threshold=1e30), rsv.EmptyError, ""),
     (dict(background=(2, 0, 0)), rsv.ArgumentError, "background"),
     (dict(transparent="yes"), rsv.ArgumentError, "True or False"),
@@ -173,6 +184,25 @@ def test_render_errors(film, kw, error, message):
     s = rsv.load(film)
     with pytest.raises(error, match=message):
         rsv.render(s, **kw)
+
+
+def test_paths_and_wrong_objects(tmp_path, film):
+    a = rsv.render(film, size=(32, 32))  # a path is loaded
+    assert a.png() == rsv.render(rsv.load(film), size=(32, 32)).png()
+    for bad in (None, 5, np.zeros((10, 4))):
+        with pytest.raises(TypeError, match="rsv.Samples"):
+            rsv.render(bad)
+    with pytest.raises(TypeError, match="rsv.Samples"):
+        rsv.Field([1, 2, 3])
+    assert rsv.suggest(film)["tf_range"][2] >= 1  # low, high, steps
+
+
+def test_device_error_without_gpu(film):
+    if rsv._rsv.cuda_available()[0]:
+        pytest.skip("this machine has a GPU")
+    with pytest.raises(rsv.DeviceError, match="GPU") as e:
+        rsv.render(rsv.load(film), size=(16, 16), device="cuda")
+    assert isinstance(e.value, RuntimeError)
 
 
 def test_errors_are_value_and_os_errors(film):

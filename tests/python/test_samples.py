@@ -59,7 +59,7 @@ def test_suggest_equals_info(film):
     chosen = cli_info(film)["chosen"]
     near = lambda v: pytest.approx(v, rel=1e-14)  # noqa: E731 (JSON: 15 digits)
     assert g["threshold"] == near(chosen["threshold"]) and g["radius"] == near(chosen["radius"])
-    assert g["tf_range"] == near((chosen["tf_low"], chosen["tf_high"]))
+    assert g["tf_range"] == near((chosen["tf_low"], chosen["tf_high"], chosen["feature_steps"]))
     assert g["signal_bounds"][0] == near(chosen["signal_bounds"]["lo"])
     assert g["signal_bounds"][1] == near(chosen["signal_bounds"]["hi"])
     assert g["spacing"]["in_layer"] == near(chosen["in_layer"])
@@ -170,3 +170,67 @@ def test_shared_arrays_kept_alive_and_module_facts():
     assert rsv.colormaps()[0] == "viridis" and "magma" in rsv.colormaps()
     assert rsv.version() == rsv.__version__ and rsv.version().count(".") == 2
     assert "Samples" in repr(s) and str(len(s)) in repr(s)
+
+
+def test_masked_arrays_leave_masked_samples_out():
+    qx, qy, qz, i = scan(1000)
+    mask = np.zeros(1000, bool)
+    mask[::4] = True
+    s = rsv.Samples(qx, qy, qz, np.ma.masked_array(i, mask=mask))
+    assert len(s) == 750
+    np.testing.assert_allclose(s.arrays()[0], qx[~mask], rtol=1e-6, atol=1e-7)
+    both = rsv.Samples(np.ma.masked_array(qx, mask=np.roll(mask, 1)), qy, qz,
+                       np.ma.masked_array(i, mask=mask), frame=np.arange(1000) // 100)
+    assert len(both) == 500
+    np.testing.assert_array_equal(both.frames(), (np.arange(1000) // 100)[~(mask | np.roll(mask, 1))])
+
+
+def test_empty_input_says_why(tmp_path):
+    with pytest.raises(rsv.EmptyError, match="no sample left after filtering \\(read 0"):
+        rsv.Samples([], [], [], [])
+    with pytest.raises(rsv.EmptyError, match="read 3: 0 below threshold 0, 3 NaN/Inf"):
+        rsv.Samples([np.nan] * 3, [1, 2, 3], [1, 2, 3], [1, 2, 3])
+    with pytest.raises(rsv.EmptyError, match="read 4: 4 below threshold 100, 0 NaN/Inf"):
+        rsv.Samples([1, 2, 3, 4], [1, 2, 3, 4], [1, 2, 3, 4], [1, 2, 3, 4], threshold=100)
+    f = tmp_path / "low.csv"
+    f.write_text("0 0 0 1\n1 1 1 2\n")
+    with pytest.raises(rsv.EmptyError, match="low.csv: no sample left after filtering"):
+        rsv.load(f, threshold=5)
+
+
+def test_bad_argument_types(film):
+    with pytest.raises(rsv.ArgumentError, match="threshold='x': needs a number"):
+        rsv.load(film, threshold="x")
+    with pytest.raises(rsv.ArgumentError, match="threshold"):
+        rsv.Samples(*scan(10), threshold="a")
+    with pytest.raises(rsv.ArgumentError, match="batch_size"):
+        rsv.load(film, batch_size=2.5)
+    s = rsv.load(film)
+    with pytest.raises(rsv.ArgumentError, match="threshold"):
+        s.threshold_at("x")
+    assert len(rsv.load(film, columns=["qx", "qy", "qz", "intensity"])) == len(s)
+    f = rsv.Field(s, radius=0.01)
+    with pytest.raises(rsv.ArgumentError, match="empty"):
+        f.probe([[0, 0, 0]], empty="x")
+    with pytest.raises(rsv.ArgumentError, match="neighbours"):
+        f.probe([[0, 0, 0]], neighbours="x")
+    with pytest.raises(rsv.ArgumentError, match="real numbers"):
+        f.probe(np.zeros((2, 3), complex))
+    with pytest.raises(rsv.ArgumentError, match="size"):
+        f.slice((0, 0, 0), (1, 0, 0), (0, 1, 0), size=-5)
+    with pytest.raises(rsv.ArgumentError, match="whole numbers"):
+        f.slice((0, 0, 0), (1, 0, 0), (0, 1, 0), size=(4.5, 4))
+
+
+def test_pickle(film):
+    import pickle
+    s = rsv.load(film)
+    t = pickle.loads(pickle.dumps(s))
+    assert len(t) == len(s)
+    np.testing.assert_array_equal(t.frames(), s.frames())
+    np.testing.assert_allclose(t.arrays()[0], s.arrays()[0], rtol=0, atol=1e-7)
+    qx, qy, qz, i = (a.astype(np.float32) for a in scan(500))
+    shared = rsv.Samples(qx, qy, qz, i)
+    again = pickle.loads(pickle.dumps(shared))  # the very floats: the same image
+    assert rsv.render(again, size=(24, 24), radius=0.2).png() == \
+        rsv.render(shared, size=(24, 24), radius=0.2).png()
