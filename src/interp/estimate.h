@@ -207,8 +207,8 @@ RSV_HD static inline void rsv__kriging_exponents(const rsv__interp *in, int m, c
             }
         ai[i] = 0;
         const double dx = xi - q[0], dy = yi - q[1], dz = zi - q[2];
-        const double h2 =
-            in->anisotropic ? rsv__aniso2(a, dx, dy, dz) : dx * dx + dy * dy + dz * dz;
+        const double h2 = in->anisotropic ? rsv__aniso2(a, dx, dy, dz)
+                                          : dx * dx + dy * dy + dz * dz;
         rhs[i] = -sqrt(h2) * inv_r;
     }
 }

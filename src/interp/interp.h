@@ -33,7 +33,7 @@ typedef struct rsv__scratch {
     uint32_t *order;
     size_t matrix_capacity;
     double *matrix; /* kriging's packed factor and right-hand sides */
-    void *keep; /* kriging's nearest-K selection */
+    void *keep;     /* kriging's nearest-K selection */
     size_t keep_capacity;
     uint64_t tested, within; /* candidates tested against r, and those within r */
 } rsv__scratch;
