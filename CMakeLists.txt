@@ -109,6 +109,8 @@ set(RSV_SOURCES
   src/interp/kriging.c
   src/interp/field.c
   src/interp/names.c
+  src/interp/grid.c
+  src/interp/grid_write.c
   src/filter/median.c
   src/render/colormap.c
   src/render/colormap_tables.c
@@ -223,6 +225,7 @@ add_executable(rsv
   cli/cmd_simulate.c
   cli/cmd_probe.c
   cli/cmd_slice.c
+  cli/cmd_grid.c
   cli/field_options.c
   cli/render_options.c
   cli/view_file.c

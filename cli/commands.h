@@ -7,6 +7,7 @@ int cmd_info(int argc, char **argv);
 int cmd_simulate(int argc, char **argv);
 int cmd_probe(int argc, char **argv);
 int cmd_slice(int argc, char **argv);
+int cmd_grid(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_movie(int argc, char **argv);
 int cmd_serve(int argc, char **argv);

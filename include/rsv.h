@@ -398,6 +398,63 @@ RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params 
                                        const double *values, const uint32_t *neighbours,
                                        const char *path);
 
+/* Progress: called with the fraction of the work done (after each finished tile of a render,
+ * each slab of a grid) by the thread that finished it, one call at a time; a nonzero return
+ * cancels the work. */
+typedef int (*rsv_progress_fn)(void *user, double fraction);
+
+/* ---------------------------------------------------------------------------------------
+ * Volumes (rsv grid): the field at the voxel centres of a box, in memory or streamed to a file
+ * ------------------------------------------------------------------------------------- */
+
+typedef struct rsv_grid_params {
+    double lo[3], hi[3]; /* the box; voxel (i, j, k)'s centre is lo + (i + 1/2, j + 1/2,
+                            k + 1/2) * (hi - lo) / shape */
+    int64_t shape[3];    /* NX, NY, NZ: voxels along Qx, Qy, Qz (>= 1 each) */
+    int force;           /* allow more than 2^31 voxels (0) */
+} rsv_grid_params;
+
+/* The largest grid without force: 2^31 voxels (8 GiB as float32). */
+#define RSV_GRID_MAX_VOXELS ((int64_t)1 << 31)
+
+RSV_API void rsv_grid_params_init(rsv_grid_params *params);
+
+/* The shape of voxels of side voxel[a] over [lo, hi] (rounded up; hi moved to lo + shape *
+ * voxel so that the voxels are exactly that size). RSV_ERR_ARGUMENT for a voxel that is not
+ * finite and > 0, or a box that is not, with the reason in error (may be NULL). */
+RSV_API rsv_status rsv_grid_params_from_voxel(rsv_grid_params *params, const double voxel[3],
+                                              char *error, size_t size);
+
+/* Checks a grid's box and shape: finite lo < hi, shape >= 1 on every axis, at most
+ * RSV_GRID_MAX_VOXELS voxels unless force. RSV_ERR_ARGUMENT with the reason otherwise. */
+RSV_API rsv_status rsv_grid_params_check(const rsv_grid_params *params, char *error, size_t size);
+
+/* The centre of voxel `index` along `axis` (0: Qx, 1: Qy, 2: Qz). */
+RSV_API double rsv_grid_centre(const rsv_grid_params *params, int axis, int64_t index);
+
+/* The field (conventions §3, raw intensity) at every voxel centre, as float32 in C order:
+ * values[(i * NY + j) * NZ + k] (i along Qx); NaN where no sample lies within r. Computed by
+ * slabs on the field's threads; the values are rsv_field_probe's at the centres, rounded to
+ * float32. progress (may be NULL) after each slab; nonzero cancels (RSV_ERR_CANCELLED). */
+RSV_API rsv_status rsv_field_grid(rsv_field *field, const rsv_grid_params *params, float *values,
+                                  rsv_progress_fn progress, void *user);
+
+typedef enum rsv_grid_format {
+    RSV_GRID_AUTO = 0,  /* from the path: .npy, .vti, else NeXus HDF5 */
+    RSV_GRID_NEXUS = 1, /* /entry/data (NXdata): intensity (NX, NY, NZ) float32 and the axes
+                           qx, qy, qz (voxel centres, 1/angstrom); chunked, gzip */
+    RSV_GRID_NPY = 2,   /* numpy's .npy: float32 (NX, NY, NZ), C order */
+    RSV_GRID_VTI = 3    /* VTK XML ImageData (ParaView): point data "intensity", x fastest */
+} rsv_grid_format;
+
+/* The field on the grid written to path as `format`, slab by slab (memory: the index and a
+ * slab, ~64 MiB, whatever the grid's size), through a temporary file renamed at the end.
+ * note (may be NULL): a JSON object of the settings that made the field, kept in the file
+ * (NeXus: the "rsv_settings" attribute). NaN marks voxels with no sample within r. */
+RSV_API rsv_status rsv_field_grid_write(rsv_field *field, const rsv_grid_params *params,
+                                        rsv_grid_format format, const char *path, const char *note,
+                                        rsv_progress_fn progress, void *user);
+
 /* The median filter of conventions §2: drops each sample whose intensity differs from the median m
  * of it and its neighbours within `radius` by more than sigma * sqrt(max(m, 1)); decisions
  * use the unfiltered neighbourhood, so the result is deterministic and order-independent.
@@ -536,9 +593,6 @@ typedef struct rsv_render_stats {
     double device_seconds; /* GPU: time in the kernels (CUDA events); 0 on the CPU */
 } rsv_render_stats;
 
-/* Progress: called after each finished tile by the thread that finished it, one call at a
- * time, with the fraction of the image done; a nonzero return cancels the render. */
-typedef int (*rsv_progress_fn)(void *user, double fraction);
 
 /* Progressive rendering: called after each level with the image so far (W x H RGBA, each
  * computed pixel standing for its stride x stride block); nonzero cancels. */

@@ -18,6 +18,7 @@ packages=(
   python3 python3-numpy python3-h5py python3-scipy  # independent references in tests
   python3-dev python3-setuptools python3-pytest   # the Python package (python/) and its tests
   python3-xrayutilities python3-matplotlib python3-tqdm  # its example (examples/) and progress bar
+  python3-vtk9                          # rsv grid's .vti read back by VTK, and the VTK benchmark
 )
 
 missing=()

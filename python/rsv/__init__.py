@@ -23,7 +23,7 @@ from ._rsv import (ArgumentError, DeviceError, EmptyError, Error, FileError,  # 
                    FormatError, OutOfMemory)
 
 __all__ = ["Samples", "load", "suggest", "Field", "Renderer", "Image", "render", "probe",
-           "slice", "colormaps", "version", "Error", "ArgumentError", "FileError",
+           "slice", "grid", "colormaps", "version", "Error", "ArgumentError", "FileError",
            "FormatError", "EmptyError", "OutOfMemory", "DeviceError"]
 
 __version__ = _rsv.version()
@@ -339,6 +339,42 @@ class Field:
         if empty is not None:
             vals[n == 0] = empty
         return (vals, n) if neighbours else vals
+
+
+    def grid(self, shape=None, voxel=None, bounds=None, path=None, format=None, force=False):
+        """The field at the voxel centres of a box: voxel (i, j, k) at lo + (i + 1/2, j + 1/2,
+        k + 1/2) * (hi - lo) / shape, i along Qx. ``shape`` (NX, NY, NZ) or ``voxel`` (a side,
+        or three): one of them. ``bounds`` (x0, y0, z0, x1, y1, z1): the box (the samples'
+        bounds unless given). Returns (values, (qx, qy, qz)): float32 (NX, NY, NZ), NaN where
+        no sample lies within r, and the voxel centres along each axis. With ``path`` the
+        grid is written there instead (slab by slab: memory stays small) as NeXus (.h5,
+        .nxs), .npy or .vti (``format``: "nexus", "npy", "vti"), and (None, axes) returned.
+        More than 2^31 voxels need ``force=True``."""
+        if (shape is None) == (voxel is None):
+            raise ArgumentError("grid: give shape=(NX, NY, NZ) or voxel=D (one of them)")
+        if shape is not None and _np.ndim(shape) == 0:
+            shape = (shape,) * 3
+        if voxel is not None and _np.ndim(voxel) == 0:
+            voxel = (voxel,) * 3
+        formats = {None: 0, "nexus": 1, "npy": 2, "vti": 3}
+        if format not in formats:
+            raise ArgumentError(f"format={format!r}: needs 'nexus', 'npy' or 'vti'")
+        note = _json.dumps({"radius": self.describe()["radius"],
+                            "threshold": self.describe()["threshold"]})
+        vals, lo, hi, n = self._scene.grid(bounds, shape, voxel, bool(force),
+                                           None if path is None else _os.fspath(path),
+                                           formats[format], note)
+        # the centres as the library computes them: lo + (i + 1/2) (hi - lo) / n
+        axes = tuple((_np.arange(n[a]) + 0.5) * (hi[a] - lo[a]) / n[a] + lo[a] for a in range(3))
+        return vals, axes
+
+
+def grid(samples, shape=None, voxel=None, bounds=None, path=None, format=None, force=False,
+         **settings):
+    """``Field(samples, **settings).grid(...)``: the field on a grid of voxels (a volume for
+    silx, napari, ParaView), in memory or written to path."""
+    return Field(samples, **settings).grid(shape=shape, voxel=voxel, bounds=bounds, path=path,
+                                           format=format, force=force)
 
 
 def probe(samples, points, empty=_np.nan, neighbours=False, **settings):

@@ -21,7 +21,8 @@ typedef struct scene {
     rsv_renderer *renderer; /* NULL for a field only */
     rsv_settings s;
     double lo[3], hi[3]; /* the box the default camera frames (the signal's, or the data's) */
-    PyObject *chosen;    /* dict: what was chosen from the data */
+    double data_lo[3], data_hi[3]; /* the bounds of the samples the field holds */
+    PyObject *chosen;              /* dict: what was chosen from the data */
     PyThread_type_lock lock;
 } scene;
 
@@ -251,6 +252,7 @@ static int scene_init(scene *c, PyObject *args, PyObject *kw)
         PyThreadState *ts = PyEval_SaveThread();
         const rsv_status st = rsv_field_build(c->field, ds, &c->s.field);
         PyEval_RestoreThread(ts);
+        rsv_dataset_bounds(ds, c->data_lo, c->data_hi);
         if (g) {
             memcpy(c->lo, sug.lo, sizeof c->lo);
             memcpy(c->hi, sug.hi, sizeof c->hi);
@@ -345,6 +347,91 @@ static PyObject *scene_slice(scene *c, PyObject *args)
         return pyrsv_raise(st, rsv_field_error(c->field));
     }
     return Py_BuildValue("(NN)", val, nb);
+}
+
+/* The grid of bounds (None: the samples'), shape or voxel (one of them None). */
+static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *voxel, int force,
+                       rsv_grid_params *gp)
+{
+    rsv_grid_params_init(gp);
+    gp->force = force;
+    double b[6], v[3];
+    if (bounds != Py_None) {
+        if (pyrsv_vec(bounds, 6, "bounds", b) < 0)
+            return -1;
+        memcpy(gp->lo, b, sizeof gp->lo);
+        memcpy(gp->hi, b + 3, sizeof gp->hi);
+    } else {
+        memcpy(gp->lo, c->data_lo, sizeof gp->lo);
+        memcpy(gp->hi, c->data_hi, sizeof gp->hi);
+        for (int a = 0; a < 3; a++) /* a flat box (one layer): the radius either side */
+            if (!(gp->hi[a] > gp->lo[a])) {
+                gp->lo[a] -= c->s.field.radius;
+                gp->hi[a] += c->s.field.radius;
+            }
+    }
+    char why[300];
+    if (shape != Py_None) {
+        if (pyrsv_vec(shape, 3, "shape", v) < 0)
+            return -1;
+        for (int a = 0; a < 3; a++) {
+            if (!(v[a] >= 1 && v[a] <= 9e15) || v[a] != floor(v[a])) {
+                PyErr_Format(pyrsv_ArgumentError, "shape=%R: needs 3 whole numbers >= 1", shape);
+                return -1;
+            }
+            gp->shape[a] = (int64_t)v[a];
+        }
+    } else if (pyrsv_vec(voxel, 3, "voxel", v) < 0 ||
+               rsv_grid_params_from_voxel(gp, v, why, sizeof why) != RSV_OK) {
+        if (!PyErr_Occurred())
+            pyrsv_raise(RSV_ERR_ARGUMENT, why);
+        return -1;
+    }
+    if (rsv_grid_params_check(gp, why, sizeof why) != RSV_OK) {
+        pyrsv_raise(RSV_ERR_ARGUMENT, why);
+        return -1;
+    }
+    return 0;
+}
+
+/* grid(bounds, shape, voxel, force, path, format, note) -> (values, lo, hi, shape): the
+ * values (NX, NY, NZ) float32 when path is None, else None with the file written. */
+static PyObject *scene_grid(scene *c, PyObject *args)
+{
+    PyObject *bounds, *shape, *voxel, *path_o;
+    int force, format;
+    const char *note;
+    if (!ready(c, 0) || !PyArg_ParseTuple(args, "OOOpOiz", &bounds, &shape, &voxel, &force, &path_o,
+                                          &format, &note))
+        return NULL;
+    rsv_grid_params gp;
+    if (grid_params(c, bounds, shape, voxel, force, &gp) < 0)
+        return NULL;
+    PyObject *path = NULL;
+    if (path_o != Py_None && !PyUnicode_FSConverter(path_o, &path))
+        return NULL;
+    PyArrayObject *vals = NULL;
+    if (!path) {
+        npy_intp dims[3] = {(npy_intp)gp.shape[0], (npy_intp)gp.shape[1], (npy_intp)gp.shape[2]};
+        vals = (PyArrayObject *)PyArray_SimpleNew(3, dims, NPY_FLOAT32);
+        if (!vals)
+            return NULL;
+    }
+    pyrsv_lock(c->lock);
+    PyThreadState *ts = PyEval_SaveThread();
+    const rsv_status st = path ? rsv_field_grid_write(c->field, &gp, (rsv_grid_format)format,
+                                                      PyBytes_AS_STRING(path), note, NULL, NULL)
+                               : rsv_field_grid(c->field, &gp, PyArray_DATA(vals), NULL, NULL);
+    PyEval_RestoreThread(ts);
+    PyThread_release_lock(c->lock);
+    Py_XDECREF(path);
+    if (st != RSV_OK) {
+        Py_XDECREF(vals);
+        return pyrsv_raise(st, rsv_field_error(c->field));
+    }
+    return Py_BuildValue("(N(ddd)(ddd)(LLL))", vals ? (PyObject *)vals : Py_NewRef(Py_None),
+                         gp.lo[0], gp.lo[1], gp.lo[2], gp.hi[0], gp.hi[1], gp.hi[2],
+                         (long long)gp.shape[0], (long long)gp.shape[1], (long long)gp.shape[2]);
 }
 
 /* ---- a render in its own thread --------------------------------------------------------- */
@@ -581,6 +668,8 @@ static PyObject *scene_device(scene *c, void *unused)
 static PyMethodDef scene_methods[] = {
     {"probe", (PyCFunction)scene_probe, METH_VARARGS, "probe(points) -> (values, neighbours)."},
     {"slice", (PyCFunction)scene_slice, METH_VARARGS, "slice(origin, u, v, w, h)."},
+    {"grid", (PyCFunction)scene_grid, METH_VARARGS,
+     "grid(bounds, shape, voxel, force, path, format, note)."},
     {"render", (PyCFunction)(void (*)(void))scene_render, METH_VARARGS | METH_KEYWORDS,
      "render(eye, forward, look_at, fov, progress) -> (rgba, view, stats)."},
     {"camera", (PyCFunction)scene_camera, METH_NOARGS, "The camera in use."},

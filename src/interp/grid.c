@@ -1,0 +1,156 @@
+/* grid.c — the field at the voxel centres of a box (rsv_field_grid, and the slabs that
+ * rsv_field_grid_write streams): the grid's geometry and checks, and the estimates, a slab of
+ * rows at a time, through rsv_field_probe (so a voxel equals a probe at its centre). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "grid.h"
+
+#define SLAB_VOXELS ((int64_t)1 << 20) /* voxels a slab holds: ~40 MiB of working memory */
+
+void rsv_grid_params_init(rsv_grid_params *p)
+{
+    memset(p, 0, sizeof *p);
+    for (int a = 0; a < 3; a++) {
+        p->hi[a] = 1;
+        p->shape[a] = 1;
+    }
+}
+
+static rsv_status say(char *error, size_t size, const char *text)
+{
+    if (error && size)
+        snprintf(error, size, "%s", text);
+    return RSV_ERR_ARGUMENT;
+}
+
+rsv_status rsv_grid_params_check(const rsv_grid_params *p, char *error, size_t size)
+{
+    static const char axis[3] = {'x', 'y', 'z'};
+    char why[200];
+    double voxels = 1;
+    for (int a = 0; a < 3; a++) {
+        if (!isfinite(p->lo[a]) || !isfinite(p->hi[a]) || !(p->lo[a] < p->hi[a])) {
+            snprintf(why, sizeof why, "the box's Q%c range [%g, %g] is not finite low < high",
+                     axis[a], p->lo[a], p->hi[a]);
+            return say(error, size, why);
+        }
+        if (p->shape[a] < 1) {
+            snprintf(why, sizeof why, "the grid's shape along Q%c is %lld: needs >= 1", axis[a],
+                     (long long)p->shape[a]);
+            return say(error, size, why);
+        }
+        voxels *= (double)p->shape[a];
+    }
+    if (voxels > (double)RSV_GRID_MAX_VOXELS && !p->force) {
+        snprintf(why, sizeof why,
+                 "%lld x %lld x %lld = %.4g voxels is over 2^31 (%.3g GB as float32): give "
+                 "force (--force) to make it anyway",
+                 (long long)p->shape[0], (long long)p->shape[1], (long long)p->shape[2], voxels,
+                 4e-9 * voxels);
+        return say(error, size, why);
+    }
+    if (voxels > 9e18)
+        return say(error, size, "the grid has more voxels than can be counted");
+    return RSV_OK;
+}
+
+rsv_status rsv_grid_params_from_voxel(rsv_grid_params *p, const double voxel[3], char *error,
+                                      size_t size)
+{
+    for (int a = 0; a < 3; a++) {
+        if (!(voxel[a] > 0) || !isfinite(voxel[a]))
+            return say(error, size, "the voxel size must be finite and > 0");
+        if (!isfinite(p->lo[a]) || !isfinite(p->hi[a]) || !(p->lo[a] < p->hi[a]))
+            return say(error, size, "the box must be finite with low < high");
+        const double n = ceil((p->hi[a] - p->lo[a]) / voxel[a] * (1 - 1e-12));
+        if (!(n < 9e15))
+            return say(error, size, "the voxel is too small for the box");
+        p->shape[a] = n < 1 ? 1 : (int64_t)n;
+        p->hi[a] = p->lo[a] + (double)p->shape[a] * voxel[a];
+    }
+    return RSV_OK;
+}
+
+double rsv_grid_centre(const rsv_grid_params *p, int axis, int64_t i)
+{
+    return p->lo[axis] + ((double)i + 0.5) * (p->hi[axis] - p->lo[axis]) / (double)p->shape[axis];
+}
+
+rsv_status rsv__grid_run(rsv_field *f, const rsv_grid_params *p, rsv__grid_order order,
+                         rsv__grid_sink sink, void *ctx, rsv_progress_fn progress, void *user)
+{
+    char why[300];
+    RSV__FAIL_IF(rsv_grid_params_check(p, why, sizeof why) != RSV_OK, &f->err, RSV_ERR_ARGUMENT,
+                 "%s", why);
+    RSV__FAIL_IF(!f->built, &f->err, RSV_ERR_ARGUMENT, "the field is not built");
+    const int64_t n_in = p->shape[order.inner], n_mid = p->shape[order.middle];
+    const int64_t rows = p->shape[order.outer] * n_mid;
+    const int64_t per = SLAB_VOXELS / n_in > 0 ? SLAB_VOXELS / n_in : 1; /* rows a slab */
+    const size_t cap = (size_t)((per < rows ? per : rows) * n_in);
+    double *xyz = malloc(cap * 3 * sizeof *xyz), *val = malloc(cap * sizeof *val);
+    uint32_t *nb = malloc(cap * sizeof *nb);
+    float *out = malloc(cap * sizeof *out);
+    double *centre[3] = {NULL, NULL, NULL};
+    for (int a = 0; a < 3; a++) {
+        centre[a] = malloc((size_t)p->shape[a] * sizeof *centre[a]);
+        for (int64_t i = 0; centre[a] && i < p->shape[a]; i++)
+            centre[a][i] = rsv_grid_centre(p, a, i);
+    }
+    rsv_status st = RSV_OK;
+    if (!xyz || !val || !nb || !out || !centre[0] || !centre[1] || !centre[2])
+        st = rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory for a slab of %zu voxels", cap);
+    for (int64_t r0 = 0; st == RSV_OK && r0 < rows; r0 += per) {
+        const int64_t r1 = r0 + per < rows ? r0 + per : rows;
+        size_t v = 0;
+        for (int64_t r = r0; r < r1; r++) {
+            int64_t idx[3];
+            idx[order.outer] = r / n_mid;
+            idx[order.middle] = r % n_mid;
+            for (int64_t t = 0; t < n_in; t++, v++) {
+                idx[order.inner] = t;
+                for (int a = 0; a < 3; a++)
+                    xyz[3 * v + a] = centre[a][idx[a]];
+            }
+        }
+        st = rsv_field_probe(f, v, xyz, val, nb);
+        for (size_t i = 0; st == RSV_OK && i < v; i++)
+            out[i] = nb[i] ? (float)val[i] : NAN;
+        if (st == RSV_OK)
+            st = sink(ctx, &f->err, r0, r1, out);
+        if (st == RSV_OK && progress && progress(user, (double)r1 / (double)rows))
+            st = rsv__fail(&f->err, RSV_ERR_CANCELLED, "the grid was cancelled");
+    }
+    free(xyz);
+    free(val);
+    free(nb);
+    free(out);
+    for (int a = 0; a < 3; a++)
+        free(centre[a]);
+    return st;
+}
+
+typedef struct memory_sink {
+    int64_t row; /* voxels a row */
+    float *dst;
+} memory_sink;
+
+static rsv_status to_memory(void *ctx, rsv__error *err, int64_t r0, int64_t r1, const float *values)
+{
+    (void)err;
+    const memory_sink *m = ctx;
+    memcpy(m->dst + r0 * m->row, values, (size_t)((r1 - r0) * m->row) * sizeof *values);
+    return RSV_OK;
+}
+
+rsv_status rsv_field_grid(rsv_field *f, const rsv_grid_params *p, float *values,
+                          rsv_progress_fn progress, void *user)
+{
+    rsv__error_clear(&f->err);
+    RSV__FAIL_IF(!values, &f->err, RSV_ERR_ARGUMENT, "rsv_field_grid: NULL values");
+    const rsv__grid_order c_order = {0, 1, 2};
+    memory_sink m = {p->shape[2], values};
+    return rsv__grid_run(f, p, c_order, to_memory, &m, progress, user);
+}
