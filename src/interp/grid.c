@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <omp.h>
+
 #include "grid.h"
 
 #define SLAB_VOXELS ((int64_t)1 << 20) /* voxels a slab holds: ~40 MiB of working memory */
@@ -104,20 +106,24 @@ rsv_status rsv__grid_run(rsv_field *f, const rsv_grid_params *p, rsv__grid_order
         st = rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory for a slab of %zu voxels", cap);
     for (int64_t r0 = 0; st == RSV_OK && r0 < rows; r0 += per) {
         const int64_t r1 = r0 + per < rows ? r0 + per : rows;
-        size_t v = 0;
-        for (int64_t r = r0; r < r1; r++) {
+        const size_t v = (size_t)((r1 - r0) * n_in);
+        const int threads = f->params.threads > 0 ? f->params.threads : omp_get_max_threads();
+#pragma omp parallel for num_threads(threads) schedule(static)
+        for (int64_t r = r0; r < r1; r++) { /* the centres of the slab's voxels */
             int64_t idx[3];
             idx[order.outer] = r / n_mid;
             idx[order.middle] = r % n_mid;
-            for (int64_t t = 0; t < n_in; t++, v++) {
+            double *x = xyz + 3 * (size_t)((r - r0) * n_in);
+            for (int64_t t = 0; t < n_in; t++, x += 3) {
                 idx[order.inner] = t;
                 for (int a = 0; a < 3; a++)
-                    xyz[3 * v + a] = centre[a][idx[a]];
+                    x[a] = centre[a][idx[a]];
             }
         }
         st = rsv_field_probe(f, v, xyz, val, nb);
-        for (size_t i = 0; st == RSV_OK && i < v; i++)
-            out[i] = nb[i] ? (float)val[i] : NAN;
+        if (st == RSV_OK)
+            for (size_t i = 0; i < v; i++)
+                out[i] = nb[i] ? (float)val[i] : NAN;
         if (st == RSV_OK)
             st = sink(ctx, &f->err, r0, r1, out);
         if (st == RSV_OK && progress && progress(user, (double)r1 / (double)rows))
