@@ -117,6 +117,7 @@ set(RSV_SOURCES
   src/render/png.c
   src/render/annotate.c
   src/render/slice.c
+  src/render/profile.c
   src/render/tf.c
   src/render/renderer.c
   src/render/march.c
@@ -152,6 +153,7 @@ set(RSV_SOURCES
   src/analysis/suggest.c
   src/analysis/choose.c
   src/analysis/info_json.c
+  src/analysis/roi.c
   src/sim/presets.c
   src/sim/models.c
   src/sim/simulator.c
@@ -226,6 +228,8 @@ add_executable(rsv
   cli/cmd_probe.c
   cli/cmd_slice.c
   cli/cmd_grid.c
+  cli/cmd_profile.c
+  cli/cmd_roi.c
   cli/field_options.c
   cli/render_options.c
   cli/view_file.c

@@ -8,6 +8,8 @@ int cmd_simulate(int argc, char **argv);
 int cmd_probe(int argc, char **argv);
 int cmd_slice(int argc, char **argv);
 int cmd_grid(int argc, char **argv);
+int cmd_profile(int argc, char **argv);
+int cmd_roi(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_movie(int argc, char **argv);
 int cmd_serve(int argc, char **argv);

@@ -20,6 +20,8 @@ static const command commands[] = {
     {"simulate", cmd_simulate, "write a realistic synthetic experiment (NeXus HDF5)"},
     {"probe", cmd_probe, "the field estimate at given points"},
     {"slice", cmd_slice, "the field on a plane patch as a PNG figure (and CSV)"},
+    {"profile", cmd_profile, "the field along a line: CSV, a log plot (PNG), JSON"},
+    {"roi", cmd_roi, "the samples in a box or ball, and the field's integral over it"},
     {"grid", cmd_grid, "the field on a grid of voxels: NeXus HDF5, .npy or .vti (ParaView)"},
     {"render", cmd_render, "one image of the samples (ray casting, DVR / MIP / sum)"},
     {"movie", cmd_movie, "frames along a camera path or an orbit, as an MP4 (ffmpeg)"},

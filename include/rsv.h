@@ -455,6 +455,56 @@ RSV_API rsv_status rsv_field_grid_write(rsv_field *field, const rsv_grid_params 
                                         rsv_grid_format format, const char *path, const char *note,
                                         rsv_progress_fn progress, void *user);
 
+/* ---------------------------------------------------------------------------------------
+ * Line profiles (rsv profile) and regions (rsv roi)
+ * ------------------------------------------------------------------------------------- */
+
+#define RSV_PROFILE_MAX_POINTS 1000000
+
+/* The field at n points (2 to RSV_PROFILE_MAX_POINTS) evenly along the segment from -> to
+ * (point i at from + i / (n - 1) (to - from)): s[i] its distance from `from` (data units),
+ * values[i] and neighbours[i] (may be NULL) as rsv_field_probe gives them. RSV_ERR_ARGUMENT
+ * for a bad n, a non-finite point or from == to. */
+RSV_API rsv_status rsv_field_profile(rsv_field *field, const double from[3], const double to[3],
+                                     int n, double *s, double *values, uint32_t *neighbours);
+
+/* The profile as CSV (`s,qx,qy,qz,value,neighbours`, a header line, 17 digits) and as a PNG
+ * plot of the value against s on a log axis (points with no sample within r left out, the
+ * gaps they make drawn as gaps), with the settings in the title. Atomic. */
+RSV_API rsv_status rsv_field_profile_csv(rsv_field *field, const double from[3], const double to[3],
+                                         int n, const double *s, const double *values,
+                                         const uint32_t *neighbours, const char *path);
+RSV_API rsv_status rsv_field_profile_png(rsv_field *field, const double from[3], const double to[3],
+                                         int n, const double *s, const double *values,
+                                         const uint32_t *neighbours, const char *path);
+
+/* A region: the box [lo, hi] (inclusive), or with sphere the ball |q - centre| <= radius. */
+typedef struct rsv_roi {
+    int sphere;
+    double lo[3], hi[3];
+    double centre[3], radius;
+} rsv_roi;
+
+/* Checks a region: a finite box with lo < hi, or a finite centre and radius > 0. */
+RSV_API rsv_status rsv_roi_check(const rsv_roi *roi, char *error, size_t size);
+
+/* The kept samples inside a region: how many, the sum, mean and largest of their intensities
+ * (0 when none is). */
+typedef struct rsv_roi_stats {
+    uint64_t count;
+    double sum, mean, max;
+} rsv_roi_stats;
+
+RSV_API rsv_status rsv_dataset_roi(rsv_dataset *dataset, const rsv_roi *roi, rsv_roi_stats *stats);
+
+/* The field's integral over a region: the sum of the field at the centres of a grid of
+ * shape[3] voxels over the region's box (a sphere: those whose centres lie in it) times a
+ * voxel's volume (counts x data units^3). *voxels: the voxels in the region; *empty: those
+ * of them with no sample within r, left out of the sum (either may be NULL). */
+RSV_API rsv_status rsv_field_roi_integral(rsv_field *field, const rsv_roi *roi,
+                                          const int64_t shape[3], double *integral,
+                                          uint64_t *voxels, uint64_t *empty);
+
 /* The median filter of conventions §2: drops each sample whose intensity differs from the median m
  * of it and its neighbours within `radius` by more than sigma * sqrt(max(m, 1)); decisions
  * use the unfiltered neighbourhood, so the result is deterministic and order-independent.

@@ -160,3 +160,67 @@ rsv_status rsv_field_grid(rsv_field *f, const rsv_grid_params *p, float *values,
     memory_sink m = {p->shape[2], values};
     return rsv__grid_run(f, p, c_order, to_memory, &m, progress, user);
 }
+
+/* ---- the integral over a region ----------------------------------------------------------- */
+
+typedef struct integral_sink {
+    const rsv_grid_params *p;
+    const rsv_roi *roi;
+    double sum;
+    uint64_t voxels, empty;
+} integral_sink;
+
+static rsv_status to_integral(void *ctx, rsv__error *err, int64_t r0, int64_t r1,
+                              const float *values)
+{
+    (void)err;
+    integral_sink *s = ctx;
+    const rsv_grid_params *p = s->p;
+    const double r2 = s->roi->radius * s->roi->radius;
+    for (int64_t r = r0; r < r1; r++) {
+        const int64_t i = r / p->shape[1], j = r % p->shape[1];
+        const double x = rsv_grid_centre(p, 0, i), y = rsv_grid_centre(p, 1, j);
+        for (int64_t k = 0; k < p->shape[2]; k++) {
+            const float v = values[(r - r0) * p->shape[2] + k];
+            if (s->roi->sphere) {
+                const double z = rsv_grid_centre(p, 2, k), *c = s->roi->centre;
+                if ((x - c[0]) * (x - c[0]) + (y - c[1]) * (y - c[1]) + (z - c[2]) * (z - c[2]) >
+                    r2)
+                    continue;
+            }
+            s->voxels++;
+            if (isnan(v))
+                s->empty++;
+            else
+                s->sum += v;
+        }
+    }
+    return RSV_OK;
+}
+
+rsv_status rsv_field_roi_integral(rsv_field *f, const rsv_roi *roi, const int64_t shape[3],
+                                  double *integral, uint64_t *voxels, uint64_t *empty)
+{
+    rsv__error_clear(&f->err);
+    char why[300];
+    RSV__FAIL_IF(rsv_roi_check(roi, why, sizeof why) != RSV_OK, &f->err, RSV_ERR_ARGUMENT, "%s",
+                 why);
+    rsv_grid_params p;
+    rsv_grid_params_init(&p);
+    for (int a = 0; a < 3; a++) {
+        p.lo[a] = roi->sphere ? roi->centre[a] - roi->radius : roi->lo[a];
+        p.hi[a] = roi->sphere ? roi->centre[a] + roi->radius : roi->hi[a];
+        p.shape[a] = shape[a];
+    }
+    integral_sink s = {&p, roi, 0, 0, 0};
+    RSV__TRY(rsv__grid_run(f, &p, (rsv__grid_order){0, 1, 2}, to_integral, &s, NULL, NULL));
+    double volume = 1;
+    for (int a = 0; a < 3; a++)
+        volume *= (p.hi[a] - p.lo[a]) / (double)p.shape[a];
+    *integral = s.sum * volume;
+    if (voxels)
+        *voxels = s.voxels;
+    if (empty)
+        *empty = s.empty;
+    return RSV_OK;
+}
