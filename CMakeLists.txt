@@ -154,6 +154,7 @@ set(RSV_SOURCES
   src/analysis/choose.c
   src/analysis/info_json.c
   src/analysis/roi.c
+  src/analysis/hkl.c
   src/sim/presets.c
   src/sim/models.c
   src/sim/simulator.c
@@ -229,6 +230,7 @@ add_executable(rsv
   cli/cmd_slice.c
   cli/cmd_grid.c
   cli/cmd_profile.c
+  cli/hkl_options.c
   cli/cmd_roi.c
   cli/field_options.c
   cli/render_options.c

@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -32,6 +33,8 @@ static const char *const grid_help_head =
     "  --bounds X0,Y0,Z0,X1,Y1,Z1  the box (default: the kept samples' bounds)\n"
     "  --format nexus|npy|vti the output's format (default: from OUT's extension)\n"
     "  --force                allow more than 2^31 voxels (8.6 GB as float32)\n"
+    "  --ub, --cell           (below) the grid in h, k, l: --bounds and --voxel in r.l.u., the\n"
+    "                         axes h, k, l (the box of the samples' box by default)\n"
     "  -q, --quiet            no progress bar or summary\n"
     "  -o, --output FILE      the file to write\n"
     "  -h, --help             this help\n\n";
@@ -81,8 +84,10 @@ int cmd_grid(int argc, char **argv)
                                         {"force", no_argument, 0, 'f'},
                                         {"quiet", no_argument, 0, 'q'},
                                         {"help", no_argument, 0, 'h'},
+                                        HKL_LONGOPTS,
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "o:qh";
+    hkl_options hk = {0};
     struct option longopts[96];
     field_options fo;
     rsv_grid_params gp;
@@ -130,8 +135,13 @@ int cmd_grid(int argc, char **argv)
             break;
         case 'f': gp.force = 1; break;
         case 'q': quiet = 1; break;
-        case 'h': return print_command_help(grid_help_head, 0);
+        case 'h': fputs(hkl_options_help, stdout); return print_command_help(grid_help_head, 0);
         default: {
+            const int hr = hkl_option("grid", c, optarg, &hk);
+            if (hr < 0)
+                return EXIT_USAGE;
+            if (hr > 0)
+                break;
             int rc_opt = other_option("grid", c, argc, argv, &fo, NULL);
             if (rc_opt)
                 return rc_opt;
@@ -147,6 +157,10 @@ int cmd_grid(int argc, char **argv)
         return usage_error("grid", "give --shape NX,NY,NZ or --voxel D (one of them)");
     if (check_output("grid", "-o", out))
         return 1;
+    int hkl = 0;
+    if ((rc = hkl_resolve("grid", &hk, gp.ub, &hkl)) != 0)
+        return rc;
+    gp.hkl = hkl;
     char why[300];
     if (have_shape) { /* the shape checked before the load (a unit box stands in) */
         rsv_grid_params early = gp;
@@ -168,6 +182,22 @@ int cmd_grid(int argc, char **argv)
                 gp.lo[a] -= fo.s.field.radius;
                 gp.hi[a] += fo.s.field.radius;
             }
+        if (hkl) { /* the box in h, k, l that holds the samples' box: its 8 corners' */
+            double lo[3] = {INFINITY, INFINITY, INFINITY},
+                   hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+            for (int corner = 0; corner < 8; corner++) {
+                double q[3], h[3];
+                for (int a = 0; a < 3; a++)
+                    q[a] = corner >> a & 1 ? gp.hi[a] : gp.lo[a];
+                rsv_q_to_hkl(gp.ub, q, h);
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = fmin(lo[a], h[a]);
+                    hi[a] = fmax(hi[a], h[a]);
+                }
+            }
+            memcpy(gp.lo, lo, sizeof lo);
+            memcpy(gp.hi, hi, sizeof hi);
+        }
     }
     rsv_status st = RSV_OK;
     if (have_voxel && rsv_grid_params_from_voxel(&gp, voxel, why, sizeof why) != RSV_OK)

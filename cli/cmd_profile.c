@@ -4,9 +4,11 @@
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -23,16 +25,22 @@ static const char *const profile_help_head =
     "  -o, --output FILE      the CSV to write\n"
     "  --png FILE             the plot to write\n"
     "  --json                 print the profile as JSON (s, q, value, neighbours arrays)\n"
+    "  --ub, --cell           (below) --from and --to in h, k, l; the CSV adds h,k,l columns\n"
     "  -h, --help             this help\n\n";
 
 int cmd_profile(int argc, char **argv)
 {
-    static const struct option own[] = {
-        {"from", required_argument, 0, 'F'}, {"to", required_argument, 0, 'T'},
-        {"n", required_argument, 0, 'n'},    {"output", required_argument, 0, 'o'},
-        {"png", required_argument, 0, 'P'},  {"json", no_argument, 0, 'j'},
-        {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
+    static const struct option own[] = {{"from", required_argument, 0, 'F'},
+                                        {"to", required_argument, 0, 'T'},
+                                        {"n", required_argument, 0, 'n'},
+                                        {"output", required_argument, 0, 'o'},
+                                        {"png", required_argument, 0, 'P'},
+                                        {"json", no_argument, 0, 'j'},
+                                        {"help", no_argument, 0, 'h'},
+                                        HKL_LONGOPTS,
+                                        {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
+    hkl_options hk = {0};
     struct option longopts[96];
     field_options fo;
     double from[3], to[3];
@@ -60,8 +68,13 @@ int cmd_profile(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'P': png = optarg; break;
         case 'j': json = 1; break;
-        case 'h': return print_command_help(profile_help_head, 0);
+        case 'h': fputs(hkl_options_help, stdout); return print_command_help(profile_help_head, 0);
         default: {
+            const int hr = hkl_option("profile", c, optarg, &hk);
+            if (hr < 0)
+                return EXIT_USAGE;
+            if (hr > 0)
+                break;
             int rc_opt = other_option("profile", c, argc, argv, &fo, NULL);
             if (rc_opt)
                 return rc_opt;
@@ -81,6 +94,17 @@ int cmd_profile(int argc, char **argv)
     if ((out && check_output("profile", "-o", out)) ||
         (png && check_output("profile", "--png", png)))
         return 1;
+    double ub[9], qfrom[3], qto[3];
+    int have_ub = 0;
+    if ((rc = hkl_resolve("profile", &hk, ub, &have_ub)) != 0)
+        return rc;
+    if (have_ub) { /* the ends given in h, k, l */
+        rsv_hkl_to_q(ub, from, qfrom);
+        rsv_hkl_to_q(ub, to, qto);
+    } else {
+        memcpy(qfrom, from, sizeof qfrom);
+        memcpy(qto, to, sizeof qto);
+    }
     rsv_dataset *ds;
     rsv_field *f;
     rc = field_open("profile", input, &fo, &ds, &f);
@@ -88,11 +112,11 @@ int cmd_profile(int argc, char **argv)
         return rc;
     double *s = malloc((size_t)n * sizeof *s), *v = malloc((size_t)n * sizeof *v);
     uint32_t *nb = malloc((size_t)n * sizeof *nb);
-    rsv_status st = s && v && nb ? rsv_field_profile(f, from, to, n, s, v, nb) : RSV_ERR_NOMEM;
+    rsv_status st = s && v && nb ? rsv_field_profile(f, qfrom, qto, n, s, v, nb) : RSV_ERR_NOMEM;
     if (st == RSV_OK && out)
-        st = rsv_field_profile_csv(f, from, to, n, s, v, nb, out);
+        st = rsv_field_profile_csv(f, qfrom, qto, n, s, v, nb, have_ub ? ub : NULL, out);
     if (st == RSV_OK && png)
-        st = rsv_field_profile_png(f, from, to, n, s, v, nb, png);
+        st = rsv_field_profile_png(f, qfrom, qto, n, s, v, nb, have_ub ? ub : NULL, png);
     if (st == RSV_OK && json) {
         cJSON *o = cJSON_CreateObject(), *q = cJSON_AddArrayToObject(o, "q");
         cJSON_AddItemToObject(o, "from", cJSON_CreateDoubleArray(from, 3));
@@ -102,8 +126,9 @@ int cmd_profile(int argc, char **argv)
               *cnt = cJSON_AddArrayToObject(o, "neighbours");
         for (int i = 0; i < n; i++) {
             const double t = (double)i / (double)(n - 1);
-            const double p[3] = {from[0] + t * (to[0] - from[0]), from[1] + t * (to[1] - from[1]),
-                                 from[2] + t * (to[2] - from[2])};
+            const double p[3] = {qfrom[0] + t * (qto[0] - qfrom[0]),
+                                 qfrom[1] + t * (qto[1] - qfrom[1]),
+                                 qfrom[2] + t * (qto[2] - qfrom[2])};
             cJSON_AddItemToArray(q, cJSON_CreateDoubleArray(p, 3));
             cJSON_AddItemToArray(vals, nb[i] ? cJSON_CreateNumber(v[i]) : cJSON_CreateNull());
             cJSON_AddItemToArray(cnt, cJSON_CreateNumber(nb[i]));

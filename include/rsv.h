@@ -404,6 +404,25 @@ RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params 
 typedef int (*rsv_progress_fn)(void *user, double fraction);
 
 /* ---------------------------------------------------------------------------------------
+ * Reciprocal-lattice units (h, k, l): Q = 2 pi UB h (docs/conventions.md's UB, Busing & Levy)
+ * ------------------------------------------------------------------------------------- */
+
+/* UB = U B for the cell a, b, c (angstrom), alpha, beta, gamma (degrees), cell[6] in that
+ * order: B is Busing & Levy's (a* along x, b* in the x-y plane; in 1/angstrom, without the
+ * 2 pi), U the orientation (row-major 3x3, orthonormal; NULL: the identity). ub row-major.
+ * RSV_ERR_ARGUMENT for lengths not > 0, angles outside (0, 180) or that close no cell, or a
+ * U that is not a rotation, with the reason in error (may be NULL). */
+RSV_API rsv_status rsv_ub_from_cell(const double cell[6], const double *u, double ub[9],
+                                    char *error, size_t size);
+
+/* Checks a UB matrix (row-major): finite and invertible. */
+RSV_API rsv_status rsv_ub_check(const double ub[9], char *error, size_t size);
+
+/* q = 2 pi UB hkl, and its inverse hkl = (2 pi UB)^-1 q. */
+RSV_API void rsv_hkl_to_q(const double ub[9], const double hkl[3], double q[3]);
+RSV_API void rsv_q_to_hkl(const double ub[9], const double q[3], double hkl[3]);
+
+/* ---------------------------------------------------------------------------------------
  * Volumes (rsv grid): the field at the voxel centres of a box, in memory or streamed to a file
  * ------------------------------------------------------------------------------------- */
 
@@ -412,6 +431,9 @@ typedef struct rsv_grid_params {
                             k + 1/2) * (hi - lo) / shape */
     int64_t shape[3];    /* NX, NY, NZ: voxels along Qx, Qy, Qz (>= 1 each) */
     int force;           /* allow more than 2^31 voxels (0) */
+    int hkl;             /* 1: lo, hi and the voxels are in h, k, l (the axes "h", "k", "l");
+                            a voxel's centre is at Q = 2 pi ub (h, k, l) */
+    double ub[9];        /* UB (rsv_ub_from_cell), row-major, when hkl */
 } rsv_grid_params;
 
 /* The largest grid without force: 2^31 voxels (8 GiB as float32). */
@@ -468,15 +490,18 @@ RSV_API rsv_status rsv_field_grid_write(rsv_field *field, const rsv_grid_params 
 RSV_API rsv_status rsv_field_profile(rsv_field *field, const double from[3], const double to[3],
                                      int n, double *s, double *values, uint32_t *neighbours);
 
-/* The profile as CSV (`s,qx,qy,qz,value,neighbours`, a header line, 17 digits) and as a PNG
- * plot of the value against s on a log axis (points with no sample within r left out, the
- * gaps they make drawn as gaps), with the settings in the title. Atomic. */
+/* The profile as CSV (`s,qx,qy,qz,value,neighbours`, a header line, 17 digits; with ub (may
+ * be NULL) also each point's h,k,l after s) and as a PNG plot of the value against s on a
+ * log axis (points with no sample within r left out, the gaps they make drawn as gaps), with
+ * the line's ends (in h, k, l with ub) and the settings in the title. Atomic. */
 RSV_API rsv_status rsv_field_profile_csv(rsv_field *field, const double from[3], const double to[3],
                                          int n, const double *s, const double *values,
-                                         const uint32_t *neighbours, const char *path);
+                                         const uint32_t *neighbours, const double *ub,
+                                         const char *path);
 RSV_API rsv_status rsv_field_profile_png(rsv_field *field, const double from[3], const double to[3],
                                          int n, const double *s, const double *values,
-                                         const uint32_t *neighbours, const char *path);
+                                         const uint32_t *neighbours, const double *ub,
+                                         const char *path);
 
 /* A region: the box [lo, hi] (inclusive), or with sphere the ball |q - centre| <= radius. */
 typedef struct rsv_roi {

@@ -35,12 +35,14 @@ rsv_status rsv_grid_params_check(const rsv_grid_params *p, char *error, size_t s
     double voxels = 1;
     for (int a = 0; a < 3; a++) {
         if (!isfinite(p->lo[a]) || !isfinite(p->hi[a]) || !(p->lo[a] < p->hi[a])) {
-            snprintf(why, sizeof why, "the box's Q%c range [%g, %g] is not finite low < high",
-                     axis[a], p->lo[a], p->hi[a]);
+            snprintf(why, sizeof why, "the box's %s range [%g, %g] is not finite low < high",
+                     p->hkl ? (const char *[]){"h", "k", "l"}[a]
+                            : (const char *[]){"Qx", "Qy", "Qz"}[a],
+                     p->lo[a], p->hi[a]);
             return say(error, size, why);
         }
         if (p->shape[a] < 1) {
-            snprintf(why, sizeof why, "the grid's shape along Q%c is %lld: needs >= 1", axis[a],
+            snprintf(why, sizeof why, "the grid's shape along axis %c is %lld: needs >= 1", axis[a],
                      (long long)p->shape[a]);
             return say(error, size, why);
         }
@@ -56,6 +58,8 @@ rsv_status rsv_grid_params_check(const rsv_grid_params *p, char *error, size_t s
     }
     if (voxels > 9e18)
         return say(error, size, "the grid has more voxels than can be counted");
+    if (p->hkl)
+        return rsv_ub_check(p->ub, error, size);
     return RSV_OK;
 }
 
@@ -116,8 +120,11 @@ rsv_status rsv__grid_run(rsv_field *f, const rsv_grid_params *p, rsv__grid_order
             double *x = xyz + 3 * (size_t)((r - r0) * n_in);
             for (int64_t t = 0; t < n_in; t++, x += 3) {
                 idx[order.inner] = t;
-                for (int a = 0; a < 3; a++)
-                    x[a] = centre[a][idx[a]];
+                const double c[3] = {centre[0][idx[0]], centre[1][idx[1]], centre[2][idx[2]]};
+                if (p->hkl)
+                    rsv_hkl_to_q(p->ub, c, x); /* the voxel's centre in Q */
+                else
+                    memcpy(x, c, sizeof c);
             }
         }
         st = rsv_field_probe(f, v, xyz, val, nb);

@@ -191,15 +191,16 @@ static herr_t double_attr(hid_t obj, const char *name, double v)
 /* The axes as NXdata wants them: "axes" = ["qx", "qy", "qz"] and their 1-D centres. */
 static herr_t write_axes(hid_t data, const rsv_grid_params *p, const char *units)
 {
-    static const char *const names[3] = {"qx", "qy", "qz"};
+    static const char *const q_names[3] = {"qx", "qy", "qz"}, *const hkl_names[3] = {"h", "k", "l"};
+    const char *const *names = p->hkl ? hkl_names : q_names;
     herr_t e = 0;
     hid_t str = H5Tcopy(H5T_C_S1);
     H5Tset_size(str, 3);
     const hsize_t three = 3;
     hid_t sp = H5Screate_simple(1, &three, NULL);
     hid_t a = H5Acreate2(data, "axes", str, sp, H5P_DEFAULT, H5P_DEFAULT);
-    static const char axes[3][3] = {"qx", "qy", "qz"}; /* null-terminated, 3 bytes each */
-    e = a < 0 ? -1 : H5Awrite(a, str, axes);
+    static const char q_axes[3][3] = {"qx", "qy", "qz"}, hkl_axes[3][3] = {"h", "k", "l"};
+    e = a < 0 ? -1 : H5Awrite(a, str, p->hkl ? hkl_axes : q_axes); /* 3 bytes each */
     if (a >= 0)
         H5Aclose(a);
     H5Sclose(sp);
@@ -234,6 +235,19 @@ static herr_t write_axes(hid_t data, const rsv_grid_params *p, const char *units
     return e;
 }
 
+/* The UB matrix of an h, k, l grid: Q = 2 pi UB h. */
+static herr_t write_ub(hid_t data, const double ub[9])
+{
+    const hsize_t dims[2] = {3, 3};
+    hid_t sp = H5Screate_simple(2, dims, NULL);
+    hid_t a = H5Acreate2(data, "ub_matrix", H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+    herr_t e = a < 0 ? -1 : H5Awrite(a, H5T_NATIVE_DOUBLE, ub);
+    if (a >= 0)
+        H5Aclose(a);
+    H5Sclose(sp);
+    return e < 0 ? e : rsv__hdf5_write_string_attr(data, "ub_convention", "Q = 2 pi UB h");
+}
+
 static rsv_status write_nexus(rsv_field *f, const rsv_grid_params *p, const char *path,
                               const char *note, rsv_progress_fn progress, void *user)
 {
@@ -245,7 +259,8 @@ static rsv_status write_nexus(rsv_field *f, const rsv_grid_params *p, const char
     hid_t entry = file >= 0 ? group(file, "entry", "NXentry") : -1;
     hid_t data = entry >= 0 ? group(entry, "data", "NXdata") : -1;
     hid_t dset = -1, space = -1, dcpl = -1;
-    const char *units = "1/angstrom"; /* samples are kept in it, whatever the input said */
+    /* Q in 1/angstrom (samples are kept in it, whatever the input said), or h, k, l */
+    const char *units = p->hkl ? "r.l.u." : "1/angstrom";
     char interp[64], description[400];
     rsv_interp_format(&f->params, interp, sizeof interp);
     rsv_field_describe(f, description, sizeof description);
@@ -267,12 +282,14 @@ static rsv_status write_nexus(rsv_field *f, const rsv_grid_params *p, const char
         if (st == RSV_OK)
             dset = H5Dcreate2(data, "intensity", H5T_IEEE_F32LE, space, H5P_DEFAULT, dcpl,
                               H5P_DEFAULT);
-        if (st == RSV_OK && (dset < 0 || rsv__hdf5_write_string_attr(dset, "units", "counts") < 0 ||
-                             rsv__hdf5_write_string_attr(dset, "empty", EMPTY_NOTE) < 0 ||
-                             rsv__hdf5_write_string_attr(dset, "interpolation", interp) < 0 ||
-                             rsv__hdf5_write_string_attr(dset, "field", description) < 0 ||
-                             double_attr(dset, "radius", f->params.radius) < 0 ||
-                             (note && rsv__hdf5_write_string_attr(dset, "rsv_settings", note) < 0)))
+        if (st == RSV_OK &&
+            (dset < 0 || rsv__hdf5_write_string_attr(dset, "units", "counts") < 0 ||
+             rsv__hdf5_write_string_attr(dset, "empty", EMPTY_NOTE) < 0 ||
+             rsv__hdf5_write_string_attr(dset, "interpolation", interp) < 0 ||
+             rsv__hdf5_write_string_attr(dset, "field", description) < 0 ||
+             double_attr(dset, "radius", f->params.radius) < 0 ||
+             (note && rsv__hdf5_write_string_attr(dset, "rsv_settings", note) < 0) ||
+             (p->hkl && write_ub(data, p->ub) < 0)))
             st = rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot create /entry/data/intensity", path);
     }
     if (st == RSV_OK) {

@@ -58,7 +58,7 @@ rsv_status rsv_field_profile(rsv_field *f, const double from[3], const double to
 
 rsv_status rsv_field_profile_csv(rsv_field *f, const double from[3], const double to[3], int n,
                                  const double *s, const double *values, const uint32_t *neighbours,
-                                 const char *path)
+                                 const double *ub, const char *path)
 {
     rsv__error_clear(&f->err);
     RSV__TRY(check_line(&f->err, from, to, n));
@@ -69,11 +69,16 @@ rsv_status rsv_field_profile_csv(rsv_field *f, const double from[3], const doubl
         rsv__temp_discard(tmp);
         return rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
     }
-    fprintf(out, "s,qx,qy,qz,value,neighbours\n");
+    fprintf(out, "s,%sqx,qy,qz,value,neighbours\n", ub ? "h,k,l," : "");
     for (int i = 0; i < n; i++) {
-        double q[3];
+        double q[3], h[3];
         point_at(from, to, n, i, q);
-        fprintf(out, "%.17g,%.17g,%.17g,%.17g,%.17g,%u\n", s[i], q[0], q[1], q[2], values[i],
+        fprintf(out, "%.17g,", s[i]);
+        if (ub) {
+            rsv_q_to_hkl(ub, q, h);
+            fprintf(out, "%.17g,%.17g,%.17g,", h[0], h[1], h[2]);
+        }
+        fprintf(out, "%.17g,%.17g,%.17g,%.17g,%u\n", q[0], q[1], q[2], values[i],
                 neighbours ? neighbours[i] : 1u);
     }
     if (ferror(out) | (fclose(out) != 0)) {
@@ -91,7 +96,7 @@ static int shown(const double *values, const uint32_t *nb, int i)
 
 rsv_status rsv_field_profile_png(rsv_field *f, const double from[3], const double to[3], int n,
                                  const double *s, const double *values, const uint32_t *nb,
-                                 const char *path)
+                                 const double *ub, const char *path)
 {
     rsv__error_clear(&f->err);
     RSV__TRY(check_line(&f->err, from, to, n));
@@ -154,8 +159,15 @@ rsv_status rsv_field_profile_png(rsv_field *f, const double from[3], const doubl
     cairo_restore(cr);
     char settings[300];
     rsv_field_describe(f, settings, sizeof settings);
-    snprintf(text, sizeof text, "(%.5g, %.5g, %.5g) to (%.5g, %.5g, %.5g), %d points; %s%s",
-             from[0], from[1], from[2], to[0], to[1], to[2], n, settings,
+    double a[3], b[3];
+    memcpy(a, from, sizeof a);
+    memcpy(b, to, sizeof b);
+    if (ub) { /* the ends in h, k, l */
+        rsv_q_to_hkl(ub, from, a);
+        rsv_q_to_hkl(ub, to, b);
+    }
+    snprintf(text, sizeof text, "%s(%.5g, %.5g, %.5g) to (%.5g, %.5g, %.5g), %d points; %s%s",
+             ub ? "hkl " : "", a[0], a[1], a[2], b[0], b[1], b[2], n, settings,
              any ? "" : "; no point has a sample within r");
     rsv__text(cr, L, 18, 0, 0, text);
     cairo_set_source_rgb(cr, 0.12, 0.35, 0.75);

@@ -1,0 +1,45 @@
+/* hkl_options.c — --ub, --cell and --orientation (hkl_options.h). */
+#include <stdio.h>
+#include <string.h>
+
+#include "hkl_options.h"
+#include "options.h"
+#include "rsv.h"
+
+const char *const hkl_options_help =
+    "Reciprocal-lattice units (Q = 2 pi UB h; coordinates given and written in h, k, l):\n"
+    "  --ub a11,...,a33       the UB matrix, row-major (1/angstrom, without the 2 pi)\n"
+    "  --cell a,b,c,al,be,ga  or the cell (angstrom, degrees): UB = U B, B Busing & Levy's\n"
+    "  --orientation u11,...,u33  U, a rotation (default: the identity)\n";
+
+int hkl_option(const char *cmd, int c, const char *arg, hkl_options *h)
+{
+    switch (c) {
+    case 2000: h->ub_set = 1; return opt_vec(cmd, "--ub", arg, 9, h->ub) ? -1 : 1;
+    case 2001: h->cell_set = 1; return opt_vec(cmd, "--cell", arg, 6, h->cell) ? -1 : 1;
+    case 2002: h->u_set = 1; return opt_vec(cmd, "--orientation", arg, 9, h->u) ? -1 : 1;
+    default: return 0;
+    }
+}
+
+int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have)
+{
+    char why[200];
+    *have = 0;
+    if (h->ub_set && h->cell_set)
+        return usage_error(cmd, "--ub and --cell both set the lattice: give one");
+    if (h->u_set && !h->cell_set)
+        return usage_error(cmd, "--orientation goes with --cell (a --ub holds its own)");
+    if (h->ub_set) {
+        if (rsv_ub_check(h->ub, why, sizeof why) != RSV_OK)
+            return usage_error(cmd, "--ub: %s", why);
+        memcpy(ub, h->ub, 9 * sizeof *ub);
+    } else if (h->cell_set) {
+        if (rsv_ub_from_cell(h->cell, h->u_set ? h->u : NULL, ub, why, sizeof why) != RSV_OK)
+            return usage_error(cmd, "--cell: %s", why);
+    } else {
+        return 0;
+    }
+    *have = 1;
+    return 0;
+}

@@ -1,0 +1,99 @@
+"""Reciprocal-lattice units: --cell's UB against xrayutilities (a cubic and a monoclinic cell),
+rsv grid in h, k, l (its axes, and its voxels equal probes at Q = 2 pi UB h), rsv profile in
+h, k, l (its Q against xrayutilities' GetQ), and the errors of --ub, --cell, --orientation."""
+import h5py
+import numpy as np
+import pytest
+import xrayutilities as xu
+
+import rsv
+from conftest import run_cli
+
+CELLS = {"cubic Au": (4.0782, 4.0782, 4.0782, 90, 90, 90),
+         "monoclinic": (5.0, 6.0, 7.0, 90, 100.5, 90)}
+
+
+def xu_crystal(cell):
+    return xu.materials.Crystal("x", xu.materials.SGLattice(1, *cell))
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_grid_in_hkl(tmp_path, film, name):
+    cell = CELLS[name]
+    out = tmp_path / "hkl.h5"
+    # a box in h, k, l around the film's brightest sample
+    qx, qy, qz, i = rsv.load(film).arrays()
+    q0 = np.array([qx[i.argmax()], qy[i.argmax()], qz[i.argmax()]])
+    c = xu_crystal(cell)
+    h0 = np.linalg.solve(c.B, q0)
+    lo, hi = h0 - 0.02, h0 + 0.02
+    run_cli("grid", film, "--cell", ",".join(map(str, cell)), "--shape", "10,12,14", "--bounds",
+            ",".join(map(repr, [*lo, *hi])), "--threshold", "0", "--radius", "0.01", "-o", out,
+            "--quiet")
+    with h5py.File(out) as f:
+        d = f["entry/data"]
+        assert [a.decode() for a in d.attrs["axes"]] == ["h", "k", "l"]
+        ub = d.attrs["ub_matrix"]
+        np.testing.assert_allclose(2 * np.pi * ub, c.B, rtol=1e-12, atol=1e-14)
+        axes = [d[n][...] for n in ("h", "k", "l")]
+        assert d["h"].attrs["units"] == b"r.l.u."
+        for a in range(3):
+            np.testing.assert_allclose(axes[a][[0, -1]], [lo[a] + (hi[a] - lo[a]) / (2 * (10 + 2 * a)),
+                                                           hi[a] - (hi[a] - lo[a]) / (2 * (10 + 2 * a))],
+                                       rtol=1e-12)
+        v = d["intensity"][...]
+    # each voxel equals a probe at its Q = 2 pi UB h (computed as the library does)
+    H = np.stack(np.meshgrid(*axes, indexing="ij"), -1)
+    Q = 2 * np.pi * (ub[:, 0] * H[..., :1] + ub[:, 1] * H[..., 1:2] + ub[:, 2] * H[..., 2:3])
+    f = rsv.Field(rsv.load(film), threshold=0, radius=0.01)
+    np.testing.assert_array_equal(v, np.float32(f.probe(Q)))
+    assert np.isfinite(v).sum() > 50
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_profile_in_hkl(tmp_path, film, name):
+    cell = CELLS[name]
+    c = xu_crystal(cell)
+    a, b = (0.0, 0.1, 1.9), (0.02, -0.05, 2.1)
+    run_cli("profile", film, "--cell", ",".join(map(str, cell)), "--from", ",".join(map(str, a)),
+            "--to", ",".join(map(str, b)), "--n", "11", "--threshold", "0", "--radius", "0.01",
+            "-o", tmp_path / "p.csv")
+    rows = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "p.csv").read_text().splitlines()[0]
+    assert header == "s,h,k,l,qx,qy,qz,value,neighbours"
+    hkl = np.array(a) + np.outer(np.arange(11) / 10, np.subtract(b, a))
+    np.testing.assert_allclose(rows[:, 1:4], hkl, rtol=1e-12, atol=1e-12)
+    q = np.array([c.Q(*h) for h in hkl])  # xrayutilities' Q of each (h, k, l)
+    np.testing.assert_allclose(rows[:, 4:7], q, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(rows[-1, 0], np.linalg.norm(q[-1] - q[0]), rtol=1e-12)
+
+
+def test_orientation_rotates_q(tmp_path, film):
+    cell = CELLS["cubic Au"]
+    t = np.radians(30)
+    U = np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]])
+    run_cli("profile", film, "--cell", ",".join(map(str, cell)), "--orientation",
+            ",".join(map(repr, U.ravel())), "--from", "1,0,0", "--to", "1,0,2", "--n", "3",
+            "--threshold", "0", "--radius", "0.01", "-o", tmp_path / "p.csv")
+    rows = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
+    q = U @ xu_crystal(cell).Q(1, 0, 0)
+    np.testing.assert_allclose(rows[0, 4:7], q, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--ub", "1,0,0,2,0,0,0,0,1"], "singular"),
+    (["--ub", "1,0,0,0,1,0,0,0"], "9 numbers"),
+    (["--cell", "4,4,4,90,90"], "6 numbers"),
+    (["--cell", "4,4,-4,90,90,90"], "> 0"),
+    (["--cell", "4,4,4,90,90,180"], "(0, 180)"),
+    (["--cell", "4,4,4,10,10,170"], "volume is 0"),
+    (["--cell", "4,4,4,90,90,90", "--ub", "1,0,0,0,1,0,0,0,1"], "give one"),
+    (["--orientation", "1,0,0,0,1,0,0,0,1"], "goes with --cell"),
+    (["--cell", "4,4,4,90,90,90", "--orientation", "1,0,0,0,2,0,0,0,1"], "rotation"),
+    (["--cell", "4,4,4,90,90,90", "--orientation", "1,0,0,0,1,0,0,0,-1"], "rotation"),
+])
+def test_lattice_errors(tmp_path, film, flags, message):
+    rc, _, err = run_cli("profile", film, "--from", "0,0,1", "--to", "0,0,2", "-o",
+                         tmp_path / "x.csv", "--radius", "0.01", *flags, check=False)
+    assert rc == 2 and message in err, err
+    assert not (tmp_path / "x.csv").exists()
