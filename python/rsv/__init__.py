@@ -23,7 +23,7 @@ from ._rsv import (ArgumentError, DeviceError, EmptyError, Error, FileError,  # 
                    FormatError, OutOfMemory)
 
 __all__ = ["Samples", "load", "suggest", "Field", "Renderer", "Image", "render", "probe",
-           "slice", "grid", "colormaps", "version", "Error", "ArgumentError", "FileError",
+           "slice", "grid", "ub_from_cell", "colormaps", "version", "Error", "ArgumentError", "FileError",
            "FormatError", "EmptyError", "OutOfMemory", "DeviceError"]
 
 __version__ = _rsv.version()
@@ -341,7 +341,8 @@ class Field:
         return (vals, n) if neighbours else vals
 
 
-    def grid(self, shape=None, voxel=None, bounds=None, path=None, format=None, force=False):
+    def grid(self, shape=None, voxel=None, bounds=None, path=None, format=None, force=False,
+             ub=None):
         """The field at the voxel centres of a box: voxel (i, j, k) at lo + (i + 1/2, j + 1/2,
         k + 1/2) * (hi - lo) / shape, i along Qx. ``shape`` (NX, NY, NZ) or ``voxel`` (a side,
         or three): one of them. ``bounds`` (x0, y0, z0, x1, y1, z1): the box (the samples'
@@ -349,7 +350,8 @@ class Field:
         no sample lies within r, and the voxel centres along each axis. With ``path`` the
         grid is written there instead (slab by slab: memory stays small) as NeXus (.h5,
         .nxs), .npy or .vti (``format``: "nexus", "npy", "vti"), and (None, axes) returned.
-        More than 2^31 voxels need ``force=True``."""
+        More than 2^31 voxels need ``force=True``. ``ub`` (3x3, rsv.ub_from_cell): the grid
+        in h, k, l instead (bounds and voxel in r.l.u., the axes h, k, l; Q = 2 pi UB h)."""
         if (shape is None) == (voxel is None):
             raise ArgumentError("grid: give shape=(NX, NY, NZ) or voxel=D (one of them)")
         if shape is not None and _np.ndim(shape) == 0:
@@ -363,18 +365,27 @@ class Field:
                             "threshold": self.describe()["threshold"]})
         vals, lo, hi, n = self._scene.grid(bounds, shape, voxel, bool(force),
                                            None if path is None else _os.fspath(path),
-                                           formats[format], note)
+                                           formats[format], note,
+                                           None if ub is None else _np.asarray(ub, float))
         # the centres as the library computes them: lo + (i + 1/2) (hi - lo) / n
         axes = tuple((_np.arange(n[a]) + 0.5) * (hi[a] - lo[a]) / n[a] + lo[a] for a in range(3))
         return vals, axes
 
 
+def ub_from_cell(cell, orientation=None):
+    """UB = U B (3x3) of the cell (a, b, c in angstrom, alpha, beta, gamma in degrees): B
+    Busing & Levy's (a* along x; 1/angstrom without 2 pi: Q = 2 pi UB h), U the orientation
+    (3x3 rotation; the identity unless given). xrayutilities' Crystal.B is 2 pi B."""
+    u = None if orientation is None else _np.asarray(orientation, float).ravel()
+    return _np.array(_rsv.ub_from_cell(tuple(cell), None if u is None else tuple(u))).reshape(3, 3)
+
+
 def grid(samples, shape=None, voxel=None, bounds=None, path=None, format=None, force=False,
-         **settings):
+         ub=None, **settings):
     """``Field(samples, **settings).grid(...)``: the field on a grid of voxels (a volume for
     silx, napari, ParaView), in memory or written to path."""
     return Field(samples, **settings).grid(shape=shape, voxel=voxel, bounds=bounds, path=path,
-                                           format=format, force=force)
+                                           format=format, force=force, ub=ub)
 
 
 def probe(samples, points, empty=_np.nan, neighbours=False, **settings):

@@ -129,7 +129,26 @@ static PyObject *m_setting_names(PyObject *self, PyObject *args)
     return pyrsv_setting_names(render);
 }
 
+/* ub_from_cell(cell, orientation) -> 9 floats: UB = U B (rsv_ub_from_cell). */
+static PyObject *m_ub_from_cell(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *cell_o, *u_o = Py_None;
+    if (!PyArg_ParseTuple(args, "O|O", &cell_o, &u_o))
+        return NULL;
+    double cell[6], u[9], ub[9];
+    if (pyrsv_vec(cell_o, 6, "cell", cell) < 0 ||
+        (u_o != Py_None && pyrsv_vec(u_o, 9, "orientation", u) < 0))
+        return NULL;
+    char why[200];
+    if (rsv_ub_from_cell(cell, u_o != Py_None ? u : NULL, ub, why, sizeof why) != RSV_OK)
+        return pyrsv_raise(RSV_ERR_ARGUMENT, why);
+    return Py_BuildValue("(ddddddddd)", ub[0], ub[1], ub[2], ub[3], ub[4], ub[5], ub[6], ub[7],
+                         ub[8]);
+}
+
 static PyMethodDef methods[] = {
+    {"ub_from_cell", m_ub_from_cell, METH_VARARGS, "UB of a cell (and an orientation)."},
     {"setting_names", m_setting_names, METH_VARARGS, "The settings' keywords (render: all)."},
     {"version", m_version, METH_NOARGS, "The library's version."},
     {"colormaps", m_colormaps, METH_NOARGS, "The named colormaps."},

@@ -351,10 +351,22 @@ static PyObject *scene_slice(scene *c, PyObject *args)
 
 /* The grid of bounds (None: the samples'), shape or voxel (one of them None). */
 static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *voxel, int force,
-                       rsv_grid_params *gp)
+                       PyObject *ub, rsv_grid_params *gp)
 {
     rsv_grid_params_init(gp);
     gp->force = force;
+    if (ub != Py_None) { /* the grid in h, k, l */
+        PyObject *a = PyArray_FROMANY(ub, NPY_DOUBLE, 1, 2,
+                                      NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_FORCECAST);
+        if (!a || PyArray_SIZE((PyArrayObject *)a) != 9) {
+            Py_XDECREF(a);
+            PyErr_Clear();
+            return pyrsv_raise(RSV_ERR_ARGUMENT, "ub: needs a 3x3 matrix"), -1;
+        }
+        memcpy(gp->ub, PyArray_DATA((PyArrayObject *)a), sizeof gp->ub);
+        Py_DECREF(a);
+        gp->hkl = 1;
+    }
     double b[6], v[3];
     if (bounds != Py_None) {
         if (pyrsv_vec(bounds, 6, "bounds", b) < 0)
@@ -369,6 +381,25 @@ static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *vo
                 gp->lo[a] -= c->s.field.radius;
                 gp->hi[a] += c->s.field.radius;
             }
+        char why[200];
+        if (gp->hkl && rsv_ub_check(gp->ub, why, sizeof why) != RSV_OK)
+            return pyrsv_raise(RSV_ERR_ARGUMENT, why), -1;
+        if (gp->hkl) { /* the box in h, k, l that holds the samples' box */
+            double lo[3] = {INFINITY, INFINITY, INFINITY},
+                   hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+            for (int corner = 0; corner < 8; corner++) {
+                double q[3], h[3];
+                for (int a = 0; a < 3; a++)
+                    q[a] = corner >> a & 1 ? gp->hi[a] : gp->lo[a];
+                rsv_q_to_hkl(gp->ub, q, h);
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = fmin(lo[a], h[a]);
+                    hi[a] = fmax(hi[a], h[a]);
+                }
+            }
+            memcpy(gp->lo, lo, sizeof lo);
+            memcpy(gp->hi, hi, sizeof hi);
+        }
     }
     char why[300];
     if (shape != Py_None) {
@@ -394,18 +425,18 @@ static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *vo
     return 0;
 }
 
-/* grid(bounds, shape, voxel, force, path, format, note) -> (values, lo, hi, shape): the
+/* grid(bounds, shape, voxel, force, path, format, note, ub) -> (values, lo, hi, shape): the
  * values (NX, NY, NZ) float32 when path is None, else None with the file written. */
 static PyObject *scene_grid(scene *c, PyObject *args)
 {
-    PyObject *bounds, *shape, *voxel, *path_o;
+    PyObject *bounds, *shape, *voxel, *path_o, *ub;
     int force, format;
     const char *note;
-    if (!ready(c, 0) || !PyArg_ParseTuple(args, "OOOpOiz", &bounds, &shape, &voxel, &force, &path_o,
-                                          &format, &note))
+    if (!ready(c, 0) || !PyArg_ParseTuple(args, "OOOpOizO", &bounds, &shape, &voxel, &force,
+                                          &path_o, &format, &note, &ub))
         return NULL;
     rsv_grid_params gp;
-    if (grid_params(c, bounds, shape, voxel, force, &gp) < 0)
+    if (grid_params(c, bounds, shape, voxel, force, ub, &gp) < 0)
         return NULL;
     PyObject *path = NULL;
     if (path_o != Py_None && !PyUnicode_FSConverter(path_o, &path))
@@ -669,7 +700,7 @@ static PyMethodDef scene_methods[] = {
     {"probe", (PyCFunction)scene_probe, METH_VARARGS, "probe(points) -> (values, neighbours)."},
     {"slice", (PyCFunction)scene_slice, METH_VARARGS, "slice(origin, u, v, w, h)."},
     {"grid", (PyCFunction)scene_grid, METH_VARARGS,
-     "grid(bounds, shape, voxel, force, path, format, note)."},
+     "grid(bounds, shape, voxel, force, path, format, note, ub)."},
     {"render", (PyCFunction)(void (*)(void))scene_render, METH_VARARGS | METH_KEYWORDS,
      "render(eye, forward, look_at, fov, progress) -> (rgba, view, stats)."},
     {"camera", (PyCFunction)scene_camera, METH_NOARGS, "The camera in use."},

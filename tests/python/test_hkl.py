@@ -97,3 +97,22 @@ def test_lattice_errors(tmp_path, film, flags, message):
                          tmp_path / "x.csv", "--radius", "0.01", *flags, check=False)
     assert rc == 2 and message in err, err
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_python_grid_in_hkl(tmp_path, film):
+    cell = CELLS["monoclinic"]
+    ub = rsv.ub_from_cell(cell)
+    np.testing.assert_allclose(2 * np.pi * ub, xu_crystal(cell).B, rtol=1e-12, atol=1e-14)
+    qx, qy, qz, i = rsv.load(film).arrays()
+    h0 = np.linalg.solve(2 * np.pi * ub, [qx[i.argmax()], qy[i.argmax()], qz[i.argmax()]])
+    box = (*(h0 - 0.02), *(h0 + 0.02))
+    f = rsv.Field(rsv.load(film), threshold=0, radius=0.01)
+    v, axes = f.grid(shape=(8, 9, 10), bounds=box, ub=ub)
+    run_cli("grid", film, "--cell", ",".join(map(str, cell)), "--shape", "8,9,10", "--bounds",
+            ",".join(map(repr, box)), "--threshold", "0", "--radius", "0.01", "-o",
+            tmp_path / "c.npy", "--quiet")
+    np.testing.assert_array_equal(np.load(tmp_path / "c.npy"), v)
+    with pytest.raises(rsv.ArgumentError, match="singular"):
+        f.grid(shape=4, ub=np.zeros((3, 3)))
+    with pytest.raises(rsv.ArgumentError, match="angles"):
+        rsv.ub_from_cell((4, 4, 4, 90, 90, 200))
