@@ -262,7 +262,33 @@ function thin(tf, n = 17) {
   return Array.from({ length: n }, (_, i) => at(i / (n - 1)));
 }
 function recolour() { st.view.tf = st.view.tf.map((p) => [p[0], ...colourAt(p[0]), p[4]]); }
+// The decades of intensity (counts) on the TF's scale s = log I / log I_max (conventions §4):
+// [s, label] for 1, 10, 100, ... up to I_max.
+function decades() {
+  const top = st.info.intensity_max, out = [];
+  if (!(top > 1)) return out;
+  for (let d = 0; Math.pow(10, d) <= top * 1.0001; d++) out.push([d / Math.log10(top), d === 0 ? '1' : `1e${d}`]);
+  return out;
+}
+// the colour bar beside the view: the TF's colours from s = 0 (bottom) to 1, ticks in counts
+function drawColorbar() {
+  const c = $('colorbar'), ctx = c.getContext('2d'), W = c.width, H = c.height;
+  ctx.clearRect(0, 0, W, H);
+  const grad = ctx.createLinearGradient(0, H, 0, 0);
+  st.view.tf.forEach((p) => grad.addColorStop(Math.min(1, Math.max(0, p[0])), `rgba(${p[1]},${p[2]},${p[3]},${Math.max(0.15, p[4] / 255)})`));
+  ctx.fillStyle = grad;
+  ctx.fillRect(4, 0, 16, H);
+  ctx.fillStyle = '#ddd'; ctx.strokeStyle = '#ddd'; ctx.font = '20px sans-serif'; ctx.textBaseline = 'middle';
+  const ticks = decades();
+  st.colorbarTicks = ticks.map((t) => t[1]); // what the bar says, for the end-to-end test
+  for (const [sv, label] of ticks) {
+    const y = H - sv * H;
+    ctx.beginPath(); ctx.moveTo(20, y); ctx.lineTo(26, y); ctx.stroke();
+    ctx.fillText(label, 28, Math.min(H - 10, Math.max(10, y)));
+  }
+}
 function drawTf() {
+  drawColorbar();
   const c = $('tf'), ctx = c.getContext('2d'), W = c.width, H = c.height, h = st.histogram || st.info.histogram;
   ctx.clearRect(0, 0, W, H);
   const top = Math.log1p(Math.max(...h));
@@ -277,6 +303,16 @@ function drawTf() {
   st.view.tf.forEach((p, i) => { const x = p[0] * W, y = H - (p[4] / 255) * H; i ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
   ctx.stroke();
   st.view.tf.forEach((p) => { ctx.fillStyle = `rgb(${p[1]},${p[2]},${p[3]})`; ctx.beginPath(); ctx.arc(p[0] * W, H - (p[4] / 255) * H, 5, 0, 7); ctx.fill(); ctx.stroke(); });
+  // the x axis in counts: the decades along the top
+  ctx.fillStyle = '#aaa'; ctx.strokeStyle = '#777'; ctx.font = '10px sans-serif'; ctx.textBaseline = 'top';
+  const ticks = decades(), every = Math.max(1, Math.ceil(ticks.length / 8));
+  st.tfTicks = [];
+  ticks.forEach(([sv, label], k) => {
+    const x = sv * W;
+    ctx.beginPath(); ctx.moveTo(x, 0); ctx.lineTo(x, 4); ctx.stroke();
+    if (k % every === 0) { ctx.textAlign = k === 0 ? 'left' : x > W - 20 ? 'right' : 'center'; ctx.fillText(label, x, 5); st.tfTicks.push(label); }
+  });
+  ctx.textAlign = 'left';
 }
 function tfEditor() {
   const c = $('tf');
@@ -347,6 +383,8 @@ function cameraControls() {
     mode = e.ctrlKey ? 'rect' : e.shiftKey || e.button === 2 ? 'pan' : 'orbit';
     start = last;
   });
+  img.addEventListener('mousemove', (e) => { if (!last) readoutAt(e); });
+  img.addEventListener('mouseleave', () => { $('readout').textContent = ''; });
   window.addEventListener('mousemove', (e) => {
     if (!last) return;
     const dx = e.clientX - last[0], dy = e.clientY - last[1];
@@ -398,6 +436,27 @@ function cameraControls() {
     e.preventDefault();
     requestView();
   });
+}
+
+// ---- the readout under the cursor: the first point along the pixel's ray that the TF shows
+let readoutTimer = null, readoutPixel = null;
+function readoutAt(e) {
+  const r = $('image').getBoundingClientRect(), v = st.view;
+  const i = Math.floor(((e.clientX - r.left) / r.width) * v.size), j = Math.floor(((e.clientY - r.top) / r.height) * v.size);
+  if (i < 0 || j < 0 || i >= v.size || j >= v.size) return;
+  readoutPixel = [i, j];
+  if (readoutTimer) return; // one request at a time, the latest pixel when it is sent
+  readoutTimer = setTimeout(async () => {
+    const px = readoutPixel;
+    try {
+      const res = await (await api('/api/trace', { ...viewBody(), pixel: px })).json();
+      const h = res.hit, f = (x) => (+x).toPrecision(5);
+      st.readout = h ? { pixel: px, q: h.q, value: h.value } : { pixel: px, q: null, value: null };
+      $('readout').textContent = h ? `Q (${h.q.map(f).join(', ')}) ${st.info.units}   I ${(+h.value).toPrecision(4)} counts`
+        : `pixel ${px[0]},${px[1]}: nothing visible along the ray`;
+    } catch (err) { /* a readout that fails says nothing; the view goes on */ }
+    readoutTimer = null;
+  }, 120);
 }
 
 // ---- trace, slice, files ---------------------------------------------------------------------

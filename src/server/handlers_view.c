@@ -88,14 +88,32 @@ void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *
         rsv__respond(r, 204, "text/plain", "", 0);
 }
 
-/* The point list of a trace: [t, value, s, alpha] a point. */
+/* A trace's points ([t, value, s, alpha] a point) and its hit: the first point the transfer
+ * function does not show as nothing (opacity > 0), what the viewer reads out under the
+ * cursor. */
+typedef struct trace_points {
+    cJSON *points;
+    const rsv_tf *tf;
+    int hit;
+    double t, q[3], value;
+} trace_points;
+
 static int collect_point(void *user, const rsv_trace_point *p)
 {
+    trace_points *tp = user;
     const double row[4] = {p->t, p->value, p->s, p->alpha};
     cJSON *item = cJSON_CreateDoubleArray(row, 4);
     if (!item)
         return 1; /* out of memory: stop the trace */
-    cJSON_AddItemToArray(user, item);
+    cJSON_AddItemToArray(tp->points, item);
+    double rgba[4];
+    rsv_tf_eval(tp->tf, p->s, rgba);
+    if (!tp->hit && p->s > 0 && rgba[3] > 0) {
+        tp->hit = 1;
+        tp->t = p->t;
+        tp->value = p->value;
+        memcpy(tp->q, p->q, sizeof tp->q);
+    }
     return 0;
 }
 
@@ -140,12 +158,15 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
     rsv_renderer *rr = rsv_renderer_create();
     rsv_tf *tf = rsv_tf_create();
     cJSON *points = cJSON_CreateArray();
+    trace_points tp = {0};
     if (st == RSV_OK && !(rr && tf && points))
         st = rsv__fail(&err, RSV_ERR_NOMEM, "out of memory for the trace");
     if (st == RSV_OK) /* on the CPU: one ray, which a GPU would not speed up */
         st = rsv__view_setup(s, rr, tf, cf->field, &v, 1, &err);
     if (st == RSV_OK) {
-        st = rsv_renderer_trace_ray(rr, px[0], px[1], collect_point, points, NULL);
+        tp.points = points;
+        tp.tf = tf;
+        st = rsv_renderer_trace_ray(rr, px[0], px[1], collect_point, &tp, NULL);
         if (st != RSV_OK) /* cancelled: collect_point ran out of memory */
             rsv__fail(&err, st, "%s",
                       st == RSV_ERR_CANCELLED ? "out of memory for the trace's points"
@@ -155,6 +176,14 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
         cJSON *out = cJSON_CreateObject();
         cJSON_AddStringToObject(out, "columns", "t,value,s,a");
         cJSON_AddItemToObject(out, "points", points);
+        if (tp.hit) {
+            cJSON *hit = cJSON_AddObjectToObject(out, "hit");
+            cJSON_AddNumberToObject(hit, "t", tp.t);
+            cJSON_AddItemToObject(hit, "q", cJSON_CreateDoubleArray(tp.q, 3));
+            cJSON_AddNumberToObject(hit, "value", tp.value);
+        } else {
+            cJSON_AddNullToObject(out, "hit");
+        }
         points = NULL;
         rsv__respond_json(r, 200, out);
     } else {

@@ -142,6 +142,27 @@ try {
   check(after.b && before.b && JSON.stringify(after.b) !== JSON.stringify(before.b),
         `the box did not follow the threshold: ${JSON.stringify(before.b)} -> ${JSON.stringify(after.b)}`);
 
+  // the readout under the cursor: Q and I of the first point the TF shows along the ray, inside
+  // the data's box; the colour bar and the TF editor's axis in counts
+  const lit = await page.evaluate(() => { // the brightest pixel of the image: something is there
+    const c = document.getElementById('image'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let best = 0, at = 0;
+    for (let i = 0; i < d.length; i += 4) { const v = d[i] + d[i + 1] + d[i + 2]; if (v > best) { best = v; at = i / 4; } }
+    window.rsv.readout = null;
+    return { i: at % c.width, j: Math.floor(at / c.width), w: c.width };
+  });
+  await page.mouse.move(box.x + ((lit.i + 0.5) / lit.w) * box.width, box.y + ((lit.j + 0.5) / lit.w) * box.height);
+  await page.waitForFunction(() => window.rsv.readout && window.rsv.readout.q, null, { timeout: 30000 });
+  const ro = await page.evaluate(() => ({ r: window.rsv.readout, text: document.getElementById('readout').textContent,
+                                          lo: window.rsv.info.lo, hi: window.rsv.info.hi }));
+  check(ro.r.value > 0 && ro.r.q.every((x, a) => x >= ro.lo[a] - 0.05 && x <= ro.hi[a] + 0.05),
+        `the readout under the cursor: ${JSON.stringify(ro)}`);
+  check(/^Q \(.*\) .* I [0-9.e+]+ counts$/.test(ro.text), `the readout says: ${ro.text}`);
+  const bars = await page.evaluate(() => ({ bar: window.rsv.colorbarTicks, tf: window.rsv.tfTicks, max: window.rsv.info.intensity_max }));
+  check(bars.bar.length >= 2 && bars.bar[0] === '1' && bars.bar.length === Math.floor(Math.log10(bars.max) + 1e-9) + 1,
+        `the colour bar's ticks in counts: ${JSON.stringify(bars)}`);
+  check(bars.tf.length >= 2 && bars.tf[0] === '1', `the TF editor's axis in counts: ${JSON.stringify(bars.tf)}`);
+
   // trace mode: 't', then a click on the image plots the ray's profile
   await page.locator('#image').focus();
   await page.keyboard.press('t');
