@@ -477,6 +477,11 @@ RSV_API rsv_status rsv_field_grid_write(rsv_field *field, const rsv_grid_params 
                                         rsv_grid_format format, const char *path, const char *note,
                                         rsv_progress_fn progress, void *user);
 
+/* The grid as the bytes of a .npy file in memory (what a server sends): *npy malloc'ed
+ * (free()), *length its size. */
+RSV_API rsv_status rsv_field_grid_npy(rsv_field *field, const rsv_grid_params *params,
+                                      uint8_t **npy, size_t *length);
+
 /* ---------------------------------------------------------------------------------------
  * Line profiles (rsv profile) and regions (rsv roi)
  * ------------------------------------------------------------------------------------- */

@@ -388,6 +388,12 @@ static void handlers(rsv_dataset *ds)
         {"POST", "/api/slice",
          "{\"origin\":[0,0,0],\"u\":[1,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400,
          "'v' is missing"},
+        {"POST", "/api/grid", "{\"shape\":[0,4,4],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+         400, "shape: needs [NX, NY, NZ]"},
+        {"POST", "/api/grid", "{\"shape\":[4,4],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+         400, "shape"},
+        {"POST", "/api/grid",
+         "{\"shape\":[300,4,4],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "1 to 256"},
         {"POST", "/api/settings/parse", "{\"config\":\"STEP_SIZ=1\\n\"}", 400,
          "unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
         {"POST", "/api/settings/parse", "{\"color\":\"0 0 0 0 0\\n0.5 1 1 1\\n\"}", 400,
@@ -487,6 +493,13 @@ static void handlers(rsv_dataset *ds)
              "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
              &r) == 200 &&
         strcmp(r.content_type, "image/png") == 0);
+    rsv_http_response_free(&r);
+    /* a volume: the .npy of an 8 x 6 x 4 grid (header, then 4 bytes a voxel) */
+    CHECK(call(s, "POST", "/api/grid", NULL, NULL,
+               "{\"shape\":[8,6,4],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", &r) == 200 &&
+          r.length > 10 && memcmp(r.body + 1, "NUMPY", 5) == 0 &&
+          r.length == 10 + (size_t)(r.body[8] | r.body[9] << 8) + 4 * 8 * 6 * 4 &&
+          body_has(&r, "(8, 6, 4)"));
     rsv_http_response_free(&r);
     CHECK(call(s, "POST", "/api/settings/parse", NULL, NULL,
                "{\"config\":\"INTERPOLATION_RADIUS=0.003\\nRESOLUTION=64\\n\",\"color\":\"0 0 0 "

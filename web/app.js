@@ -514,6 +514,14 @@ function download(name, blob) {
   a.href = URL.createObjectURL(blob); a.download = name;
   document.body.appendChild(a); a.click(); a.remove();
 }
+// the field of the current settings on a grid over the data's box (rsv grid's .npy)
+async function saveVolume() {
+  const n = +$('volume-size').value;
+  try {
+    const blob = await (await api('/api/grid', { view: viewBody(), shape: [n, n, n] })).blob();
+    download(`rsv-volume-${n}.npy`, blob);
+  } catch (e) { showError(e); }
+}
 function savePng() { if (st.finalBlob) download('rsv.png', st.finalBlob); else showError('the full-resolution image is not ready yet'); }
 async function saveLegacy() {
   try {
@@ -564,6 +572,7 @@ function bindControls() {
   $('save-legacy').addEventListener('click', saveLegacy);
   $('load').addEventListener('change', (e) => load([...e.target.files]));
   $('slice-show').addEventListener('click', showSlice);
+  $('save-volume').addEventListener('click', saveVolume);
 }
 async function start() {
   try {

@@ -334,3 +334,31 @@ rsv_status rsv_field_grid_write(rsv_field *f, const rsv_grid_params *p, rsv_grid
     return fmt == RSV_GRID_NEXUS ? write_nexus(f, p, path, note, progress, user)
                                  : write_stream(f, p, fmt, path, progress, user);
 }
+
+rsv_status rsv_field_grid_npy(rsv_field *f, const rsv_grid_params *p, uint8_t **npy, size_t *length)
+{
+    rsv__error_clear(&f->err);
+    *npy = NULL;
+    *length = 0;
+    char why[300];
+    RSV__FAIL_IF(rsv_grid_params_check(p, why, sizeof why) != RSV_OK, &f->err, RSV_ERR_ARGUMENT,
+                 "%s", why);
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream(&buf, &len);
+    RSV__FAIL_IF(!out, &f->err, RSV_ERR_NOMEM, "out of memory for the grid");
+    stream_sink s = {out, p->shape[2], "the grid"};
+    rsv_status st = npy_header(out, p) == 0 ? RSV_OK
+                                            : rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory");
+    if (st == RSV_OK)
+        st = rsv__grid_run(f, p, (rsv__grid_order){0, 1, 2}, to_stream, &s, NULL, NULL);
+    if (fclose(out) != 0 && st == RSV_OK)
+        st = rsv__fail(&f->err, RSV_ERR_NOMEM, "out of memory for the grid");
+    if (st != RSV_OK) {
+        free(buf);
+        return st;
+    }
+    *npy = (uint8_t *)buf;
+    *length = len;
+    return RSV_OK;
+}

@@ -192,3 +192,68 @@ void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *
     free(counts);
     rsv__field_release(s, cf);
 }
+
+/* POST /api/grid: the field of a view on a grid of voxels over the data's bounds (the
+ * viewer's "save volume"), as a .npy file: float32 (NX, NY, NZ), NaN where no sample is
+ * within r. Body: view, shape ([NX, NY, NZ], 1 to 256 each; default 64). */
+void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r)
+{
+    cJSON *j = rsv__parse_body(q, r);
+    if (!j)
+        return;
+    char msg[400] = "";
+    rsv__view v;
+    rsv_grid_params gp;
+    rsv_grid_params_init(&gp);
+    double shape[3] = {64, 64, 64};
+    int bad = rsv__parse_view(s, cJSON_GetObjectItemCaseSensitive(j, "view"), &v, msg, sizeof msg);
+    const cJSON *sh = cJSON_GetObjectItemCaseSensitive(j, "shape");
+    if (!bad && sh) {
+        bad = !cJSON_IsArray(sh) || cJSON_GetArraySize(sh) != 3;
+        for (int a = 0; !bad && a < 3; a++) {
+            const cJSON *e = cJSON_GetArrayItem(sh, a);
+            bad = !cJSON_IsNumber(e) || !(e->valuedouble >= 1 && e->valuedouble <= 256) ||
+                  e->valuedouble != floor(e->valuedouble);
+            if (!bad)
+                shape[a] = e->valuedouble;
+        }
+        if (bad)
+            snprintf(msg, sizeof msg, "shape: needs [NX, NY, NZ], whole numbers from 1 to 256");
+    }
+    cJSON_Delete(j);
+    if (bad) {
+        rsv__respond_error(r, 400, "%s", msg);
+        return;
+    }
+    rsv__error err = {""};
+    rsv__cached_field *cf;
+    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
+    if (got != RSV_OK) {
+        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+        return;
+    }
+    rsv_dataset_bounds(cf->filtered ? cf->filtered : s->dataset, gp.lo, gp.hi);
+    for (int a = 0; a < 3; a++) {
+        gp.shape[a] = (int64_t)shape[a];
+        if (!(gp.hi[a] > gp.lo[a])) { /* a flat axis: the radius either side */
+            gp.lo[a] -= v.key.radius;
+            gp.hi[a] += v.key.radius;
+        }
+    }
+    uint8_t *npy = NULL;
+    size_t len = 0;
+    pthread_mutex_lock(&s->slice_lock); /* (writes the shared field's error and counters) */
+    const rsv_status st = rsv_field_grid_npy(cf->field, &gp, &npy, &len);
+    char why[RSV__ERROR_SIZE];
+    snprintf(why, sizeof why, "%s", rsv_field_error(cf->field));
+    pthread_mutex_unlock(&s->slice_lock);
+    if (st == RSV_OK) {
+        r->status = 200;
+        r->content_type = "application/octet-stream";
+        r->body = npy;
+        r->length = len;
+    } else {
+        rsv__respond_error(r, rsv__http_status(st), "%s", why);
+    }
+    rsv__field_release(s, cf);
+}

@@ -20,6 +20,7 @@ static const route routes[] = {
     {"/api/frame", "GET", rsv__handle_frame},
     {"/api/trace", "POST", rsv__handle_trace},
     {"/api/slice", "POST", rsv__handle_slice},
+    {"/api/grid", "POST", rsv__handle_grid},
     {"/api/settings/parse", "POST", rsv__handle_settings_parse},
     {"/api/settings/export", "POST", rsv__handle_settings_export},
 };

@@ -179,6 +179,17 @@ try {
   // the slice view beside the 3D view
   await page.locator('#slice-show').click();
   await page.waitForFunction(() => document.getElementById('slice').naturalWidth > 300, null, { timeout: 30000 });
+  // save volume: the field on a 64^3 grid as a .npy (numpy's header, float32, C order)
+  await page.selectOption('#volume-size', '64');
+  const [vol] = await Promise.all([page.waitForEvent('download'), page.locator('#save-volume').click()]);
+  const volPath = join(dir, 'volume.npy');
+  await vol.saveAs(volPath);
+  const npy = readFileSync(volPath), hlen = npy.readUInt16LE(8), header = npy.subarray(10, 10 + hlen).toString();
+  check(npy.subarray(1, 6).toString() === 'NUMPY' && header.includes("'descr': '<f4'") && header.includes('(64, 64, 64)') &&
+        npy.length === 10 + hlen + 4 * 64 ** 3, `the saved volume: ${vol.suggestedFilename()} ${npy.length} bytes, ${header}`);
+  const vals = new Float32Array(npy.buffer.slice(npy.byteOffset + 10 + hlen, npy.byteOffset + npy.length));
+  check(vals.some((x) => x > 0) && vals.some((x) => Number.isNaN(x)), 'the saved volume has no values, or no empty voxels');
+
   // settings as legacy files: two downloads, config.txt and color.txt
   const names = [];
   page.on('download', (d) => names.push(d.suggestedFilename()));
