@@ -393,6 +393,11 @@ RSV_API rsv_status rsv_field_slice_png_encode(rsv_field *field, const rsv_slice_
                                               const double *values, const uint32_t *neighbours,
                                               uint8_t **png, size_t *length);
 
+/* Where the field lies in the slice figure of params (rsv_field_slice_png): the plot's left
+ * and top pixel and its width and height in rect[4]; the figure's point (x, y) inside it is
+ * the slice's point origin + (x - left) / width u + (1 - (y - top) / height) v (v up). */
+RSV_API void rsv_slice_figure_plot(const rsv_slice_params *params, int rect[4]);
+
 /* Writes a slice as CSV: i,j,x,y,z,value,neighbours a line, with a header. Atomic. */
 RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params *params,
                                        const double *values, const uint32_t *neighbours,

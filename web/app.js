@@ -132,6 +132,33 @@ function niceStep(span, target = 4) {
 // The box as the annotated PNG draws it (src/render/annotate_box.c): edges clipped to the
 // view, ticks on the visible part of the edge of each axis that lies farthest out, the axis
 // name beside it beyond the tick labels, no label over another (the names first).
+// The slice panel's planes inside the 3D view: with "in 3D" on, the three orthogonal planes
+// through the point at the slider's fraction of the box on every axis, the chosen one bright.
+function drawPlanes(ctx, cam, lo, hi) {
+  st.planesDrawn = 0;
+  if (!$('slice-3d') || !$('slice-3d').checked) return;
+  const at = +$('slice-at').value, chosen = $('slice-plane').value;
+  for (const [name, n] of [['yz', 0], ['xz', 1], ['xy', 2]]) {
+    const [a, b] = [0, 1, 2].filter((k) => k !== n), c = lo[n] + at * (hi[n] - lo[n]);
+    const p = (x, y) => { const q = [0, 0, 0]; q[a] = x; q[b] = y; q[n] = c; return q; };
+    const corners = [p(lo[a], lo[b]), p(hi[a], lo[b]), p(hi[a], hi[b]), p(lo[a], hi[b])];
+    ctx.strokeStyle = name === chosen ? 'rgba(255,220,60,0.95)' : 'rgba(255,220,60,0.35)';
+    ctx.lineWidth = name === chosen ? 2 : 1;
+    ctx.setLineDash([6, 4]);
+    ctx.beginPath();
+    let drawn = 0;
+    for (let k = 0; k < 4; k++) {
+      const p0 = corners[k], p1 = corners[(k + 1) % 4], t = clipSegment(p0, p1, cam);
+      if (!t) continue;
+      const lerp = (u) => p0.map((x, i) => x + u * (p1[i] - x));
+      const s0 = project(lerp(t[0]), cam), s1 = project(lerp(t[1]), cam);
+      if (s0 && s1) { ctx.moveTo(...s0); ctx.lineTo(...s1); drawn++; }
+    }
+    ctx.stroke();
+    ctx.setLineDash([]);
+    if (drawn) st.planesDrawn++;
+  }
+}
 function drawOverlay() {
   const c = $('overlay'), ctx = c.getContext('2d');
   ctx.clearRect(0, 0, c.width, c.height);
@@ -154,6 +181,7 @@ function drawOverlay() {
   ctx.beginPath();
   for (const e of edges) { ctx.moveTo(...e.s0); ctx.lineTo(...e.s1); }
   ctx.stroke();
+  drawPlanes(ctx, cam, lo, hi);
   const px = Math.round(W / 70);
   ctx.font = `${px}px sans-serif`;
   const centre = project(mul(add(lo, hi), 0.5), cam) || [W / 2, W / 2];
@@ -505,9 +533,55 @@ async function showSlice() {
   const origin = lo.slice(); origin[n] = lo[n] + at * (hi[n] - lo[n]);
   const u = [0, 0, 0], v = [0, 0, 0]; u[a] = hi[a] - lo[a]; v[b] = hi[b] - lo[b];
   try {
-    const blob = await (await api('/api/slice', { view: viewBody(), origin, u, v, width: 300, height: 300, colormap: $('preset').value })).blob();
-    $('slice').src = URL.createObjectURL(blob);
+    const res = await api('/api/slice', { view: viewBody(), origin, u, v, width: 300, height: 300, colormap: $('preset').value });
+    // where the field lies in the figure, so that a click maps to its point of the plane
+    const plot = (res.headers.get('X-RSV-Plot') || '').split(',').map(Number);
+    st.slice = { origin, u, v, plot: plot.length === 4 ? plot : null, picks: [] };
+    $('slice').src = URL.createObjectURL(await res.blob());
   } catch (e) { showError(e); }
+}
+// The line-profile tool: two clicks on the slice, then the field along the line between them
+function slicePoint(e) {
+  const sl = st.slice, img = $('slice');
+  if (!sl || !sl.plot || !img.naturalWidth) return null;
+  const r = img.getBoundingClientRect();
+  const x = ((e.clientX - r.left) / r.width) * img.naturalWidth, y = ((e.clientY - r.top) / r.height) * img.naturalHeight;
+  const [L, T, W, H] = sl.plot, a = (x - L) / W, b = 1 - (y - T) / H;
+  if (a < 0 || a > 1 || b < 0 || b > 1) return null;
+  return add(sl.origin, add(mul(sl.u, a), mul(sl.v, b)));
+}
+async function sliceClick(e) {
+  const q = slicePoint(e);
+  if (!q) return;
+  const sl = st.slice;
+  sl.picks.push(q);
+  if (sl.picks.length < 2) { $('profile-note').textContent = 'click the line\'s other end'; return; }
+  const [from, to] = sl.picks;
+  sl.picks = [];
+  try {
+    const j = await (await api('/api/profile', { view: viewBody(), from, to, n: 200 })).json();
+    st.profile = { from, to, s: j.s, value: j.value };
+    drawProfile();
+  } catch (err) { showError(err); }
+}
+function drawProfile() {
+  const p = st.profile, c = $('profile'), ctx = c.getContext('2d'), W = c.width, H = c.height;
+  ctx.clearRect(0, 0, W, H);
+  const vals = p.value.filter((v) => v > 0), f = (x) => (+x).toPrecision(3);
+  $('profile-note').textContent = `(${p.from.map(f).join(', ')}) to (${p.to.map(f).join(', ')})`;
+  if (!vals.length) { ctx.fillStyle = '#aaa'; ctx.fillText('no sample within r along the line', 8, 20); return; }
+  const d0 = Math.floor(Math.log10(Math.min(...vals))), d1 = Math.max(d0 + 1, Math.ceil(Math.log10(Math.max(...vals))));
+  const L = 34, R = W - 8, T = 8, B = H - 18, smax = p.s[p.s.length - 1];
+  const X = (sv) => L + (sv / smax) * (R - L), Y = (v) => B - ((Math.log10(v) - d0) / (d1 - d0)) * (B - T);
+  ctx.strokeStyle = '#555'; ctx.strokeRect(L, T, R - L, B - T);
+  ctx.fillStyle = '#aaa'; ctx.font = '10px sans-serif';
+  for (let d = d0; d <= d1; d++) { ctx.fillText(`1e${d}`, 2, Y(Math.pow(10, d)) + 3); }
+  ctx.fillText('0', L, H - 4); ctx.textAlign = 'right'; ctx.fillText(`${f(smax)} ${st.info.units}`, R, H - 4); ctx.textAlign = 'left';
+  ctx.strokeStyle = '#6cf'; ctx.beginPath();
+  let pen = false;
+  p.value.forEach((v, i) => { if (!(v > 0)) { pen = false; return; } const x = X(p.s[i]), y = Y(v); pen ? ctx.lineTo(x, y) : ctx.moveTo(x, y); pen = true; });
+  ctx.stroke();
+  st.profileAxes = { decades: [d0, d1], length: smax };
 }
 function download(name, blob) {
   const a = document.createElement('a');
@@ -573,6 +647,8 @@ function bindControls() {
   $('load').addEventListener('change', (e) => load([...e.target.files]));
   $('slice-show').addEventListener('click', showSlice);
   $('save-volume').addEventListener('click', saveVolume);
+  $('slice').addEventListener('click', sliceClick);
+  for (const id of ['slice-3d', 'slice-at', 'slice-plane']) $(id).addEventListener('input', drawOverlay);
 }
 async function start() {
   try {

@@ -146,14 +146,34 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
 }
 
 /* Draws the slice figure; NULL when out of memory. */
+#define FIGURE_LEFT 100
+#define FIGURE_RIGHT 150
+#define FIGURE_TOP 56
+#define FIGURE_BOTTOM 64
+
+/* Small slices are drawn larger: this many figure pixels a point. */
+static int figure_zoom(const rsv_slice_params *p)
+{
+    const int big = p->width > p->height ? p->width : p->height;
+    return big >= 400 ? 1 : (400 + big - 1) / big;
+}
+
+void rsv_slice_figure_plot(const rsv_slice_params *p, int rect[4])
+{
+    const int zoom = figure_zoom(p);
+    rect[0] = FIGURE_LEFT;
+    rect[1] = FIGURE_TOP;
+    rect[2] = p->width * zoom;
+    rect[3] = p->height * zoom;
+}
+
 static cairo_surface_t *slice_figure(rsv_field *f, const rsv_slice_params *p, const double *values,
                                      const uint32_t *neighbours)
 {
     const unsigned char(*table)[3] = rsv__colormap_find(p->colormap);
-    const int big = p->width > p->height ? p->width : p->height;
-    const int zoom = big >= 400 ? 1 : (400 + big - 1) / big; /* small slices drawn larger */
+    const int zoom = figure_zoom(p);
     const int w = p->width * zoom, h = p->height * zoom;
-    const int left = 100, right = 150, top = 56, bottom = 64;
+    const int left = FIGURE_LEFT, right = FIGURE_RIGHT, top = FIGURE_TOP, bottom = FIGURE_BOTTOM;
     cairo_surface_t *field_img = cairo_image_surface_create(CAIRO_FORMAT_RGB24, p->width,
                                                             p->height);
     cairo_surface_t *fig = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w + left + right,

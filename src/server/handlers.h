@@ -76,6 +76,7 @@ void rsv__handle_info(rsv_server *s, const rsv__request *q, rsv_http_response *r
 void rsv__handle_histogram(rsv_server *s, const rsv__request *q, rsv_http_response *r); /* data */
 void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* data */
 void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r);      /* data */
+void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response *r);   /* data */
 void rsv__handle_view(rsv_server *s, const rsv__request *q, rsv_http_response *r);      /* view */
 void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* view */
 void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* view */

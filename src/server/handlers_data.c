@@ -185,6 +185,10 @@ void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *
         r->content_type = "image/png";
         r->body = png;
         r->length = png_len;
+        int plot[4]; /* where the field is in the figure: the viewer maps clicks with it */
+        rsv_slice_figure_plot(&sp, plot);
+        snprintf(r->headers, sizeof r->headers, "X-RSV-Plot: %d,%d,%d,%d\n", plot[0], plot[1],
+                 plot[2], plot[3]);
     } else {
         rsv__respond_error(r, rsv__http_status(st), "%s", why);
     }
@@ -255,5 +259,68 @@ void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r
     } else {
         rsv__respond_error(r, rsv__http_status(st), "%s", why);
     }
+    rsv__field_release(s, cf);
+}
+
+/* POST /api/profile: the field of a view along a line (rsv profile): {s, value, neighbours},
+ * value null where no sample lies within r. Body: view, from, to ([3 numbers]), n (2 to
+ * 4096; 256). */
+void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response *r)
+{
+    cJSON *j = rsv__parse_body(q, r);
+    if (!j)
+        return;
+    char msg[400] = "";
+    rsv__view v;
+    double from[3], to[3], n = 256;
+    const int bad = rsv__parse_view(s, cJSON_GetObjectItemCaseSensitive(j, "view"), &v, msg,
+                                    sizeof msg) ||
+                    rsv__get_vec3(j, "from", 1, from, msg, sizeof msg) ||
+                    rsv__get_vec3(j, "to", 1, to, msg, sizeof msg) ||
+                    rsv__get_number(j, "n", 2, 4096, 0, &n, msg, sizeof msg);
+    cJSON_Delete(j);
+    if (bad) {
+        rsv__respond_error(r, 400, "%s", msg);
+        return;
+    }
+    if (from[0] == to[0] && from[1] == to[1] && from[2] == to[2]) {
+        rsv__respond_error(r, 400, "'from' and 'to' are the same point: the line has no length");
+        return;
+    }
+    rsv__error err = {""};
+    rsv__cached_field *cf;
+    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
+    if (got != RSV_OK) {
+        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+        return;
+    }
+    const int count = (int)n;
+    double *sv = malloc((size_t)count * sizeof *sv), *val = malloc((size_t)count * sizeof *val);
+    uint32_t *nb = malloc((size_t)count * sizeof *nb);
+    rsv_status st = RSV_ERR_NOMEM;
+    char why[RSV__ERROR_SIZE] = "out of memory for the profile";
+    if (sv && val && nb) {
+        pthread_mutex_lock(&s->slice_lock); /* (writes the shared field's error and counters) */
+        st = rsv_field_profile(cf->field, from, to, count, sv, val, nb);
+        if (st != RSV_OK)
+            snprintf(why, sizeof why, "%s", rsv_field_error(cf->field));
+        pthread_mutex_unlock(&s->slice_lock);
+    }
+    if (st == RSV_OK) {
+        cJSON *out = cJSON_CreateObject();
+        cJSON_AddItemToObject(out, "s", cJSON_CreateDoubleArray(sv, count));
+        cJSON *vals = cJSON_AddArrayToObject(out, "value");
+        cJSON *cnt = cJSON_AddArrayToObject(out, "neighbours");
+        for (int i = 0; i < count; i++) {
+            cJSON_AddItemToArray(vals, nb[i] ? cJSON_CreateNumber(val[i]) : cJSON_CreateNull());
+            cJSON_AddItemToArray(cnt, cJSON_CreateNumber(nb[i]));
+        }
+        rsv__respond_json(r, 200, out);
+    } else {
+        rsv__respond_error(r, rsv__http_status(st), "%s", why);
+    }
+    free(sv);
+    free(val);
+    free(nb);
     rsv__field_release(s, cf);
 }

@@ -273,7 +273,7 @@ static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const cha
     MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
     MHD_add_response_header(resp, "Access-Control-Expose-Headers",
                             "X-RSV-Seq, X-RSV-Level, X-RSV-Stride, X-RSV-Final, X-RSV-Seconds, "
-                            "X-RSV-Rays, X-RSV-Device");
+                            "X-RSV-Rays, X-RSV-Device, X-RSV-Plot");
     add_headers(resp, r.headers);
     enum MHD_Result ret = MHD_queue_response(c, (unsigned)r.status, resp);
     MHD_destroy_response(resp);

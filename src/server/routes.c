@@ -21,6 +21,7 @@ static const route routes[] = {
     {"/api/trace", "POST", rsv__handle_trace},
     {"/api/slice", "POST", rsv__handle_slice},
     {"/api/grid", "POST", rsv__handle_grid},
+    {"/api/profile", "POST", rsv__handle_profile},
     {"/api/settings/parse", "POST", rsv__handle_settings_parse},
     {"/api/settings/export", "POST", rsv__handle_settings_export},
 };

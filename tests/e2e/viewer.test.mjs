@@ -179,6 +179,27 @@ try {
   // the slice view beside the 3D view
   await page.locator('#slice-show').click();
   await page.waitForFunction(() => document.getElementById('slice').naturalWidth > 300, null, { timeout: 30000 });
+  // the line-profile tool: two clicks inside the slice's plot, then the field along the line
+  const sb = await page.locator('#slice').boundingBox();
+  const plot = await page.evaluate(() => ({ plot: window.rsv.slice.plot, w: document.getElementById('slice').naturalWidth,
+                                            h: document.getElementById('slice').naturalHeight }));
+  const at = (fx, fy) => [sb.x + ((plot.plot[0] + fx * plot.plot[2]) / plot.w) * sb.width,
+                          sb.y + ((plot.plot[1] + fy * plot.plot[3]) / plot.h) * sb.height];
+  await page.mouse.click(...at(0.1, 0.5));
+  await page.mouse.click(...at(0.9, 0.5));
+  await page.waitForFunction(() => window.rsv.profile, null, { timeout: 30000 });
+  const prof = await page.evaluate(() => ({ p: window.rsv.profile, sl: window.rsv.slice }));
+  check(prof.p.s.length === 200 && prof.p.value.length === 200 && prof.p.s[0] === 0,
+        `the profile: ${JSON.stringify(prof.p).slice(0, 200)}`);
+  const expect = (fx, fy) => prof.sl.origin.map((o, a) => o + fx * prof.sl.u[a] + (1 - fy) * prof.sl.v[a]);
+  const near = (p, q) => p.every((x, a) => Math.abs(x - q[a]) < 0.02 * Math.hypot(...prof.sl.u));
+  check(near(prof.p.from, expect(0.1, 0.5)) && near(prof.p.to, expect(0.9, 0.5)),
+        `the profile's ends ${JSON.stringify([prof.p.from, prof.p.to])} are not the points clicked`);
+  // the slice planes inside the 3D view: three orthogonal planes drawn on the overlay
+  await page.locator('#slice-3d').check();
+  const planes = await page.evaluate(() => window.rsv.planesDrawn);
+  check(planes === 3, `the 3D view shows ${planes} slice planes, not 3`);
+
   // save volume: the field on a 64^3 grid as a .npy (numpy's header, float32, C order)
   await page.selectOption('#volume-size', '64');
   const [vol] = await Promise.all([page.waitForEvent('download'), page.locator('#save-volume').click()]);
