@@ -176,28 +176,9 @@ int cmd_grid(int argc, char **argv)
         memcpy(gp.lo, bounds, sizeof gp.lo);
         memcpy(gp.hi, bounds + 3, sizeof gp.hi);
     } else {
-        rsv_dataset_bounds(ds, gp.lo, gp.hi);
-        for (int a = 0; a < 3; a++) /* a flat box (one layer): one voxel of the radius */
-            if (!(gp.hi[a] > gp.lo[a])) {
-                gp.lo[a] -= fo.s.field.radius;
-                gp.hi[a] += fo.s.field.radius;
-            }
-        if (hkl) { /* the box in h, k, l that holds the samples' box: its 8 corners' */
-            double lo[3] = {INFINITY, INFINITY, INFINITY},
-                   hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-            for (int corner = 0; corner < 8; corner++) {
-                double q[3], h[3];
-                for (int a = 0; a < 3; a++)
-                    q[a] = corner >> a & 1 ? gp.hi[a] : gp.lo[a];
-                rsv_q_to_hkl(gp.ub, q, h);
-                for (int a = 0; a < 3; a++) {
-                    lo[a] = fmin(lo[a], h[a]);
-                    hi[a] = fmax(hi[a], h[a]);
-                }
-            }
-            memcpy(gp.lo, lo, sizeof lo);
-            memcpy(gp.hi, hi, sizeof hi);
-        }
+        double lo[3], hi[3];
+        rsv_dataset_bounds(ds, lo, hi);
+        rsv_grid_params_fit(&gp, lo, hi, fo.s.field.radius);
     }
     rsv_status st = RSV_OK;
     if (have_voxel && rsv_grid_params_from_voxel(&gp, voxel, why, sizeof why) != RSV_OK)

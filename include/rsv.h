@@ -456,6 +456,12 @@ RSV_API rsv_status rsv_grid_params_from_voxel(rsv_grid_params *params, const dou
  * RSV_GRID_MAX_VOXELS voxels unless force. RSV_ERR_ARGUMENT with the reason otherwise. */
 RSV_API rsv_status rsv_grid_params_check(const rsv_grid_params *params, char *error, size_t size);
 
+/* Sets the box to hold the Q box [lo, hi] (a samples' bounds): an axis of no extent (one
+ * layer) widened by pad (e.g. the radius) either side; with params->hkl (and its ub) the box
+ * in h, k, l that holds it (its 8 corners'). */
+RSV_API void rsv_grid_params_fit(rsv_grid_params *params, const double lo[3], const double hi[3],
+                                 double pad);
+
 /* The centre of voxel `index` along `axis` (0: Qx, 1: Qy, 2: Qz). */
 RSV_API double rsv_grid_centre(const rsv_grid_params *params, int axis, int64_t index);
 

@@ -374,32 +374,10 @@ static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *vo
         memcpy(gp->lo, b, sizeof gp->lo);
         memcpy(gp->hi, b + 3, sizeof gp->hi);
     } else {
-        memcpy(gp->lo, c->data_lo, sizeof gp->lo);
-        memcpy(gp->hi, c->data_hi, sizeof gp->hi);
-        for (int a = 0; a < 3; a++) /* a flat box (one layer): the radius either side */
-            if (!(gp->hi[a] > gp->lo[a])) {
-                gp->lo[a] -= c->s.field.radius;
-                gp->hi[a] += c->s.field.radius;
-            }
         char why[200];
         if (gp->hkl && rsv_ub_check(gp->ub, why, sizeof why) != RSV_OK)
             return pyrsv_raise(RSV_ERR_ARGUMENT, why), -1;
-        if (gp->hkl) { /* the box in h, k, l that holds the samples' box */
-            double lo[3] = {INFINITY, INFINITY, INFINITY},
-                   hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-            for (int corner = 0; corner < 8; corner++) {
-                double q[3], h[3];
-                for (int a = 0; a < 3; a++)
-                    q[a] = corner >> a & 1 ? gp->hi[a] : gp->lo[a];
-                rsv_q_to_hkl(gp->ub, q, h);
-                for (int a = 0; a < 3; a++) {
-                    lo[a] = fmin(lo[a], h[a]);
-                    hi[a] = fmax(hi[a], h[a]);
-                }
-            }
-            memcpy(gp->lo, lo, sizeof lo);
-            memcpy(gp->hi, hi, sizeof hi);
-        }
+        rsv_grid_params_fit(gp, c->data_lo, c->data_hi, c->s.field.radius);
     }
     char why[300];
     if (shape != Py_None) {

@@ -80,6 +80,30 @@ rsv_status rsv_grid_params_from_voxel(rsv_grid_params *p, const double voxel[3],
     return RSV_OK;
 }
 
+void rsv_grid_params_fit(rsv_grid_params *p, const double lo[3], const double hi[3], double pad)
+{
+    for (int a = 0; a < 3; a++) {
+        const int flat = !(hi[a] > lo[a]);
+        p->lo[a] = flat ? lo[a] - pad : lo[a];
+        p->hi[a] = flat ? hi[a] + pad : hi[a];
+    }
+    if (!p->hkl)
+        return;
+    double hlo[3] = {INFINITY, INFINITY, INFINITY}, hhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int corner = 0; corner < 8; corner++) {
+        double q[3], h[3];
+        for (int a = 0; a < 3; a++)
+            q[a] = corner >> a & 1 ? p->hi[a] : p->lo[a];
+        rsv_q_to_hkl(p->ub, q, h);
+        for (int a = 0; a < 3; a++) {
+            hlo[a] = fmin(hlo[a], h[a]);
+            hhi[a] = fmax(hhi[a], h[a]);
+        }
+    }
+    memcpy(p->lo, hlo, sizeof hlo);
+    memcpy(p->hi, hhi, sizeof hhi);
+}
+
 double rsv_grid_centre(const rsv_grid_params *p, int axis, int64_t i)
 {
     return p->lo[axis] + ((double)i + 0.5) * (p->hi[axis] - p->lo[axis]) / (double)p->shape[axis];

@@ -93,12 +93,8 @@ static rsv_status write_stream(rsv_field *f, const rsv_grid_params *p, rsv_grid_
                                const char *path, rsv_progress_fn progress, void *user)
 {
     char tmp[4200];
-    RSV__TRY(rsv__temp_create(&f->err, path, tmp, sizeof tmp));
-    FILE *out = fopen(tmp, "wb");
-    if (!out) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot write", path);
-    }
+    FILE *out;
+    RSV__TRY(rsv__temp_open(&f->err, path, tmp, sizeof tmp, "wb", &out));
     const uint64_t voxels = (uint64_t)p->shape[0] * (uint64_t)p->shape[1] * (uint64_t)p->shape[2];
     const int head = fmt == RSV_GRID_NPY ? npy_header(out, p) : vti_header(out, p, 4 * voxels);
     rsv_status st = head == 0
@@ -111,13 +107,7 @@ static rsv_status write_stream(rsv_field *f, const rsv_grid_params *p, rsv_grid_
         st = rsv__grid_run(f, p, order, to_stream, &s, progress, user);
     if (st == RSV_OK && fmt == RSV_GRID_VTI && fputs("\n  </AppendedData>\n</VTKFile>\n", out) < 0)
         st = rsv__fail(&f->err, RSV_ERR_IO, "%s: writing the grid failed", path);
-    if (fclose(out) != 0 && st == RSV_OK)
-        st = rsv__fail(&f->err, RSV_ERR_IO, "%s: writing the grid failed", path);
-    if (st != RSV_OK) {
-        rsv__temp_discard(tmp);
-        return st;
-    }
-    return rsv__temp_commit(&f->err, tmp, path);
+    return rsv__temp_close(&f->err, out, st, tmp, path, NULL);
 }
 
 /* ---- NeXus --------------------------------------------------------------------------- */

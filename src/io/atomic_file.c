@@ -304,24 +304,44 @@ void rsv__temp_discard(const char *tmp)
     }
 }
 
+rsv_status rsv__temp_open(rsv__error *err, const char *target, char *tmp, size_t size,
+                          const char *mode, FILE **out)
+{
+    *out = NULL;
+    RSV__TRY(rsv__temp_create(err, target, tmp, size));
+    *out = fopen(tmp, mode);
+    if (!*out) {
+        rsv__temp_discard(tmp);
+        return rsv__fail(err, RSV_ERR_IO, "%s: cannot write: %s", target, strerror(errno));
+    }
+    return RSV_OK;
+}
+
+rsv_status rsv__temp_close(rsv__error *err, FILE *out, rsv_status st, const char *tmp,
+                           const char *target, const char *backup)
+{
+    const int bad = ferror(out) | (fclose(out) != 0);
+    if (st == RSV_OK && bad)
+        st = rsv__fail(err, RSV_ERR_IO, "%s: writing failed (disk full?)", target);
+    if (st != RSV_OK) {
+        rsv__temp_discard(tmp);
+        return st;
+    }
+    return backup ? rsv__temp_commit_with_backup(err, tmp, target, backup)
+                  : rsv__temp_commit(err, tmp, target);
+}
+
 rsv_status rsv_write_file(const char *path, const void *data, size_t len, char *error, size_t size)
 {
     rsv__error err = {""};
     char tmp[4200];
-    rsv_status st = rsv__temp_create(&err, path, tmp, sizeof tmp);
-    FILE *f = st == RSV_OK ? fopen(tmp, "wb") : NULL;
-    if (st == RSV_OK && !f) {
-        rsv__temp_discard(tmp);
-        st = rsv__fail(&err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
-    if (f) {
-        const int bad = (len && fwrite(data, 1, len, f) != len) | ferror(f) | (fclose(f) != 0);
-        if (bad) {
-            rsv__temp_discard(tmp);
-            st = rsv__fail(&err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-        } else {
-            st = rsv__temp_commit(&err, tmp, path);
-        }
+    FILE *f;
+    rsv_status st = rsv__temp_open(&err, path, tmp, sizeof tmp, "wb", &f);
+    if (st == RSV_OK) {
+        st = len && fwrite(data, 1, len, f) != len
+                 ? rsv__fail(&err, RSV_ERR_IO, "%s: writing failed (disk full?)", path)
+                 : RSV_OK;
+        st = rsv__temp_close(&err, f, st, tmp, path, NULL);
     }
     if (st != RSV_OK && error && size)
         snprintf(error, size, "%s", err.message);

@@ -9,6 +9,7 @@
 #define RSV_ATOMIC_FILE_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "../core/error.h"
 
@@ -31,6 +32,17 @@ rsv_status rsv__temp_commit(rsv__error *err, const char *tmp, const char *target
  * backup); at every moment `target` names either the previous or the new version. */
 rsv_status rsv__temp_commit_with_backup(rsv__error *err, const char *tmp, const char *target,
                                         const char *backup);
+
+/* rsv__temp_create, then the temporary opened with fopen(mode) into *out: RSV_OK, or the
+ * failure in err with nothing left behind. */
+rsv_status rsv__temp_open(rsv__error *err, const char *target, char *tmp, size_t size,
+                          const char *mode, FILE **out);
+
+/* Closes a stream of rsv__temp_open and commits tmp onto target (backup: as
+ * rsv__temp_commit_with_backup; NULL: none), or discards it where writing failed: st, the
+ * writer's own status (its failure already in err), or a write error of the stream. */
+rsv_status rsv__temp_close(rsv__error *err, FILE *out, rsv_status st, const char *tmp,
+                           const char *target, const char *backup);
 
 /* Removes a temporary file after a failure. */
 void rsv__temp_discard(const char *tmp);

@@ -63,12 +63,8 @@ rsv_status rsv_field_profile_csv(rsv_field *f, const double from[3], const doubl
     rsv__error_clear(&f->err);
     RSV__TRY(check_line(&f->err, from, to, n));
     char tmp[4200];
-    RSV__TRY(rsv__temp_create(&f->err, path, tmp, sizeof tmp));
-    FILE *out = fopen(tmp, "w");
-    if (!out) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
+    FILE *out;
+    RSV__TRY(rsv__temp_open(&f->err, path, tmp, sizeof tmp, "w", &out));
     fprintf(out, "s,%sqx,qy,qz,value,neighbours\n", ub ? "h,k,l," : "");
     for (int i = 0; i < n; i++) {
         double q[3], h[3];
@@ -81,11 +77,7 @@ rsv_status rsv_field_profile_csv(rsv_field *f, const double from[3], const doubl
         fprintf(out, "%.17g,%.17g,%.17g,%.17g,%u\n", q[0], q[1], q[2], values[i],
                 neighbours ? neighbours[i] : 1u);
     }
-    if (ferror(out) | (fclose(out) != 0)) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&f->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-    }
-    return rsv__temp_commit(&f->err, tmp, path);
+    return rsv__temp_close(&f->err, out, RSV_OK, tmp, path, NULL);
 }
 
 /* A point the plot shows: a positive value with neighbours. */

@@ -275,12 +275,8 @@ rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const do
     rsv__error_clear(&f->err);
     RSV__TRY(check_params(f, p));
     char tmp[4200];
-    RSV__TRY(rsv__temp_create(&f->err, path, tmp, sizeof tmp));
-    FILE *out = fopen(tmp, "w");
-    if (!out) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&f->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
+    FILE *out;
+    RSV__TRY(rsv__temp_open(&f->err, path, tmp, sizeof tmp, "w", &out));
     fprintf(out, "i,j,x,y,z,value,neighbours\n");
     for (int j = 0; j < p->height; j++)
         for (int i = 0; i < p->width; i++) {
@@ -291,9 +287,5 @@ rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const do
             fprintf(out, "%d,%d,%.9g,%.9g,%.9g,%.9g,%u\n", i, j, q[0], q[1], q[2], values[k],
                     neighbours ? neighbours[k] : 0u);
         }
-    if (ferror(out) | (fclose(out) != 0)) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&f->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-    }
-    return rsv__temp_commit(&f->err, tmp, path);
+    return rsv__temp_close(&f->err, out, RSV_OK, tmp, path, NULL);
 }

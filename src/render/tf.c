@@ -276,23 +276,15 @@ rsv_status rsv_tf_save(rsv_tf *tf, const char *path)
 {
     rsv__error_clear(&tf->err);
     char tmp[4200], backup[4200];
-    RSV__TRY(rsv__temp_create(&tf->err, path, tmp, sizeof tmp));
-    FILE *out = fopen(tmp, "w");
-    if (!out) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&tf->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
+    FILE *out;
+    RSV__TRY(rsv__temp_open(&tf->err, path, tmp, sizeof tmp, "w", &out));
     fprintf(out, "# RSV transfer function: x r g b a (channels 0-255)\n");
     for (int k = 0; k < tf->n; k++)
         fprintf(out, "%.6f %.3f %.3f %.3f %.3f\n", tf->x[k], 255 * tf->rgba[k][0],
                 255 * tf->rgba[k][1], 255 * tf->rgba[k][2], 255 * tf->rgba[k][3]);
-    if (ferror(out) | (fclose(out) != 0)) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&tf->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-    }
     /* never lose the previous version: it stays as path~ */
     snprintf(backup, sizeof backup, "%s~", path);
-    return rsv__temp_commit_with_backup(&tf->err, tmp, path, backup);
+    return rsv__temp_close(&tf->err, out, RSV_OK, tmp, path, backup);
 }
 
 rsv_status rsv_tf_set_colormap_counts(rsv_tf *tf, const char *name, double low, double high,

@@ -80,22 +80,9 @@ rsv_status rsv_renderer_trace(rsv_renderer *r, int i, int j, const char *path)
 {
     RSV__TRY(check_pixel(r, i, j));
     char tmp[4200];
-    RSV__TRY(rsv__temp_create(&r->err, path, tmp, sizeof tmp));
-    FILE *f = fopen(tmp, "w");
-    if (!f) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&r->err, RSV_ERR_IO, "%s: cannot write: %s", path, strerror(errno));
-    }
+    FILE *f;
+    RSV__TRY(rsv__temp_open(&r->err, path, tmp, sizeof tmp, "w", &f));
     fprintf(f, "t,x,y,z,value,s,r,g,b,a\n");
-    rsv_status st = rsv_renderer_trace_ray(r, i, j, trace_line, f, NULL);
-    if (st != RSV_OK) {
-        fclose(f);
-        rsv__temp_discard(tmp);
-        return st;
-    }
-    if (ferror(f) | (fclose(f) != 0)) {
-        rsv__temp_discard(tmp);
-        return rsv__fail(&r->err, RSV_ERR_IO, "%s: writing failed (disk full?)", path);
-    }
-    return rsv__temp_commit(&r->err, tmp, path);
+    const rsv_status st = rsv_renderer_trace_ray(r, i, j, trace_line, f, NULL);
+    return rsv__temp_close(&r->err, f, st, tmp, path, NULL);
 }

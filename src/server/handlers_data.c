@@ -236,14 +236,11 @@ void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r
         rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
         return;
     }
-    rsv_dataset_bounds(cf->filtered ? cf->filtered : s->dataset, gp.lo, gp.hi);
-    for (int a = 0; a < 3; a++) {
+    double lo[3], hi[3];
+    rsv_dataset_bounds(cf->filtered ? cf->filtered : s->dataset, lo, hi);
+    for (int a = 0; a < 3; a++)
         gp.shape[a] = (int64_t)shape[a];
-        if (!(gp.hi[a] > gp.lo[a])) { /* a flat axis: the radius either side */
-            gp.lo[a] -= v.key.radius;
-            gp.hi[a] += v.key.radius;
-        }
-    }
+    rsv_grid_params_fit(&gp, lo, hi, v.key.radius);
     uint8_t *npy = NULL;
     size_t len = 0;
     pthread_mutex_lock(&s->slice_lock); /* (writes the shared field's error and counters) */
