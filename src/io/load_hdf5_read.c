@@ -94,6 +94,71 @@ static void scale_q(const rsv__hdf5_source *src, double *buf, size_t n, size_t s
             buf[i * stride + c * cstride] *= src->q_scale;
 }
 
+/* 1 if the columns are a grid (rsv grid's NeXus): 1-D axes of lengths NX, NY, NZ and an
+ * intensity of shape (NX, NY, NZ). */
+static int is_grid(hid_t const d[4], const hsize_t rows[4])
+{
+    hid_t sp = H5Dget_space(d[3]);
+    hsize_t dims[8];
+    const int rank = sp < 0 ? -1 : H5Sget_simple_extent_dims(sp, dims, NULL);
+    if (sp >= 0)
+        H5Sclose(sp);
+    return rank == 3 && dims[0] == rows[0] && dims[1] == rows[1] && dims[2] == rows[2] &&
+           !(rows[0] == rows[1] && rows[1] == rows[2] && rows[0] == rows[3]);
+}
+
+/* A grid read as samples: each voxel with a finite value at its centre (qx[i], qy[j], qz[k]);
+ * the empty ones (NaN) are dropped as non-finite. Whole planes of i at a time. */
+static rsv_status read_grid(rsv__hdf5_source *src, const char *group, hid_t const d[4],
+                            char paths[][2 * RSV__HDF5_NAME], const hsize_t rows[4])
+{
+    rsv_dataset *ds = src->ds;
+    const hsize_t nx = rows[0], ny = rows[1], nz = rows[2], plane = ny * nz, total = nx * plane;
+    double *axis[3] = {malloc(nx * sizeof(double)), malloc(ny * sizeof(double)),
+                       malloc(nz * sizeof(double))};
+    const hsize_t block = rsv__read_block(ds->options.batch_size, 0);
+    const hsize_t batch = block >= plane ? block - block % plane : plane;
+    double *buf = malloc(4 * (batch < total ? batch : total) * sizeof *buf);
+    rsv_status st = axis[0] && axis[1] && axis[2] && buf
+                        ? RSV_OK
+                        : rsv__fail(&ds->err, RSV_ERR_NOMEM, "%s: out of memory for the grid",
+                                    src->file);
+    for (int a = 0; a < 3 && st == RSV_OK; a++) {
+        st = rsv__hdf5_read_rows(src, d[a], paths[a], 0, rows[a], H5T_NATIVE_DOUBLE, axis[a]);
+        for (hsize_t i = 0; st == RSV_OK && i < rows[a]; i++)
+            axis[a][i] *= src->q_scale;
+    }
+    if (st == RSV_OK && !ds->origin_set && ds->count == 0) { /* the grid's centre */
+        for (int a = 0; a < 3; a++)
+            ds->origin[a] = 0.5 * (axis[a][0] + axis[a][rows[a] - 1]);
+        ds->origin_set = 1;
+    }
+    if (st == RSV_OK)
+        snprintf(ds->source, sizeof ds->source,
+                 "%s:%s (a grid: %s (%llu, %llu, %llu) on the axes %s, %s, %s%s)", src->file, group,
+                 paths[3], (unsigned long long)nx, (unsigned long long)ny, (unsigned long long)nz,
+                 paths[0], paths[1], paths[2], src->q_note);
+    src->align = plane;
+    for (hsize_t start = 0; st == RSV_OK && start < total; start += batch) {
+        const hsize_t n = total - start < batch ? total - start : batch;
+        st = rsv__hdf5_read_rows(src, d[3], paths[3], start, n, H5T_NATIVE_DOUBLE, buf + 3 * n);
+        for (hsize_t e = 0; st == RSV_OK && e < n; e++) {
+            const hsize_t v = start + e;
+            buf[e] = axis[0][v / plane];
+            buf[n + e] = axis[1][(v / nz) % ny];
+            buf[2 * n + e] = axis[2][v % nz];
+        }
+        if (st == RSV_OK)
+            st = rsv__dataset_append_batch(ds, n, 1, buf, buf + n, buf + 2 * n, buf + 3 * n, NULL);
+        ds->report.bytes_read += 4 * (uint64_t)n;
+        ds->report.batches++;
+    }
+    for (int a = 0; a < 3; a++)
+        free(axis[a]);
+    free(buf);
+    return st;
+}
+
 rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
                                        const rsv__hdf5_column_names *cn)
 {
@@ -107,6 +172,14 @@ rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
     for (int c = 0; c < ncols && st == RSV_OK; c++) {
         join_path(paths[c], sizeof paths[c], group, labels[c]);
         st = rsv__hdf5_open_numeric(src, paths[c], 1, &d[c], &rows[c]);
+    }
+    if (st == RSV_OK && ncols == 4 && is_grid(d, rows)) { /* rsv grid's NeXus, read back */
+        st = read_units(src, d[0], paths[0]);
+        if (st == RSV_OK)
+            st = read_grid(src, group, d, paths, rows);
+        for (int c = 0; c < 4; c++)
+            H5Dclose(d[c]);
+        return st;
     }
     for (int c = 1; c < ncols && st == RSV_OK; c++)
         if (rows[c] != rows[0]) {

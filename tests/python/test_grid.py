@@ -168,3 +168,27 @@ def test_python_grid_errors(film):
         f.grid(voxel=-1)
     with pytest.raises(rsv.ArgumentError, match="format"):
         f.grid(shape=4, path="x.h5", format="tiff")
+
+
+def test_grid_read_back_as_samples(tmp_path, film):
+    """rsv info, rsv render and rsv.load read rsv grid's NeXus: a sample at each voxel centre
+    with a value (the empty voxels' NaN dropped and counted)."""
+    out = tmp_path / "g.h5"
+    run_cli("grid", film, "--shape", "12,10,8", "--bounds", ",".join(map(str, BOX)),
+            "--threshold", "0", "--radius", "0.01", "-o", out, "--quiet")
+    with h5py.File(out) as h:
+        v = h["entry/data/intensity"][...]
+        axes = [h["entry/data"][n][...] for n in ("qx", "qy", "qz")]
+    s = rsv.load(out)
+    finite = np.isfinite(v)
+    assert len(s) == finite.sum() > 10
+    X, Y, Z = np.meshgrid(*axes, indexing="ij")
+    qx, qy, qz, i = s.arrays()
+    np.testing.assert_allclose(qx, X[finite], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(qz, Z[finite], rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(i, v[finite].astype(np.float64))
+    info = s.info(spacing=False)
+    assert info["samples"]["read"] == v.size and info["samples"]["dropped"]["nonfinite"] == (~finite).sum()
+    assert "a grid" in s.source
+    rc, out_text, _ = run_cli("render", out, "--size", "32", "-o", tmp_path / "back.png")
+    assert (tmp_path / "back.png").exists()
