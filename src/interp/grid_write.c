@@ -157,16 +157,6 @@ static rsv_status to_nexus(void *ctx, rsv__error *err, int64_t r0, int64_t r1, c
     return RSV_OK;
 }
 
-static hid_t group(hid_t parent, const char *name, const char *nx_class)
-{
-    hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (g >= 0 && rsv__hdf5_write_string_attr(g, "NX_class", nx_class) < 0) {
-        H5Gclose(g);
-        return -1;
-    }
-    return g;
-}
-
 static herr_t double_attr(hid_t obj, const char *name, double v)
 {
     hid_t sp = H5Screate(H5S_SCALAR);
@@ -246,8 +236,8 @@ static rsv_status write_nexus(rsv_field *f, const rsv_grid_params *p, const char
     RSV__TRY(rsv__temp_create_named(&f->err, path, tmp, sizeof tmp));
     rsv_status st = RSV_OK;
     hid_t file = H5Fcreate(tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    hid_t entry = file >= 0 ? group(file, "entry", "NXentry") : -1;
-    hid_t data = entry >= 0 ? group(entry, "data", "NXdata") : -1;
+    hid_t entry = file >= 0 ? rsv__hdf5_nx_group(file, "entry", "NXentry") : -1;
+    hid_t data = entry >= 0 ? rsv__hdf5_nx_group(entry, "data", "NXdata") : -1;
     hid_t dset = -1, space = -1, dcpl = -1;
     /* Q in 1/angstrom (samples are kept in it, whatever the input said), or h, k, l */
     const char *units = p->hkl ? "r.l.u." : "1/angstrom";

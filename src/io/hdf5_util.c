@@ -114,3 +114,13 @@ herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *valu
     H5Tclose(type);
     return st;
 }
+
+hid_t rsv__hdf5_nx_group(hid_t parent, const char *name, const char *nx_class)
+{
+    hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g >= 0 && rsv__hdf5_write_string_attr(g, "NX_class", nx_class) < 0) {
+        H5Gclose(g);
+        return -1;
+    }
+    return g;
+}

@@ -22,6 +22,9 @@ int rsv__hdf5_read_string_attr(hid_t obj, const char *name, char *buf, size_t si
 /* Writes a string attribute (fixed length, UTF-8). Returns a negative value on failure. */
 herr_t rsv__hdf5_write_string_attr(hid_t obj, const char *name, const char *value);
 
+/* A new group `name` of parent with its NeXus NX_class attribute; negative on failure. */
+hid_t rsv__hdf5_nx_group(hid_t parent, const char *name, const char *nx_class);
+
 /* Runs body(arg) (the load of `file`'s metadata and first rows) in a child process first, with
  * a time budget (RSV_HDF5_PROBE_SECONDS, 30) and half the memory (at most 4 GiB):
  * RSV_ERR_FORMAT if it crashes or hangs there, RSV_OK otherwise (errors it meets are left to

@@ -11,6 +11,19 @@
 
 /* The colormaps: {name: TF points} in the library's order (the keys are the menu), and
  * the names as a list, the order said twice over. */
+/* The field of a request's view (rsv__field_acquire; rsv__field_release it), or NULL with the
+ * error answered. */
+static rsv__cached_field *field_or_error(rsv_server *s, const rsv__view *v, rsv_http_response *r)
+{
+    rsv__error err = {""};
+    rsv__cached_field *cf;
+    const rsv_status got = rsv__field_acquire(s, &v->key, &cf, &err);
+    if (got == RSV_OK)
+        return cf;
+    rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+    return NULL;
+}
+
 static void add_colormaps(cJSON *j)
 {
     cJSON *maps = cJSON_AddObjectToObject(j, "colormaps");
@@ -155,13 +168,9 @@ void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *
         rsv__respond_error(r, 400, "%s", msg);
         return;
     }
-    rsv__error err = {""};
-    rsv__cached_field *cf;
-    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
-    if (got != RSV_OK) {
-        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+    rsv__cached_field *cf = field_or_error(s, &v, r);
+    if (!cf)
         return;
-    }
     const size_t n = (size_t)sp.width * sp.height;
     double *values = malloc(n * sizeof *values);
     uint32_t *counts = malloc(n * sizeof *counts);
@@ -229,13 +238,9 @@ void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r
         rsv__respond_error(r, 400, "%s", msg);
         return;
     }
-    rsv__error err = {""};
-    rsv__cached_field *cf;
-    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
-    if (got != RSV_OK) {
-        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+    rsv__cached_field *cf = field_or_error(s, &v, r);
+    if (!cf)
         return;
-    }
     double lo[3], hi[3];
     rsv_dataset_bounds(cf->filtered ? cf->filtered : s->dataset, lo, hi);
     for (int a = 0; a < 3; a++)
@@ -284,13 +289,9 @@ void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response
         rsv__respond_error(r, 400, "'from' and 'to' are the same point: the line has no length");
         return;
     }
-    rsv__error err = {""};
-    rsv__cached_field *cf;
-    const rsv_status got = rsv__field_acquire(s, &v.key, &cf, &err);
-    if (got != RSV_OK) {
-        rsv__respond_error(r, rsv__http_status(got), "%s", err.message);
+    rsv__cached_field *cf = field_or_error(s, &v, r);
+    if (!cf)
         return;
-    }
     const int count = (int)n;
     double *sv = malloc((size_t)count * sizeof *sv), *val = malloc((size_t)count * sizeof *val);
     uint32_t *nb = malloc((size_t)count * sizeof *nb);

@@ -32,16 +32,6 @@ static herr_t write_scalar(hid_t group, const char *name, double value, const ch
     return st;
 }
 
-static hid_t make_group(hid_t parent, const char *name, const char *nx_class)
-{
-    hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (g >= 0 && rsv__hdf5_write_string_attr(g, "NX_class", nx_class) < 0) {
-        H5Gclose(g);
-        return -1;
-    }
-    return g;
-}
-
 static const char *model_name(rsv_sim_model m)
 {
     return m == RSV_MODEL_THIN_FILM ? "thin film" : m == RSV_MODEL_CRYSTAL ? "crystal" : "powder";
@@ -52,10 +42,10 @@ static herr_t write_metadata(hid_t entry, const rsv_simulator *sim)
 {
     const rsv_sim_params *p = &sim->p;
     herr_t st = 0;
-    hid_t inst = make_group(entry, "instrument", "NXinstrument");
-    hid_t src = inst >= 0 ? make_group(inst, "source", "NXsource") : -1;
-    hid_t det = inst >= 0 ? make_group(inst, "detector", "NXdetector") : -1;
-    hid_t smp = make_group(entry, "sample", "NXsample");
+    hid_t inst = rsv__hdf5_nx_group(entry, "instrument", "NXinstrument");
+    hid_t src = inst >= 0 ? rsv__hdf5_nx_group(inst, "source", "NXsource") : -1;
+    hid_t det = inst >= 0 ? rsv__hdf5_nx_group(inst, "detector", "NXdetector") : -1;
+    hid_t smp = rsv__hdf5_nx_group(entry, "sample", "NXsample");
     if (inst < 0 || src < 0 || det < 0 || smp < 0)
         st = -1;
     if (st >= 0)
@@ -159,8 +149,8 @@ rsv_status rsv_simulator_write(rsv_simulator *sim, const char *path, int threads
         st = rsv__fail(&sim->err, RSV_ERR_IO, "%s: cannot create the HDF5 file", path);
         goto done;
     }
-    entry = make_group(file, "entry", "NXentry");
-    data = entry >= 0 ? make_group(entry, "data", "NXdata") : -1;
+    entry = rsv__hdf5_nx_group(file, "entry", "NXentry");
+    data = entry >= 0 ? rsv__hdf5_nx_group(entry, "data", "NXdata") : -1;
     if (data < 0 || rsv__hdf5_write_string_attr(entry, "default", "data") < 0 ||
         rsv__hdf5_write_string_attr(data, "signal", "intensity") < 0 ||
         rsv__hdf5_write_string_attr(entry, "program", "rsv simulate " RSV_VERSION_STRING) < 0 ||
