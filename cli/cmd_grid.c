@@ -135,14 +135,9 @@ int cmd_grid(int argc, char **argv)
             break;
         case 'f': gp.force = 1; break;
         case 'q': quiet = 1; break;
-        case 'h': fputs(hkl_options_help, stdout); return print_command_help(grid_help_head, 0);
+        case 'h': return print_hkl_command_help(grid_help_head);
         default: {
-            const int hr = hkl_option("grid", c, optarg, &hk);
-            if (hr < 0)
-                return EXIT_USAGE;
-            if (hr > 0)
-                break;
-            int rc_opt = other_option("grid", c, argc, argv, &fo, NULL);
+            const int rc_opt = hkl_or_other_option("grid", c, argc, argv, &hk, &fo);
             if (rc_opt)
                 return rc_opt;
         }

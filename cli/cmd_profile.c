@@ -68,14 +68,9 @@ int cmd_profile(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'P': png = optarg; break;
         case 'j': json = 1; break;
-        case 'h': fputs(hkl_options_help, stdout); return print_command_help(profile_help_head, 0);
+        case 'h': return print_hkl_command_help(profile_help_head);
         default: {
-            const int hr = hkl_option("profile", c, optarg, &hk);
-            if (hr < 0)
-                return EXIT_USAGE;
-            if (hr > 0)
-                break;
-            int rc_opt = other_option("profile", c, argc, argv, &fo, NULL);
+            const int rc_opt = hkl_or_other_option("profile", c, argc, argv, &hk, &fo);
             if (rc_opt)
                 return rc_opt;
         }

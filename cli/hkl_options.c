@@ -4,6 +4,7 @@
 
 #include "hkl_options.h"
 #include "options.h"
+#include "render_options.h"
 #include "rsv.h"
 
 const char *const hkl_options_help =
@@ -42,4 +43,20 @@ int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have)
     }
     *have = 1;
     return 0;
+}
+
+int hkl_or_other_option(const char *cmd, int c, int argc, char **argv, hkl_options *h,
+                        field_options *fo)
+{
+    const int hr = hkl_option(cmd, c, optarg, h);
+    if (hr < 0)
+        return EXIT_USAGE;
+    return hr > 0 ? 0 : other_option(cmd, c, argc, argv, fo, NULL);
+}
+
+int print_hkl_command_help(const char *head)
+{
+    const int rc = print_command_help(head, 0);
+    fputs(hkl_options_help, stdout);
+    return rc;
 }

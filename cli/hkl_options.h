@@ -23,6 +23,15 @@ extern const char *const hkl_options_help;
 /* Handles code c: 1 handled, 0 not ours, -1 a bad value (printed). */
 int hkl_option(const char *cmd, int c, const char *arg, hkl_options *h);
 
+/* The default branch of a command's option switch with the lattice's options: an hkl option,
+ * else other_option's (field options). Returns 0 when handled, else the exit status. */
+#include "field_options.h"
+int hkl_or_other_option(const char *cmd, int c, int argc, char **argv, hkl_options *h,
+                        field_options *fo);
+
+/* Prints a command's help (print_command_help) with the lattice's options after it. */
+int print_hkl_command_help(const char *head);
+
 /* The UB matrix given (*have 1), or none (*have 0). Returns 0 or the exit status (printed). */
 int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have);
 

@@ -394,6 +394,16 @@ static void handlers(rsv_dataset *ds)
          400, "shape"},
         {"POST", "/api/grid",
          "{\"shape\":[300,4,4],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400, "1 to 256"},
+        {"POST", "/api/profile",
+         "{\"from\":[0,0,0],\"to\":[0,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400,
+         "no length"},
+        {"POST", "/api/profile",
+         "{\"from\":[0,0,0],\"to\":[0,0,1],\"n\":1,\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,"
+         "0]}}",
+         400, "'n'"},
+        {"POST", "/api/profile",
+         "{\"from\":[0,0,0],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}", 400,
+         "'to' is missing"},
         {"POST", "/api/settings/parse", "{\"config\":\"STEP_SIZ=1\\n\"}", 400,
          "unknown key STEP_SIZ (did you mean STEP_SIZE?)"},
         {"POST", "/api/settings/parse", "{\"color\":\"0 0 0 0 0\\n0.5 1 1 1\\n\"}", 400,
@@ -485,7 +495,7 @@ static void handlers(rsv_dataset *ds)
              "{\"session\":\"A\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
              "\"width\":40,\"height\":30,\"pixel\":[20,15]}");
     CHECK(call(s, "POST", "/api/trace", NULL, NULL, buf, &r) == 200 &&
-          error_has(&r, "\"points\":[["));
+          error_has(&r, "\"points\":[[") && error_has(&r, "\"hit\":"));
     rsv_http_response_free(&r);
     CHECK(
         call(s, "POST", "/api/slice", NULL, NULL,
@@ -493,6 +503,13 @@ static void handlers(rsv_dataset *ds)
              "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
              &r) == 200 &&
         strcmp(r.content_type, "image/png") == 0);
+    rsv_http_response_free(&r);
+    /* a profile of 5 points: its distances from 0 to the line's length (0.01) */
+    CHECK(call(s, "POST", "/api/profile", NULL, NULL,
+               "{\"from\":[0,0,0],\"to\":[0,0,0.01],\"n\":5,\"view\":{\"eye\":[0,0,1],"
+               "\"forward\":[1,0,0]}}",
+               &r) == 200 &&
+          error_has(&r, "\"s\":[0,0.0025,0.005,0.0075,0.01]") && error_has(&r, "\"neighbours\":["));
     rsv_http_response_free(&r);
     /* a volume: the .npy of an 8 x 6 x 4 grid (header, then 4 bytes a voxel) */
     CHECK(call(s, "POST", "/api/grid", NULL, NULL,

@@ -361,8 +361,8 @@ class Field:
         formats = {None: 0, "nexus": 1, "npy": 2, "vti": 3}
         if format not in formats:
             raise ArgumentError(f"format={format!r}: needs 'nexus', 'npy' or 'vti'")
-        note = _json.dumps({"radius": self.describe()["radius"],
-                            "threshold": self.describe()["threshold"]})
+        d = self.describe()
+        note = _json.dumps({"radius": d["radius"], "threshold": d["threshold"]})
         vals, lo, hi, n = self._scene.grid(bounds, shape, voxel, bool(force),
                                            None if path is None else _os.fspath(path),
                                            formats[format], note,

@@ -2,7 +2,6 @@
 values against probes at the voxel centres (exactly, as float32), slabs that split planes,
 the memory of a large grid, and every bad box, shape and voxel."""
 import os
-import resource
 import subprocess
 
 import h5py
@@ -98,13 +97,11 @@ def test_voxel_and_default_box(tmp_path, film):
 
 def peak_rss_mb(args):
     """The peak RSS of `rsv args` (a child of its own), in MB."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     p = subprocess.run(["/usr/bin/python3", "-c",
                         "import resource, subprocess, sys; subprocess.run(sys.argv[1:], check=True,"
                         " stdout=subprocess.DEVNULL); print(resource.getrusage("
                         "resource.RUSAGE_CHILDREN).ru_maxrss)", RSV_BIN, *map(str, args)],
                        capture_output=True, text=True, check=True)
-    del before
     return int(p.stdout) / 1024
 
 
