@@ -144,6 +144,7 @@ set(RSV_SOURCES
   src/server/request.c
   src/server/routes.c
   src/server/handlers_data.c
+  src/server/handlers_lattice.c
   src/server/handlers_view.c
   src/server/handlers_settings.c
   src/server/sessions.c

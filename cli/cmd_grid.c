@@ -135,9 +135,9 @@ int cmd_grid(int argc, char **argv)
             break;
         case 'f': gp.force = 1; break;
         case 'q': quiet = 1; break;
-        case 'h': return print_hkl_command_help(grid_help_head);
+        case 'h': return print_hkl_command_help(grid_help_head, 0);
         default: {
-            const int rc_opt = hkl_or_other_option("grid", c, argc, argv, &hk, &fo);
+            const int rc_opt = hkl_or_other_option("grid", c, argc, argv, &hk, &fo, NULL);
             if (rc_opt)
                 return rc_opt;
         }

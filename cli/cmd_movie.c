@@ -11,6 +11,7 @@
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -31,7 +32,7 @@ static const char *const movie_help_head =
     "  -o, --output FILE      the MP4 to write\n"
     "  --annotate             frames as render --annotate draws them: the box with ticks in\n"
     "                         1/angstrom (GRID_SPACING, GRID_BASE from --config), a colour bar,\n"
-    "                         the settings\n"
+    "                         the settings (with --ub or --cell: the box in h, k, l)\n"
     "  (each frame's view, as JSON, a line a frame in OUT.mp4.views.jsonl: --view reads one)\n"
     "  --frames-dir DIR       also keep every frame as DIR/frame-00000.png (without ffmpeg the\n"
     "                         frames go to OUT.mp4.frames/ and the command fails)\n"
@@ -51,11 +52,13 @@ int cmd_movie(int argc, char **argv)
                                         {"orbit-centre", required_argument, 0, 'C'},
                                         {"orbit-axis", required_argument, 0, 'X'},
                                         {"annotate", no_argument, 0, 'A'},
+                                        HKL_LONGOPTS,
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
+    hkl_options hk = {0};
     const char *out = NULL, *path = NULL, *frames_dir = NULL;
     int orbit = 0, quiet = 0, centre_set = 0, annotate = 0, c;
     double orbit_centre[3] = {0, 0, 0}, orbit_axis[3] = {0, 0, 1};
@@ -89,9 +92,9 @@ int cmd_movie(int argc, char **argv)
             break;
         case 'q': quiet = 1; break;
         case 'A': annotate = 1; break;
-        case 'h': return print_command_help(movie_help_head, 1);
+        case 'h': return print_hkl_command_help(movie_help_head, 1);
         default: {
-            int rc_opt = other_option("movie", c, argc, argv, &fo, &ro);
+            const int rc_opt = hkl_or_other_option("movie", c, argc, argv, &hk, &fo, &ro);
             if (rc_opt)
                 return rc_opt;
         }
@@ -122,6 +125,10 @@ int cmd_movie(int argc, char **argv)
     if (annotate && fo.s.render.transparent)
         return usage_error("movie", "--annotate draws its axes and colour bar on the background: "
                                     "it cannot be --transparent");
+    double ub[9];
+    int have_ub = 0;
+    if ((rc = hkl_resolve_annotation("movie", &hk, annotate, ub, &have_ub)) != 0)
+        return rc;
     rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
     if (!tf)
         return rc;
@@ -160,6 +167,8 @@ int cmd_movie(int argc, char **argv)
     if (rc == 0) {
         r = rsv_renderer_create();
         rc = render_setup("movie", r, ds, f, tf, &fo, &ro);
+        if (rc == 0 && have_ub)
+            rsv_renderer_set_lattice(r, ub); /* (checked by hkl_resolve) */
     }
     const rsv_render_params *p = &fo.s.render;
     uint8_t *rgba = rc == 0 ? malloc((size_t)p->width * (size_t)p->height * 4) : NULL;

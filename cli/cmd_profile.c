@@ -68,9 +68,9 @@ int cmd_profile(int argc, char **argv)
         case 'o': out = optarg; break;
         case 'P': png = optarg; break;
         case 'j': json = 1; break;
-        case 'h': return print_hkl_command_help(profile_help_head);
+        case 'h': return print_hkl_command_help(profile_help_head, 0);
         default: {
-            const int rc_opt = hkl_or_other_option("profile", c, argc, argv, &hk, &fo);
+            const int rc_opt = hkl_or_other_option("profile", c, argc, argv, &hk, &fo, NULL);
             if (rc_opt)
                 return rc_opt;
         }

@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -20,7 +21,8 @@ static const char *const render_help_head =
     "\n"
     "  -o, --output FILE      the PNG to write\n"
     "  --annotate             draw the bounding box with ticks in 1/angstrom, a colour bar in\n"
-    "                         counts and the settings (GRID_SPACING, GRID_BASE from --config)\n"
+    "                         counts and the settings (GRID_SPACING, GRID_BASE from --config);\n"
+    "                         with --ub or --cell (below) the box in h, k, l, ticks in r.l.u.\n"
     "  --trace-ray I,J        write the ray dump of pixel I,J (t,x,y,z,value,s,r,g,b,a)\n"
     "  --trace-file FILE      where the ray dump goes (default OUT.png.ray-I-J.csv)\n"
     "  --repeat N             benchmark: after one warm-up render, render N more times, each\n"
@@ -132,11 +134,13 @@ int cmd_render(int argc, char **argv)
                                         {"help", no_argument, 0, 'h'},
                                         {"repeat", required_argument, 0, 'R'},
                                         {"timings", no_argument, 0, 'M'},
+                                        HKL_LONGOPTS,
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
+    hkl_options hk = {0};
     const char *out = NULL, *trace_file = NULL;
     int annotate = 0, quiet = 0, trace = 0, ti = 0, tj = 0, repeat = 0, timings = 0, c;
     const double t_start = wall();
@@ -166,9 +170,9 @@ int cmd_render(int argc, char **argv)
             trace = 1;
             break;
         }
-        case 'h': return print_command_help(render_help_head, 1);
+        case 'h': return print_hkl_command_help(render_help_head, 1);
         default: {
-            int rc_opt = other_option("render", c, argc, argv, &fo, &ro);
+            const int rc_opt = hkl_or_other_option("render", c, argc, argv, &hk, &fo, &ro);
             if (rc_opt)
                 return rc_opt;
         }
@@ -188,6 +192,10 @@ int cmd_render(int argc, char **argv)
     if (annotate && fo.s.render.transparent)
         return usage_error("render", "--annotate draws its axes and colour bar on the background: "
                                      "it cannot be --transparent");
+    double ub[9];
+    int have_ub = 0;
+    if ((rc = hkl_resolve_annotation("render", &hk, annotate, ub, &have_ub)) != 0)
+        return rc;
     rsv_tf *tf = render_tf("render", &fo, &ro, &rc);
     if (!tf)
         return rc;
@@ -201,6 +209,8 @@ int cmd_render(int argc, char **argv)
     const double t_field = wall();
     rsv_renderer *r = rsv_renderer_create();
     rc = render_setup("render", r, ds, f, tf, &fo, &ro);
+    if (rc == 0 && have_ub)
+        rsv_renderer_set_lattice(r, ub); /* (checked by hkl_resolve) */
     const double t_setup = wall();
     uint8_t *rgba = NULL;
     if (rc == 0) {

@@ -9,6 +9,7 @@
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -26,6 +27,8 @@ static const char *const serve_help_head =
     "  --timeout S            close connections idle or slow for S seconds (default 30)\n"
     "  --max-memory MB        the views' images at once (default 1024 MiB, 10 bytes a pixel);\n"
     "                         a view waits for room\n"
+    "  --ub, --cell           (below) the viewer starts in h, k, l: its readout, box, slices\n"
+    "                         and profiles (its Lattice panel changes it)\n"
     "  -h, --help             this help\n\n";
 
 static volatile sig_atomic_t stop;
@@ -43,11 +46,13 @@ int cmd_serve(int argc, char **argv)
                                         {"timeout", required_argument, 0, 't'},
                                         {"max-memory", required_argument, 0, 'M'},
                                         {"help", no_argument, 0, 'h'},
+                                        HKL_LONGOPTS,
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "h";
     struct option longopts[96];
     field_options fo;
     render_options ro;
+    hkl_options hk = {0};
     rsv_server_params sp;
     rsv_server_params_init(&sp);
     int c;
@@ -72,14 +77,16 @@ int cmd_serve(int argc, char **argv)
             sp.max_memory = (size_t)mb << 20;
             break;
         }
-        case 'h': return print_command_help(serve_help_head, 1);
+        case 'h': return print_hkl_command_help(serve_help_head, 1);
         default: {
-            int rc_opt = other_option("serve", c, argc, argv, &fo, &ro);
+            const int rc_opt = hkl_or_other_option("serve", c, argc, argv, &hk, &fo, &ro);
             if (rc_opt)
                 return rc_opt;
         }
         }
     }
+    if ((rc = hkl_resolve("serve", &hk, sp.ub, &sp.hkl)) != 0) /* the viewer's h, k, l */
+        return rc;
     char bad[160]; /* the address checked now, not after loading the data */
     if (rsv_server_params_check(&sp, bad, sizeof bad) != RSV_OK)
         return usage_error("serve", "%s", bad);

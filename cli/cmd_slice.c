@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "field_options.h"
+#include "hkl_options.h"
 #include "options.h"
 #include "render_options.h"
 
@@ -27,6 +28,9 @@ static const char *const slice_help_head =
     "  --colormap NAME        " HELP_COLORMAPS "\n"
     "  -o, --output FILE      the PNG to write (written atomically)\n"
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
+    "  --ub, --cell           (below) --origin, --u and --v in h, k, l (default: the plane l\n"
+    "                         at the middle of the box in h, k, l that holds the samples',\n"
+    "                         u along h, v along k); axes in r.l.u.; the CSV adds h,k,l\n"
     "  -h, --help             this help\n\n";
 
 /* The plane's u and v where not given: along x and along y, across the bounds [lo, hi]. */
@@ -92,10 +96,12 @@ int cmd_slice(int argc, char **argv)
                                         {"output", required_argument, 0, 'o'},
                                         {"csv", required_argument, 0, 'C'},
                                         {"help", no_argument, 0, 'h'},
+                                        HKL_LONGOPTS,
                                         {0, 0, 0, 0}};
     static const char shortopts[] = "o:h";
     struct option longopts[96];
     field_options fo;
+    hkl_options hk = {0};
     rsv_slice_params sp;
     rsv_slice_params_init(&sp);
     sp.width = sp.height = 512;
@@ -129,9 +135,9 @@ int cmd_slice(int argc, char **argv)
         case 'c': sp.colormap = optarg; break;
         case 'o': out = optarg; break;
         case 'C': csv = optarg; break;
-        case 'h': return print_command_help(slice_help_head, 0);
+        case 'h': return print_hkl_command_help(slice_help_head, 0);
         default: {
-            int rc_opt = other_option("slice", c, argc, argv, &fo, NULL);
+            const int rc_opt = hkl_or_other_option("slice", c, argc, argv, &hk, &fo, NULL);
             if (rc_opt)
                 return rc_opt;
         }
@@ -144,6 +150,8 @@ int cmd_slice(int argc, char **argv)
         return usage_error("slice", "-o slice.png is required");
     if (check_output("slice", "-o", out) || (csv && check_output("slice", "--csv", csv)))
         return 1;
+    if ((rc = hkl_resolve("slice", &hk, sp.ub, &sp.hkl)) != 0)
+        return rc;
     /* the plane's parameters checked before the load (u and v not given come from the
      * bounds: here, a unit box stands in for them) */
     rsv_slice_params early = sp;
@@ -162,6 +170,15 @@ int cmd_slice(int argc, char **argv)
         return rc;
     double lo[3], hi[3];
     rsv_dataset_bounds(ds, lo, hi);
+    if (sp.hkl) { /* the defaults from the box in h, k, l that holds the samples' */
+        rsv_grid_params box;
+        rsv_grid_params_init(&box);
+        box.hkl = 1;
+        memcpy(box.ub, sp.ub, sizeof box.ub);
+        rsv_grid_params_fit(&box, lo, hi, fo.s.field.radius);
+        memcpy(lo, box.lo, sizeof lo);
+        memcpy(hi, box.hi, sizeof hi);
+    }
     if (!have_origin)
         for (int a = 0; a < 3; a++)
             sp.origin[a] = a < 2 ? lo[a] : 0.5 * (lo[a] + hi[a]);

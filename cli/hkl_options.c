@@ -16,9 +16,9 @@ const char *const hkl_options_help =
 int hkl_option(const char *cmd, int c, const char *arg, hkl_options *h)
 {
     switch (c) {
-    case 2000: h->ub_set = 1; return opt_vec(cmd, "--ub", arg, 9, h->ub) ? -1 : 1;
-    case 2001: h->cell_set = 1; return opt_vec(cmd, "--cell", arg, 6, h->cell) ? -1 : 1;
-    case 2002: h->u_set = 1; return opt_vec(cmd, "--orientation", arg, 9, h->u) ? -1 : 1;
+    case 3000: h->ub_set = 1; return opt_vec(cmd, "--ub", arg, 9, h->ub) ? -1 : 1;
+    case 3001: h->cell_set = 1; return opt_vec(cmd, "--cell", arg, 6, h->cell) ? -1 : 1;
+    case 3002: h->u_set = 1; return opt_vec(cmd, "--orientation", arg, 9, h->u) ? -1 : 1;
     default: return 0;
     }
 }
@@ -46,17 +46,27 @@ int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have)
 }
 
 int hkl_or_other_option(const char *cmd, int c, int argc, char **argv, hkl_options *h,
-                        field_options *fo)
+                        field_options *fo, render_options *ro)
 {
     const int hr = hkl_option(cmd, c, optarg, h);
     if (hr < 0)
         return EXIT_USAGE;
-    return hr > 0 ? 0 : other_option(cmd, c, argc, argv, fo, NULL);
+    return hr > 0 ? 0 : other_option(cmd, c, argc, argv, fo, ro);
 }
 
-int print_hkl_command_help(const char *head)
+int hkl_resolve_annotation(const char *cmd, const hkl_options *h, int annotate, double ub[9],
+                           int *have)
 {
-    const int rc = print_command_help(head, 0);
+    const int rc = hkl_resolve(cmd, h, ub, have);
+    if (rc == 0 && *have && !annotate)
+        return usage_error(cmd, "--ub and --cell name the axes of --annotate's box in h, k, l: "
+                                "add --annotate");
+    return rc;
+}
+
+int print_hkl_command_help(const char *head, int with_render)
+{
+    const int rc = print_command_help(head, with_render);
     fputs(hkl_options_help, stdout);
     return rc;
 }

@@ -366,6 +366,9 @@ typedef struct rsv_slice_params {
     double origin[3], u[3], v[3]; /* point (i, j) = origin + i u / W + j v / H */
     int width, height;            /* W, H: 1 to 16384 */
     const char *colormap;         /* a named colormap ("viridis") */
+    int hkl;      /* 1: origin, u and v are in h, k, l (r.l.u.): the point p is at Q = 2 pi ub p,
+                     the figure's axes and the CSV speak in h, k, l (0) */
+    double ub[9]; /* UB (rsv_ub_from_cell), row-major, when hkl */
 } rsv_slice_params;
 
 RSV_API void rsv_slice_params_init(rsv_slice_params *params);
@@ -398,7 +401,8 @@ RSV_API rsv_status rsv_field_slice_png_encode(rsv_field *field, const rsv_slice_
  * the slice's point origin + (x - left) / width u + (1 - (y - top) / height) v (v up). */
 RSV_API void rsv_slice_figure_plot(const rsv_slice_params *params, int rect[4]);
 
-/* Writes a slice as CSV: i,j,x,y,z,value,neighbours a line, with a header. Atomic. */
+/* Writes a slice as CSV: i,j,x,y,z,value,neighbours a line (i,j,h,k,l,x,y,z,... with hkl),
+ * with a header. Atomic. */
 RSV_API rsv_status rsv_field_slice_csv(rsv_field *field, const rsv_slice_params *params,
                                        const double *values, const uint32_t *neighbours,
                                        const char *path);
@@ -808,6 +812,12 @@ RSV_API rsv_status rsv_renderer_write_annotated_png(rsv_renderer *renderer, cons
                                                     const char *path, const double *grid_base,
                                                     double grid_spacing);
 
+/* The reciprocal lattice the annotated figures speak in: ub (row-major, rsv_ub_from_cell)
+ * makes the box the one in h, k, l that holds the data's, drawn as a parallelepiped along
+ * a*, b*, c* with ticks in r.l.u. and the axes named h, k, l; NULL: Q again. RSV_ERR_ARGUMENT
+ * for a UB that rsv_ub_check refuses (the lattice unchanged). */
+RSV_API rsv_status rsv_renderer_set_lattice(rsv_renderer *renderer, const double *ub);
+
 /* The size of the annotated figure of a set-up renderer's W x H image: the image with
  * margins for the box's labels, the colour bar's column and the settings line. */
 RSV_API void rsv_renderer_figure_size(const rsv_renderer *renderer, int *width, int *height);
@@ -1004,13 +1014,15 @@ typedef struct rsv_server_params {
     int timeout;       /* seconds an idle or slow connection is kept (30) */
     size_t max_memory; /* bytes the views' images may take at once (1 GiB; 10 bytes a pixel:
                           the image, its preview and its PNG); a view waits for room */
+    int hkl;           /* 1: the viewer starts in h, k, l of ub (its GET /api/info "lattice") */
+    double ub[9];      /* UB (rsv_ub_from_cell), row-major, when hkl */
 } rsv_server_params;
 
 RSV_API void rsv_server_params_init(rsv_server_params *params);
 
-/* Checks the address and port as rsv_server_start does, so that a caller can refuse them
- * before loading anything: RSV_OK, or RSV_ERR_ARGUMENT with the reason in error (may be
- * NULL). */
+/* Checks the address and port as rsv_server_start does, and the lattice, so that a caller
+ * can refuse them before loading anything: RSV_OK, or RSV_ERR_ARGUMENT with the reason in
+ * error (may be NULL). rsv_server_create drops a lattice that this refuses. */
 RSV_API rsv_status rsv_server_params_check(const rsv_server_params *params, char *error,
                                            size_t size);
 

@@ -75,8 +75,12 @@ def box_dist(box, s):
     return min(seg_dist(p, s) for p in pts)
 
 
-def check_figure(what, v, want_ticks=0, want_names=0):
+def check_figure(what, v, want_ticks=0, want_names=0, m=None):
+    """m: the frame's matrix (h, k, l to Q: 2 pi UB) of a figure in h, k, l; None: Q."""
     a = v.get("annotation", {})
+    letters = "xyz" if m is None else "hkl"
+    M = np.eye(3) if m is None else m
+    check(a.get("box", {}).get("axes") == ("q" if m is None else "hkl"), f"{what}: the box's axes: {a.get('box')}")
     ticks, names = a.get("ticks", []), a.get("names", [])
     fw, fh = v["figure"]
     ox, oy = v["offset"]
@@ -106,7 +110,7 @@ def check_figure(what, v, want_ticks=0, want_names=0):
     check(not close, f"{what}: labels of two axes within 7 px: {close}")
     lo, hi = np.array(a["box"]["lo"]), np.array(a["box"]["hi"])
     for t in ticks:
-        ax = "xyz".index(t["axis"])
+        ax = letters.index(t["axis"])
         at = np.array(t["at"])
         check(ox <= at[0] <= ox + v["width"] and oy <= at[1] <= oy + v["height"],
               f"{what}: tick {t['axis']}={t['text']} lies on the image: {at}")
@@ -119,7 +123,7 @@ def check_figure(what, v, want_ticks=0, want_names=0):
                 p = np.zeros(3)
                 p[ax] = t["value"]
                 p[others[0]], p[others[1]] = c0[others[0]], c1[others[1]]
-                s = project(v, p)
+                s = project(v, M @ p)
                 if s is not None:
                     best = min(best, np.linalg.norm(s - at))
         check(best < 0.01, f"{what}: tick {t['axis']}={t['text']} at {at} is where its value projects ({best:.3g} px off)")
@@ -131,7 +135,7 @@ def check_figure(what, v, want_ticks=0, want_names=0):
             all(oy - 0.01 <= e[k] <= oy + v["height"] + 0.01 for k in (1, 3))
         check(on_image, f"{what}: {nm['text']}'s edge is in view: {e}")
         check(box_dist(nm["box"], e) < 90, f"{what}: {nm['text']} beside its edge: {box_dist(nm['box'], e):.0f} px")
-    per_axis = {x: sum(t["axis"] == x for t in ticks) for x in "xyz"}
+    per_axis = {x: sum(t["axis"] == x for t in ticks) for x in letters}
     check(sum(c > 0 for c in per_axis.values()) >= want_ticks, f"{what}: ticks on {want_ticks}+ axes: {per_axis}")
     check(len(names) >= want_names, f"{what}: {want_names}+ axis names: {[x['text'] for x in names]}")
     return a
@@ -160,6 +164,28 @@ for size in ("600x600", "200x200"):
     if v:
         a = check_figure(f"close-up {size}", v, want_ticks=2, want_names=2)
         check("scale_bar" not in a, f"close-up {size}: ticks, no scale bar")
+
+# in h, k, l (--ub, a skewed lattice): the box in h, k, l that holds the data's, a parallelepiped
+# in Q; ticks in r.l.u. where their h, k, l project; the axes named h, k, l
+ub = np.array([[0.2, 0.03, 0.0], [0.0, 0.17, 0.02], [0.01, 0.0, 0.15]])
+M = 2 * np.pi * ub
+qlo, qhi = q.min(0), q.max(0)  # the samples' bounds (the box the Q figure draws)
+corners = np.array([[qhi[a] if (c >> a) & 1 else qlo[a] for a in range(3)] for c in range(8)])
+hk = corners @ np.linalg.inv(M).T
+for size in ("512x512", "300x200"):
+    v = figure(f"hkl-{size}.png", "--size", size, "--ub", ",".join(map(str, ub.ravel())), "--eye", "-40,-55,30",
+               "--look-at", "0,0,0")
+    if v:
+        a = check_figure(f"hkl {size}", v, want_ticks=3 if size == "512x512" else 2, want_names=3, m=M)
+        lo, hi = np.array(a["box"]["lo"]), np.array(a["box"]["hi"])
+        check(np.allclose(lo, hk.min(0), atol=1e-5) and np.allclose(hi, hk.max(0), atol=1e-5),
+              f"hkl {size}: the box in h, k, l holds the data's: {lo} {hi} vs {hk.min(0)} {hk.max(0)}")
+        check(sorted(x["text"] for x in a["names"]) == ["h (r.l.u.)", "k (r.l.u.)", "l (r.l.u.)"],
+              f"hkl {size}: the names: {[x['text'] for x in a['names']]}")
+rc, _, err = run("render", data, "--ub", ",".join(map(str, ub.ravel())), "-o", os.path.join(d, "x.png"), "--quiet")
+check(rc == 2 and "--annotate" in err, f"--ub without --annotate: a usage error: {rc} {err[-200:]}")
+rc, _, err = run("render", data, "--ub", "1,0,0,0,1,0,0,0,0", "--annotate", "-o", os.path.join(d, "x.png"), "--quiet")
+check(rc == 2 and "singular" in err, f"a singular --ub: {rc} {err[-200:]}")
 
 # inside, looking at a face's middle: no edge in view, a scale bar instead
 v = figure("inside.png", "--size", "300x240", "--eye", "0,0,0", "--look-at", "2,0,0", "--fov", "30")

@@ -4,6 +4,7 @@
  * images. Also one real HTTP round trip on a free loopback port. */
 #include <arpa/inet.h>
 #include <cjson/cJSON.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -680,6 +681,124 @@ static void over_http(rsv_dataset *ds)
     rsv_server_free(s);
 }
 
+/* The numbers of array `name` in a JSON body (up to max); how many, -1 if none. */
+static int body_numbers(const rsv_http_response *r, const char *path1, const char *name,
+                        double *out, int max)
+{
+    cJSON *j = cJSON_ParseWithLength((const char *)r->body, r->length);
+    const cJSON *o = path1 ? cJSON_GetObjectItemCaseSensitive(j, path1) : j;
+    const cJSON *a = cJSON_GetObjectItemCaseSensitive(o, name);
+    int n = cJSON_IsArray(a) ? cJSON_GetArraySize(a) : -1;
+    for (int k = 0; k < n && k < max; k++)
+        out[k] = cJSON_GetArrayItem(a, k)->valuedouble;
+    cJSON_Delete(j);
+    return n;
+}
+
+/* The viewer's lattice: GET /api/info's (from rsv_server_params), POST /api/lattice's UB from
+ * a cell or a UB and its errors, and h, k, l in the trace's hit, slices and profiles. With
+ * UB = I / pi, 2 pi UB = 2 I: h, k, l = Q / 2. */
+static void lattice(rsv_dataset *ds)
+{
+    rsv_settings set;
+    rsv_settings_init(&set);
+    set.field.radius = 0.0025;
+    rsv_server_params p;
+    rsv_server_params_init(&p);
+    char why[256], buf[1024];
+    rsv_http_response r;
+    rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 &&
+          error_has(&r, "\"lattice\":null"));
+    rsv_http_response_free(&r);
+    rsv_server_free(s);
+    p.hkl = 1;
+    const double pi = 3.14159265358979323846;
+    for (int k = 0; k < 9; k++)
+        p.ub[k] = k % 4 == 0 ? 1 / pi : 0;
+    CHECK(rsv_server_params_check(&p, why, sizeof why) == RSV_OK);
+    s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
+    CHECK_MSG(s != NULL, "%s", why);
+    double m[9], minv[9];
+    CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 &&
+          body_numbers(&r, "lattice", "m", m, 9) == 9 &&
+          body_numbers(&r, "lattice", "minv", minv, 9) == 9);
+    for (int k = 0; k < 9; k++)
+        CHECK_MSG(fabs(m[k] - (k % 4 == 0 ? 2 : 0)) < 1e-12 &&
+                      fabs(minv[k] - (k % 4 == 0 ? 0.5 : 0)) < 1e-12,
+                  "m[%d] = %g, minv[%d] = %g", k, m[k], k, minv[k]);
+    rsv_http_response_free(&r);
+    /* a cubic cell of side a: UB = I / a */
+    double ub[9];
+    CHECK(call(s, "POST", "/api/lattice", NULL, NULL, "{\"cell\":[4,4,4,90,90,90]}", &r) == 200 &&
+          body_numbers(&r, NULL, "ub", ub, 9) == 9);
+    for (int k = 0; k < 9; k++)
+        CHECK_MSG(fabs(ub[k] - (k % 4 == 0 ? 0.25 : 0)) < 1e-15, "ub[%d] = %.17g", k, ub[k]);
+    rsv_http_response_free(&r);
+    static const struct {
+        const char *path, *body, *part;
+    } bad[] = {
+        {"/api/lattice", "{}", "give one of"},
+        {"/api/lattice", "{\"cell\":[4,4,4,90,90,90],\"ub\":[1,0,0,0,1,0,0,0,1]}", "give one of"},
+        {"/api/lattice", "{\"cell\":[4,4]}", "'cell' must be an array of 6"},
+        {"/api/lattice", "{\"cell\":[4,4,4,90,90,200]}", "(0, 180)"},
+        {"/api/lattice", "{\"ub\":[1,0,0,1,0,0,0,0,1]}", "singular"},
+        {"/api/lattice", "{\"ub\":[1,0,0,0,1,0,0,0,1],\"orientation\":[1,0,0,0,1,0,0,0,1]}",
+         "goes with 'cell'"},
+        {"/api/lattice", "{\"cell\":[4,4,4,90,90,90],\"orientation\":[1,0,0,0,2,0,0,0,1]}",
+         "rotation"},
+        {"/api/slice",
+         "{\"origin\":[0,0,0],\"u\":[1,0,0],\"v\":[0,1,0],\"ub\":[0,0,0,0,0,0,0,0,0],"
+         "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+         "field 'ub': the UB matrix is singular"},
+        {"/api/profile",
+         "{\"from\":[0,0,0],\"to\":[0,0,1],\"ub\":[1,2],\"view\":{\"eye\":[0,0,1],\"forward\":[1,"
+         "0,0]}}",
+         "'ub' must be an array of 9"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+        CHECK_MSG(call(s, "POST", bad[i].path, NULL, NULL, bad[i].body, &r) == 400 &&
+                      error_has(&r, bad[i].part),
+                  "%s %s", bad[i].path, bad[i].body);
+        rsv_http_response_free(&r);
+    }
+    /* the trace's hit in h, k, l: Q / 2 */
+    snprintf(buf, sizeof buf,
+             "{\"session\":\"L\",\"eye\":[0.06,-0.04,0.04],\"forward\":[-1,0.8,-0.5],"
+             "\"width\":40,\"height\":30,\"pixel\":[20,15],\"ub\":[%.17g,0,0,0,%.17g,0,0,0,%.17g]}",
+             1 / pi, 1 / pi, 1 / pi);
+    double q[3], h[3];
+    CHECK(call(s, "POST", "/api/trace", NULL, NULL, buf, &r) == 200 &&
+          body_numbers(&r, "hit", "q", q, 3) == 3 && body_numbers(&r, "hit", "hkl", h, 3) == 3);
+    for (int a = 0; a < 3; a++)
+        CHECK_MSG(fabs(h[a] - q[a] / 2) < 1e-12, "hkl %g for q %g", h[a], q[a]);
+    rsv_http_response_free(&r);
+    /* a profile from h, k, l = 0 to (0, 0, 0.005): Q from 0 to (0, 0, 0.01), 0.0025 apart */
+    snprintf(buf, sizeof buf,
+             "{\"from\":[0,0,0],\"to\":[0,0,0.005],\"n\":5,\"ub\":[%.17g,0,0,0,%.17g,0,0,0,%.17g],"
+             "\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,0]}}",
+             1 / pi, 1 / pi, 1 / pi);
+    double sv[5];
+    CHECK(call(s, "POST", "/api/profile", NULL, NULL, buf, &r) == 200 &&
+          body_numbers(&r, NULL, "s", sv, 5) == 5);
+    for (int k = 0; k < 5; k++)
+        CHECK_MSG(fabs(sv[k] - 0.0025 * k) < 1e-15, "s[%d] = %.17g", k, sv[k]);
+    rsv_http_response_free(&r);
+    /* a slice in h, k, l (its values are tested by tests/python/test_hkl.py): a PNG */
+    snprintf(buf, sizeof buf,
+             "{\"origin\":[0,0,0.0025],\"u\":[0.01,0,0],\"v\":[0,0.01,0],\"width\":16,\"height\":"
+             "16,\"ub\":[%.17g,0,0,0,%.17g,0,0,0,%.17g],\"view\":{\"eye\":[0,0,1],\"forward\":[1,0,"
+             "0]}}",
+             1 / pi, 1 / pi, 1 / pi);
+    CHECK(call(s, "POST", "/api/slice", NULL, NULL, buf, &r) == 200 &&
+          strcmp(r.content_type, "image/png") == 0 && r.length > 1000);
+    rsv_http_response_free(&r);
+    rsv_server_free(s);
+    p.ub[4] = 0; /* a singular lattice: refused by the check, dropped by the server */
+    CHECK(rsv_server_params_check(&p, why, sizeof why) == RSV_ERR_ARGUMENT &&
+          strstr(why, "lattice: the UB matrix is singular"));
+}
+
 int main(void)
 {
     rsv_dataset *ds = make_dataset();
@@ -687,6 +806,7 @@ int main(void)
     interp_power(ds);
     tf_cap(ds);
     over_http(ds);
+    lattice(ds);
     rsv_dataset_free(ds);
     return check_report("test_server");
 }

@@ -129,18 +129,35 @@ function niceStep(span, target = 4) {
   const raw = span / target, mag = Math.pow(10, Math.floor(Math.log10(raw)));
   return [1, 2, 5, 10].map((k) => k * mag).find((s) => s >= raw);
 }
+// ---- the frame the viewer speaks in: Q, or h, k, l of a lattice (GET /api/info's, or set in
+// the Lattice panel through POST /api/lattice: the library's conversion, m = 2 pi UB and its
+// inverse). A frame is a box [lo, hi] in its coordinates, toQ mapping a point to Q: with a
+// lattice, the box in h, k, l that holds the Q box, a parallelepiped in Q.
+const matVec = (m, p) => [0, 1, 2].map((i) => m[3 * i] * p[0] + m[3 * i + 1] * p[1] + m[3 * i + 2] * p[2]);
+function frame(lo, hi) {
+  const L = st.lattice;
+  if (!L) return { lo, hi, toQ: (c) => c.slice(), letters: 'xyz', names: ['Qx (Å⁻¹)', 'Qy (Å⁻¹)', 'Qz (Å⁻¹)'] };
+  const flo = [Infinity, Infinity, Infinity], fhi = [-Infinity, -Infinity, -Infinity];
+  for (let k = 0; k < 8; k++) {
+    const h = matVec(L.minv, [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a])));
+    for (let a = 0; a < 3; a++) { flo[a] = Math.min(flo[a], h[a]); fhi[a] = Math.max(fhi[a], h[a]); }
+  }
+  return { lo: flo, hi: fhi, toQ: (c) => matVec(L.m, c), letters: 'hkl', names: ['h (r.l.u.)', 'k (r.l.u.)', 'l (r.l.u.)'] };
+}
+function dataFrame() { const { lo, hi } = st.bounds || st.info; return frame(lo, hi); }
 // The box as the annotated PNG draws it (src/render/annotate_box.c): edges clipped to the
 // view, ticks on the visible part of the edge of each axis that lies farthest out, the axis
 // name beside it beyond the tick labels, no label over another (the names first).
 // The slice panel's planes inside the 3D view: with "in 3D" on, the three orthogonal planes
-// through the point at the slider's fraction of the box on every axis, the chosen one bright.
-function drawPlanes(ctx, cam, lo, hi) {
+// (of the frame) through the point at the slider's fraction of the box on every axis, the
+// chosen one bright.
+function drawPlanes(ctx, cam, F) {
   st.planesDrawn = 0;
   if (!$('slice-3d') || !$('slice-3d').checked) return;
-  const at = +$('slice-at').value, chosen = $('slice-plane').value;
+  const at = +$('slice-at').value, chosen = $('slice-plane').value, { lo, hi } = F;
   for (const [name, n] of [['yz', 0], ['xz', 1], ['xy', 2]]) {
     const [a, b] = [0, 1, 2].filter((k) => k !== n), c = lo[n] + at * (hi[n] - lo[n]);
-    const p = (x, y) => { const q = [0, 0, 0]; q[a] = x; q[b] = y; q[n] = c; return q; };
+    const p = (x, y) => { const q = [0, 0, 0]; q[a] = x; q[b] = y; q[n] = c; return F.toQ(q); };
     const corners = [p(lo[a], lo[b]), p(hi[a], lo[b]), p(hi[a], hi[b]), p(lo[a], hi[b])];
     ctx.strokeStyle = name === chosen ? 'rgba(255,220,60,0.95)' : 'rgba(255,220,60,0.35)';
     ctx.lineWidth = name === chosen ? 2 : 1;
@@ -164,27 +181,26 @@ function drawOverlay() {
   ctx.clearRect(0, 0, c.width, c.height);
   st.overlayLabels = [];
   if (!st.showGrid || !st.info) return;
-  const cam = camera(), W = c.width;
-  const { lo, hi } = st.bounds || st.info;
-  const corner = (k) => [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a]));
+  const cam = camera(), W = c.width, F = dataFrame(), { lo, hi } = F;
+  const fcorner = (k) => [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a]));
   const at = (p0, p1, t) => p0.map((x, k) => x + t * (p1[k] - x));
   const edges = [];
   for (let k = 0; k < 8; k++) for (let a = 0; a < 3; a++) {
     if ((k >> a) & 1) continue;
-    const p0 = corner(k), p1 = corner(k | (1 << a)), t = clipSegment(p0, p1, cam);
+    const c0 = fcorner(k), p0 = F.toQ(c0), p1 = F.toQ(fcorner(k | (1 << a))), t = clipSegment(p0, p1, cam);
     if (!t) continue;
     const s0 = project(at(p0, p1, t[0]), cam), s1 = project(at(p0, p1, t[1]), cam);
-    if (s0 && s1) edges.push({ a, p0, p1, t, s0, s1 });
+    if (s0 && s1) edges.push({ a, c0, p0, p1, t, s0, s1 });
   }
   ctx.strokeStyle = 'rgba(255,255,255,0.6)';
   ctx.lineWidth = 1;
   ctx.beginPath();
   for (const e of edges) { ctx.moveTo(...e.s0); ctx.lineTo(...e.s1); }
   ctx.stroke();
-  drawPlanes(ctx, cam, lo, hi);
+  drawPlanes(ctx, cam, F);
   const px = Math.round(W / 70);
   ctx.font = `${px}px sans-serif`;
-  const centre = project(mul(add(lo, hi), 0.5), cam) || [W / 2, W / 2];
+  const centre = project(F.toQ(mul(add(lo, hi), 0.5)), cam) || [W / 2, W / 2];
   const placed = st.overlayLabels;
   const rectOf = (x, y, nx, ny, text) => {
     const w = ctx.measureText(text).width, h = px;
@@ -239,24 +255,24 @@ function drawOverlay() {
   });
   chosen.forEach((e, a) => { // the names first: they must be there
     if (!e) return;
-    const name = `Q${'xyz'[a]} (Å⁻¹)`, gap = Math.max(e.reach + 6, 24);
+    const name = F.names[a], gap = Math.max(e.reach + 6, 24);
     for (const cross of [false, true]) for (const side of [1, -1]) for (const f of [0.5, 0.3, 0.7, 0.15, 0.85]) {
       const x = e.s0[0] + f * (e.s1[0] - e.s0[0]) + (side > 0 ? gap : 12) * side * e.nx;
       const y = e.s0[1] + f * (e.s1[1] - e.s0[1]) + (side > 0 ? gap : 12) * side * e.ny;
       const q = rectOf(x, y, side * e.nx, side * e.ny, name);
-      if (fits(q, 'xyz'[a], cross)) { put(q, name, '#fd6', 'name', 'xyz'[a]); return; }
+      if (fits(q, F.letters[a], cross)) { put(q, name, '#fd6', 'name', F.letters[a]); return; }
     }
   });
   chosen.forEach((e, a) => {
     if (!e) return;
     e.ticks.forEach((t, k) => {
-      const p = e.p0.slice(); p[a] = t;
-      const s = project(p, cam);
+      const c = e.c0.slice(); c[a] = t;
+      const s = project(F.toQ(c), cam);
       if (!s || s[0] < 0 || s[1] < 0 || s[0] > W || s[1] > W) return;
       ctx.strokeStyle = '#fff'; ctx.lineWidth = 1;
       ctx.beginPath(); ctx.moveTo(...s); ctx.lineTo(s[0] + 6 * e.nx, s[1] + 6 * e.ny); ctx.stroke();
       const q = rectOf(s[0] + 10 * e.nx, s[1] + 10 * e.ny, e.nx, e.ny, e.texts[k]);
-      if (fits(q, 'xyz'[a], false)) put(q, e.texts[k], '#fff', 'tick', 'xyz'[a]);
+      if (fits(q, F.letters[a], false)) put(q, e.texts[k], '#fff', 'tick', F.letters[a]);
     });
   });
 }
@@ -477,10 +493,12 @@ function readoutAt(e) {
   readoutTimer = setTimeout(async () => {
     const px = readoutPixel;
     try {
-      const res = await (await api('/api/trace', { ...viewBody(), pixel: px })).json();
+      const lattice = st.lattice ? { ub: st.lattice.ub } : {};
+      const res = await (await api('/api/trace', { ...viewBody(), ...lattice, pixel: px })).json();
       const h = res.hit, f = (x) => (+x).toPrecision(5);
-      st.readout = h ? { pixel: px, q: h.q, value: h.value } : { pixel: px, q: null, value: null };
-      $('readout').textContent = h ? `Q (${h.q.map(f).join(', ')}) ${st.info.units}   I ${(+h.value).toPrecision(4)} counts`
+      st.readout = h ? { pixel: px, q: h.q, hkl: h.hkl || null, value: h.value } : { pixel: px, q: null, value: null };
+      $('readout').textContent = h ? `Q (${h.q.map(f).join(', ')}) ${st.info.units}` +
+        (h.hkl ? `   HKL (${h.hkl.map(f).join(', ')})` : '') + `   I ${(+h.value).toPrecision(4)} counts`
         : `pixel ${px[0]},${px[1]}: nothing visible along the ray`;
     } catch (err) { /* a readout that fails says nothing; the view goes on */ }
     readoutTimer = null;
@@ -527,16 +545,18 @@ async function updateHistogram(threshold) {
     st.histogram = j.histogram; st.histogramSamples = j.samples; drawTf();
   } catch (e) { showError(e); }
 }
+// the slice panel's plane: of the frame's box (in h, k, l with a lattice), as the 3D planes
 async function showSlice() {
-  const lo = st.info.lo, hi = st.info.hi, plane = $('slice-plane').value, at = +$('slice-at').value;
+  const { lo, hi } = dataFrame(), plane = $('slice-plane').value, at = +$('slice-at').value;
   const axes = { xy: [0, 1, 2], xz: [0, 2, 1], yz: [1, 2, 0] }[plane], [a, b, n] = axes;
   const origin = lo.slice(); origin[n] = lo[n] + at * (hi[n] - lo[n]);
   const u = [0, 0, 0], v = [0, 0, 0]; u[a] = hi[a] - lo[a]; v[b] = hi[b] - lo[b];
+  const lattice = st.lattice ? { ub: st.lattice.ub } : {};
   try {
-    const res = await api('/api/slice', { view: viewBody(), origin, u, v, width: 300, height: 300, colormap: $('preset').value });
+    const res = await api('/api/slice', { view: viewBody(), origin, u, v, width: 300, height: 300, colormap: $('preset').value, ...lattice });
     // where the field lies in the figure, so that a click maps to its point of the plane
     const plot = (res.headers.get('X-RSV-Plot') || '').split(',').map(Number);
-    st.slice = { origin, u, v, plot: plot.length === 4 ? plot : null, picks: [] };
+    st.slice = { origin, u, v, lattice, plot: plot.length === 4 ? plot : null, picks: [] };
     $('slice').src = URL.createObjectURL(await res.blob());
   } catch (e) { showError(e); }
 }
@@ -559,8 +579,8 @@ async function sliceClick(e) {
   const [from, to] = sl.picks;
   sl.picks = [];
   try {
-    const j = await (await api('/api/profile', { view: viewBody(), from, to, n: 200 })).json();
-    st.profile = { from, to, s: j.s, value: j.value };
+    const j = await (await api('/api/profile', { view: viewBody(), from, to, n: 200, ...sl.lattice })).json();
+    st.profile = { from, to, hkl: !!sl.lattice.ub, s: j.s, value: j.value };
     drawProfile();
   } catch (err) { showError(err); }
 }
@@ -568,7 +588,7 @@ function drawProfile() {
   const p = st.profile, c = $('profile'), ctx = c.getContext('2d'), W = c.width, H = c.height;
   ctx.clearRect(0, 0, W, H);
   const vals = p.value.filter((v) => v > 0), f = (x) => (+x).toPrecision(3);
-  $('profile-note').textContent = `(${p.from.map(f).join(', ')}) to (${p.to.map(f).join(', ')})`;
+  $('profile-note').textContent = `(${p.from.map(f).join(', ')}) to (${p.to.map(f).join(', ')})${p.hkl ? ' r.l.u.' : ''}`;
   if (!vals.length) { ctx.fillStyle = '#aaa'; ctx.fillText('no sample within r along the line', 8, 20); return; }
   const d0 = Math.floor(Math.log10(Math.min(...vals))), d1 = Math.max(d0 + 1, Math.ceil(Math.log10(Math.max(...vals))));
   const L = 34, R = W - 8, T = 8, B = H - 18, smax = p.s[p.s.length - 1];
@@ -649,6 +669,25 @@ function bindControls() {
   $('save-volume').addEventListener('click', saveVolume);
   $('slice').addEventListener('click', sliceClick);
   for (const id of ['slice-3d', 'slice-at', 'slice-plane']) $(id).addEventListener('input', drawOverlay);
+  $('lattice-apply').addEventListener('click', applyLattice);
+  $('lattice-clear').addEventListener('click', () => setLattice(null));
+}
+// ---- the lattice panel: a cell (6 numbers, with an optional orientation U) or a UB (9)
+function setLattice(L) {
+  st.lattice = L;
+  const names = L ? { xy: 'hk', xz: 'hl', yz: 'kl' } : { xy: 'xy', xz: 'xz', yz: 'yz' };
+  for (const o of $('slice-plane').options) o.textContent = names[o.value];
+  $('lattice-note').textContent = L ? `in h, k, l (r.l.u.): UB (${L.ub.map((x) => (Math.abs(x) < 1e-12 ? 0 : +x.toPrecision(4))).join(', ')})`
+    : 'in Q: the box, readout, slices and profiles';
+  drawOverlay();
+}
+async function applyLattice() {
+  const nums = (id) => $(id).value.trim() ? $(id).value.trim().split(/[\s,]+/).map(Number) : [];
+  const given = nums('lattice'), u = nums('lattice-u');
+  if (given.length !== 6 && given.length !== 9) { showError('lattice: give a cell (a, b, c, α, β, γ: 6 numbers) or a UB (9 numbers)'); return; }
+  const body = given.length === 6 ? { cell: given } : { ub: given };
+  if (u.length) body.orientation = u;
+  try { setLattice(await (await api('/api/lattice', body)).json()); showError(null); } catch (e) { showError(e); }
 }
 async function start() {
   try {
@@ -663,6 +702,7 @@ async function start() {
   // the library's colormaps, in its order: the page has no list of its own
   for (const name of st.info.colormap_names) $('preset').add(new Option(name));
   syncControls(); bindControls(); tfEditor(); cameraControls(); drawTf(); drawHud();
+  setLattice(st.info.lattice || null);
   requestView();
   pollFrames();
 }

@@ -326,16 +326,18 @@ class Field:
         v, n = v.reshape(shape), n.reshape(shape)
         return (v, n) if neighbours else v
 
-    def slice(self, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False):
+    def slice(self, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False, ub=None):
         """The field on the plane patch origin + a u + b v, a and b in [0, 1): an array of
         shape (height, width) whose [j, i] is at origin + i u / W + j v / H (row 0 at origin:
         matplotlib's ``imshow(..., origin="lower")`` shows v up), size (W, H) 256 x 256 unless
-        given. Empty points: ``empty``."""
+        given. Empty points: ``empty``. With ``ub`` (3x3, rsv.ub_from_cell) origin, u and v
+        are in h, k, l: the point p is at Q = 2 pi UB p."""
         w, h = _size(size)
         empty = _number(empty, "empty", allow_none=True, allow_nan=True)
         if not isinstance(neighbours, (bool, _np.bool_)):
             raise ArgumentError(f"neighbours={neighbours!r}: needs True or False")
-        vals, n = self._scene.slice(origin, u, v, w, h)
+        ub = None if ub is None else _np.asarray(ub, float)
+        vals, n = self._scene.slice(origin, u, v, w, h, ub)
         if empty is not None:
             vals[n == 0] = empty
         return (vals, n) if neighbours else vals
@@ -393,10 +395,11 @@ def probe(samples, points, empty=_np.nan, neighbours=False, **settings):
     return Field(samples, **settings).probe(points, empty=empty, neighbours=neighbours)
 
 
-def slice(samples, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False, **settings):
-    """``Field(samples, **settings).slice(origin, u, v, size)``: the field on a plane."""
+def slice(samples, origin, u, v, size=(256, 256), empty=_np.nan, neighbours=False, ub=None,
+          **settings):
+    """``Field(samples, **settings).slice(origin, u, v, size, ub=ub)``: the field on a plane."""
     return Field(samples, **settings).slice(origin, u, v, size, empty=empty,
-                                            neighbours=neighbours)
+                                            neighbours=neighbours, ub=ub)
 
 
 # ---- images ------------------------------------------------------------------------------------

@@ -313,17 +313,37 @@ static PyObject *scene_probe(scene *c, PyObject *args)
     return Py_BuildValue("(NN)", val, nb);
 }
 
-/* slice(origin, u, v, width, height) -> (values, neighbours), each height x width: point
- * (i, j) at origin + i u / W + j v / H in [j, i]. */
+/* A UB matrix (None: none, *hkl 0; else 9 numbers, *hkl 1, checked by the caller's params
+ * check). -1 with the error set. */
+static int lattice(PyObject *ub, int *hkl, double m[9])
+{
+    *hkl = 0;
+    if (ub == Py_None)
+        return 0;
+    PyObject *a = PyArray_FROMANY(ub, NPY_DOUBLE, 1, 2,
+                                  NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_FORCECAST);
+    if (!a || PyArray_SIZE((PyArrayObject *)a) != 9) {
+        Py_XDECREF(a);
+        PyErr_Clear();
+        return pyrsv_raise(RSV_ERR_ARGUMENT, "ub: needs a 3x3 matrix"), -1;
+    }
+    memcpy(m, PyArray_DATA((PyArrayObject *)a), 9 * sizeof *m);
+    Py_DECREF(a);
+    *hkl = 1;
+    return 0;
+}
+
+/* slice(origin, u, v, width, height, ub) -> (values, neighbours), each height x width: point
+ * (i, j) at origin + i u / W + j v / H in [j, i] (in h, k, l when ub is not None). */
 static PyObject *scene_slice(scene *c, PyObject *args)
 {
-    PyObject *o[3];
+    PyObject *o[3], *ub;
     rsv_slice_params sp;
     rsv_slice_params_init(&sp);
     if (!ready(c, 0) ||
-        !PyArg_ParseTuple(args, "OOOii", &o[0], &o[1], &o[2], &sp.width, &sp.height) ||
+        !PyArg_ParseTuple(args, "OOOiiO", &o[0], &o[1], &o[2], &sp.width, &sp.height, &ub) ||
         pyrsv_vec(o[0], 3, "origin", sp.origin) < 0 || pyrsv_vec(o[1], 3, "u", sp.u) < 0 ||
-        pyrsv_vec(o[2], 3, "v", sp.v) < 0)
+        pyrsv_vec(o[2], 3, "v", sp.v) < 0 || lattice(ub, &sp.hkl, sp.ub) < 0)
         return NULL;
     char why[300];
     if (rsv_slice_params_check(&sp, why, sizeof why) != RSV_OK)
@@ -355,18 +375,8 @@ static int grid_params(scene *c, PyObject *bounds, PyObject *shape, PyObject *vo
 {
     rsv_grid_params_init(gp);
     gp->force = force;
-    if (ub != Py_None) { /* the grid in h, k, l */
-        PyObject *a = PyArray_FROMANY(ub, NPY_DOUBLE, 1, 2,
-                                      NPY_ARRAY_C_CONTIGUOUS | NPY_ARRAY_FORCECAST);
-        if (!a || PyArray_SIZE((PyArrayObject *)a) != 9) {
-            Py_XDECREF(a);
-            PyErr_Clear();
-            return pyrsv_raise(RSV_ERR_ARGUMENT, "ub: needs a 3x3 matrix"), -1;
-        }
-        memcpy(gp->ub, PyArray_DATA((PyArrayObject *)a), sizeof gp->ub);
-        Py_DECREF(a);
-        gp->hkl = 1;
-    }
+    if (lattice(ub, &gp->hkl, gp->ub) < 0)
+        return -1;
     double b[6], v[3];
     if (bounds != Py_None) {
         if (pyrsv_vec(bounds, 6, "bounds", b) < 0)

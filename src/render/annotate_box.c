@@ -2,7 +2,9 @@
  * inside or near the box sees parts of them), ticks on the visible part of one edge of each
  * axis, each axis's name beside its edge, labels that never overlap one another nor leave
  * the figure, and a scale bar in the data's units when no edge is in view. What is drawn is
- * also recorded (figure pixels) for the view's JSON. */
+ * also recorded (figure pixels) for the view's JSON. The box is the data's in Q, or, with a
+ * lattice (rsv_renderer_set_lattice), the box in h, k, l that holds it: a parallelepiped in
+ * Q with edges along a*, b*, c* and ticks in r.l.u. */
 #include <cairo.h>
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -22,8 +24,17 @@ typedef struct rect {
 
 #define MAX_SEGMENTS 12
 
+/* The box's coordinates: point p of the box [lo, hi] lies at Q = m p, relative to the
+ * field's origin at Q - origin; names: the axes' letters ("xyz" or "hkl"). */
+typedef struct frame {
+    double m[9], lo[3], hi[3], origin[3];
+    int hkl;
+    const char *names;
+} frame;
+
 typedef struct layout {
     cairo_t *cr;
+    frame F;
     rect placed[MAX_LABELS];
     char placed_axis[MAX_LABELS]; /* the axis of each label ('x', 'y', 'z'; 's' the scale bar) */
     int n;
@@ -38,6 +49,7 @@ typedef struct layout {
 typedef struct edge_view {
     int ok;
     double p0[3], p1[3];   /* the edge's ends, relative to the field's origin */
+    double f0[3];          /* its start in the frame's coordinates */
     double t0, t1;         /* its visible part: p0 + t (p1 - p0), t in [t0, t1] */
     double x0, y0, x1, y1; /* that part on screen */
     double nx, ny;         /* the side its labels go: away from the box's centre */
@@ -48,10 +60,45 @@ typedef struct edge_view {
     double step, reach; /* tick step; how far the labels reach out from the edge */
 } edge_view;
 
-static void corner(const rsv_renderer *r, int bits, double p[3])
+/* Frame point c relative to the field's origin. */
+static void frame_point(const frame *F, const double c[3], double p[3])
 {
     for (int a = 0; a < 3; a++)
-        p[a] = (bits >> a) & 1 ? r->hi[a] : r->lo[a];
+        p[a] = F->m[3 * a] * c[0] + F->m[3 * a + 1] * c[1] + F->m[3 * a + 2] * c[2] - F->origin[a];
+}
+
+/* The box's corner `bits` (bit a set: hi on axis a) in frame coordinates c and relative p. */
+static void corner(const frame *F, int bits, double c[3], double p[3])
+{
+    for (int a = 0; a < 3; a++)
+        c[a] = (bits >> a) & 1 ? F->hi[a] : F->lo[a];
+    frame_point(F, c, p);
+}
+
+/* The frame of r: the Q box, or the box in h, k, l that holds it. */
+static void frame_of(const rsv_renderer *r, frame *F)
+{
+    memset(F, 0, sizeof *F);
+    memcpy(F->origin, r->field->origin, sizeof F->origin);
+    for (int a = 0; a < 3; a++) {
+        F->lo[a] = r->lo[a] + F->origin[a];
+        F->hi[a] = r->hi[a] + F->origin[a];
+        F->m[4 * a] = 1;
+    }
+    F->names = "xyz";
+    if (!r->hkl)
+        return;
+    rsv_grid_params box;
+    rsv_grid_params_init(&box);
+    box.hkl = 1;
+    memcpy(box.ub, r->ub, sizeof box.ub);
+    rsv_grid_params_fit(&box, F->lo, F->hi, 0);
+    memcpy(F->lo, box.lo, sizeof F->lo);
+    memcpy(F->hi, box.hi, sizeof F->hi);
+    for (int k = 0; k < 9; k++)
+        F->m[k] = 2 * M_PI * r->ub[k];
+    F->hkl = 1;
+    F->names = "hkl";
 }
 
 /* The camera's coordinates of relative point p: along right and up, and depth. */
@@ -240,12 +287,12 @@ static int edge_ticks(double qa, double qb, int target, const double *base, int 
 
 /* The box's edge from corner b along axis a (bit a of b clear): its ends p0, p1 (relative),
  * the part of it in view (t0..t1) and that part on screen s = x0, y0, x1, y1; 0 if none. */
-static int visible_edge(const rsv_renderer *r, int b, int a, double p0[3], double p1[3], double *t0,
-                        double *t1, double s[4])
+static int visible_edge(const rsv_renderer *r, const frame *F, int b, int a, double p0[3],
+                        double p1[3], double *t0, double *t1, double s[4])
 {
-    double q0[3], q1[3];
-    corner(r, b, p0);
-    corner(r, b | 1 << a, p1);
+    double q0[3], q1[3], c[3];
+    corner(F, b, c, p0);
+    corner(F, b | 1 << a, c, p1);
     if (!clip_segment(&r->cam, p0, p1, t0, t1))
         return 0;
     lerp(p0, p1, *t0, q0);
@@ -264,7 +311,7 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
         for (int b = 0; b < 8;
              b++) { /* the four edges along axis a start at corners with bit a clear */
             double p0[3], p1[3], t0, t1, sg[4];
-            if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
+            if (((b >> a) & 1) || !visible_edge(r, &L->F, b, a, p0, p1, &t0, &t1, sg))
                 continue;
             const double x0 = sg[0], y0 = sg[1], x1 = sg[2], y1 = sg[3];
             const double len = hypot(x1 - x0, y1 - y0);
@@ -288,6 +335,7 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
                                  .y1 = y1};
                 memcpy(e->p0, p0, sizeof p0);
                 memcpy(e->p1, p1, sizeof p1);
+                corner(&L->F, b, e->f0, p0);
             }
         }
     if (!e->ok)
@@ -299,7 +347,7 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
         nx = -nx, ny = -ny;
     e->nx = nx;
     e->ny = ny;
-    const double origin = r->field->origin[a], lo = r->lo[a] + origin, hi = r->hi[a] + origin;
+    const double lo = L->F.lo[a], hi = L->F.hi[a];
     const double qa = lo + e->t0 * (hi - lo), qb = lo + e->t1 * (hi - lo);
     int target = (int)(len / 70); /* (a target of 2 can give one tick: a step of 20 on +-10) */
     target = target < 3 ? 3 : target > 6 ? 6 : target;
@@ -321,7 +369,10 @@ static void choose_edge(const rsv_renderer *r, layout *L, int a, const double *b
 static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view *e)
 {
     char label[96];
-    snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r -> field -> units);
+    if (L->F.hkl)
+        snprintf(label, sizeof label, "%c (r.l.u.)", "hkl"[a]);
+    else
+        snprintf(label, sizeof label, "Q%c (%s)", "xyz"[a], r -> field -> units);
     static const double along[5] = {0.5, 0.3, 0.7, 0.15, 0.85};
     const double gap = e->reach + 6 > 24 ? e->reach + 6 : 24;
     for (int cross = 0; cross < 2; cross++) /* off every edge if it can be, else over one */
@@ -333,11 +384,11 @@ static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view 
                 const double x = px + (side > 0 ? gap : 12) * nx,
                              y = py + (side > 0 ? gap : 12) * ny;
                 const rect q = text_rect(L->cr, x, y, anchor(nx), anchor(ny), label);
-                if (!fits(L, q, "xyz"[a], cross))
+                if (!fits(L, q, L->F.names[a], cross))
                     continue;
                 halo_text(L->cr, x, y, anchor(nx), anchor(ny), label, 1, 0.9, 0.4);
                 const double seg[4] = {e->x0, e->y0, e->x1, e->y1};
-                place(L, q, L->names, "xyz"[a], label, NAN, seg, 4);
+                place(L, q, L->names, L->F.names[a], label, NAN, seg, 4);
                 return;
             }
 }
@@ -346,14 +397,14 @@ static void place_name(const rsv_renderer *r, layout *L, int a, const edge_view 
 static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view *e)
 {
     const rsv__camera *cam = &r->cam;
-    const double origin = r->field->origin[a];
     int labelled = 0;
     cairo_set_source_rgb(L->cr, 1, 1, 1);
     cairo_set_line_width(L->cr, 1);
     for (int k = 0; k < e->n_ticks; k++) {
-        double p[3], x, y;
-        memcpy(p, e->p0, sizeof p);
-        p[a] = e->ticks[k] - origin;
+        double c[3], p[3], x, y;
+        memcpy(c, e->f0, sizeof c);
+        c[a] = e->ticks[k];
+        frame_point(&L->F, c, p);
         if (!project(cam, p, &x, &y) || x < 0 || y < 0 || x > cam->width || y > cam->height)
             continue; /* (off the image: a label would name nothing drawn) */
         cairo_move_to(L->cr, x, y);
@@ -361,13 +412,13 @@ static int place_ticks(const rsv_renderer *r, layout *L, int a, const edge_view 
         cairo_stroke(L->cr);
         const double lx = x + 10 * e->nx, ly = y + 10 * e->ny;
         const rect q = text_rect(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k]);
-        if (!fits(L, q, "xyz"[a], 0))
+        if (!fits(L, q, L->F.names[a], 0))
             continue;
         halo_text(L->cr, lx, ly, anchor(e->nx), anchor(e->ny), e->text[k], 1, 1, 1);
         cairo_set_source_rgb(L->cr, 1, 1, 1);
         cairo_set_line_width(L->cr, 1);
         const double at[2] = {x, y};
-        place(L, q, L->ticks, "xyz"[a], e -> text[k], e -> ticks[k], at, 2);
+        place(L, q, L->ticks, L->F.names[a], e->text[k], e->ticks[k], at, 2);
         labelled++;
     }
     return labelled;
@@ -448,16 +499,15 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
     L->bounds = (rect){2 - pad[0], 2 - pad[1], cam->width + pad[2] - 2, cam->height + pad[3] - 2};
     L->off[0] = pad[0];
     L->off[1] = pad[1];
-    if (record) { /* the box drawn, absolute */
-        double lo[3], hi[3];
-        for (int a = 0; a < 3; a++) {
-            lo[a] = r->lo[a] + r->field->origin[a];
-            hi[a] = r->hi[a] + r->field->origin[a];
-        }
+    frame_of(r, &L->F);
+    if (L->F.hkl) /* ticks at the lattice's nice values, not the samples' grid's */
+        spacing = 0;
+    if (record) { /* the box drawn, absolute (in h, k, l with a lattice: "axes" says) */
         cJSON *box = cJSON_AddObjectToObject(record, "box");
         if (box) {
-            cJSON_AddItemToObject(box, "lo", cJSON_CreateDoubleArray(lo, 3));
-            cJSON_AddItemToObject(box, "hi", cJSON_CreateDoubleArray(hi, 3));
+            cJSON_AddItemToObject(box, "lo", cJSON_CreateDoubleArray(L->F.lo, 3));
+            cJSON_AddItemToObject(box, "hi", cJSON_CreateDoubleArray(L->F.hi, 3));
+            cJSON_AddStringToObject(box, "axes", L->F.hkl ? "hkl" : "q");
         }
     }
     L->ticks = record ? cJSON_AddArrayToObject(record, "ticks") : NULL;
@@ -472,7 +522,7 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
     for (int b = 0; b < 8; b++)
         for (int a = 0; a < 3; a++) {
             double p0[3], p1[3], t0, t1, sg[4];
-            if (((b >> a) & 1) || !visible_edge(r, b, a, p0, p1, &t0, &t1, sg))
+            if (((b >> a) & 1) || !visible_edge(r, &L->F, b, a, p0, p1, &t0, &t1, sg))
                 continue;
             cairo_move_to(cr, sg[0], sg[1]);
             cairo_line_to(cr, sg[2], sg[3]);
@@ -486,9 +536,10 @@ void rsv__annotate_box(cairo_t *cr, const rsv_renderer *r, const double *base, d
         cJSON_AddItemToArray(edges, pixel_array(L, L->seg[k], 4));
 
     /* the box's centre on screen (the image's centre when it is behind the eye) */
-    double centre[3], cx = cam->width / 2.0, cy = cam->height / 2.0;
+    double mid[3], centre[3], cx = cam->width / 2.0, cy = cam->height / 2.0;
     for (int k = 0; k < 3; k++)
-        centre[k] = 0.5 * (r->lo[k] + r->hi[k]);
+        mid[k] = 0.5 * (L->F.lo[k] + L->F.hi[k]);
+    frame_point(&L->F, mid, centre);
     project(cam, centre, &cx, &cy);
     int shown = 0;
     for (int a = 0; a < 3; a++) {

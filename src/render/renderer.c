@@ -346,6 +346,18 @@ rsv_status rsv_renderer_setup(rsv_renderer *r, rsv_field *field, const rsv_tf *t
     return RSV_OK;
 }
 
+rsv_status rsv_renderer_set_lattice(rsv_renderer *r, const double *ub)
+{
+    rsv__error_clear(&r->err);
+    char why[160];
+    RSV__FAIL_IF(ub && rsv_ub_check(ub, why, sizeof why) != RSV_OK, &r->err, RSV_ERR_ARGUMENT,
+                 "lattice: %s", why);
+    r->hkl = ub != NULL;
+    if (ub)
+        memcpy(r->ub, ub, sizeof r->ub);
+    return RSV_OK;
+}
+
 rsv_status rsv_renderer_set_camera(rsv_renderer *r, const double eye[3], const double forward[3],
                                    double fov_deg)
 {

@@ -52,6 +52,8 @@ struct rsv_renderer {
     struct rsv__lists *lists; /* lists/'s samples of the current view (NULL until used) */
     rsv__render_debug debug;
     char *view_note; /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
+    int hkl;         /* 1: annotations in h, k, l of ub (rsv_renderer_set_lattice) */
+    double ub[9];
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;   /* the CUDA backend, opened at the first setup that uses it */

@@ -47,7 +47,21 @@ static rsv_status check_slice(rsv__error *err, const rsv_slice_params *p)
     RSV__FAIL_IF(!p->colormap || !rsv__colormap_find(p->colormap), err, RSV_ERR_ARGUMENT,
                  "unknown colormap '%s' (choose %s)", p->colormap ? p->colormap : "",
                  rsv_colormap_names());
+    char why[160];
+    RSV__FAIL_IF(p->hkl && rsv_ub_check(p->ub, why, sizeof why) != RSV_OK, err, RSV_ERR_ARGUMENT,
+                 "slice in h, k, l: %s", why);
     return RSV_OK;
+}
+
+/* Point (i, j) of the slice: its coordinates as given (h, k, l with hkl) in c, its Q in q. */
+static void slice_point(const rsv_slice_params *p, int i, int j, double c[3], double q[3])
+{
+    for (int a = 0; a < 3; a++)
+        c[a] = p->origin[a] + i * p->u[a] / p->width + j * p->v[a] / p->height;
+    if (p->hkl)
+        rsv_hkl_to_q(p->ub, c, q);
+    else
+        memcpy(q, c, 3 * sizeof *q);
 }
 
 rsv_status rsv_slice_params_check(const rsv_slice_params *p, char *error, size_t size)
@@ -77,9 +91,8 @@ rsv_status rsv_field_slice(rsv_field *f, const rsv_slice_params *p, double *valu
                  p->height);
     for (int j = 0; j < p->height; j++)
         for (int i = 0; i < p->width; i++) {
-            double *q = xyz + 3 * ((size_t)j * (size_t)p->width + (size_t)i);
-            for (int a = 0; a < 3; a++)
-                q[a] = p->origin[a] + i * p->u[a] / p->width + j * p->v[a] / p->height;
+            double c[3];
+            slice_point(p, i, j, c, xyz + 3 * ((size_t)j * (size_t)p->width + (size_t)i));
         }
     rsv_status st = rsv_field_probe(f, n, xyz, values, neighbours);
     free(xyz);
@@ -129,8 +142,12 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
         }
     }
     char label[160];
-    if (axis >= 0)
+    if (axis >= 0 && p->hkl)
+        snprintf(label, sizeof label, "%c (r.l.u.)", "hkl"[axis]);
+    else if (axis >= 0)
         snprintf(label, sizeof label, "Q%c (%s)", "xyz"[axis], units);
+    else if (p->hkl)
+        snprintf(label, sizeof label, "along [%.3g %.3g %.3g] (r.l.u.)", dir[0], dir[1], dir[2]);
     else
         snprintf(label, sizeof label, "along (%.3g, %.3g, %.3g) (%s)", dir[0] / length,
                  dir[1] / length, dir[2] / length, units);
@@ -227,7 +244,7 @@ static cairo_surface_t *slice_figure(rsv_field *f, const rsv_slice_params *p, co
     char settings[256], line[512];
     rsv_field_describe(f, settings, sizeof settings);
     snprintf(line, sizeof line, "slice from (%.5g, %.5g, %.5g) %s; grey: no sample within r",
-             p->origin[0], p->origin[1], p->origin[2], f->units);
+             p->origin[0], p->origin[1], p->origin[2], p->hkl ? "r.l.u. (h, k, l)" : f->units);
     rsv__text(cr, 12, 10, 0, 0, line);
     rsv__text(cr, 12, 28, 0, 0, settings);
     cairo_destroy(cr);
@@ -277,14 +294,16 @@ rsv_status rsv_field_slice_csv(rsv_field *f, const rsv_slice_params *p, const do
     char tmp[4200];
     FILE *out;
     RSV__TRY(rsv__temp_open(&f->err, path, tmp, sizeof tmp, "w", &out));
-    fprintf(out, "i,j,x,y,z,value,neighbours\n");
+    fprintf(out, "i,j,%sx,y,z,value,neighbours\n", p->hkl ? "h,k,l," : "");
     for (int j = 0; j < p->height; j++)
         for (int i = 0; i < p->width; i++) {
             size_t k = (size_t)j * (size_t)p->width + (size_t)i;
-            double q[3];
-            for (int a = 0; a < 3; a++)
-                q[a] = p->origin[a] + i * p->u[a] / p->width + j * p->v[a] / p->height;
-            fprintf(out, "%d,%d,%.9g,%.9g,%.9g,%.9g,%u\n", i, j, q[0], q[1], q[2], values[k],
+            double c[3], q[3];
+            slice_point(p, i, j, c, q);
+            fprintf(out, "%d,%d,", i, j);
+            if (p->hkl)
+                fprintf(out, "%.9g,%.9g,%.9g,", c[0], c[1], c[2]);
+            fprintf(out, "%.9g,%.9g,%.9g,%.9g,%u\n", q[0], q[1], q[2], values[k],
                     neighbours ? neighbours[k] : 0u);
         }
     return rsv__temp_close(&f->err, out, RSV_OK, tmp, path, NULL);

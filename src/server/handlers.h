@@ -39,9 +39,18 @@ void rsv__respond_error(rsv_http_response *r, int status, const char *fmt, ...)
  * if `required`, else 0 with *out kept (its default). */
 int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, int required,
                     double *out, char *msg, size_t size);
-/* A field of 3 finite numbers, likewise. */
+/* A field of n (or 3) finite numbers, likewise. */
+int rsv__get_vec(const cJSON *obj, const char *name, int n, int required, double *out, char *msg,
+                 size_t size);
 int rsv__get_vec3(const cJSON *obj, const char *name, int required, double *out, char *msg,
                   size_t size);
+/* The optional field "ub" (a UB matrix, 9 numbers row-major, rsv_ub_check'ed): *hkl 1 with
+ * it in ub, or *hkl 0 when absent; -1 with msg set when bad. */
+int rsv__get_lattice(const cJSON *obj, int *hkl, double ub[9], char *msg, size_t size);
+
+/* The lattice's JSON for the viewer: {"ub": UB, "m": 2 pi UB (h, k, l to Q), "minv": its
+ * inverse (Q to h, k, l)}, each row-major. */
+cJSON *rsv__lattice_json(const double ub[9]);
 /* A field that must be one of names[0..count): its index into *out (absent: kept). */
 int rsv__get_choice(const cJSON *obj, const char *name, const char *const *names, int count,
                     int *out, char *msg, size_t size);
@@ -77,9 +86,10 @@ void rsv__handle_histogram(rsv_server *s, const rsv__request *q, rsv_http_respon
 void rsv__handle_slice(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* data */
 void rsv__handle_grid(rsv_server *s, const rsv__request *q, rsv_http_response *r);      /* data */
 void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response *r);   /* data */
-void rsv__handle_view(rsv_server *s, const rsv__request *q, rsv_http_response *r);      /* view */
-void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* view */
-void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *r);     /* view */
+void rsv__handle_lattice(rsv_server *s, const rsv__request *q, rsv_http_response *r); /* lattice */
+void rsv__handle_view(rsv_server *s, const rsv__request *q, rsv_http_response *r);    /* view */
+void rsv__handle_frame(rsv_server *s, const rsv__request *q, rsv_http_response *r);   /* view */
+void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *r);   /* view */
 void rsv__handle_settings_parse(rsv_server *s, const rsv__request *q, rsv_http_response *r);
 void rsv__handle_settings_export(rsv_server *s, const rsv__request *q, rsv_http_response *r);
 

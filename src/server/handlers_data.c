@@ -79,6 +79,10 @@ void rsv__handle_info(rsv_server *s, const rsv__request *q, rsv_http_response *r
     pthread_mutex_unlock(&s->lock);
     add_default_view(s, j);
     add_colormaps(j);
+    if (s->params.hkl)
+        cJSON_AddItemToObject(j, "lattice", rsv__lattice_json(s->params.ub));
+    else
+        cJSON_AddNullToObject(j, "lattice");
     rsv__respond_json(r, 200, j);
 }
 
@@ -144,7 +148,8 @@ static int parse_slice(rsv_server *s, const cJSON *j, rsv__view *v, rsv_slice_pa
         rsv__get_vec3(j, "u", 1, sp->u, msg, size) || rsv__get_vec3(j, "v", 1, sp->v, msg, size) ||
         rsv__get_number(j, "width", 1, 2048, 0, &w, msg, size) ||
         rsv__get_number(j, "height", 1, 2048, 0, &h, msg, size) ||
-        rsv__get_choice(j, "colormap", maps, map_count, &map, msg, size))
+        rsv__get_choice(j, "colormap", maps, map_count, &map, msg, size) ||
+        rsv__get_lattice(j, &sp->hkl, sp->ub, msg, size))
         return -1;
     sp->width = (int)w;
     sp->height = (int)h;
@@ -274,12 +279,14 @@ void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response
         return;
     char msg[400] = "";
     rsv__view v;
-    double from[3], to[3], n = 256;
+    double from[3], to[3], n = 256, ub[9];
+    int hkl = 0;
     const int bad = rsv__parse_view(s, cJSON_GetObjectItemCaseSensitive(j, "view"), &v, msg,
                                     sizeof msg) ||
                     rsv__get_vec3(j, "from", 1, from, msg, sizeof msg) ||
                     rsv__get_vec3(j, "to", 1, to, msg, sizeof msg) ||
-                    rsv__get_number(j, "n", 2, 4096, 0, &n, msg, sizeof msg);
+                    rsv__get_number(j, "n", 2, 4096, 0, &n, msg, sizeof msg) ||
+                    rsv__get_lattice(j, &hkl, ub, msg, sizeof msg);
     cJSON_Delete(j);
     if (bad) {
         rsv__respond_error(r, 400, "%s", msg);
@@ -288,6 +295,13 @@ void rsv__handle_profile(rsv_server *s, const rsv__request *q, rsv_http_response
     if (from[0] == to[0] && from[1] == to[1] && from[2] == to[2]) {
         rsv__respond_error(r, 400, "'from' and 'to' are the same point: the line has no length");
         return;
+    }
+    if (hkl) { /* the ends given in h, k, l */
+        double h[3];
+        memcpy(h, from, sizeof h);
+        rsv_hkl_to_q(ub, h, from);
+        memcpy(h, to, sizeof h);
+        rsv_hkl_to_q(ub, h, to);
     }
     rsv__cached_field *cf = field_or_error(s, &v, r);
     if (!cf)

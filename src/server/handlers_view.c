@@ -144,9 +144,11 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
         return;
     char msg[400] = "";
     rsv__view v;
-    int px[2];
+    int px[2], hkl = 0;
+    double ub[9];
     const int bad = rsv__parse_view(s, j, &v, msg, sizeof msg) ||
-                    parse_pixel(j, &v, px, msg, sizeof msg);
+                    parse_pixel(j, &v, px, msg, sizeof msg) ||
+                    rsv__get_lattice(j, &hkl, ub, msg, sizeof msg);
     cJSON_Delete(j);
     if (bad) {
         rsv__respond_error(r, 400, "%s", msg);
@@ -180,6 +182,11 @@ void rsv__handle_trace(rsv_server *s, const rsv__request *q, rsv_http_response *
             cJSON *hit = cJSON_AddObjectToObject(out, "hit");
             cJSON_AddNumberToObject(hit, "t", tp.t);
             cJSON_AddItemToObject(hit, "q", cJSON_CreateDoubleArray(tp.q, 3));
+            if (hkl) {
+                double h[3];
+                rsv_q_to_hkl(ub, tp.q, h);
+                cJSON_AddItemToObject(hit, "hkl", cJSON_CreateDoubleArray(h, 3));
+            }
             cJSON_AddNumberToObject(hit, "value", tp.value);
         } else {
             cJSON_AddNullToObject(out, "hit");

@@ -73,6 +73,8 @@ rsv_server *rsv_server_create(const rsv_dataset *ds, const rsv_settings *default
         s->params.frame_wait = 10; /* a zero-filled struct: the default, not a busy poll */
     if (s->params.max_memory == 0)
         s->params.max_memory = (size_t)1 << 30;
+    if (s->params.hkl && rsv_ub_check(s->params.ub, NULL, 0) != RSV_OK)
+        s->params.hkl = 0; /* (rsv_server_params_check names it) */
     pthread_cond_init(&s->memory_freed, NULL);
     s->dataset = ds;
     s->defaults = *defaults;
@@ -337,6 +339,12 @@ static rsv_status server_address(const rsv_server_params *p, struct sockaddr_in 
 rsv_status rsv_server_params_check(const rsv_server_params *p, char *error, size_t size)
 {
     struct sockaddr_in addr;
+    char why[160];
+    if (p->hkl && rsv_ub_check(p->ub, why, sizeof why) != RSV_OK) {
+        if (error && size)
+            snprintf(error, size, "the lattice: %s", why);
+        return RSV_ERR_ARGUMENT;
+    }
     return server_address(p, &addr, error, size);
 }
 

@@ -30,8 +30,8 @@ int rsv__get_number(const cJSON *obj, const char *name, double lo, double hi, in
     return 0;
 }
 
-int rsv__get_vec3(const cJSON *obj, const char *name, int required, double *out, char *msg,
-                  size_t size)
+int rsv__get_vec(const cJSON *obj, const char *name, int n, int required, double *out, char *msg,
+                 size_t size)
 {
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, name);
     if (!v) {
@@ -39,18 +39,40 @@ int rsv__get_vec3(const cJSON *obj, const char *name, int required, double *out,
             snprintf(msg, size, "field '%s' is missing", name);
         return required ? -1 : 0;
     }
-    if (!cJSON_IsArray(v) || cJSON_GetArraySize(v) != 3) {
-        snprintf(msg, size, "field '%s' must be an array of 3 numbers", name);
+    if (!cJSON_IsArray(v) || cJSON_GetArraySize(v) != n) {
+        snprintf(msg, size, "field '%s' must be an array of %d numbers", name, n);
         return -1;
     }
-    for (int i = 0; i < 3; i++) {
+    for (int i = 0; i < n; i++) {
         const cJSON *e = cJSON_GetArrayItem(v, i);
         if (!cJSON_IsNumber(e) || !isfinite(e->valuedouble) || fabs(e->valuedouble) > 1e30) {
-            snprintf(msg, size, "field '%s' must be an array of 3 finite numbers", name);
+            snprintf(msg, size, "field '%s' must be an array of %d finite numbers", name, n);
             return -1;
         }
         out[i] = e->valuedouble;
     }
+    return 0;
+}
+
+int rsv__get_vec3(const cJSON *obj, const char *name, int required, double *out, char *msg,
+                  size_t size)
+{
+    return rsv__get_vec(obj, name, 3, required, out, msg, size);
+}
+
+int rsv__get_lattice(const cJSON *obj, int *hkl, double ub[9], char *msg, size_t size)
+{
+    *hkl = 0;
+    if (!cJSON_GetObjectItemCaseSensitive(obj, "ub"))
+        return 0;
+    char why[160];
+    if (rsv__get_vec(obj, "ub", 9, 1, ub, msg, size))
+        return -1;
+    if (rsv_ub_check(ub, why, sizeof why) != RSV_OK) {
+        snprintf(msg, size, "field 'ub': %s", why);
+        return -1;
+    }
+    *hkl = 1;
     return 0;
 }
 

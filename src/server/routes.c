@@ -22,6 +22,7 @@ static const route routes[] = {
     {"/api/slice", "POST", rsv__handle_slice},
     {"/api/grid", "POST", rsv__handle_grid},
     {"/api/profile", "POST", rsv__handle_profile},
+    {"/api/lattice", "POST", rsv__handle_lattice},
     {"/api/settings/parse", "POST", rsv__handle_settings_parse},
     {"/api/settings/export", "POST", rsv__handle_settings_export},
 };

@@ -85,6 +85,7 @@ try {
 
   // orbit with the mouse
   const box = await page.locator('#image').boundingBox();
+  check(Math.abs(box.width - box.height) < 1, `the image is not square on the page: ${box.width} x ${box.height}`);
   const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
   await page.mouse.move(cx, cy);
   await page.mouse.down();
@@ -199,6 +200,63 @@ try {
   await page.locator('#slice-3d').check();
   const planes = await page.evaluate(() => window.rsv.planesDrawn);
   check(planes === 3, `the 3D view shows ${planes} slice planes, not 3`);
+
+  // the lattice panel: a bad cell is refused with its reason; a cubic cell of side pi
+  // (2 pi UB = 2 I: h, k, l = Q / 2) puts the box, the readout, the slice and the profile in
+  // h, k, l
+  await page.fill('#lattice', '4,4');
+  await page.locator('#lattice-apply').click();
+  check(/6 numbers/.test(await page.locator('#error').textContent()), 'a 2-number lattice is not refused');
+  await page.fill('#lattice', '4,4,4,90,90,200');
+  await page.locator('#lattice-apply').click();
+  await page.waitForFunction(() => /\(0, 180\)/.test(document.getElementById('error').textContent), null, { timeout: 10000 });
+  await page.fill('#lattice', `${Math.PI},${Math.PI},${Math.PI},90,90,90`);
+  await page.locator('#lattice-apply').click();
+  await page.waitForFunction(() => window.rsv.lattice, null, { timeout: 10000 });
+  const hk = await page.evaluate(() => ({ labels: window.rsv.overlayLabels.slice(), m: window.rsv.lattice.m,
+                                          err: document.getElementById('error').textContent,
+                                          planes: [...document.getElementById('slice-plane').options].map((o) => o.textContent) }));
+  check(hk.m.every((x, k) => Math.abs(x - (k % 4 === 0 ? 2 : 0)) < 1e-12) && !hk.err, `the lattice: ${JSON.stringify(hk.m)} ${hk.err}`);
+  const hkNames = hk.labels.filter((l) => l.kind === 'name').map((l) => l.text);
+  check(hkNames.length >= 2 && hkNames.every((t) => / \(r\.l\.u\.\)$/.test(t)) && hk.labels.some((l) => l.kind === 'tick' && 'hkl'.includes(l.axis)),
+        `the box in h, k, l: ${JSON.stringify(hk.labels.map((l) => l.text))}`);
+  check(overlapping(hk.labels).length === 0, `h, k, l labels overlap: ${JSON.stringify(overlapping(hk.labels))}`);
+  check(JSON.stringify(hk.planes) === '["hk","hl","kl"]', `the slice planes in h, k, l: ${hk.planes}`);
+  const lit2 = await page.evaluate(() => { // the brightest pixel of the image now
+    const c = document.getElementById('image'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let best = 0, at = 0;
+    for (let i = 0; i < d.length; i += 4) { const v = d[i] + d[i + 1] + d[i + 2]; if (v > best) { best = v; at = i / 4; } }
+    window.rsv.readout = null;
+    return { i: at % c.width, j: Math.floor(at / c.width), w: c.width };
+  });
+  const box2 = await page.locator('#image').boundingBox(); // (the page may have scrolled)
+  await page.mouse.move(box2.x + ((lit2.i + 0.5) / lit2.w) * box2.width, box2.y + ((lit2.j + 0.5) / lit2.w) * box2.height);
+  await page.waitForFunction(() => window.rsv.readout && window.rsv.readout.q, null, { timeout: 30000 });
+  const rh = await page.evaluate(() => ({ r: window.rsv.readout, text: document.getElementById('readout').textContent }));
+  check(rh.r.hkl.every((x, a) => Math.abs(x - rh.r.q[a] / 2) < 1e-9) && /HKL \(/.test(rh.text), `the readout in h, k, l: ${JSON.stringify(rh)}`);
+  await page.evaluate(() => { window.rsv.profile = null; });
+  await page.locator('#slice-show').click();
+  await page.waitForFunction(() => window.rsv.slice && window.rsv.slice.lattice.ub, null, { timeout: 30000 });
+  await page.waitForFunction(() => document.getElementById('slice').complete, null, { timeout: 30000 });
+  const shk = await page.evaluate(() => ({ sl: window.rsv.slice, ...(window.rsv.bounds || window.rsv.info) }));
+  check(Math.abs(shk.sl.origin[0] - shk.lo[0] / 2) < 1e-9 && Math.abs(shk.sl.u[0] - (shk.hi[0] - shk.lo[0]) / 2) < 1e-9,
+        `the slice in h, k, l starts at the box's h: ${JSON.stringify(shk)}`);
+  const sb2 = await page.locator('#slice').boundingBox();
+  const at2 = (fx, fy) => [sb2.x + ((plot.plot[0] + fx * plot.plot[2]) / plot.w) * sb2.width,
+                           sb2.y + ((plot.plot[1] + fy * plot.plot[3]) / plot.h) * sb2.height];
+  await page.mouse.click(...at2(0.2, 0.5));
+  await page.mouse.click(...at2(0.8, 0.5));
+  await page.waitForFunction(() => window.rsv.profile, null, { timeout: 30000 });
+  const phk = await page.evaluate(() => window.rsv.profile);
+  const exp2 = (fx, fy) => shk.sl.origin.map((o, a) => o + fx * shk.sl.u[a] + (1 - fy) * shk.sl.v[a]);
+  const nearH = (p, q) => p.every((x, a) => Math.abs(x - q[a]) < 0.02 * Math.hypot(...shk.sl.u));
+  check(phk.hkl && nearH(phk.from, exp2(0.2, 0.5)) && nearH(phk.to, exp2(0.8, 0.5)) &&
+        Math.abs(phk.s[phk.s.length - 1] - 2 * Math.hypot(...phk.to.map((x, a) => x - phk.from[a]))) < 1e-9,
+        `the profile in h, k, l (its length in Q twice its length in h, k, l): ${JSON.stringify(phk).slice(0, 300)}`);
+  if (process.env.RSV_E2E_SHOT) await page.screenshot({ path: process.env.RSV_E2E_SHOT.replace(/\.png$/, '-hkl.png') });
+  await page.locator('#lattice-clear').click();
+  const back = await page.evaluate(() => window.rsv.overlayLabels.filter((l) => l.kind === 'name').map((l) => l.text));
+  check(back.every((t) => /^Q[xyz] /.test(t)), `back in Q: ${back}`);
 
   // save volume: the field on a 64^3 grid as a .npy (numpy's header, float32, C order)
   await page.selectOption('#volume-size', '64');

@@ -116,3 +116,55 @@ def test_python_grid_in_hkl(tmp_path, film):
         f.grid(shape=4, ub=np.zeros((3, 3)))
     with pytest.raises(rsv.ArgumentError, match="angles"):
         rsv.ub_from_cell((4, 4, 4, 90, 90, 200))
+
+
+@pytest.mark.parametrize("name", CELLS)
+def test_slice_in_hkl(tmp_path, film, name):
+    """rsv slice --cell: the plane given in h, k, l; the CSV's h, k, l are the plane's points,
+    its Q xrayutilities' Q of them, its values rsv.Field's probes there; Field.slice(ub=)
+    gives the same values; the figure's axes say r.l.u."""
+    cell = CELLS[name]
+    c = xu_crystal(cell)
+    qx, qy, qz, i = rsv.load(film).arrays()
+    h0 = np.linalg.solve(c.B, [qx[i.argmax()], qy[i.argmax()], qz[i.argmax()]])
+    origin, u, v = h0 - [0.01, 0.01, 0], np.array([0.02, 0, 0]), np.array([0, 0.02, 0.005])
+    vec = lambda x: ",".join(map(repr, x))
+    run_cli("slice", film, "--cell", vec(cell), "--origin", vec(origin), "--u", vec(u), "--v", vec(v),
+            "--size", "7x5", "--threshold", "0", "--radius", "0.01", "-o", tmp_path / "s.png",
+            "--csv", tmp_path / "s.csv")
+    header = (tmp_path / "s.csv").read_text().splitlines()[0]
+    assert header == "i,j,h,k,l,x,y,z,value,neighbours"
+    rows = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
+    assert len(rows) == 35
+    hkl = origin + rows[:, :1] * u / 7 + rows[:, 1:2] * v / 5
+    np.testing.assert_allclose(rows[:, 2:5], hkl, rtol=1e-8, atol=1e-9)  # (%.9g)
+    q = np.array([c.Q(*h) for h in hkl])
+    np.testing.assert_allclose(rows[:, 5:8], q, rtol=1e-8, atol=1e-9)
+    f = rsv.Field(rsv.load(film), threshold=0, radius=0.01)
+    ub = rsv.ub_from_cell(cell)
+    probes, counts = f.probe(2 * np.pi * hkl @ ub.T, empty=0, neighbours=True)
+    np.testing.assert_allclose(rows[:, 8], probes, rtol=1e-8)
+    np.testing.assert_array_equal(rows[:, 9], counts)
+    assert (counts > 0).sum() > 5
+    grid = f.slice(origin, u, v, size=(7, 5), ub=ub, empty=0)
+    np.testing.assert_allclose(grid.ravel(), probes, rtol=1e-9)  # (Q here rounds apart from C's)
+
+
+def test_slice_in_hkl_default_plane(tmp_path, film):
+    """Without --origin/--u/--v a slice in h, k, l spans the box in h, k, l that holds the
+    samples': u along h, v along k, at the middle in l."""
+    cell = CELLS["monoclinic"]
+    run_cli("slice", film, "--cell", ",".join(map(str, cell)), "--size", "9x6", "--threshold", "0",
+            "--radius", "0.01", "-o", tmp_path / "s.png", "--csv", tmp_path / "s.csv")
+    rows = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
+    lo, hi = rsv.load(film, threshold=0).bounds
+    m = 2 * np.pi * rsv.ub_from_cell(cell)
+    corners = np.array([[(hi if (k >> a) & 1 else lo)[a] for a in range(3)] for k in range(8)])
+    h = corners @ np.linalg.inv(m).T
+    hlo, hhi = h.min(0), h.max(0)
+    np.testing.assert_allclose(rows[0, 2:5], [hlo[0], hlo[1], 0.5 * (hlo[2] + hhi[2])], rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(rows[-1, 2:4], [hlo[0] + 8 / 9 * (hhi[0] - hlo[0]),
+                                               hlo[1] + 5 / 6 * (hhi[1] - hlo[1])], rtol=1e-7, atol=1e-7)
+    rc, _, err = run_cli("slice", film, "--ub", "1,0,0,1,0,0,0,0,1", "-o", tmp_path / "x.png",
+                         "--radius", "0.01", check=False)
+    assert rc == 2 and "singular" in err and not (tmp_path / "x.png").exists()
