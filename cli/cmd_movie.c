@@ -132,6 +132,7 @@ int cmd_movie(int argc, char **argv)
     rsv_tf *tf = render_tf("movie", &fo, &ro, &rc);
     if (!tf)
         return rc;
+    render_needs(&fo, &ro, 1);
     rsv_camera_key *keys = NULL;
     size_t nkeys = 0;
     char why[1024];

@@ -199,6 +199,7 @@ int cmd_render(int argc, char **argv)
     rsv_tf *tf = render_tf("render", &fo, &ro, &rc);
     if (!tf)
         return rc;
+    render_needs(&fo, &ro, 0);
     rsv_dataset *ds;
     rsv_field *f;
     rc = field_open_input("render", input, &fo, &ds, &f);
@@ -250,6 +251,8 @@ int cmd_render(int argc, char **argv)
             if (s == RSV_OK && !quiet)
                 fprintf(stderr, "rsv render: ray dump of pixel %d,%d in %s\n", ti, tj, trace_file);
         }
+        if (s == RSV_OK && 2 * st.neighbours < st.estimates) /* most points without a sample */
+            warn_if_radius_small("render", &fo, ds);
         if (s != RSV_OK) {
             fprintf(stderr, "rsv render: %s\n", rsv_renderer_error(r));
             rc = s == RSV_ERR_ARGUMENT ? EXIT_USAGE : 1;

@@ -99,6 +99,7 @@ int cmd_serve(int argc, char **argv)
     rsv_tf *tf = render_tf("serve", &fo, &ro, &rc);
     if (!tf)
         return rc;
+    render_needs(&fo, &ro, 0);
     rsv_dataset *ds;
     rsv_field *f;
     rc = field_open_input("serve", input, &fo, &ds, &f);

@@ -64,17 +64,17 @@ static void square_pixels(rsv_slice_params *sp)
 static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
 {
     rsv_spacing sp = fo->sug.spacing; /* the analysis's, or measured now */
-    const int have = fo->have_sug ||
-                     (rsv_dataset_count(ds) >= 2 &&
-                      rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK);
+    const int measured = fo->have_sug && (fo->sug.parts & RSV_SUGGEST_SPACING);
+    const int have = measured || (rsv_dataset_count(ds) >= 2 &&
+                                  rsv_dataset_spacing(ds, 0, fo->s.field.threads, &sp) == RSV_OK);
     const double r = fo->s.field.radius;
     if (have && r < sp.in_layer) {
         fprintf(stderr,
                 "rsv slice: no sample lies within r = %g of any point of the slice (the "
                 "samples' spacing is %.3g in-layer, %.3g between layers): try --radius "
                 "%.4g; %s not written\n",
-                r, sp.in_layer, sp.between_layer,
-                fo->have_sug ? fo->sug.radius : sp.suggested_radius, out);
+                r, sp.in_layer, sp.between_layer, measured ? fo->sug.radius : sp.suggested_radius,
+                out);
         return 1;
     }
     double lo[3], hi[3];

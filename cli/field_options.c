@@ -96,13 +96,28 @@ void chosen_print(const char *cmd, const field_options *o)
     fprintf(stderr, "rsv %s: chose%s", cmd, o->chosen);
     if (o->have_sug) {
         const rsv_suggestion *g = &o->sug;
-        fprintf(stderr,
-                " (background %.4g +- %.3g counts; %zu samples above it; spacing %.3g "
-                "in-layer, %.3g between layers where the signal is; %.2f s)",
-                g->background, g->background_sigma, g->signal, g->spacing.in_layer,
-                g->spacing.between_layer, g->seconds);
+        fprintf(stderr, " (background %.4g +- %.3g counts; %zu samples above it; ", g->background,
+                g->background_sigma, g->signal);
+        if (g->parts & RSV_SUGGEST_SPACING)
+            fprintf(stderr, "spacing %.3g in-layer, %.3g between layers where the signal is; ",
+                    g->spacing.in_layer, g->spacing.between_layer);
+        fprintf(stderr, "%.2f s)", g->seconds);
     }
     fputc('\n', stderr);
+}
+
+void warn_if_radius_small(const char *cmd, field_options *o, rsv_dataset *ds)
+{
+    rsv_spacing sp;
+    if (!o->s.radius_set || rsv_dataset_count(ds) < 2 ||
+        rsv_dataset_spacing(ds, 0, o->s.field.threads, &sp) != RSV_OK)
+        return;
+    if (o->s.field.radius < 0.5 * sp.in_layer)
+        fprintf(stderr,
+                "rsv %s: warning: the radius %g is below half the samples' spacing "
+                "(%.3g in-layer, %.3g between layers): most points have no sample within r; "
+                "--radius %.4g connects them\n",
+                cmd, o->s.field.radius, sp.in_layer, sp.between_layer, sp.suggested_radius);
 }
 
 /* The settings not given, chosen from the data: the analysis, then the threshold (applied
@@ -112,7 +127,11 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
     if (o->s.threshold_set && o->s.radius_set && !o->defer_chosen)
         return 0; /* probe, slice: nothing left to choose */
     const size_t n = rsv_dataset_count(ds);
-    if (n >= 2 && rsv_dataset_suggest(ds, o->s.field.threads, &o->sug) == RSV_OK)
+    /* the spacing (an O(N) measurement) only to choose the radius; the rest as used */
+    const unsigned parts = o->needs | (o->s.radius_set ? 0 : RSV_SUGGEST_SPACING);
+    if (n >= 2 &&
+        rsv_dataset_suggest_parts(ds, o->s.field.threads, parts,
+                                  o->s.radius_set ? o->s.field.radius : 0, &o->sug) == RSV_OK)
         o->have_sug = 1;
     else if (n >= 2 && !o->s.radius_set) {
         fprintf(stderr,
@@ -122,12 +141,6 @@ static int choose_from_data(const char *cmd, const char *input, field_options *o
         return 1;
     }
     const rsv_suggestion *g = &o->sug;
-    if (o->s.radius_set && o->have_sug && o->s.field.radius < 0.5 * g->spacing.in_layer)
-        fprintf(stderr,
-                "rsv %s: warning: the radius %g is below half the samples' spacing "
-                "(%.3g in-layer, %.3g between layers where the signal is): most points "
-                "have no sample within r; --radius %.4g connects them\n",
-                cmd, o->s.field.radius, g->spacing.in_layer, g->spacing.between_layer, g->radius);
     unsigned chosen;
     char why[200];
     if (rsv_settings_choose(&o->s, o->have_sug ? g : NULL, &chosen, why, sizeof why) != RSV_OK) {

@@ -13,6 +13,9 @@ typedef struct field_options {
     int have_sug;
     char chosen[768];  /* what was chosen from the data, as the flags that set it */
     int defer_chosen;  /* 1: render commands print `chosen` once the view is resolved */
+    unsigned needs;    /* what the command uses of the analysis beyond the threshold and the
+                          radius (RSV_SUGGEST_FEATURES, _BOUNDS; render_needs sets it): the
+                          spacing is measured only to choose a radius */
     char colormap[32]; /* the colormap spread over tf_range (LO, HI, STEPS), when one is */
     double tf_range[3];
 } field_options;
@@ -34,6 +37,11 @@ void chosen_add(field_options *o, const char *fmt, ...) __attribute__((format(pr
 
 /* Prints "rsv CMD: chose ..." (what was chosen from the data), if anything was. */
 void chosen_print(const char *cmd, const field_options *o);
+
+/* After a render (or any use of the field) in which most estimates found no sample within
+ * the radius the user gave: measures the samples' spacing and, if the radius is below half
+ * of it, prints the radius that would connect them. */
+void warn_if_radius_small(const char *cmd, field_options *o, rsv_dataset *ds);
 
 /* Loads INPUT, applies the median filter and builds the field. Settings not given are chosen
  * from the data (rsv_dataset_suggest): the threshold (applied), the radius. On failure prints one line

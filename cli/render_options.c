@@ -366,6 +366,19 @@ static int resolve_tf(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_
     return 0;
 }
 
+void render_needs(field_options *fo, const render_options *ro, int camera_always)
+{
+    const rsv_settings *s = &fo->s;
+    fo->needs = 0;
+    if (camera_always || !(s->eye_set && (s->forward_set || ro->look_at_set)))
+        fo->needs |= RSV_SUGGEST_BOUNDS; /* resolve_camera frames the signal */
+    /* resolve_tf's choice: the TF's points given, or its range, else the analysis's */
+    const int points = ro->tf_path || (!ro->colormap && !ro->tf_range_set && ro->view_tf_n &&
+                                       !ro->view_tf_range_set);
+    if (!points && !ro->tf_range_set && !ro->view_tf_range_set)
+        fo->needs |= RSV_SUGGEST_FEATURES;
+}
+
 int resolve_camera(const char *cmd, const rsv_dataset *ds, rsv_tf *tf, field_options *fo,
                    const render_options *ro)
 {

@@ -65,6 +65,11 @@ int print_command_help(const char *head, int with_render);
  * when two flags set one thing (--tf and --colormap, --forward and --look-at). */
 rsv_tf *render_tf(const char *cmd, const field_options *fo, const render_options *ro, int *rc);
 
+/* What of the data's analysis the view uses (fo->needs), once the flags are parsed: the
+ * signal's bounds where the camera is not given in full (always with camera_always: a movie's
+ * orbit centre), the features' size where the TF's range is chosen from the data. */
+void render_needs(field_options *fo, const render_options *ro, int camera_always);
+
 /* Resolves the view: the camera of the flags and config (eye, forward or look-at; for what
  * is not given the default of conventions §5 over the signal's bounds of the analysis, or over the
  * data's bounds without one) into the render settings, camera_set; and, without --tf, the

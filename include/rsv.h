@@ -245,12 +245,28 @@ typedef struct rsv_suggestion {
                                    axis, widened by the radius): what the camera frames */
     size_t examined;            /* intensities the background was measured on (<= 2^20) */
     double seconds;             /* what the analysis took */
+    unsigned parts;             /* what was measured beyond the background (RSV_SUGGEST_*) */
 } rsv_suggestion;
 
 /* Analyses the kept samples and fills *out (nothing in the dataset changes): the
  * background and a threshold above it, the spacing where the signal is, the radius, the
  * transfer function's range and the signal's bounds. `threads`: 0 for all. */
 RSV_API rsv_status rsv_dataset_suggest(rsv_dataset *dataset, int threads, rsv_suggestion *out);
+
+/* The parts of the analysis beyond the background, the threshold and the TF's range in
+ * counts (which are always measured): */
+#define RSV_SUGGEST_SPACING 1u  /* the spacing where the signal is: radius, step (O(N)) */
+#define RSV_SUGGEST_FEATURES 2u /* the signal's feature size (the TF's opacity steps) */
+#define RSV_SUGGEST_BOUNDS 4u   /* the signal's robust bounds (the default camera) */
+#define RSV_SUGGEST_ALL 7u
+
+/* rsv_dataset_suggest's analysis, only the parts asked for: without RSV_SUGGEST_SPACING
+ * the spacing is left 0 and `radius` (> 0: the caller's) is the radius the features' cells
+ * and the bounds' widening use (out->radius); without RSV_SUGGEST_FEATURES feature_size is
+ * 0 (feature_steps 1); without RSV_SUGGEST_BOUNDS lo, hi are the samples' bounds.
+ * out->parts says what was measured. rsv_dataset_suggest is RSV_SUGGEST_ALL. */
+RSV_API rsv_status rsv_dataset_suggest_parts(rsv_dataset *dataset, int threads, unsigned parts,
+                                             double radius, rsv_suggestion *out);
 
 /* Drops the kept samples with I < threshold, as FILTERING_THRESHOLD does while loading
  * (counted in the report's dropped_threshold; later loads filter with the higher of the two

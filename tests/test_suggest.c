@@ -264,6 +264,47 @@ static void test_view_json(void)
     unlink(path);
 }
 
+/* rsv_dataset_suggest_parts: each part as the whole analysis measures it when given the
+ * same radius; the parts not asked for left out (the spacing 0, the bounds the samples',
+ * no feature size); parts without the spacing need a radius. */
+static void test_parts(void)
+{
+    const double spot[3] = {0.30, 0.30, 0.30};
+    size_t inside;
+    rsv_dataset *ds = lattice(1, 1000, spot, 0.055, 1, &inside);
+    rsv_suggestion all, g;
+    CHECK(rsv_dataset_suggest(ds, 2, &all) == RSV_OK && all.parts == RSV_SUGGEST_ALL);
+    CHECK(rsv_dataset_suggest_parts(ds, 2, RSV_SUGGEST_FEATURES | RSV_SUGGEST_BOUNDS, all.radius,
+                                    &g) == RSV_OK);
+    CHECK(g.parts == (RSV_SUGGEST_FEATURES | RSV_SUGGEST_BOUNDS) && g.spacing.in_layer == 0 &&
+          g.radius == all.radius);
+    CHECK(g.threshold == all.threshold && g.signal == all.signal && g.tf_low == all.tf_low &&
+          g.tf_high == all.tf_high && g.feature_size == all.feature_size);
+    for (int a = 0; a < 3; a++)
+        CHECK_MSG(g.lo[a] == all.lo[a] && g.hi[a] == all.hi[a], "axis %d: [%g, %g] vs [%g, %g]", a,
+                  g.lo[a], g.hi[a], all.lo[a], all.hi[a]);
+    /* another radius widens the bounds by it */
+    CHECK(rsv_dataset_suggest_parts(ds, 2, RSV_SUGGEST_BOUNDS, 2 * all.radius, &g) == RSV_OK);
+    double lo[3], hi[3];
+    rsv_dataset_bounds(ds, lo, hi);
+    for (int a = 0; a < 3; a++) { /* the robust bounds, all.lo + r (unless clamped), less 2 r */
+        const double want_lo = all.lo[a] > lo[a] ? fmax(lo[a], all.lo[a] - all.radius) : lo[a];
+        const double want_hi = all.hi[a] < hi[a] ? fmin(hi[a], all.hi[a] + all.radius) : hi[a];
+        CHECK_MSG(fabs(g.lo[a] - want_lo) < 1e-12 && fabs(g.hi[a] - want_hi) < 1e-12,
+                  "axis %d: [%.17g, %.17g], expected [%.17g, %.17g]", a, g.lo[a], g.hi[a], want_lo,
+                  want_hi);
+    }
+    CHECK(g.feature_size == 0 && g.feature_steps == 1);
+    /* nothing beyond the threshold: the samples' bounds */
+    CHECK(rsv_dataset_suggest_parts(ds, 2, 0, 0, &g) == RSV_OK && g.parts == 0 &&
+          g.threshold == all.threshold && g.radius == 0);
+    for (int a = 0; a < 3; a++)
+        CHECK(g.lo[a] == lo[a] && g.hi[a] == hi[a]);
+    CHECK(rsv_dataset_suggest_parts(ds, 2, RSV_SUGGEST_BOUNDS, 0, &g) == RSV_ERR_ARGUMENT &&
+          strstr(rsv_dataset_error(ds), "needs the radius in use"));
+    rsv_dataset_free(ds);
+}
+
 int main(void)
 {
     test_counts();
@@ -271,5 +312,6 @@ int main(void)
     test_stable();
     test_colormap_range();
     test_view_json();
+    test_parts();
     return check_report("test_suggest");
 }

@@ -224,7 +224,16 @@ static int scene_init(scene *c, PyObject *args, PyObject *kw)
     rsv_suggestion sug;
     const rsv_suggestion *g = NULL;
     if (base && (render || !c->s.threshold_set || !c->s.radius_set)) {
-        if (base == src->ds) {
+        if (c->s.radius_set && rsv_dataset_count(base) >= 2) {
+            /* as the CLI analyses with a radius given: no spacing, the rest with that radius */
+            PyThreadState *ts = PyEval_SaveThread();
+            g = rsv_dataset_suggest_parts(base, c->s.field.threads,
+                                          RSV_SUGGEST_FEATURES | RSV_SUGGEST_BOUNDS,
+                                          c->s.field.radius, &sug) == RSV_OK
+                    ? &sug
+                    : NULL;
+            PyEval_RestoreThread(ts);
+        } else if (base == src->ds) {
             g = pyrsv_samples_suggestion(src);
             if (g)
                 sug = *g; /* the samples' own may be recomputed by another thread later */

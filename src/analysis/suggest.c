@@ -126,12 +126,51 @@ static rsv_status mean_chord(rsv_dataset *ds, double threshold, size_t signal, d
 
 rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out)
 {
+    return rsv_dataset_suggest_parts(ds, threads, RSV_SUGGEST_ALL, 0, out);
+}
+
+/* 3. the spacing where the signal is brightest (inside spots, rods and fringes, where the
+ * detector's pixel lattice is complete), against every sample: isolated noise pixels above
+ * the threshold, and the threshold itself, hardly move it */
+static rsv_status spacing_where_bright(rsv_dataset *ds, int threads, double floor_level,
+                                       rsv_suggestion *out)
+{
+    const size_t n = ds->count;
+    size_t bright = 0;
+    for (size_t i = 0; i < n; i++)
+        bright += ds->intensity[i] >= out->bright;
+    /* probes spread over a large data set need most of it near them: fewer there */
+    const size_t want = n > LARGE_SET ? SPACING_PROBES / 4 : SPACING_PROBES;
+    const size_t probes = bright < want ? bright : want;
+    size_t *chosen = malloc((probes ? probes : 1) * sizeof *chosen);
+    RSV__FAIL_IF(!chosen, &ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
+    for (size_t i = 0, seen = 0, k = 0; i < n && k < probes; i++)
+        if (ds->intensity[i] >= out->bright) {
+            if (seen * probes / bright == k) /* evenly spread over the bright samples */
+                chosen[k++] = i;
+            seen++;
+        }
+    rsv_status st = rsv__spacing_at(ds, chosen, probes, floor_level, threads, &out->spacing);
+    free(chosen);
+    RSV__TRY(st);
+    out->radius = out->spacing.suggested_radius;
+    out->step = out->spacing.suggested_step;
+    return RSV_OK;
+}
+
+rsv_status rsv_dataset_suggest_parts(rsv_dataset *ds, int threads, unsigned parts, double radius,
+                                     rsv_suggestion *out)
+{
     rsv__error_clear(&ds->err);
     memset(out, 0, sizeof *out);
     const double t0 = now();
     const size_t n = ds->count;
     RSV__FAIL_IF(n < 2, &ds->err, RSV_ERR_EMPTY,
                  "choosing settings needs at least 2 samples (the dataset has %zu)", n);
+    RSV__FAIL_IF(!(parts & RSV_SUGGEST_SPACING) && (parts & ~RSV_SUGGEST_SPACING) &&
+                     !(radius > 0 && isfinite(radius)),
+                 &ds->err, RSV_ERR_ARGUMENT,
+                 "the analysis without the spacing needs the radius in use (> 0), not %g", radius);
     const size_t stride = (n + EXAMINED_MAX - 1) / EXAMINED_MAX, m = (n + stride - 1) / stride;
     float *v = malloc(m * sizeof *v);
     RSV__FAIL_IF(!v, &ds->err, RSV_ERR_NOMEM, "out of memory for %zu intensities", m);
@@ -173,31 +212,15 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
         out->bright = floor_level;
     free(v);
 
-    /* 3. the spacing where the signal is brightest (inside spots, rods and fringes, where
-     * the detector's pixel lattice is complete), against every sample: isolated noise
-     * pixels above the threshold, and the threshold itself, hardly move it */
-    size_t bright = 0, signal = 0;
-    for (size_t i = 0; i < n; i++) {
-        bright += ds->intensity[i] >= out->bright;
+    size_t signal = 0;
+    for (size_t i = 0; i < n; i++)
         signal += ds->intensity[i] >= threshold;
-    }
     out->signal = signal;
-    /* probes spread over a large data set need most of it near them: fewer there */
-    const size_t want = n > LARGE_SET ? SPACING_PROBES / 4 : SPACING_PROBES;
-    const size_t probes = bright < want ? bright : want;
-    size_t *chosen = malloc((probes ? probes : 1) * sizeof *chosen);
-    RSV__FAIL_IF(!chosen, &ds->err, RSV_ERR_NOMEM, "out of memory for %zu probes", probes);
-    for (size_t i = 0, seen = 0, k = 0; i < n && k < probes; i++)
-        if (ds->intensity[i] >= out->bright) {
-            if (seen * probes / bright == k) /* evenly spread over the bright samples */
-                chosen[k++] = i;
-            seen++;
-        }
-    rsv_status st = rsv__spacing_at(ds, chosen, probes, floor_level, threads, &out->spacing);
-    free(chosen);
-    RSV__TRY(st);
-    out->radius = out->spacing.suggested_radius;
-    out->step = out->spacing.suggested_step;
+    out->parts = parts & RSV_SUGGEST_ALL;
+    if (parts & RSV_SUGGEST_SPACING)
+        RSV__TRY(spacing_where_bright(ds, threads, floor_level, out));
+    else
+        out->radius = radius; /* the caller's: the cells and the widening below use it */
 
     /* 4. the transfer function: from the top of the background to the maximum */
     out->tf_low = threshold > 1 ? threshold : 1;
@@ -207,30 +230,43 @@ rsv_status rsv_dataset_suggest(rsv_dataset *ds, int threads, rsv_suggestion *out
 
     /* the opacity: a ray through a typical feature of the signal at value u gathers sqrt(u),
      * whether features are a few steps across (sparse spots) or hundreds (a dense peak) */
-    RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
+    if (parts & RSV_SUGGEST_FEATURES)
+        RSV__TRY(mean_chord(ds, threshold, signal, 2 * out->radius, &out->feature_size));
     out->feature_steps = out->step > 0 ? out->feature_size / out->step : 1;
     out->feature_steps = out->feature_steps < 1                        ? 1
                          : out->feature_steps > RSV__FEATURE_STEPS_MAX ? RSV__FEATURE_STEPS_MAX
                                                                        : out->feature_steps;
 
     /* 5. the camera frames the signal: its robust bounds, widened by the radius */
+    if (!(parts & RSV_SUGGEST_BOUNDS)) {
+        for (int a = 0; a < 3; a++) {
+            out->lo[a] = ds->lo[a];
+            out->hi[a] = ds->hi[a];
+        }
+        out->seconds = now() - t0;
+        return RSV_OK;
+    }
     const size_t sstride = (signal + EXAMINED_MAX - 1) / EXAMINED_MAX;
     const size_t sm = signal ? (signal + sstride - 1) / sstride : 0;
-    float *c = sm ? malloc(sm * sizeof *c) : NULL;
+    float *c = sm ? malloc(3 * sm * sizeof *c) : NULL;
     RSV__FAIL_IF(sm && !c, &ds->err, RSV_ERR_NOMEM, "out of memory for %zu coordinates", sm);
-    const float *axis[3] = {ds->x, ds->y, ds->z};
+    size_t k = 0; /* one pass: every sstride-th signal sample's x, y and z */
+    for (size_t i = 0, seen = 0; i < n && k < sm; i++)
+        if (ds->intensity[i] >= threshold && seen++ % sstride == 0) {
+            c[k] = ds->x[i];
+            c[sm + k] = ds->y[i];
+            c[2 * sm + k] = ds->z[i];
+            k++;
+        }
     for (int a = 0; a < 3; a++) {
-        size_t k = 0;
-        for (size_t i = 0, seen = 0; i < n && k < sm; i++)
-            if (ds->intensity[i] >= threshold && seen++ % sstride == 0)
-                c[k++] = axis[a][i];
         if (k == 0) {
             out->lo[a] = ds->lo[a];
             out->hi[a] = ds->hi[a];
             continue;
         }
-        const double lo = ds->origin[a] + kth(c, k, (size_t)(BOUNDS_TAIL * (double)(k - 1)));
-        const double hi = ds->origin[a] + kth(c, k, (size_t)((1 - BOUNDS_TAIL) * (double)(k - 1)));
+        float *ca = c + (size_t)a * sm;
+        const double lo = ds->origin[a] + kth(ca, k, (size_t)(BOUNDS_TAIL * (double)(k - 1)));
+        const double hi = ds->origin[a] + kth(ca, k, (size_t)((1 - BOUNDS_TAIL) * (double)(k - 1)));
         out->lo[a] = fmax(ds->lo[a], lo - out->radius);
         out->hi[a] = fmin(ds->hi[a], hi + out->radius);
     }
