@@ -12,7 +12,9 @@
  *  - views the lists decline (the eye inside the data, a 179.9 degree view) are marched, and
  *    so is a level whose lists fail part way (out of memory, a tile too big, out of memory for
  *    the samples exact skipping keeps);
- *  - a cancel, a new camera, a new transfer function. */
+ *  - a cancel, a new camera, a new transfer function;
+ *  - the choice between lists and march (ray_lists.h's model), by the index's samples and by
+ *    those exact skipping keeps. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -543,10 +545,14 @@ static void declined_and_cache(void)
         CHECK_MSG(v ? max_diff(a, b, bytes) <= 1 : !used && memcmp(a, b, bytes) == 0,
                   "view %d: lists used %d, differs by %d", v, used, max_diff(a, b, bytes));
     }
-    /* by default the lists only for images of at least half as many pixels as samples */
+    /* by default (ray_lists.h's model) the lists where the pixels are at least a tenth of the
+     * samples they could choose: of the index's n for a small level */
     {
         const double n = (double)f->ix.n;
-        const int side[2] = {(int)floor(sqrt(n / 2)) - 2, (int)ceil(sqrt(n / 2)) + 2};
+        const double tenth = n / RSV__LISTS_PIXEL_SAMPLES;
+        const int side[2] = {(int)floor(sqrt(tenth)) - 2, (int)ceil(sqrt(tenth)) + 2};
+        CHECK_MSG((double)side[1] * side[1] < RSV__LISTS_MIN_PIXELS,
+                  "%.0f samples: the test's images are not small", n);
         for (int big = 0; big < 2; big++) {
             rsv_render_params p;
             rsv_render_params_init(&p);
@@ -559,6 +565,8 @@ static void declined_and_cache(void)
                       side[big], side[big], n, r->debug.lists_used);
             free(img);
         }
+        CHECK(rsv__lists_pay(1000, 1000 * RSV__LISTS_PIXEL_SAMPLES) &&
+              !rsv__lists_pay(999, 1000 * RSV__LISTS_PIXEL_SAMPLES));
     }
     /* the lists failing after their first tile (out of memory, or a tile too big): the level
      * is marched, every pixel and counter as the march's alone */
@@ -654,6 +662,60 @@ static void declined_and_cache(void)
     rsv_dataset_free(ds);
 }
 
+/* The lists' choice counts the samples exact skipping keeps when the index's n alone would
+ * march: many dim samples far from a small bright spot (a film at threshold 0) take the
+ * lists, and the count is the needed samples' (against the cached flags); the same lattice
+ * bright everywhere (every sample needed) marches at the same size. */
+static void chosen_by_needed(void)
+{
+    enum { NX = 120, NY = 120, NZ = 30 };
+    const size_t n = (size_t)NX * NY * NZ;
+    double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z),
+           *v = malloc(n * sizeof *v);
+    for (int pass = 0; pass < 2; pass++) {
+        for (size_t i = 0; i < n; i++) {
+            x[i] = (double)(i % NX) * 0.004;
+            y[i] = (double)(i / NX % NY) * 0.004;
+            z[i] = (double)(i / NX / NY) * 0.004;
+            const double dx = x[i] - 0.24, dy = y[i] - 0.24, dz = z[i] - 0.06;
+            const int spot = dx * dx + dy * dy + dz * dz < 0.02 * 0.02;
+            v[i] = pass == 0 ? (spot ? 1000 : 1) : 500 + (double)(i % 7);
+        }
+        rsv_dataset *ds = rsv_dataset_create(NULL);
+        CHECK(rsv_dataset_append(ds, n, x, y, z, v, NULL) == RSV_OK);
+        rsv_field *f = field_with(ds, 1);
+        rsv_tf *tf = clear_below(0.3);
+        rsv_renderer *r = rsv_renderer_create();
+        rsv_render_params p;
+        rsv_render_params_init(&p);
+        p.width = p.height = 160; /* 25,600 pixels: >= RSV__LISTS_MIN_PIXELS, < n / 10 */
+        CHECK((double)p.width * p.height >= RSV__LISTS_MIN_PIXELS &&
+              !rsv__lists_pay((double)p.width * p.height, (double)n));
+        uint8_t *img = malloc((size_t)p.width * p.height * 4);
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        r->debug.lists = -1;
+        CHECK(rsv_renderer_render(r, img, NULL, NULL, NULL) == RSV_OK);
+        size_t count = 0, flags = 0;
+        CHECK(rsv__lists_needed_count(r, &count) == 0);
+        const unsigned char *needed = rsv__lists_needed(r);
+        for (size_t i = 0; needed && i < f->ix.n; i++)
+            flags += needed[i];
+        CHECK_MSG(needed && flags == count, "needed count %zu, flags %zu", count, flags);
+        CHECK_MSG(r->debug.lists_used == (pass == 0),
+                  "%s: %zu of %zu samples needed, %d pixels: lists used %d",
+                  pass == 0 ? "a spot" : "bright everywhere", count, n, p.width * p.height,
+                  r->debug.lists_used);
+        CHECK_MSG(pass == 0 ? count > 100 && count < n / 50 : count == n,
+                  "%zu of %zu samples needed", count, n);
+        free(img);
+        rsv_renderer_free(r);
+        rsv_tf_free(tf);
+        rsv_field_free(f);
+        rsv_dataset_free(ds);
+    }
+    free(x), free(y), free(z), free(v);
+}
+
 int main(void)
 {
     footprints();
@@ -663,5 +725,6 @@ int main(void)
     needed_against_brute_force();
     simd_same();
     declined_and_cache();
+    chosen_by_needed();
     return check_report("test_ray_lists");
 }

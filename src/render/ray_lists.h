@@ -35,8 +35,26 @@ void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
 
 /* 1 if the renderer's set-up takes the lists for its level of pixels every stride-th
  * (see above; the renderer's debug.lists, from RSV_LISTS=0 or 1 in the environment, decides
- * otherwise). */
-int rsv__lists_usable(const rsv_renderer *r, int stride);
+ * otherwise). The cost model (bench/RESULTS.md, issue #24): the lists cost about
+ * RSV__LISTS_PIXEL_SAMPLES / P of a march per sample they choose (its choice, sort and bins,
+ * ~50 ns) against the march's per pixel (~0.5 us at the sizes where the two meet), their
+ * per-pixel part a third of the march's or less: the lists render P pixels when
+ * P >= chosen / RSV__LISTS_PIXEL_SAMPLES. The chosen samples are at most the index's n; with
+ * exact skipping they are those an estimate may need (rsv__lists_needed_count), counted
+ * when n alone does not decide and the level has at least RSV__LISTS_MIN_PIXELS pixels
+ * (below that a coarse preview marches without the count's pass over every sample). May
+ * compute and cache the needed samples (hence not const). */
+#define RSV__LISTS_PIXEL_SAMPLES 10
+#define RSV__LISTS_MIN_PIXELS 16384
+int rsv__lists_usable(rsv_renderer *r, int stride);
+
+/* The decision of rsv__lists_usable for P pixels and `chosen` samples (tests). */
+int rsv__lists_pay(double pixels, double chosen);
+
+/* How many index samples exact skipping's estimates may need for the renderer's current
+ * marking (the samples the lists would choose from), computing and caching them: 0 and
+ * *count, or -1 (no exact skipping with a clear value, or out of memory). */
+int rsv__lists_needed_count(rsv_renderer *r, size_t *count);
 
 /* Renders the level of the pixels (i, j) with i % stride == 0 and j % stride == 0, skipping
  * those of the coarser level (stride * 2) when `skip_coarser`, into rgba, adding the rays'

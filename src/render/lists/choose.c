@@ -103,22 +103,90 @@ float rsv__lists_disc_float(double pi, double pj, double rp)
 /* (ray_lists.h) */
 int rsv__lists_near_live(const rsv__macrocells *mc, const double p[3]) { return near_live(mc, p); }
 
-/* needed_samples' probe: is a sample brighter than `clear` within r of q? */
-typedef struct bright_probe {
-    const rsv__index *ix;
-    double q[3], r2, clear;
-    int found;
-} bright_probe;
+/* The samples brighter than `clear` in a grid of cells of side `reach` (their own copy, in
+ * the grid's order): a sample's bright neighbours within reach lie in the 3^3 cells around
+ * its own, and few samples are bright where most are kept (a film at threshold 0). */
+typedef struct bright_grid {
+    rsv__cell_grid g;
+    float *x, *y, *z, *v; /* the bright samples in grid order (v: 0, unused) */
+    size_t n;
+} bright_grid;
 
-static void bright_visit(void *ctx, size_t start, size_t count)
+static void bright_grid_free(bright_grid *b)
 {
-    bright_probe *b = ctx;
-    const rsv__index *ix = b->ix;
-    for (size_t i = start; i < start + count && !b->found; i++) {
-        const double dx = (double)ix->x[i] - b->q[0], dy = (double)ix->y[i] - b->q[1],
-                     dz = (double)ix->z[i] - b->q[2];
-        b->found = ix->v[i] > b->clear && dx * dx + dy * dy + dz * dz < b->r2;
+    if (b->n)
+        rsv__grid_free(&b->g);
+    free(b->x);
+    free(b->y);
+    free(b->z);
+    free(b->v);
+}
+
+static int bright_grid_build(const rsv__index *ix, double clear, double reach, bright_grid *b)
+{
+    memset(b, 0, sizeof *b);
+    size_t n = 0;
+    for (size_t i = 0; i < ix->n; i++)
+        n += ix->v[i] > clear;
+    if (n == 0)
+        return 0;
+    float *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z);
+    b->x = malloc(n * sizeof *b->x);
+    b->y = malloc(n * sizeof *b->y);
+    b->z = malloc(n * sizeof *b->z);
+    b->v = malloc(n * sizeof *b->v);
+    int rc = -1;
+    if (x && y && z && b->x && b->y && b->z && b->v) {
+        double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+        for (size_t i = 0, k = 0; i < ix->n; i++)
+            if (ix->v[i] > clear) {
+                const float p[3] = {ix->x[i], ix->y[i], ix->z[i]};
+                x[k] = p[0], y[k] = p[1], z[k] = p[2], k++;
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = fmin(lo[a], p[a]);
+                    hi[a] = fmax(hi[a], p[a]);
+                }
+            }
+        rsv__error err;
+        rsv__error_clear(&err);
+        float *const out[4] = {b->x, b->y, b->z, b->v};
+        if (rsv__grid_build(&b->g, &err, n, x, y, z, NULL, lo, hi, reach, 1, out) == RSV_OK) {
+            b->n = n;
+            rc = 0;
+        }
     }
+    free(x);
+    free(y);
+    free(z);
+    if (rc)
+        bright_grid_free(b);
+    return rc;
+}
+
+/* Is a sample of b within reach (reach2 = reach^2) of q? The exact test of every bright
+ * sample in the cells that q's box of +-reach meets (the cell coordinate is monotone: a
+ * sample in that box lies in one of them). */
+static int bright_near(const bright_grid *b, const double q[3], double reach, double reach2)
+{
+    int64_t c0[3], c1[3];
+    for (int a = 0; a < 3; a++) {
+        c0[a] = rsv__grid_axis(&b->g, a, q[a] - reach);
+        c1[a] = rsv__grid_axis(&b->g, a, q[a] + reach);
+    }
+    for (int64_t k = c0[2]; k <= c1[2]; k++)
+        for (int64_t j = c0[1]; j <= c1[1]; j++)
+            for (int64_t i = c0[0]; i <= c1[0]; i++) {
+                size_t start, end;
+                if (!rsv__grid_cell(&b->g, i, j, k, &start, &end))
+                    continue;
+                for (size_t m = start; m < end; m++) {
+                    const double dx = (double)b->x[m] - q[0], dy = (double)b->y[m] - q[1],
+                                 dz = (double)b->z[m] - q[2];
+                    if (dx * dx + dy * dy + dz * dz < reach2)
+                        return 1;
+                }
+            }
+    return 0;
 }
 
 /* Which index samples an estimate of exact skipping may need, for the renderer's marking and
@@ -142,18 +210,37 @@ static int needed_samples(const rsv_renderer *r, double clear, int threads, list
     if (grow(&s->needed, &s->needed_cap, n ? n : 1, sizeof *s->needed))
         return -1;
     const double reach = 2 * r->field->in.r * (1 + 1e-6);
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 4096)
+    bright_grid b;
+    if (bright_grid_build(ix, clear, reach, &b) != 0)
+        return -1;
+    size_t count = 0;
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 4096) reduction(+ : count)
     for (size_t i = 0; i < n; i++) {
         const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
         int need = near_live(&r->mc, p);
-        if (need && !(ix->v[i] > clear)) {
-            bright_probe b = {ix, {p[0], p[1], p[2]}, reach * reach, clear, 0};
-            rsv__index_candidates(ix, b.q, reach, bright_visit, &b);
-            need = b.found;
-        }
+        if (need && !(ix->v[i] > clear))
+            need = b.n && bright_near(&b, p, reach, reach * reach);
         s->needed[i] = (unsigned char)need;
+        count += (size_t)need;
     }
+    bright_grid_free(&b);
+    s->needed_count = count;
     s->needed_marking = r->marking;
+    return 0;
+}
+
+/* (ray_lists.h) */
+int rsv__lists_needed_count(rsv_renderer *r, size_t *count)
+{
+    const double clear = rsv__renderer_clear(r);
+    if (r->p.skip != RSV_SKIP_EXACT || !(clear >= 0))
+        return -1;
+    if (!r->lists && !(r->lists = calloc(1, sizeof *r->lists)))
+        return -1;
+    const int threads = r->p.threads > 0 ? r->p.threads : omp_get_max_threads();
+    if (needed_samples(r, clear, threads, r->lists) != 0)
+        return -1;
+    *count = r->lists->needed_count;
     return 0;
 }
 

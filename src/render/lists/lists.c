@@ -19,7 +19,12 @@ void rsv__lists_free_tile(lists_tile *tb)
     free(tb);
 }
 
-int rsv__lists_usable(const rsv_renderer *r, int stride)
+int rsv__lists_pay(double pixels, double chosen)
+{
+    return RSV__LISTS_PIXEL_SAMPLES * pixels >= chosen;
+}
+
+int rsv__lists_usable(rsv_renderer *r, int stride)
 {
     const rsv__interp *in = &r->field->in;
     if (r->debug.lists == 0 || !(in->method == RSV_INTERP_IDW && !in->anisotropic &&
@@ -27,11 +32,14 @@ int rsv__lists_usable(const rsv_renderer *r, int stride)
         return 0;
     if (r->debug.lists == 1)
         return 1;
-    /* a small image, or a coarse level, marches: the lists' cost grows with the samples (each
-     * is chosen, sorted and binned), the march's with the pixels (film, 244 k samples: the
-     * lists take 15 ms at 128^2, the march 5; at 512^2 50 and 61) */
+    /* the lists' cost grows with the samples they choose (each is chosen, sorted and binned),
+     * the march's with the pixels: a small image, or a coarse level, marches (ray_lists.h) */
     const double w = (r->p.width + stride - 1) / stride, h = (r->p.height + stride - 1) / stride;
-    return 2 * w * h >= (double)r->field->ix.n;
+    if (rsv__lists_pay(w * h, (double)r->field->ix.n))
+        return 1; /* even were every sample chosen */
+    size_t needed;
+    return w * h >= RSV__LISTS_MIN_PIXELS && rsv__lists_needed_count(r, &needed) == 0 &&
+           rsv__lists_pay(w * h, (double)needed);
 }
 
 

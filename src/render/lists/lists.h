@@ -51,6 +51,7 @@ struct rsv__lists {
         *needed; /* exact skipping: the index samples an estimate may need (needed_samples) */
     size_t needed_cap;
     uint64_t needed_marking;   /* the renderer's marking they are for (0: none yet) */
+    size_t needed_count;       /* how many of them are needed */
     uint32_t *bucket_first;    /* choose: the counting sort's offsets */
     uint32_t *first, *items;   /* bin: the tiles' samples */
     uint32_t *per;             /* bin: the threads' counts, then offsets */
