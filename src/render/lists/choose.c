@@ -51,6 +51,8 @@ void rsv__lists_free(struct rsv__lists *l)
         return;
     free(l->sm);
     free(l->rho);
+    free(l->pick);
+    free(l->chosen);
     free(l->needed);
     free(l->bucket_first);
     free(l->first);
@@ -278,10 +280,10 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
         const double d[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]};
         needed = rsv__dot(d, d) <= NEEDED_FAR * NEEDED_FAR * rad * rad;
     }
-    if (grow(&s->rho, &s->rho_cap, n ? n : 1, sizeof *s->rho) ||
+    if (grow(&s->pick, &s->pick_cap, n ? n : 1, sizeof *s->pick) ||
         (needed && needed_samples(r, clear, threads, s)))
         return -1;
-    double *rho = s->rho; /* -1: not chosen */
+    unsigned char *pick = s->pick; /* 1: chosen */
     double lo = INFINITY, hi = 0;
     size_t count = 0;
     int close = 0;
@@ -292,28 +294,60 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
     reduction(+ : count) reduction(| : close) schedule(static)
     for (size_t i = 0; i < n; i++) {
         const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
-        if (exact && !(needed ? s->needed[i] : near_live(&r->mc, p))) {
-            rho[i] = -1;
+        pick[i] = 0;
+        if (exact && !(needed ? s->needed[i] : near_live(&r->mc, p)))
             continue;
-        }
         const double w[3] = {p[0] - e[0], p[1] - e[1], p[2] - e[2]}, z = rsv__dot(w, r->cam.f);
         const double w2 = rsv__dot(w, w);
         /* outside the cone around f that holds every ray (half angle th) widened by the angle
          * a = asin(r / |w|) under which the sample's r-ball is seen: farther than r from
          * every ray (angle(w, f) > th + a, as cosines; behind the eye included) */
-        if (w2 > rad * rad && z < cos_th * sqrt(w2 - rad * rad) - sin_th * rad - 1e-9 * sqrt(w2)) {
-            rho[i] = -1;
+        if (w2 > rad * rad && z < cos_th * sqrt(w2 - rad * rad) - sin_th * rad - 1e-9 * sqrt(w2))
             continue;
-        }
-        rho[i] = sqrt(w2);
+        pick[i] = 1;
+        const double d = sqrt(w2);
         close |= !(z >= 4 * rad);
-        lo = rho[i] < lo ? rho[i] : lo;
-        hi = rho[i] > hi ? rho[i] : hi;
+        lo = d < lo ? d : lo;
+        hi = d > hi ? d : hi;
         count++;
+    }
+    if (count > UINT32_MAX)
+        return 0; /* usable = 0 */
+    /* the chosen samples' indices and eye distances, in index order (each thread its block:
+     * the blocks' counts, their offsets, then the copy), 12 bytes a chosen sample where a
+     * distance for every sample took 8 bytes each */
+    if (grow(&s->chosen, &s->chosen_cap, count ? count : 1, sizeof *s->chosen) ||
+        grow(&s->rho, &s->rho_cap, count ? count : 1, sizeof *s->rho) ||
+        grow(&s->per, &s->per_cap, (size_t)threads + 1, sizeof *s->per))
+        return -1;
+    uint32_t *chosen = s->chosen, *offset = s->per;
+    double *rho = s->rho;
+#pragma omp parallel num_threads(threads)
+    {
+        const int t = omp_get_thread_num(), T = omp_get_num_threads();
+        const size_t b0 = n * (size_t)t / (size_t)T, b1 = n * (size_t)(t + 1) / (size_t)T;
+        uint32_t mine = 0;
+        for (size_t i = b0; i < b1; i++)
+            mine += pick[i];
+        offset[t + 1] = mine;
+#pragma omp barrier
+#pragma omp single
+        {
+            offset[0] = 0;
+            for (int k = 0; k < T; k++)
+                offset[k + 1] += offset[k];
+        }
+        uint32_t at = offset[t];
+        for (size_t i = b0; i < b1; i++)
+            if (pick[i]) {
+                const double w[3] = {ix->x[i] - e[0], ix->y[i] - e[1], ix->z[i] - e[2]};
+                chosen[at] = (uint32_t)i;
+                rho[at++] = sqrt(rsv__dot(w, w));
+            }
     }
     const double bucket = 0.125 * rad;
     const size_t buckets = count ? (size_t)((hi - lo) / bucket) + 2 : 1;
-    if (close || buckets > MAX_BUCKETS || count > UINT32_MAX)
+    if (close || buckets > MAX_BUCKETS)
         return 0; /* usable = 0 */
     s->margin = bucket + (count ? rad * rad / lo : 0);
     /* a counting sort by bucket, stable (the index order within one): the threads count
@@ -333,9 +367,8 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
     {
         uint32_t *mine = per + (size_t)omp_get_thread_num() * buckets;
 #pragma omp for schedule(static)
-        for (size_t i = 0; i < n; i++)
-            if (rho[i] >= 0)
-                mine[(size_t)((rho[i] - lo) / bucket)]++;
+        for (size_t k = 0; k < count; k++)
+            mine[(size_t)((rho[k] - lo) / bucket)]++;
 #pragma omp single
         {
             uint32_t at = 0;
@@ -347,10 +380,9 @@ int rsv__lists_choose(const rsv_renderer *r, int exact, double clear, int thread
                 }
         }
 #pragma omp for schedule(static)
-        for (size_t i = 0; i < n; i++) {
-            if (!(rho[i] >= 0))
-                continue;
-            lists_sample *c = &s->sm[mine[(size_t)((rho[i] - lo) / bucket)]++];
+        for (size_t k = 0; k < count; k++) {
+            const size_t i = chosen[k];
+            lists_sample *c = &s->sm[mine[(size_t)((rho[k] - lo) / bucket)]++];
             const double w[3] = {ix->x[i] - e[0], ix->y[i] - e[1], ix->z[i] - e[2]};
             double pi, pj, rp;
             wide |= !rsv__lists_footprint(&r->cam, w, rad, &pi, &pj, &rp);

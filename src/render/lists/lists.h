@@ -45,8 +45,10 @@ struct rsv__lists {
     size_t n;
     lists_sample *sm;
     double margin; /* the eye distance's bucket plus the most a ray's t can fall below it */
-    size_t sm_cap, rho_cap, bucket_cap, first_cap, per_cap, items_cap;
-    double *rho; /* choose: each index sample's eye distance */
+    size_t sm_cap, rho_cap, bucket_cap, first_cap, per_cap, items_cap, pick_cap, chosen_cap;
+    unsigned char *pick; /* choose: 1 for each index sample chosen */
+    uint32_t *chosen;    /* choose: the chosen samples' indices, in index order */
+    double *rho;         /* choose: their eye distances */
     unsigned char
         *needed; /* exact skipping: the index samples an estimate may need (needed_samples) */
     size_t needed_cap;
