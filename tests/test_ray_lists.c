@@ -665,10 +665,11 @@ static void declined_and_cache(void)
 /* The lists' choice counts the samples exact skipping keeps when the index's n alone would
  * march: many dim samples far from a small bright spot (a film at threshold 0) take the
  * lists, and the count is the needed samples' (against the cached flags); the same lattice
- * bright everywhere (every sample needed) marches at the same size. */
+ * bright everywhere (every sample needed) marches at the same size; a level with more than
+ * RSV__LISTS_COUNT_SAMPLES samples a pixel marches without counting. */
 static void chosen_by_needed(void)
 {
-    enum { NX = 120, NY = 120, NZ = 30 };
+    enum { NX = 120, NY = 120, NZ = 60 };
     const size_t n = (size_t)NX * NY * NZ;
     double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y), *z = malloc(n * sizeof *z),
            *v = malloc(n * sizeof *v);
@@ -689,6 +690,7 @@ static void chosen_by_needed(void)
         rsv_render_params p;
         rsv_render_params_init(&p);
         p.width = p.height = 160; /* 25,600 pixels: >= RSV__LISTS_MIN_PIXELS, < n / 10 */
+        CHECK((double)n <= RSV__LISTS_COUNT_SAMPLES * 160.0 * 160.0);
         CHECK((double)p.width * p.height >= RSV__LISTS_MIN_PIXELS &&
               !rsv__lists_pay((double)p.width * p.height, (double)n));
         uint8_t *img = malloc((size_t)p.width * p.height * 4);
@@ -707,6 +709,19 @@ static void chosen_by_needed(void)
                   r->debug.lists_used);
         CHECK_MSG(pass == 0 ? count > 100 && count < n / 50 : count == n,
                   "%zu of %zu samples needed", count, n);
+        free(img);
+        rsv_renderer_free(r);
+        /* 128^2: over RSV__LISTS_COUNT_SAMPLES samples a pixel, marched uncounted */
+        r = rsv_renderer_create();
+        p.width = p.height = 128;
+        CHECK((double)n > RSV__LISTS_COUNT_SAMPLES * 128.0 * 128.0);
+        img = malloc((size_t)128 * 128 * 4);
+        CHECK(rsv_renderer_setup(r, f, tf, &p) == RSV_OK);
+        r->debug.lists = -1;
+        CHECK(rsv_renderer_render(r, img, NULL, NULL, NULL) == RSV_OK);
+        CHECK_MSG(!r->debug.lists_used && rsv__lists_needed(r) == NULL,
+                  "%zu samples at 128^2: lists used %d, needed counted %d", n, r->debug.lists_used,
+                  rsv__lists_needed(r) != NULL);
         free(img);
         rsv_renderer_free(r);
         rsv_tf_free(tf);

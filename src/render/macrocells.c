@@ -99,9 +99,9 @@ rsv_status rsv__macrocells_build(rsv__macrocells *mc, rsv__error *err, const rsv
         for (size_t i = a; i < b; i++) {
             const double p[3] = {ix->x[i], ix->y[i], ix->z[i]};
             int c0[3], c1[3];
-            for (int ax = 0; ax < 3; ax++) {
-                c0[ax] = (int)floor((p[ax] - pad - mc->lo[ax]) / size);
-                c1[ax] = (int)floor((p[ax] + pad - mc->lo[ax]) / size);
+            for (int ax = 0; ax < 3; ax++) { /* (a product: pad's 1e-6 r covers its rounding) */
+                c0[ax] = (int)floor((p[ax] - pad - mc->lo[ax]) * mc->inv_size);
+                c1[ax] = (int)floor((p[ax] + pad - mc->lo[ax]) * mc->inv_size);
                 c0[ax] = c0[ax] < 0 ? 0 : c0[ax];
                 c1[ax] = c1[ax] >= mc->dims[ax] ? mc->dims[ax] - 1 : c1[ax];
             }

@@ -41,11 +41,14 @@ void rsv__lists_invalidate(struct rsv__lists *l); /* NULL: nothing to do */
  * per-pixel part a third of the march's or less: the lists render P pixels when
  * P >= chosen / RSV__LISTS_PIXEL_SAMPLES. The chosen samples are at most the index's n; with
  * exact skipping they are those an estimate may need (rsv__lists_needed_count), counted
- * when n alone does not decide and the level has at least RSV__LISTS_MIN_PIXELS pixels
- * (below that a coarse preview marches without the count's pass over every sample). May
- * compute and cache the needed samples (hence not const). */
+ * when n alone does not decide, the level has at least RSV__LISTS_MIN_PIXELS pixels (below
+ * that a coarse preview marches without the count's pass over every sample) and n is at
+ * most RSV__LISTS_COUNT_SAMPLES P (the count, 5-60 ns a sample, then costs no more than
+ * about the march's ~0.5 us a pixel; the 121 M-sample `sparse` preset at 1024^2 marches
+ * without it). May compute and cache the needed samples (hence not const). */
 #define RSV__LISTS_PIXEL_SAMPLES 10
 #define RSV__LISTS_MIN_PIXELS 16384
+#define RSV__LISTS_COUNT_SAMPLES 50
 int rsv__lists_usable(rsv_renderer *r, int stride);
 
 /* The decision of rsv__lists_usable for P pixels and `chosen` samples (tests). */

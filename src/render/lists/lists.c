@@ -38,8 +38,9 @@ int rsv__lists_usable(rsv_renderer *r, int stride)
     if (rsv__lists_pay(w * h, (double)r->field->ix.n))
         return 1; /* even were every sample chosen */
     size_t needed;
-    return w * h >= RSV__LISTS_MIN_PIXELS && rsv__lists_needed_count(r, &needed) == 0 &&
-           rsv__lists_pay(w * h, (double)needed);
+    return w * h >= RSV__LISTS_MIN_PIXELS &&
+           (double)r->field->ix.n <= RSV__LISTS_COUNT_SAMPLES * w * h &&
+           rsv__lists_needed_count(r, &needed) == 0 && rsv__lists_pay(w * h, (double)needed);
 }
 
 
