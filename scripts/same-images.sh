@@ -118,7 +118,7 @@ for c in "${cases[@]}"; do
         printf 'same     %-18s (%d files)\n' "$name" "$n"
     else
         printf 'DIFFERS  %-18s\n' "$name"
-        diff -r -q -x stderr.txt "$WORK/out-old/$name" "$WORK/out-new/$name" | sed 's/^/         /' | head -5
+        { diff -r -q -x stderr.txt "$WORK/out-old/$name" "$WORK/out-new/$name" || true; } | sed "s/^/         /" | head -5
         bad=1
     fi
 done
