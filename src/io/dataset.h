@@ -75,6 +75,12 @@ rsv_status rsv__dataset_check_options(rsv_dataset *ds);
  * (dataset_append.c). */
 void rsv__dataset_shrink_to_fit(rsv_dataset *ds);
 
+/* Before a load of `total` rows that keeps nearly all of them (no threshold above 0): the
+ * arrays for ds->count + total... samples at once, empty arrays as huge pages where offered
+ * (rsv__alloc_big: a page fault in 512 at the first touch, where 4 KiB pages cost a fault
+ * each), so the batches never grow them; shrunk to fit at the end of the load. */
+rsv_status rsv__dataset_reserve(rsv_dataset *ds, size_t total);
+
 /* Filters one batch (NaN/Inf, threshold) and appends what is kept. Sample i is
  * (qx[i*stride], qy[i*stride], qz[i*stride], intensity[i*stride]) and frame[i]; `frame` may
  * be NULL. Counts go to the dataset's report. */

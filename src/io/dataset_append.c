@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/big_alloc.h"
 #include "dataset.h"
 
 /* Grows every sample array to hold at least `needed` samples (geometric growth). */
@@ -25,6 +26,24 @@ static rsv_status reserve_samples(rsv_dataset *ds, size_t needed)
         *arrays[a] = p;
     }
     ds->capacity = cap;
+    return RSV_OK;
+}
+
+rsv_status rsv__dataset_reserve(rsv_dataset *ds, size_t total)
+{
+    if (ds->borrowed || total <= ds->capacity || !(ds->options.threshold <= 0))
+        return RSV_OK;
+    if (ds->capacity > 0)
+        return reserve_samples(ds, total);
+    float **arrays[4] = {&ds->x, &ds->y, &ds->z, &ds->intensity};
+    for (int a = 0; a < 4; a++) {
+        float *p = rsv__alloc_big(total * sizeof(float));
+        RSV__FAIL_IF(!p, &ds->err, RSV_ERR_NOMEM, "out of memory keeping %zu samples (%.1f MB)",
+                     total, 16.0 * (double)total / 1e6);
+        free(*arrays[a]);
+        *arrays[a] = p;
+    }
+    ds->capacity = total;
     return RSV_OK;
 }
 

@@ -239,6 +239,10 @@ rsv_status rsv__hdf5_read_column_group(rsv__hdf5_source *src, const char *group,
         const char *const names[4] = {paths[0], paths[1], paths[2], paths[3]};
         if (st == RSV_OK)
             st = rsv__hdf5_prescan_origin(src, d, names, 1, total, batch, buf);
+        if (st == RSV_OK)
+            st = rsv__dataset_reserve(ds,
+                                      ds->count +
+                                          (size_t)(total < src->max_rows ? total : src->max_rows));
         for (hsize_t start = 0; st == RSV_OK && start < total && start < src->max_rows;
              start += batch) {
             hsize_t n = total - start < batch ? total - start : batch;
