@@ -31,6 +31,15 @@ static rsv_dataset *make_dataset(void)
     return ds;
 }
 
+/* The settings the tests' servers start from: the radius of make_dataset's lattice, the
+ * server's defaults. */
+static void test_settings(rsv_settings *set, rsv_server_params *p)
+{
+    rsv_settings_init(set);
+    set->field.radius = 0.0025;
+    rsv_server_params_init(p);
+}
+
 static int call(rsv_server *s, const char *method, const char *path, const char *query,
                 const char *token, const char *body, rsv_http_response *r)
 {
@@ -151,10 +160,8 @@ static char *tf_member(int n)
 static void tf_cap(rsv_dataset *ds)
 {
     rsv_settings set;
-    rsv_settings_init(&set);
-    set.field.radius = 0.0025;
     rsv_server_params p;
-    rsv_server_params_init(&p);
+    test_settings(&set, &p);
     /* the server's own TF: 300 points, more than the old cut */
     enum { OWN = 300 };
     static double x[OWN], rgba[OWN][4];
@@ -297,10 +304,8 @@ static void interp_power(rsv_dataset *ds)
 static void handlers(rsv_dataset *ds)
 {
     rsv_settings set;
-    rsv_settings_init(&set);
-    set.field.radius = 0.0025;
     rsv_server_params p;
-    rsv_server_params_init(&p);
+    test_settings(&set, &p);
     p.max_body = 4096;
     char why[256], buf[1024];
     rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
@@ -619,10 +624,8 @@ static void handlers(rsv_dataset *ds)
 static void over_http(rsv_dataset *ds)
 {
     rsv_settings set;
-    rsv_settings_init(&set);
-    set.field.radius = 0.0025;
     rsv_server_params p;
-    rsv_server_params_init(&p);
+    test_settings(&set, &p);
     p.port = 0;
     char why[256];
     rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
@@ -701,10 +704,8 @@ static int body_numbers(const rsv_http_response *r, const char *path1, const cha
 static void lattice(rsv_dataset *ds)
 {
     rsv_settings set;
-    rsv_settings_init(&set);
-    set.field.radius = 0.0025;
     rsv_server_params p;
-    rsv_server_params_init(&p);
+    test_settings(&set, &p);
     char why[256], buf[1024];
     rsv_http_response r;
     rsv_server *s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
