@@ -28,9 +28,9 @@ static const char *const slice_help_head =
     "  --colormap NAME        " HELP_COLORMAPS "\n"
     "  -o, --output FILE      the PNG to write (written atomically)\n"
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
-    "  --ub, --cell           (below) --origin, --u and --v in h, k, l (default: the plane l\n"
-    "                         at the middle of the box in h, k, l that holds the samples',\n"
-    "                         u along h, v along k); axes in r.l.u.; the CSV adds h,k,l\n"
+    "  --ub, --cell           (below) --origin, --u and --v in h, k, l; by default the plane\n"
+    "                         through the middle in l of the smallest h, k, l box around the\n"
+    "                         samples, u along h, v along k; axes in r.l.u.; the CSV adds h,k,l\n"
     "  -h, --help             this help\n\n";
 
 /* The plane's u and v where not given: along x and along y, across the bounds [lo, hi]. */

@@ -37,7 +37,8 @@ int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have)
         memcpy(ub, h->ub, 9 * sizeof *ub);
     } else if (h->cell_set) {
         if (rsv_ub_from_cell(h->cell, h->u_set ? h->u : NULL, ub, why, sizeof why) != RSV_OK)
-            return usage_error(cmd, "--cell: %s", why);
+            return usage_error(cmd, "%s: %s",
+                               strstr(why, "orientation") ? "--orientation" : "--cell", why);
     } else {
         return 0;
     }

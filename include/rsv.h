@@ -434,9 +434,11 @@ typedef int (*rsv_progress_fn)(void *user, double fraction);
 
 /* UB = U B for the cell a, b, c (angstrom), alpha, beta, gamma (degrees), cell[6] in that
  * order: B is Busing & Levy's (a* along x, b* in the x-y plane; in 1/angstrom, without the
- * 2 pi), U the orientation (row-major 3x3, orthonormal; NULL: the identity). ub row-major.
- * RSV_ERR_ARGUMENT for lengths not > 0, angles outside (0, 180) or that close no cell, or a
- * U that is not a rotation, with the reason in error (may be NULL). */
+ * 2 pi), U the orientation (row-major 3x3, a rotation; NULL: the identity): one whose rows'
+ * dot products lie within 1e-3 of the identity (a U printed to 4 decimals) is taken as the
+ * rotation nearest to it. ub row-major. RSV_ERR_ARGUMENT for lengths not > 0, angles
+ * outside (0, 180) or that close no cell, or a U that is no rotation (farther, or a
+ * reflection), with the reason in error (may be NULL). */
 RSV_API rsv_status rsv_ub_from_cell(const double cell[6], const double *u, double ub[9],
                                     char *error, size_t size);
 

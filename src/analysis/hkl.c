@@ -47,6 +47,36 @@ rsv_status rsv_ub_check(const double ub[9], char *error, size_t size)
     return RSV_OK;
 }
 
+/* cos and sin of an angle in degrees, exact at the cells' usual 60, 90 and 120 (cos(pi / 2)
+ * is 6e-17, which would put such noise in a UB's zeros) */
+static double cos_deg(double x)
+{
+    return x == 90 ? 0 : x == 60 ? 0.5 : x == 120 ? -0.5 : cos(x * M_PI / 180);
+}
+
+static double sin_deg(double x)
+{
+    return x == 90 ? 1 : x == 60 || x == 120 ? sqrt(0.75) : sin(x * M_PI / 180);
+}
+
+/* A U copied from a diffractometer's output to 4 decimals is a rotation to about 1e-4: its
+ * rows' dot products may be off the identity by this much, and it is taken as the rotation
+ * nearest to it. */
+#define U_ROUNDING 1e-3
+
+/* The rotation nearest to m (its polar factor), m within U_ROUNDING of one: Newton's
+ * iteration m <- (m + m^-T) / 2, quadratic from there (a rotation is its fixed point). */
+static void nearest_rotation(double m[9])
+{
+    for (int it = 0; it < 8; it++) {
+        double inv[9];
+        inverse3(m, inv);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                m[3 * i + j] = 0.5 * (m[3 * i + j] + inv[3 * j + i]);
+    }
+}
+
 rsv_status rsv_ub_from_cell(const double cell[6], const double *u, double ub[9], char *error,
                             size_t size)
 {
@@ -58,9 +88,9 @@ rsv_status rsv_ub_from_cell(const double cell[6], const double *u, double ub[9],
     for (int k = 3; k < 6; k++)
         if (!(cell[k] > 0 && cell[k] < 180))
             return say(error, size, "the cell's angles must be in (0, 180) degrees");
-    const double d = M_PI / 180, a = cell[0], b = cell[1], c = cell[2];
-    const double ca = cos(cell[3] * d), cb = cos(cell[4] * d), cg = cos(cell[5] * d);
-    const double sa = sin(cell[3] * d), sb = sin(cell[4] * d), sg = sin(cell[5] * d);
+    const double a = cell[0], b = cell[1], c = cell[2];
+    const double ca = cos_deg(cell[3]), cb = cos_deg(cell[4]), cg = cos_deg(cell[5]);
+    const double sa = sin_deg(cell[3]), sb = sin_deg(cell[4]), sg = sin_deg(cell[5]);
     const double v2 = 1 - ca * ca - cb * cb - cg * cg + 2 * ca * cb * cg; /* (V / abc)^2 */
     if (!(v2 > 1e-12))
         return say(error, size, "the cell's angles close no cell (its volume is 0)");
@@ -75,18 +105,28 @@ rsv_status rsv_ub_from_cell(const double cell[6], const double *u, double ub[9],
     double U[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     if (u) {
         memcpy(U, u, sizeof U);
+        double off = 0; /* how far U U^T is from the identity */
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) {
                 double dot = 0;
                 for (int k = 0; k < 3; k++)
                     dot += U[3 * i + k] * U[3 * j + k];
-                if (!(fabs(dot - (i == j)) < 1e-6))
-                    return say(error, size,
-                               "the orientation U must be a rotation (orthonormal "
-                               "rows)");
+                off = fmax(off, fabs(dot - (i == j)));
             }
+        if (!(off <= U_ROUNDING)) {
+            char why[200];
+            snprintf(why, sizeof why,
+                     "the orientation U must be a rotation: its rows' dot products are %.2g off "
+                     "the identity (up to %g, U as printed to 4 decimals, is taken as the "
+                     "nearest rotation)",
+                     off, U_ROUNDING);
+            return say(error, size, why);
+        }
         if (!(det3(U) > 0))
-            return say(error, size, "the orientation U must be a rotation (determinant +1)");
+            return say(error, size,
+                       "the orientation U must be a rotation (determinant +1, not a "
+                       "reflection)");
+        nearest_rotation(U);
     }
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {

@@ -117,7 +117,13 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
                       double x0, double y0, double pixels, const char *units)
 {
     const int axis = aligned_axis(dir);
-    const double length = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    double q[3]; /* an oblique edge in h, k, l is ticked by its length in Q (r.l.u. along an
+                    oblique direction have no one length) */
+    if (p->hkl && axis < 0)
+        rsv_hkl_to_q(p->ub, dir, q);
+    else
+        memcpy(q, dir, sizeof q);
+    const double length = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2]);
     const double start = axis >= 0 ? p->origin[axis] : 0;
     const double extent = axis >= 0 ? dir[axis] : length;
     const double lo = fmin(start, start + extent), hi = fmax(start, start + extent);
@@ -146,9 +152,11 @@ static void draw_axis(cairo_t *cr, const rsv_slice_params *p, const double dir[3
         snprintf(label, sizeof label, "%c (r.l.u.)", "hkl"[axis]);
     else if (axis >= 0)
         snprintf(label, sizeof label, "Q%c (%s)", "xyz"[axis], units);
-    else if (p->hkl)
-        snprintf(label, sizeof label, "along [%.3g %.3g %.3g] (r.l.u.)", dir[0], dir[1], dir[2]);
-    else
+    else if (p->hkl) { /* the direction in h, k, l, its largest component 1 */
+        const double big = fmax(fabs(dir[0]), fmax(fabs(dir[1]), fabs(dir[2])));
+        snprintf(label, sizeof label, "along [%.3g %.3g %.3g] (%s from the origin)",
+                 dir[0] / big + 0.0, dir[1] / big + 0.0, dir[2] / big + 0.0, units);
+    } else
         snprintf(label, sizeof label, "along (%.3g, %.3g, %.3g) (%s)", dir[0] / length,
                  dir[1] / length, dir[2] / length, units);
     if (along_x) {

@@ -168,3 +168,30 @@ def test_slice_in_hkl_default_plane(tmp_path, film):
     rc, _, err = run_cli("slice", film, "--ub", "1,0,0,1,0,0,0,0,1", "-o", tmp_path / "x.png",
                          "--radius", "0.01", check=False)
     assert rc == 2 and "singular" in err and not (tmp_path / "x.png").exists()
+
+
+def test_orientation_to_4_decimals(tmp_path, film):
+    """A U printed to 4 decimals (a diffractometer's output) is taken as the rotation nearest to
+    it: accepted by --orientation and rsv.ub_from_cell, its UB within 1e-4 of the exact U's and
+    exactly orthonormal; a U off by more than 1e-3 is still refused, naming --orientation."""
+    cell = CELLS["cubic Au"]
+    t = np.radians(37)
+    U = np.array([[np.cos(t), -np.sin(t), 0], [np.sin(t), np.cos(t), 0], [0, 0, 1]])
+    U4 = np.round(U, 4)
+    assert np.abs(U4 @ U4.T - np.eye(3)).max() > 1e-6  # (the old check refused it)
+    ub = rsv.ub_from_cell(cell, U4)
+    exact = rsv.ub_from_cell(cell, U)
+    np.testing.assert_allclose(ub, exact, atol=1e-4 * np.abs(exact).max())
+    R = ub @ np.linalg.inv(rsv.ub_from_cell(cell))  # the rotation used
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
+    run_cli("profile", film, "--cell", ",".join(map(str, cell)), "--orientation",
+            ",".join(map(str, U4.ravel())), "--from", "1,0,0", "--to", "1,0,2", "--n", "3",
+            "--threshold", "0", "--radius", "0.01", "-o", tmp_path / "p.csv")
+    rows = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows[0, 4:7], 2 * np.pi * ub @ [1, 0, 0], rtol=1e-12, atol=1e-12)
+    bad = U4.copy()
+    bad[0, 0] += 0.01
+    rc, _, err = run_cli("profile", film, "--cell", ",".join(map(str, cell)), "--orientation",
+                         ",".join(map(str, bad.ravel())), "--from", "0,0,1", "--to", "0,0,2",
+                         "-o", tmp_path / "x.csv", "--radius", "0.01", check=False)
+    assert rc == 2 and "--orientation:" in err and "off the identity" in err, err
