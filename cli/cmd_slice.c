@@ -61,7 +61,8 @@ static void square_pixels(rsv_slice_params *sp)
 /* No point of the slice has a sample within r: with a radius below the samples' spacing
  * that is the radius (an error, with the radius that would connect them), else the plane
  * misses the samples (a warning). Returns the exit status. */
-static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
+static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out,
+                         const rsv_grid_params *hkl_box)
 {
     rsv_spacing sp = fo->sug.spacing; /* the analysis's, or measured now */
     const int measured = fo->have_sug && (fo->sug.parts & RSV_SUGGEST_SPACING);
@@ -81,8 +82,13 @@ static int explain_empty(field_options *fo, rsv_dataset *ds, const char *out)
     rsv_dataset_bounds(ds, lo, hi);
     fprintf(stderr,
             "rsv slice: warning: no sample lies within r = %g of any point of the slice: "
-            "does the plane miss the samples' box [%g, %g] x [%g, %g] x [%g, %g]?\n",
+            "does the plane miss the samples' box [%g, %g] x [%g, %g] x [%g, %g]",
             r, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]);
+    if (hkl_box) /* (in the plane's own units too) */
+        fprintf(stderr, " (h, k, l within [%.4g, %.4g] x [%.4g, %.4g] x [%.4g, %.4g])",
+                hkl_box->lo[0], hkl_box->hi[0], hkl_box->lo[1], hkl_box->hi[1], hkl_box->lo[2],
+                hkl_box->hi[2]);
+    fputs("?\n", stderr);
     return 0;
 }
 
@@ -170,8 +176,8 @@ int cmd_slice(int argc, char **argv)
         return rc;
     double lo[3], hi[3];
     rsv_dataset_bounds(ds, lo, hi);
+    rsv_grid_params box;
     if (sp.hkl) { /* the defaults from the box in h, k, l that holds the samples' */
-        rsv_grid_params box;
         rsv_grid_params_init(&box);
         box.hkl = 1;
         memcpy(box.ub, sp.ub, sizeof box.ub);
@@ -195,7 +201,7 @@ int cmd_slice(int argc, char **argv)
         for (size_t i = 0; st == RSV_OK && i < n; i++)
             empty += counts[i] == 0;
         if (st == RSV_OK && empty == n) /* a grey image: say why, and what would fill it */
-            rc = explain_empty(&fo, ds, out);
+            rc = explain_empty(&fo, ds, out, sp.hkl ? &box : NULL);
         if (st == RSV_OK && rc == 0)
             st = rsv_field_slice_png(f, &sp, values, counts, out);
         if (st == RSV_OK && rc == 0 && csv)

@@ -168,6 +168,10 @@ def test_slice_in_hkl_default_plane(tmp_path, film):
     rc, _, err = run_cli("slice", film, "--ub", "1,0,0,1,0,0,0,0,1", "-o", tmp_path / "x.png",
                          "--radius", "0.01", check=False)
     assert rc == 2 and "singular" in err and not (tmp_path / "x.png").exists()
+    # a plane far from the data: the warning gives the samples' box in h, k, l too
+    rc, _, err = run_cli("slice", film, "--cell", ",".join(map(str, cell)), "--origin", "50,50,50",
+                         "--threshold", "0", "--radius", "0.01", "-o", tmp_path / "far.png")
+    assert "does the plane miss" in err and "h, k, l within [%.4g, %.4g]" % (hlo[0], hhi[0]) in err, err
 
 
 def test_orientation_to_4_decimals(tmp_path, film):
