@@ -567,6 +567,10 @@ static void declined_and_cache(void)
         }
         CHECK(rsv__lists_pay(1000, 1000 * RSV__LISTS_PIXEL_SAMPLES) &&
               !rsv__lists_pay(999, 1000 * RSV__LISTS_PIXEL_SAMPLES));
+        /* the memory bound: every sample of 8 M chosen fits (the film at 1024^2), of 121 M (the
+         * sparse preset) not, 3 M of them do */
+        CHECK(rsv__lists_fit(8e6, 8e6) && !rsv__lists_fit(121e6, 121e6) &&
+              rsv__lists_fit(121e6, 3e6));
     }
     /* the lists failing after their first tile (out of memory, or a tile too big): the level
      * is marched, every pixel and counter as the march's alone */

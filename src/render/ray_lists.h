@@ -54,6 +54,12 @@ int rsv__lists_usable(rsv_renderer *r, int stride);
 /* The decision of rsv__lists_usable for P pixels and `chosen` samples (tests). */
 int rsv__lists_pay(double pixels, double chosen);
 
+/* The lists' memory bound: their chosen samples (32 bytes each, and about 16 more for their
+ * eye distances and bins) within the index's own (16 bytes a sample) plus 256 MiB, so that a
+ * large image of a large set does not double its memory (it marches, or counts the samples
+ * it needs first). */
+int rsv__lists_fit(double index_samples, double chosen);
+
 /* How many index samples exact skipping's estimates may need for the renderer's current
  * marking (the samples the lists would choose from), computing and caching them: 0 and
  * *count, or -1 (no exact skipping with a clear value, or out of memory). */

@@ -24,6 +24,11 @@ int rsv__lists_pay(double pixels, double chosen)
     return RSV__LISTS_PIXEL_SAMPLES * pixels >= chosen;
 }
 
+int rsv__lists_fit(double index_samples, double chosen)
+{
+    return 48 * chosen <= 16 * index_samples + 268435456.0;
+}
+
 int rsv__lists_usable(rsv_renderer *r, int stride)
 {
     const rsv__interp *in = &r->field->in;
@@ -35,12 +40,13 @@ int rsv__lists_usable(rsv_renderer *r, int stride)
     /* the lists' cost grows with the samples they choose (each is chosen, sorted and binned),
      * the march's with the pixels: a small image, or a coarse level, marches (ray_lists.h) */
     const double w = (r->p.width + stride - 1) / stride, h = (r->p.height + stride - 1) / stride;
-    if (rsv__lists_pay(w * h, (double)r->field->ix.n))
+    const double n = (double)r->field->ix.n;
+    if (rsv__lists_pay(w * h, n) && rsv__lists_fit(n, n))
         return 1; /* even were every sample chosen */
     size_t needed;
-    return w * h >= RSV__LISTS_MIN_PIXELS &&
-           (double)r->field->ix.n <= RSV__LISTS_COUNT_SAMPLES * w * h &&
-           rsv__lists_needed_count(r, &needed) == 0 && rsv__lists_pay(w * h, (double)needed);
+    return w * h >= RSV__LISTS_MIN_PIXELS && n <= RSV__LISTS_COUNT_SAMPLES * w * h &&
+           rsv__lists_needed_count(r, &needed) == 0 && rsv__lists_pay(w * h, (double)needed) &&
+           rsv__lists_fit(n, (double)needed);
 }
 
 
