@@ -30,7 +30,8 @@ static const char *const slice_help_head =
     "  --csv FILE             also write i,j,x,y,z,value,neighbours\n"
     "  --ub, --cell           (below) --origin, --u and --v in h, k, l; by default the plane\n"
     "                         through the middle in l of the smallest h, k, l box around the\n"
-    "                         samples, u along h, v along k; axes in r.l.u.; the CSV adds h,k,l\n"
+    "                         samples (their own h, k, l), u along h, v along k; axes in\n"
+    "                         r.l.u.; the CSV adds h,k,l\n"
     "  -h, --help             this help\n\n";
 
 /* The plane's u and v where not given: along x and along y, across the bounds [lo, hi]. */
@@ -177,11 +178,24 @@ int cmd_slice(int argc, char **argv)
     double lo[3], hi[3];
     rsv_dataset_bounds(ds, lo, hi);
     rsv_grid_params box;
-    if (sp.hkl) { /* the defaults from the box in h, k, l that holds the samples' */
+    if (sp.hkl) { /* the defaults from the smallest box in h, k, l around the samples */
         rsv_grid_params_init(&box);
         box.hkl = 1;
         memcpy(box.ub, sp.ub, sizeof box.ub);
-        rsv_grid_params_fit(&box, lo, hi, fo.s.field.radius);
+        rsv_dataset_hkl_bounds(ds, sp.ub, box.lo, box.hi);
+        for (int a = 0; a < 3; a++) { /* a flat axis (one layer): widened by the radius's reach */
+            double reach = 0;
+            for (int j = 0; j < 3; j++) { /* |row a of (2 pi UB)^-1|: h per 1/angstrom */
+                const double e[3] = {j == 0, j == 1, j == 2};
+                double h[3];
+                rsv_q_to_hkl(sp.ub, e, h);
+                reach += h[a] * h[a];
+            }
+            if (!(box.hi[a] > box.lo[a])) {
+                box.lo[a] -= fo.s.field.radius * sqrt(reach);
+                box.hi[a] += fo.s.field.radius * sqrt(reach);
+            }
+        }
         memcpy(lo, box.lo, sizeof lo);
         memcpy(hi, box.hi, sizeof hi);
     }

@@ -449,6 +449,12 @@ RSV_API rsv_status rsv_ub_check(const double ub[9], char *error, size_t size);
 RSV_API void rsv_hkl_to_q(const double ub[9], const double hkl[3], double q[3]);
 RSV_API void rsv_q_to_hkl(const double ub[9], const double q[3], double hkl[3]);
 
+/* The smallest box in h, k, l that holds the dataset's kept samples (each sample's h, k, l;
+ * tighter than the box of the Q box's corners when the lattice is not aligned with Q);
+ * zeros for an empty dataset. */
+RSV_API void rsv_dataset_hkl_bounds(const rsv_dataset *dataset, const double ub[9], double lo[3],
+                                    double hi[3]);
+
 /* ---------------------------------------------------------------------------------------
  * Volumes (rsv grid): the field at the voxel centres of a box, in memory or streamed to a file
  * ------------------------------------------------------------------------------------- */

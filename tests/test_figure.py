@@ -165,13 +165,11 @@ for size in ("600x600", "200x200"):
         a = check_figure(f"close-up {size}", v, want_ticks=2, want_names=2)
         check("scale_bar" not in a, f"close-up {size}: ticks, no scale bar")
 
-# in h, k, l (--ub, a skewed lattice): the box in h, k, l that holds the data's, a parallelepiped
-# in Q; ticks in r.l.u. where their h, k, l project; the axes named h, k, l
+# in h, k, l (--ub, a skewed lattice): the smallest box in h, k, l around the samples, a
+# parallelepiped in Q; ticks in r.l.u. where their h, k, l project; the axes named h, k, l
 ub = np.array([[0.2, 0.03, 0.0], [0.0, 0.17, 0.02], [0.01, 0.0, 0.15]])
 M = 2 * np.pi * ub
-qlo, qhi = q.min(0), q.max(0)  # the samples' bounds (the box the Q figure draws)
-corners = np.array([[qhi[a] if (c >> a) & 1 else qlo[a] for a in range(3)] for c in range(8)])
-hk = corners @ np.linalg.inv(M).T
+hk = q @ np.linalg.inv(M).T  # every sample's h, k, l
 for size in ("512x512", "300x200"):
     v = figure(f"hkl-{size}.png", "--size", size, "--ub", ",".join(map(str, ub.ravel())), "--eye", "-40,-55,30",
                "--look-at", "0,0,0")
@@ -179,7 +177,7 @@ for size in ("512x512", "300x200"):
         a = check_figure(f"hkl {size}", v, want_ticks=3 if size == "512x512" else 2, want_names=3, m=M)
         lo, hi = np.array(a["box"]["lo"]), np.array(a["box"]["hi"])
         check(np.allclose(lo, hk.min(0), atol=1e-5) and np.allclose(hi, hk.max(0), atol=1e-5),
-              f"hkl {size}: the box in h, k, l holds the data's: {lo} {hi} vs {hk.min(0)} {hk.max(0)}")
+              f"hkl {size}: the box is the samples' in h, k, l: {lo} {hi} vs {hk.min(0)} {hk.max(0)}")
         check(sorted(x["text"] for x in a["names"]) == ["h (r.l.u.)", "k (r.l.u.)", "l (r.l.u.)"],
               f"hkl {size}: the names: {[x['text'] for x in a['names']]}")
 rc, _, err = run("render", data, "--ub", ",".join(map(str, ub.ravel())), "-o", os.path.join(d, "x.png"), "--quiet")

@@ -720,10 +720,17 @@ static void lattice(rsv_dataset *ds)
     CHECK(rsv_server_params_check(&p, why, sizeof why) == RSV_OK);
     s = rsv_server_create(ds, &set, NULL, &p, why, sizeof why);
     CHECK_MSG(s != NULL, "%s", why);
-    double m[9], minv[9];
+    double m[9], minv[9], hlo[3], hhi[3], qlo[3], qhi[3];
     CHECK(call(s, "GET", "/api/info", NULL, NULL, NULL, &r) == 200 &&
           body_numbers(&r, "lattice", "m", m, 9) == 9 &&
-          body_numbers(&r, "lattice", "minv", minv, 9) == 9);
+          body_numbers(&r, "lattice", "minv", minv, 9) == 9 &&
+          body_numbers(&r, "lattice", "lo", hlo, 3) == 3 &&
+          body_numbers(&r, "lattice", "hi", hhi, 3) == 3);
+    rsv_dataset_bounds(ds, qlo, qhi); /* h, k, l = Q / 2: the samples' box halved */
+    for (int a = 0; a < 3; a++)
+        CHECK_MSG(fabs(hlo[a] - qlo[a] / 2) < 1e-9 && fabs(hhi[a] - qhi[a] / 2) < 1e-9,
+                  "axis %d: h, k, l box [%g, %g], Q box [%g, %g]", a, hlo[a], hhi[a], qlo[a],
+                  qhi[a]);
     for (int k = 0; k < 9; k++)
         CHECK_MSG(fabs(m[k] - (k % 4 == 0 ? 2 : 0)) < 1e-12 &&
                       fabs(minv[k] - (k % 4 == 0 ? 0.5 : 0)) < 1e-12,

@@ -132,13 +132,15 @@ function niceStep(span, target = 4) {
 // ---- the frame the viewer speaks in: Q, or h, k, l of a lattice (GET /api/info's, or set in
 // the Lattice panel through POST /api/lattice: the library's conversion, m = 2 pi UB and its
 // inverse). A frame is a box [lo, hi] in its coordinates, toQ mapping a point to Q: with a
-// lattice, the box in h, k, l that holds the Q box, a parallelepiped in Q.
+// lattice, the smallest box in h, k, l around the samples (the server's, as rsv render
+// --annotate draws it), a parallelepiped in Q; without that, the one around the Q box.
 const matVec = (m, p) => [0, 1, 2].map((i) => m[3 * i] * p[0] + m[3 * i + 1] * p[1] + m[3 * i + 2] * p[2]);
 function frame(lo, hi) {
   const L = st.lattice;
   if (!L) return { lo, hi, toQ: (c) => c.slice(), letters: 'xyz', names: ['Qx (Å⁻¹)', 'Qy (Å⁻¹)', 'Qz (Å⁻¹)'] };
   const flo = [Infinity, Infinity, Infinity], fhi = [-Infinity, -Infinity, -Infinity];
-  for (let k = 0; k < 8; k++) {
+  for (let k = 0; L.lo && k < 3; k++) { flo[k] = L.lo[k]; fhi[k] = L.hi[k]; }
+  for (let k = 0; !L.lo && k < 8; k++) {
     const h = matVec(L.minv, [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a])));
     for (let a = 0; a < 3; a++) { flo[a] = Math.min(flo[a], h[a]); fhi[a] = Math.max(fhi[a], h[a]); }
   }

@@ -15,4 +15,8 @@
 rsv_status rsv__spacing_at(rsv_dataset *ds, const size_t *chosen, size_t probes, double signal,
                            int threads, rsv_spacing *out);
 
+/* The h, k, l bounds (rsv_dataset_hkl_bounds) of n points origin + (x, y, z). */
+void rsv__hkl_bounds(const double ub[9], const double origin[3], size_t n, const float *x,
+                     const float *y, const float *z, double lo[3], double hi[3]);
+
 #endif

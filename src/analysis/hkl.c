@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "analysis.h"
 #include "rsv.h"
 
 static rsv_status say(char *error, size_t size, const char *text)
@@ -150,4 +151,40 @@ void rsv_q_to_hkl(const double ub[9], const double q[3], double h[3])
     inverse3(ub, inv);
     for (int i = 0; i < 3; i++)
         h[i] = (inv[3 * i] * q[0] + inv[3 * i + 1] * q[1] + inv[3 * i + 2] * q[2]) / (2 * M_PI);
+}
+
+void rsv__hkl_bounds(const double ub[9], const double origin[3], size_t n, const float *x,
+                     const float *y, const float *z, double lo[3], double hi[3])
+{
+    double m[9], o[3]; /* h = m q_relative + o: (2 pi UB)^-1 and the origin's h, k, l */
+    inverse3(ub, m);
+    for (int k = 0; k < 9; k++)
+        m[k] /= 2 * M_PI;
+    rsv_q_to_hkl(ub, origin, o);
+    double l0 = INFINITY, l1 = INFINITY, l2 = INFINITY, h0 = -INFINITY, h1 = -INFINITY,
+           h2 = -INFINITY;
+#pragma omp parallel for reduction(min : l0, l1, l2) reduction(max : h0, h1, h2) if (n >= 65536)
+    for (size_t i = 0; i < n; i++) {
+        const double p[3] = {x[i], y[i], z[i]};
+        const double a = m[0] * p[0] + m[1] * p[1] + m[2] * p[2],
+                     b = m[3] * p[0] + m[4] * p[1] + m[5] * p[2],
+                     c = m[6] * p[0] + m[7] * p[1] + m[8] * p[2];
+        l0 = a < l0 ? a : l0, h0 = a > h0 ? a : h0;
+        l1 = b < l1 ? b : l1, h1 = b > h1 ? b : h1;
+        l2 = c < l2 ? c : l2, h2 = c > h2 ? c : h2;
+    }
+    const double l[3] = {l0, l1, l2}, h[3] = {h0, h1, h2};
+    for (int a = 0; a < 3; a++) {
+        lo[a] = n ? l[a] + o[a] : 0;
+        hi[a] = n ? h[a] + o[a] : 0;
+    }
+}
+
+void rsv_dataset_hkl_bounds(const rsv_dataset *ds, const double ub[9], double lo[3], double hi[3])
+{
+    const float *x, *y, *z;
+    double origin[3];
+    rsv_dataset_columns(ds, &x, &y, &z, NULL);
+    rsv_dataset_origin(ds, origin);
+    rsv__hkl_bounds(ub, origin, rsv_dataset_count(ds), x, y, z, lo, hi);
 }

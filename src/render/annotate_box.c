@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../analysis/analysis.h"
 #include "annotate.h"
 #include "renderer.h"
 
@@ -75,7 +76,8 @@ static void corner(const frame *F, int bits, double c[3], double p[3])
     frame_point(F, c, p);
 }
 
-/* The frame of r: the Q box, or the box in h, k, l that holds it. */
+/* The frame of r: the Q box, or the smallest box in h, k, l that holds the field's samples
+ * (set with the lattice; computed here if the field changed since). */
 static void frame_of(const rsv_renderer *r, frame *F)
 {
     memset(F, 0, sizeof *F);
@@ -88,13 +90,22 @@ static void frame_of(const rsv_renderer *r, frame *F)
     F->names = "xyz";
     if (!r->hkl)
         return;
-    rsv_grid_params box;
-    rsv_grid_params_init(&box);
-    box.hkl = 1;
-    memcpy(box.ub, r->ub, sizeof box.ub);
-    rsv_grid_params_fit(&box, F->lo, F->hi, 0);
-    memcpy(F->lo, box.lo, sizeof F->lo);
-    memcpy(F->hi, box.hi, sizeof F->hi);
+    if (r->hkl_field == r->field->id) {
+        memcpy(F->lo, r->hkl_lo, sizeof F->lo);
+        memcpy(F->hi, r->hkl_hi, sizeof F->hi);
+    } else {
+        const rsv__index *ix = &r->field->ix;
+        rsv__hkl_bounds(r->ub, r->field->origin, ix->n, ix->x, ix->y, ix->z, F->lo, F->hi);
+    }
+    double widest = 0; /* a flat extent (one layer along a lattice plane): a hundredth of
+                          the widest, so that the box still has edges to tick */
+    for (int a = 0; a < 3; a++)
+        widest = fmax(widest, F->hi[a] - F->lo[a]);
+    for (int a = 0; a < 3; a++)
+        if (!(F->hi[a] > F->lo[a])) {
+            F->lo[a] -= widest > 0 ? 0.01 * widest : 0.5;
+            F->hi[a] += widest > 0 ? 0.01 * widest : 0.5;
+        }
     for (int k = 0; k < 9; k++)
         F->m[k] = 2 * M_PI * r->ub[k];
     F->hkl = 1;

@@ -13,6 +13,7 @@
 
 #include <pthread.h>
 
+#include "../analysis/analysis.h"
 #include "../gpu/device_field.h"
 #include "../gpu/gpu.h"
 #include "../io/atomic_file.h"
@@ -353,8 +354,14 @@ rsv_status rsv_renderer_set_lattice(rsv_renderer *r, const double *ub)
     RSV__FAIL_IF(ub && rsv_ub_check(ub, why, sizeof why) != RSV_OK, &r->err, RSV_ERR_ARGUMENT,
                  "lattice: %s", why);
     r->hkl = ub != NULL;
+    r->hkl_field = 0;
     if (ub)
         memcpy(r->ub, ub, sizeof r->ub);
+    if (ub && r->field) { /* the samples' box in h, k, l, for every annotated frame */
+        const rsv__index *ix = &r->field->ix;
+        rsv__hkl_bounds(r->ub, r->field->origin, ix->n, ix->x, ix->y, ix->z, r->hkl_lo, r->hkl_hi);
+        r->hkl_field = r->field->id;
+    }
     return RSV_OK;
 }
 

@@ -54,6 +54,8 @@ struct rsv_renderer {
     char *view_note; /* the caller's members of the view's JSON (rsv_renderer_set_view_note) */
     int hkl;         /* 1: annotations in h, k, l of ub (rsv_renderer_set_lattice) */
     double ub[9];
+    double hkl_lo[3], hkl_hi[3]; /* the field's samples' box in h, k, l (of build hkl_field) */
+    uint64_t hkl_field;          /* 0: not computed */
     atomic_int cancel;
     int ready;
     struct rsv__gpu *gpu;   /* the CUDA backend, opened at the first setup that uses it */

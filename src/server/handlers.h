@@ -49,8 +49,9 @@ int rsv__get_vec3(const cJSON *obj, const char *name, int required, double *out,
 int rsv__get_lattice(const cJSON *obj, int *hkl, double ub[9], char *msg, size_t size);
 
 /* The lattice's JSON for the viewer: {"ub": UB, "m": 2 pi UB (h, k, l to Q), "minv": its
- * inverse (Q to h, k, l)}, each row-major. */
-cJSON *rsv__lattice_json(const double ub[9]);
+ * inverse (Q to h, k, l)}, each row-major, and "lo", "hi": the smallest box in h, k, l
+ * around the server's samples (rsv_dataset_hkl_bounds: the box the viewer draws). */
+cJSON *rsv__lattice_json(const rsv_server *s, const double ub[9]);
 /* A field that must be one of names[0..count): its index into *out (absent: kept). */
 int rsv__get_choice(const cJSON *obj, const char *name, const char *const *names, int count,
                     int *out, char *msg, size_t size);

@@ -80,7 +80,7 @@ void rsv__handle_info(rsv_server *s, const rsv__request *q, rsv_http_response *r
     add_default_view(s, j);
     add_colormaps(j);
     if (s->params.hkl)
-        cJSON_AddItemToObject(j, "lattice", rsv__lattice_json(s->params.ub));
+        cJSON_AddItemToObject(j, "lattice", rsv__lattice_json(s, s->params.ub));
     else
         cJSON_AddNullToObject(j, "lattice");
     rsv__respond_json(r, 200, j);

@@ -5,7 +5,7 @@
 
 #include "handlers.h"
 
-cJSON *rsv__lattice_json(const double ub[9])
+cJSON *rsv__lattice_json(const rsv_server *s, const double ub[9])
 {
     double m[9], minv[9];
     for (int j = 0; j < 3; j++) { /* column j: the image of the unit vector j */
@@ -22,6 +22,10 @@ cJSON *rsv__lattice_json(const double ub[9])
     cJSON_AddItemToObject(o, "ub", cJSON_CreateDoubleArray(ub, 9));
     cJSON_AddItemToObject(o, "m", cJSON_CreateDoubleArray(m, 9));
     cJSON_AddItemToObject(o, "minv", cJSON_CreateDoubleArray(minv, 9));
+    double lo[3], hi[3];
+    rsv_dataset_hkl_bounds(s->dataset, ub, lo, hi);
+    cJSON_AddItemToObject(o, "lo", cJSON_CreateDoubleArray(lo, 3));
+    cJSON_AddItemToObject(o, "hi", cJSON_CreateDoubleArray(hi, 3));
     return o;
 }
 
@@ -29,7 +33,6 @@ cJSON *rsv__lattice_json(const double ub[9])
  * [9] (optional)} -> the lattice's JSON; 400 naming what is wrong. */
 void rsv__handle_lattice(rsv_server *s, const rsv__request *q, rsv_http_response *r)
 {
-    (void)s;
     cJSON *j = rsv__parse_body(q, r);
     if (!j)
         return;
@@ -60,5 +63,5 @@ void rsv__handle_lattice(rsv_server *s, const rsv__request *q, rsv_http_response
     if (bad)
         rsv__respond_error(r, 400, "%s", msg);
     else
-        rsv__respond_json(r, 200, rsv__lattice_json(ub));
+        rsv__respond_json(r, 200, rsv__lattice_json(s, ub));
 }

@@ -238,8 +238,10 @@ try {
   await page.locator('#slice-show').click();
   await page.waitForFunction(() => window.rsv.slice && window.rsv.slice.lattice.ub, null, { timeout: 30000 });
   await page.waitForFunction(() => document.getElementById('slice').complete, null, { timeout: 30000 });
-  const shk = await page.evaluate(() => ({ sl: window.rsv.slice, ...(window.rsv.bounds || window.rsv.info) }));
-  check(Math.abs(shk.sl.origin[0] - shk.lo[0] / 2) < 1e-9 && Math.abs(shk.sl.u[0] - (shk.hi[0] - shk.lo[0]) / 2) < 1e-9,
+  // (the box: the samples' own h, k, l from the server, here their Q box halved)
+  const shk = await page.evaluate(() => ({ sl: window.rsv.slice, L: window.rsv.lattice, ...window.rsv.info }));
+  check(shk.L.lo.every((x, a) => Math.abs(x - shk.lo[a] / 2) < 1e-6 && Math.abs(shk.L.hi[a] - shk.hi[a] / 2) < 1e-6) &&
+        Math.abs(shk.sl.origin[0] - shk.L.lo[0]) < 1e-9 && Math.abs(shk.sl.u[0] - (shk.L.hi[0] - shk.L.lo[0])) < 1e-9,
         `the slice in h, k, l starts at the box's h: ${JSON.stringify(shk)}`);
   const sb2 = await page.locator('#slice').boundingBox();
   const at2 = (fx, fy) => [sb2.x + ((plot.plot[0] + fx * plot.plot[2]) / plot.w) * sb2.width,

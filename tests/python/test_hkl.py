@@ -151,16 +151,14 @@ def test_slice_in_hkl(tmp_path, film, name):
 
 
 def test_slice_in_hkl_default_plane(tmp_path, film):
-    """Without --origin/--u/--v a slice in h, k, l spans the box in h, k, l that holds the
-    samples': u along h, v along k, at the middle in l."""
+    """Without --origin/--u/--v a slice in h, k, l spans the smallest box in h, k, l around the
+    samples (their own h, k, l): u along h, v along k, at the middle in l."""
     cell = CELLS["monoclinic"]
     run_cli("slice", film, "--cell", ",".join(map(str, cell)), "--size", "9x6", "--threshold", "0",
             "--radius", "0.01", "-o", tmp_path / "s.png", "--csv", tmp_path / "s.csv")
     rows = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
-    lo, hi = rsv.load(film, threshold=0).bounds
     m = 2 * np.pi * rsv.ub_from_cell(cell)
-    corners = np.array([[(hi if (k >> a) & 1 else lo)[a] for a in range(3)] for k in range(8)])
-    h = corners @ np.linalg.inv(m).T
+    h = np.stack(rsv.load(film, threshold=0).arrays()[:3], -1).astype(float) @ np.linalg.inv(m).T
     hlo, hhi = h.min(0), h.max(0)
     np.testing.assert_allclose(rows[0, 2:5], [hlo[0], hlo[1], 0.5 * (hlo[2] + hhi[2])], rtol=1e-7, atol=1e-7)
     np.testing.assert_allclose(rows[-1, 2:4], [hlo[0] + 8 / 9 * (hhi[0] - hlo[0]),
