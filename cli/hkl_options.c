@@ -36,9 +36,11 @@ int hkl_resolve(const char *cmd, const hkl_options *h, double ub[9], int *have)
             return usage_error(cmd, "--ub: %s", why);
         memcpy(ub, h->ub, 9 * sizeof *ub);
     } else if (h->cell_set) {
-        if (rsv_ub_from_cell(h->cell, h->u_set ? h->u : NULL, ub, why, sizeof why) != RSV_OK)
-            return usage_error(cmd, "%s: %s",
-                               strstr(why, "orientation") ? "--orientation" : "--cell", why);
+        /* the cell alone first, so that an error names the option at fault */
+        if (rsv_ub_from_cell(h->cell, NULL, ub, why, sizeof why) != RSV_OK)
+            return usage_error(cmd, "--cell: %s", why);
+        if (h->u_set && rsv_ub_from_cell(h->cell, h->u, ub, why, sizeof why) != RSV_OK)
+            return usage_error(cmd, "--orientation: %s", why);
     } else {
         return 0;
     }

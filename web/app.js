@@ -133,18 +133,12 @@ function niceStep(span, target = 4) {
 // the Lattice panel through POST /api/lattice: the library's conversion, m = 2 pi UB and its
 // inverse). A frame is a box [lo, hi] in its coordinates, toQ mapping a point to Q: with a
 // lattice, the smallest box in h, k, l around the samples (the server's, as rsv render
-// --annotate draws it), a parallelepiped in Q; without that, the one around the Q box.
+// --annotate draws it), a parallelepiped in Q.
 const matVec = (m, p) => [0, 1, 2].map((i) => m[3 * i] * p[0] + m[3 * i + 1] * p[1] + m[3 * i + 2] * p[2]);
 function frame(lo, hi) {
   const L = st.lattice;
   if (!L) return { lo, hi, toQ: (c) => c.slice(), letters: 'xyz', names: ['Qx (Å⁻¹)', 'Qy (Å⁻¹)', 'Qz (Å⁻¹)'] };
-  const flo = [Infinity, Infinity, Infinity], fhi = [-Infinity, -Infinity, -Infinity];
-  for (let k = 0; L.lo && k < 3; k++) { flo[k] = L.lo[k]; fhi[k] = L.hi[k]; }
-  for (let k = 0; !L.lo && k < 8; k++) {
-    const h = matVec(L.minv, [0, 1, 2].map((a) => ((k >> a) & 1 ? hi[a] : lo[a])));
-    for (let a = 0; a < 3; a++) { flo[a] = Math.min(flo[a], h[a]); fhi[a] = Math.max(fhi[a], h[a]); }
-  }
-  return { lo: flo, hi: fhi, toQ: (c) => matVec(L.m, c), letters: 'hkl', names: ['h (r.l.u.)', 'k (r.l.u.)', 'l (r.l.u.)'] };
+  return { lo: L.lo, hi: L.hi, toQ: (c) => matVec(L.m, c), letters: 'hkl', names: ['h (r.l.u.)', 'k (r.l.u.)', 'l (r.l.u.)'] };
 }
 function dataFrame() { const { lo, hi } = st.bounds || st.info; return frame(lo, hi); }
 // The box as the annotated PNG draws it (src/render/annotate_box.c): edges clipped to the
